@@ -1,0 +1,1 @@
+"""The MuJoCo plant: stepping, sensor readout, perturbations, fault detection."""

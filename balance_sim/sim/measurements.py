@@ -1,0 +1,80 @@
+"""What the robot's sensors report at one control tick.
+
+This is all a controller may see of the plant: joint encoders, the IMU and the
+force/torque sensors, as on a real HRP-4. Ground truth (base pose, CoM,
+contact points) lives in :class:`balance_sim.sim.plant.GroundTruth` and goes
+to the metrics and the log only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+Vec3 = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Wrench:
+    """A force and a torque.
+
+    Attributes:
+        force: Force, N, shape (3,).
+        torque: Torque, N m, shape (3,), about the point the owner states.
+    """
+
+    force: Vec3
+    torque: Vec3
+
+    def as_vector(self) -> NDArray[np.float64]:
+        """Return the 6-vector (force, torque), force first as in the paper."""
+        return np.concatenate([self.force, self.torque])
+
+    @staticmethod
+    def zero() -> Wrench:
+        """Return the zero wrench."""
+        return Wrench(np.zeros(3), np.zeros(3))
+
+
+@dataclass(frozen=True)
+class ImuReading:
+    """The waist IMU.
+
+    Attributes:
+        orientation: Unit quaternion (w, x, y, z) of the IMU frame in the world
+            frame, as an attitude estimator on the robot reports it.
+        gyro: Angular velocity in the IMU frame, rad/s, shape (3,).
+        accelerometer: Specific force in the IMU frame, m/s^2, shape (3,)
+            (reads +g upwards when still).
+    """
+
+    orientation: NDArray[np.float64]
+    gyro: Vec3
+    accelerometer: Vec3
+
+
+@dataclass(frozen=True)
+class Measurements:
+    """Sensor readings at time ``t``.
+
+    Attributes:
+        t: Simulation time, s.
+        q: Joint encoder angles, rad, in :data:`balance_sim.robot.names.JOINTS` order.
+        qdot: Joint velocities, rad/s, same order.
+        imu: The waist IMU.
+        wrenches: Contact wrench at each force sensor's contact site, keyed by
+            sensor name: what the environment exerts on the robot, world
+            coordinates, torque about the site (sole centre or palm), with the
+            mass between sensor and contact compensated.
+        wrenches_local: The same wrenches in their site frames (what the
+            sensor itself provides, before the observer's orientation is used).
+    """
+
+    t: float
+    q: NDArray[np.float64]
+    qdot: NDArray[np.float64]
+    imu: ImuReading
+    wrenches: dict[str, Wrench] = field(default_factory=dict)
+    wrenches_local: dict[str, Wrench] = field(default_factory=dict)
