@@ -47,8 +47,7 @@ class ModelError(BalanceSimError):
         self.name = name
         self.available = sorted(available)
         super().__init__(
-            f"{kind} '{name}' does not exist in the model; available: "
-            + ", ".join(self.available)
+            f"{kind} '{name}' does not exist in the model; available: " + ", ".join(self.available)
         )
 
 

@@ -207,8 +207,7 @@ class Contact:
             slide_local = tangent / np.linalg.norm(tangent)
         elif self.sliding_direction is not None:
             raise InputError(
-                f"contact '{name}' is {mode.value}: sliding_direction is only for "
-                "mode 'sliding'",
+                f"contact '{name}' is {mode.value}: sliding_direction is only for mode 'sliding'",
                 field=f"{name}.sliding_direction",
             )
         object.__setattr__(self, "position", pos)
