@@ -1,0 +1,245 @@
+"""Scenario files: one experiment each (scenarios/*.toml).
+
+A scenario names the robot and the scene geometry (wall distance and friction,
+palm height and lateral position), the contacts (the stance file's fields for
+sizes, friction and modes; positions and frames come from the robot's sites
+at run time), the hand's normal-force profile, the controller and its gains,
+the control period and physics timestep, the duration, the seed and the
+success criteria. Everything is validated on load; every error names the file,
+the field and the allowed values (exit 2 in the CLI).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from balance_sim.exceptions import InputError
+from balance_sim.validation import load_toml, validate
+
+#: Folder of the scenarios shipped with the project.
+SCENARIO_DIR = Path(__file__).resolve().parents[1] / "scenarios"
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+Positive = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class RobotSpec(_Strict):
+    """The robot and how the controller estimates its state.
+
+    Attributes:
+        model: Robot model; "hrp4" is models/hrp4_mjcf.
+        observer: "kinematic-inertial" (IMU + stance soles, as mc_rtc) or
+            "ground-truth" (the simulator's state; for debugging only).
+    """
+
+    model: Literal["hrp4"] = "hrp4"
+    observer: Literal["kinematic-inertial", "ground-truth"] = "kinematic-inertial"
+
+
+class SceneSpec(_Strict):
+    """Scene geometry and contact materials.
+
+    Attributes:
+        wall_distance: Distance along +x from the midpoint of the soles to the
+            wall surface, m.
+        wall_friction: Friction coefficient of the wall in MuJoCo.
+        floor_friction: Friction coefficient of the floor in MuJoCo.
+        palm_height: Height of the palm contact point above the soles, m.
+        palm_lateral: Lateral (y) position of the palm contact point, m.
+    """
+
+    wall_distance: Positive = 0.45
+    wall_friction: NonNegative = 0.3
+    floor_friction: NonNegative = 1.0
+    palm_height: Positive = 1.0
+    palm_lateral: Finite = -0.2
+
+
+class ContactSpec(_Strict):
+    """A contact of the scenario, on a robot site.
+
+    Attributes:
+        name: Unique contact name.
+        site: Robot site that carries the contact frame (r_sole, l_sole,
+            r_palm, l_palm).
+        half_length: X, m, along the contact's length direction.
+        half_width: Y, m.
+        friction: The friction coefficient the controller assumes.
+        mode: fixed | prescribed | sliding during the contact's active phase.
+        min_normal_force: Lower bound on the normal force, N.
+        max_normal_force: Upper bound on the normal force, N; unbounded when absent.
+    """
+
+    name: Annotated[str, Field(min_length=1)]
+    site: Literal["r_sole", "l_sole", "r_palm", "l_palm"]
+    half_length: NonNegative
+    half_width: NonNegative
+    friction: NonNegative
+    mode: Literal["fixed", "prescribed", "sliding"] = "fixed"
+    min_normal_force: NonNegative = 0.0
+    max_normal_force: Positive | None = None
+
+
+class ForceProfile(_Strict):
+    """The hand's normal-force reference, a trapezoid after an approach.
+
+    Phases: ``approach`` (reach the wall and detect contact), ``ramp_up`` from
+    0 to ``target``, ``hold``, ``ramp_down`` to 0, ``rest`` (release and stand).
+
+    Attributes:
+        target: Peak normal force, N.
+        approach: s.
+        ramp_up: s.
+        hold: s.
+        ramp_down: s.
+        rest: s.
+        contact_threshold: Normal force that counts as contact detected, N.
+    """
+
+    target: NonNegative = 60.0
+    approach: Positive = 3.0
+    ramp_up: Positive = 3.0
+    hold: Positive = 5.0
+    ramp_down: Positive = 3.0
+    rest: Positive = 2.0
+    contact_threshold: Positive = 3.0
+
+    @property
+    def total(self) -> float:
+        """Sum of the phases, s."""
+        return self.approach + self.ramp_up + self.hold + self.ramp_down + self.rest
+
+
+class Bound(_Strict):
+    """Allowed range of one metric (either end optional)."""
+
+    min: Finite | None = None
+    max: Finite | None = None
+
+
+class Scenario(_Strict):
+    """A whole scenario file.
+
+    Attributes:
+        name: Scenario name (used for the default output folder).
+        description: One line for humans.
+        seed: Seed of every random draw of the run.
+        duration: Simulated time, s; default the force profile's total.
+        control_period: Controller period, s (HRP-4 runs at 200 Hz: 0.005).
+        timestep: Physics timestep, s; must divide the control period.
+        robot: See :class:`RobotSpec`.
+        scene: See :class:`SceneSpec`.
+        contact: The contacts, see :class:`ContactSpec`.
+        force: See :class:`ForceProfile`.
+        controller: Controller settings and gains: a table whose fields the
+            controller validates (see :mod:`balance_sim.control.config`).
+        success: Success criteria: metric name -> allowed range.
+    """
+
+    name: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")]
+    description: str = ""
+    seed: Annotated[int, Field(ge=0)] = 0
+    duration: Positive | None = None
+    control_period: Positive = 0.005
+    timestep: Positive = 0.001
+    robot: RobotSpec = RobotSpec()
+    scene: SceneSpec = SceneSpec()
+    contact: Annotated[list[ContactSpec], Field(min_length=1)]
+    force: ForceProfile = ForceProfile()
+    controller: dict[str, Any] = Field(default_factory=dict)
+    success: dict[str, Bound] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _cross_checks(self) -> Scenario:
+        ratio = self.control_period / self.timestep
+        if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
+            raise ValueError(
+                f"timestep ({self.timestep} s) must divide control_period "
+                f"({self.control_period} s) a whole number of times, e.g. 0.001 or 0.0025 "
+                "for 0.005"
+            )
+        names = [c.name for c in self.contact]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise ValueError(f"duplicate contact names: {', '.join(dup)}; names must be unique")
+        sites = [c.site for c in self.contact]
+        dup_sites = sorted({s for s in sites if sites.count(s) > 1})
+        if dup_sites:
+            raise ValueError(f"two contacts on the same site: {', '.join(dup_sites)}")
+        return self
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control tick."""
+        return round(self.control_period / self.timestep)
+
+    @property
+    def sim_duration(self) -> float:
+        """Simulated time, s."""
+        return self.duration if self.duration is not None else self.force.total
+
+    def digest(self) -> str:
+        """Return a SHA-256 of the validated scenario (canonical JSON), for logs."""
+        blob = json.dumps(self.model_dump(mode="json"), sort_keys=True).encode()
+        return hashlib.sha256(blob).hexdigest()
+
+
+@dataclass(frozen=True)
+class LoadedScenario:
+    """A validated scenario and where it came from."""
+
+    scenario: Scenario
+    source: Path
+
+
+def load_scenario(path: str | Path, overrides: dict[str, Any] | None = None) -> LoadedScenario:
+    """Load and validate a scenario file, with optional dotted-key overrides.
+
+    Args:
+        path: The TOML file.
+        overrides: e.g. ``{"force.target": 40.0, "controller.kind": "fixed-com"}``,
+            applied before validation (so they are validated too).
+
+    Raises:
+        InputError: naming the file, the field and what is allowed.
+    """
+    data = load_toml(path)
+    for key, value in (overrides or {}).items():
+        node = data
+        parts = key.split(".")
+        for part in parts[:-1]:
+            child = node.setdefault(part, {})
+            if not isinstance(child, dict):
+                raise InputError(f"cannot override '{key}': '{part}' is not a table")
+            node = child
+        node[parts[-1]] = value
+    return LoadedScenario(validate(Scenario, data, path), Path(path))
+
+
+def find_scenario(name_or_path: str) -> Path:
+    """Resolve a scenario name ("push_wall") or path to a file.
+
+    Raises:
+        InputError: listing the scenarios shipped in scenarios/.
+    """
+    p = Path(name_or_path)
+    if p.suffix == ".toml" and p.is_file():
+        return p
+    candidate = SCENARIO_DIR / f"{name_or_path.replace('-', '_')}.toml"
+    if candidate.is_file():
+        return candidate
+    available = sorted(f.stem for f in SCENARIO_DIR.glob("*.toml"))
+    raise InputError(
+        f"no scenario '{name_or_path}': give a .toml file or one of: {', '.join(available)}"
+    )
