@@ -1,0 +1,1 @@
+"""The whole-body controller: tasks, admittance, foot force control, state machine."""

@@ -1,0 +1,103 @@
+"""The one interface every controller variant implements.
+
+A controller sees only :class:`~balance_sim.sim.measurements.Measurements`
+(encoders, IMU, force sensors), as on a real HRP-4, and returns joint position
+targets for the robot's position servos. What it wants to show (targets, QP
+status, support area, state-machine events) goes in :class:`ControlOutput`'s
+telemetry, which the runner logs and turns into metrics.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from balance_sim.sim.measurements import Measurements, Wrench
+
+
+class ControllerStatus(StrEnum):
+    """Health of the controller at a tick.
+
+    Attributes:
+        OK: nominal.
+        INFEASIBLE: the centroidal QP had no solution; the controller holds or
+            falls back (see the event log).
+        SENSOR_FAULT: a sensor reading was rejected (NaN, stuck, out of range)
+            and the controller went to its safe behaviour.
+    """
+
+    OK = "ok"
+    INFEASIBLE = "infeasible"
+    SENSOR_FAULT = "sensor-fault"
+
+
+@dataclass
+class Telemetry:
+    """What a controller reports at one tick, for the log and the metrics.
+
+    Attributes:
+        phase: State-machine phase ("approach", "push", "release", ...).
+        com_target: CoM target sent to the whole-body IK, world, m.
+        com_estimate: CoM estimated by the observer, world, m.
+        hand_force_target: Desired normal force at the hand, N.
+        hand_force_measured: Measured normal force at the hand, N.
+        wrench_targets: Contact wrench targets from the centroidal QP (or the
+            baseline's split), world, torque about the contact point.
+        support_area: CoM support area polygon (N, 2) in use, or None.
+        qp_status: Centroidal QP status string, or "" when no QP runs.
+        qp_time_us: Centroidal QP build+solve time, us.
+        ik_time_us: Whole-body IK time, us.
+        events: Messages of this tick (state transitions, faults).
+        scalars: Any other named scalar worth plotting.
+    """
+
+    phase: str = ""
+    com_target: NDArray[np.float64] = field(default_factory=lambda: np.full(3, np.nan))
+    com_estimate: NDArray[np.float64] = field(default_factory=lambda: np.full(3, np.nan))
+    hand_force_target: float = 0.0
+    hand_force_measured: float = 0.0
+    wrench_targets: dict[str, Wrench] = field(default_factory=dict)
+    support_area: NDArray[np.float64] | None = None
+    qp_status: str = ""
+    qp_time_us: float = 0.0
+    ik_time_us: float = 0.0
+    events: list[str] = field(default_factory=list)
+    scalars: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass
+class ControlOutput:
+    """A controller's answer at one tick.
+
+    Attributes:
+        q_target: Joint position targets, rad, in
+            :data:`balance_sim.robot.names.JOINTS` order. Never NaN: a
+            controller that cannot compute a target holds its last valid one.
+        status: Controller health.
+        telemetry: See :class:`Telemetry`.
+    """
+
+    q_target: NDArray[np.float64]
+    status: ControllerStatus = ControllerStatus.OK
+    telemetry: Telemetry = field(default_factory=Telemetry)
+
+
+class Controller(Protocol):
+    """A whole-body controller variant (centroidal QP, fixed-CoM baseline, ...)."""
+
+    def reset(self, measurements: Measurements) -> None:
+        """Initialise from the first measurements (the robot standing still)."""
+        ...
+
+    def step(self, measurements: Measurements, t: float) -> ControlOutput:
+        """Compute joint targets for the next control period.
+
+        Args:
+            measurements: Sensor readings of this tick.
+            t: Time, s (the same clock as ``measurements.t``).
+        """
+        ...
