@@ -1,0 +1,661 @@
+"""A run's rerun recording (.rrd), written headless.
+
+:class:`RerunLogger` owns one ``rr.RecordingStream`` (never rerun's global
+one, so that several runs in one process do not mix) saved to a file. It
+logs:
+
+- the static scene of a MuJoCo model: every visible geom (boxes, spheres,
+  ellipsoids, capsules, cylinders, meshes, planes as thin boxes) with its
+  model colour, under ``world/scene`` for bodies welded to the world (floor,
+  wall) and ``world/robot/<body>/<geom>`` for the robot, the geoms being
+  static children of their body;
+- per tick: each moving body's world pose, the contact wrenches (measured
+  and target) as arrows at their points, CoM points and their floor
+  projections, named scalars under ``plots/<group>/<name>``, the hand's trace;
+- now and then: the support-area polygon (when it changes), a wall path, and
+  text events.
+
+Cost: one ``rr.log`` call costs about 40-70 us here, which at 200 Hz with ~40
+entities would exceed the budget many times over. So per-tick data are
+copied into preallocated numpy buffers (a few microseconds) and sent as
+columns (``send_columns``) when a buffer fills or at :meth:`close`; only rare
+items (events, support-area changes, the trace every few ticks) use
+``rr.log``.
+
+:class:`RunLogger` has the same methods and does nothing: the runner holds one
+or the other (``--no-log``), see :func:`open_logger`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import rerun as rr
+from numpy.typing import ArrayLike, NDArray
+
+from balance_sim.exceptions import InputError
+from balance_sim.logging.blueprint import EVENTS, PLOTS, TIMELINE, WORLD, default_blueprint
+
+Color = tuple[int, int, int, int]
+
+#: Default arrow scale, m per N: the feet's ~190 N each draw 0.38 m, a 60 N push 0.12 m.
+DEFAULT_FORCE_SCALE = 0.002
+#: MuJoCo's viewer shows geom groups 0-2 by default; 3+ usually hold collision-only geoms.
+DEFAULT_GEOM_GROUPS = (0, 1, 2)
+#: Half-extent, m, drawn for a plane whose size is 0 (infinite in MuJoCo).
+INFINITE_PLANE_HALF_SIZE = 5.0
+#: Thickness, m, of the box that stands for a plane (its top face is the plane).
+PLANE_THICKNESS = 0.002
+#: Ticks buffered per entity before its columns are sent.
+DEFAULT_FLUSH_EVERY = 256
+
+#: Colours per kind (RGBA 0-255).
+COLORS: dict[str, Color] = {
+    "measured": (255, 140, 0, 255),
+    "target": (40, 170, 80, 255),
+    "ground_truth": (230, 230, 230, 255),
+    "support": (30, 120, 255, 255),
+    "path": (200, 40, 200, 255),
+    "trace": (255, 220, 0, 255),
+}
+_DEFAULT_COLOR: Color = (150, 150, 150, 255)
+_MJ_DEFAULT_RGBA = np.array([0.5, 0.5, 0.5, 1.0], dtype=np.float32)
+
+
+def _quaternion(wxyz: NDArray[np.float64]) -> rr.Quaternion:
+    """Return a MuJoCo quaternion (w, x, y, z) as rerun's (x, y, z, w)."""
+    w, x, y, z = (float(c) for c in wxyz)
+    return rr.Quaternion(xyzw=[x, y, z, w])
+
+
+def _rgba255(rgba: NDArray[np.float32]) -> Color:
+    r, g, b, a = (round(255 * float(c)) for c in np.clip(rgba, 0.0, 1.0))
+    return (r, g, b, a)
+
+
+def _durations(times: NDArray[np.float64]) -> NDArray[np.timedelta64]:
+    """Return times, s, as integer nanoseconds (rounded: 1.025 s is 1025000000 ns, not ...999)."""
+    return np.round(times * 1e9).astype(np.int64).astype("timedelta64[ns]")
+
+
+def _name(model: mujoco.MjModel, obj: mujoco.mjtObj, index: int, prefix: str) -> str:
+    name = mujoco.mj_id2name(model, obj, index)
+    return rr.escape_entity_path_part(name) if name else f"{prefix}{index}"
+
+
+@dataclass(frozen=True)
+class GeomShape:
+    """One geom as the logger draws it.
+
+    Attributes:
+        geom_id: MuJoCo geom index.
+        body_id: MuJoCo body index.
+        entity: Entity path of the geom.
+        kind: "box", "sphere", "ellipsoid", "capsule", "cylinder", "plane" or "mesh".
+        size: MuJoCo's ``geom_size`` row, m.
+        pos: Geom position in its body frame, m.
+        quat: Geom orientation in its body frame, (w, x, y, z).
+        rgba: Colour, 0-255.
+    """
+
+    geom_id: int
+    body_id: int
+    entity: str
+    kind: str
+    size: NDArray[np.float64]
+    pos: NDArray[np.float64]
+    quat: NDArray[np.float64]
+    rgba: Color
+
+
+_KINDS = {
+    int(mujoco.mjtGeom.mjGEOM_BOX): "box",
+    int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere",
+    int(mujoco.mjtGeom.mjGEOM_ELLIPSOID): "ellipsoid",
+    int(mujoco.mjtGeom.mjGEOM_CAPSULE): "capsule",
+    int(mujoco.mjtGeom.mjGEOM_CYLINDER): "cylinder",
+    int(mujoco.mjtGeom.mjGEOM_PLANE): "plane",
+    int(mujoco.mjtGeom.mjGEOM_MESH): "mesh",
+}
+
+
+def moving_bodies(model: mujoco.MjModel) -> list[int]:
+    """Return the bodies whose pose can change: not welded to the world, or mocap."""
+    return [
+        b for b in range(1, model.nbody) if model.body_weldid[b] != 0 or model.body_mocapid[b] >= 0
+    ]
+
+
+def body_entity(model: mujoco.MjModel, body_id: int) -> str:
+    """Return the entity path of a body's frame (moving bodies under robot/, others scene/)."""
+    root = "robot" if body_id in set(moving_bodies(model)) else "scene"
+    return f"{WORLD}/{root}/{_name(model, mujoco.mjtObj.mjOBJ_BODY, body_id, 'body')}"
+
+
+def geom_shapes(
+    model: mujoco.MjModel, groups: Sequence[int] = DEFAULT_GEOM_GROUPS
+) -> list[GeomShape]:
+    """Return the geoms the logger draws: those of the given groups and a drawable type.
+
+    Height fields and SDFs are not drawn. A geom with a material and MuJoCo's
+    default rgba takes the material's colour, as in MuJoCo's viewer.
+    """
+    moving = set(moving_bodies(model))
+    shapes = []
+    for g in range(model.ngeom):
+        kind = _KINDS.get(int(model.geom_type[g]))
+        if kind is None or int(model.geom_group[g]) not in groups:
+            continue
+        body = int(model.geom_bodyid[g])
+        rgba = np.asarray(model.geom_rgba[g], dtype=np.float32)
+        matid = int(model.geom_matid[g])
+        if matid >= 0 and np.array_equal(rgba, _MJ_DEFAULT_RGBA):
+            rgba = np.asarray(model.mat_rgba[matid], dtype=np.float32)
+        root = "robot" if body in moving else "scene"
+        body_name = _name(model, mujoco.mjtObj.mjOBJ_BODY, body, "body")
+        entity = f"{WORLD}/{root}/{body_name}/{_name(model, mujoco.mjtObj.mjOBJ_GEOM, g, 'geom')}"
+        shapes.append(
+            GeomShape(
+                geom_id=g,
+                body_id=body,
+                entity=entity,
+                kind=kind,
+                size=np.array(model.geom_size[g], dtype=np.float64),
+                pos=np.array(model.geom_pos[g], dtype=np.float64),
+                quat=np.array(model.geom_quat[g], dtype=np.float64),
+                rgba=_rgba255(rgba),
+            )
+        )
+    return shapes
+
+
+def _primitive(model: mujoco.MjModel, shape: GeomShape) -> rr.AsComponents:
+    """Return the rerun archetype of a geom, in the geom's own frame."""
+    s, color = shape.size, [shape.rgba]
+    solid = rr.components.FillMode.Solid
+    if shape.kind == "box":
+        return rr.Boxes3D(half_sizes=[s], colors=color, fill_mode=solid)
+    if shape.kind == "plane":
+        hx = s[0] if s[0] > 0 else INFINITE_PLANE_HALF_SIZE
+        hy = s[1] if s[1] > 0 else INFINITE_PLANE_HALF_SIZE
+        return rr.Boxes3D(
+            half_sizes=[[hx, hy, PLANE_THICKNESS / 2]],
+            centers=[[0.0, 0.0, -PLANE_THICKNESS / 2]],
+            colors=color,
+            fill_mode=solid,
+        )
+    if shape.kind == "sphere":
+        return rr.Ellipsoids3D(half_sizes=[[s[0]] * 3], colors=color, fill_mode=solid)
+    if shape.kind == "ellipsoid":
+        return rr.Ellipsoids3D(half_sizes=[s], colors=color, fill_mode=solid)
+    if shape.kind == "capsule":
+        # rerun's capsule runs from (0,0,0) to (0,0,length); MuJoCo's is centred.
+        return rr.Capsules3D(
+            lengths=[2 * s[1]], radii=[s[0]], translations=[[0.0, 0.0, -s[1]]], colors=color
+        )
+    if shape.kind == "cylinder":
+        return rr.Cylinders3D(lengths=[2 * s[1]], radii=[s[0]], colors=color, fill_mode=solid)
+    mesh = int(model.geom_dataid[shape.geom_id])
+    v0, nv = int(model.mesh_vertadr[mesh]), int(model.mesh_vertnum[mesh])
+    f0, nf = int(model.mesh_faceadr[mesh]), int(model.mesh_facenum[mesh])
+    return rr.Mesh3D(
+        vertex_positions=model.mesh_vert[v0 : v0 + nv],
+        triangle_indices=model.mesh_face[f0 : f0 + nf],
+        albedo_factor=shape.rgba,
+    )
+
+
+class _Track:
+    """A per-tick buffer of one entity's values, sent as columns when full."""
+
+    __slots__ = ("data", "entity", "kind", "n", "times")
+
+    def __init__(self, entity: str, kind: str, width: int, capacity: int):
+        self.entity = entity
+        self.kind = kind
+        self.times = np.empty(capacity)
+        self.data = np.empty((capacity, width))
+        self.n = 0
+
+    def columns(self) -> rr.ComponentColumnList:
+        d = self.data[: self.n]
+        if self.kind == "transform":
+            return rr.Transform3D.columns(translation=d[:, :3], quaternion=d[:, 3:7])
+        if self.kind == "arrow":
+            return rr.Arrows3D.columns(origins=d[:, :3], vectors=d[:, 3:6])
+        if self.kind == "point":
+            return rr.Points3D.columns(positions=d[:, :3])
+        width = d.shape[1]
+        cols = rr.Scalars.columns(scalars=d.reshape(-1))
+        return cols.partition(np.full(self.n, width)) if width > 1 else cols
+
+
+class RunLogger:
+    """The logging interface, doing nothing (a run with ``--no-log``).
+
+    :class:`RerunLogger` implements every method. Positions are in metres in
+    the world frame, forces in newtons, times in seconds.
+    """
+
+    path: Path | None = None
+
+    def set_time(self, t: float) -> None:
+        """Set the simulation time, s, of what is logged next."""
+
+    def log_bodies(self, data: mujoco.MjData) -> None:
+        """Log the world pose of every moving body (after ``mj_kinematics``/``mj_step``)."""
+
+    def log_wrench(
+        self, contact: str, point: ArrayLike, force: ArrayLike, kind: str = "measured"
+    ) -> None:
+        """Log a contact force as an arrow at its point.
+
+        Args:
+            contact: Contact name ("left_sole", "palm"...).
+            point: Application point, m, world frame.
+            force: Force that the environment exerts on the robot, N, world frame.
+            kind: "measured" or "target".
+        """
+
+    def log_com(
+        self,
+        measured: ArrayLike | None = None,
+        ground_truth: ArrayLike | None = None,
+        target: ArrayLike | None = None,
+    ) -> None:
+        """Log CoM positions, m, and their projections on the floor."""
+
+    def log_point(self, name: str, position: ArrayLike) -> None:
+        """Log a named point (a CoP, a contact point...) at ``world/points/<name>``."""
+
+    def log_scalar(self, name: str, value: float | ArrayLike) -> None:
+        """Log a scalar (or a small vector) at ``plots/<name>``.
+
+        A name "group/series" puts the series in the group's panel ("force/target").
+        """
+
+    def log_scalars(self, values: Mapping[str, float | ArrayLike]) -> None:
+        """Log several scalars, see :meth:`log_scalar`."""
+
+    def log_support_area(self, vertices: ArrayLike, name: str = "csa") -> None:
+        """Log a floor polygon (vertices (k, 2) x, y in m) when it differs from the last one."""
+
+    def log_wall_path(self, points: ArrayLike) -> None:
+        """Log a planned hand path on the wall, (k, 3) m, once."""
+
+    def log_hand(self, position: ArrayLike) -> None:
+        """Add the hand's position, m, to its trace."""
+
+    def log_event(self, text: str, level: str = "INFO") -> None:
+        """Log a text event (state transition "INFO", fault "WARN"/"ERROR")."""
+
+    def close(self) -> None:
+        """Write everything still buffered and close the file."""
+
+    def __enter__(self) -> RunLogger:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class RerunLogger(RunLogger):
+    """Writes a run to an .rrd file, see the module's docstring.
+
+    Attributes:
+        path: The .rrd file.
+        shapes: The geoms logged, one per entity.
+        force_scale: Arrow length per force, m/N.
+        floor_z: Height of the floor, m, for the CoM projections.
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        model: mujoco.MjModel | None = None,
+        *,
+        application_id: str = "balance-sim",
+        recording_id: str | None = None,
+        force_scale: float = DEFAULT_FORCE_SCALE,
+        floor_z: float = 0.0,
+        geom_groups: Sequence[int] = DEFAULT_GEOM_GROUPS,
+        flush_every: int = DEFAULT_FLUSH_EVERY,
+        trace_every: int = 20,
+        support_tolerance: float = 1e-3,
+        title: str | None = None,
+    ):
+        """Open the file and log the model's static scene.
+
+        Args:
+            path: Destination .rrd; its folder is created.
+            model: The MuJoCo model whose geoms are drawn (None: no scene).
+            application_id: rerun application id.
+            recording_id: rerun recording id (default: a random one).
+            force_scale: Arrow length per force, m/N.
+            floor_z: Height of the floor, m.
+            geom_groups: Geom groups drawn (MuJoCo's viewer default: 0, 1, 2).
+            flush_every: Ticks buffered per entity between two sends.
+            trace_every: Ticks per piece of the hand trace.
+            support_tolerance: A support polygon is re-logged when a vertex
+                moved by more than this, m, or the vertex count changed.
+            title: Recording name shown in the viewer (scenario, controller).
+        """
+        path = Path(path)
+        if path.suffix != ".rrd":
+            raise InputError(f"a rerun recording must end in .rrd, got '{path.name}'")
+        if force_scale <= 0 or flush_every < 1 or trace_every < 1:
+            raise InputError(
+                "force_scale must be > 0 m/N, flush_every and trace_every >= 1 tick; got "
+                f"{force_scale}, {flush_every}, {trace_every}"
+            )
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.path = path
+        self.force_scale = float(force_scale)
+        self.floor_z = float(floor_z)
+        self._flush_every = int(flush_every)
+        self._trace_every = int(trace_every)
+        self._support_tol = float(support_tolerance)
+        self._t = 0.0
+        self._tracks: dict[str, _Track] = {}
+        self._groups: set[str] = set()
+        self._support: dict[str, NDArray[np.float64]] = {}
+        self._trace = np.empty((self._trace_every + 1, 3))
+        self._trace_n = 0
+        self._trace_piece = 0
+        self._closed = False
+
+        self._rec = rr.RecordingStream(application_id, recording_id=recording_id)
+        self._rec.save(path, default_blueprint=default_blueprint())
+        if title:
+            self._rec.send_recording_name(title)
+
+        self.shapes: list[GeomShape] = []
+        self._bodies: list[int] = []
+        self._body_track: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+        self._body_n = 0
+        self._body_entities: list[str] = []
+        if model is not None:
+            self._log_scene(model, geom_groups)
+
+    # -- static scene -------------------------------------------------------------
+
+    def _log_scene(self, model: mujoco.MjModel, groups: Sequence[int]) -> None:
+        rec = self._rec
+        rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        data = mujoco.MjData(model)
+        mujoco.mj_kinematics(model, data)
+        self.shapes = geom_shapes(model, groups)
+        moving = moving_bodies(model)
+        drawn = {s.body_id for s in self.shapes}
+        self._bodies = [b for b in moving if b in drawn]
+        self._body_entities = [body_entity(model, b) for b in self._bodies]
+        for b in sorted(drawn - set(moving)):  # welded to the world: pose logged once
+            if b == 0:
+                continue
+            rec.log(
+                body_entity(model, b),
+                rr.Transform3D(translation=data.xpos[b], quaternion=_quaternion(data.xquat[b])),
+                static=True,
+            )
+        for shape in self.shapes:
+            rec.log(
+                shape.entity,
+                rr.Transform3D(translation=shape.pos, quaternion=_quaternion(shape.quat)),
+                _primitive(model, shape),
+                static=True,
+            )
+        cap = self._flush_every
+        self._body_track = (np.empty(cap), np.empty((cap, len(self._bodies), 7)))
+        self._body_idx = np.array(self._bodies, dtype=np.intp)
+        if self._bodies:
+            self.log_bodies(data)
+
+    # -- per tick ---------------------------------------------------------------------
+
+    def set_time(self, t: float) -> None:
+        """Set the simulation time, s, of what is logged next."""
+        self._t = float(t)
+
+    def log_bodies(self, data: mujoco.MjData) -> None:
+        """Log the world pose of every moving body that carries a drawn geom."""
+        if self._body_track is None or not self._bodies:
+            return
+        times, poses = self._body_track
+        n = self._body_n
+        times[n] = self._t
+        idx = self._body_idx
+        poses[n, :, :3] = data.xpos[idx]
+        quat = data.xquat[idx]
+        poses[n, :, 3:6] = quat[:, 1:]
+        poses[n, :, 6] = quat[:, 0]
+        self._body_n = n + 1
+        if self._body_n == len(times):
+            self._flush_bodies()
+
+    def _flush_bodies(self) -> None:
+        if self._body_track is None or self._body_n == 0:
+            return
+        times, poses = self._body_track
+        n = self._body_n
+        index = [rr.TimeColumn(TIMELINE, duration=_durations(times[:n]))]
+        for k, entity in enumerate(self._body_entities):
+            self._rec.send_columns(
+                entity,
+                indexes=index,
+                columns=rr.Transform3D.columns(
+                    translation=poses[:n, k, :3], quaternion=poses[:n, k, 3:]
+                ),
+            )
+        self._body_n = 0
+
+    def _track(self, entity: str, kind: str, width: int) -> _Track:
+        track = self._tracks.get(entity)
+        if track is None:
+            track = _Track(entity, kind, width, self._flush_every)
+            self._tracks[entity] = track
+        return track
+
+    def _row(self, track: _Track) -> NDArray[np.float64]:
+        """Return the track's next row (stamped with the current time), to fill then commit."""
+        track.times[track.n] = self._t
+        return track.data[track.n]
+
+    def _commit(self, track: _Track) -> None:
+        track.n += 1
+        if track.n == len(track.times):
+            self._send(track)
+
+    def _send(self, track: _Track) -> None:
+        if track.n == 0:
+            return
+        self._rec.send_columns(
+            track.entity,
+            indexes=[rr.TimeColumn(TIMELINE, duration=_durations(track.times[: track.n]))],
+            columns=track.columns(),
+        )
+        track.n = 0
+
+    def log_wrench(
+        self, contact: str, point: ArrayLike, force: ArrayLike, kind: str = "measured"
+    ) -> None:
+        """Log a contact force as an arrow at its point, see :meth:`RunLogger.log_wrench`."""
+        if kind not in ("measured", "target"):
+            raise InputError(f"wrench kind must be 'measured' or 'target', got '{kind}'")
+        entity = f"{WORLD}/contacts/{contact}/{kind}"
+        track = self._tracks.get(entity)
+        if track is None:
+            track = self._track(entity, "arrow", 6)
+            self._rec.log(
+                entity,
+                rr.Arrows3D.from_fields(
+                    colors=[COLORS[kind]], radii=[0.006], labels=[f"{contact} {kind}"]
+                ),
+                static=True,
+            )
+        row = self._row(track)
+        row[:3] = point
+        row[3:] = force
+        row[3:] *= self.force_scale
+        self._commit(track)
+
+    def log_com(
+        self,
+        measured: ArrayLike | None = None,
+        ground_truth: ArrayLike | None = None,
+        target: ArrayLike | None = None,
+    ) -> None:
+        """Log CoM positions, m, world frame, and their floor projections."""
+        for kind, value in (
+            ("measured", measured),
+            ("ground_truth", ground_truth),
+            ("target", target),
+        ):
+            if value is None:
+                continue
+            entity = f"{WORLD}/com/{kind}"
+            track = self._tracks.get(entity)
+            if track is None:
+                track = self._track(entity, "point", 3)
+                for suffix, radius in (("", 0.02), ("_floor", 0.012)):
+                    self._rec.log(
+                        entity + suffix,
+                        rr.Points3D.from_fields(
+                            colors=[COLORS[kind]], radii=[radius], labels=[f"CoM {kind}"]
+                        ),
+                        static=True,
+                    )
+            row = self._row(track)
+            row[:] = value
+            self._commit(track)
+            floor = self._track(entity + "_floor", "point", 3)
+            row_floor = self._row(floor)
+            row_floor[:2] = row[:2]
+            row_floor[2] = self.floor_z
+            self._commit(floor)
+
+    def log_point(self, name: str, position: ArrayLike) -> None:
+        """Log a named point at ``world/points/<name>``."""
+        entity = f"{WORLD}/points/{name}"
+        track = self._tracks.get(entity)
+        if track is None:
+            track = self._track(entity, "point", 3)
+            self._rec.log(entity, rr.Points3D.from_fields(radii=[0.01], labels=[name]), static=True)
+        self._row(track)[:] = position
+        self._commit(track)
+
+    def log_scalar(self, name: str, value: float | ArrayLike) -> None:
+        """Log a scalar or small vector at ``plots/<name>``."""
+        entity = f"{PLOTS}/{name}"
+        track = self._tracks.get(entity)
+        if track is None:
+            width = int(np.size(value))
+            track = self._track(entity, "scalar", width)
+            self._groups.add(name.split("/", 1)[0])
+            leaf = name.rsplit("/", 1)[-1]
+            names = [leaf] if width == 1 else [f"{leaf}[{i}]" for i in range(width)]
+            self._rec.log(entity, rr.SeriesLines(names=names), static=True)
+        self._row(track)[:] = value
+        self._commit(track)
+
+    def log_scalars(self, values: Mapping[str, float | ArrayLike]) -> None:
+        """Log several scalars, see :meth:`log_scalar`."""
+        for name, value in values.items():
+            self.log_scalar(name, value)
+
+    # -- rare items -------------------------------------------------------------------
+
+    def _log_now(self, entity: str, archetype: rr.AsComponents, static: bool = False) -> None:
+        if not static:
+            self._rec.set_time(TIMELINE, duration=np.timedelta64(round(self._t * 1e9), "ns"))
+        self._rec.log(entity, archetype, static=static)
+
+    def log_support_area(self, vertices: ArrayLike, name: str = "csa") -> None:
+        """Log a floor polygon (vertices (k, 2), m) when it differs from the last one."""
+        v = np.asarray(vertices, dtype=np.float64).reshape(-1, 2)
+        last = self._support.get(name)
+        if (
+            last is not None
+            and last.shape == v.shape
+            and np.max(np.abs(last - v), initial=0.0) <= self._support_tol
+        ):
+            return
+        self._support[name] = v.copy()
+        closed = np.vstack([v, v[:1]]) if len(v) else v
+        strip = np.column_stack([closed, np.full(len(closed), self.floor_z + 1e-3)])
+        self._log_now(
+            f"{WORLD}/support/{name}",
+            rr.LineStrips3D([strip], colors=[COLORS["support"]], radii=[0.004], labels=[name]),
+        )
+
+    def log_wall_path(self, points: ArrayLike) -> None:
+        """Log a planned hand path on the wall, (k, 3) m, as a static line."""
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        self._log_now(
+            f"{WORLD}/wall_path",
+            rr.LineStrips3D([p], colors=[COLORS["path"]], radii=[0.003], labels=["path"]),
+            static=True,
+        )
+
+    def log_hand(self, position: ArrayLike) -> None:
+        """Add the hand's position, m, to its trace.
+
+        The trace is drawn as consecutive pieces of ``trace_every`` ticks, each
+        its own entity under ``world/hand_trace/`` logged once at its end time:
+        the viewer then shows the trace up to the time cursor, and the file
+        grows linearly with the run (redrawing the whole trace would not).
+        """
+        self._trace[self._trace_n] = np.ravel(position)
+        self._trace_n += 1
+        if self._trace_n == len(self._trace):
+            self._draw_trace()
+
+    def _draw_trace(self) -> None:
+        n = self._trace_n
+        if n >= 2:
+            self._log_now(
+                f"{WORLD}/hand_trace/{self._trace_piece:05d}",
+                rr.LineStrips3D([self._trace[:n]], colors=[COLORS["trace"]], radii=[0.002]),
+            )
+            self._trace_piece += 1
+        if n >= 1:  # the next piece starts where this one ends
+            self._trace[0] = self._trace[n - 1]
+            self._trace_n = 1
+
+    def log_event(self, text: str, level: str = "INFO") -> None:
+        """Log a text event (state transition "INFO", fault "WARN"/"ERROR")."""
+        self._log_now(EVENTS, rr.TextLog(text, level=level))
+
+    # -- end --------------------------------------------------------------------------
+
+    def flush(self) -> None:
+        """Send everything buffered (the file stays open)."""
+        self._flush_bodies()
+        for track in self._tracks.values():
+            self._send(track)
+        if self._trace_n >= 2:
+            self._draw_trace()
+        self._rec.flush()
+
+    def close(self) -> None:
+        """Send everything buffered, the final blueprint, and close the file."""
+        if self._closed:
+            return
+        self.flush()
+        if self._groups:
+            self._rec.send_blueprint(default_blueprint(sorted(self._groups)))
+        self._rec.flush()
+        self._rec.disconnect()
+        self._closed = True
+
+
+def open_logger(
+    path: str | Path | None, model: mujoco.MjModel | None, **kwargs: object
+) -> RunLogger:
+    """Return a :class:`RerunLogger` writing ``path``, or a do-nothing logger when it is None."""
+    if path is None:
+        return RunLogger()
+    return RerunLogger(path, model, **kwargs)  # type: ignore[arg-type]

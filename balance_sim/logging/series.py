@@ -1,0 +1,198 @@
+"""A run's time series, recorded once per control tick.
+
+:class:`RunSeries` holds one numpy column per named signal (a scalar or a
+small vector per tick), next to the tick times. Appending costs a dictionary
+look-up and a row copy per signal: the columns are preallocated and doubled
+when full, so a 200 Hz loop never reallocates per tick. The metrics and the
+PNG plots read these columns; ``to_npz`` / ``from_npz`` keep them beside the
+run's other outputs, bit for bit.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from balance_sim.exceptions import InputError
+
+#: Name under which the tick times are stored in the .npz file.
+TIME_KEY = "t"
+#: Name under which :attr:`RunSeries.meta` is stored (a JSON string) in the .npz file.
+META_KEY = "__meta__"
+
+
+class RunSeries:
+    """Named columns of per-tick values, with their times.
+
+    Every :meth:`append` adds one row: a time and a value for some of the
+    signals. A signal's shape (``()`` for a scalar, ``(3,)`` for a point...)
+    is fixed by its first value. A signal that starts late, or is missing from
+    a row, reads NaN at those rows.
+
+    Attributes:
+        meta: Free-form strings saved with the columns (scenario, controller...).
+    """
+
+    def __init__(self, capacity: int = 1024, meta: Mapping[str, str] | None = None):
+        """Create an empty recorder.
+
+        Args:
+            capacity: Rows preallocated; the columns double when full.
+            meta: Strings saved with the columns.
+        """
+        if capacity < 1:
+            raise InputError(f"capacity must be a positive number of rows, got {capacity}")
+        self._capacity = int(capacity)
+        self._n = 0
+        self._t = np.empty(self._capacity)
+        self._columns: dict[str, NDArray[np.float64]] = {}
+        self.meta: dict[str, str] = dict(meta or {})
+
+    def __len__(self) -> int:
+        """Return the number of rows."""
+        return self._n
+
+    def __contains__(self, name: object) -> bool:
+        """Return whether a signal of that name has been recorded."""
+        return name in self._columns
+
+    def __iter__(self) -> Iterator[str]:
+        """Iterate over the signal names, in the order they first appeared."""
+        return iter(self._columns)
+
+    @property
+    def names(self) -> list[str]:
+        """The signal names, in the order they first appeared."""
+        return list(self._columns)
+
+    @property
+    def t(self) -> NDArray[np.float64]:
+        """The tick times, s, shape (n,) (a read-only view)."""
+        view = self._t[: self._n]
+        view.flags.writeable = False
+        return view
+
+    def __getitem__(self, name: str) -> NDArray[np.float64]:
+        """Return a signal's column, shape (n, *shape) (a read-only view).
+
+        Raises:
+            InputError: No signal of that name; the message lists the recorded ones.
+        """
+        try:
+            column = self._columns[name]
+        except KeyError:
+            raise InputError(
+                f"no series named '{name}'; recorded: {', '.join(self._columns) or '(none)'}"
+            ) from None
+        view = column[: self._n]
+        view.flags.writeable = False
+        return view
+
+    def get(
+        self, name: str, default: NDArray[np.float64] | None = None
+    ) -> NDArray[np.float64] | None:
+        """Return a signal's column, or ``default`` when it was never recorded."""
+        return self[name] if name in self._columns else default
+
+    def append(self, t: float, values: Mapping[str, float | ArrayLike]) -> None:
+        """Add one row.
+
+        Args:
+            t: Time of the row, s.
+            values: Signal name -> value (a float, or an array whose shape
+                matches the signal's first value).
+
+        Raises:
+            InputError: A value's shape differs from the signal's.
+        """
+        n = self._n
+        if n == self._capacity:
+            self._grow()
+        self._t[n] = t
+        columns = self._columns
+        for name, value in values.items():
+            column = columns.get(name)
+            if column is None:
+                column = self._new_column(name, np.shape(value))
+            try:
+                column[n] = value
+            except ValueError:
+                raise InputError(
+                    f"series '{name}' holds values of shape {column.shape[1:]}, "
+                    f"got shape {np.shape(value)}"
+                ) from None
+        self._n = n + 1
+
+    def _new_column(self, name: str, shape: tuple[int, ...]) -> NDArray[np.float64]:
+        column = np.full((self._capacity, *shape), np.nan)
+        self._columns[name] = column
+        return column
+
+    def _grow(self) -> None:
+        capacity = 2 * self._capacity
+        t = np.empty(capacity)
+        t[: self._n] = self._t[: self._n]
+        self._t = t
+        for name, column in self._columns.items():
+            grown = np.full((capacity, *column.shape[1:]), np.nan)
+            grown[: self._n] = column[: self._n]
+            self._columns[name] = grown
+        self._capacity = capacity
+
+    def to_npz(self, path: str | Path) -> Path:
+        """Write the columns to an uncompressed .npz file (exact values).
+
+        Args:
+            path: Destination; its folder must exist.
+
+        Returns:
+            The path written.
+        """
+        path = Path(path)
+        arrays: dict[str, NDArray[np.generic]] = {TIME_KEY: np.array(self.t)}
+        for name in self._columns:
+            if name in (TIME_KEY, META_KEY):
+                raise InputError(f"series name '{name}' is reserved in the .npz file")
+            arrays[name] = np.array(self[name])
+        arrays[META_KEY] = np.array(json.dumps(self.meta, sort_keys=True))
+        with path.open("wb") as stream:
+            np.savez(stream, allow_pickle=False, **arrays)
+        return path
+
+    @classmethod
+    def from_npz(cls, path: str | Path) -> RunSeries:
+        """Read a file written by :meth:`to_npz`.
+
+        Raises:
+            InputError: The file is missing or is not such a file.
+        """
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as npz:
+                arrays = {key: npz[key] for key in npz.files}
+        except (OSError, ValueError) as exc:
+            raise InputError(
+                f"cannot read a run series from it ({exc})", source=str(path)
+            ) from None
+        if TIME_KEY not in arrays:
+            raise InputError(
+                f"not a run series: no '{TIME_KEY}' array (found: {', '.join(arrays)})",
+                source=str(path),
+            )
+        t = arrays.pop(TIME_KEY)
+        meta = json.loads(str(arrays.pop(META_KEY))) if META_KEY in arrays else {}
+        series = cls(capacity=max(1, len(t)), meta=meta)
+        series._t[: len(t)] = t
+        for name, column in arrays.items():
+            if column.shape[:1] != t.shape:
+                raise InputError(
+                    f"series '{name}' has {column.shape[0]} rows but '{TIME_KEY}' has {len(t)}",
+                    source=str(path),
+                )
+            series._new_column(name, column.shape[1:])[: len(t)] = column
+        series._n = len(t)
+        return series
