@@ -1,0 +1,295 @@
+"""The controller's own model of the robot: pinocchio over the same MJCF.
+
+Conventions (checked in tests/robot/test_pinocchio_model.py):
+
+- MuJoCo ``qpos`` = (base position, base quaternion **w, x, y, z**, joints in
+  :data:`balance_sim.robot.names.JOINTS` order). Pinocchio ``q`` = (base
+  position, base quaternion **x, y, z, w**, joints in the parser's order). The
+  joints are mapped by name, never by position.
+- MuJoCo ``qvel`` of a free joint = (linear velocity of the body origin in the
+  **world** frame, angular velocity in the **body** frame). Pinocchio's
+  free-flyer ``v`` = (linear velocity of the body origin in the **body** frame,
+  angular velocity in the **body** frame). So ``v[:3] = R^T qvel[:3]`` and
+  ``v[3:6] = qvel[3:6]``.
+- Frames: pinocchio 4.1's MJCF parser turns every ``<site>`` into an
+  operational frame of the same name, placed as in the MJCF; the soles, palms
+  and IMU are looked up by site name.
+
+With an explicit ``<inertial>`` on every body (the model's rule), pinocchio's
+mass, CoM and frames equal MuJoCo's to rounding error.
+
+One ``pin.Data`` is kept and reused: every call overwrites it, so results are
+returned as fresh numpy arrays (copies), never views into the data.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from balance_sim.exceptions import InputError, ModelError
+from balance_sim.robot import names
+from balance_sim.robot.pose import Pose, quat_wxyz_to_matrix
+
+Vec = NDArray[np.float64]
+
+#: Frames the controller needs (MJCF site names).
+DEFAULT_FRAMES: tuple[str, ...] = (
+    names.R_SOLE,
+    names.L_SOLE,
+    names.R_PALM,
+    names.L_PALM,
+    names.IMU_SITE,
+)
+
+
+@dataclass(frozen=True)
+class FrameMotion:
+    """Velocity of a frame's origin and of its axes.
+
+    Attributes:
+        linear: Velocity of the origin, m/s, in the reference frame's axes.
+        angular: Angular velocity, rad/s, in the reference frame's axes.
+    """
+
+    linear: Vec
+    angular: Vec
+
+
+@dataclass(frozen=True)
+class BaseFrameKinematics:
+    """Kinematics relative to the floating base, from the joints alone.
+
+    Computed with the base at the identity and at rest: positions are in the
+    base frame and velocities are those due to the joint velocities only,
+    expressed in the base frame. The observer composes them with its estimate
+    of the base pose and twist.
+
+    Attributes:
+        com: CoM in the base frame, m.
+        com_velocity: d/dt of ``com`` (joint motion only), base frame, m/s.
+        frames: Pose of each frame in the base frame.
+        frame_motions: Velocity of each frame relative to the base, base axes.
+    """
+
+    com: Vec
+    com_velocity: Vec
+    frames: dict[str, Pose]
+    frame_motions: dict[str, FrameMotion]
+
+
+class RobotModel:
+    """Pinocchio model of the robot, with MuJoCo <-> pinocchio conversions.
+
+    Args:
+        mjcf_path: The robot's MJCF (the robot alone or a scene including it).
+        joint_names: Order of the joints in MuJoCo's ``qpos[7:]`` and in the
+            measurements.
+        frames: Site names to look up as frames.
+
+    Raises:
+        InputError: if the file does not exist.
+        ModelError: if a joint or a frame is missing, or a joint is not 1-DoF.
+    """
+
+    def __init__(
+        self,
+        mjcf_path: Path | str = names.ROBOT_XML,
+        joint_names: Sequence[str] = names.JOINTS,
+        frames: Sequence[str] = DEFAULT_FRAMES,
+    ):
+        path = Path(mjcf_path)
+        if not path.is_file():
+            raise InputError(f"the robot model file '{path}' does not exist", field="robot.model")
+        model = pin.buildModelFromMJCF(str(path))
+        if model.njoints < 2 or model.joints[1].shortname() != "JointModelFreeFlyer":
+            # A fixed-base MJCF: give it the floating base the observer estimates.
+            model, _ = pin.buildModelFromMJCF(
+                str(path), pin.JointModel(pin.JointModelFreeFlyer()), "root"
+            )
+        self.model: pin.Model = model
+        self.data: pin.Data = model.createData()
+        self.joint_names: tuple[str, ...] = tuple(joint_names)
+        self.nq: int = model.nq
+        self.nv: int = model.nv
+
+        available = [model.names[i] for i in range(2, model.njoints)]
+        jq, jv = [], []
+        for name in self.joint_names:
+            if not model.existJointName(name):
+                raise ModelError("joint", name, available)
+            jm = model.joints[model.getJointId(name)]
+            if jm.nq != 1 or jm.nv != 1:
+                raise ModelError("1-DoF joint", name, available)
+            jq.append(jm.idx_q)
+            jv.append(jm.idx_v)
+        if len(jq) != model.nq - 7:
+            missing = sorted(set(available) - set(self.joint_names))
+            raise ModelError("joint list entry", ", ".join(missing), self.joint_names)
+        #: Pinocchio q index of each joint, in ``joint_names`` order.
+        self.joint_q_index: NDArray[np.int64] = np.array(jq, dtype=np.int64)
+        #: Pinocchio v index of each joint, in ``joint_names`` order.
+        self.joint_v_index: NDArray[np.int64] = np.array(jv, dtype=np.int64)
+
+        op_frames = [f.name for f in model.frames if f.type == pin.FrameType.OP_FRAME]
+        self.frame_ids: dict[str, int] = {}
+        for name in frames:
+            if not model.existFrame(name):
+                raise ModelError("frame (site)", name, op_frames)
+            self.frame_ids[name] = model.getFrameId(name)
+
+        #: Total mass, kg.
+        self.mass: float = float(pin.computeTotalMass(model))
+        self._q0 = pin.neutral(model)
+        self._v0 = np.zeros(model.nv)
+
+    # --- conversions -------------------------------------------------------
+
+    def q_from_qpos(self, qpos: Vec) -> Vec:
+        """Return pinocchio's q from MuJoCo's qpos."""
+        q = np.empty(self.nq)
+        q[0:3] = qpos[0:3]
+        q[3:6] = qpos[4:7]
+        q[6] = qpos[3]
+        q[self.joint_q_index] = qpos[7:]
+        return q
+
+    def qpos_from_q(self, q: Vec) -> Vec:
+        """Return MuJoCo's qpos from pinocchio's q."""
+        qpos = np.empty(self.nq)
+        qpos[0:3] = q[0:3]
+        qpos[3] = q[6]
+        qpos[4:7] = q[3:6]
+        qpos[7:] = q[self.joint_q_index]
+        return qpos
+
+    def v_from_qvel(self, qpos: Vec, qvel: Vec) -> Vec:
+        """Return pinocchio's v from MuJoCo's qvel (qpos gives the base rotation)."""
+        rot = quat_wxyz_to_matrix(qpos[3:7])
+        v = np.empty(self.nv)
+        v[0:3] = rot.T @ qvel[0:3]
+        v[3:6] = qvel[3:6]
+        v[self.joint_v_index] = qvel[6:]
+        return v
+
+    def qvel_from_v(self, q: Vec, v: Vec) -> Vec:
+        """Return MuJoCo's qvel from pinocchio's v (q gives the base rotation)."""
+        rot = pin.Quaternion(q[6], q[3], q[4], q[5]).toRotationMatrix()
+        qvel = np.empty(self.nv)
+        qvel[0:3] = rot @ v[0:3]
+        qvel[3:6] = v[3:6]
+        qvel[6:] = v[self.joint_v_index]
+        return qvel
+
+    def configuration(self, base: Pose, joints: Vec) -> Vec:
+        """Return pinocchio's q for a base pose (world) and joint angles (rad)."""
+        q = np.empty(self.nq)
+        q[0:3] = base.position
+        q[3:7] = pin.Quaternion(base.rotation).coeffs()  # x, y, z, w
+        q[self.joint_q_index] = joints
+        return q
+
+    def velocity(
+        self, base_rotation: NDArray[np.float64], linear: Vec, angular: Vec, joints_dot: Vec
+    ) -> Vec:
+        """Return pinocchio's v from the base twist in world axes and joint rates.
+
+        Args:
+            base_rotation: World from base rotation.
+            linear: Velocity of the base origin, world axes, m/s.
+            angular: Angular velocity of the base, world axes, rad/s.
+            joints_dot: Joint velocities, rad/s, ``joint_names`` order.
+        """
+        v = np.empty(self.nv)
+        v[0:3] = base_rotation.T @ linear
+        v[3:6] = base_rotation.T @ angular
+        v[self.joint_v_index] = joints_dot
+        return v
+
+    # --- kinematics ----------------------------------------------------------
+
+    def total_mass(self) -> float:
+        """Return the total mass, kg."""
+        return self.mass
+
+    def com(self, q: Vec) -> Vec:
+        """Return the CoM, world frame, m."""
+        return np.array(pin.centerOfMass(self.model, self.data, q, False))
+
+    def com_velocity(self, q: Vec, v: Vec) -> Vec:
+        """Return the CoM velocity, world frame, m/s."""
+        pin.centerOfMass(self.model, self.data, q, v, False)
+        return np.array(self.data.vcom[0])
+
+    def frame_pose(self, q: Vec, name: str) -> Pose:
+        """Return the world pose of a frame (site) at configuration q."""
+        fid = self._frame_id(name)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        oMf = self.data.oMf[fid]
+        return Pose(np.array(oMf.translation), np.array(oMf.rotation))
+
+    def frame_poses(self, q: Vec) -> dict[str, Pose]:
+        """Return the world poses of all the model's named frames at q."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return {
+            n: Pose(np.array(self.data.oMf[i].translation), np.array(self.data.oMf[i].rotation))
+            for n, i in self.frame_ids.items()
+        }
+
+    def frame_jacobian(self, q: Vec, name: str) -> NDArray[np.float64]:
+        """Return the 6 x nv Jacobian of a frame, LOCAL_WORLD_ALIGNED (linear first).
+
+        Rows 0-2 map v to the velocity of the frame's origin in world axes,
+        rows 3-5 to its angular velocity in world axes.
+        """
+        fid = self._frame_id(name)
+        return np.array(
+            pin.computeFrameJacobian(
+                self.model, self.data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            )
+        )
+
+    def centroidal_momentum(self, q: Vec, v: Vec) -> Vec:
+        """Return the centroidal momentum (linear N s, angular about the CoM N m s), world."""
+        h = pin.computeCentroidalMomentum(self.model, self.data, q, v)
+        return np.concatenate([h.linear, h.angular])
+
+    def base_frame_kinematics(self, joints: Vec, joints_dot: Vec) -> BaseFrameKinematics:
+        """Return CoM and frames relative to the base from joint angles and rates.
+
+        One forward pass (about 20-40 us): the base is put at the identity, at
+        rest, so positions come out in the base frame and velocities are the
+        joints' contribution, in base axes.
+        """
+        q = self._q0
+        v = self._v0
+        q[self.joint_q_index] = joints
+        v[self.joint_v_index] = joints_dot
+        model, data = self.model, self.data
+        pin.centerOfMass(model, data, q, v, False)  # also runs forwardKinematics(q, v)
+        pin.updateFramePlacements(model, data)
+        frames: dict[str, Pose] = {}
+        motions: dict[str, FrameMotion] = {}
+        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        for n, i in self.frame_ids.items():
+            oMf = data.oMf[i]
+            frames[n] = Pose(np.array(oMf.translation), np.array(oMf.rotation))
+            mo = pin.getFrameVelocity(model, data, i, lwa)
+            motions[n] = FrameMotion(np.array(mo.linear), np.array(mo.angular))
+        return BaseFrameKinematics(
+            com=np.array(data.com[0]),
+            com_velocity=np.array(data.vcom[0]),
+            frames=frames,
+            frame_motions=motions,
+        )
+
+    def _frame_id(self, name: str) -> int:
+        fid = self.frame_ids.get(name)
+        if fid is None:
+            raise ModelError("frame (site)", name, self.frame_ids)
+        return fid
