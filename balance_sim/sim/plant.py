@@ -1,0 +1,456 @@
+"""The MuJoCo plant: stepping, sensor readout, faults, ground truth.
+
+The plant is the only place that touches ``mujoco.MjData``. A controller sees
+it through :meth:`Plant.read` (what a real HRP-4 would measure) and drives it
+through :meth:`Plant.apply` (joint position targets); the metrics and the log
+may read :meth:`Plant.ground_truth`.
+
+Force/torque sensors. MuJoCo's ``force``/``torque`` sensors report, in the
+sensor site's frame, the force and torque (about the site) that the parent
+body exerts on the sensor's body (the foot or the palm). The plant turns them
+into the project's convention: the wrench that the environment exerts on the
+robot at the contact site (sole centre, palm), in world coordinates, torque
+about the contact site, with the weight of the link between sensor and contact
+removed (as mc_rtc's force-sensor gravity compensation does). Quasi-statics:
+the link's own inertia forces are neglected, as on the real robot.
+
+Timing. ``mj_step`` computes every derived quantity (positions of bodies,
+sensors, contacts) from the state *before* it integrates, so after a step the
+sensor data belong to the previous time. The plant keeps a copy of the state
+from before the last substep, so that :meth:`read` and :meth:`ground_truth`
+return one consistent snapshot, stamped with its own time.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from balance_sim.exceptions import InputError
+from balance_sim.robot import description, names
+from balance_sim.sim.measurements import ImuReading, Measurements, Wrench
+from balance_sim.sim.scene import SceneConfig, build_model
+
+Vec3 = NDArray[np.float64]
+
+#: Contact site of each force sensor.
+SENSOR_CONTACT_SITE: dict[str, str] = {
+    names.RIGHT_FOOT_SENSOR: names.R_SOLE,
+    names.LEFT_FOOT_SENSOR: names.L_SOLE,
+    names.RIGHT_HAND_SENSOR: names.R_PALM,
+    names.LEFT_HAND_SENSOR: names.L_PALM,
+}
+
+_CONTACT_SITES = (names.R_SOLE, names.L_SOLE, names.R_PALM, names.L_PALM)
+
+
+class Status(enum.StrEnum):
+    """State of a run as the plant sees it."""
+
+    OK = "ok"
+    FELL = "fell"
+    DIVERGED = "diverged"
+
+
+@dataclass(frozen=True)
+class FallCriteria:
+    """When the robot counts as fallen (chosen thresholds).
+
+    Attributes:
+        min_waist_height: Waist (base body) height, m, below which the robot
+            has fallen; half-sitting puts it at 0.747 m, a deep squat at about
+            0.55 m.
+        max_tilt: Angle, rad, between the waist's z axis and the vertical
+            beyond which the robot has fallen (0.7 rad = 40 deg; the pushing
+            scenarios lean by less than 10 deg).
+    """
+
+    min_waist_height: float = 0.45
+    max_tilt: float = 0.7
+
+
+@dataclass(frozen=True)
+class Contact:
+    """One MuJoCo contact between a robot geom and a world geom.
+
+    Attributes:
+        robot_geom: Name of the robot's geom (a sole or a palm pad).
+        world_geom: Name of the world geom (floor, wall).
+        position: Contact point, world frame, m.
+        normal: Unit normal into the robot, world frame.
+        force: Force that the world exerts on the robot, world frame, N.
+        penetration: Depth of penetration, m (positive when penetrating).
+    """
+
+    robot_geom: str
+    world_geom: str
+    position: Vec3
+    normal: Vec3
+    force: Vec3
+    penetration: float
+
+
+@dataclass(frozen=True)
+class GroundTruth:
+    """The simulator's truth at time ``t``: for metrics and logs only.
+
+    Attributes:
+        t: Simulation time, s.
+        base_position: Waist position, world, m.
+        base_quat: Waist orientation (w, x, y, z).
+        base_linear_velocity: Waist linear velocity, world, m/s.
+        com: Centre of mass of the robot, world, m.
+        sites: Position of each contact site (sole, palm), world, m.
+        site_rotations: Rotation matrix (site to world) of each contact site.
+        contacts: Every robot-world contact.
+    """
+
+    t: float
+    base_position: Vec3
+    base_quat: NDArray[np.float64]
+    base_linear_velocity: Vec3
+    com: Vec3
+    sites: dict[str, Vec3] = field(default_factory=dict)
+    site_rotations: dict[str, NDArray[np.float64]] = field(default_factory=dict)
+    contacts: tuple[Contact, ...] = ()
+
+    def contact_force(self, robot_geom: str) -> Vec3:
+        """Return the total force, N, world, that the world exerts on one robot geom."""
+        total = np.zeros(3)
+        for c in self.contacts:
+            if c.robot_geom == robot_geom:
+                total += c.force
+        return total
+
+
+@dataclass
+class _Sensor:
+    """Preprocessed addresses of one force/torque sensor."""
+
+    name: str
+    force: slice
+    torque: slice
+    sensor_site: int
+    contact_site: int
+    link: int
+    link_mass: float
+
+
+def _cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Row-wise cross product of two (n, 3) arrays (cheaper than np.cross for small n)."""
+    out = np.empty_like(a)
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
+
+
+class Plant:
+    """MuJoCo simulation of the robot in its scene.
+
+    Args:
+        model: A compiled scene (see :func:`balance_sim.sim.scene.build_model`);
+            built from ``scene`` if None.
+        scene: Scene settings used when ``model`` is None.
+        fall: Fall thresholds.
+
+    Raises:
+        ModelError: The model lacks a joint, site, sensor or keyframe of
+            :mod:`balance_sim.robot.names`.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel | None = None,
+        *,
+        scene: SceneConfig | None = None,
+        fall: FallCriteria | None = None,
+    ):
+        self.model = model if model is not None else build_model(scene)
+        # Never let MuJoCo reset the state behind our back.
+        self.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
+        self.data = mujoco.MjData(self.model)
+        self.fall = fall or FallCriteria()
+        m = self.model
+        self._base = description.body_id(m, names.BASE_BODY)
+        if m.jnt_type[m.body_jntadr[self._base]] != mujoco.mjtJoint.mjJNT_FREE:
+            raise InputError("the base body must carry a free joint", field=names.BASE_BODY)
+        self._joints = description.joint_index(m)
+        self._key = description.element_id(m, "keyframe", names.HALF_SITTING_KEY)
+        self._gravity = np.array(m.opt.gravity, dtype=np.float64)
+        self._sensors = [self._sensor(n) for n in names.FORCE_SENSORS]
+        # The same, as arrays, for a vectorised read().
+        self._s_names = tuple(s.name for s in self._sensors)
+        self._s_site = np.array([s.sensor_site for s in self._sensors], dtype=np.intp)
+        self._c_site = np.array([s.contact_site for s in self._sensors], dtype=np.intp)
+        self._s_link = np.array([s.link for s in self._sensors], dtype=np.intp)
+        self._s_force = np.array([np.arange(s.force.start, s.force.stop) for s in self._sensors])
+        self._s_torque = np.array([np.arange(s.torque.start, s.torque.stop) for s in self._sensors])
+        self._s_weight = np.array([s.link_mass * self._gravity for s in self._sensors])
+        self._contact_sites = {s: description.site_id(m, s) for s in _CONTACT_SITES}
+        self._gyro = description.sensor_slice(m, names.IMU_GYRO)
+        self._accel = description.sensor_slice(m, names.IMU_ACCEL)
+        self._quat = description.sensor_slice(m, names.IMU_QUAT)
+        self._robot_geom = np.zeros(m.ngeom, dtype=bool)
+        self._robot_geom[description.robot_geoms(m)] = True
+        self.mass = description.robot_mass(m)
+        # State snapshot that matches the derived quantities in data (see module doc).
+        self._qpos_meas = np.zeros(m.nq)
+        self._qvel_meas = np.zeros(m.nv)
+        self._t_meas = 0.0
+        self._warnings = self.data.warning.number  # a live view, read every substep
+        self.status = Status.OK
+        self.fault: str | None = None
+        self.reset()
+
+    def _sensor(self, name: str) -> _Sensor:
+        m = self.model
+        force = description.sensor_slice(m, f"{name}_force")
+        torque = description.sensor_slice(m, f"{name}_torque")
+        sid = int(m.sensor_objid[description.element_id(m, "sensor", f"{name}_force")])
+        link = int(m.site_bodyid[sid])
+        return _Sensor(
+            name=name,
+            force=force,
+            torque=torque,
+            sensor_site=sid,
+            contact_site=description.site_id(m, SENSOR_CONTACT_SITE[name]),
+            link=link,
+            link_mass=float(m.body_subtreemass[link]),
+        )
+
+    # ------------------------------------------------------------------ state
+    @property
+    def time(self) -> float:
+        """Simulation time, s."""
+        return float(self.data.time)
+
+    @property
+    def timestep(self) -> float:
+        """Physics time step, s."""
+        return float(self.model.opt.timestep)
+
+    @property
+    def joint_targets(self) -> NDArray[np.float64]:
+        """The current joint position targets, rad (a copy), JOINTS order."""
+        return np.array(self.data.ctrl[self._joints.actuator])
+
+    def reset(self, qpos: NDArray[np.float64] | None = None) -> None:
+        """Reset to half-sitting (or to ``qpos``), at rest, with targets = posture.
+
+        Args:
+            qpos: Full configuration (base + joints) to start from; the
+                half-sitting keyframe if None.
+        """
+        m, d = self.model, self.data
+        mujoco.mj_resetDataKeyframe(m, d, self._key)
+        if qpos is not None:
+            qpos = np.asarray(qpos, dtype=np.float64)
+            if qpos.shape != (m.nq,) or not np.all(np.isfinite(qpos)):
+                raise InputError(f"qpos must be {m.nq} finite numbers", field="qpos")
+            d.qpos[:] = qpos
+            d.ctrl[self._joints.actuator] = qpos[self._joints.qpos]
+        mujoco.mj_forward(m, d)
+        self._qpos_meas[:] = d.qpos
+        self._qvel_meas[:] = d.qvel
+        self._t_meas = float(d.time)
+        self.status = Status.OK
+        self.fault = None
+
+    def apply(self, targets: NDArray[np.float64]) -> None:
+        """Set the joint position targets.
+
+        A target vector with a NaN or an infinity is never sent to MuJoCo: the
+        previous targets stay and the run's status becomes ``diverged``.
+
+        Args:
+            targets: Joint angles, rad, in JOINTS order (30 values).
+
+        Raises:
+            InputError: ``targets`` has the wrong shape (a programming error).
+        """
+        t = np.asarray(targets, dtype=np.float64)
+        if t.shape != (len(names.JOINTS),):
+            raise InputError(
+                f"joint targets must have shape ({len(names.JOINTS)},), got {t.shape}",
+                field="targets",
+            )
+        if not np.all(np.isfinite(t)):
+            bad = [names.JOINTS[i] for i in np.flatnonzero(~np.isfinite(t))]
+            self._set_fault(Status.DIVERGED, "non-finite joint targets for " + ", ".join(bad))
+            return
+        if self._joints.contiguous:
+            self.data.ctrl[: t.size] = t
+        else:
+            self.data.ctrl[self._joints.actuator] = t
+
+    def step(self, n: int = 1) -> Status:
+        """Advance the physics by ``n`` time steps (none once a fault happened).
+
+        After every substep ``data.warning`` is read: any MuJoCo warning
+        (bad acceleration, full contact buffer, ...) ends the run as
+        ``diverged``. After the ``n`` substeps the fall criteria are checked.
+
+        Returns:
+            The status after stepping.
+        """
+        if self.status is not Status.OK:
+            return self.status
+        m, d = self.model, self.data
+        for k in range(n):
+            if k == n - 1:
+                self._qpos_meas[:] = d.qpos
+                self._qvel_meas[:] = d.qvel
+                self._t_meas = d.time
+            mujoco.mj_step(m, d)
+            if self._warnings.any():
+                self._set_fault(Status.DIVERGED, self._warning_text())
+                return self.status
+        z = d.xpos[self._base, 2]
+        cos_tilt = d.xmat[self._base, 8]
+        if not (math.isfinite(z) and math.isfinite(cos_tilt)):
+            self._set_fault(Status.DIVERGED, "non-finite base pose")
+        elif z < self.fall.min_waist_height:
+            self._set_fault(
+                Status.FELL, f"waist height {z:.3f} m below {self.fall.min_waist_height} m"
+            )
+        elif cos_tilt < math.cos(self.fall.max_tilt):
+            tilt = math.degrees(math.acos(max(-1.0, min(1.0, cos_tilt))))
+            self._set_fault(
+                Status.FELL,
+                f"waist tilt {tilt:.1f} deg beyond {math.degrees(self.fall.max_tilt):.1f} deg",
+            )
+        return self.status
+
+    def _set_fault(self, status: Status, reason: str) -> None:
+        if self.status is Status.OK:
+            self.status = status
+            self.fault = f"t={self.data.time:.3f} s: {reason}"
+
+    def _warning_text(self) -> str:
+        parts = []
+        for i, count in enumerate(self._warnings):
+            if count:
+                w = self.data.warning[i]
+                parts.append(f"{mujoco.mjtWarning(i).name} (x{count}, info {w.lastinfo})")
+        return "MuJoCo warning " + ", ".join(parts)
+
+    def warning_counts(self) -> dict[str, int]:
+        """Return MuJoCo's warning counters since the last reset, by name."""
+        return {mujoco.mjtWarning(i).name: int(c) for i, c in enumerate(self._warnings)}
+
+    # --------------------------------------------------------------- pushes
+    def push(
+        self,
+        force: Vec3,
+        torque: Vec3 | None = None,
+        body: str = names.BASE_BODY,
+        point: Vec3 | None = None,
+    ) -> None:
+        """Apply an external wrench on a body until changed or cleared.
+
+        Args:
+            force: Force, world frame, N.
+            torque: Torque, world frame, N m, about ``point`` (zero if None).
+            body: Body that receives it.
+            point: Point of application, world frame, m; the body's CoM if
+                None (MuJoCo's ``xfrc_applied`` acts at the CoM).
+        """
+        f = np.asarray(force, dtype=np.float64)
+        tau = np.zeros(3) if torque is None else np.asarray(torque, dtype=np.float64)
+        if (
+            f.shape != (3,)
+            or tau.shape != (3,)
+            or not (np.all(np.isfinite(f)) and np.all(np.isfinite(tau)))
+        ):
+            raise InputError("push force and torque must be 3 finite numbers each", field="push")
+        b = description.body_id(self.model, body)
+        if point is not None:
+            # Moving the force from the point to the CoM adds (point - com) x f.
+            tau = tau + np.cross(np.asarray(point, dtype=np.float64) - self.data.xipos[b], f)
+        self.data.xfrc_applied[b, :3] = f
+        self.data.xfrc_applied[b, 3:] = tau
+
+    def clear_pushes(self) -> None:
+        """Remove every external wrench."""
+        self.data.xfrc_applied[:] = 0.0
+
+    # -------------------------------------------------------------- reading
+    def read(self) -> Measurements:
+        """Return the sensors' readings (what a controller may see)."""
+        d = self.data
+        sd = d.sensordata
+        imu = ImuReading(
+            orientation=np.array(sd[self._quat]),
+            gyro=np.array(sd[self._gyro]),
+            accelerometer=np.array(sd[self._accel]),
+        )
+        # All four sensors at once (see the module docstring for the equations).
+        r_s = d.site_xmat[self._s_site].reshape(-1, 3, 3)
+        r_c = d.site_xmat[self._c_site].reshape(-1, 3, 3)
+        f_parent = np.matmul(r_s, sd[self._s_force][..., None])[..., 0]
+        t_parent = np.matmul(r_s, sd[self._s_torque][..., None])[..., 0]
+        c = d.site_xpos[self._c_site]
+        lever_sensor = d.site_xpos[self._s_site] - c
+        lever_com = d.subtree_com[self._s_link] - c
+        f_env = -f_parent - self._s_weight
+        t_env = -t_parent - _cross(lever_sensor, f_parent) - _cross(lever_com, self._s_weight)
+        r_ct = r_c.transpose(0, 2, 1)
+        f_loc = np.matmul(r_ct, f_env[..., None])[..., 0]
+        t_loc = np.matmul(r_ct, t_env[..., None])[..., 0]
+        wrenches = {n: Wrench(f_env[k], t_env[k]) for k, n in enumerate(self._s_names)}
+        local = {n: Wrench(f_loc[k], t_loc[k]) for k, n in enumerate(self._s_names)}
+        q = self._qpos_meas[self._joints.qpos]
+        qdot = self._qvel_meas[self._joints.dof]
+        return Measurements(
+            t=self._t_meas, q=q, qdot=qdot, imu=imu, wrenches=wrenches, wrenches_local=local
+        )
+
+    def ground_truth(self, with_contacts: bool = True) -> GroundTruth:
+        """Return the simulator's truth, consistent with :meth:`read`'s snapshot.
+
+        Args:
+            with_contacts: Also list the contacts (about 40 us more per call).
+        """
+        m, d = self.model, self.data
+        contacts = []
+        f6 = np.zeros(6)
+        for i in range(d.ncon if with_contacts else 0):
+            con = d.contact[i]
+            g1, g2 = int(con.geom1), int(con.geom2)
+            r1, r2 = self._robot_geom[g1], self._robot_geom[g2]
+            if r1 == r2:
+                continue
+            mujoco.mj_contactForce(m, d, i, f6)
+            frame = con.frame.reshape(3, 3)  # rows: normal, tangent 1, tangent 2
+            force_on_g2 = frame.T @ f6[:3]
+            normal_to_g2 = frame[0].copy()
+            robot, world = (g2, g1) if r2 else (g1, g2)
+            sign = 1.0 if r2 else -1.0
+            contacts.append(
+                Contact(
+                    robot_geom=mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, robot) or str(robot),
+                    world_geom=mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, world) or str(world),
+                    position=np.array(con.pos),
+                    normal=sign * normal_to_g2,
+                    force=sign * force_on_g2,
+                    penetration=float(-con.dist),
+                )
+            )
+        return GroundTruth(
+            t=self._t_meas,
+            base_position=np.array(d.xpos[self._base]),
+            base_quat=np.array(d.xquat[self._base]),
+            base_linear_velocity=np.array(self._qvel_meas[0:3]),
+            com=np.array(d.subtree_com[self._base]),
+            sites={k: np.array(d.site_xpos[i]) for k, i in self._contact_sites.items()},
+            site_rotations={
+                k: d.site_xmat[i].reshape(3, 3).copy() for k, i in self._contact_sites.items()
+            },
+            contacts=tuple(contacts),
+        )
