@@ -1,0 +1,63 @@
+import numpy as np
+import pytest
+
+from balance_sim.exceptions import InputError
+from balance_sim.logging.series import RunSeries
+
+
+def _filled(n: int = 700) -> tuple[RunSeries, np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(7)
+    series = RunSeries(capacity=16, meta={"scenario": "push_wall", "controller": "fixed-com"})
+    force = rng.normal(60.0, 2.0, n)
+    com = rng.normal(0.0, 0.01, (n, 3))
+    for i in range(n):
+        row = {"hand_force_measured": force[i], "com_gt": com[i]}
+        if i >= 10:  # a signal that starts late
+            row["qp_us"] = 100.0 + i
+        series.append(i * 0.005, row)
+    return series, force, com
+
+
+def test_columns_grow_and_keep_every_row():
+    series, force, com = _filled()
+    assert len(series) == 700
+    assert series.names == ["hand_force_measured", "com_gt", "qp_us"]
+    np.testing.assert_array_equal(series.t, np.arange(700) * 0.005)
+    np.testing.assert_array_equal(series["hand_force_measured"], force)
+    np.testing.assert_array_equal(series["com_gt"], com)
+    qp = series["qp_us"]
+    assert np.isnan(qp[:10]).all()
+    np.testing.assert_array_equal(qp[10:], 100.0 + np.arange(10, 700))
+    assert series.get("nothing") is None
+    with pytest.raises(ValueError, match="read-only"):
+        series["com_gt"][0, 0] = 1.0
+
+
+def test_npz_round_trip_is_exact(tmp_path):
+    series, _, _ = _filled()
+    path = series.to_npz(tmp_path / "series.npz")
+    back = RunSeries.from_npz(path)
+    assert back.names == series.names
+    assert back.meta == {"scenario": "push_wall", "controller": "fixed-com"}
+    np.testing.assert_array_equal(back.t, series.t)
+    for name in series:
+        np.testing.assert_array_equal(back[name], series[name])  # NaNs compare equal here
+    back.append(99.0, {"qp_us": 1.0})  # a loaded series can be extended
+    assert len(back) == 701 and np.isnan(back["hand_force_measured"][-1])
+
+
+def test_errors_name_the_series(tmp_path):
+    series = RunSeries()
+    series.append(0.0, {"com_gt": [0.0, 0.0, 0.8]})
+    with pytest.raises(
+        InputError, match=r"series 'com_gt' holds values of shape \(3,\), got shape \(2,\)"
+    ):
+        series.append(0.005, {"com_gt": [0.0, 0.8]})
+    with pytest.raises(InputError, match="no series named 'com'; recorded: com_gt"):
+        series["com"]
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, x=np.zeros(3))
+    with pytest.raises(InputError, match=r"bad\.npz: not a run series: no 't' array"):
+        RunSeries.from_npz(bad)
+    with pytest.raises(InputError, match=r"missing\.npz: cannot read a run series"):
+        RunSeries.from_npz(tmp_path / "missing.npz")
