@@ -38,7 +38,14 @@ import rerun as rr
 from numpy.typing import ArrayLike, NDArray
 
 from balance_sim.exceptions import InputError
-from balance_sim.logging.blueprint import EVENTS, PLOTS, TIMELINE, WORLD, default_blueprint
+from balance_sim.logging.blueprint import (
+    EVENTS,
+    PLOT_GROUPS,
+    PLOTS,
+    TIMELINE,
+    WORLD,
+    default_blueprint,
+)
 
 Color = tuple[int, int, int, int]
 
@@ -369,7 +376,9 @@ class RerunLogger(RunLogger):
         self._closed = False
 
         self._rec = rr.RecordingStream(application_id, recording_id=recording_id)
-        self._rec.save(path, default_blueprint=default_blueprint())
+        # The layout is sent once, by close(), with a panel per plot group logged:
+        # two blueprints in one file would leave the viewer's choice to chance.
+        self._rec.save(path)
         if title:
             self._rec.send_recording_name(title)
 
@@ -641,12 +650,11 @@ class RerunLogger(RunLogger):
         self._rec.flush()
 
     def close(self) -> None:
-        """Send everything buffered, the final blueprint, and close the file."""
+        """Send everything buffered and the blueprint, and close the file."""
         if self._closed:
             return
         self.flush()
-        if self._groups:
-            self._rec.send_blueprint(default_blueprint(sorted(self._groups)))
+        self._rec.send_blueprint(default_blueprint(sorted(self._groups or PLOT_GROUPS)))
         self._rec.flush()
         self._rec.disconnect()
         self._closed = True

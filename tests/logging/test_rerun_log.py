@@ -9,6 +9,7 @@ import pytest
 from rerun.chunk import RrdReader
 
 from balance_sim.exceptions import InputError
+from balance_sim.logging.blueprint import PLOT_GROUPS, ordered_groups
 from balance_sim.logging.rerun_log import (
     INFINITE_PLANE_HALF_SIZE,
     PLANE_THICKNESS,
@@ -240,6 +241,42 @@ def test_bad_arguments_are_input_errors(tmp_path):
     with pytest.raises(InputError, match="wrench kind must be 'measured' or 'target'"):
         log.log_wrench("palm", [0, 0, 0], [0, 0, 1], kind="desired")
     log.close()
+
+
+def _blueprint_views(path: Path) -> list[dict[str, str]]:
+    """(name, origin) of every view of the last blueprint in the file."""
+    reader = RrdReader(path)
+    views = []
+    for chunk in reader.stream(store=reader.blueprints()[-1]).to_chunks():
+        batch = chunk.to_record_batch()
+        if "ViewBlueprint:space_origin" in batch.schema.names:
+            name = batch.column("ViewBlueprint:display_name").to_pylist()[0][0]
+            origin = batch.column("ViewBlueprint:space_origin").to_pylist()[0][0]
+            views.append((name, origin))
+    return views
+
+
+def test_blueprint_has_scene_standard_panels_and_events(tmp_path):
+    path = tmp_path / "std.rrd"
+    with RerunLogger(path) as log:
+        for name in ("qp/solve_ms", "force/target", "com/x", "feet/left"):
+            log.log_scalar(name, 1.0)
+    assert len(RrdReader(path).blueprints()) == 1
+    origins = sorted(origin for _, origin in _blueprint_views(path))
+    assert origins == ["events", "plots/com", "plots/feet", "plots/force", "plots/qp", "world"]
+    assert ordered_groups(["zeta", "qp", "force", "alpha"]) == ["force", "qp", "alpha", "zeta"]
+
+
+def test_blueprint_follows_the_groups_logged(tmp_path):
+    path = tmp_path / "wipe.rrd"
+    with RerunLogger(path) as log:
+        log.log_scalar("force/target", 30.0)
+        log.log_scalar("friction/ratio_measured", 0.3)
+    assert len(RrdReader(path).blueprints()) == 1
+    views = dict(_blueprint_views(path))
+    assert views[PLOT_GROUPS["force"]] == "plots/force"
+    assert views["friction"] == "plots/friction"
+    assert "plots/qp" not in views.values()
 
 
 HRP4_SCENE = Path(__file__).resolve().parents[2] / "models" / "hrp4_mjcf" / "scene.xml"
