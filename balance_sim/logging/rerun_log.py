@@ -254,7 +254,7 @@ class RunLogger:
         """Set the simulation time, s, of what is logged next."""
 
     def log_bodies(self, data: mujoco.MjData) -> None:
-        """Log the world pose of every moving body (after ``mj_kinematics``/``mj_step``)."""
+        """Log the world pose of every moving body (``data.xpos``, ``data.xquat``)."""
 
     def log_wrench(
         self, contact: str, point: ArrayLike, force: ArrayLike, kind: str = "measured"
@@ -325,6 +325,7 @@ class RerunLogger(RunLogger):
         path: str | Path,
         model: mujoco.MjModel | None = None,
         *,
+        data: mujoco.MjData | None = None,
         application_id: str = "balance-sim",
         recording_id: str | None = None,
         force_scale: float = DEFAULT_FORCE_SCALE,
@@ -340,6 +341,8 @@ class RerunLogger(RunLogger):
         Args:
             path: Destination .rrd; its folder is created.
             model: The MuJoCo model whose geoms are drawn (None: no scene).
+            data: State whose body poses are logged at the current time (0 s)
+                with the scene (default: the model's reference pose qpos0).
             application_id: rerun application id.
             recording_id: rerun recording id (default: a random one).
             force_scale: Arrow length per force, m/N.
@@ -388,14 +391,16 @@ class RerunLogger(RunLogger):
         self._body_n = 0
         self._body_entities: list[str] = []
         if model is not None:
-            self._log_scene(model, geom_groups)
+            self._log_scene(model, geom_groups, data)
 
     # -- static scene -------------------------------------------------------------
 
-    def _log_scene(self, model: mujoco.MjModel, groups: Sequence[int]) -> None:
+    def _log_scene(
+        self, model: mujoco.MjModel, groups: Sequence[int], state: mujoco.MjData | None
+    ) -> None:
         rec = self._rec
         rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-        data = mujoco.MjData(model)
+        data = mujoco.MjData(model)  # bodies welded to the world: any state will do
         mujoco.mj_kinematics(model, data)
         self.shapes = geom_shapes(model, groups)
         moving = moving_bodies(model)
@@ -421,7 +426,7 @@ class RerunLogger(RunLogger):
         self._body_track = (np.empty(cap), np.empty((cap, len(self._bodies), 7)))
         self._body_idx = np.array(self._bodies, dtype=np.intp)
         if self._bodies:
-            self.log_bodies(data)
+            self.log_bodies(data if state is None else state)
 
     # -- per tick ---------------------------------------------------------------------
 
@@ -430,7 +435,12 @@ class RerunLogger(RunLogger):
         self._t = float(t)
 
     def log_bodies(self, data: mujoco.MjData) -> None:
-        """Log the world pose of every moving body that carries a drawn geom."""
+        """Log the world pose of every moving body that carries a drawn geom.
+
+        The poses are ``data.xpos`` / ``data.xquat``: exact after
+        ``mj_forward`` or ``mj_kinematics``; after ``mj_step`` they are those
+        of the state the step started from (one physics step old).
+        """
         if self._body_track is None or not self._bodies:
             return
         times, poses = self._body_track

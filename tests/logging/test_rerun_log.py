@@ -296,3 +296,17 @@ def test_hrp4_scene_is_logged_geom_for_geom(tmp_path):
     chunks = _chunks(path)
     assert all("/" + s.entity in chunks for s in shapes)
     assert len({s.entity for s in shapes}) == len(shapes)
+
+
+def test_initial_pose_comes_from_the_given_state(model, tmp_path):
+    data = mujoco.MjData(model)
+    data.qpos[:3] = [1.0, 2.0, 3.0]
+    mujoco.mj_kinematics(model, data)
+    path = tmp_path / "init.rrd"
+    RerunLogger(path, model, data=data).close()
+    torso = _chunks(path)["/world/robot/torso"]
+    assert _column(torso, "Transform3D:translation") == [[[1.0, 2.0, 3.0]]]
+    wall = _chunks(path)["/world/scene/wall"]
+    np.testing.assert_array_equal(
+        _column(wall, "Transform3D:translation"), [[np.float32([0.6, 0, 1])]]
+    )
