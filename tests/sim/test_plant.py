@@ -1,0 +1,230 @@
+"""The MuJoCo plant: sensors in the project's convention, faults, pushes."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from balance_sim.exceptions import InputError
+from balance_sim.robot import description, names
+from balance_sim.sim.plant import Plant, Status
+from balance_sim.sim.scene import SceneConfig, build_model
+
+J = names.JOINTS
+
+
+def settle(plant: Plant, seconds: float, substeps: int = 2) -> None:
+    for _ in range(round(seconds / (substeps * plant.timestep))):
+        assert plant.step(substeps) is Status.OK, plant.fault
+
+
+@pytest.fixture
+def plant() -> Plant:
+    return Plant()
+
+
+def test_reset_reads_half_sitting(plant):
+    meas = plant.read()
+    assert meas.t == 0.0
+    np.testing.assert_array_equal(meas.q, description.half_sitting_targets(plant.model))
+    np.testing.assert_array_equal(meas.qdot, np.zeros(len(J)))
+    np.testing.assert_array_equal(plant.joint_targets, meas.q)
+    truth = plant.ground_truth()
+    np.testing.assert_allclose(truth.base_position, description.half_sitting_qpos(plant.model)[:3])
+    # The IMU is aligned with the waist.
+    np.testing.assert_allclose(meas.imu.orientation, truth.base_quat, atol=1e-12)
+
+
+def test_readings_are_one_snapshot(plant):
+    plant.step(3)
+    meas = plant.read()
+    truth = plant.ground_truth()
+    assert meas.t == pytest.approx(plant.time - plant.timestep)
+    assert truth.t == meas.t
+    # The joint angles belong to the same instant as the body positions.
+    data = mujoco.MjData(plant.model)
+    data.qpos[:] = plant.data.qpos
+    data.qpos[7:] = meas.q
+    data.qpos[:7] = plant._qpos_meas[:7]
+    mujoco.mj_kinematics(plant.model, data)
+    np.testing.assert_allclose(data.site_xpos, plant.data.site_xpos, atol=1e-12)
+
+
+def test_standing_foot_wrenches_are_the_ground_reactions(plant):
+    settle(plant, 1.0)
+    meas = plant.read()
+    truth = plant.ground_truth()
+    weight = plant.mass * 9.81
+    total = np.zeros(3)
+    for sensor, geom, site in (
+        (names.RIGHT_FOOT_SENSOR, "r_sole_geom", names.R_SOLE),
+        (names.LEFT_FOOT_SENSOR, "l_sole_geom", names.L_SOLE),
+    ):
+        w = meas.wrenches[sensor]
+        contact = truth.contact_force(geom)
+        # Environment on the robot, world frame: equals MuJoCo's contact force up to
+        # the foot's own inertia (0.58 kg), which the quasi-static compensation neglects.
+        np.testing.assert_allclose(w.force, contact, atol=0.1)
+        # Torque about the sole centre = sum of (p - c) x f over the contact points.
+        c = truth.sites[site]
+        tau = sum(np.cross(k.position - c, k.force) for k in truth.contacts if k.robot_geom == geom)
+        np.testing.assert_allclose(w.torque, tau, atol=0.01)
+        # The local wrench is the same in the sole frame (z up: about flat).
+        rot = truth.site_rotations[site]
+        np.testing.assert_allclose(meas.wrenches_local[sensor].force, rot.T @ w.force, atol=1e-9)
+        np.testing.assert_allclose(meas.wrenches_local[sensor].torque, rot.T @ w.torque, atol=1e-9)
+        assert rot[2, 2] > math.cos(1e-3)
+        total += w.force
+    assert total[2] == pytest.approx(weight, rel=1e-3)
+    # The raw sensor reads minus the load from above, in its frame (about 185 N down).
+    raw = plant.data.sensor(f"{names.RIGHT_FOOT_SENSOR}_force").data
+    assert raw[2] == pytest.approx(
+        -(meas.wrenches[names.RIGHT_FOOT_SENSOR].force[2] - 0.58 * 9.81), rel=1e-3
+    )
+    # The accelerometer reads +g upwards when still.
+    assert np.linalg.norm(meas.imu.accelerometer) == pytest.approx(9.81, rel=1e-3)
+    # The gyro reads the waist's angular velocity in the waist frame (the free
+    # joint's angular velocity is in the body frame).
+    np.testing.assert_allclose(meas.imu.gyro, plant._qvel_meas[3:6], atol=1e-12)
+    assert np.linalg.norm(meas.imu.gyro) < 0.01
+
+
+def arm_forward_qpos(model: mujoco.MjModel) -> np.ndarray:
+    """Half-sitting with the right arm straight forward, the palm pad facing +x."""
+    q = description.half_sitting_qpos(model)
+    # The torso leans by CHEST_P (8 deg): lift the arm by as much more.
+    chest = q[7 + J.index("CHEST_P")]
+    q[7 + J.index("R_SHOULDER_P")] = -math.pi / 2 - chest
+    q[7 + J.index("R_SHOULDER_R")] = 0.0
+    q[7 + J.index("R_ELBOW_P")] = 0.0
+    return q
+
+
+def palm_pose(model, qpos):
+    data = mujoco.MjData(model)
+    data.qpos[:] = qpos
+    mujoco.mj_kinematics(model, data)
+    return data.site(names.R_PALM).xpos.copy(), data.site(names.R_PALM).xmat.reshape(3, 3).copy()
+
+
+def test_free_palm_reads_no_contact_wrench():
+    plant = Plant(scene=SceneConfig(wall_distance=None))
+    plant.reset(arm_forward_qpos(plant.model))
+    plant.apply(plant.read().q)
+    settle(plant, 1.5)
+    meas = plant.read()
+    raw = plant.data.sensor(f"{names.RIGHT_HAND_SENSOR}_force").data
+    # The sensor carries the palm's weight (0.14 kg) ...
+    assert np.linalg.norm(raw) == pytest.approx(0.14 * 9.81, rel=0.02)
+    # ... which the compensation removes: no contact, no wrench.
+    for sensor in (names.RIGHT_HAND_SENSOR, names.LEFT_HAND_SENSOR):
+        assert np.linalg.norm(meas.wrenches[sensor].force) < 0.02
+        assert np.linalg.norm(meas.wrenches[sensor].torque) < 0.005
+
+
+def test_palm_pressed_on_wall_reads_force_along_the_wall_normal():
+    model0 = build_model(SceneConfig(wall_distance=None))
+    q = arm_forward_qpos(model0)
+    pad, rot = palm_pose(model0, q)
+    np.testing.assert_allclose(rot[:, 2], [-1, 0, 0], atol=1e-9)  # site z faces the robot
+    # Wall 2 mm beyond the palm; a known 40 N push on the torso presses the palm on it.
+    plant = Plant(scene=SceneConfig(wall_distance=float(pad[0]) + 0.002, wall_friction=0.5))
+    plant.reset(q)
+    push = np.array([40.0, 0.0, 0.0])
+    plant.push(push, body=names.TORSO_BODY)
+    settle(plant, 1.5)
+    meas = plant.read()
+    truth = plant.ground_truth()
+    w = meas.wrenches[names.RIGHT_HAND_SENSOR]
+    # Normal force along the wall normal, into the robot: -x for a wall at +x.
+    assert w.force[0] < -20.0  # the floor's friction takes the rest of the push
+    assert np.hypot(w.force[1], w.force[2]) < 0.15 * abs(w.force[0])
+    # In the palm frame the normal force is along +z (z = normal into the robot).
+    local = meas.wrenches_local[names.RIGHT_HAND_SENSOR]
+    assert local.force[2] == pytest.approx(np.linalg.norm(local.force), rel=0.01)
+    # Equal to MuJoCo's contact force on the pad, torque about the palm site.
+    np.testing.assert_allclose(w.force, truth.contact_force("r_palm_geom"), atol=0.05)
+    c = truth.sites[names.R_PALM]
+    tau = sum(
+        np.cross(k.position - c, k.force) for k in truth.contacts if k.robot_geom == "r_palm_geom"
+    )
+    np.testing.assert_allclose(w.torque, tau, atol=0.01)
+    assert {k.world_geom for k in truth.contacts if k.robot_geom == "r_palm_geom"} == {"wall"}
+    # Newton on the whole robot at rest: contact forces + push + weight = 0.
+    total = sum(x.force for x in meas.wrenches.values())
+    np.testing.assert_allclose(total + push + plant.mass * plant.model.opt.gravity, 0.0, atol=0.1)
+    assert np.linalg.norm(meas.wrenches[names.LEFT_HAND_SENSOR].force) < 0.05
+
+
+@pytest.mark.parametrize("direction", [(1.0, 0.0), (0.0, 1.0)])
+def test_20N_push_on_the_waist_moves_no_sole(plant, direction):
+    settle(plant, 0.5)
+    before = plant.ground_truth()
+    plant.push(20.0 * np.array([*direction, 0.0]))
+    settle(plant, 2.0)
+    during = plant.ground_truth()
+    plant.clear_pushes()
+    settle(plant, 0.5)
+    after = plant.ground_truth()
+    for site in (names.R_SOLE, names.L_SOLE):
+        for later in (during, after):
+            assert np.linalg.norm(later.sites[site] - before.sites[site]) < 1e-3
+    # The push did reach the robot: the soles' friction took it.
+    assert plant.warning_counts() == dict.fromkeys(plant.warning_counts(), 0)
+
+
+def test_nan_target_never_reaches_ctrl(plant):
+    before = plant.data.ctrl.copy()
+    targets = plant.read().q.copy()
+    targets[J.index("R_KNEE_P")] = np.nan
+    plant.apply(targets)
+    np.testing.assert_array_equal(plant.data.ctrl, before)
+    assert plant.status is Status.DIVERGED
+    assert "non-finite joint targets for R_KNEE_P" in (plant.fault or "")
+    t = plant.time
+    assert plant.step(5) is Status.DIVERGED
+    assert plant.time == t  # no stepping after a fault
+
+
+def test_wrong_target_shape_is_an_input_error(plant):
+    with pytest.raises(InputError, match=r"joint targets must have shape \(30,\)"):
+        plant.apply(np.zeros(29))
+
+
+def test_mujoco_warning_is_divergence_and_nothing_is_reset(plant):
+    plant.data.qvel[10] = 1e12  # beyond MuJoCo's bound on velocities
+    assert plant.step(1) is Status.DIVERGED
+    assert "mjWARN_BADQVEL" in (plant.fault or "")
+    assert plant.warning_counts()["mjWARN_BADQVEL"] >= 1
+    # With autoreset disabled the bad state is still there to see.
+    assert plant.data.qvel[10] != 0.0 or not np.all(np.isfinite(plant.data.qvel))
+
+
+def test_a_hard_push_is_a_fall(plant):
+    plant.push([250.0, 0.0, 0.0])
+    status = Status.OK
+    for _ in range(750):  # 3 s
+        status = plant.step(2)
+        if status is not Status.OK:
+            break
+        if plant.time > 0.4:
+            plant.clear_pushes()
+    assert status is Status.FELL
+    assert "waist" in (plant.fault or "")
+
+
+def test_same_inputs_same_trajectory():
+    a, b = Plant(), Plant()
+    targets = description.half_sitting_targets(a.model)
+    targets[J.index("R_SHOULDER_P")] -= 0.3
+    for p in (a, b):
+        p.apply(targets)
+        p.push([5.0, -3.0, 0.0])
+        for _ in range(100):
+            p.step(2)
+    np.testing.assert_array_equal(a.data.qpos, b.data.qpos)
+    np.testing.assert_array_equal(
+        a.read().wrenches["RightHandForceSensor"].force,
+        b.read().wrenches["RightHandForceSensor"].force,
+    )
