@@ -192,7 +192,8 @@ def test_wrong_target_shape_is_an_input_error(plant):
         plant.apply(np.zeros(29))
 
 
-def test_mujoco_warning_is_divergence_and_nothing_is_reset(plant):
+def test_mujoco_warning_is_divergence_and_nothing_is_reset(plant, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo appends its warnings to ./MUJOCO_LOG.TXT
     plant.data.qvel[10] = 1e12  # beyond MuJoCo's bound on velocities
     assert plant.step(1) is Status.DIVERGED
     assert "mjWARN_BADQVEL" in (plant.fault or "")
