@@ -36,10 +36,11 @@ JOINTS: Final[tuple[str, ...]] = RIGHT_LEG + LEFT_LEG + WAIST + NECK + RIGHT_ARM
 BASE_BODY: Final = "body"
 TORSO_BODY: Final = "torso"
 
-#: Contact frames: sites at the sole centres and on the palms. Their z axis is
-#: the contact normal pointing out of the robot's surface (sole: down), so a
-#: contact frame in the paper's convention (z into the robot) is the site
-#: frame rotated by pi about its x axis; see the plant for the conversion.
+#: Contact frames: sites at the sole centres (on the sole's bottom face) and on
+#: the palm pads' faces. Each site frame is the paper's contact frame: z is the
+#: contact normal into the robot (sole: up; palm: along the hand towards the
+#: wrist) and x the pad's length direction (sole: forward). See
+#: models/hrp4_mjcf/README.md.
 R_SOLE: Final = "r_sole"
 L_SOLE: Final = "l_sole"
 R_PALM: Final = "r_palm"
