@@ -1,0 +1,987 @@
+"""The centroidal QP (the paper's Sec. III-D), for any number of contacts.
+
+The problem. Find the horizontal CoM p_G = (x, y) (height z_G given) and one
+wrench W_i = (f_i, tau_i) per contact (world frame, torque about the contact
+point p_i) that satisfy static equilibrium
+
+    sum_i f_i = m g e_z,
+    sum_i (p_i x f_i + tau_i) = m g (p_G x e_z) = m g (y, -x, 0),
+
+each contact's mode (:class:`~balance_sim.balance.contact.ContactMode`) and
+wrench cone, and minimise
+
+    w_c ||p_G - p_des||^2 + (w_W / (m g)^2) sum_i ||W_i - W_i^des||^2,
+
+with the CoM weight dominant (``com_weight`` = 1e4 m^-2 against a unit
+wrench weight): a desired CoM that is reachable is reached to a few
+micrometres, and an unreachable one ends on the boundary of the region, at
+the point nearest to it. The desired wrenches follow the paper: prescribed and
+sliding contacts their known force (normal force along the normal, kinetic
+friction for sliding) and zero torque; the fixed contacts share the rest of
+the weight evenly (the force that balances gravity and the known forces,
+divided by their number), with zero torque.
+
+Reduced variables. Every wrench is written in its contact frame, w_i =
+E_i z_i + e_i, with z_i the part that the mode leaves free:
+
+- fixed: z_i = w_i (6), rows: the 16-row cone U w_i <= 0 and
+  f_min <= f_z <= f_max;
+- prescribed: z_i = (f_x, f_y, tau_x, tau_y, tau_z) (5), f_z = normal_force
+  substituted, rows: the cone with that f_z;
+- sliding: z_i = (tau_x, tau_y) (2). The force is fixed, f = N (e_z - mu s)
+  with s the unit sliding direction in the surface, and the yaw torque follows
+  from the CoP. With corner normal forces n_j >= 0 at corners c_j (sum N),
+  tau = sum_j c_j x n_j (e_z - mu s) gives tau_x = sum n_j c_jy,
+  tau_y = -sum n_j c_jx and tau_z = -mu sum n_j (c_jx s_y - c_jy s_x); with
+  CoP = sum n_j c_j / N = (-tau_y / N, tau_x / N) this is
+  tau_z = mu (s_x tau_x + s_y tau_y). The CoP stays in the patch:
+  |tau_x| <= Y N, |tau_y| <= X N (two double-sided rows).
+
+The cone rows are constant in the contact frame, so they only change when a
+contact's size or friction does. The CoM follows from the moment equations,
+x = -M_y / (m g) and y = M_x / (m g) (M = the contacts' total moment about the
+origin), so it is eliminated too and its cost becomes a quadratic in z. What
+remains are 4 equalities (the 3 force rows and the yaw moment row) and the
+cone rows. ``com_bounds`` adds two double-sided rows on that CoM map.
+
+Per tick, :meth:`CentroidalQP.build` recomputes only the contacts whose
+:class:`Contact` object is not the one of the previous tick (contacts are
+frozen, so an unchanged object has unchanged data) and the sums; the proxsuite
+object is kept and warm-started from the previous solution.
+
+Infeasible problems. proxsuite answers an infeasible problem with a "closest"
+point; that answer is never returned as valid. When proxsuite does not report
+a solution whose residuals pass, an LP (scipy's HiGHS) decides whether the
+constraints have a solution at all: if not the status is ``infeasible``,
+otherwise the solver is retried from a cold start and, failing that, the
+status is ``failed``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from enum import StrEnum
+from functools import cached_property
+from typing import Literal
+
+import numpy as np
+import proxsuite
+from numpy.typing import ArrayLike, NDArray
+
+from balance_sim.balance.contact import Contact, ContactMode, skew
+from balance_sim.balance.wrench_cone import cone_rows_local, cone_rows_world
+from balance_sim.exceptions import BalanceSimError, InputError
+from balance_sim.sim.measurements import Wrench
+
+Array = NDArray[np.float64]
+
+#: Stand-in for an infinite bound (proxsuite takes finite bounds).
+_INF = 1e20
+#: Default CoM weight, m^-2, against a wrench weight of 1 / (m g)^2 per unit.
+#: Moving the CoM by d away from where the desired wrenches would put it costs
+#: about d^2 / 2 in the wrench term, so a reachable desired CoM is missed by
+#: about (0.5 / com_weight) * (that distance): 5 um for 0.1 m. A larger weight
+#: conditions the QP worse (1e5 took proxsuite 22 warm-started iterations
+#: against 6 for 1e4 on the push-wall stance).
+DEFAULT_COM_WEIGHT = 1e4
+#: Tolerance on the equality and inequality residuals of a solution, N or N m.
+RESIDUAL_TOL = 1e-6
+#: proxsuite's absolute accuracy, in the units of the rows (N, N m).
+EPS_ABS = 1e-9
+
+ComTarget = Literal["centroid", "chebyshev"]
+
+
+class SolverError(BalanceSimError):
+    """The QP backend raised an error (re-raised so callers never see its types)."""
+
+
+class QPStatus(StrEnum):
+    """Outcome of a centroidal QP.
+
+    Attributes:
+        SOLVED: A solution whose residuals pass :data:`RESIDUAL_TOL`.
+        INFEASIBLE: The constraints have no solution (checked by an LP): the
+            stance has no static equilibrium with these modes and forces.
+        FAILED: The constraints have a solution but the solver did not find
+            one, even from a cold start.
+    """
+
+    SOLVED = "solved"
+    INFEASIBLE = "infeasible"
+    FAILED = "failed"
+
+
+@dataclass(frozen=True)
+class CentroidalResiduals:
+    """Residuals of a solution, recomputed from the contacts in world frame.
+
+    Attributes:
+        newton_euler: Largest absolute Newton-Euler residual, N or N m.
+        equality: Largest absolute residual of the mode equalities (prescribed
+            normal force, sliding force and yaw torque), N or N m.
+        inequality: Largest violation of an inequality (cone rows, normal-force
+            bounds, sliding CoP, CoM bounds), >= 0, N, N m or m.
+    """
+
+    newton_euler: float
+    equality: float
+    inequality: float
+
+    def ok(self, tol: float = RESIDUAL_TOL) -> bool:
+        """Return whether every residual is within ``tol``."""
+        return max(self.newton_euler, self.equality, self.inequality) <= tol
+
+
+@dataclass(frozen=True)
+class CentroidalProblem:
+    """The reduced QP: min 1/2 z^T P z + q^T z s.t. A z = b, l <= C z <= u.
+
+    The arrays are the QP's own buffers and are overwritten by the next
+    :meth:`CentroidalQP.build`; call :meth:`copy` to keep them. Bounds of
+    +-1e20 stand for none.
+
+    Attributes:
+        P: Hessian, (n, n).
+        q: Linear term, (n,).
+        A: Equalities (force and yaw moment balance), (4, n).
+        b: (4,).
+        C: Inequality rows, (n_in, n).
+        l: Lower bounds, (n_in,).
+        u: Upper bounds, (n_in,).
+        names: Contact names, in variable order.
+        slices: Each contact's slice of z.
+        wrench_maps: M_i (6, n_i): the world wrench about the contact point is
+            M_i z_i + m_i.
+        wrench_offsets: m_i (6,).
+        com_map: (2, n): the CoM (x, y) is com_map z + com_offset.
+        com_offset: (2,).
+        com_des: Desired CoM (x, y), m.
+        com_height: CoM z, m.
+        infeasible_reason: Set when the problem is infeasible before any solve
+            (e.g. a prescribed normal force outside its bounds).
+    """
+
+    P: Array
+    q: Array
+    A: Array
+    b: Array
+    C: Array
+    l: Array  # noqa: E741 (proxsuite's name)
+    u: Array
+    names: tuple[str, ...]
+    slices: tuple[slice, ...]
+    wrench_maps: tuple[Array, ...]
+    wrench_offsets: tuple[Array, ...]
+    com_map: Array
+    com_offset: Array
+    com_des: Array
+    com_height: float
+    infeasible_reason: str | None = None
+
+    @property
+    def n(self) -> int:
+        """Number of variables."""
+        return int(self.P.shape[0])
+
+    def copy(self) -> CentroidalProblem:
+        """Return a copy that later builds do not overwrite."""
+        return CentroidalProblem(
+            P=self.P.copy(),
+            q=self.q.copy(),
+            A=self.A.copy(),
+            b=self.b.copy(),
+            C=self.C.copy(),
+            l=self.l.copy(),
+            u=self.u.copy(),
+            names=self.names,
+            slices=self.slices,
+            wrench_maps=tuple(m.copy() for m in self.wrench_maps),
+            wrench_offsets=tuple(m.copy() for m in self.wrench_offsets),
+            com_map=self.com_map.copy(),
+            com_offset=self.com_offset.copy(),
+            com_des=self.com_des.copy(),
+            com_height=self.com_height,
+            infeasible_reason=self.infeasible_reason,
+        )
+
+    def one_sided(self) -> tuple[Array, Array]:
+        """Return (G, h) with G z <= h equivalent to l <= C z <= u (finite bounds only)."""
+        upper = self.u < _INF / 2
+        lower = self.l > -_INF / 2
+        G = np.vstack([self.C[upper], -self.C[lower]])
+        h = np.concatenate([self.u[upper], -self.l[lower]])
+        return G, h
+
+    def objective(self, z: ArrayLike) -> float:
+        """Return 1/2 z^T P z + q^T z."""
+        zz = np.asarray(z, dtype=float)
+        return float(0.5 * zz @ self.P @ zz + self.q @ zz)
+
+    def constraint_violation(self, z: ArrayLike) -> tuple[float, float]:
+        """Return (max |A z - b|, max violation of l <= C z <= u) of a point z."""
+        zz = np.asarray(z, dtype=float)
+        eq = float(np.max(np.abs(self.A @ zz - self.b))) if self.A.size else 0.0
+        if self.C.shape[0]:
+            cz = self.C @ zz
+            ineq = float(max(0.0, np.max(cz - self.u), np.max(self.l - cz)))
+        else:
+            ineq = 0.0
+        return eq, ineq
+
+    def com(self, z: ArrayLike) -> Array:
+        """Return the CoM (x, y, z) of a point z, m."""
+        xy = self.com_map @ np.asarray(z, dtype=float) + self.com_offset
+        return np.array([xy[0], xy[1], self.com_height])
+
+    def wrenches(self, z: ArrayLike) -> dict[str, Wrench]:
+        """Return each contact's world wrench about its contact point for a point z."""
+        zz = np.asarray(z, dtype=float)
+        out = {}
+        for name, sl, M, m in zip(
+            self.names, self.slices, self.wrench_maps, self.wrench_offsets, strict=True
+        ):
+            w = M @ zz[sl] + m
+            out[name] = Wrench(w[:3].copy(), w[3:].copy())
+        return out
+
+
+def contact_residuals(
+    contacts: Sequence[Contact],
+    wrenches: dict[str, Wrench],
+    com: ArrayLike,
+    mass: float,
+    gravity: float = 9.81,
+    com_bounds: ArrayLike | None = None,
+) -> CentroidalResiduals:
+    """Return the residuals of a CoM and wrenches, from the contacts alone.
+
+    This does not use the QP's reduced maps: it checks the world wrenches
+    against Newton-Euler, the world-frame cone rows
+    (:func:`~balance_sim.balance.wrench_cone.cone_rows_world`) and the modes.
+
+    Args:
+        contacts: The contacts.
+        wrenches: World wrench about each contact point, by name.
+        com: CoM (x, y, z), m.
+        mass: kg.
+        gravity: m/s^2.
+        com_bounds: Optional [[xmin, xmax], [ymin, ymax]], m.
+    """
+    mg = mass * gravity
+    c = np.asarray(com, dtype=float)
+    total = np.zeros(6)
+    eq = 0.0
+    ineq = 0.0
+    for contact in contacts:
+        w = wrenches[contact.name]
+        f, tau = np.asarray(w.force), np.asarray(w.torque)
+        total[:3] += f
+        total[3:] += np.cross(contact.position, f) + tau
+        W = np.concatenate([f, tau])
+        R = contact.rotation
+        f_loc, t_loc = R.T @ f, R.T @ tau
+        if contact.mode is ContactMode.SLIDING:
+            N = float(contact.normal_force or 0.0)
+            sliding = contact.sliding_force()
+            assert sliding is not None
+            s = contact.sliding_direction_local
+            assert s is not None
+            eq = max(eq, float(np.max(np.abs(f - sliding))))
+            eq = max(eq, abs(t_loc[2] - contact.friction * (s[0] * t_loc[0] + s[1] * t_loc[1])))
+            ineq = max(
+                ineq,
+                abs(t_loc[0]) - contact.half_width * N,
+                abs(t_loc[1]) - contact.half_length * N,
+            )
+            continue
+        ineq = max(ineq, float(np.max(cone_rows_world(contact) @ W)))
+        if contact.mode is ContactMode.PRESCRIBED:
+            eq = max(eq, abs(f_loc[2] - float(contact.normal_force or 0.0)))
+        ineq = max(ineq, contact.min_normal_force - f_loc[2])
+        if contact.max_normal_force is not None:
+            ineq = max(ineq, f_loc[2] - contact.max_normal_force)
+    target = np.array([0.0, 0.0, mg, mg * c[1], -mg * c[0], 0.0])
+    ne = float(np.max(np.abs(total - target)))
+    if com_bounds is not None:
+        bx = np.asarray(com_bounds, dtype=float)
+        ineq = max(ineq, bx[0, 0] - c[0], c[0] - bx[0, 1], bx[1, 0] - c[1], c[1] - bx[1, 1])
+    return CentroidalResiduals(newton_euler=ne, equality=eq, inequality=max(0.0, ineq))
+
+
+@dataclass(frozen=True)
+class CentroidalResult:
+    """A solution of the centroidal QP, or the reason there is none.
+
+    Attributes:
+        status: See :class:`QPStatus`; only ``solved`` carries a solution.
+        com: CoM (x, y, z), m; NaN unless solved.
+        wrenches: World wrench about each contact point, by name (N, N m);
+            empty unless solved.
+        com_des: The desired CoM (x, y), m, NaN when none could be found.
+        build_time_us: Time spent building the QP, us.
+        solve_time_us: Time spent solving it (and deciding its status), us.
+        iterations: proxsuite's iterations (0 when no solve ran).
+        contacts: The contacts the QP was built for.
+        mass: kg.
+        gravity: m/s^2.
+        com_bounds: The CoM box, or None.
+        message: Why the status is not ``solved`` (empty otherwise).
+    """
+
+    status: QPStatus
+    com: Array
+    wrenches: dict[str, Wrench]
+    com_des: Array
+    build_time_us: float
+    solve_time_us: float
+    iterations: int
+    contacts: tuple[Contact, ...]
+    mass: float
+    gravity: float
+    com_bounds: Array | None = None
+    message: str = ""
+    _z: Array | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def ok(self) -> bool:
+        """True when the status is ``solved``."""
+        return self.status is QPStatus.SOLVED
+
+    @property
+    def total_time_us(self) -> float:
+        """Build plus solve time, us."""
+        return self.build_time_us + self.solve_time_us
+
+    @cached_property
+    def residuals(self) -> CentroidalResiduals:
+        """Residuals recomputed from the contacts (NaN when not solved)."""
+        if not self.ok:
+            return CentroidalResiduals(math.nan, math.nan, math.nan)
+        return contact_residuals(
+            self.contacts, self.wrenches, self.com, self.mass, self.gravity, self.com_bounds
+        )
+
+    def check(self, tol: float = RESIDUAL_TOL) -> None:
+        """Raise unless the result is solved and its residuals are within ``tol``.
+
+        Raises:
+            InfeasibleError-like :class:`SolverError` naming the failing residual.
+        """
+        if not self.ok:
+            raise SolverError(f"centroidal QP {self.status.value}: {self.message}")
+        r = self.residuals
+        if not r.ok(tol):
+            raise SolverError(
+                f"centroidal QP solution fails its own check (tolerance {tol:g}): "
+                f"Newton-Euler {r.newton_euler:.3g}, equalities {r.equality:.3g}, "
+                f"inequalities {r.inequality:.3g}"
+            )
+
+    def as_dict(self) -> dict[str, object]:
+        """Return the JSON form: status, com, wrenches, solve_time_us."""
+        return {
+            "status": self.status.value,
+            "com": [float(v) for v in self.com] if self.ok else [],
+            "wrenches": {
+                name: {"force": w.force.tolist(), "torque": w.torque.tolist()}
+                for name, w in self.wrenches.items()
+            },
+            "solve_time_us": self.total_time_us,
+        }
+
+
+@dataclass
+class _Slot:
+    """Cached per-contact data of the current structure."""
+
+    contact: Contact | None
+    index: int
+    start: int
+    size: int
+    row: int
+    n_rows: int
+    M: Array  # (6, n_i) world wrench about p from z_i
+    m: Array  # (6,) world wrench about p, constant part
+    fz_col: Array | None = None  # prescribed: -U[:, 2], the cone's bound per newton
+
+
+def _mode_matrices(contact: Contact) -> tuple[Array, Array]:
+    """Return (E, e): local wrench = E z + e for the contact's mode."""
+    mode = contact.mode
+    if mode is ContactMode.FIXED:
+        return np.eye(6), np.zeros(6)
+    N = float(contact.normal_force or 0.0)
+    if mode is ContactMode.PRESCRIBED:
+        E = np.zeros((6, 5))
+        E[[0, 1, 3, 4, 5], [0, 1, 2, 3, 4]] = 1.0
+        e = np.zeros(6)
+        e[2] = N
+        return E, e
+    s = contact.sliding_direction_local
+    assert s is not None
+    mu = contact.friction
+    E = np.zeros((6, 2))
+    E[3, 0] = 1.0
+    E[4, 1] = 1.0
+    E[5, 0] = mu * s[0]
+    E[5, 1] = mu * s[1]
+    e = np.array([-mu * N * s[0], -mu * N * s[1], N, 0.0, 0.0, 0.0])
+    return E, e
+
+
+def _same_geometry(old: Contact | None, new: Contact) -> bool:
+    """Return whether the rows of the cone (size and friction) are unchanged."""
+    return (
+        old is not None
+        and old.half_length == new.half_length
+        and old.half_width == new.half_width
+        and old.friction == new.friction
+    )
+
+
+def _same_matrices(old: Contact | None, new: Contact) -> bool:
+    """Return whether the QP's matrices are unchanged (only the normal force may differ)."""
+    if not _same_geometry(old, new):
+        return False
+    assert old is not None
+    if not (
+        np.array_equal(old.position, new.position) and np.array_equal(old.rotation, new.rotation)
+    ):
+        return False
+    if new.mode is ContactMode.SLIDING:
+        a, b = old.sliding_direction_local, new.sliding_direction_local
+        return a is not None and b is not None and bool(np.array_equal(a, b))
+    return True
+
+
+_SIZES = {ContactMode.FIXED: 6, ContactMode.PRESCRIBED: 5, ContactMode.SLIDING: 2}
+_ROWS = {ContactMode.FIXED: 17, ContactMode.PRESCRIBED: 16, ContactMode.SLIDING: 2}
+
+
+class CentroidalQP:
+    """The centroidal QP, kept alive across control ticks.
+
+    Typical use, once per tick::
+
+        qp = CentroidalQP(mass=39.0, com_height=0.78)
+        result = qp.solve_contacts(contacts, com_des=(0.05, 0.0))
+        if result.ok: ...  # result.com, result.wrenches["right_foot"].force
+
+    :meth:`build` and :meth:`solve` are separate, so the QP of a tick can be
+    inspected (:class:`CentroidalProblem`) or handed to another solver. Pass
+    the same :class:`Contact` object for a contact that has not changed since
+    the previous tick: it is then skipped. When only normal forces changed,
+    proxsuite keeps its matrices and factorisation and gets new vectors only.
+
+    Args:
+        mass: Robot mass, kg (> 0).
+        gravity: m/s^2 (> 0).
+        com_height: CoM z used for the result, m (statics does not depend on it).
+        com_bounds: Optional reachable box [[xmin, xmax], [ymin, ymax]], m.
+        com_weight: CoM weight, m^-2 (see :data:`DEFAULT_COM_WEIGHT`).
+        wrench_weight: Wrench weight, in units of 1 / (m g)^2.
+        eps_abs: proxsuite's absolute accuracy (N, N m).
+    """
+
+    def __init__(
+        self,
+        mass: float,
+        *,
+        gravity: float = 9.81,
+        com_height: float = 0.78,
+        com_bounds: ArrayLike | None = None,
+        com_weight: float = DEFAULT_COM_WEIGHT,
+        wrench_weight: float = 1.0,
+        eps_abs: float = EPS_ABS,
+    ):
+        for label, value in (
+            ("mass", mass),
+            ("gravity", gravity),
+            ("com_weight", com_weight),
+            ("wrench_weight", wrench_weight),
+            ("eps_abs", eps_abs),
+        ):
+            if not math.isfinite(float(value)) or float(value) <= 0.0:
+                raise InputError(f"{label} must be a finite number > 0; got {value}", field=label)
+        if not math.isfinite(float(com_height)):
+            raise InputError(f"com_height must be finite; got {com_height}", field="com_height")
+        self.mass = float(mass)
+        self.gravity = float(gravity)
+        self.com_height = float(com_height)
+        self.com_bounds = _check_bounds(com_bounds)
+        self.com_weight = float(com_weight)
+        self.wrench_weight = float(wrench_weight)
+        self.eps_abs = float(eps_abs)
+        self._mg = self.mass * self.gravity
+        # The cost is scaled by (m g)^2 so that the wrench term is w_W ||dW||^2:
+        # w_c (m g)^2 ||dc||^2 + w_W ||dW||^2.
+        self._wc2 = 2.0 * self.com_weight * self._mg**2
+        self._ww2 = 2.0 * self.wrench_weight
+        self._slots: list[_Slot] = []
+        self._qp: proxsuite.proxqp.dense.QP | None = None
+        self._initialised = False
+        self._warm = False
+        self._dirty_H = self._dirty_A = self._dirty_C = True
+
+    # ----------------------------------------------------------------- build
+    def _allocate(self, contacts: Sequence[Contact]) -> None:
+        if not contacts:
+            raise InputError("the centroidal QP needs at least one contact", field="contact")
+        names = [c.name for c in contacts]
+        if len(set(names)) != len(names):
+            dup = sorted({x for x in names if names.count(x) > 1})
+            raise InputError(
+                f"duplicate contact names: {', '.join(dup)}; names must be unique",
+                field="contact",
+            )
+        slots: list[_Slot] = []
+        start = 0
+        row = 0
+        for i, c in enumerate(contacts):
+            size = _SIZES[c.mode]
+            n_rows = _ROWS[c.mode]
+            slots.append(_Slot(None, i, start, size, row, n_rows, np.zeros((6, size)), np.zeros(6)))
+            start += size
+            row += n_rows
+        n = start
+        n_in = row + (2 if self.com_bounds is not None else 0)
+        nc = len(contacts)
+        self._slots = slots
+        self._n = n
+        self._n_in = n_in
+        self._J = np.zeros((6, n))  # world wrench about the origin, from z
+        self._K = np.zeros((nc, 6))  # its constant part, one row per contact
+        self._known = np.zeros((nc, 3))  # known forces (prescribed, sliding)
+        self._P = np.zeros((n, n))
+        self._P_wrench = np.zeros((n, n))
+        self._q = np.zeros(n)
+        self._A = np.zeros((4, n))
+        self._b = np.zeros(4)
+        self._C = np.zeros((n_in, n))
+        self._l = np.full(n_in, -_INF)
+        self._u = np.zeros(n_in)
+        self._Ccom = np.zeros((2, n))
+        self._c0 = np.zeros(2)
+        self._d = np.zeros(n)  # E^T (e - w_des), stacked
+        fixed = [s for s in slots if s.size == 6]
+        self._n_fixed = len(fixed)
+        # indices of the fixed contacts' local force variables in z
+        self._fixed_force_idx = np.array(
+            [s.start + j for s in fixed for j in range(3)], dtype=np.intp
+        )
+        self._fixed_RT = np.zeros((len(fixed), 3, 3))
+        self._fixed_slot_pos = {s.index: k for k, s in enumerate(fixed)}
+        self._names = tuple(names)
+        self._slices = tuple(slice(s.start, s.start + s.size) for s in slots)
+        self._maps = tuple(s.M for s in slots)
+        self._offsets = tuple(s.m for s in slots)
+        self._key = tuple((c.name, c.mode) for c in contacts)
+        try:
+            qp = proxsuite.proxqp.dense.QP(n, 4, n_in)
+        except (RuntimeError, ValueError, TypeError) as exc:  # pragma: no cover
+            raise SolverError(f"proxsuite could not create the QP: {exc}") from exc
+        s = qp.settings
+        s.eps_abs = self.eps_abs
+        s.eps_rel = 0.0
+        s.verbose = False
+        s.max_iter = 1000
+        self._qp = qp
+        self._initialised = False
+        self._warm = False
+        self._dirty_H = self._dirty_A = self._dirty_C = True
+
+    def _update_slot(self, slot: _Slot, c: Contact) -> None:
+        """Recompute one contact's maps and rows (its Contact object changed)."""
+        old = slot.contact
+        same_geometry = _same_geometry(old, c)
+        same_matrices = same_geometry and _same_matrices(old, c)
+        R = c.rotation
+        E, e = _mode_matrices(c)
+        sl = self._slices[slot.index]
+        P = skew(c.position)
+        # world wrench about p: M z + m, with M = blockdiag(R, R) E
+        m = slot.m
+        m[:3] = R @ e[:3]
+        m[3:] = R @ e[3:]
+        K = self._K[slot.index]
+        K[:3] = m[:3]
+        K[3:] = m[3:] + P @ m[:3]
+        if c.mode is not ContactMode.FIXED:
+            self._known[slot.index] = m[:3]
+        else:
+            self._fixed_RT[self._fixed_slot_pos[slot.index]] = R.T
+        if not same_matrices:
+            M = slot.M
+            M[:3] = R @ E[:3]
+            M[3:] = R @ E[3:]
+            J = self._J
+            J[:3, sl] = M[:3]
+            J[3:, sl] = M[3:] + P @ M[:3]
+            self._P_wrench[sl, sl] = self._ww2 * (E.T @ E)
+            self._dirty_H = self._dirty_A = True
+            if self.com_bounds is not None:
+                self._dirty_C = True
+        rows = slice(slot.row, slot.row + slot.n_rows)
+        mode = c.mode
+        N = float(c.normal_force or 0.0)
+        if mode is ContactMode.FIXED:
+            if not same_geometry:
+                self._C[rows, sl] = 0.0
+                self._C[slot.row : slot.row + 16, sl] = cone_rows_local(
+                    c.half_length, c.half_width, c.friction
+                )
+                self._C[slot.row + 16, slot.start + 2] = 1.0
+                self._l[slot.row : slot.row + 16] = -_INF
+                self._u[slot.row : slot.row + 16] = 0.0
+                self._dirty_C = True
+            self._l[slot.row + 16] = c.min_normal_force
+            self._u[slot.row + 16] = _INF if c.max_normal_force is None else c.max_normal_force
+        elif mode is ContactMode.PRESCRIBED:
+            if not same_geometry or slot.fz_col is None:
+                U = cone_rows_local(c.half_length, c.half_width, c.friction)
+                self._C[rows, sl] = U[:, [0, 1, 3, 4, 5]]
+                self._l[rows] = -_INF
+                slot.fz_col = -U[:, 2]
+                self._dirty_C = True
+            np.multiply(slot.fz_col, N, out=self._u[rows])
+        else:
+            if not same_geometry:
+                self._C[rows, sl] = np.eye(2)
+                self._dirty_C = True
+            self._u[slot.row] = c.half_width * N
+            self._l[slot.row] = -c.half_width * N
+            self._u[slot.row + 1] = c.half_length * N
+            self._l[slot.row + 1] = -c.half_length * N
+        slot.contact = c
+
+    def build(self, contacts: Sequence[Contact], com_des: ArrayLike) -> CentroidalProblem:
+        """Build the QP for this tick, reusing what has not changed.
+
+        Args:
+            contacts: The contacts (unique names). Passing the same Contact
+                object as on the previous tick marks it unchanged.
+            com_des: Desired CoM (x, y), m.
+
+        Returns:
+            The problem (its arrays are this object's buffers).
+
+        Raises:
+            InputError: no contacts, duplicate names, a non-finite com_des.
+        """
+        cd = np.asarray(com_des, dtype=float).reshape(-1)[:2]
+        if cd.shape[0] != 2 or not (math.isfinite(cd[0]) and math.isfinite(cd[1])):
+            raise InputError(
+                f"com_des must be two finite numbers (x, y), m; got {cd.tolist()}",
+                field="com_des",
+            )
+        slots = self._slots
+        if len(slots) != len(contacts):
+            self._allocate(contacts)
+            slots = self._slots
+        reason = None
+        for slot, c in zip(slots, contacts, strict=True):
+            old = slot.contact
+            if old is c:
+                continue
+            if old is None or old.name != c.name or old.mode is not c.mode:
+                if (c.name, c.mode) != self._key[slot.index]:
+                    self._allocate(contacts)
+                    return self.build(contacts, cd)
+            self._update_slot(slot, c)
+        for c in contacts:
+            if c.mode is not ContactMode.FIXED:
+                N = float(c.normal_force or 0.0)
+                hi = c.max_normal_force
+                if N < c.min_normal_force - 1e-12 or (hi is not None and N > hi + 1e-12):
+                    reason = (
+                        f"contact '{c.name}': normal_force {N:g} N is outside its bounds "
+                        f"[{c.min_normal_force:g}, {hi if hi is not None else 'inf'}] N"
+                    )
+        mg = self._mg
+        J = self._J
+        k = self._K.sum(axis=0)
+        b = self._b
+        b[0] = -k[0]
+        b[1] = -k[1]
+        b[2] = mg - k[2]
+        b[3] = -k[5]
+        Cc = self._Ccom
+        if self._dirty_A:
+            # equalities: the force rows and the yaw moment row
+            self._A[:3] = J[:3]
+            self._A[3] = J[5]
+            # CoM map: x = -M_y / (m g), y = M_x / (m g)
+            np.multiply(J[4], -1.0 / mg, out=Cc[0])
+            np.multiply(J[3], 1.0 / mg, out=Cc[1])
+            np.matmul(Cc.T, Cc, out=self._P)
+            self._P *= self._wc2
+            self._P += self._P_wrench
+        c0 = self._c0
+        c0[0] = -k[4] / mg
+        c0[1] = k[3] / mg
+        # desired wrenches: fixed contacts share the force left by the known
+        # ones, zero torque; prescribed and sliding ones their known force and
+        # zero torque (d = E^T (e - w_des) = 0 for them).
+        d = self._d
+        if self._n_fixed:
+            f_share = (np.array([0.0, 0.0, mg]) - self._known.sum(axis=0)) / self._n_fixed
+            d[self._fixed_force_idx] = -(self._fixed_RT @ f_share).ravel()
+        q = self._q
+        np.matmul(Cc.T, c0 - cd, out=q)
+        q *= self._wc2
+        q += self._ww2 * d
+        if self.com_bounds is not None:
+            r = self._n_in - 2
+            if self._dirty_C:
+                self._C[r:] = Cc
+            self._l[r:] = self.com_bounds[:, 0] - c0
+            self._u[r:] = self.com_bounds[:, 1] - c0
+        return CentroidalProblem(
+            P=self._P,
+            q=q,
+            A=self._A,
+            b=b,
+            C=self._C,
+            l=self._l,
+            u=self._u,
+            names=self._names,
+            slices=self._slices,
+            wrench_maps=self._maps,
+            wrench_offsets=self._offsets,
+            com_map=Cc,
+            com_offset=c0,
+            com_des=cd,
+            com_height=self.com_height,
+            infeasible_reason=reason,
+        )
+
+    # ----------------------------------------------------------------- solve
+    def _run(self, problem: CentroidalProblem, cold: bool) -> None:
+        qp = self._qp
+        assert qp is not None
+        try:
+            if not self._initialised or cold:
+                qp.settings.initial_guess = (
+                    proxsuite.proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
+                )
+                qp.init(problem.P, problem.q, problem.A, problem.b, problem.C, problem.l, problem.u)
+                self._initialised = True
+            else:
+                qp.settings.initial_guess = (
+                    proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+                )
+                qp.update(
+                    H=problem.P if self._dirty_H else None,
+                    g=problem.q,
+                    A=problem.A if self._dirty_A else None,
+                    b=problem.b,
+                    C=problem.C if self._dirty_C else None,
+                    l=problem.l,
+                    u=problem.u,
+                )
+            self._dirty_H = self._dirty_A = self._dirty_C = False
+            qp.solve()
+        except (RuntimeError, ValueError, TypeError) as exc:
+            raise SolverError(f"proxsuite failed on the centroidal QP: {exc}") from exc
+
+    def solve(
+        self, problem: CentroidalProblem, contacts: Sequence[Contact], build_time_us: float = 0.0
+    ) -> CentroidalResult:
+        """Solve the problem returned by the last :meth:`build`.
+
+        Args:
+            problem: The problem of this tick (from this object's last build).
+            contacts: The contacts it was built for (kept in the result).
+            build_time_us: Build time to report, us.
+
+        Returns:
+            The result; check ``result.ok`` before using it.
+
+        Raises:
+            SolverError: proxsuite raised an error.
+        """
+        t0 = time.perf_counter()
+        status = QPStatus.SOLVED
+        message = ""
+        z: Array | None = None
+        iterations = 0
+        if problem.infeasible_reason is not None:
+            status, message = QPStatus.INFEASIBLE, problem.infeasible_reason
+            self._warm = False
+        else:
+            self._run(problem, cold=not self._warm)
+            assert self._qp is not None
+            res = self._qp.results
+            iterations = int(res.info.iter)
+            z = res.x
+            if not self._accept(res):
+                # not a valid answer: is the problem feasible at all?
+                if not _lp_feasible(problem):
+                    status = QPStatus.INFEASIBLE
+                    message = (
+                        "no wrenches satisfy Newton-Euler, the contact modes and the "
+                        "wrench cones: the stance has no static equilibrium with these forces"
+                    )
+                else:
+                    self._run(problem, cold=True)
+                    res = self._qp.results
+                    iterations += int(res.info.iter)
+                    z = res.x
+                    if not self._accept(res):
+                        status = QPStatus.FAILED
+                        message = f"proxsuite stopped with {res.info.status.name}"
+            self._warm = status is QPStatus.SOLVED
+        if status is QPStatus.SOLVED:
+            assert z is not None
+            z = z.copy()
+            com = problem.com(z)
+            wrenches = problem.wrenches(z)
+        else:
+            com = np.full(3, math.nan)
+            wrenches = {}
+            z = None
+        solve_us = (time.perf_counter() - t0) * 1e6
+        return CentroidalResult(
+            status=status,
+            com=com,
+            wrenches=wrenches,
+            com_des=problem.com_des.copy(),
+            build_time_us=build_time_us,
+            solve_time_us=solve_us,
+            iterations=iterations,
+            contacts=tuple(contacts),
+            mass=self.mass,
+            gravity=self.gravity,
+            com_bounds=self.com_bounds,
+            message=message,
+            _z=z,
+        )
+
+    def _accept(self, res: object) -> bool:
+        """Return whether proxsuite's answer is a solution (status and primal residual)."""
+        info = res.info  # type: ignore[attr-defined]
+        return bool(
+            info.status == proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+            and info.pri_res <= RESIDUAL_TOL
+        )
+
+    def solve_contacts(
+        self,
+        contacts: Sequence[Contact],
+        com_des: ArrayLike | None = None,
+        *,
+        com_target: ComTarget = "centroid",
+    ) -> CentroidalResult:
+        """Build and solve in one call (the per-tick entry point).
+
+        Args:
+            contacts: The contacts of this tick.
+            com_des: Desired CoM (x, y), m. When None it is taken from the CoM
+                support area (:func:`desired_com`), which costs a support-area
+                computation: a controller should pass it.
+            com_target: "centroid" or "chebyshev", used when com_des is None.
+        """
+        if com_des is None:
+            t0 = time.perf_counter()
+            target = desired_com(
+                contacts, self.mass, self.gravity, target=com_target, com_bounds=self.com_bounds
+            )
+            if target is None:
+                return CentroidalResult(
+                    status=QPStatus.INFEASIBLE,
+                    com=np.full(3, math.nan),
+                    wrenches={},
+                    com_des=np.full(2, math.nan),
+                    build_time_us=(time.perf_counter() - t0) * 1e6,
+                    solve_time_us=0.0,
+                    iterations=0,
+                    contacts=tuple(contacts),
+                    mass=self.mass,
+                    gravity=self.gravity,
+                    com_bounds=self.com_bounds,
+                    message="the CoM support area is empty: the stance has no static equilibrium",
+                )
+            com_des = target
+        t0 = time.perf_counter()
+        problem = self.build(contacts, com_des)
+        build_us = (time.perf_counter() - t0) * 1e6
+        return self.solve(problem, contacts, build_us)
+
+
+def _check_bounds(com_bounds: ArrayLike | None) -> Array | None:
+    if com_bounds is None:
+        return None
+    bx = np.asarray(com_bounds, dtype=float)
+    if bx.shape != (2, 2) or not np.all(np.isfinite(bx)) or np.any(bx[:, 0] > bx[:, 1]):
+        raise InputError(
+            "com_bounds must be [[xmin, xmax], [ymin, ymax]] with finite numbers and "
+            f"min <= max, m; got {bx.tolist()}",
+            field="com_bounds",
+        )
+    return bx
+
+
+def _lp_feasible(problem: CentroidalProblem) -> bool:
+    """Return whether A z = b, l <= C z <= u has a solution (HiGHS LP)."""
+    from scipy.optimize import linprog
+
+    G, h = problem.one_sided()
+    res = linprog(
+        np.zeros(problem.n),
+        A_ub=G if G.size else None,
+        b_ub=h if G.size else None,
+        A_eq=problem.A,
+        b_eq=problem.b,
+        bounds=[(None, None)] * problem.n,
+        method="highs",
+    )
+    if res.status == 2:
+        return False
+    if res.status != 0:
+        return True  # undecided: let the caller report a solver failure
+    eq, ineq = problem.constraint_violation(res.x)
+    return eq <= 1e-6 and ineq <= 1e-6
+
+
+def desired_com(
+    contacts: Sequence[Contact],
+    mass: float,
+    gravity: float = 9.81,
+    *,
+    target: ComTarget = "centroid",
+    com_bounds: ArrayLike | None = None,
+) -> Array | None:
+    """Return the desired CoM (x, y) from the CoM support area, or None if it is empty.
+
+    ``centroid`` is the paper's choice: the centroid of its CSA construction
+    when the stance meets that construction's assumptions, else of the exact
+    region. ``chebyshev`` is the centre of the largest disc inside the exact
+    region (the follow-up paper's largest margin).
+
+    Raises:
+        InputError: an unknown target.
+    """
+    from balance_sim.balance.support_area import support_area
+    from balance_sim.exceptions import AssumptionError
+
+    if target not in ("centroid", "chebyshev"):
+        raise InputError(
+            f"com_target must be 'centroid' or 'chebyshev'; got {target!r}", field="com_target"
+        )
+    bounds = None if com_bounds is None else np.asarray(com_bounds, dtype=float)
+    if target == "centroid":
+        try:
+            area = support_area(contacts, mass, gravity=gravity, method="paper", com_bounds=bounds)
+        except AssumptionError:
+            area = support_area(contacts, mass, gravity=gravity, method="exact", com_bounds=bounds)
+        if area.is_empty:
+            return None
+        return np.asarray(area.centroid(), dtype=float)[:2]
+    area = support_area(contacts, mass, gravity=gravity, method="exact", com_bounds=bounds)
+    if area.is_empty:
+        return None
+    return np.asarray(area.chebyshev_center(), dtype=float)[:2]
