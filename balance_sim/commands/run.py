@@ -1,0 +1,136 @@
+"""``balance-sim run SCENARIO.toml``: run any scenario file in closed loop.
+
+Also holds what every scenario command shares (push-wall, wipe): the common
+flags, the overrides they map to, the run itself and the summary table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from balance_sim.exceptions import InputError
+from balance_sim.scenario import find_scenario, load_scenario
+
+NAME = "run"
+HELP = "Run a scenario file in closed loop; write run.rrd, metrics.json and plots to DIR."
+
+#: Metrics shown in the summary table, in order, when present.
+SUMMARY = (
+    "status",
+    "target_force_N",
+    "hold_force_mean_N",
+    "hold_force_rmse_N",
+    "max_sustained_force_N",
+    "predicted_baseline_limit_N",
+    "com_shift_at_target_m",
+    "predicted_com_shift_m",
+    "com_force_correlation",
+    "max_foot_tilt_deg",
+    "max_foot_slip_m",
+    "observer_com_error_max_m",
+    "realtime_factor",
+    "tick_us_median",
+    "qp_us_median",
+)
+
+
+def add_common_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the flags every scenario command takes."""
+    parser.add_argument("--out", type=Path, metavar="DIR", help="output folder (default: runs/)")
+    parser.add_argument("--seed", type=int, metavar="K", help="override the scenario's seed")
+    parser.add_argument("--duration", type=float, metavar="S", help="override the duration, s")
+    parser.add_argument("--no-log", action="store_true", help="do not write run.rrd")
+    parser.add_argument(
+        "--viewer", action="store_true", help="show the run in MuJoCo's viewer (needs a display)"
+    )
+    parser.add_argument(
+        "--check",
+        action="store_true",
+        help="exit 1 when the run misses a success criterion of the scenario",
+    )
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add ``run``'s arguments."""
+    parser.add_argument("scenario", metavar="SCENARIO.toml", help="scenario file or name")
+    add_common_arguments(parser)
+
+
+def common_overrides(args: argparse.Namespace) -> dict[str, Any]:
+    """Map the common flags to scenario overrides (validated with the file)."""
+    overrides: dict[str, Any] = {}
+    if args.seed is not None:
+        overrides["seed"] = args.seed
+    if args.duration is not None:
+        if not math.isfinite(args.duration) or args.duration <= 0:
+            raise InputError(
+                f"must be a positive number of seconds, got {args.duration}", field="--duration"
+            )
+        overrides["duration"] = args.duration
+    return overrides
+
+
+def execute(path: Path, overrides: dict[str, Any], args: argparse.Namespace) -> int:
+    """Load, run, write the outputs and print the summary; return the exit code."""
+    from balance_sim.runner import run_scenario
+
+    loaded = load_scenario(path, overrides)
+    sc = loaded.scenario
+    kind = str(sc.controller.get("kind", "centroidal-qp"))
+    out = args.out if args.out is not None else Path("runs") / f"{sc.name}-{kind}"
+    on_tick = _viewer_hook() if args.viewer else None
+    result = run_scenario(loaded, out_dir=out, log=not args.no_log, on_tick=on_tick)
+    print_summary(result.metrics, out, result.failed_criteria)
+    if args.check and result.failed_criteria:
+        return 1
+    return 0
+
+
+def print_summary(metrics: dict[str, Any], out: Path, failed: dict[str, str]) -> None:
+    """Print the run's main figures as a table, then where the outputs are."""
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"{metrics.get('scenario')} / {metrics.get('controller')}")
+    table.add_column("metric")
+    table.add_column("value", justify="right")
+    for key in SUMMARY:
+        if key in metrics:
+            value = metrics[key]
+            text = f"{value:.4g}" if isinstance(value, float) else str(value)
+            table.add_row(key, text)
+    console = Console(file=sys.stdout)
+    console.print(table)
+    if failed:
+        console.print("[yellow]missed criteria:[/] " + "; ".join(failed.values()))
+    console.print(f"outputs: {out}/ (metrics.json, run.rrd, force.png, com.png, top.png)")
+
+
+def _viewer_hook() -> Callable[[Any, Any, Any], None]:
+    if sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+        raise InputError(
+            "needs a display (DISPLAY is not set); run headless without it and open "
+            "run.rrd with 'balance-sim replay'",
+            field="--viewer",
+        )
+    import mujoco.viewer
+
+    state: dict[str, Any] = {}
+
+    def hook(plant: Any, measurements: Any, output: Any) -> None:
+        if "viewer" not in state:
+            state["viewer"] = mujoco.viewer.launch_passive(plant.model, plant.data)
+        state["viewer"].sync()
+
+    return hook
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``balance-sim run``."""
+    return execute(find_scenario(args.scenario), common_overrides(args), args)

@@ -1,0 +1,475 @@
+"""The closed loop of one scenario: plant, controller, log, metrics, outputs.
+
+One control tick (DESIGN.md)::
+
+    plant.read() -> Measurements
+    controller.step(measurements, t) -> joint targets (+ telemetry)
+    plant.apply(targets); plant.step(substeps)
+    record the tick (series), log it (rerun), check faults
+
+The controller sees only the measurements. Ground truth (CoM, sole poses) is
+read here for the metrics and the log. Outputs are written to a temporary
+folder beside the destination and moved into place at the end, so a run that
+fails (or is interrupted) leaves no half-written folder.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import json
+import math
+import shutil
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from balance_sim import __version__, metrics
+from balance_sim.control.base import Controller, ControllerStatus, ControlOutput
+from balance_sim.logging.rerun_log import RunLogger, open_logger
+from balance_sim.logging.series import RunSeries
+from balance_sim.robot import names
+from balance_sim.scenario import LoadedScenario, Scenario
+from balance_sim.sim.measurements import Measurements
+from balance_sim.sim.plant import GroundTruth, Plant, Status
+from balance_sim.sim.scene import SceneConfig
+
+#: Run statuses, worst first: the run's status is the worst that happened.
+STATUSES = ("diverged", "fell", "infeasible", "lost-contact", "sensor-fault", "ok")
+
+#: The hand counts as having lost the wall when, with a target above twice the
+#: contact threshold, the measured force stays under the threshold this long, s.
+LOST_CONTACT_S = 0.5
+
+ControllerFactory = Callable[[Scenario, Path, Callable[[], GroundTruth]], Controller]
+
+
+@dataclass
+class RunResult:
+    """What a run produced.
+
+    Attributes:
+        scenario: Scenario name.
+        controller: Controller kind.
+        status: One of :data:`STATUSES`.
+        metrics: The content of metrics.json.
+        series: The recorded per-tick series.
+        out_dir: Where the outputs were written, or None.
+        failed_criteria: Success criteria that failed: name -> reason.
+        events: (t, text) of the run's events.
+        soles: Initial world position of each sole site, m.
+        support_areas: CoM support areas worth drawing: "at rest" (the first
+            one the controller reported) and "at peak force" (during the hold).
+    """
+
+    scenario: str
+    controller: str
+    status: str
+    metrics: dict[str, Any]
+    series: RunSeries
+    out_dir: Path | None
+    failed_criteria: dict[str, str] = field(default_factory=dict)
+    events: list[tuple[float, str]] = field(default_factory=list)
+    soles: dict[str, NDArray[np.float64]] = field(default_factory=dict)
+    support_areas: dict[str, NDArray[np.float64]] = field(default_factory=dict)
+
+
+def _worst(a: str, b: str) -> str:
+    return a if STATUSES.index(a) <= STATUSES.index(b) else b
+
+
+def scene_config(scenario: Scenario) -> SceneConfig:
+    """Return the plant's scene settings for a scenario."""
+    return SceneConfig(
+        wall_distance=scenario.scene.wall_distance,
+        wall_friction=scenario.scene.wall_friction,
+        floor_friction=scenario.scene.floor_friction,
+        timestep=scenario.timestep,
+    )
+
+
+def _tilt_deg(rotation: NDArray[np.float64]) -> float:
+    """Angle between a site's z axis and the world's vertical, deg."""
+    return math.degrees(math.acos(max(-1.0, min(1.0, float(rotation[2, 2])))))
+
+
+def _cop(point: NDArray[np.float64], force: NDArray[np.float64], torque: NDArray[np.float64]):
+    """Centre of pressure on a horizontal sole, from a wrench about ``point``."""
+    fz = float(force[2])
+    if fz < 1.0:
+        return np.full(2, np.nan)
+    return np.array([point[0] - torque[1] / fz, point[1] + torque[0] / fz])
+
+
+def _versions() -> dict[str, str]:
+    import mink
+    import mujoco
+    import pinocchio
+    import proxsuite
+
+    return {
+        "balance_sim": __version__,
+        "mujoco": mujoco.__version__,
+        "mink": getattr(mink, "__version__", "unknown"),
+        "proxsuite": getattr(proxsuite, "__version__", "unknown"),
+        "pinocchio": pinocchio.__version__,
+        "numpy": np.__version__,
+    }
+
+
+@contextlib.contextmanager
+def staged_output(out_dir: Path | None) -> Iterator[Path | None]:
+    """Yield a temporary folder that replaces ``out_dir`` only if the block succeeds."""
+    if out_dir is None:
+        yield None
+        return
+    out_dir = Path(out_dir)
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
+    try:
+        yield tmp
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    if out_dir.exists():
+        shutil.rmtree(out_dir)
+    tmp.replace(out_dir)
+
+
+def _progress(total: int, enabled: bool) -> Any:
+    if not enabled:
+        return contextlib.nullcontext(None)
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    return Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        TextColumn("{task.fields[simt]:6.2f} s sim"),
+        TimeRemainingColumn(),
+        transient=True,
+    )
+
+
+def run_scenario(
+    loaded: LoadedScenario,
+    *,
+    out_dir: Path | None = None,
+    log: bool = True,
+    progress: bool | None = None,
+    controller_factory: ControllerFactory | None = None,
+    on_tick: Callable[[Plant, Measurements, ControlOutput], None] | None = None,
+) -> RunResult:
+    """Run a scenario in closed loop and write its outputs.
+
+    Args:
+        loaded: The validated scenario.
+        out_dir: Folder for run.rrd, metrics.json, the plots and series.npz;
+            nothing is written if None.
+        log: Write the rerun recording (run.rrd).
+        progress: Show a progress bar; default: when stderr is a terminal.
+        controller_factory: Builds the controller; default
+            :func:`balance_sim.control.factory.make_controller`.
+        on_tick: Called after each tick (tests use it to check invariants).
+
+    Returns:
+        The run's result; its status says whether the robot stayed balanced.
+    """
+    sc = loaded.scenario
+    if controller_factory is None:
+        from balance_sim.control.factory import make_controller
+
+        controller_factory = make_controller
+    kind = str(sc.controller.get("kind", "centroidal-qp"))
+    plant = Plant(scene=scene_config(sc))
+    controller = controller_factory(sc, loaded.source, plant.ground_truth)
+    if progress is None:
+        progress = sys.stderr.isatty()
+
+    with staged_output(out_dir) as stage:
+        logger = open_logger(
+            stage / "run.rrd" if (stage and log) else None,
+            plant.model,
+            data=plant.data,
+            title=f"{sc.name} {kind}",
+        )
+        with logger:
+            result = _loop(sc, kind, plant, controller, logger, progress, on_tick)
+        if stage is not None:
+            _write_outputs(stage, sc, result)
+    result.out_dir = Path(out_dir) if out_dir is not None else None
+    return result
+
+
+def _loop(
+    sc: Scenario,
+    kind: str,
+    plant: Plant,
+    controller: Controller,
+    logger: RunLogger,
+    progress: bool,
+    on_tick: Callable[[Plant, Measurements, ControlOutput], None] | None,
+) -> RunResult:
+    n_ticks = round(sc.sim_duration / sc.control_period)
+    series = RunSeries(capacity=n_ticks + 1, meta={"scenario": sc.name, "controller": kind})
+    site_of: dict[str, str] = {c.name: str(c.site) for c in sc.contact}
+    sole_sensor = {names.R_SOLE: names.RIGHT_FOOT_SENSOR, names.L_SOLE: names.LEFT_FOOT_SENSOR}
+    gt0 = plant.ground_truth(with_contacts=False)
+    sole0 = {s: gt0.sites[s].copy() for s in sole_sensor}
+    events: list[tuple[float, str]] = []
+    status = "ok"
+    phases: list[str] = []
+    areas: dict[str, NDArray[np.float64]] = {}
+    controller.reset(plant.read())
+    wall0 = time.perf_counter()
+    with _progress(n_ticks, progress) as bar:
+        task = bar.add_task(sc.name, total=n_ticks, simt=0.0) if bar is not None else None
+        for k in range(n_ticks):
+            meas = plant.read()
+            tic = time.perf_counter()
+            out = controller.step(meas, meas.t)
+            tick_us = 1e6 * (time.perf_counter() - tic)
+            plant.apply(out.q_target)
+            plant_status = plant.step(sc.substeps)
+            gt = plant.ground_truth(with_contacts=False)
+            tel = out.telemetry
+            if out.status is not ControllerStatus.OK:
+                status = _worst(status, out.status.value)
+            for text in tel.events:
+                events.append((meas.t, text))
+            if tel.support_area is not None and len(tel.support_area):
+                if not areas:
+                    areas["CSA at rest"] = np.array(tel.support_area)
+                if tel.hand_force_target >= sc.force.target > 0:
+                    areas["CSA at peak force"] = np.array(tel.support_area)
+            if tel.phase and (not phases or phases[-1] != tel.phase):
+                phases.append(tel.phase)
+            tilt = max(_tilt_deg(gt.site_rotations[s]) for s in sole_sensor)
+            slip = max(float(np.linalg.norm((gt.sites[s] - sole0[s])[:2])) for s in sole_sensor)
+            row: dict[str, Any] = {
+                "hand_force_target": tel.hand_force_target,
+                "hand_force_measured": tel.hand_force_measured,
+                "com_gt": gt.com,
+                "com_est": tel.com_estimate,
+                "com_target": tel.com_target,
+                "foot_tilt_deg": tilt,
+                "foot_slip_m": slip,
+                "tick_us": tick_us,
+                "qp_us": tel.qp_time_us,
+                "ik_us": tel.ik_time_us,
+                "phase": float(phases.index(tel.phase)) if tel.phase in phases else -1.0,
+                "palm_gt": gt.sites[names.R_PALM],
+            }
+            for site, sensor in sole_sensor.items():
+                w = meas.wrenches[sensor]
+                side = "rf" if site == names.R_SOLE else "lf"
+                row[f"{side}_fz"] = float(w.force[2])
+                row[f"{side}_cop"] = _cop(gt.sites[site], w.force, w.torque)
+            for name, w in tel.wrench_targets.items():
+                row[f"target_fz/{name}"] = float(w.force[2])
+            for name, value in tel.scalars.items():
+                row[f"ctl/{name}"] = value
+            series.append(meas.t, row)
+            _log_tick(logger, plant, meas, gt, out, site_of)
+            if on_tick is not None:
+                on_tick(plant, meas, out)
+            if bar is not None and task is not None and k % 20 == 0:
+                bar.update(task, completed=k + 1, simt=meas.t)
+            if plant_status is not Status.OK:
+                status = _worst(status, plant_status.value)
+                events.append((plant.time, f"plant: {plant_status.value}: {plant.fault}"))
+                logger.log_event(f"plant {plant_status.value}: {plant.fault}", "ERROR")
+                break
+    wall = time.perf_counter() - wall0
+    if _lost_contact(series, sc.force.contact_threshold):
+        status = _worst(status, "lost-contact")
+    result = RunResult(
+        sc.name, kind, status, {}, series, None, events=events, soles=sole0, support_areas=areas
+    )
+    result.metrics = _metrics(sc, kind, plant, series, status, wall, phases, sole0)
+    bounds = {n: (b.min, b.max) for n, b in sc.success.items()}
+    result.failed_criteria = metrics.check_success(result.metrics, bounds)
+    result.metrics["success"] = {"passed": not result.failed_criteria, **result.failed_criteria}
+    result.metrics["events"] = [f"t={t:.3f} s: {e}" for t, e in events]
+    return result
+
+
+def _log_tick(
+    logger: RunLogger,
+    plant: Plant,
+    meas: Measurements,
+    gt: GroundTruth,
+    out: ControlOutput,
+    site_of: dict[str, str],
+) -> None:
+    if type(logger) is RunLogger:  # --no-log: skip the argument building too
+        return
+    tel = out.telemetry
+    logger.set_time(meas.t)
+    logger.log_bodies(plant.data)
+    for sensor, site in (
+        (names.RIGHT_FOOT_SENSOR, names.R_SOLE),
+        (names.LEFT_FOOT_SENSOR, names.L_SOLE),
+        (names.RIGHT_HAND_SENSOR, names.R_PALM),
+    ):
+        logger.log_wrench(site, gt.sites[site], meas.wrenches[sensor].force, "measured")
+    for name, w in tel.wrench_targets.items():
+        target_site = site_of.get(name)
+        if target_site is not None:
+            logger.log_wrench(target_site, gt.sites[target_site], w.force, "target")
+    logger.log_com(measured=tel.com_estimate, ground_truth=gt.com, target=tel.com_target)
+    if tel.support_area is not None and len(tel.support_area):
+        logger.log_support_area(tel.support_area)
+    logger.log_scalars(
+        {
+            "force/target": tel.hand_force_target,
+            "force/measured": tel.hand_force_measured,
+            "com_x/ground_truth": float(gt.com[0]),
+            "com_x/estimate": float(tel.com_estimate[0]),
+            "com_x/target": float(tel.com_target[0]),
+            "feet_fz/left": float(meas.wrenches[names.LEFT_FOOT_SENSOR].force[2]),
+            "feet_fz/right": float(meas.wrenches[names.RIGHT_FOOT_SENSOR].force[2]),
+            "timing/qp_us": tel.qp_time_us,
+        }
+    )
+    logger.log_hand(gt.sites[names.R_PALM])
+    for text in tel.events:
+        logger.log_event(text, "WARN" if "fault" in text or "infeasible" in text else "INFO")
+
+
+def _lost_contact(series: RunSeries, threshold: float) -> bool:
+    if len(series) < 2:
+        return False
+    target = np.asarray(series["hand_force_target"])
+    measured = np.asarray(series["hand_force_measured"])
+    lost = (target > 2 * threshold) & (measured < threshold)
+    dt = float(np.median(np.diff(series.t)))
+    need = max(1, round(LOST_CONTACT_S / dt))
+    run = 0
+    for flag in lost:
+        run = run + 1 if flag else 0
+        if run >= need:
+            return True
+    return False
+
+
+def _metrics(
+    sc: Scenario,
+    kind: str,
+    plant: Plant,
+    s: RunSeries,
+    status: str,
+    wall_s: float,
+    phases: list[str],
+    sole0: dict[str, NDArray[np.float64]],
+) -> dict[str, Any]:
+    g = float(np.linalg.norm(plant.model.opt.gravity))
+    mass = plant.mass
+    duration = plant.time
+    feet = [c for c in sc.contact if c.site in sole0]
+    # d: initial CoM to the heel edge (the soles start flat, x forward)
+    heel = min(float(sole0[c.site][0]) - c.half_length for c in feet) if feet else math.nan
+    d = float(s["com_gt"][0, 0] - heel)
+    h = sc.scene.palm_height
+    peak = sc.force.target
+    fig = metrics.push_figures(
+        s.t,
+        s["hand_force_target"],
+        s["hand_force_measured"],
+        s["com_gt"],
+        s["com_est"],
+        s["foot_tilt_deg"],
+        s["foot_slip_m"],
+        s["tick_us"],
+        s["qp_us"],
+        peak=peak,
+    )
+    out: dict[str, Any] = {
+        "scenario": sc.name,
+        "controller": kind,
+        "status": status,
+        "duration_s": duration,
+        "target_force_N": peak,
+        "hand_height_m": h,
+        "predicted_baseline_limit_N": metrics.baseline_limit(mass, g, d, h),
+        "predicted_com_shift_m": metrics.predicted_com_shift(mass, g, peak, h),
+        **dataclasses.asdict(fig),
+        "realtime_factor": duration / wall_s if wall_s > 0 else float("nan"),
+        "mass_kg": mass,
+        "heel_distance_m": d,
+        "phases": phases,
+        "seed": sc.seed,
+        "scenario_sha256": sc.digest(),
+        "versions": _versions(),
+    }
+    return out
+
+
+def _json_default(value: object) -> object:
+    if isinstance(value, np.floating | np.integer):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def _clean(value: Any) -> Any:
+    """Replace NaN/inf by None so metrics.json is strict JSON."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_clean(v) for v in value]
+    return value
+
+
+def _write_outputs(stage: Path, sc: Scenario, result: RunResult) -> None:
+    (stage / "metrics.json").write_text(
+        json.dumps(_clean(result.metrics), indent=2, default=_json_default) + "\n"
+    )
+    result.series.to_npz(stage / "series.npz")
+    from balance_sim.logging import plots
+
+    s = result.series
+    phase_names = result.metrics.get("phases", [])
+    labels = [phase_names[int(i)] if i >= 0 else "" for i in s["phase"]]
+    phases = plots.phases_from_labels(s.t, labels)
+    common = {"scenario": sc.name, "controller": result.controller}
+    plots.plot_force(
+        stage / "force.png",
+        s.t,
+        s["hand_force_target"],
+        s["hand_force_measured"],
+        phases=phases,
+        **common,
+    )
+    plots.plot_com(
+        stage / "com.png",
+        s.t,
+        measured=s["com_est"][:, 0],
+        ground_truth=s["com_gt"][:, 0],
+        target=s["com_target"][:, 0],
+        force=s["hand_force_measured"],
+        phases=phases,
+        **common,
+    )
+    feet = [
+        plots.rectangle(result.soles[c.site][:2], [1.0, 0.0], 2 * c.half_length, 2 * c.half_width)
+        for c in sc.contact
+        if c.site in result.soles
+    ]
+    plots.plot_top(
+        stage / "top.png",
+        feet=feet,
+        support_areas=result.support_areas or None,
+        com=s["com_gt"][:, :2],
+        cops={"left sole": s["lf_cop"], "right sole": s["rf_cop"]},
+        **common,
+    )
