@@ -34,6 +34,7 @@ from balance_sim.robot.pose import (
     cross,
     matrix_to_quat_wxyz,
     quat_wxyz_to_matrix,
+    rot_z,
     with_yaw,
     yaw_of,
 )
@@ -145,20 +146,53 @@ class Observer(Protocol):
         ...
 
 
-def sole_normal_forces(measurements: Measurements) -> dict[str, float]:
-    """Return each sole's normal force, N, from the foot force sensors.
+@dataclass(frozen=True)
+class SoleReading:
+    """What a foot force sensor says about its sole's contact.
 
-    The normal force is the z component of the contact force in the sole's
-    site frame (``Measurements.wrenches_local``; the sole site's z axis is the
-    normal into the robot), which is what the sensor itself gives without any
-    orientation estimate. When the local wrench is absent, the world z
-    component of ``Measurements.wrenches`` is used. A missing sensor reads 0.
+    Attributes:
+        normal_force: Normal force on the sole, N (positive: pressed).
+        cop: Centre of pressure in the sole's site frame, m, (x, y, 0); the
+            sole centre when the force is too small to locate it.
     """
-    out: dict[str, float] = {}
+
+    normal_force: float
+    cop: Vec3
+
+
+#: Normal force, N, below which the CoP is not computed (the sole centre is used).
+_COP_MIN_FORCE_N = 1.0
+
+
+def read_soles(measurements: Measurements) -> dict[str, SoleReading]:
+    """Return each sole's normal force and CoP from the foot force sensors.
+
+    From the contact wrench in the sole's site frame
+    (``Measurements.wrenches_local``; the site's z axis is the normal into the
+    robot, the torque is about the site): normal force ``f_z`` and CoP
+    ``(-tau_y / f_z, tau_x / f_z, 0)``. This is what the sensor itself gives,
+    without any orientation estimate. When the local wrench is absent, the
+    world wrench of ``Measurements.wrenches`` is used instead (good for a
+    sole that is flat on a level floor); a missing sensor reads zero.
+    """
+    out: dict[str, SoleReading] = {}
     for sole, sensor in SOLE_SENSORS.items():
         w = measurements.wrenches_local.get(sensor) or measurements.wrenches.get(sensor)
-        out[sole] = float(w.force[2]) if w is not None else 0.0
+        if w is None:
+            out[sole] = SoleReading(0.0, np.zeros(3))
+            continue
+        fz = float(w.force[2])
+        cop = np.zeros(3)
+        if fz > _COP_MIN_FORCE_N:
+            cop[0] = -float(w.torque[1]) / fz
+            cop[1] = float(w.torque[0]) / fz
+        out[sole] = SoleReading(fz, cop)
     return out
+
+
+def sole_normal_forces(measurements: Measurements) -> dict[str, float]:
+    """Return each sole's normal force, N (see :func:`read_soles`)."""
+    return {s: r.normal_force for s, r in read_soles(measurements).items()}
 
 
 def imu_in_base(model: RobotModel) -> NDArray[np.float64]:
@@ -214,25 +248,32 @@ class KinematicInertialObserver:
     1. Joint kinematics relative to the base (one pinocchio pass).
     2. Orientation: the tilt (roll, pitch) is the IMU's. The yaw, which a real
        IMU observes poorly (it drifts), comes from the anchored stance soles:
-       a sole in contact does not turn, so the base yaw is the yaw of
-       ``anchor_R @ R_sole_in_base^T``, averaged over the stance soles with
-       their weights. At reset the yaw is the IMU's (this defines the world
-       heading); without any anchored sole the yaw is integrated from the gyro.
-    3. Position: each anchored stance sole i gives
-       ``p_i = anchor_i.position - R @ p_sole_in_base_i`` (base = anchor *
-       (sole from base)^-1 with the estimated orientation R); the base
-       position is their weighted mean, weights ``w_i = f_i - threshold``
-       (the normal force above the contact threshold), i.e. the anchor point
-       slides between the feet with the load as in mc_rtc, and a foot's weight
-       goes continuously to zero as it unloads.
-    4. Velocity: from the gyro and the kinematics, not a finite difference. A
-       stance sole does not move, so ``0 = v + w x (R p_i) + R pdot_i`` gives
-       ``v = -w x (R p_i) - R pdot_i`` with ``w`` the gyro rate in world axes
-       and ``pdot_i`` the sole's velocity relative to the base from the joint
-       rates; weighted like the positions. This has no lag and no
-       differentiation noise, and rests on the same no-slip assumption as the
-       position. (mc_rtc differentiates the pose with a low-pass filter, which
-       lags by the filter's time constant.)
+       a sole in contact does not turn about the vertical, so the IMU's
+       orientation is turned about the world vertical by the angle that gives
+       each stance sole (``R @ R_sole_in_base``) its anchor's heading (the
+       direction of its x axis seen from above; a sole that tilts about its
+       toe, heel or side edge keeps it). The angles of the stance soles are
+       averaged with their weights. At reset the yaw is the IMU's (this
+       defines the world heading); without any anchored sole the yaw is
+       integrated from the gyro.
+    3. Position: the point of a stance sole that does not move is its centre
+       of pressure c_i (measured by the foot's force sensor, sole frame): for
+       a flat sole every point is fixed, and a sole that tilts about an edge
+       has its CoP on that edge. Each anchored stance sole gives
+       ``p_i = anchor_i * c_i - R (sole_in_base_i * c_i)`` (base = anchor *
+       (sole from base)^-1 at the point c_i, with the estimated orientation R);
+       the base position is their weighted mean, weights ``w_i = f_i -
+       threshold`` (the normal force above the contact threshold): the anchor
+       point slides between the feet with the load as in mc_rtc, and a foot's
+       weight goes continuously to zero as it unloads.
+    4. Velocity: from the gyro and the kinematics, not a finite difference. The
+       fixed point does not move, so ``0 = v + w x (R p_ci) + R pdot_ci``
+       gives ``v = -w x (R p_ci) - R pdot_ci``, with ``w`` the gyro rate in
+       world axes and ``pdot_ci`` the velocity of the sole's point c_i
+       relative to the base from the joint rates; weighted like the
+       positions. This has no lag and no differentiation noise, and rests on
+       the same no-slip assumption as the position. (mc_rtc differentiates the
+       pose with a low-pass filter, which lags by the filter's time constant.)
     5. CoM and the sole/palm frames from the estimated configuration.
 
     Anchors: set at reset for every sole in contact; a sole that becomes loaded
@@ -241,8 +282,8 @@ class KinematicInertialObserver:
     propagated with the last velocity.
 
     At reset, the world frame is fixed by the stance: the midpoint of the
-    loaded soles is put at ``origin`` (the scene's world origin is the soles'
-    midpoint at half-sitting, on the floor).
+    loaded soles' centres is put at ``origin`` (the scene's world origin is
+    the soles' midpoint at half-sitting, on the floor).
 
     Args:
         model: The controller's robot model.
@@ -266,17 +307,13 @@ class KinematicInertialObserver:
         self.contact_threshold_N = float(contact_threshold_N)
         self.origin = np.array(origin, dtype=float)
         self.anchors: dict[str, Pose] = {}
-        self._imu_in_base_T: NDArray[np.float64] = imu_in_base(model).T
+        self._imu_in_base = imu_in_base(model)
         self._state: RobotState | None = None
 
     @property
     def state(self) -> RobotState | None:
         """Return the last estimate (None before reset)."""
         return self._state
-
-    def _orientation_from_imu(self, measurements: Measurements) -> NDArray[np.float64]:
-        """Return world-from-base as the IMU reports it (IMU is rigid on the base)."""
-        return quat_wxyz_to_matrix(measurements.imu.orientation) @ self._imu_in_base_T
 
     def reset(self, measurements: Measurements) -> RobotState:
         """Anchor the loaded soles and return the initial state.
@@ -286,7 +323,8 @@ class KinematicInertialObserver:
                 (the observer needs the robot standing to fix the world frame).
         """
         kin = self.model.base_frame_kinematics(measurements.q, measurements.qdot)
-        forces = sole_normal_forces(measurements)
+        soles = read_soles(measurements)
+        forces = {s: r.normal_force for s, r in soles.items()}
         stance = [s for s, f in forces.items() if f > self.contact_threshold_N]
         if not stance:
             raise AssumptionError(
@@ -297,11 +335,13 @@ class KinematicInertialObserver:
                 + ")",
                 field="robot.observer",
             )
-        rot = self._orientation_from_imu(measurements)
+        imu = measurements.imu
+        rot = quat_wxyz_to_matrix(imu.orientation) @ self._imu_in_base.T
         mid = np.mean([rot @ kin.frames[s].position for s in stance], axis=0)
         base = Pose(self.origin - mid, rot)
         self.anchors = {s: base @ kin.frames[s] for s in stance}
-        omega, v_base = self._twist(measurements, kin, rot, stance, forces)
+        omega = rot @ (self._imu_in_base @ np.asarray(imu.gyro, dtype=float))
+        v_base = self._base_velocity(kin, rot, omega, self._weights(stance, forces), soles)
         self._state = _compose_state(
             measurements.t, base, v_base, omega, kin, measurements, stance, forces
         )
@@ -314,25 +354,24 @@ class KinematicInertialObserver:
             return {s: 1.0 / len(stance) for s in stance}
         return {s: w / total for s, w in raw.items()}
 
-    def _twist(
-        self,
-        measurements: Measurements,
+    @staticmethod
+    def _base_velocity(
         kin: BaseFrameKinematics,
         rot: NDArray[np.float64],
-        stance: Sequence[str],
-        forces: Mapping[str, float],
-    ) -> tuple[Vec3, Vec3]:
-        # The gyro reads the base's angular velocity in IMU axes; rotate it with
-        # the estimated orientation (its yaw is ours, not the IMU's).
-        omega = rot @ (self._imu_in_base_T.T @ np.asarray(measurements.imu.gyro, dtype=float))
-        if not stance:
-            prev = self._state
-            return omega, (prev.base_linear_velocity if prev is not None else np.zeros(3))
+        omega: Vec3,
+        weights: Mapping[str, float],
+        soles: Mapping[str, SoleReading],
+    ) -> Vec3:
+        """Base velocity that keeps the stance soles' CoP points still (see class doc)."""
         v = np.zeros(3)
-        for s, w in self._weights(stance, forces).items():
-            p_rel = rot @ kin.frames[s].position
-            v -= w * (cross(omega, p_rel) + rot @ kin.frame_motions[s].linear)
-        return omega, v
+        for s, w in weights.items():
+            sole = kin.frames[s]
+            motion = kin.frame_motions[s]
+            arm = sole.rotation @ soles[s].cop  # sole centre -> CoP, base axes
+            p_c = sole.position + arm
+            pdot_c = motion.linear + cross(motion.angular, arm)
+            v -= w * (cross(omega, rot @ p_c) + rot @ pdot_c)
+        return v
 
     def update(self, measurements: Measurements) -> RobotState:
         """Return the state estimated from this tick's measurements."""
@@ -341,34 +380,48 @@ class KinematicInertialObserver:
             return self.reset(measurements)
         dt = max(measurements.t - prev.t, 0.0)
         kin = self.model.base_frame_kinematics(measurements.q, measurements.qdot)
-        forces = sole_normal_forces(measurements)
-        loaded = [s for s, f in forces.items() if f > self.contact_threshold_N]
-        for s in list(self.anchors):
-            if s not in loaded:
-                del self.anchors[s]  # lifted off: forget where it was
-        anchored = [s for s in loaded if s in self.anchors]
+        soles = read_soles(measurements)
+        forces = {s: r.normal_force for s, r in soles.items()}
+        threshold = self.contact_threshold_N
+        loaded = [s for s, f in forces.items() if f > threshold]
+        anchors = self.anchors
+        for s in [s for s in anchors if s not in loaded]:
+            del anchors[s]  # lifted off: forget where it was
+        anchored = [s for s in loaded if s in anchors]
 
-        rot_imu = self._orientation_from_imu(measurements)
+        imu = measurements.imu
+        rot_imu = quat_wxyz_to_matrix(imu.orientation) @ self._imu_in_base.T
         if anchored:
             weights = self._weights(anchored, forces)
             sin = cos = 0.0
             for s, w in weights.items():
-                yaw_s = yaw_of(self.anchors[s].rotation @ kin.frames[s].rotation.T)
-                sin += w * math.sin(yaw_s)
-                cos += w * math.cos(yaw_s)
-            rot = with_yaw(rot_imu, math.atan2(sin, cos))
+                # Turn the IMU's orientation about the vertical until the sole's
+                # heading (its x axis seen from above) is the anchor's.
+                delta = yaw_of(anchors[s].rotation) - yaw_of(rot_imu @ kin.frames[s].rotation)
+                sin += w * math.sin(delta)
+                cos += w * math.cos(delta)
+            rot = rot_z(math.atan2(sin, cos)) @ rot_imu
             position = np.zeros(3)
             for s, w in weights.items():
-                position += w * (self.anchors[s].position - rot @ kin.frames[s].position)
+                cop = soles[s].cop
+                fixed_point = anchors[s].apply(cop)  # world, where the CoP point stays
+                position += w * (fixed_point - rot @ kin.frames[s].apply(cop))
         else:
+            weights = {}
             omega_prev = prev.base_angular_velocity
             rot = with_yaw(rot_imu, yaw_of(prev.base_rotation) + omega_prev[2] * dt)
             position = prev.base_position + prev.base_linear_velocity * dt
         base = Pose(position, rot)
         for s in loaded:
-            if s not in self.anchors:
-                self.anchors[s] = base @ kin.frames[s]  # landed: anchor where it is now
-        omega, v_base = self._twist(measurements, kin, rot, anchored, forces)
+            if s not in anchors:
+                anchors[s] = base @ kin.frames[s]  # landed: anchor where it is now
+        # The gyro reads the base's angular velocity in IMU axes; rotate it with
+        # the estimated orientation (its yaw is ours, not the IMU's).
+        omega = rot @ (self._imu_in_base @ np.asarray(imu.gyro, dtype=float))
+        if weights:
+            v_base = self._base_velocity(kin, rot, omega, weights, soles)
+        else:
+            v_base = prev.base_linear_velocity
         self._state = _compose_state(
             measurements.t, base, v_base, omega, kin, measurements, loaded, forces
         )

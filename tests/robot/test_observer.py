@@ -255,6 +255,56 @@ def test_synthetic_walk_is_exact_and_reanchors(robot):
     )
 
 
+def test_sole_tilting_about_its_toe_is_tracked_through_the_cop(robot):
+    """The left sole rotates about its toe edge (heel up 3 deg), the right foot in the air.
+
+    The CoP (from the sensor's torque) sits on the toe edge, which does not
+    move; the estimate stays exact although the sole centre rises by 6 mm.
+    """
+    walk = SyntheticWalk()
+    joints = walk.q0.copy()
+    left_in_base = walk._site_in_base(joints, names.L_SOLE)
+    toe = np.array([0.12, 0.0, 0.0])  # the sole's front edge, sole frame
+
+    def left(t):
+        theta = 0.1 * t  # rad, heel up
+        c, s = math.cos(theta), math.sin(theta)
+        tilt = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+        about_toe = Pose(toe - tilt @ toe, tilt)
+        return walk.left0 @ about_toe
+
+    def base(t):
+        return left(t) @ left_in_base.inverse()
+
+    def measurements(t, h=1e-6):
+        rot = base(t).rotation
+        w_skew = rot.T @ (base(t + h).rotation - base(t - h).rotation) / (2 * h)
+        gyro = np.array([w_skew[2, 1], w_skew[0, 2], w_skew[1, 0]])
+        fz = 383.0
+        loaded = Wrench(np.array([0.0, 0.0, fz]), np.cross(toe, [0.0, 0.0, fz]))
+        air = Wrench(np.zeros(3), np.zeros(3))
+        local = {names.LEFT_FOOT_SENSOR: loaded, names.RIGHT_FOOT_SENSOR: air}
+        imu = ImuReading(matrix_to_quat_wxyz(rot_z(0.1 * t) @ rot), gyro, np.zeros(3))
+        return Measurements(t, joints, np.zeros(len(joints)), imu, dict(local), local)
+
+    obs = KinematicInertialObserver(robot, origin=walk.left0.position)
+    obs.reset(measurements(0.0))
+    for k in range(1, 101):
+        t = k * 0.005
+        state = obs.update(measurements(t))
+        b = base(t)
+        np.testing.assert_allclose(state.base_position, b.position, rtol=0, atol=1e-9)
+        assert rotation_angle(state.base_rotation, b.rotation) < 1e-9
+        np.testing.assert_allclose(
+            state.frames[names.L_SOLE].position, left(t).position, rtol=0, atol=1e-9
+        )
+        h = 1e-5
+        v_fd = (base(t + h).position - base(t - h).position) / (2 * h)
+        np.testing.assert_allclose(state.base_linear_velocity, v_fd, rtol=0, atol=1e-6)
+    # The sole centre did move: anchoring it (not the CoP) would be off by this much.
+    assert np.linalg.norm(left(0.5).position - walk.left0.position) > 5e-3
+
+
 def test_reset_needs_a_loaded_sole(robot):
     walk = SyntheticWalk()
     meas = walk.measurements(0.0)
