@@ -13,12 +13,16 @@
        several times real time. A 200 Hz controller ticks every 2.5 steps, so
        the runner uses 250 Hz (2 steps) or timestep 1 ms (5 steps).
        implicitfast: the actuators' kv and the joint damping are integrated
-       implicitly. Newton + elliptic cone + impratio 10: the friction cone is
-       solved exactly and stiffly enough that the soles do not creep under a
-       sustained tangential load (a pyramidal cone with impratio 1 lets them
-       creep). -->
+       implicitly. Newton + elliptic cone: the friction cone is solved
+       exactly. impratio 100 makes friction much harder than the normal
+       contact, so that the soles do not creep under a sustained tangential
+       load: with a 35 N push held on the waist, the soles crept 35 um/s at
+       impratio 10, 12 um/s at 30 and 3.6 um/s at 100 (noslip iterations
+       remove it fully but cost 23 % more time). The kinetic friction of a
+       sliding pad stays the configured mu (0.3015 for mu 0.3 at 10, 30 and
+       100). -->
   <option timestep="0.002" integrator="implicitfast" solver="Newton" iterations="50"
-          tolerance="1e-10" cone="elliptic" impratio="10">
+          tolerance="1e-10" cone="elliptic" impratio="100">
     <!-- A bad acceleration must show up in data.warning, not as a silent reset. -->
     <flag autoreset="disable"/>
   </option>

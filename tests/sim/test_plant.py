@@ -229,3 +229,19 @@ def test_same_inputs_same_trajectory():
         a.read().wrenches["RightHandForceSensor"].force,
         b.read().wrenches["RightHandForceSensor"].force,
     )
+
+
+def test_soles_do_not_creep_under_a_sustained_push(plant):
+    # 35 N held for 5 s: MuJoCo's soft friction lets a sole creep at a constant
+    # rate (35 um/s with impratio 10); the scene's settings keep it < 10 um/s.
+    settle(plant, 0.5)
+    before = plant.ground_truth()
+    plant.push([35.0, 0.0, 0.0])
+    settle(plant, 5.0)
+    after = plant.ground_truth()
+    for site in (names.R_SOLE, names.L_SOLE):
+        assert np.linalg.norm(after.sites[site] - before.sites[site]) < 5 * 10e-6
+    # The push was carried by the soles' friction.
+    meas = plant.read()
+    fx = sum(meas.wrenches[s].force[0] for s in (names.RIGHT_FOOT_SENSOR, names.LEFT_FOOT_SENSOR))
+    assert fx == pytest.approx(-35.0, abs=0.5)

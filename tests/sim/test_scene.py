@@ -51,7 +51,7 @@ def test_options_that_keep_the_soles_still():
     assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     assert model.opt.solver == mujoco.mjtSolver.mjSOL_NEWTON
     assert model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
-    assert model.opt.impratio == pytest.approx(10.0)
+    assert model.opt.impratio == pytest.approx(100.0)
     assert model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_AUTORESET
     # The floor is stiffer than MuJoCo's default contact (0.02 s).
     assert model.geom_solref[description.geom_id(model, "floor"), 0] == pytest.approx(0.005)
