@@ -50,6 +50,8 @@ SOLE_SENSORS: dict[str, str] = {
 
 #: Frames reported in :attr:`RobotState.frames`.
 STATE_FRAMES: tuple[str, ...] = (names.R_SOLE, names.L_SOLE, names.R_PALM, names.L_PALM)
+#: Frames whose velocity relative to the base the observer needs.
+_SOLES: tuple[str, ...] = tuple(SOLE_SENSORS)
 
 #: Normal force, N, above which a sole counts as in contact. The robot weighs
 #: about 383 N, so 20 N (about 5 % of the weight) is far above the force
@@ -322,7 +324,9 @@ class KinematicInertialObserver:
             AssumptionError: if no sole carries more than the contact threshold
                 (the observer needs the robot standing to fix the world frame).
         """
-        kin = self.model.base_frame_kinematics(measurements.q, measurements.qdot)
+        kin = self.model.base_frame_kinematics(
+            measurements.q, measurements.qdot, STATE_FRAMES, _SOLES
+        )
         soles = read_soles(measurements)
         forces = {s: r.normal_force for s, r in soles.items()}
         stance = [s for s, f in forces.items() if f > self.contact_threshold_N]
@@ -379,7 +383,9 @@ class KinematicInertialObserver:
         if prev is None:
             return self.reset(measurements)
         dt = max(measurements.t - prev.t, 0.0)
-        kin = self.model.base_frame_kinematics(measurements.q, measurements.qdot)
+        kin = self.model.base_frame_kinematics(
+            measurements.q, measurements.qdot, STATE_FRAMES, _SOLES
+        )
         soles = read_soles(measurements)
         forces = {s: r.normal_force for s, r in soles.items()}
         threshold = self.contact_threshold_N
@@ -486,7 +492,9 @@ class GroundTruthObserver:
         truth = self._ground_truth()
         rot = quat_wxyz_to_matrix(truth.base_quat)
         base = Pose(np.array(truth.base_position, dtype=float), rot)
-        kin = self.model.base_frame_kinematics(measurements.q, measurements.qdot)
+        kin = self.model.base_frame_kinematics(
+            measurements.q, measurements.qdot, STATE_FRAMES, _SOLES
+        )
         forces = sole_normal_forces(measurements)
         stance = [s for s, f in forces.items() if f > self.contact_threshold_N]
         omega = rot @ (self._imu_in_base @ np.asarray(measurements.imu.gyro, dtype=float))

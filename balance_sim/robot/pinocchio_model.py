@@ -259,12 +259,24 @@ class RobotModel:
         h = pin.computeCentroidalMomentum(self.model, self.data, q, v)
         return np.concatenate([h.linear, h.angular])
 
-    def base_frame_kinematics(self, joints: Vec, joints_dot: Vec) -> BaseFrameKinematics:
+    def base_frame_kinematics(
+        self,
+        joints: Vec,
+        joints_dot: Vec,
+        frames: Sequence[str] | None = None,
+        motions: Sequence[str] | None = None,
+    ) -> BaseFrameKinematics:
         """Return CoM and frames relative to the base from joint angles and rates.
 
-        One forward pass (about 20-40 us): the base is put at the identity, at
+        One forward pass (about 15-30 us): the base is put at the identity, at
         rest, so positions come out in the base frame and velocities are the
         joints' contribution, in base axes.
+
+        Args:
+            joints: Joint angles, rad, ``joint_names`` order.
+            joints_dot: Joint velocities, rad/s.
+            frames: Frames whose poses to return; all of ``frame_ids`` if None.
+            motions: Frames whose velocities to return; ``frames`` if None.
         """
         q = self._q0
         v = self._v0
@@ -273,19 +285,23 @@ class RobotModel:
         model, data = self.model, self.data
         pin.centerOfMass(model, data, q, v, False)  # also runs forwardKinematics(q, v)
         pin.updateFramePlacements(model, data)
-        frames: dict[str, Pose] = {}
-        motions: dict[str, FrameMotion] = {}
+        ids = self.frame_ids
+        names_f = ids if frames is None else frames
+        names_m = names_f if motions is None else motions
+        poses: dict[str, Pose] = {}
+        for n in names_f:
+            oMf = data.oMf[ids[n] if n in ids else self._frame_id(n)]
+            poses[n] = Pose(oMf.translation.copy(), oMf.rotation.copy())
         lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        for n, i in self.frame_ids.items():
-            oMf = data.oMf[i]
-            frames[n] = Pose(np.array(oMf.translation), np.array(oMf.rotation))
-            mo = pin.getFrameVelocity(model, data, i, lwa)
-            motions[n] = FrameMotion(np.array(mo.linear), np.array(mo.angular))
+        motion: dict[str, FrameMotion] = {}
+        for n in names_m:
+            mo = pin.getFrameVelocity(model, data, ids[n] if n in ids else self._frame_id(n), lwa)
+            motion[n] = FrameMotion(mo.linear.copy(), mo.angular.copy())
         return BaseFrameKinematics(
-            com=np.array(data.com[0]),
-            com_velocity=np.array(data.vcom[0]),
-            frames=frames,
-            frame_motions=motions,
+            com=data.com[0].copy(),
+            com_velocity=data.vcom[0].copy(),
+            frames=poses,
+            frame_motions=motion,
         )
 
     def _frame_id(self, name: str) -> int:
