@@ -254,6 +254,10 @@ class RobotModel:
             )
         )
 
+    def com_jacobian(self, q: Vec) -> NDArray[np.float64]:
+        """Return the 3 x nv CoM Jacobian (world axes): ``vcom = J v``."""
+        return np.array(pin.jacobianCenterOfMass(self.model, self.data, q, False))
+
     def centroidal_momentum(self, q: Vec, v: Vec) -> Vec:
         """Return the centroidal momentum (linear N s, angular about the CoM N m s), world."""
         h = pin.computeCentroidalMomentum(self.model, self.data, q, v)

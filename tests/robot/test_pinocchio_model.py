@@ -126,9 +126,15 @@ def test_com_velocity_matches_finite_difference_of_mujoco(robot, mj, seed):
         coms.append(data.subtree_com[1].copy())
     fd = (coms[1] - coms[0]) / (2 * h)
     np.testing.assert_allclose(vcom, fd, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(robot.com_jacobian(q) @ v, vcom, rtol=0, atol=1e-12)
     # Linear centroidal momentum is m vcom.
     hg = robot.centroidal_momentum(q, v)
     np.testing.assert_allclose(hg[:3], robot.mass * vcom, rtol=0, atol=1e-10)
+    # Angular momentum about the CoM: MuJoCo's subtree_angmom of the robot.
+    data.qpos[:] = qpos0
+    mujoco.mj_forward(model, data)
+    mujoco.mj_subtreeVel(model, data)
+    np.testing.assert_allclose(hg[3:], data.subtree_angmom[1], rtol=0, atol=1e-10)
 
 
 @pytest.mark.parametrize("seed", range(3))
