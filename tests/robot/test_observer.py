@@ -53,6 +53,7 @@ def run_against_truth(robot, duration, push=None):
     com0 = None  # CoM when the push starts
     n = round(duration / (SUBSTEPS * plant.timestep))
     pushed = False
+    coms, vel_est, vel_gt = [], [], []
     for k in range(n):
         t = k * SUBSTEPS * plant.timestep
         if push is not None:
@@ -70,6 +71,9 @@ def run_against_truth(robot, duration, push=None):
         gt = plant.ground_truth()
         ref = gto.update(meas)
         assert est.is_valid()
+        coms.append(gt.com)
+        vel_est.append(est.com_velocity)
+        vel_gt.append(ref.com_velocity)
         worst["pos"] = max(worst["pos"], np.linalg.norm(est.base_position - gt.base_position))
         ang = rotation_angle(est.base_rotation, quat_wxyz_to_matrix(gt.base_quat))
         worst["ori_deg"] = max(worst["ori_deg"], math.degrees(ang))
@@ -86,6 +90,12 @@ def run_against_truth(robot, duration, push=None):
                 worst["frames"], np.linalg.norm(est.frames[s].position - gt.sites[s])
             )
     assert push is None or pushed
+    # CoM velocities against a central difference of the true CoM (after 0.1 s).
+    dt = SUBSTEPS * plant.timestep
+    fd = (np.array(coms[2:]) - np.array(coms[:-2])) / (2 * dt)
+    skip = round(0.1 / dt)
+    for name, vel in (("com_vel_fd_est", vel_est), ("com_vel_fd_gt", vel_gt)):
+        worst[name] = float(np.linalg.norm(fd - np.array(vel[1:-1]), axis=1)[skip:].max())
     return worst, est, gt
 
 
@@ -97,6 +107,10 @@ def check_errors(worst):
     assert worst["frames"] < 5e-3
     # CoM velocity from the gyro and the kinematics: within 2 cm/s of the truth.
     assert worst["com_vel"] < 0.02
+    # Both observers' CoM velocities match a finite difference of MuJoCo's CoM
+    # (the difference over 8 ms itself errs by about 1 mm/s during a push).
+    assert worst["com_vel_fd_est"] < 5e-3
+    assert worst["com_vel_fd_gt"] < 5e-3
     # The ground-truth observer reproduces MuJoCo's CoM to rounding error.
     assert worst["gt_com"] < 1e-9
 
