@@ -13,7 +13,14 @@ sensors) into a :class:`RobotState`, as on the real robot:
   "ground-truth"``). It is handed a callable, so the controller's code never
   holds the simulator's data.
 
-Use :func:`make_observer` to build either from a scenario's setting.
+Use :func:`make_observer` to build either from a scenario's setting::
+
+    robot = RobotModel()                       # pinocchio over models/hrp4_mjcf
+    observer = make_observer(scenario.robot.observer, robot,
+                             ground_truth=plant.ground_truth)  # GT kind only
+    state = observer.reset(plant.read())      # robot standing: anchors the soles
+    state = observer.update(measurements)     # every tick (~0.1 ms)
+    state.com, state.frames["r_palm"], state.qpos()  # qpos: mink's convention
 """
 
 from __future__ import annotations
