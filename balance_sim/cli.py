@@ -19,7 +19,7 @@ from balance_sim import __version__
 from balance_sim.exceptions import BalanceSimError, InputError
 
 #: Subcommand modules under balance_sim.commands, in the order ``--help`` lists them.
-COMMANDS: tuple[str, ...] = ("stand", "replay", "centroidal", "push-wall", "run")
+COMMANDS: tuple[str, ...] = ("stand", "replay", "centroidal", "push-wall", "run", "bench")
 
 EXIT_OK = 0
 EXIT_FAILED = 1

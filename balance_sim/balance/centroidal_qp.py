@@ -92,6 +92,14 @@ RESIDUAL_TOL = 1e-6
 #: proxsuite's absolute accuracy, in the units of the rows (N, N m).
 EPS_ABS = 1e-9
 
+#: Proximal parameters for a warm start. proxsuite restarts from its defaults
+#: (rho 1e-6, mu_eq 1e-3, mu_in 1e-1), which suit a cold start; from the
+#: previous tick's solution, small ones converge in 2 iterations instead of 5
+#: on the push-wall stance (measured: 39 us against 57 us per solve).
+_WARM_RHO = 1e-9
+_WARM_MU_EQ = 1e-7
+_WARM_MU_IN = 1e-6
+
 ComTarget = Literal["centroid", "chebyshev"]
 
 
@@ -580,8 +588,14 @@ class CentroidalQP:
         self._maps = tuple(s.M for s in slots)
         self._offsets = tuple(s.m for s in slots)
         self._key = tuple((c.name, c.mode) for c in contacts)
+        self._new_qp()
+        self._warm = False
+        self._dirty_H = self._dirty_A = self._dirty_C = True
+
+    def _new_qp(self) -> None:
+        """Create the proxsuite object (a fresh one also serves a cold restart)."""
         try:
-            qp = proxsuite.proxqp.dense.QP(n, 4, n_in)
+            qp = proxsuite.proxqp.dense.QP(self._n, 4, self._n_in)
         except (RuntimeError, ValueError, TypeError) as exc:  # pragma: no cover
             raise SolverError(f"proxsuite could not create the QP: {exc}") from exc
         s = qp.settings
@@ -589,10 +603,9 @@ class CentroidalQP:
         s.eps_rel = 0.0
         s.verbose = False
         s.max_iter = 1000
+        s.initial_guess = proxsuite.proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
         self._qp = qp
         self._initialised = False
-        self._warm = False
-        self._dirty_H = self._dirty_A = self._dirty_C = True
 
     def _update_slot(self, slot: _Slot, c: Contact) -> None:
         """Recompute one contact's maps and rows (its Contact object changed)."""
@@ -761,19 +774,17 @@ class CentroidalQP:
 
     # ----------------------------------------------------------------- solve
     def _run(self, problem: CentroidalProblem, cold: bool) -> None:
+        if cold and self._initialised:
+            # proxsuite keeps its proximal parameters across init(): restart clean
+            self._new_qp()
         qp = self._qp
         assert qp is not None
+        first = not self._initialised
         try:
-            if not self._initialised or cold:
-                qp.settings.initial_guess = (
-                    proxsuite.proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
-                )
+            if first:
                 qp.init(problem.P, problem.q, problem.A, problem.b, problem.C, problem.l, problem.u)
                 self._initialised = True
             else:
-                qp.settings.initial_guess = (
-                    proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-                )
                 qp.update(
                     H=problem.P if self._dirty_H else None,
                     g=problem.q,
@@ -782,9 +793,16 @@ class CentroidalQP:
                     C=problem.C if self._dirty_C else None,
                     l=problem.l,
                     u=problem.u,
+                    rho=_WARM_RHO,
+                    mu_eq=_WARM_MU_EQ,
+                    mu_in=_WARM_MU_IN,
                 )
             self._dirty_H = self._dirty_A = self._dirty_C = False
             qp.solve()
+            if first:
+                qp.settings.initial_guess = (
+                    proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+                )
         except (RuntimeError, ValueError, TypeError) as exc:
             raise SolverError(f"proxsuite failed on the centroidal QP: {exc}") from exc
 

@@ -1,0 +1,191 @@
+"""Benchmark of the centroidal QP: our build+solve per tick against other solvers.
+
+Two stances from scenarios/stances/ run as a control loop would (200 Hz),
+with the stance changing slightly every tick:
+
+- ``push_wall``: the palm's normal force follows a ramp with a ripple
+  (60 N +- 3 N) and the palm's contact point jitters by 0.2 mm along the wall
+  normal (the admittance moving the hand), so the QP's matrices change every
+  tick;
+- ``wipe``: the palm slides on a circle of radius 0.1 m on the wall at
+  0.3 m/s, so its position and sliding direction change every tick (the
+  sliding rows are rebuilt every tick);
+- ``push_wall_force_only``: the push-wall loop with the palm held still, so
+  that only the normal force changes (the vectors of the QP, not its
+  matrices).
+
+The feet are the same Contact objects every tick (they do not move), which
+is how a controller calls :class:`CentroidalQP`.
+
+For each stance the median time of ``CentroidalQP.solve_contacts`` (build and
+solve, warm-started, one object kept alive) is compared with the solve time
+alone of daqp, quadprog and osqp through qpsolvers, on copies of the very
+matrices our build produced at the same ticks (the reduced problem).
+``ratio_vs_best_alternative`` = our build+solve / the fastest alternative's
+solve; ``qp_ratio_vs_best_alternative`` is the largest of the stances'
+ratios (the worst case).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from balance_sim.balance.centroidal_qp import CentroidalProblem, CentroidalQP
+from balance_sim.balance.contact import Contact
+from balance_sim.balance.stance import Stance, load_stance
+from balance_sim.scenario import SCENARIO_DIR
+
+#: Other solvers, through qpsolvers (a dev dependency).
+ALTERNATIVES = ("daqp", "quadprog", "osqp")
+#: Control period of the loop the benchmark imitates, s (HRP-4: 200 Hz).
+DT = 0.005
+
+
+def _push_wall_ticks(stance: Stance, n: int, seed: int, move: bool) -> list[list[Contact]]:
+    rng = np.random.default_rng(seed)
+    hand = next(c for c in stance.contacts if c.name == "right_hand")
+    others = [c for c in stance.contacts if c.name != "right_hand"]
+    ticks = []
+    for i in range(n):
+        t = i * DT
+        force = float(hand.normal_force or 0.0) * min(1.0, 0.5 + t / 2.0)
+        force += 3.0 * math.sin(2 * math.pi * t) + rng.normal(0.0, 0.1)
+        changes: dict[str, object] = {"normal_force": max(0.0, force)}
+        if move:
+            changes["position"] = hand.position + hand.normal * rng.normal(0.0, 2e-4)
+        ticks.append([*others, hand.with_changes(**changes)])
+    return ticks
+
+
+def _wipe_ticks(stance: Stance, n: int, seed: int) -> list[list[Contact]]:
+    rng = np.random.default_rng(seed)
+    hand = next(c for c in stance.contacts if c.name == "right_hand")
+    others = [c for c in stance.contacts if c.name != "right_hand"]
+    u, v = hand.rotation[:, 0], hand.rotation[:, 1]  # in the wall's plane
+    radius, speed = 0.1, 0.3
+    ticks = []
+    for i in range(n):
+        phase = speed * i * DT / radius
+        centre = hand.position
+        position = centre + radius * (math.cos(phase) * u + math.sin(phase) * v)
+        direction = -math.sin(phase) * u + math.cos(phase) * v
+        force = float(hand.normal_force or 0.0) + rng.normal(0.0, 0.1)
+        ticks.append(
+            [
+                *others,
+                hand.with_changes(
+                    position=position, sliding_direction=direction, normal_force=force
+                ),
+            ]
+        )
+    return ticks
+
+
+def _median_us(samples: Sequence[float]) -> float:
+    return float(np.median(np.asarray(samples)) * 1e6)
+
+
+def _time_alternative(
+    solver: str, problems: Sequence[CentroidalProblem], reference: Sequence[np.ndarray]
+) -> tuple[float, float]:
+    """Return (median solve time, us; max |x - ours|) of one qpsolvers backend."""
+    import qpsolvers
+
+    times = []
+    worst = 0.0
+    for problem, ours in zip(problems, reference, strict=True):
+        G, h = problem.one_sided()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            t0 = time.perf_counter()
+            x = qpsolvers.solve_qp(problem.P, problem.q, G, h, problem.A, problem.b, solver=solver)
+            times.append(time.perf_counter() - t0)
+        worst = max(worst, math.inf if x is None else float(np.max(np.abs(x - ours))))
+    return _median_us(times), worst
+
+
+def bench_stance(
+    name: str,
+    ticks: Sequence[Sequence[Contact]],
+    stance: Stance,
+    com_des: np.ndarray,
+    alternatives_every: int = 4,
+    solvers: Sequence[str] = ALTERNATIVES,
+) -> dict[str, Any]:
+    """Run the loop on ``ticks`` and time the alternatives on every k-th tick's matrices."""
+    qp = CentroidalQP(stance.mass, gravity=stance.gravity, com_height=stance.com_height)
+    qp.solve_contacts(ticks[0], com_des)  # the first (cold) solve is not a tick of the loop
+    totals, builds, solves, iterations = [], [], [], []
+    problems: list[CentroidalProblem] = []
+    reference: list[np.ndarray] = []
+    failures = 0
+    for i, contacts in enumerate(ticks):
+        t0 = time.perf_counter()
+        problem = qp.build(contacts, com_des)
+        t1 = time.perf_counter()
+        result = qp.solve(problem, contacts, (t1 - t0) * 1e6)
+        t2 = time.perf_counter()
+        totals.append(t2 - t0)
+        builds.append(t1 - t0)
+        solves.append(t2 - t1)
+        iterations.append(result.iterations)
+        if not result.ok:
+            failures += 1
+        elif i % alternatives_every == 0:
+            problems.append(problem.copy())
+            assert result._z is not None
+            reference.append(result._z.copy())
+    ours = _median_us(totals)
+    alt: dict[str, float] = {}
+    agreement: dict[str, float] = {}
+    for solver in solvers:
+        subset = problems if solver != "osqp" else problems[: max(1, len(problems) // 4)]
+        refs = reference[: len(subset)]
+        alt[solver], agreement[solver] = _time_alternative(solver, subset, refs)
+    best = min(alt, key=lambda s: alt[s]) if alt else None
+    return {
+        "stance": name,
+        "ticks": len(ticks),
+        "failures": failures,
+        "variables": problems[0].n if problems else 0,
+        "inequality_rows": int(problems[0].C.shape[0]) if problems else 0,
+        "ours_build_solve_us": ours,
+        "ours_build_us": _median_us(builds),
+        "ours_solve_us": _median_us(solves),
+        "ours_iterations_median": float(np.median(iterations)),
+        "alternatives_solve_us": alt,
+        "alternatives_max_abs_diff": agreement,
+        "best_alternative": best,
+        "ratio_vs_best_alternative": ours / alt[best] if best else math.nan,
+    }
+
+
+def bench_qp(n_ticks: int = 2000, seed: int = 0) -> dict[str, Any]:
+    """Run the centroidal-QP benchmark; return its figures (see the module docstring)."""
+    from balance_sim.balance.centroidal_qp import desired_com
+
+    stance_dir = SCENARIO_DIR / "stances"
+    push = load_stance(stance_dir / "push_wall.toml")
+    wipe = load_stance(stance_dir / "wipe.toml")
+    cases: list[tuple[str, Stance, Callable[[], list[list[Contact]]]]] = [
+        ("push_wall", push, lambda: _push_wall_ticks(push, n_ticks, seed, move=True)),
+        ("wipe", wipe, lambda: _wipe_ticks(wipe, n_ticks, seed)),
+        (
+            "push_wall_force_only",
+            push,
+            lambda: _push_wall_ticks(push, n_ticks, seed, move=False),
+        ),
+    ]
+    out: dict[str, Any] = {}
+    for name, stance, make in cases:
+        target = desired_com(stance.contacts, stance.mass, stance.gravity)
+        assert target is not None, f"stance {name} has no static equilibrium"
+        out[name] = bench_stance(name, make(), stance, target)
+    ratios = [out[k]["ratio_vs_best_alternative"] for k in ("push_wall", "wipe")]
+    return {"qp": out, "qp_ratio_vs_best_alternative": max(ratios)}
