@@ -26,7 +26,7 @@ import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -48,7 +48,15 @@ STATUSES = ("diverged", "fell", "infeasible", "lost-contact", "sensor-fault", "o
 #: contact threshold, the measured force stays under the threshold this long, s.
 LOST_CONTACT_S = 0.5
 
-ControllerFactory = Callable[[Scenario, Path, Callable[[], GroundTruth]], Controller]
+
+class ControllerFactory(Protocol):
+    """Builds a scenario's controller (see balance_sim.control.factory.make_controller)."""
+
+    def __call__(
+        self, scenario: Scenario, source: Path, *, ground_truth: Callable[[], GroundTruth]
+    ) -> Controller:
+        """Return the controller; ``ground_truth`` is only for a ground-truth observer."""
+        ...
 
 
 @dataclass
@@ -188,7 +196,9 @@ def run_scenario(
         controller_factory = make_controller
     kind = str(sc.controller.get("kind", "centroidal-qp"))
     plant = Plant(scene=scene_config(sc))
-    controller = controller_factory(sc, loaded.source, plant.ground_truth)
+    controller = controller_factory(
+        sc, loaded.source, ground_truth=lambda: plant.ground_truth(with_contacts=False)
+    )
     if progress is None:
         progress = sys.stderr.isatty()
 
@@ -232,12 +242,13 @@ def _loop(
         task = bar.add_task(sc.name, total=n_ticks, simt=0.0) if bar is not None else None
         for k in range(n_ticks):
             meas = plant.read()
+            # ground truth of the same instant as the measurements (before stepping)
+            gt = plant.ground_truth(with_contacts=False)
             tic = time.perf_counter()
             out = controller.step(meas, meas.t)
             tick_us = 1e6 * (time.perf_counter() - tic)
             plant.apply(out.q_target)
             plant_status = plant.step(sc.substeps)
-            gt = plant.ground_truth(with_contacts=False)
             tel = out.telemetry
             if out.status is not ControllerStatus.OK:
                 status = _worst(status, out.status.value)

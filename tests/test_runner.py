@@ -56,7 +56,9 @@ def loaded(tmp_path):
 
 def test_run_writes_every_output_and_standing_metrics(loaded, tmp_path):
     out = tmp_path / "runs" / "hold"
-    result = run_scenario(loaded, out_dir=out, controller_factory=lambda s, p, gt: HoldPosture())
+    result = run_scenario(
+        loaded, out_dir=out, controller_factory=lambda s, p, ground_truth: HoldPosture()
+    )
     assert result.status == "ok"
     for name in ("metrics.json", "run.rrd", "series.npz", "force.png", "com.png", "top.png"):
         assert (out / name).stat().st_size > 0, name
@@ -79,13 +81,15 @@ def test_a_failing_run_leaves_no_folder(loaded, tmp_path):
     out = tmp_path / "runs" / "hold"
     with pytest.raises(RuntimeError, match="boom"):
         run_scenario(
-            loaded, out_dir=out, controller_factory=lambda s, p, gt: HoldPosture(fail_at=0.5)
+            loaded,
+            out_dir=out,
+            controller_factory=lambda s, p, ground_truth: HoldPosture(fail_at=0.5),
         )
     assert list(out.parent.iterdir()) == []
 
 
 def test_same_scenario_same_series(loaded):
-    a = run_scenario(loaded, log=False, controller_factory=lambda s, p, gt: HoldPosture())
-    b = run_scenario(loaded, log=False, controller_factory=lambda s, p, gt: HoldPosture())
+    a = run_scenario(loaded, log=False, controller_factory=lambda s, p, ground_truth: HoldPosture())
+    b = run_scenario(loaded, log=False, controller_factory=lambda s, p, ground_truth: HoldPosture())
     assert np.array_equal(a.series["com_gt"], b.series["com_gt"])
     assert np.array_equal(a.series["lf_fz"], b.series["lf_fz"])
