@@ -1,0 +1,97 @@
+"""Admittance of a contact surface: force error in, velocity out.
+
+The paper's end-effector admittance task (Sec. III-E): along an admittance
+axis, ``p_dot = A (f_des - f)``. Here the force is the normal force that the
+surface exerts on the robot (positive when pressing, our wrench convention),
+and the velocity is the hand's speed *into* the surface: too little force
+moves the hand in, too much moves it out. The contact frame has z along the
+normal into the robot, so "into the surface" is local -z.
+
+In the surface's plane and about its tilt axes the law is a compliance: the
+hand yields to the tangential force and to the torque (``v_t = A_t (f_t -
+f_t_des)``, ``w = A_r tau``), so that friction does not drag the hand and the
+palm lies flat. The speed is limited (``max_speed``), so a force spike never
+becomes a jump of the hand.
+
+On a position-controlled robot the velocity is integrated into the joint
+command; the force then follows the servo's stiffness K: f_dot = K A (f_des -
+f), a first-order loop of rate K A (about 10 /s for K ~ 3e3 N/m and A = 3e-3
+m/s/N).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from balance_sim.sim.measurements import Wrench
+
+
+def admittance_speed(f_des: float, f_measured: float, gain: float, max_speed: float) -> float:
+    """Return the speed into the surface, m/s: ``clip(A (f_des - f), -vmax, vmax)``.
+
+    Args:
+        f_des: Desired normal force, N.
+        f_measured: Measured normal force (surface on robot, positive pressing), N.
+        gain: A, m/s per N (>= 0).
+        max_speed: Speed limit, m/s (> 0).
+    """
+    v = gain * (f_des - f_measured)
+    if not math.isfinite(v):
+        return 0.0
+    return min(max_speed, max(-max_speed, v))
+
+
+@dataclass
+class SurfaceAdmittance:
+    """Admittance along the normal, compliance in the plane and about the tilt axes.
+
+    Attributes:
+        normal_gain: A along the normal, m/s per N.
+        tangential_gain: A_t in the plane, m/s per N.
+        rotational_gain: A_r about the contact x and y axes, rad/s per N m.
+        max_speed: Limit of the linear speed (each axis), m/s.
+        max_angular_speed: Limit of the angular speed (each axis), rad/s.
+    """
+
+    normal_gain: float
+    tangential_gain: float
+    rotational_gain: float
+    max_speed: float
+    max_angular_speed: float = 0.5
+
+    def twist(
+        self,
+        wrench_local: Wrench,
+        f_des: float,
+        f_tangent_des: NDArray[np.float64] | None = None,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Return the hand's (linear, angular) velocity in the contact frame.
+
+        Args:
+            wrench_local: Measured wrench of the surface on the robot, contact
+                frame (z = normal into the robot), torque about the contact point.
+            f_des: Desired normal force, N.
+            f_tangent_des: Desired tangential force (x, y), contact frame, N
+                (zero when None; the kinetic friction when sliding).
+
+        Returns:
+            (v, w): v in m/s, w in rad/s, both in the contact frame.
+        """
+        f = np.asarray(wrench_local.force, dtype=float)
+        tau = np.asarray(wrench_local.torque, dtype=float)
+        ft_des = np.zeros(2) if f_tangent_des is None else np.asarray(f_tangent_des, float)
+        v = np.zeros(3)
+        # into the surface is -z
+        v[2] = -admittance_speed(f_des, float(f[2]), self.normal_gain, self.max_speed)
+        v[:2] = np.clip(self.tangential_gain * (f[:2] - ft_des), -self.max_speed, self.max_speed)
+        w = np.zeros(3)
+        w[:2] = np.clip(
+            self.rotational_gain * tau[:2], -self.max_angular_speed, self.max_angular_speed
+        )
+        if not (np.all(np.isfinite(v)) and np.all(np.isfinite(w))):
+            return np.zeros(3), np.zeros(3)
+        return v, w

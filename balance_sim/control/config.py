@@ -1,0 +1,251 @@
+"""The controller's settings and gains: the ``[controller]`` table of a scenario.
+
+Every gain has bounds and units. Where a value comes from the authors' public
+mc_rtc controller (SaeidSamadi/SlidingContact_CentroidalQP) or from mc_rtc's
+stabilizer it says so; the others are our choices, with the reason next to
+them. The IK is first order (mink): a task "stiffness" K (1/s) becomes the
+mink task gain ``min(1, K * dt)``, i.e. the task's error decays as exp(-K t).
+
+Validate a scenario's table with :func:`controller_config`, which names the
+file and the field on error (``controller.hand.admittance_push``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from balance_sim.validation import validate
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class ComGains(_Strict):
+    """CoM task and the smoothing of its reference.
+
+    Attributes:
+        weight: mink cost of the CoM task, 1/m. 100: the CoM dominates posture
+            (cost 1/rad scale) and yields only to the feet.
+        stiffness: First-order rate of the CoM task, 1/s. The IK runs on the
+            observed robot (see whole_body), so this is the rate of the
+            integral loop that moves the real CoM onto the target. 6 /s:
+            about the authors' second-order stiffness 60 (sqrt(60) = 7.7 /s)
+            and well below the body's servo bandwidth (tens of rad/s).
+        max_speed: Slew-rate limit of the CoM reference, m/s. A ramp of 60 N
+            over 3 s asks for about 0.06 m/s; 0.1 leaves margin, and a target
+            that jumps (an infeasible tick, a switch of mode) is spread over
+            time instead of making the robot hop.
+        filter_time: Time constant of the first-order filter after the slew
+            limit, s; smooths the corners of the ramp.
+    """
+
+    weight: float = Field(default=100.0, gt=0.0, le=1e5, allow_inf_nan=False)
+    stiffness: float = Field(default=2.5, gt=0.0, le=200.0, allow_inf_nan=False)
+    max_speed: float = Field(default=0.1, gt=0.0, le=1.0, allow_inf_nan=False)
+    filter_time: float = Field(default=0.1, ge=0.0, le=2.0, allow_inf_nan=False)
+
+
+class PostureGains(_Strict):
+    """Posture task towards half-sitting.
+
+    Attributes:
+        weight: mink cost, 1/rad. 1: a regulariser (the paper's posture task
+            only removes the redundancy).
+        free_arm_weight: mink cost of the free arm's joints, 1/rad. 30: with
+            the regulariser's cost the IK swings the free arm forward to move
+            the CoM (cheap), until the free palm touches the wall and takes
+            part of the push (seen at 45 N).
+        stiffness: 1/s. 0.3: the posture can never be met while the other
+            tasks hold, and on the observed robot every task is an integral
+            loop, so the posture's pull becomes a steady drift that the other
+            loops balance with a steady error (1.5 N of force bias at 60 N with
+            1 /s, 0.3-0.6 N with 0.3 /s, measured).
+    """
+
+    weight: float = Field(default=1.0, ge=0.0, le=1e4, allow_inf_nan=False)
+    free_arm_weight: float = Field(default=30.0, ge=0.0, le=1e4, allow_inf_nan=False)
+    stiffness: float = Field(default=0.3, ge=0.0, le=200.0, allow_inf_nan=False)
+
+
+class FeetGains(_Strict):
+    """Both sole tasks (fixed contacts).
+
+    Attributes:
+        position_weight: mink cost, 1/m. 1000: the soles dominate every other
+            task, as a contact constraint would.
+        orientation_weight: mink cost, 1/rad.
+        stiffness: 1/s. The observer anchors the soles, so their error is
+            small; 20 /s brings a foot back flat within 0.1 s.
+    """
+
+    position_weight: float = Field(default=1000.0, gt=0.0, le=1e6, allow_inf_nan=False)
+    orientation_weight: float = Field(default=300.0, gt=0.0, le=1e6, allow_inf_nan=False)
+    stiffness: float = Field(default=20.0, gt=0.0, le=200.0, allow_inf_nan=False)
+
+
+class WaistGains(_Strict):
+    """Waist (floating base) and torso orientation tasks: keep them upright.
+
+    Attributes:
+        weight: mink cost of the waist, 1/rad. 30: the pelvis stays level, so
+            that the CoM moves by translating the hips rather than by bending
+            (bending would pull the hand off the wall).
+        torso_weight: mink cost of the torso, 1/rad. Without it the chest
+            joint leans back to its limit to carry the reaching arm's mass.
+        stiffness: 1/s.
+    """
+
+    weight: float = Field(default=30.0, ge=0.0, le=1e5, allow_inf_nan=False)
+    torso_weight: float = Field(default=10.0, ge=0.0, le=1e5, allow_inf_nan=False)
+    stiffness: float = Field(default=2.0, ge=0.0, le=200.0, allow_inf_nan=False)
+
+
+class HandGains(_Strict):
+    """Right palm: reach, admittance along the wall normal, compliance in the wall plane.
+
+    Attributes:
+        position_weight: mink cost, 1/m.
+        orientation_weight: mink cost, 1/rad.
+        stiffness: Rate of the palm's position-controlled axes, 1/s.
+        admittance_push: Gain A of p_dot = A (f_des - f) along the wall
+            normal when pushing, m/s per N (the authors' 0.003).
+        admittance_wipe: The same when sliding (the authors' 0.002).
+        tangential_admittance: Compliance in the wall plane, m/s per N of
+            tangential force: the palm yields to friction so that the wall
+            does not drag it (and the body) along. 0.002: as soft as the
+            normal axis.
+        rotational_admittance: Compliance about the palm's tilt axes in
+            contact, rad/s per N m: the palm lies flat on the wall instead of
+            pressing on an edge.
+        max_speed: Speed limit of the admittance and the approach, m/s.
+        approach_speed: Speed of the palm towards the wall after reaching
+            the pre-contact pose, m/s.
+        contact_speed: Speed at which the palm touches the wall, m/s. The
+            wall's contact is stiff (10 ms time constant): the impact force
+            grows with the speed (about 80 N at 0.05 m/s, measured), so the
+            palm slows down near the expected wall.
+        slowdown_distance: Distance from the expected wall face below which
+            the approach slows from approach_speed to contact_speed, m.
+        preload: Normal force kept between contact and the ramp, N: a palm
+            that hovers at 0 N loses the wall and hits it again when the ramp
+            starts.
+        standoff: Distance of the pre-contact pose from the wall, m.
+        reach_time: Time to move the palm from its posture to the
+            pre-contact pose, s.
+    """
+
+    position_weight: float = Field(default=50.0, gt=0.0, le=1e5, allow_inf_nan=False)
+    orientation_weight: float = Field(default=5.0, ge=0.0, le=1e5, allow_inf_nan=False)
+    stiffness: float = Field(default=4.0, gt=0.0, le=200.0, allow_inf_nan=False)
+    admittance_push: float = Field(default=0.003, ge=0.0, le=0.05, allow_inf_nan=False)
+    admittance_wipe: float = Field(default=0.002, ge=0.0, le=0.05, allow_inf_nan=False)
+    tangential_admittance: float = Field(default=0.002, ge=0.0, le=0.05, allow_inf_nan=False)
+    rotational_admittance: float = Field(default=0.05, ge=0.0, le=1.0, allow_inf_nan=False)
+    max_speed: float = Field(default=0.1, gt=0.0, le=1.0, allow_inf_nan=False)
+    approach_speed: float = Field(default=0.05, gt=0.0, le=0.5, allow_inf_nan=False)
+    contact_speed: float = Field(default=0.005, gt=0.0, le=0.5, allow_inf_nan=False)
+    slowdown_distance: float = Field(default=0.015, ge=0.0, le=0.3, allow_inf_nan=False)
+    preload: float = Field(default=5.0, ge=0.0, le=50.0, allow_inf_nan=False)
+    standoff: float = Field(default=0.04, ge=0.0, le=0.3, allow_inf_nan=False)
+    reach_time: float = Field(default=1.5, ge=0.1, le=30.0, allow_inf_nan=False)
+
+
+class FootForceGains(_Strict):
+    """Foot force difference control (Kajita et al., IROS 2010).
+
+    Attributes:
+        admittance: A_z, s/kg (m/s per N of force-difference error); the
+            authors' 1e-4, capped at mc_rtc's stabilizer limit 5e-4.
+        damping: Rate at which the offset z returns to 0, 1/s (mc_rtc's
+            dfzDamping ranges 0 to a few Hz); 1 /s.
+        max_offset: Limit of |z|, m: a few millimetres of servo deflection
+            shift the whole weight.
+        max_speed: Limit of |z_dot|, m/s.
+    """
+
+    admittance: float = Field(default=1e-4, ge=0.0, le=5e-4, allow_inf_nan=False)
+    damping: float = Field(default=1.0, ge=0.0, le=20.0, allow_inf_nan=False)
+    max_offset: float = Field(default=0.01, gt=0.0, le=0.05, allow_inf_nan=False)
+    max_speed: float = Field(default=0.02, gt=0.0, le=0.2, allow_inf_nan=False)
+
+
+class IkSettings(_Strict):
+    """Differential IK (mink) settings.
+
+    Attributes:
+        solver: QP backend of mink ("daqp": fastest and accurate here).
+        damping: Levenberg-Marquardt damping of mink, added to every DoF.
+        max_joint_speed: Limit of the command's joint rates, rad/s.
+        max_deflection: Limit of |command - encoder| per joint, rad; bounds
+            the windup of the integral loop when the robot cannot follow
+            (a tipping baseline) at ten times the half-sitting servo sag.
+    """
+
+    solver: Literal["daqp", "quadprog", "osqp", "proxqp"] = "daqp"
+    damping: float = Field(default=1e-3, ge=0.0, le=10.0, allow_inf_nan=False)
+    max_joint_speed: float = Field(default=3.0, gt=0.0, le=20.0, allow_inf_nan=False)
+    max_deflection: float = Field(default=0.15, gt=0.0, le=1.0, allow_inf_nan=False)
+
+
+class ControllerConfig(_Strict):
+    """The ``[controller]`` table.
+
+    Attributes:
+        kind: "centroidal-qp" (the paper's controller) or "fixed-com" (the
+            baseline: CoM held at its initial value, no QP, even feet split).
+        com_target: Desired CoM of the QP: "centroid" of the CoM support area
+            (the paper) or its "chebyshev" centre (largest margin).
+        csa_method: CoM support area: "paper" (shifted, scaled feet hull) or
+            "exact" (projection of the equilibrium polytope).
+        qp_com_weight: CoM weight of the centroidal QP, m^-2 (see
+            balance_sim.balance.centroidal_qp).
+        com: See :class:`ComGains`.
+        posture: See :class:`PostureGains`.
+        feet: See :class:`FeetGains`.
+        waist: See :class:`WaistGains`.
+        hand: See :class:`HandGains`.
+        foot_force: See :class:`FootForceGains`.
+        ik: See :class:`IkSettings`.
+    """
+
+    kind: Literal["centroidal-qp", "fixed-com"] = "centroidal-qp"
+    com_target: Literal["centroid", "chebyshev"] = "centroid"
+    csa_method: Literal["paper", "exact"] = "paper"
+    qp_com_weight: float = Field(default=1e5, gt=0.0, le=1e9, allow_inf_nan=False)
+    com: ComGains = ComGains()
+    posture: PostureGains = PostureGains()
+    feet: FeetGains = FeetGains()
+    waist: WaistGains = WaistGains()
+    hand: HandGains = HandGains()
+    foot_force: FootForceGains = FootForceGains()
+    ik: IkSettings = IkSettings()
+
+
+class _Wrapper(_Strict):
+    controller: ControllerConfig = ControllerConfig()
+
+
+def controller_config(table: dict[str, Any], source: str | Path) -> ControllerConfig:
+    """Validate a scenario's ``controller`` table.
+
+    Args:
+        table: The table as parsed (``scenario.controller``).
+        source: The scenario file, for the message.
+
+    Returns:
+        The validated configuration.
+
+    Raises:
+        InputError: naming the file and the field (``controller.feet.stiffness``)
+            and what is allowed.
+    """
+    return validate(_Wrapper, {"controller": dict(table)}, source).controller
+
+
+def task_gain(stiffness: float, dt: float) -> float:
+    """Return mink's task gain for a first-order rate ``stiffness`` (1/s) at period dt (s)."""
+    return min(1.0, max(0.0, stiffness * dt))

@@ -1,0 +1,478 @@
+"""The push-wall controllers: the paper's centroidal-QP controller and the fixed-CoM baseline.
+
+Both share everything but the CoM target and the feet split:
+
+- every tick the observer turns the measurements into a robot state;
+- the state machine (reach, approach, push, release, rest) and the force
+  profile give the palm's desired normal force;
+- the CoM target and the desired vertical force of each sole come from the
+  centroidal QP (:class:`CentroidalQPController`) or are held (the initial
+  CoM, an even split: :class:`FixedComController`);
+- the CoM target is smoothed (slew-rate limit, then a first-order filter);
+- foot force difference control turns the feet split into vertical offsets
+  of the soles, the palm admittance turns the force error into the palm's
+  velocity along the wall normal;
+- the whole-body IK, run on the observed robot, integrates the joint command.
+
+A fault never gives a NaN target: an infeasible QP holds the last valid CoM
+target and feet split (status ``infeasible``), a rejected state estimate or an
+IK failure holds the last command (status ``sensor-fault``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from balance_sim.balance.centroidal_qp import CentroidalQP
+from balance_sim.balance.contact import Contact, ContactMode
+from balance_sim.balance.support_area import support_area
+from balance_sim.control.admittance import SurfaceAdmittance
+from balance_sim.control.base import ControllerStatus, ControlOutput, Telemetry
+from balance_sim.control.config import ControllerConfig
+from balance_sim.control.foot_force import FootForceDifference
+from balance_sim.control.references import ForceReference
+from balance_sim.control.state_machine import HandStateMachine, State
+from balance_sim.control.whole_body import FrameCommand, WholeBodyIK, rotation_log
+from balance_sim.exceptions import AssumptionError, InputError
+from balance_sim.robot import description, names
+from balance_sim.robot.observer import GroundTruthSource, RobotState, make_observer
+from balance_sim.robot.pinocchio_model import RobotModel
+from balance_sim.robot.pose import rot_z, yaw_of
+from balance_sim.scenario import ContactSpec, Scenario
+from balance_sim.sim.measurements import Measurements, Wrench
+
+Vec = NDArray[np.float64]
+
+#: Palm orientation on a wall whose normal into the robot is -x: palm z (normal
+#: into the robot) = -x, palm x (the hand's length) = up, y = z x x = +y.
+WALL_PALM_ROTATION = np.column_stack([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+
+_FOOT_SENSOR = {names.R_SOLE: names.RIGHT_FOOT_SENSOR, names.L_SOLE: names.LEFT_FOOT_SENSOR}
+_HAND_SENSOR = {names.R_PALM: names.RIGHT_HAND_SENSOR, names.L_PALM: names.LEFT_HAND_SENSOR}
+
+
+def _min_jerk(s: float) -> float:
+    s = min(1.0, max(0.0, s))
+    return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+
+
+def _rot_exp(w: Vec) -> NDArray[np.float64]:
+    """Rodrigues' formula: the rotation of rotation vector w (rad)."""
+    angle = float(np.linalg.norm(w))
+    if angle < 1e-12:
+        return np.eye(3)
+    k = w / angle
+    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + math.sin(angle) * kx + (1.0 - math.cos(angle)) * kx @ kx
+
+
+@dataclass
+class ComSmoother:
+    """Slew-rate limit then first-order filter of the CoM reference (x, y).
+
+    Attributes:
+        max_speed: m/s.
+        filter_time: s (0: no filter).
+        dt: s.
+        slewed: Output of the slew limiter, m.
+        value: Output, m.
+    """
+
+    max_speed: float
+    filter_time: float
+    dt: float
+    slewed: Vec
+    value: Vec
+
+    def reset(self, xy: Vec) -> None:
+        """Start at xy."""
+        self.slewed = np.array(xy, dtype=float)
+        self.value = np.array(xy, dtype=float)
+
+    def update(self, target: Vec) -> Vec:
+        """Move towards target; return the smoothed value."""
+        step = np.asarray(target, dtype=float) - self.slewed
+        norm = float(np.linalg.norm(step))
+        limit = self.max_speed * self.dt
+        if norm > limit:
+            step *= limit / norm
+        self.slewed = self.slewed + step
+        if self.filter_time > 0.0:
+            a = self.dt / (self.filter_time + self.dt)
+            self.value = self.value + a * (self.slewed - self.value)
+        else:
+            self.value = self.slewed.copy()
+        return self.value
+
+
+def _contact_spec(scenario: Scenario, site: str) -> ContactSpec:
+    for c in scenario.contact:
+        if c.site == site:
+            return c
+    raise InputError(
+        f"the scenario has no contact on site '{site}'; the push-wall controller needs "
+        "contacts on r_sole, l_sole and r_palm",
+        field="contact",
+    )
+
+
+class PushWallController:
+    """Shared machinery of both controllers (see the module docstring).
+
+    Args:
+        scenario: The validated scenario.
+        config: Its validated ``[controller]`` table.
+        ground_truth: The plant's ground truth, required by the
+            "ground-truth" observer only.
+    """
+
+    kind = ""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        config: ControllerConfig,
+        *,
+        ground_truth: Callable[[], GroundTruthSource] | None = None,
+    ):
+        self.scenario = scenario
+        self.config = config
+        self.dt = scenario.control_period
+        self.model = description.load_model(names.ROBOT_XML)
+        self.mass = description.robot_mass(self.model)
+        self.gravity = 9.81
+        self.robot = RobotModel(names.ROBOT_XML)
+        self.observer = make_observer(
+            scenario.robot.observer, self.robot, ground_truth=ground_truth
+        )
+        self.feet_specs = {s: _contact_spec(scenario, s) for s in (names.R_SOLE, names.L_SOLE)}
+        self.palm_site = names.R_PALM
+        self.palm_spec = _contact_spec(scenario, self.palm_site)
+        self.ik = WholeBodyIK(self.model, config, self.dt, self.palm_site)
+        self.reference = ForceReference(scenario.force)
+        h = config.hand
+        self.sm = HandStateMachine(
+            reach_time=h.reach_time,
+            contact_threshold=scenario.force.contact_threshold,
+            release_time=h.standoff / h.approach_speed if h.standoff > 0 else 0.5,
+            t_rest=self.reference.t_rest,
+        )
+        self.admittance = SurfaceAdmittance(
+            normal_gain=h.admittance_push,
+            tangential_gain=h.tangential_admittance,
+            rotational_gain=h.rotational_admittance,
+            max_speed=h.max_speed,
+        )
+        ff = config.foot_force
+        self.foot_force = FootForceDifference(
+            ff.admittance, ff.damping, ff.max_offset, ff.max_speed
+        )
+        self.com_smoother = ComSmoother(
+            config.com.max_speed, config.com.filter_time, self.dt, np.zeros(2), np.zeros(2)
+        )
+        sc = scenario.scene
+        self.precontact_position = np.array(
+            [sc.wall_distance - h.standoff, sc.palm_lateral, sc.palm_height]
+        )
+        self.palm_rotation = WALL_PALM_ROTATION.copy()
+        self.wall_x = float(sc.wall_distance)
+        self._preload = float(h.preload)
+        self._t0 = 0.0
+        self._floor_z = 0.0
+        self._com0 = np.zeros(3)
+        self._com_raw = np.zeros(2)
+        self._feet_des = {names.L_SOLE: 0.0, names.R_SOLE: 0.0}
+        self._wrench_targets: dict[str, Wrench] = {}
+        self._anchors: dict[str, tuple[Vec, NDArray[np.float64]]] = {}
+        self._waist_rot = np.eye(3)
+        self._palm_start = (np.zeros(3), np.eye(3))
+        self._palm_ref = (self.precontact_position.copy(), self.palm_rotation.copy())
+        self._last_q = description.half_sitting_targets(self.model)
+        self._state: RobotState | None = None
+        self._support: NDArray[np.float64] | None = None
+
+    # ------------------------------------------------------------ lifecycle
+    def reset(self, measurements: Measurements) -> None:
+        """Initialise from the first measurements (the robot standing still)."""
+        state = self.observer.reset(measurements)
+        self._state = state
+        self._t0 = float(measurements.t)
+        self._com0 = np.array(state.com, dtype=float)
+        self._com_raw = self._com0[:2].copy()
+        self.com_smoother.reset(self._com0[:2])
+        self._anchors = {
+            s: (np.array(state.frames[s].position), np.array(state.frames[s].rotation))
+            for s in self.feet_specs
+        }
+        self._floor_z = float(np.mean([p for p, _ in self._anchors.values()], axis=0)[2])
+        self._waist_rot = rot_z(yaw_of(state.base_rotation))
+        palm = state.frames[self.palm_site]
+        self._palm_start = (np.array(palm.position), np.array(palm.rotation))
+        self._palm_ref = (self._palm_start[0].copy(), self._palm_start[1].copy())
+        total = sum(self._sole_force(measurements, s) for s in self.feet_specs)
+        self._feet_des = {s: 0.5 * total for s in self.feet_specs}
+        self._wrench_targets = {}
+        self.sm.reset(0.0)
+        self.foot_force.reset()
+        # The servos start at half-sitting (the plant's reset sets ctrl so).
+        self._last_q = description.half_sitting_targets(self.model)
+        self.ik.reset(self._last_q)
+        self._reset_strategy(state)
+
+    def _reset_strategy(self, state: RobotState) -> None:
+        """Hook for the variant's own state."""
+
+    # ---------------------------------------------------------------- helpers
+    @staticmethod
+    def _sole_force(measurements: Measurements, site: str) -> float:
+        w = measurements.wrenches.get(_FOOT_SENSOR[site])
+        return float(w.force[2]) if w is not None else 0.0
+
+    def _palm_wrench(self, measurements: Measurements) -> Wrench:
+        w = measurements.wrenches_local.get(_HAND_SENSOR[self.palm_site])
+        return w if w is not None else Wrench.zero()
+
+    def foot_contacts(self, state: RobotState) -> list[Contact]:
+        """Return the fixed sole contacts at the observed sole frames, on the floor.
+
+        The soles are fixed contacts on the floor: their position (x, y) and
+        heading come from the observed frames, their height is the floor's
+        (the soles' mean height at reset) and their normal is vertical. The
+        estimate's micrometres and tenths of a degree must not take the
+        stance out of the paper's CSA assumptions (flat feet at one height).
+        """
+        out = []
+        for site, spec in self.feet_specs.items():
+            frame = state.frames[site]
+            position = np.array(frame.position, dtype=float)
+            position[2] = self._floor_z
+            out.append(
+                Contact(
+                    name=spec.name,
+                    position=position,
+                    rotation=rot_z(yaw_of(np.asarray(frame.rotation))),
+                    half_length=spec.half_length,
+                    half_width=spec.half_width,
+                    friction=spec.friction,
+                    mode=ContactMode.FIXED,
+                    min_normal_force=spec.min_normal_force,
+                    max_normal_force=spec.max_normal_force,
+                )
+            )
+        return out
+
+    def palm_contact(self, state: RobotState, normal_force: float) -> Contact:
+        """Return the palm contact, prescribed at ``normal_force``, at the observed palm."""
+        spec = self.palm_spec
+        frame = state.frames[self.palm_site]
+        return Contact(
+            name=spec.name,
+            position=np.array(frame.position),
+            rotation=np.array(frame.rotation),
+            half_length=spec.half_length,
+            half_width=spec.half_width,
+            friction=spec.friction,
+            mode=ContactMode.PRESCRIBED,
+            normal_force=float(normal_force),
+        )
+
+    def _com_and_split(
+        self, state: RobotState, f_des: float, telemetry: Telemetry
+    ) -> ControllerStatus:
+        """Set ``self._com_raw`` and ``self._feet_des``; return the status (variant)."""
+        raise NotImplementedError
+
+    def _palm_command(
+        self, state: RobotState, wrench: Wrench, f_des: float, s: float
+    ) -> FrameCommand:
+        """Return the palm's task command for the current state-machine state."""
+        h = self.config.hand
+        st = self.sm.state
+        if st is State.REACH:
+            p0, r0 = self._palm_start
+            a = _min_jerk(s / h.reach_time)
+            pos = p0 + a * (self.precontact_position - p0)
+            rot = r0 @ _rot_exp(a * rotation_log(r0.T @ self.palm_rotation))
+            self._palm_ref = (pos, rot)
+            return FrameCommand.hold(pos, rot)
+        pos, rot = self._palm_ref
+        cmd = FrameCommand.hold(pos, rot)
+        if st is State.APPROACH:
+            # fast until slowdown_distance from the expected wall, then slowing
+            # down to contact_speed: the wall is stiff (10 ms contact time
+            # constant), so the impact force grows with the contact speed
+            gap = self.wall_x - float(state.frames[self.palm_site].position[0])
+            frac = min(1.0, max(0.0, gap / h.slowdown_distance)) if h.slowdown_distance else 1.0
+            speed = h.contact_speed + frac * (h.approach_speed - h.contact_speed)
+            cmd.feed[2] = True
+            cmd.twist[2] = -speed  # local -z: into the wall
+        elif st is State.PUSH:
+            v, w = self.admittance.twist(wrench, f_des)
+            cmd.feed[:5] = True  # all but the yaw about the normal
+            cmd.twist[:3] = v
+            cmd.twist[3:5] = w[:2]
+            # keep the reference where the palm is, for release and rest
+            palm = state.frames[self.palm_site]
+            self._palm_ref = (np.array(palm.position), rot)
+        elif st is State.RELEASE:
+            cmd.feed[2] = True
+            cmd.twist[2] = h.approach_speed  # back off
+            palm = state.frames[self.palm_site]
+            self._palm_ref = (np.array(palm.position), rot)
+        return cmd
+
+    # ------------------------------------------------------------------- tick
+    def step(self, measurements: Measurements, t: float) -> ControlOutput:
+        """Compute the joint targets for the next control period."""
+        t_start = time.perf_counter()
+        tel = Telemetry()
+        try:
+            state = self.observer.update(measurements)
+        except (ValueError, ArithmeticError) as exc:  # a broken estimate
+            tel.events.append(f"t={t:.3f} s: observer failed ({exc}); command held")
+            return ControlOutput(self._last_q.copy(), ControllerStatus.SENSOR_FAULT, tel)
+        if not state.is_valid():
+            tel.events.append(f"t={t:.3f} s: state estimate rejected; command held")
+            return ControlOutput(self._last_q.copy(), ControllerStatus.SENSOR_FAULT, tel)
+        self._state = state
+        tr = t - self._t0
+        wrench = self._palm_wrench(measurements)
+        f_n = float(wrench.force[2])
+        f_profile = self.reference.force(tr)
+        tel.events.extend(self.sm.update(tr, f_n, f_profile))
+        f_des = 0.0
+        if self.sm.state is State.PUSH:
+            # keep the palm on the wall between contact and ramp (a palm that
+            # hovers at 0 N bounces back onto the wall when the ramp starts)
+            f_des = f_profile if tr >= self.reference.t_rest else max(f_profile, self._preload)
+
+        status = self._com_and_split(state, f_des, tel)
+        prev_xy = self.com_smoother.value.copy()
+        com_xy = self.com_smoother.update(self._com_raw)
+        com_target = np.array([com_xy[0], com_xy[1], self._com0[2]])
+        com_velocity = np.array([*(com_xy - prev_xy) / self.dt, 0.0])
+
+        f_l = self._sole_force(measurements, names.L_SOLE)
+        f_r = self._sole_force(measurements, names.R_SOLE)
+        z_dot = self.foot_force.update(
+            f_l, f_r, self._feet_des[names.L_SOLE], self._feet_des[names.R_SOLE], self.dt
+        )
+        feet = {}
+        for site, (pos, rot) in self._anchors.items():
+            cmd = FrameCommand.hold(pos, rot)
+            cmd.feed[2] = True
+            cmd.twist[2] = -z_dot if site == names.L_SOLE else z_dot
+            feet[site] = cmd
+        palm_cmd = self._palm_command(state, wrench, f_des, tr - self.sm.entered)
+
+        self.ik.load(state.qpos())
+        res = self.ik.step(state.q, com_target, com_velocity, feet, self._waist_rot, palm_cmd)
+        if res.ok:
+            self._last_q = res.q_target
+        else:
+            tel.events.append(f"t={t:.3f} s: IK failed ({res.message}); command held")
+            status = ControllerStatus.SENSOR_FAULT
+        tel.phase = self.sm.state.value
+        tel.com_target = com_target
+        tel.com_estimate = np.array(state.com)
+        tel.hand_force_target = f_des
+        tel.hand_force_measured = f_n
+        tel.wrench_targets = dict(self._wrench_targets)
+        tel.support_area = self._support
+        tel.ik_time_us = res.time_us
+        tel.scalars.update(
+            {
+                "com_raw_x": float(self._com_raw[0]),
+                "com_raw_y": float(self._com_raw[1]),
+                "foot_offset_z": self.foot_force.z,
+                "left_sole_fz_target": self._feet_des[names.L_SOLE],
+                "right_sole_fz_target": self._feet_des[names.R_SOLE],
+                "left_sole_fz": f_l,
+                "right_sole_fz": f_r,
+                "tick_us": (time.perf_counter() - t_start) * 1e6,
+            }
+        )
+        return ControlOutput(self._last_q.copy(), status, tel)
+
+
+class CentroidalQPController(PushWallController):
+    """The paper's controller: CoM target and feet split from the centroidal QP."""
+
+    kind = "centroidal-qp"
+
+    def _reset_strategy(self, state: RobotState) -> None:
+        self.qp = CentroidalQP(
+            self.mass,
+            gravity=self.gravity,
+            com_height=float(state.com[2]),
+            com_weight=self.config.qp_com_weight,
+        )
+        self._last_ok = True
+
+    def _fault(self, telemetry: Telemetry, t: float, message: str) -> ControllerStatus:
+        """Hold the last targets; log the message when the fault starts."""
+        if self._last_ok:
+            telemetry.events.append(f"t={t:.3f} s: {message}; CoM target and feet split held")
+        self._last_ok = False
+        return ControllerStatus.INFEASIBLE
+
+    def _com_and_split(
+        self, state: RobotState, f_des: float, telemetry: Telemetry
+    ) -> ControllerStatus:
+        t0 = time.perf_counter()
+        contacts = self.foot_contacts(state)
+        if f_des > 0.0:
+            contacts.append(self.palm_contact(state, f_des))
+        cfg = self.config
+        try:
+            area = support_area(contacts, self.mass, self.gravity, method=cfg.csa_method)
+        except AssumptionError as exc:  # the paper's CSA outside its assumptions
+            telemetry.qp_status = "infeasible"
+            telemetry.qp_time_us = (time.perf_counter() - t0) * 1e6
+            return self._fault(telemetry, state.t, f"CoM support area: {exc}")
+        if area.is_empty:
+            telemetry.qp_status = "infeasible"
+            telemetry.qp_time_us = (time.perf_counter() - t0) * 1e6
+            return self._fault(telemetry, state.t, "CoM support area empty")
+        self._support = area.vertices
+        com_des = area.centroid() if cfg.com_target == "centroid" else area.chebyshev_center()
+        result = self.qp.solve_contacts(contacts, com_des)
+        telemetry.qp_status = result.status.value
+        telemetry.qp_time_us = (time.perf_counter() - t0) * 1e6
+        com = result.com
+        if not result.ok or not np.all(np.isfinite(com[:2])):
+            return self._fault(
+                telemetry, state.t, f"centroidal QP {result.status.value}: {result.message}"
+            )
+        if not self._last_ok:
+            telemetry.events.append(f"t={state.t:.3f} s: centroidal QP solved")
+        self._last_ok = True
+        self._com_raw = np.array(com[:2], dtype=float)
+        by_name = {self.feet_specs[s].name: s for s in self.feet_specs}
+        for name, w in result.wrenches.items():
+            if name in by_name:
+                self._feet_des[by_name[name]] = float(w.force[2])
+        self._wrench_targets = dict(result.wrenches)
+        return ControllerStatus.OK
+
+
+class FixedComController(PushWallController):
+    """The baseline: same tasks, CoM target held at its initial value, no QP, even split."""
+
+    kind = "fixed-com"
+
+    def _com_and_split(
+        self, state: RobotState, f_des: float, telemetry: Telemetry
+    ) -> ControllerStatus:
+        self._com_raw = self._com0[:2].copy()
+        total = sum(state.sole_forces.get(s, 0.0) for s in self.feet_specs)
+        if not math.isfinite(total):
+            total = 0.0
+        self._feet_des = {s: 0.5 * total for s in self.feet_specs}
+        return ControllerStatus.OK
