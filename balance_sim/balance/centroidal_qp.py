@@ -592,8 +592,13 @@ class CentroidalQP:
         self._warm = False
         self._dirty_H = self._dirty_A = self._dirty_C = True
 
-    def _new_qp(self) -> None:
-        """Create the proxsuite object (a fresh one also serves a cold restart)."""
+    def _new_qp(self, strict: bool = False) -> None:
+        """Create the proxsuite object (a fresh one also serves a cold restart).
+
+        ``strict`` turns proxsuite's own infeasibility test nearly off (its
+        default threshold, 1e-4, declared some feasible stances infeasible);
+        it is used for the retry once an LP has shown the problem feasible.
+        """
         try:
             qp = proxsuite.proxqp.dense.QP(self._n, 4, self._n_in)
         except (RuntimeError, ValueError, TypeError) as exc:  # pragma: no cover
@@ -604,6 +609,9 @@ class CentroidalQP:
         s.verbose = False
         s.max_iter = 1000
         s.initial_guess = proxsuite.proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
+        if strict:
+            s.eps_primal_inf = 1e-12
+            s.eps_dual_inf = 1e-12
         self._qp = qp
         self._initialised = False
 
@@ -691,6 +699,8 @@ class CentroidalQP:
                 f"com_des must be two finite numbers (x, y), m; got {cd.tolist()}",
                 field="com_des",
             )
+        if not contacts:
+            raise InputError("the centroidal QP needs at least one contact", field="contact")
         slots = self._slots
         if len(slots) != len(contacts):
             self._allocate(contacts)
@@ -773,10 +783,10 @@ class CentroidalQP:
         )
 
     # ----------------------------------------------------------------- solve
-    def _run(self, problem: CentroidalProblem, cold: bool) -> None:
+    def _run(self, problem: CentroidalProblem, cold: bool, strict: bool = False) -> None:
         if cold and self._initialised:
             # proxsuite keeps its proximal parameters across init(): restart clean
-            self._new_qp()
+            self._new_qp(strict=strict)
         qp = self._qp
         assert qp is not None
         first = not self._initialised
@@ -845,7 +855,7 @@ class CentroidalQP:
                         "wrench cones: the stance has no static equilibrium with these forces"
                     )
                 else:
-                    self._run(problem, cold=True)
+                    self._run(problem, cold=True, strict=True)
                     res = self._qp.results
                     iterations += int(res.info.iter)
                     z = res.x

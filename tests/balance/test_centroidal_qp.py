@@ -1,0 +1,439 @@
+"""Tests of the centroidal QP against an independent full formulation.
+
+The reference here is written in the paper's variables (CoM x, y and one world
+wrench per contact, torque about the contact point), with the lead's
+world-frame cone rows, so it shares nothing with the QP's reduced variables.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import qpsolvers
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from scipy.optimize import linprog
+
+from balance_sim.balance.centroidal_qp import (
+    CentroidalQP,
+    QPStatus,
+    SolverError,
+    contact_residuals,
+)
+from balance_sim.balance.contact import Contact, ContactMode
+from balance_sim.balance.stance import load_stance
+from balance_sim.balance.support_area import support_area
+from balance_sim.balance.wrench_cone import cone_rows_world, contact_inequalities_world
+from balance_sim.exceptions import InputError
+
+STANCES = Path(__file__).resolve().parents[2] / "scenarios" / "stances"
+MASS = 39.0
+G = 9.81
+
+
+def foot(name: str, y: float, x: float = 0.0, yaw: float = 0.0, mu: float = 0.5) -> Contact:
+    return Contact.from_normal(
+        name, [x, y, 0.0], [0, 0, 1], [math.cos(yaw), math.sin(yaw), 0], 0.12, 0.065, mu
+    )
+
+
+def hand(mode: str = "prescribed", force: float = 60.0, s=(0, 1, 0), mu: float = 0.1) -> Contact:
+    kwargs: dict = {"mode": ContactMode(mode)}
+    if mode != "fixed":
+        kwargs["normal_force"] = force
+    if mode == "sliding":
+        kwargs["sliding_direction"] = np.asarray(s, dtype=float)
+    return Contact.from_normal(
+        "right_hand", [0.45, -0.2, 1.0], [-1, 0, 0], [0, 0, 1], 0.1, 0.05, mu, **kwargs
+    )
+
+
+FEET = [foot("right_foot", -0.1), foot("left_foot", 0.1)]
+
+
+# --------------------------------------------------------------- reference
+def full_constraints(contacts, mass=MASS, gravity=G, com_bounds=None):
+    """Return (A_eq, b_eq, A_ub, b_ub) in y = (x, y, W_1, ..., W_n), world wrenches."""
+    n = 2 + 6 * len(contacts)
+    mg = mass * gravity
+    A_eq, b_eq, A_ub, b_ub = [], [], [], []
+    ne = np.zeros((6, n))
+    ne[4, 0] = mg  # -(-mg x): moment y balance: sum M_y + mg x = 0
+    ne[3, 1] = -mg  # sum M_x - mg y = 0
+    for i, c in enumerate(contacts):
+        sl = slice(2 + 6 * i, 8 + 6 * i)
+        T = np.eye(6)
+        px, py, pz = c.position
+        T[3:, :3] = [[0, -pz, py], [pz, 0, -px], [-py, px, 0]]
+        ne[:, sl] = T
+        R = c.rotation
+        if c.mode is ContactMode.SLIDING:
+            f = c.sliding_force()
+            for k in range(3):
+                row = np.zeros(n)
+                row[sl.start + k] = 1.0
+                A_eq.append(row)
+                b_eq.append(f[k])
+            s = c.sliding_direction_local
+            row = np.zeros(n)
+            row[sl.start + 3 : sl.stop] = R[:, 2] - c.friction * (s[0] * R[:, 0] + s[1] * R[:, 1])
+            A_eq.append(row)
+            b_eq.append(0.0)
+            N = c.normal_force
+            for axis, half in ((0, c.half_width), (1, c.half_length)):
+                for sign in (1.0, -1.0):
+                    row = np.zeros(n)
+                    row[sl.start + 3 : sl.stop] = sign * R[:, axis]
+                    A_ub.append(row)
+                    b_ub.append(half * N)
+            continue
+        Gc, hc = contact_inequalities_world(c)
+        for g_row, h_val in zip(Gc, hc, strict=True):
+            row = np.zeros(n)
+            row[sl] = g_row
+            A_ub.append(row)
+            b_ub.append(h_val)
+        if c.mode is ContactMode.PRESCRIBED:
+            row = np.zeros(n)
+            row[sl.start : sl.start + 3] = c.normal
+            A_eq.append(row)
+            b_eq.append(c.normal_force)
+    rhs = np.array([0.0, 0.0, mg, 0.0, 0.0, 0.0])
+    A_eq = [*ne, *A_eq]
+    b_eq = [*rhs, *b_eq]
+    if com_bounds is not None:
+        for k in range(2):
+            row = np.zeros(n)
+            row[k] = 1.0
+            A_ub.append(row)
+            b_ub.append(com_bounds[k][1])
+            A_ub.append(-row)
+            b_ub.append(-com_bounds[k][0])
+    return np.array(A_eq), np.array(b_eq), np.array(A_ub), np.array(b_ub)
+
+
+def lp(contacts, objective_xy=(0.0, 0.0), com_bounds=None):
+    """Maximise objective_xy . (x, y) over the equilibrium set; return linprog's result."""
+    A_eq, b_eq, A_ub, b_ub = full_constraints(contacts, com_bounds=com_bounds)
+    cost = np.zeros(A_eq.shape[1])
+    cost[:2] = -np.asarray(objective_xy, dtype=float)
+    return linprog(
+        cost,
+        A_ub=A_ub,
+        b_ub=b_ub,
+        A_eq=A_eq,
+        b_eq=b_eq,
+        bounds=[(-5.0, 5.0)] * 2 + [(None, None)] * (A_eq.shape[1] - 2),
+        method="highs",
+    )
+
+
+# ------------------------------------------------------------------- tests
+def test_push_wall_shifts_the_com_by_h_f_over_mg():
+    qp = CentroidalQP(MASS)
+    com_des = np.array([0.2, 0.0])
+    r = qp.solve_contacts([*FEET, hand()], com_des)
+    assert r.ok
+    # with the CoM weight dominant the QP reaches the (feasible) target
+    assert np.linalg.norm(r.com[:2] - com_des) < 1e-3
+    # and the feet take the wall's push: horizontal forces sum to +60 N
+    fx = sum(w.force[0] for n, w in r.wrenches.items() if n != "right_hand")
+    assert fx == pytest.approx(60.0, abs=1e-6)
+
+
+def test_prescribed_normal_force_is_exact():
+    for force in (0.0, 12.5, 60.0, 95.0):
+        c = hand(force=force)
+        r = CentroidalQP(MASS).solve_contacts([*FEET, c], (0.1, 0.0))
+        assert r.ok
+        assert float(r.wrenches["right_hand"].force @ c.normal) == pytest.approx(force, abs=1e-9)
+
+
+def test_sliding_friction_opposes_the_motion_and_flips_with_it():
+    forces = {}
+    for s in ((0, 1, 0), (0, -1, 0), (0, 0.6, 0.8)):
+        c = hand("sliding", force=30.0, s=s)
+        r = CentroidalQP(MASS).solve_contacts([*FEET, c], (0.05, 0.0))
+        assert r.ok
+        f = r.wrenches["right_hand"].force
+        tangential = f - (f @ c.normal) * c.normal
+        direction = np.asarray(s, dtype=float) / np.linalg.norm(s)
+        # kinetic friction: mu N, exactly against the sliding direction
+        np.testing.assert_allclose(tangential, -0.1 * 30.0 * direction, atol=1e-9)
+        assert f @ c.normal == pytest.approx(30.0, abs=1e-9)
+        forces[s] = tangential
+    np.testing.assert_allclose(forces[(0, 1, 0)], -forces[(0, -1, 0)], atol=1e-9)
+
+
+def test_sliding_yaw_torque_matches_explicit_corner_forces():
+    """tau_z = mu (s_x tau_x + s_y tau_y) for any corner normal forces (local frame)."""
+    rng = np.random.default_rng(3)
+    X, Y, mu, N = 0.1, 0.05, 0.3, 30.0
+    corners = np.array([[X, Y, 0], [-X, Y, 0], [-X, -Y, 0], [X, -Y, 0]])
+    for _ in range(200):
+        angle = rng.uniform(0, 2 * math.pi)
+        s = np.array([math.cos(angle), math.sin(angle), 0.0])
+        n = rng.dirichlet(np.ones(4)) * N
+        forces = n[:, None] * (np.array([0, 0, 1.0]) - mu * s)
+        tau = np.sum(np.cross(corners, forces), axis=0)
+        assert tau[2] == pytest.approx(mu * (s[0] * tau[0] + s[1] * tau[1]), abs=1e-12)
+        cop = n @ corners / N
+        # CoP = (-tau_y / N, tau_x / N), inside the patch
+        assert cop[0] == pytest.approx(-tau[1] / N, abs=1e-12)
+        assert cop[1] == pytest.approx(tau[0] / N, abs=1e-12)
+        assert abs(tau[0]) <= Y * N + 1e-12 and abs(tau[1]) <= X * N + 1e-12
+
+
+def test_sliding_hand_wrench_is_realised_by_corner_forces():
+    """The QP's sliding wrench is that of nonnegative corner forces with kinetic friction."""
+    c = hand("sliding", force=30.0, s=(0, 0.6, 0.8))
+    r = CentroidalQP(MASS).solve_contacts([*FEET, c], (0.05, 0.0))
+    assert r.ok
+    w = r.wrenches["right_hand"]
+    t_loc = c.rotation.T @ w.torque
+    X, Y, N, mu = c.half_length, c.half_width, 30.0, c.friction
+    s = np.array([*c.sliding_direction_local, 0.0])
+    corners = np.array([[X, Y, 0], [-X, Y, 0], [-X, -Y, 0], [X, -Y, 0]])
+    # corner normal forces with the QP's CoP: sum n = N, sum n c = N CoP
+    cop = np.array([-t_loc[1] / N, t_loc[0] / N])
+    A = np.vstack([np.ones(4), corners[:, 0], corners[:, 1]])
+    res = linprog(np.zeros(4), A_eq=A, b_eq=[N, N * cop[0], N * cop[1]], bounds=[(0, None)] * 4)
+    assert res.status == 0
+    forces = res.x[:, None] * (np.array([0, 0, 1.0]) - mu * s)
+    tau = np.sum(np.cross(corners, forces), axis=0)
+    np.testing.assert_allclose(tau, t_loc, atol=1e-9)
+    np.testing.assert_allclose(c.rotation @ forces.sum(axis=0), w.force, atol=1e-9)
+
+
+def test_every_returned_wrench_is_inside_its_cone():
+    for contacts in ([*FEET, hand()], [*FEET, hand("sliding", 30.0)], [*FEET, hand("fixed")]):
+        r = CentroidalQP(MASS).solve_contacts(contacts, (0.1, -0.02))
+        assert r.ok
+        for c in contacts:
+            if c.mode is ContactMode.SLIDING:
+                continue
+            W = r.wrenches[c.name].as_vector()
+            assert np.max(cone_rows_world(c) @ W) <= 1e-7
+
+
+def test_feasible_desired_com_is_reached_within_1mm():
+    stance = load_stance(STANCES / "push_wall.toml")
+    area = support_area(stance.contacts, stance.mass, method="exact")
+    centre = area.chebyshev_center()
+    qp = CentroidalQP(stance.mass)
+    # points between the largest-margin centre and each vertex, 80 % of the way
+    for vertex in area.vertices:
+        target = centre + 0.8 * (vertex - centre)
+        assert area.contains(target)
+        r = qp.solve_contacts(stance.contacts, target)
+        assert r.ok
+        assert np.linalg.norm(r.com[:2] - target) < 1e-3
+
+
+@pytest.mark.parametrize("name", ["push_wall.toml", "wipe.toml"])
+def test_unreachable_desired_com_ends_on_the_boundary_nearest_to_it(name):
+    stance = load_stance(STANCES / name)
+    area = support_area(stance.contacts, stance.mass, method="exact")
+    qp = CentroidalQP(stance.mass)
+    for target in ([1.0, 0.0], [0.1, 0.6], [-0.5, -0.5], [0.4, 0.3]):
+        target = np.asarray(target)
+        assert not area.contains(target)
+        r = qp.solve_contacts(stance.contacts, target)
+        assert r.ok
+        com = r.com[:2]
+        # on the exact region's boundary (B2's support area, 1 mm)
+        assert area.contains(com, tol=1e-3)
+        step = (target - com) / np.linalg.norm(target - com)
+        assert not area.contains(com + 1e-3 * step)
+        # the nearest point: no point of the region is farther along target - com
+        # (independent LP over the full formulation)
+        res = lp(stance.contacts, objective_xy=step)
+        assert res.status == 0
+        assert -res.fun <= step @ com + 1e-4
+
+
+def test_com_bounds_keep_the_com_in_the_box():
+    bounds = [[-0.05, 0.08], [-0.3, 0.3]]
+    qp = CentroidalQP(MASS, com_bounds=bounds)
+    r = qp.solve_contacts([*FEET, hand()], (0.157, 0.0))
+    assert r.ok
+    assert r.com[0] == pytest.approx(0.08, abs=1e-6)
+    assert r.residuals.inequality <= 1e-7
+    # a box outside the region leaves no equilibrium
+    r2 = CentroidalQP(MASS, com_bounds=[[0.5, 0.6], [0.0, 0.1]]).solve_contacts(FEET, (0.0, 0.0))
+    assert r2.status is QPStatus.INFEASIBLE
+
+
+def test_infeasible_stance_is_reported_not_returned():
+    stance = load_stance(STANCES / "push_wall_infeasible.toml")
+    assert lp(stance.contacts).status == 2  # the reference agrees: no equilibrium
+    qp = CentroidalQP(stance.mass)
+    r = qp.solve_contacts(stance.contacts, (0.3, 0.0))
+    assert r.status is QPStatus.INFEASIBLE
+    assert not r.ok and r.wrenches == {} and np.all(np.isnan(r.com))
+    assert "no static equilibrium" in r.message
+    with pytest.raises(SolverError, match="infeasible"):
+        r.check()
+    # the next feasible tick is solved again (the object recovers)
+    ok = qp.solve_contacts([*stance.contacts[:2], hand(force=60.0)], (0.15, 0.0))
+    assert ok.ok and ok.residuals.ok()
+
+
+def test_prescribed_force_outside_its_bounds_is_infeasible():
+    c = hand(force=60.0).with_changes(max_normal_force=50.0)
+    r = CentroidalQP(MASS).solve_contacts([*FEET, c], (0.1, 0.0))
+    assert r.status is QPStatus.INFEASIBLE
+    assert "outside its bounds" in r.message
+
+
+@pytest.mark.parametrize("solver", ["daqp", "quadprog"])
+@pytest.mark.parametrize("mode", ["prescribed", "sliding", "fixed"])
+def test_optimum_matches_another_solver_on_the_same_matrices(solver, mode):
+    qp = CentroidalQP(MASS, com_bounds=[[-0.2, 0.12], [-0.3, 0.3]])
+    contacts = [*FEET, hand(mode, 40.0, s=(0, 0.6, -0.8))]
+    r = qp.solve_contacts(contacts, (0.14, 0.03))
+    assert r.ok
+    problem = qp.build(contacts, (0.14, 0.03)).copy()
+    G_, h_ = problem.one_sided()
+    x = qpsolvers.solve_qp(problem.P, problem.q, G_, h_, problem.A, problem.b, solver=solver)
+    assert x is not None
+    np.testing.assert_allclose(r._z, x, atol=1e-6)
+    assert problem.objective(r._z) == pytest.approx(problem.objective(x), rel=1e-9, abs=1e-9)
+
+
+def test_warm_started_ticks_equal_fresh_solves():
+    """Updating only what changed gives the same answers as building from scratch."""
+    qp = CentroidalQP(MASS, com_bounds=[[-0.3, 0.3], [-0.3, 0.3]])
+    rng = np.random.default_rng(7)
+    for tick in range(60):
+        phase = 0.2 * tick
+        if tick < 20:
+            c = hand("prescribed", 40.0 + 10 * math.sin(phase))
+        elif tick < 40:
+            c = hand("sliding", 30.0, s=(0, math.cos(phase), math.sin(phase)))
+            c = c.with_changes(position=c.position + [0, 0.05 * math.cos(phase), 0])
+        else:
+            c = hand("fixed")
+        feet = FEET if tick % 7 else [foot("right_foot", -0.1 + 0.01 * rng.normal()), FEET[1]]
+        contacts = [*feet, c]
+        com_des = (0.05 + 0.05 * math.sin(phase), 0.02 * math.cos(phase))
+        warm = qp.solve_contacts(contacts, com_des)
+        fresh = CentroidalQP(MASS, com_bounds=[[-0.3, 0.3], [-0.3, 0.3]]).solve_contacts(
+            contacts, com_des
+        )
+        assert warm.ok and fresh.ok
+        np.testing.assert_allclose(warm.com, fresh.com, atol=1e-6)
+        for name in warm.wrenches:
+            np.testing.assert_allclose(
+                warm.wrenches[name].as_vector(), fresh.wrenches[name].as_vector(), atol=1e-5
+            )
+
+
+def test_build_exposes_the_reduced_problem():
+    qp = CentroidalQP(MASS)
+    contacts = [*FEET, hand("sliding", 30.0)]
+    problem = qp.build(contacts, (0.0, 0.0))
+    # 6 + 6 free wrench components for the feet, (tau_x, tau_y) for the sliding hand
+    assert problem.n == 14
+    assert problem.A.shape == (4, 14)
+    assert problem.C.shape == (17 + 17 + 2, 14)
+    np.testing.assert_allclose(problem.P, problem.P.T, atol=0)
+    assert np.min(np.linalg.eigvalsh(problem.P)) > 0
+    assert problem.names == ("right_foot", "left_foot", "right_hand")
+
+
+def test_default_targets_come_from_the_support_area():
+    stance = load_stance(STANCES / "push_wall.toml")
+    paper = support_area(stance.contacts, stance.mass, method="paper").centroid()
+    exact = support_area(stance.contacts, stance.mass, method="exact").chebyshev_center()
+    r = CentroidalQP(stance.mass).solve_contacts(stance.contacts)
+    assert r.ok
+    np.testing.assert_allclose(r.com_des, paper, atol=1e-12)
+    assert np.linalg.norm(r.com[:2] - paper) < 1e-3
+    r2 = CentroidalQP(stance.mass).solve_contacts(stance.contacts, com_target="chebyshev")
+    assert r2.ok
+    assert np.linalg.norm(r2.com[:2] - exact) < 1e-3
+
+
+def test_bad_inputs_raise_input_errors():
+    with pytest.raises(InputError, match="mass"):
+        CentroidalQP(-1.0)
+    with pytest.raises(InputError, match="com_bounds"):
+        CentroidalQP(MASS, com_bounds=[[0.1, -0.1], [0, 1]])
+    qp = CentroidalQP(MASS)
+    with pytest.raises(InputError, match="com_des"):
+        qp.build(FEET, (math.nan, 0.0))
+    with pytest.raises(InputError, match="duplicate contact names: right_foot"):
+        qp.build([FEET[0], FEET[0]], (0.0, 0.0))
+    with pytest.raises(InputError, match="at least one contact"):
+        qp.build([], (0.0, 0.0))
+    with pytest.raises(InputError, match="com_target"):
+        qp.solve_contacts(FEET, com_target="middle")  # type: ignore[arg-type]
+
+
+# ----------------------------------------------------- random stances (hypothesis)
+@st.composite
+def stances(draw):
+    f = st.floats
+    contacts = []
+    width = draw(f(0.12, 0.5))
+    for name, side in (("right_foot", -1), ("left_foot", 1)):
+        contacts.append(
+            foot(
+                name,
+                side * width / 2 + draw(f(-0.03, 0.03)),
+                x=draw(f(-0.1, 0.1)),
+                yaw=draw(f(-0.5, 0.5)),
+                mu=draw(f(0.2, 1.0)),
+            )
+        )
+    mode = draw(st.sampled_from(["none", "fixed", "prescribed", "sliding"]))
+    if mode != "none":
+        angle = draw(f(-1.0, 1.0))
+        normal = [-math.cos(angle), -math.sin(angle), 0.0]
+        position = [0.45 * math.cos(angle), 0.45 * math.sin(angle), draw(f(0.6, 1.3))]
+        kwargs: dict = {"mode": ContactMode(mode)}
+        if mode != "fixed":
+            kwargs["normal_force"] = draw(f(0.0, 120.0))
+        if mode == "sliding":
+            beta = draw(f(0, 2 * math.pi))
+            kwargs["sliding_direction"] = np.array(
+                [
+                    math.sin(angle) * math.cos(beta),
+                    -math.cos(angle) * math.cos(beta),
+                    math.sin(beta),
+                ]
+            )
+        contacts.append(
+            Contact.from_normal(
+                "hand", position, normal, [0, 0, 1], 0.1, 0.05, draw(f(0.05, 0.6)), **kwargs
+            )
+        )
+    com_des = (draw(f(-0.3, 0.4)), draw(f(-0.3, 0.3)))
+    return contacts, com_des
+
+
+@settings(
+    derandomize=True,
+    max_examples=120,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+@given(stances())
+def test_random_stances_satisfy_newton_euler_and_cones(case):
+    contacts, com_des = case
+    r = CentroidalQP(MASS).solve_contacts(contacts, com_des)
+    feasible = lp(contacts).status == 0
+    assert r.status is (QPStatus.SOLVED if feasible else QPStatus.INFEASIBLE)
+    if not r.ok:
+        return
+    res = contact_residuals(contacts, r.wrenches, r.com, MASS, G)
+    assert res.newton_euler < 1e-6
+    assert res.equality < 1e-6
+    assert res.inequality <= 1e-7
+    for c in contacts:
+        if c.mode is not ContactMode.SLIDING:
+            assert np.max(cone_rows_world(c) @ r.wrenches[c.name].as_vector()) <= 1e-7
