@@ -314,7 +314,7 @@ def test_warm_started_ticks_equal_fresh_solves():
             c = hand("prescribed", 40.0 + 10 * math.sin(phase))
         elif tick < 40:
             c = hand("sliding", 30.0, s=(0, math.cos(phase), math.sin(phase)))
-            c = c.with_changes(position=c.position + [0, 0.05 * math.cos(phase), 0])
+            c = c.with_changes(position=c.position + np.array([0, 0.05 * math.cos(phase), 0]))
         else:
             c = hand("fixed")
         feet = FEET if tick % 7 else [foot("right_foot", -0.1 + 0.01 * rng.normal()), FEET[1]]
