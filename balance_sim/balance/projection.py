@@ -1,0 +1,296 @@
+"""Exact 2-D projection of a standard-form polytope by a parametric simplex.
+
+Given P = {x >= 0 : A x = b} and a linear map L: R^n -> R^2, the polygon L(P)
+is traced by rotating the objective direction d(theta) = (cos theta, sin theta)
+once around the circle and following the optimal basis of
+
+    max d(theta) . L x   subject to   A x = b, x >= 0.
+
+A basis stays optimal over an interval of theta; at the end of the interval
+one reduced cost (a cos theta + b sin theta for that column) turns positive
+and a single pivot moves to the next basis. Every basis optimal over an
+interval of positive length gives a vertex of L(P), so one turn of the
+circle visits them all in counter-clockwise order, with one pivot per
+breakpoint: the polygon is exact to rounding, with no inner/outer
+refinement (Bretl and Lall's iterative projection queries each edge twice
+and solves a fresh LP each time).
+
+The problems here are tiny (4 to 10 equality rows, a few dozen columns), so
+the whole tableau is kept dense and updated by rank-1 eliminations.
+Degenerate pivots at one angle are resolved with Bland's rule on the
+lexicographic objective "d(theta) first, d'(theta) to break ties", which
+cannot cycle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.linalg.blas import dger as _dger
+
+from balance_sim.balance.polygon import convex_hull
+
+#: Pivot element and reduced-cost tolerance (the rows are scaled to O(1)).
+_TOL = 1e-9
+#: Phase-1 residual above which the system A x = b, x >= 0 counts as infeasible.
+_FEAS_TOL = 1e-8
+_TWO_PI = 2.0 * math.pi
+_HALF_PI = 0.5 * math.pi
+#: A basis optimal over a turn shorter than this (rad) is not recorded as a vertex.
+_ANGLE_TOL = 1e-10
+
+
+@dataclass(frozen=True)
+class Projection2D:
+    """The result of :func:`project_standard_form`.
+
+    Attributes:
+        status: "ok", "infeasible" (P is empty) or "unbounded" (L(P) is not
+            bounded; ``ray`` then holds a direction along which it is not).
+        vertices: (N, 2) CCW vertices of L(P) when status is "ok".
+        pivots: Number of simplex pivots done (phase 1, phase 2 and the turn).
+        ray: A direction of unboundedness of L(P), when status is "unbounded".
+    """
+
+    status: str
+    vertices: NDArray[np.float64]
+    pivots: int
+    ray: NDArray[np.float64] | None = None
+
+
+class _Tableau:
+    """Dense simplex tableau: m constraint rows, then objective rows, RHS last.
+
+    In the turn, the two rows after the constraints hold, for the current
+    angle theta, the reduced costs of the objective d(theta) . L x (the
+    "value" row) and of its derivative d'(theta) . L x (the "slope" row);
+    their RHS entries hold minus the current point's coordinates along d and
+    d'. Basic columns have exactly zero in both rows (a pivot writes exact
+    zeros there), which keeps them out of every test below.
+
+    The problems are tiny, so the cost is the number of numpy calls, not
+    arithmetic: the ratio test runs in plain Python over the m rows.
+    """
+
+    def __init__(self, T: NDArray[np.float64], basis: list[int]):
+        self.T = T
+        self.basis = basis
+        self.m = len(basis)
+        self.pivots = 0
+        self.rows = list(T)  # views of the rows
+        self.rhs = T[: self.m, -1]
+
+    def pivot(self, r: int, j: int) -> None:
+        Tr = self.rows[r]
+        prow = Tr * (1.0 / Tr[j])
+        _dger(-1.0, self.T[:, j].copy(), prow, a=self.T, overwrite_a=1)
+        Tr[:] = prow
+        self.basis[r] = j
+        self.pivots += 1
+
+    def ratio(self, j: int, bland: bool = False) -> tuple[int, float]:
+        """Ratio test for entering column j: (leaving row, step); row -1 if unbounded.
+
+        Ties go to the row whose basic variable has the smallest index when
+        ``bland`` (Bland's rule), else to the largest pivot element.
+        """
+        col = self.T[: self.m, j].tolist()
+        rhs = self.rhs.tolist()
+        best, row, piv = math.inf, -1, 0.0
+        basis = self.basis
+        for i, a in enumerate(col):
+            if a > _TOL:
+                t = max(rhs[i], 0.0) / a
+                if t < best - 1e-14 or (
+                    t <= best + 1e-14 and (basis[i] < basis[row] if bland else a > piv)
+                ):
+                    best, row, piv = t, i, a
+        return row, best
+
+    def optimize(self, obj: int, max_pivots: int, lexicographic: bool) -> str:
+        """Primal simplex on row ``obj`` (then row obj + 1 to break ties if lexicographic).
+
+        Dantzig's rule (largest reduced cost) on the value row, then on the
+        slope row among the columns of zero value; after a run of degenerate
+        pivots, Bland's rule (smallest index), which cannot cycle.
+        """
+        T = self.T
+        degenerate = 0
+        while True:
+            r = T[obj, :-1]
+            j = int(r.argmax())
+            score = r
+            if r[j] <= _TOL:
+                if not lexicographic:
+                    return "optimal"
+                score = np.where(r > -_TOL, T[obj + 1, :-1], 0.0)
+                j = int(score.argmax())
+                if score[j] <= _TOL:
+                    return "optimal"
+            bland = degenerate > 8
+            if bland:
+                j = int(np.flatnonzero(score > _TOL)[0])
+            row, step = self.ratio(j, bland)
+            if row < 0:
+                return "unbounded"
+            degenerate = degenerate + 1 if step <= 1e-13 else 0
+            self.pivot(row, j)
+            if self.pivots > max_pivots:
+                raise RuntimeError("simplex did not terminate")
+
+
+def _phase_one(A: NDArray[np.float64], b: NDArray[np.float64], max_pivots: int) -> _Tableau | None:
+    """Return a tableau (2 zero objective rows) with a feasible basis, or None if infeasible."""
+    m, n = A.shape
+    sign = np.where(b < 0.0, -1.0, 1.0)
+    T = np.zeros((m + 1, n + m + 1), order="F")
+    T[:m, :n] = A * sign[:, None]
+    T[:m, n : n + m] = np.eye(m)
+    T[:m, -1] = b * sign
+    # phase-1 objective: maximise -sum(artificials); reduced costs of the originals
+    T[m, :n] = T[:m, :n].sum(axis=0)
+    tab = _Tableau(T, list(range(n, n + m)))
+    tab.optimize(m, max_pivots, lexicographic=False)
+    basis = tab.basis
+    if sum(T[i, -1] for i in range(m) if basis[i] >= n) > _FEAS_TOL:
+        return None
+    # drive basic artificials (at zero) out of the basis; drop redundant rows
+    redundant = []
+    if max(basis) >= n:
+        is_basic = np.zeros(n, dtype=bool)
+        is_basic[[k for k in basis if k < n]] = True
+        for i in range(m):
+            if basis[i] < n:
+                continue
+            cand = np.abs(T[i, :n]) * ~is_basic
+            j = int(np.argmax(cand))
+            if cand[j] > 1e-7:
+                tab.pivot(i, j)
+                is_basic[j] = True
+            else:
+                redundant.append(i)
+    keep = [i for i in range(m) if i not in redundant]
+    out = np.zeros((len(keep) + 2, n + 1), order="F")
+    out[: len(keep), :n] = T[keep, :n]
+    out[: len(keep), -1] = T[keep, -1]
+    tab2 = _Tableau(out, [basis[i] for i in keep])
+    tab2.pivots = tab.pivots
+    return tab2
+
+
+def project_standard_form(
+    A: NDArray[np.float64],
+    b: NDArray[np.float64],
+    L: NDArray[np.float64],
+    max_pivots: int = 5000,
+) -> Projection2D:
+    """Return the polygon L({x >= 0 : A x = b}), exactly, by a parametric simplex.
+
+    Args:
+        A: (m, n) equality matrix; rows scaled so that entries are O(1).
+        b: (m,) right-hand side.
+        L: (2, n) projection.
+        max_pivots: Safety cap; exceeding it raises RuntimeError (numerical
+            trouble; the caller may fall back to another method).
+
+    Returns:
+        The polygon, or the status "infeasible" or "unbounded".
+    """
+    A = np.asarray(A, dtype=float)
+    b = np.asarray(b, dtype=float)
+    L = np.asarray(L, dtype=float)
+    tab = _phase_one(A, b, max_pivots)
+    if tab is None:
+        return Projection2D("infeasible", np.zeros((0, 2)), 0)
+    T, m = tab.T, tab.m
+    B = tab.basis
+    # theta = 0: value row for d = (1, 0), slope row for d' = (0, 1)
+    obj = T[m : m + 2]
+    LB = L[:, B]
+    obj[:, :-1] = L - LB @ T[:m, :-1]
+    obj[:, -1] = -(LB @ T[:m, -1])
+    if tab.optimize(m, max_pivots, lexicographic=True) == "unbounded":
+        return Projection2D("unbounded", np.zeros((0, 2)), tab.pivots, np.array([1.0, 0.0]))
+    # The rows stay in the fixed frame: ra, rb are the reduced costs of L_x
+    # and L_y, so column j's reduced cost for d(theta) is
+    # ra_j cos(theta) + rb_j sin(theta) = rho_j cos(theta - alpha_j) with
+    # alpha_j = atan2(rb_j, ra_j): it turns positive when theta passes
+    # alpha_j - pi/2 (mod 2 pi). The RHS entries of the two rows are minus the
+    # current point.
+    ra, rb, point = T[m, :-1], T[m + 1, :-1], T[m : m + 2, -1]  # views, updated in place
+    basic = np.zeros(T.shape[1] - 1, dtype=bool)
+    basic[tab.basis] = True
+    points: list[list[float]] = []
+    theta = 0.0
+    end = _TWO_PI - 1e-9
+    degenerate = 0
+    while True:
+        # shift by _ANGLE_TOL so that a crossing at theta itself lands near 0, not 2 pi
+        delta = np.mod(np.arctan2(rb, ra) - (theta + _HALF_PI - _ANGLE_TOL), _TWO_PI)
+        delta[basic] = np.inf
+        k = int(delta.argmin())
+        step = float(delta[k]) - _ANGLE_TOL
+        if step > _ANGLE_TOL:
+            # no column can enter at theta: the point is a vertex, optimal on
+            # [theta, theta + step]
+            points.append(point.tolist())
+            if not theta + step < end:
+                break
+            theta += step
+            degenerate = 0
+        else:
+            c, s = math.cos(theta), math.sin(theta)
+            if not _rising(ra[k], rb[k], c, s):
+                # a column with (numerically) zero reduced costs: skip it
+                delta[k] = np.inf
+                delta[np.hypot(ra, rb) <= _TOL] = np.inf
+                k = int(delta.argmin())
+                step = float(delta[k]) - _ANGLE_TOL
+                if step > _ANGLE_TOL:
+                    points.append(point.tolist())
+                    if not theta + step < end:
+                        break
+                    theta += step
+                    degenerate = 0
+            if step <= _ANGLE_TOL:
+                # several pivots at one angle (walking an edge of the polygon):
+                # the steepest rising column; after a long run, Bland's rule
+                # (smallest index), which cannot cycle
+                degenerate += 1
+                cand = delta <= 2.0 * _ANGLE_TOL
+                if degenerate > 20:
+                    k = int(np.flatnonzero(cand)[0])
+                else:
+                    k = int(np.where(cand, c * rb - s * ra, -np.inf).argmax())
+        row, _ = tab.ratio(k, bland=degenerate > 20)
+        if row < 0:
+            ray = np.array([math.cos(theta), math.sin(theta)])
+            return Projection2D("unbounded", np.zeros((0, 2)), tab.pivots, ray)
+        basic[tab.basis[row]] = False
+        basic[k] = True
+        tab.pivot(row, k)
+        if tab.pivots > max_pivots:
+            raise RuntimeError("parametric simplex did not terminate")
+    return Projection2D("ok", _clean_ccw(-np.array(points)), tab.pivots)
+
+
+def _rising(a: float, b: float, c: float, s: float) -> bool:
+    """Tell whether reduced costs (a, b) are zero at (c, s) and rising: a column may enter."""
+    return abs(a * c + b * s) <= _TOL and (b * c - a * s) > _TOL
+
+
+def _clean_ccw(pts: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Drop repeated consecutive vertices of a CCW polygon; hull it if not convex."""
+    if len(pts) > 1:
+        step = np.abs(np.diff(pts, axis=0, prepend=pts[-1:])).max(axis=1)
+        keep = step > 1e-12
+        pts = pts[keep] if keep.any() else pts[:1]
+    if len(pts) >= 3:
+        e = np.diff(pts, axis=0, append=pts[:1])
+        en = np.concatenate((e[1:], e[:1]))
+        if (e[:, 0] * en[:, 1] - e[:, 1] * en[:, 0]).min() <= 1e-14:
+            return convex_hull(pts, tol=1e-12)
+    return pts
