@@ -37,6 +37,7 @@ from balance_sim.logging.rerun_log import RunLogger, open_logger
 from balance_sim.logging.series import RunSeries
 from balance_sim.robot import names
 from balance_sim.scenario import LoadedScenario, Scenario
+from balance_sim.sim.faults import FaultInjector
 from balance_sim.sim.measurements import Measurements
 from balance_sim.sim.plant import GroundTruth, Plant, Status
 from balance_sim.sim.scene import SceneConfig
@@ -196,6 +197,7 @@ def run_scenario(
         controller_factory = make_controller
     kind = str(sc.controller.get("kind", "centroidal-qp"))
     plant = Plant(scene=scene_config(sc))
+    faults = FaultInjector.from_scenario(sc, plant, loaded.source)  # mass errors: now
     controller = controller_factory(
         sc, loaded.source, ground_truth=lambda: plant.ground_truth(with_contacts=False)
     )
@@ -210,7 +212,7 @@ def run_scenario(
             title=f"{sc.name} {kind}",
         )
         with logger:
-            result = _loop(sc, kind, plant, controller, logger, progress, on_tick)
+            result = _loop(sc, kind, plant, controller, logger, progress, on_tick, faults)
         if stage is not None:
             _write_outputs(stage, sc, result)
     result.out_dir = Path(out_dir) if out_dir is not None else None
@@ -225,6 +227,7 @@ def _loop(
     logger: RunLogger,
     progress: bool,
     on_tick: Callable[[Plant, Measurements, ControlOutput], None] | None,
+    faults: FaultInjector,
 ) -> RunResult:
     n_ticks = round(sc.sim_duration / sc.control_period)
     series = RunSeries(capacity=n_ticks + 1, meta={"scenario": sc.name, "controller": kind})
@@ -236,7 +239,7 @@ def _loop(
     status = "ok"
     phases: list[str] = []
     areas: dict[str, NDArray[np.float64]] = {}
-    controller.reset(plant.read())
+    controller.reset(faults.filter(plant.read(), 0.0))
     wall0 = time.perf_counter()
     with _progress(n_ticks, progress) as bar:
         task = bar.add_task(sc.name, total=n_ticks, simt=0.0) if bar is not None else None
@@ -244,8 +247,11 @@ def _loop(
             meas = plant.read()
             # ground truth of the same instant as the measurements (before stepping)
             gt = plant.ground_truth(with_contacts=False)
+            # pushes and friction changes; the controller sees the faulty readings
+            faults.before_step(plant, meas.t)
+            seen = faults.filter(meas, meas.t)
             tic = time.perf_counter()
-            out = controller.step(meas, meas.t)
+            out = controller.step(seen, meas.t)
             tick_us = 1e6 * (time.perf_counter() - tic)
             plant.apply(out.q_target)
             plant_status = plant.step(sc.substeps)
@@ -254,6 +260,9 @@ def _loop(
                 status = _worst(status, out.status.value)
             for text in tel.events:
                 events.append((meas.t, text))
+            for t_fault, text in faults.pop_events():
+                events.append((t_fault, text))
+                logger.log_event(text, "WARN")
             if tel.support_area is not None and len(tel.support_area):
                 if not areas:
                     areas["CSA at rest"] = np.array(tel.support_area)
@@ -276,6 +285,7 @@ def _loop(
                 "ik_us": tel.ik_time_us,
                 "phase": float(phases.index(tel.phase)) if tel.phase in phases else -1.0,
                 "palm_gt": gt.sites[names.R_PALM],
+                "faults_active": float(len(faults.active(meas.t))),
             }
             for site, sensor in sole_sensor.items():
                 w = meas.wrenches[sensor]

@@ -20,6 +20,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from balance_sim.exceptions import InputError
+from balance_sim.sim.faults import Fault, check_fault_tables
 from balance_sim.validation import load_toml, validate
 
 #: Folder of the scenarios shipped with the project.
@@ -145,6 +146,8 @@ class Scenario(_Strict):
         controller: Controller settings and gains: a table whose fields the
             controller validates (see :mod:`balance_sim.control.config`).
         success: Success criteria: metric name -> allowed range.
+        fault: Faults injected on purpose (``[[fault]]`` tables), see
+            :mod:`balance_sim.sim.faults`.
     """
 
     name: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")]
@@ -159,6 +162,7 @@ class Scenario(_Strict):
     force: ForceProfile = ForceProfile()
     controller: dict[str, Any] = Field(default_factory=dict)
     success: dict[str, Bound] = Field(default_factory=dict)
+    fault: list[Fault] = Field(default_factory=list)
 
     @model_validator(mode="after")
     def _cross_checks(self) -> Scenario:
@@ -177,6 +181,12 @@ class Scenario(_Strict):
         dup_sites = sorted({s for s in sites if sites.count(s) > 1})
         if dup_sites:
             raise ValueError(f"two contacts on the same site: {', '.join(dup_sites)}")
+        for i, f in enumerate(self.fault):
+            if f.time >= self.sim_duration:
+                raise ValueError(
+                    f"fault[{i}].time ({f.time} s) is not before the end of the run "
+                    f"({self.sim_duration} s): allowed 0 <= time < duration"
+                )
         return self
 
     @property
@@ -224,6 +234,7 @@ def load_scenario(path: str | Path, overrides: dict[str, Any] | None = None) -> 
                 raise InputError(f"cannot override '{key}': '{part}' is not a table")
             node = child
         node[parts[-1]] = value
+    check_fault_tables(data.get("fault"), path)
     return LoadedScenario(validate(Scenario, data, path), Path(path))
 
 
