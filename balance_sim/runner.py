@@ -274,7 +274,10 @@ def _loop(
             slip = max(float(np.linalg.norm((gt.sites[s] - sole0[s])[:2])) for s in sole_sensor)
             row: dict[str, Any] = {
                 "hand_force_target": tel.hand_force_target,
-                "hand_force_measured": tel.hand_force_measured,
+                "hand_force_measured": tel.hand_force_measured
+                if seen is meas  # under a sensor fault the metrics keep the true reading
+                else float(meas.wrenches_local[names.RIGHT_HAND_SENSOR].force[2]),
+                "hand_force_seen": tel.hand_force_measured,
                 "com_gt": gt.com,
                 "com_est": tel.com_estimate,
                 "com_target": tel.com_target,

@@ -57,7 +57,11 @@ class HoldPosture:
 
     def step(self, measurements, t):
         self.seen.append(measurements)
-        return ControlOutput(self.q0.copy(), telemetry=Telemetry(phase="stand"))
+        # reports the hand force it sees, as the push-wall controllers do
+        f_n = float(measurements.wrenches_local[names.RIGHT_HAND_SENSOR].force[2])
+        return ControlOutput(
+            self.q0.copy(), telemetry=Telemetry(phase="stand", hand_force_measured=f_n)
+        )
 
 
 def hold_factory(box):
@@ -238,6 +242,8 @@ def test_nan_reaches_the_controller_at_its_first_tick_and_not_the_metrics(tmp_pa
         assert np.all(np.isfinite(m.imu.gyro))
     # the runner's truth is untouched; the event is in the run's log
     assert np.all(np.isfinite(result.series["rf_fz"]))
+    assert np.all(np.isfinite(result.series["hand_force_measured"]))
+    assert np.array_equal(np.isnan(result.series["hand_force_seen"]), bad)
     assert result.status == "ok"  # the double does not detect it
     assert any(
         "sensor-nan: RightHandForceSensor reads NaN until the end" in e
