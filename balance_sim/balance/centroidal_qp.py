@@ -144,12 +144,12 @@ class CentroidalResiduals:
         return max(self.newton_euler, self.equality, self.inequality) <= tol
 
 
-@dataclass(frozen=True)
+@dataclass
 class CentroidalProblem:
     """The reduced QP: min 1/2 z^T P z + q^T z s.t. A z = b, l <= C z <= u.
 
-    The arrays are the QP's own buffers and are overwritten by the next
-    :meth:`CentroidalQP.build`; call :meth:`copy` to keep them. Bounds of
+    The object and its arrays are the QP's own buffers, overwritten by the
+    next :meth:`CentroidalQP.build`; call :meth:`copy` to keep them. Bounds of
     +-1e20 stand for none.
 
     Attributes:
@@ -189,6 +189,8 @@ class CentroidalProblem:
     com_des: Array
     com_height: float
     infeasible_reason: str | None = None
+    wrench_map_all: Array | None = None
+    wrench_offset_all: Array | None = None
 
     @property
     def n(self) -> int:
@@ -214,6 +216,10 @@ class CentroidalProblem:
             com_des=self.com_des.copy(),
             com_height=self.com_height,
             infeasible_reason=self.infeasible_reason,
+            wrench_map_all=None if self.wrench_map_all is None else self.wrench_map_all.copy(),
+            wrench_offset_all=None
+            if self.wrench_offset_all is None
+            else self.wrench_offset_all.copy(),
         )
 
     def one_sided(self) -> tuple[Array, Array]:
@@ -248,6 +254,9 @@ class CentroidalProblem:
     def wrenches(self, z: ArrayLike) -> dict[str, Wrench]:
         """Return each contact's world wrench about its contact point for a point z."""
         zz = np.asarray(z, dtype=float)
+        if self.wrench_map_all is not None and self.wrench_offset_all is not None:
+            W = (self.wrench_map_all @ zz + self.wrench_offset_all).reshape(-1, 6)
+            return {name: Wrench(W[i, :3], W[i, 3:]) for i, name in enumerate(self.names)}
         out = {}
         for name, sl, M, m in zip(
             self.names, self.slices, self.wrench_maps, self.wrench_offsets, strict=True
@@ -417,30 +426,6 @@ class _Slot:
     fz_col: Array | None = None  # prescribed: -U[:, 2], the cone's bound per newton
 
 
-def _mode_matrices(contact: Contact) -> tuple[Array, Array]:
-    """Return (E, e): local wrench = E z + e for the contact's mode."""
-    mode = contact.mode
-    if mode is ContactMode.FIXED:
-        return np.eye(6), np.zeros(6)
-    N = float(contact.normal_force or 0.0)
-    if mode is ContactMode.PRESCRIBED:
-        E = np.zeros((6, 5))
-        E[[0, 1, 3, 4, 5], [0, 1, 2, 3, 4]] = 1.0
-        e = np.zeros(6)
-        e[2] = N
-        return E, e
-    s = contact.sliding_direction_local
-    assert s is not None
-    mu = contact.friction
-    E = np.zeros((6, 2))
-    E[3, 0] = 1.0
-    E[4, 1] = 1.0
-    E[5, 0] = mu * s[0]
-    E[5, 1] = mu * s[1]
-    e = np.array([-mu * N * s[0], -mu * N * s[1], N, 0.0, 0.0, 0.0])
-    return E, e
-
-
 def _same_geometry(old: Contact | None, new: Contact) -> bool:
     """Return whether the rows of the cone (size and friction) are unchanged."""
     return (
@@ -549,13 +534,18 @@ class CentroidalQP:
         slots: list[_Slot] = []
         start = 0
         row = 0
+        n = sum(_SIZES[c.mode] for c in contacts)
+        # every contact's world wrench about its point, stacked: W = M_all z + m_all
+        self._M_all = np.zeros((6 * len(contacts), n))
+        self._m_all = np.zeros(6 * len(contacts))
         for i, c in enumerate(contacts):
             size = _SIZES[c.mode]
             n_rows = _ROWS[c.mode]
-            slots.append(_Slot(None, i, start, size, row, n_rows, np.zeros((6, size)), np.zeros(6)))
+            M = self._M_all[6 * i : 6 * i + 6, start : start + size]
+            m = self._m_all[6 * i : 6 * i + 6]
+            slots.append(_Slot(None, i, start, size, row, n_rows, M, m))
             start += size
             row += n_rows
-        n = start
         n_in = row + (2 if self.com_bounds is not None else 0)
         nc = len(contacts)
         self._slots = slots
@@ -588,6 +578,28 @@ class CentroidalQP:
         self._maps = tuple(s.M for s in slots)
         self._offsets = tuple(s.m for s in slots)
         self._key = tuple((c.name, c.mode) for c in contacts)
+        self._reasons: list[str | None] = [None] * nc
+        self._D2 = np.eye(2)
+        self._weight = np.array([0.0, 0.0, self._mg])
+        self._problem = CentroidalProblem(
+            P=self._P,
+            q=self._q,
+            A=self._A,
+            b=self._b,
+            C=self._C,
+            l=self._l,
+            u=self._u,
+            names=self._names,
+            slices=self._slices,
+            wrench_maps=self._maps,
+            wrench_offsets=self._offsets,
+            com_map=self._Ccom,
+            com_offset=self._c0,
+            com_des=np.zeros(2),
+            com_height=self.com_height,
+            wrench_map_all=self._M_all,
+            wrench_offset_all=self._m_all,
+        )
         self._new_qp()
         self._warm = False
         self._dirty_H = self._dirty_A = self._dirty_C = True
@@ -621,34 +633,70 @@ class CentroidalQP:
         same_geometry = _same_geometry(old, c)
         same_matrices = same_geometry and _same_matrices(old, c)
         R = c.rotation
-        E, e = _mode_matrices(c)
+        mode = c.mode
+        N = float(c.normal_force or 0.0)
         sl = self._slices[slot.index]
-        P = skew(c.position)
-        # world wrench about p: M z + m, with M = blockdiag(R, R) E
-        m = slot.m
-        m[:3] = R @ e[:3]
-        m[3:] = R @ e[3:]
-        K = self._K[slot.index]
-        K[:3] = m[:3]
-        K[3:] = m[3:] + P @ m[:3]
-        if c.mode is not ContactMode.FIXED:
-            self._known[slot.index] = m[:3]
-        else:
-            self._fixed_RT[self._fixed_slot_pos[slot.index]] = R.T
+        self._reasons[slot.index] = None
+        if mode is not ContactMode.FIXED:
+            hi = c.max_normal_force
+            if N < c.min_normal_force - 1e-12 or (hi is not None and N > hi + 1e-12):
+                self._reasons[slot.index] = (
+                    f"contact '{c.name}': normal_force {N:g} N is outside its bounds "
+                    f"[{c.min_normal_force:g}, {hi if hi is not None else 'inf'}] N"
+                )
+        # The constant part: the known force (prescribed: N n; sliding:
+        # N (n - mu s)), zero torque about p, hence p x f about the origin.
+        if mode is not ContactMode.FIXED:
+            if mode is ContactMode.PRESCRIBED:
+                f = R[:, 2] * N
+            else:
+                assert c.sliding_direction is not None
+                f = (R[:, 2] - c.friction * c.sliding_direction) * N
+            slot.m[:3] = f
+            K = self._K[slot.index]
+            K[:3] = f
+            px, py, pz = c.position.tolist()
+            fx, fy, fz = f.tolist()
+            K[3] = py * fz - pz * fy
+            K[4] = pz * fx - px * fz
+            K[5] = px * fy - py * fx
+            self._known[slot.index] = f
         if not same_matrices:
+            # M: world wrench about p from z (the local wrench's free part
+            # rotated); J: the same about the origin (moment += p x force).
             M = slot.M
-            M[:3] = R @ E[:3]
-            M[3:] = R @ E[3:]
             J = self._J
+            Px = skew(c.position)
+            if mode is ContactMode.FIXED:
+                M[:3, :3] = R
+                M[3:, 3:] = R
+                self._fixed_RT[self._fixed_slot_pos[slot.index]] = -self._ww2 * R.T
+                D = None if same_geometry else np.eye(6)
+            elif mode is ContactMode.PRESCRIBED:
+                M[:3, :2] = R[:, :2]
+                M[3:, 2:] = R
+                D = None if same_geometry else np.eye(5)
+            else:
+                s = c.sliding_direction_local
+                assert s is not None
+                mu = c.friction
+                # tau_z = mu (s_x tau_x + s_y tau_y) in the contact frame
+                M[3:] = R[:, :2] + (mu * R[:, 2:3]) * s
+                s0, s1 = s.tolist()
+                m2 = mu * mu
+                D = self._D2
+                D[0, 0] = 1.0 + m2 * s0 * s0
+                D[1, 1] = 1.0 + m2 * s1 * s1
+                D[0, 1] = D[1, 0] = m2 * s0 * s1
             J[:3, sl] = M[:3]
-            J[3:, sl] = M[3:] + P @ M[:3]
-            self._P_wrench[sl, sl] = self._ww2 * (E.T @ E)
+            np.matmul(Px, M[:3], out=J[3:, sl])
+            J[3:, sl] += M[3:]
+            if D is not None:
+                self._P_wrench[sl, sl] = self._ww2 * D
             self._dirty_H = self._dirty_A = True
             if self.com_bounds is not None:
                 self._dirty_C = True
         rows = slice(slot.row, slot.row + slot.n_rows)
-        mode = c.mode
-        N = float(c.normal_force or 0.0)
         if mode is ContactMode.FIXED:
             if not same_geometry:
                 self._C[rows, sl] = 0.0
@@ -705,7 +753,6 @@ class CentroidalQP:
         if len(slots) != len(contacts):
             self._allocate(contacts)
             slots = self._slots
-        reason = None
         for slot, c in zip(slots, contacts, strict=True):
             old = slot.contact
             if old is c:
@@ -715,23 +762,10 @@ class CentroidalQP:
                     self._allocate(contacts)
                     return self.build(contacts, cd)
             self._update_slot(slot, c)
-        for c in contacts:
-            if c.mode is not ContactMode.FIXED:
-                N = float(c.normal_force or 0.0)
-                hi = c.max_normal_force
-                if N < c.min_normal_force - 1e-12 or (hi is not None and N > hi + 1e-12):
-                    reason = (
-                        f"contact '{c.name}': normal_force {N:g} N is outside its bounds "
-                        f"[{c.min_normal_force:g}, {hi if hi is not None else 'inf'}] N"
-                    )
         mg = self._mg
         J = self._J
-        k = self._K.sum(axis=0)
-        b = self._b
-        b[0] = -k[0]
-        b[1] = -k[1]
-        b[2] = mg - k[2]
-        b[3] = -k[5]
+        k0, k1, k2, k3, k4, k5 = self._K.sum(axis=0).tolist()
+        self._b[:] = (-k0, -k1, mg - k2, -k5)
         Cc = self._Ccom
         if self._dirty_A:
             # equalities: the force rows and the yaw moment row
@@ -744,43 +778,28 @@ class CentroidalQP:
             self._P *= self._wc2
             self._P += self._P_wrench
         c0 = self._c0
-        c0[0] = -k[4] / mg
-        c0[1] = k[3] / mg
+        c0[:] = (-k4 / mg, k3 / mg)
         # desired wrenches: fixed contacts share the force left by the known
         # ones, zero torque; prescribed and sliding ones their known force and
-        # zero torque (d = E^T (e - w_des) = 0 for them).
+        # zero torque (their part of d = E^T (e - w_des) is 0). _fixed_RT holds
+        # -w_W R^T per fixed contact, so d = -w_W R^T f_share.
         d = self._d
         if self._n_fixed:
-            f_share = (np.array([0.0, 0.0, mg]) - self._known.sum(axis=0)) / self._n_fixed
-            d[self._fixed_force_idx] = -(self._fixed_RT @ f_share).ravel()
+            f_share = (self._weight - self._known.sum(axis=0)) * (1.0 / self._n_fixed)
+            d[self._fixed_force_idx] = (self._fixed_RT @ f_share).ravel()
         q = self._q
-        np.matmul(Cc.T, c0 - cd, out=q)
-        q *= self._wc2
-        q += self._ww2 * d
+        np.matmul(Cc.T, (c0 - cd) * self._wc2, out=q)
+        q += d
         if self.com_bounds is not None:
             r = self._n_in - 2
             if self._dirty_C:
                 self._C[r:] = Cc
             self._l[r:] = self.com_bounds[:, 0] - c0
             self._u[r:] = self.com_bounds[:, 1] - c0
-        return CentroidalProblem(
-            P=self._P,
-            q=q,
-            A=self._A,
-            b=b,
-            C=self._C,
-            l=self._l,
-            u=self._u,
-            names=self._names,
-            slices=self._slices,
-            wrench_maps=self._maps,
-            wrench_offsets=self._offsets,
-            com_map=Cc,
-            com_offset=c0,
-            com_des=cd,
-            com_height=self.com_height,
-            infeasible_reason=reason,
-        )
+        problem = self._problem
+        problem.com_des[:] = cd
+        problem.infeasible_reason = next((x for x in self._reasons if x is not None), None)
+        return problem
 
     # ----------------------------------------------------------------- solve
     def _run(self, problem: CentroidalProblem, cold: bool, strict: bool = False) -> None:
