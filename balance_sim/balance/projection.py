@@ -221,8 +221,6 @@ def project_standard_form(
     # alpha_j - pi/2 (mod 2 pi). The RHS entries of the two rows are minus the
     # current point.
     ra, rb, point = T[m, :-1], T[m + 1, :-1], T[m : m + 2, -1]  # views, updated in place
-    basic = np.zeros(T.shape[1] - 1, dtype=bool)
-    basic[tab.basis] = True
     points: list[list[float]] = []
     theta = 0.0
     end = _TWO_PI - 1e-9
@@ -230,7 +228,9 @@ def project_standard_form(
     while True:
         # shift by _ANGLE_TOL so that a crossing at theta itself lands near 0, not 2 pi
         delta = np.mod(np.arctan2(rb, ra) - (theta + _HALF_PI - _ANGLE_TOL), _TWO_PI)
-        delta[basic] = np.inf
+        # basic columns (exact zeros) and columns of zero reduced cost in every
+        # direction (internal forces, duplicates) never enter
+        delta[np.hypot(ra, rb) <= _TOL] = np.inf
         k = int(delta.argmin())
         step = float(delta[k]) - _ANGLE_TOL
         if step > _ANGLE_TOL:
@@ -246,7 +246,6 @@ def project_standard_form(
             if not _rising(ra[k], rb[k], c, s):
                 # a column with (numerically) zero reduced costs: skip it
                 delta[k] = np.inf
-                delta[np.hypot(ra, rb) <= _TOL] = np.inf
                 k = int(delta.argmin())
                 step = float(delta[k]) - _ANGLE_TOL
                 if step > _ANGLE_TOL:
@@ -269,8 +268,6 @@ def project_standard_form(
         if row < 0:
             ray = np.array([math.cos(theta), math.sin(theta)])
             return Projection2D("unbounded", np.zeros((0, 2)), tab.pivots, ray)
-        basic[tab.basis[row]] = False
-        basic[k] = True
         tab.pivot(row, k)
         if tab.pivots > max_pivots:
             raise RuntimeError("parametric simplex did not terminate")
