@@ -437,3 +437,35 @@ def test_random_stances_satisfy_newton_euler_and_cones(case):
     for c in contacts:
         if c.mode is not ContactMode.SLIDING:
             assert np.max(cone_rows_world(c) @ r.wrenches[c.name].as_vector()) <= 1e-7
+
+
+def test_default_target_falls_back_to_the_exact_area_outside_the_papers_assumptions():
+    contacts = [*FEET, hand("fixed")]  # a fixed hand: the paper's construction refuses
+    r = CentroidalQP(MASS).solve_contacts(contacts)
+    assert r.ok
+    exact = support_area(contacts, MASS, method="exact")
+    np.testing.assert_allclose(r.com_des, exact.centroid(), atol=1e-12)
+    assert np.linalg.norm(r.com[:2] - r.com_des) < 1e-3
+
+
+def test_solved_results_pass_their_own_check():
+    r = CentroidalQP(MASS).solve_contacts([*FEET, hand("sliding", 30.0)], (0.05, 0.0))
+    r.check()
+    assert r.residuals.ok()
+    assert r.total_time_us == r.build_time_us + r.solve_time_us
+    assert r.iterations > 0
+
+
+def test_backend_errors_are_re_raised_as_balance_sim_errors(monkeypatch):
+    qp = CentroidalQP(MASS)
+    qp.solve_contacts(FEET, (0.0, 0.0))
+
+    class Broken:
+        settings = qp._qp.settings
+
+        def update(self, *args, **kwargs):
+            raise ValueError("dimension mismatch")
+
+    monkeypatch.setattr(qp, "_qp", Broken())
+    with pytest.raises(SolverError, match="proxsuite failed on the centroidal QP"):
+        qp.solve_contacts(FEET, (0.01, 0.0))
