@@ -19,7 +19,16 @@ from balance_sim import __version__
 from balance_sim.exceptions import BalanceSimError, InputError
 
 #: Subcommand modules under balance_sim.commands, in the order ``--help`` lists them.
-COMMANDS: tuple[str, ...] = ("stand", "replay", "centroidal", "push-wall", "run", "bench")
+COMMANDS: tuple[str, ...] = (
+    "stand",
+    "replay",
+    "centroidal",
+    "support-area",
+    "push-wall",
+    "run",
+    "bench",
+    "sweep",
+)
 
 EXIT_OK = 0
 EXIT_FAILED = 1

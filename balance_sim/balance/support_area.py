@@ -46,6 +46,10 @@ Why the two differ (tests/balance/test_support_area.py shows each case):
   push off the feet's centre line); near a vertex of the paper's region all
   the weight sits on one sole corner, which cannot produce a yaw moment, so
   the exact region loses a sliver there (thinner with more foot friction).
+- It applies each known force at its contact point: the exact region lets a
+  hand's CoP move in its pad, and moving the point of a horizontal force up
+  or down shifts the CoM by (height change) * F / (m g) (a few mm for the
+  wiping pad), so there the exact region reaches beyond the paper's.
 - It takes a prescribed contact's force as purely normal: the exact region
   lets the tangential force use the contact's friction, so it can reach
   farther than the paper's.
