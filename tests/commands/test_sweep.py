@@ -1,0 +1,159 @@
+"""balance-sim sweep: cases, parallel runs, outputs, summary; a posture-holding double."""
+
+import json
+
+import numpy as np
+import pytest
+
+from balance_sim.cli import main
+from balance_sim.commands import sweep
+from balance_sim.control.base import ControlOutput, Telemetry
+from balance_sim.exceptions import InputError
+
+SCENARIO = """\
+name = "sweepme"
+duration = 1.2
+[force]
+target = 0.0
+[[contact]]
+name = "right_foot"
+site = "r_sole"
+half_length = 0.12
+half_width = 0.069
+friction = 0.5
+[[contact]]
+name = "left_foot"
+site = "l_sole"
+half_length = 0.12
+half_width = 0.069
+friction = 0.5
+"""
+
+
+class Hold:
+    def reset(self, measurements):
+        self.q0 = measurements.q.copy()
+
+    def step(self, measurements, t):
+        return ControlOutput(self.q0.copy(), telemetry=Telemetry(phase="stand"))
+
+
+class HoldFactory:
+    """Picklable (a module-level class) so that spawned workers can build it."""
+
+    def __call__(self, scenario, source, ground_truth=None):
+        return Hold()
+
+
+@pytest.fixture
+def base(tmp_path):
+    p = tmp_path / "sweepme.toml"
+    p.write_text(SCENARIO)
+    return p
+
+
+def spec(base, **axes):
+    return sweep.SweepSpec(scenario=base, axes=axes, push_time=0.3)
+
+
+def test_grid_and_seeded_sample(base):
+    grid = sweep.cases_of(spec(base, push=[0.0, 10.0], floor_friction=[0.3, 1.0, 2.0]))
+    assert len(grid) == 6 and grid[1] == {"push": 0.0, "floor_friction": 1.0}
+    s = sweep.SweepSpec(base, {"push": (0.0, 100.0), "mass_error": [0.0, 0.1]}, samples=5, seed=3)
+    a, b = sweep.cases_of(s), sweep.cases_of(s)
+    assert a == b and len(a) == 5
+    assert all(0.0 <= c["push"] <= 100.0 and c["mass_error"] in (0.0, 0.1) for c in a)
+    s.seed = 4
+    assert sweep.cases_of(s) != a
+
+
+def test_a_case_becomes_overrides_and_faults(base):
+    loaded = sweep.case_scenario(
+        sweep.SweepSpec(base, {}, seed=7, push_time=0.4),
+        {"push": 40.0, "push_duration": 0.1, "floor_friction": 0.4, "mass_error": 0.1},
+    )
+    sc = loaded.scenario
+    assert sc.scene.floor_friction == 0.4
+    kinds = {f.kind: f for f in sc.fault}
+    assert kinds["push"].force == (-40.0, 0.0, 0.0) and kinds["push"].time == 0.4
+    assert kinds["push"].duration == 0.1 and kinds["push"].body == "torso"
+    assert kinds["mass-error"].scale == 0.1 and kinds["mass-error"].seed == 7
+
+
+@pytest.mark.parametrize(
+    ("text", "sampled", "message"),
+    [
+        ("shove=1,2", False, "NAME is one of: push"),
+        ("push", False, "expected NAME=V1,V2"),
+        ("push=1,a", False, "'a' is not a number"),
+        ("floor_friction=-0.1", False, "allowed [0, 5]"),
+        ("push=0:100", False, "needs --samples N"),
+        ("push=100:0", True, "reversed"),
+        ("force=nan", False, "out of range"),
+    ],
+)
+def test_bad_param_names_the_flag(text, sampled, message):
+    with pytest.raises(InputError) as info:
+        sweep.parse_param(text, sampled)
+    assert "--param" in str(info.value) and message in str(info.value)
+
+
+def test_sweep_runs_writes_and_summarises(base, tmp_path):
+    """A push of 20 N for 0.2 s is recovered by position control, 600 N is not."""
+    s = spec(base, push=[0.0, 20.0, 600.0])
+    result = sweep.run_sweep(s, jobs=1, controller_factory=HoldFactory())
+    status = [r["status"] for r in result.cases]
+    assert status[:2] == ["ok", "ok"] and status[2] == "fell"
+    assert result.summary["largest_recovered_push_N"] == 20.0
+    assert result.summary["smallest_failed_push_N"] == 600.0
+    out = tmp_path / "out"
+    sweep.write_outputs(out, s, result)
+    doc = json.loads((out / "sweep.json").read_text())
+    assert doc["summary"]["largest_recovered_push_N"] == 20.0
+    assert [c["params"]["push"] for c in doc["cases"]] == [0.0, 20.0, 600.0]
+    md = (out / "sweep.md").read_text()
+    assert "| 600 | fell |" in md and "largest_recovered_push_N: 20" in md
+    assert (out / "sweep.png").read_bytes()[:4] == b"\x89PNG"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "sweepme.toml"]
+
+
+def test_parallel_workers_give_the_same_table(base):
+    s = spec(base, push=[0.0, 30.0], floor_friction=[0.5])
+    one = sweep.run_sweep(s, jobs=1, controller_factory=HoldFactory())
+    two = sweep.run_sweep(s, jobs=2, controller_factory=HoldFactory())
+    assert one.cases == two.cases
+    assert one.cases[1]["max_foot_slip_m"] > 0 and np.isfinite(one.cases[1]["max_foot_slip_m"])
+
+
+def test_lowest_friction_holding_60N_from_the_rows():
+    def row(mu, holds, target=60.0):
+        return {
+            "params": {"floor_friction": mu},
+            "balanced": holds,
+            "holds": holds,
+            "target_force_N": target,
+        }
+
+    rows = [row(0.1, False), row(0.2, True), row(0.5, True), row(0.05, True, target=40.0)]
+    assert sweep.summarise(rows)["lowest_friction_holding_60N"] == {"floor_friction": 0.2}
+
+
+def test_cli_refuses_a_case_the_scenario_refuses(base, tmp_path, capsys):
+    out = tmp_path / "sw"
+    code = main(
+        [
+            "sweep",
+            "push-wall",
+            "--scenario",
+            str(base),
+            "--param",
+            "push=10",
+            "--push-time",
+            "5.0",
+            "--out",
+            str(out),
+        ]
+    )
+    err = capsys.readouterr().err
+    assert code == 2 and "fault[0].time" in err and "Traceback" not in err
+    assert not out.exists()
