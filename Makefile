@@ -44,6 +44,10 @@ format: setup ## Apply ruff's formatter and autofixes
 bench: setup ## Benchmarks: figures and ratios against alternatives measured in the same run
 	$(BIN)/balance-sim bench
 
+.PHONY: soak
+soak: setup ## Push-wall cycles for 10 simulated minutes: memory growth (< 5 %) and tick-time drift
+	$(BIN)/balance-sim soak --minutes 10 --json runs/soak.json
+
 .PHONY: clean
 clean: ## Remove run outputs and caches (keeps .venv)
 	rm -rf runs .pytest_cache .mypy_cache .ruff_cache

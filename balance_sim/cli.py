@@ -28,6 +28,7 @@ COMMANDS: tuple[str, ...] = (
     "run",
     "bench",
     "sweep",
+    "soak",
 )
 
 EXIT_OK = 0
