@@ -331,6 +331,29 @@ FLAG_CASES = [
         "'centroid', 'chebyshev'",
     ),
     ("unknown-command", ["teleport"], "", "invalid choice"),
+    ("sweep-param-name", ["sweep", "push-wall", "--param", "shove=1"], "--param", "push"),
+    (
+        "sweep-param-value",
+        ["sweep", "push-wall", "--param", "push=1,x"],
+        "--param push",
+        "not a number",
+    ),
+    (
+        "sweep-param-range",
+        ["sweep", "push-wall", "--param", "floor_friction=-1"],
+        "--param floor_friction",
+        "allowed [0, 5]",
+    ),
+    ("sweep-no-param", ["sweep", "push-wall"], "--param", "push=0,40,80"),
+    ("sweep-jobs", ["sweep", "push-wall", "--param", "push=0", "--jobs", "0"], "--jobs", ">= 1"),
+    (
+        "sweep-samples",
+        ["sweep", "push-wall", "--param", "push=0:9", "--samples", "0"],
+        "--samples",
+        "positive",
+    ),
+    ("sweep-experiment", ["sweep", "wipe"], "experiment", "'push-wall'"),
+    ("soak-minutes", ["soak", "--minutes", "nan"], "--minutes", "positive number"),
 ]
 
 
