@@ -280,15 +280,18 @@ def test_scenario_file_refused(tmp_path, capsys, text, field, allowed):
     assert not (tmp_path / "runs").exists() or not any((tmp_path / "runs").iterdir())
 
 
+@pytest.mark.parametrize("command", ["centroidal", "support-area"])
 @pytest.mark.parametrize(
     ("text", "field", "allowed"),
     [c[1:] for c in STANCE_CASES],
     ids=[c[0] for c in STANCE_CASES],
 )
-def test_stance_file_refused(tmp_path, capsys, text, field, allowed):
+def test_stance_file_refused(tmp_path, capsys, command, text, field, allowed):
     path = tmp_path / "bad_stance.toml"
     path.write_text(text)
-    code, err = run_cli(["centroidal", str(path)], capsys)
+    plot = tmp_path / "area.png"
+    argv = [command, str(path)] + (["--plot", str(plot)] if command == "support-area" else [])
+    code, err = run_cli(argv, capsys)
     assert_refused(code, err, field, allowed, source=path)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad_stance.toml"]
 
