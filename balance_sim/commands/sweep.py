@@ -13,6 +13,7 @@ sampled uniformly (a list is then sampled from its values), seeded by
   floor (the controller's assumed contact friction is left as the file says);
 - ``mass_error``: the plant's links are off by a seeded +/- fraction
   (a ``mass-error`` fault with that scale, seed ``--seed``);
+- ``mass_seed``: the seed of that draw instead (whole numbers), to sweep draws;
 - ``force``: the hand's normal-force target, N.
 
 The runs go over ``--jobs`` processes (spawned, so safe everywhere). A case
@@ -70,6 +71,7 @@ PARAMS: dict[str, Param] = {
     "wall_friction": Param("", 0.0, 5.0, "wall friction coefficient"),
     "floor_friction": Param("", 0.0, 5.0, "floor friction coefficient"),
     "mass_error": Param("", 0.0, 0.9, "+/- fraction of each link's mass"),
+    "mass_seed": Param("", 0.0, 2.0**31, "seed of the mass-error draw (default --seed)"),
     "force": Param("N", 0.0, 1000.0, "hand normal-force target"),
 }
 
@@ -213,7 +215,10 @@ def case_scenario(spec: SweepSpec, case: dict[str, float]) -> LoadedScenario:
         if name in case:
             overrides[f"scene.{name}"] = case[name]
     if case.get("mass_error", 0.0) > 0.0:
-        faults.append({"kind": "mass-error", "scale": case["mass_error"], "seed": spec.seed})
+        seed = case.get("mass_seed", spec.seed)
+        if seed != int(seed):
+            raise InputError(f"must be whole numbers, got {seed}", field="--param mass_seed")
+        faults.append({"kind": "mass-error", "scale": case["mass_error"], "seed": int(seed)})
     if case.get("push", 0.0) != 0.0:
         if spec.push_time is not None:
             t_push = spec.push_time
