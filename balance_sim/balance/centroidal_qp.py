@@ -15,11 +15,19 @@ wrench cone, and minimise
 with the CoM weight dominant (``com_weight`` = 1e4 m^-2 against a unit
 wrench weight): a desired CoM that is reachable is reached to a few
 micrometres, and an unreachable one ends on the boundary of the region, at
-the point nearest to it. The desired wrenches follow the paper: prescribed and
-sliding contacts their known force (normal force along the normal, kinetic
-friction for sliding) and zero torque; the fixed contacts share the rest of
-the weight evenly (the force that balances gravity and the known forces,
-divided by their number), with zero torque.
+the point nearest to it. The desired wrenches follow the paper's even split:
+prescribed and sliding contacts their known force (normal force along the
+normal, kinetic friction for sliding) and zero torque; the fixed contacts
+share evenly the rest of the weight (the force that balances gravity and the
+known forces, divided by their number) and the horizontal moment that static
+equilibrium at the desired CoM then asks of them (as a torque at each contact
+point, divided by their number); their desired yaw torque is zero. The
+desired CoM and wrenches are then in equilibrium together (up to the yaw
+moment), so the wrench term does not pull the CoM away from a reachable
+desired CoM unless a cone binds (then the miss stays below 0.6 mm in the
+shipped stances, measured at points 95 % of the way to the region's vertices;
+the tests require 1 mm). Sharing the yaw moment too made proxsuite's warm
+starts slower on the wiping loop (7 iterations instead of 2), so it is not.
 
 Reduced variables. Every wrench is written in its contact frame, w_i =
 E_i z_i + e_i, with z_i the part that the mode leaves free:
@@ -81,11 +89,10 @@ Array = NDArray[np.float64]
 #: Stand-in for an infinite bound (proxsuite takes finite bounds).
 _INF = 1e20
 #: Default CoM weight, m^-2, against a wrench weight of 1 / (m g)^2 per unit.
-#: Moving the CoM by d away from where the desired wrenches would put it costs
-#: about d^2 / 2 in the wrench term, so a reachable desired CoM is missed by
-#: about (0.5 / com_weight) * (that distance): 5 um for 0.1 m. A larger weight
-#: conditions the QP worse (1e5 took proxsuite 22 warm-started iterations
-#: against 6 for 1e4 on the push-wall stance).
+#: It sets how far from the region an unreachable desired CoM's answer may
+#: stay (micrometres) and how little a binding cone may pull a reachable one.
+#: A larger weight conditions the QP worse: with 1e5, proxsuite, daqp and
+#: quadprog failed on unreachable targets of some random stances.
 DEFAULT_COM_WEIGHT = 1e4
 #: Tolerance on the equality and inequality residuals of a solution, N or N m.
 RESIDUAL_TOL = 1e-6
@@ -567,11 +574,10 @@ class CentroidalQP:
         self._d = np.zeros(n)  # E^T (e - w_des), stacked
         fixed = [s for s in slots if s.size == 6]
         self._n_fixed = len(fixed)
-        # indices of the fixed contacts' local force variables in z
-        self._fixed_force_idx = np.array(
-            [s.start + j for s in fixed for j in range(3)], dtype=np.intp
-        )
+        # indices of the fixed contacts' local wrench variables in z
+        self._fixed_idx = np.array([s.start + j for s in fixed for j in range(6)], dtype=np.intp)
         self._fixed_RT = np.zeros((len(fixed), 3, 3))
+        self._fixed_pos = np.zeros((len(fixed), 3))
         self._fixed_slot_pos = {s.index: k for k, s in enumerate(fixed)}
         self._names = tuple(names)
         self._slices = tuple(slice(s.start, s.start + s.size) for s in slots)
@@ -670,7 +676,9 @@ class CentroidalQP:
             if mode is ContactMode.FIXED:
                 M[:3, :3] = R
                 M[3:, 3:] = R
-                self._fixed_RT[self._fixed_slot_pos[slot.index]] = -self._ww2 * R.T
+                k = self._fixed_slot_pos[slot.index]
+                self._fixed_RT[k] = -self._ww2 * R.T
+                self._fixed_pos[k] = c.position
                 D = None if same_geometry else np.eye(6)
             elif mode is ContactMode.PRESCRIBED:
                 M[:3, :2] = R[:, :2]
@@ -779,14 +787,31 @@ class CentroidalQP:
             self._P += self._P_wrench
         c0 = self._c0
         c0[:] = (-k4 / mg, k3 / mg)
-        # desired wrenches: fixed contacts share the force left by the known
-        # ones, zero torque; prescribed and sliding ones their known force and
-        # zero torque (their part of d = E^T (e - w_des) is 0). _fixed_RT holds
-        # -w_W R^T per fixed contact, so d = -w_W R^T f_share.
+        # Desired wrenches (see the module docstring): prescribed and sliding
+        # contacts their known force and zero torque (their part of
+        # d = E^T (e - w_des) is 0); the fixed contacts share evenly the force
+        # and the horizontal moment (about the origin) that balance gravity at
+        # the desired CoM with the known forces; zero desired yaw torque.
+        # sum_i p_i x f = (sum_i p_i) x f.
+        # _fixed_RT holds -w_W R^T per fixed contact: d_i = -w_W R^T w_des.
         d = self._d
         if self._n_fixed:
-            f_share = (self._weight - self._known.sum(axis=0)) * (1.0 / self._n_fixed)
-            d[self._fixed_force_idx] = (self._fixed_RT @ f_share).ravel()
+            inv = 1.0 / self._n_fixed
+            f_share = (self._weight - self._known.sum(axis=0)) * inv
+            fx, fy, fz = f_share.tolist()
+            px, py, pz = self._fixed_pos.sum(axis=0).tolist()
+            xd, yd = cd.tolist()
+            w_share = np.array(
+                [
+                    [fx, fy, fz],
+                    [
+                        (mg * yd - k3 - (py * fz - pz * fy)) * inv,
+                        (-mg * xd - k4 - (pz * fx - px * fz)) * inv,
+                        0.0,
+                    ],
+                ]
+            )
+            d[self._fixed_idx] = (self._fixed_RT @ w_share.T).transpose(0, 2, 1).ravel()
         q = self._q
         np.matmul(Cc.T, (c0 - cd) * self._wc2, out=q)
         q += d
