@@ -119,3 +119,14 @@ def test_bench_figures_are_consistent():
     assert figures["qp_ratio_vs_best_alternative"] == max(
         figures["qp"][k]["ratio_vs_best_alternative"] for k in ("push_wall", "wipe")
     )
+
+
+def test_bench_command_json(capsys):
+    assert main(["bench", "--core", "--json", "--ticks", "12"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["qp_ratio_vs_best_alternative"] > 0
+    for f in data["qp"].values():
+        assert set(f["alternatives_solve_us"]) == {"daqp", "quadprog", "osqp"}
+        assert f["failures"] == 0
+    assert main(["bench", "--ticks", "3"]) == 2
+    assert "--ticks" in capsys.readouterr().err
