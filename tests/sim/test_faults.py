@@ -425,3 +425,38 @@ def test_fault_scenario_runs_in_closed_loop_with_its_events():
         (0.204, "fault[0] push ended"),
     ]
     assert result.metrics["events"][0].startswith("t=0.104 s: fault[0] push 40 N")
+
+
+# ------------------------------------- closed loop with the push-wall controller
+def run_fault_scenario(stem, duration):
+    """Run scenarios/faults/STEM.toml to `duration` s; check every command is finite."""
+    loaded = load_scenario(SCENARIO_DIR / "faults" / f"{stem}.toml", {"duration": duration})
+    bad = []
+
+    def check(plant, meas, out):
+        if not np.all(np.isfinite(out.q_target)):
+            bad.append(meas.t)
+
+    result = run_scenario(loaded, log=False, progress=False, on_tick=check)
+    return result, bad
+
+
+@pytest.mark.slow
+def test_push_of_40N_during_the_hold_is_survived():
+    # to the end of the hold (12 s); the push is at 9.5 s
+    result, bad = run_fault_scenario("push", 12.0)
+    assert bad == []
+    assert result.status == "ok", result.metrics["events"]
+    m = result.metrics
+    assert m["hold_force_mean_N"] == pytest.approx(60.0, abs=2.0)
+    assert m["max_foot_slip_m"] < 0.005 and m["max_foot_tilt_deg"] < 1.0
+    assert any("push 40 N" in e for e in m["events"])
+
+
+@pytest.mark.slow
+def test_mass_error_of_10_percent_still_holds_60N():
+    result, bad = run_fault_scenario("mass_error", 12.0)
+    assert bad == []
+    assert result.status == "ok", result.metrics["events"]
+    assert result.metrics["mass_kg"] != pytest.approx(39.0, abs=0.1)  # the plant's, not nominal
+    assert result.metrics["hold_force_mean_N"] == pytest.approx(60.0, abs=2.0)
