@@ -20,6 +20,12 @@ Each fault has a ``time`` (s, simulation time at which it starts) and a
   controller's model stays nominal, so it balances a robot it does not know
   exactly.
 
+Timing: the injector acts once per control tick. A fault starts at the first
+tick whose time (the plant's measurement instant) is at or after its ``time``
+and ends at the first tick at or after ``time + duration``, so a fault is late
+by less than one control period, and the controller sees a sensor fault at the
+very tick it starts.
+
 :class:`FaultInjector` turns the validated tables into actions on a
 :class:`~balance_sim.sim.plant.Plant` (:meth:`FaultInjector.before_step`) and
 a transform of the measurements (:meth:`FaultInjector.filter`), and keeps the
