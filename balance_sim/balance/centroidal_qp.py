@@ -672,7 +672,6 @@ class CentroidalQP:
             # rotated); J: the same about the origin (moment += p x force).
             M = slot.M
             J = self._J
-            Px = skew(c.position)
             if mode is ContactMode.FIXED:
                 M[:3, :3] = R
                 M[3:, 3:] = R
@@ -696,9 +695,13 @@ class CentroidalQP:
                 D[0, 0] = 1.0 + m2 * s0 * s0
                 D[1, 1] = 1.0 + m2 * s1 * s1
                 D[0, 1] = D[1, 0] = m2 * s0 * s1
-            J[:3, sl] = M[:3]
-            np.matmul(Px, M[:3], out=J[3:, sl])
-            J[3:, sl] += M[3:]
+            if mode is ContactMode.SLIDING:
+                # no free force: J's force rows stay zero, its moment rows are M's
+                J[3:, sl] = M[3:]
+            else:
+                J[:3, sl] = M[:3]
+                np.matmul(skew(c.position), M[:3], out=J[3:, sl])
+                J[3:, sl] += M[3:]
             if D is not None:
                 self._P_wrench[sl, sl] = self._ww2 * D
             self._dirty_H = self._dirty_A = True
