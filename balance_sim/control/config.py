@@ -40,13 +40,18 @@ class ComGains(_Strict):
             that jumps (an infeasible tick, a switch of mode) is spread over
             time instead of making the robot hop.
         filter_time: Time constant of the first-order filter after the slew
-            limit, s; smooths the corners of the ramp.
+            limit, s. 0.5: the IK cannot foresee how the real body lags a
+            CoM that starts moving, and that mismatch drags the palm off
+            the wall and back (70 N impacts after contact with 0.1 s, 20 N
+            with 0.3 s, none with 0.5 s, measured); the price is a lag of
+            v * 0.5 s during a ramp (3 cm at 60 N / 3 s), harmless for the
+            CoP.
     """
 
     weight: float = Field(default=100.0, gt=0.0, le=1e5, allow_inf_nan=False)
     stiffness: float = Field(default=2.5, gt=0.0, le=200.0, allow_inf_nan=False)
     max_speed: float = Field(default=0.1, gt=0.0, le=1.0, allow_inf_nan=False)
-    filter_time: float = Field(default=0.1, ge=0.0, le=2.0, allow_inf_nan=False)
+    filter_time: float = Field(default=0.5, ge=0.0, le=2.0, allow_inf_nan=False)
 
 
 class PostureGains(_Strict):
@@ -94,13 +99,15 @@ class WaistGains(_Strict):
         weight: mink cost of the waist, 1/rad. 30: the pelvis stays level, so
             that the CoM moves by translating the hips rather than by bending
             (bending would pull the hand off the wall).
-        torso_weight: mink cost of the torso, 1/rad. Without it the chest
-            joint leans back to its limit to carry the reaching arm's mass.
+        torso_weight: mink cost of the torso, 1/rad, towards its half-sitting
+            lean. Without it the chest leans back to its joint limit and yaws
+            until the free palm touches the wall (seen at 55 N); 10 biases the
+            force by 1 N (an unmet task's pull, see PostureGains); 3.
         stiffness: 1/s.
     """
 
     weight: float = Field(default=30.0, ge=0.0, le=1e5, allow_inf_nan=False)
-    torso_weight: float = Field(default=10.0, ge=0.0, le=1e5, allow_inf_nan=False)
+    torso_weight: float = Field(default=3.0, ge=0.0, le=1e5, allow_inf_nan=False)
     stiffness: float = Field(default=2.0, ge=0.0, le=200.0, allow_inf_nan=False)
 
 
@@ -108,9 +115,13 @@ class HandGains(_Strict):
     """Right palm: reach, admittance along the wall normal, compliance in the wall plane.
 
     Attributes:
-        position_weight: mink cost, 1/m.
+        position_weight: mink cost, 1/m. 300: the tasks that cannot be met
+            (posture, torso) pull on every other task with a steady error;
+            on the admittance axis that error is a steady velocity, i.e. a
+            force bias (1.2 N at 60 N with 50, 0.1-0.2 N with 300, measured).
         orientation_weight: mink cost, 1/rad.
-        stiffness: Rate of the palm's position-controlled axes, 1/s.
+        stiffness: Rate of the palm's position-controlled axes, 1/s (below
+            the body's 11 rad/s pitching mode on the ankle servos).
         admittance_push: Gain A of p_dot = A (f_des - f) along the wall
             normal when pushing, m/s per N (the authors' 0.003).
         admittance_wipe: The same when sliding (the authors' 0.002).
@@ -138,7 +149,7 @@ class HandGains(_Strict):
             pre-contact pose, s.
     """
 
-    position_weight: float = Field(default=50.0, gt=0.0, le=1e5, allow_inf_nan=False)
+    position_weight: float = Field(default=300.0, gt=0.0, le=1e5, allow_inf_nan=False)
     orientation_weight: float = Field(default=5.0, ge=0.0, le=1e5, allow_inf_nan=False)
     stiffness: float = Field(default=4.0, gt=0.0, le=200.0, allow_inf_nan=False)
     admittance_push: float = Field(default=0.003, ge=0.0, le=0.05, allow_inf_nan=False)

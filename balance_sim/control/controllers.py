@@ -191,8 +191,10 @@ class PushWallController:
         self._wrench_targets: dict[str, Wrench] = {}
         self._anchors: dict[str, tuple[Vec, NDArray[np.float64]]] = {}
         self._waist_rot = np.eye(3)
+        self._torso_rot = np.eye(3)
         self._palm_start = (np.zeros(3), np.eye(3))
         self._palm_ref = (self.precontact_position.copy(), self.palm_rotation.copy())
+        self._palm_positional = True
         self._last_q = description.half_sitting_targets(self.model)
         self._state: RobotState | None = None
         self._support: NDArray[np.float64] | None = None
@@ -212,9 +214,14 @@ class PushWallController:
         }
         self._floor_z = float(np.mean([p for p, _ in self._anchors.values()], axis=0)[2])
         self._waist_rot = rot_z(yaw_of(state.base_rotation))
+        # the torso keeps its half-sitting lean (CHEST_P 8 deg) relative to the waist
+        self.ik.load(state.qpos())
+        torso_rot = self.ik.frame_pose(self.ik.torso)[1]
+        self._torso_rot = self._waist_rot @ (state.base_rotation.T @ torso_rot)
         palm = state.frames[self.palm_site]
         self._palm_start = (np.array(palm.position), np.array(palm.rotation))
         self._palm_ref = (self._palm_start[0].copy(), self._palm_start[1].copy())
+        self._palm_positional = True
         total = sum(self._sole_force(measurements, s) for s in self.feet_specs)
         self._feet_des = {s: 0.5 * total for s in self.feet_specs}
         self._wrench_targets = {}
@@ -291,40 +298,61 @@ class PushWallController:
     def _palm_command(
         self, state: RobotState, wrench: Wrench, f_des: float, s: float
     ) -> FrameCommand:
-        """Return the palm's task command for the current state-machine state."""
+        """Return the palm's task command for the current state-machine state.
+
+        Pressing on the wall (normal force above the contact threshold) the
+        palm is velocity-fed by the admittance: the force closes the loop.
+        Everywhere else it is position-controlled towards a reference that
+        the state moves (interpolated in ``reach``, advancing towards the
+        wall in ``approach`` and in light contact, backing off in
+        ``release``), re-initialised at the observed palm whenever position
+        control resumes, so it never winds up. A velocity-fed palm off the
+        wall would be carried into it by the body's own motion (the CoM
+        loop's lag is not seen by the IK): 70 N impacts, measured.
+        """
         h = self.config.hand
         st = self.sm.state
+        palm = state.frames[self.palm_site]
         if st is State.REACH:
             p0, r0 = self._palm_start
             a = _min_jerk(s / h.reach_time)
             pos = p0 + a * (self.precontact_position - p0)
             rot = r0 @ _rot_exp(a * rotation_log(r0.T @ self.palm_rotation))
             self._palm_ref = (pos, rot)
+            self._palm_positional = True
             return FrameCommand.hold(pos, rot)
-        pos, rot = self._palm_ref
-        cmd = FrameCommand.hold(pos, rot)
+        _, rot = self._palm_ref
+        into_wall = -rot[:, 2]  # the palm's z is the normal into the robot
+        pressing = st is State.PUSH and float(wrench.force[2]) >= self.sm.contact_threshold
+        if pressing:
+            v, w = self.admittance.twist(wrench, f_des)
+            cmd = FrameCommand.hold(np.array(palm.position), rot)
+            cmd.feed[:5] = True  # all but the yaw about the normal
+            cmd.twist[:3] = v
+            cmd.twist[3:5] = w[:2]
+            self._palm_positional = False
+            return cmd
+        if not self._palm_positional:
+            # resume position control where the palm is
+            self._palm_ref = (np.array(palm.position), rot)
+            self._palm_positional = True
+        speed = 0.0
         if st is State.APPROACH:
             # fast until slowdown_distance from the expected wall, then slowing
             # down to contact_speed: the wall is stiff (10 ms contact time
             # constant), so the impact force grows with the contact speed
-            gap = self.wall_x - float(state.frames[self.palm_site].position[0])
+            gap = self.wall_x - float(palm.position[0])
             frac = min(1.0, max(0.0, gap / h.slowdown_distance)) if h.slowdown_distance else 1.0
             speed = h.contact_speed + frac * (h.approach_speed - h.contact_speed)
-            cmd.feed[2] = True
-            cmd.twist[2] = -speed  # local -z: into the wall
         elif st is State.PUSH:
-            v, w = self.admittance.twist(wrench, f_des)
-            cmd.feed[:5] = True  # all but the yaw about the normal
-            cmd.twist[:3] = v
-            cmd.twist[3:5] = w[:2]
-            # keep the reference where the palm is, for release and rest
-            palm = state.frames[self.palm_site]
-            self._palm_ref = (np.array(palm.position), rot)
+            speed = h.contact_speed  # light contact or off the wall: touch it again
         elif st is State.RELEASE:
-            cmd.feed[2] = True
-            cmd.twist[2] = h.approach_speed  # back off
-            palm = state.frames[self.palm_site]
-            self._palm_ref = (np.array(palm.position), rot)
+            speed = -h.approach_speed  # back off
+        pos = self._palm_ref[0] + into_wall * speed * self.dt
+        self._palm_ref = (pos, rot)
+        cmd = FrameCommand.hold(pos, rot)
+        # feed-forward of the reference's velocity (local -z is into the wall)
+        cmd.feedforward[2] = -speed
         return cmd
 
     # ------------------------------------------------------------------- tick
@@ -372,7 +400,9 @@ class PushWallController:
         palm_cmd = self._palm_command(state, wrench, f_des, tr - self.sm.entered)
 
         self.ik.load(state.qpos())
-        res = self.ik.step(state.q, com_target, com_velocity, feet, self._waist_rot, palm_cmd)
+        res = self.ik.step(
+            state.q, com_target, com_velocity, feet, self._waist_rot, palm_cmd, self._torso_rot
+        )
         if res.ok:
             self._last_q = res.q_target
         else:

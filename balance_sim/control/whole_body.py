@@ -57,14 +57,16 @@ def rotation_log(rot: NDArray[np.float64]) -> Vec:
     w = np.array([rot[2, 1] - rot[1, 2], rot[0, 2] - rot[2, 0], rot[1, 0] - rot[0, 1]])
     if angle < 1e-6:
         return 0.5 * w
-    if math.pi - angle < 1e-4:
-        # near pi: the axis from the diagonal
-        axis = np.sqrt(np.maximum(0.0, (np.diag(rot) + 1.0) / 2.0))
-        k = int(np.argmax(axis))
-        for j in range(3):
-            if j != k and (rot[k, j] + rot[j, k]) < 0:
-                axis[j] = -axis[j]
-        return angle * axis / np.linalg.norm(axis)
+    if math.pi - angle < 1e-3:
+        # near pi the antisymmetric part vanishes: the symmetric part gives
+        # a a^T = ((R + R^T) / 2 - cos I) / (1 - cos); w gives the sign
+        aat = (0.5 * (rot + rot.T) - cos * np.eye(3)) / (1.0 - cos)
+        k = int(np.argmax(np.diag(aat)))
+        axis = aat[:, k] / math.sqrt(max(aat[k, k], 1e-300))
+        axis /= np.linalg.norm(axis)
+        if float(axis @ w) < 0.0:
+            axis = -axis
+        return angle * axis
     return angle / (2.0 * math.sin(angle)) * w
 
 
@@ -79,12 +81,17 @@ class FrameCommand:
         feed: (6,) bool, local axes (vx, vy, vz, wx, wy, wz) that are
             velocity-fed instead of position-controlled.
         twist: (6,) velocity of the fed axes, frame's local axes, m/s and rad/s.
+        feedforward: (6,) velocity of the reference along the position-
+            controlled axes, local axes, m/s and rad/s: added to the position
+            error as ``feedforward * dt / gain`` so that a moving reference is
+            tracked without the lag v / K.
     """
 
     position: Vec
     rotation: NDArray[np.float64]
     feed: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(6, dtype=bool))
     twist: Vec = field(default_factory=lambda: np.zeros(6))
+    feedforward: Vec = field(default_factory=lambda: np.zeros(6))
 
     @staticmethod
     def hold(position: Vec, rotation: NDArray[np.float64]) -> FrameCommand:
@@ -146,6 +153,8 @@ class LocalFrameTask(mink.Task):
         err = self._err
         err[:3] = rot.T @ (cmd.position - p)
         err[3:] = rotation_log(rot.T @ cmd.rotation)
+        if np.any(cmd.feedforward):
+            err += cmd.feedforward * dt / self.gain
         if np.any(cmd.feed):
             err[cmd.feed] = cmd.twist[cmd.feed] * dt / self.gain
         # the IK solves J dq = -gain * e: with e the twist towards the reference,
@@ -295,6 +304,7 @@ class WholeBodyIK:
         feet: dict[str, FrameCommand],
         waist_rotation: NDArray[np.float64],
         palm: FrameCommand,
+        torso_rotation: NDArray[np.float64] | None = None,
     ) -> IkResult:
         """Solve one tick at the loaded configuration (call :meth:`load` first).
 
@@ -307,6 +317,8 @@ class WholeBodyIK:
             feet: Command of each sole site.
             waist_rotation: Target orientation of the waist.
             palm: Command of the palm.
+            torso_rotation: Target orientation of the torso (the waist's if
+                None).
 
         Returns:
             The new joint command (held when mink fails).
@@ -319,7 +331,8 @@ class WholeBodyIK:
         for site, task in self.feet.items():
             task.set_command(m, d, feet[site], dt)
         self.waist.set_command(m, d, FrameCommand.hold(d.xpos[self.waist.id], waist_rotation), dt)
-        self.torso.set_command(m, d, FrameCommand.hold(d.xpos[self.torso.id], waist_rotation), dt)
+        torso_rot = waist_rotation if torso_rotation is None else torso_rotation
+        self.torso.set_command(m, d, FrameCommand.hold(d.xpos[self.torso.id], torso_rot), dt)
         self.palm.set_command(m, d, palm, dt)
         try:
             v = mink.solve_ik(

@@ -1,0 +1,117 @@
+"""The push-wall controllers in closed loop (shortened pushes) and their fault handling."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from balance_sim.control.base import ControllerStatus, Telemetry
+from balance_sim.control.factory import make_controller
+from balance_sim.runner import run_scenario, scene_config
+from balance_sim.scenario import SCENARIO_DIR, load_scenario
+from balance_sim.sim.plant import Plant
+
+PUSH_WALL = SCENARIO_DIR / "push_wall.toml"
+#: A shortened push: reach 1 s, touch the wall, ramp, a short hold, release.
+SHORT = {
+    "controller.hand.reach_time": 1.0,
+    "force.approach": 3.5,
+    "force.ramp_down": 0.5,
+    "force.rest": 1.0,
+}
+
+
+def _run(**overrides):
+    loaded = load_scenario(PUSH_WALL, {**SHORT, **overrides})
+    return loaded.scenario, run_scenario(loaded, out_dir=None, log=False, progress=False)
+
+
+@pytest.fixture(scope="module")
+def qp_run():
+    return _run(**{"force.target": 40.0, "force.ramp_up": 2.0, "force.hold": 2.0})
+
+
+@pytest.fixture(scope="module")
+def fixed_run():
+    # the baseline is asked for the full 60 N: statics says it stops near 38 N
+    return _run(
+        **{
+            "controller.kind": "fixed-com",
+            "force.target": 60.0,
+            "force.ramp_up": 3.0,
+            "force.hold": 1.5,
+        }
+    )
+
+
+def test_centroidal_qp_holds_40_N_with_the_com_shift_statics_asks_for(qp_run):
+    sc, res = qp_run
+    m = res.metrics
+    assert res.status == "ok", res.events
+    assert abs(m["hold_force_mean_N"] - 40.0) <= 2.0
+    assert m["hold_force_rmse_N"] <= 3.0
+    assert m["max_foot_tilt_deg"] < 1.0
+    assert m["max_foot_slip_m"] < 0.005
+    # ground-truth CoM shift against h F / (m g)
+    predicted = sc.scene.palm_height * 40.0 / (m["mass_kg"] * 9.81)
+    assert m["com_shift_at_target_m"] == pytest.approx(predicted, rel=0.15)
+    assert m["observer_com_error_max_m"] < 0.01
+    # the state machine went through its phases, each transition an event
+    texts = [e for _, e in res.events]
+    for step in ("reach -> approach", "approach -> push", "push -> release", "release -> rest"):
+        assert any(step in e for e in texts), texts
+
+
+def test_fixed_com_fails_the_way_statics_predicts(fixed_run):
+    sc, res = fixed_run
+    m = res.metrics
+    limit = m["predicted_baseline_limit_N"]
+    assert 20.0 <= limit <= 40.0  # the default geometry (m g d / h)
+    assert m["max_sustained_force_N"] == pytest.approx(limit, rel=0.35)
+    assert m["max_sustained_force_N"] < 0.7 * 60.0
+    # it never reached the target, and the run still ended with its metrics
+    assert m["hold_force_mean_N"] < 0.75 * 60.0
+    assert math.isfinite(m["duration_s"]) and m["duration_s"] == pytest.approx(
+        sc.sim_duration, abs=0.01
+    )
+    # the CoM stayed where it was (the baseline's definition), not h F / (m g) forward
+    assert abs(m["com_shift_at_target_m"]) < 0.03
+
+
+@pytest.fixture
+def standing():
+    loaded = load_scenario(PUSH_WALL)
+    plant = Plant(scene=scene_config(loaded.scenario))
+    ctrl = make_controller(
+        loaded.scenario, loaded.source, ground_truth=lambda: plant.ground_truth(False)
+    )
+    ctrl.reset(plant.read())
+    return loaded, plant, ctrl
+
+
+def test_a_nan_reading_holds_the_last_command(standing):
+    _, plant, ctrl = standing
+    meas = plant.read()
+    good = ctrl.step(meas, meas.t)
+    bad = dataclasses.replace(meas, q=np.full_like(meas.q, np.nan))
+    out = ctrl.step(bad, meas.t + 0.005)
+    assert out.status is ControllerStatus.SENSOR_FAULT
+    assert np.all(np.isfinite(out.q_target))
+    np.testing.assert_array_equal(out.q_target, good.q_target)
+    assert out.telemetry.events
+
+
+def test_an_infeasible_qp_holds_the_com_target(standing):
+    _, plant, ctrl = standing
+    meas = plant.read()
+    state = ctrl.observer.update(meas)
+    tel = Telemetry()
+    assert ctrl._com_and_split(state, 40.0, tel) is ControllerStatus.OK
+    held = ctrl._com_raw.copy()
+    # 10 kN on the palm: no friction of the feet can balance it
+    tel = Telemetry()
+    assert ctrl._com_and_split(state, 1e4, tel) is ControllerStatus.INFEASIBLE
+    assert tel.qp_status == "infeasible"
+    np.testing.assert_array_equal(ctrl._com_raw, held)
+    assert any("held" in e for e in tel.events)
