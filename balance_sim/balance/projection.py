@@ -28,6 +28,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from daqp import solve as _daqp_solve
 from numpy.typing import NDArray
 from scipy.linalg.blas import dger as _dger
 
@@ -38,6 +39,7 @@ _TOL = 1e-9
 #: Phase-1 residual above which the system A x = b, x >= 0 counts as infeasible.
 _FEAS_TOL = 1e-8
 _TWO_PI = 2.0 * math.pi
+_INF = np.full(4096, 1e30)  # DAQP's "no upper bound"
 _HALF_PI = 0.5 * math.pi
 #: A basis optimal over a turn shorter than this (rad) is not recorded as a vertex.
 _ANGLE_TOL = 1e-10
@@ -84,10 +86,11 @@ class _Tableau:
         self.rhs = T[: self.m, -1]
 
     def pivot(self, r: int, j: int) -> None:
-        Tr = self.rows[r]
-        prow = Tr * (1.0 / Tr[j])
-        _dger(-1.0, self.T[:, j].copy(), prow, a=self.T, overwrite_a=1)
-        Tr[:] = prow
+        T = self.T
+        prow = self.rows[r] * (1.0 / T[r, j])
+        col = T[:, j].copy()
+        col[r] -= 1.0  # so that row r becomes prow itself
+        _dger(-1.0, col, prow, a=T, overwrite_a=1)
         self.basis[r] = j
         self.pivots += 1
 
@@ -181,6 +184,52 @@ def _phase_one(A: NDArray[np.float64], b: NDArray[np.float64], max_pivots: int) 
     return tab2
 
 
+def _crash(
+    A: NDArray[np.float64], b: NDArray[np.float64], L: NDArray[np.float64]
+) -> _Tableau | None:
+    """Return a tableau on an optimal basis for theta = 0, or None.
+
+    The LP max L_x x (A x = b, x >= 0) is solved through its dual,
+    min b.y s.t. A^T y >= L_x (m variables), by DAQP (a dual active-set
+    solver in C, ~10 us here); its multipliers are a primal solution x. The
+    basis is the support of x, completed with the columns farthest from the
+    span of the others; it is used only if it is nonsingular and primal
+    feasible. Optimality is not trusted: the caller's simplex finishes the
+    job. None sends the caller to phase 1 (which also decides infeasibility
+    and drops redundant rows).
+    """
+    m, n = A.shape
+    _, _, flag, info = _daqp_solve(None, b, np.ascontiguousarray(A.T), _INF[:n], L[0])
+    if flag != 1:
+        return None
+    x = -np.asarray(info["lam"])
+    cols = [int(j) for j in np.argsort(-x)[:m] if x[j] > 1e-12]
+    if len(cols) < m:
+        Q, _ = np.linalg.qr(A[:, cols]) if cols else (np.zeros((m, 0)), None)
+        rest = A - Q @ (Q.T @ A)
+        while len(cols) < m:
+            norms = np.einsum("ij,ij->j", rest, rest)
+            norms[cols] = 0.0
+            j = int(norms.argmax())
+            if norms[j] < 1e-14:
+                return None  # redundant rows: phase 1 handles them
+            cols.append(j)
+            q = rest[:, j] / math.sqrt(norms[j])
+            rest -= np.outer(q, q @ rest)
+    try:
+        Binv = np.linalg.inv(A[:, cols])
+    except np.linalg.LinAlgError:
+        return None
+    T = np.zeros((m + 2, n + 1), order="F")
+    T[:m, :n] = Binv @ A
+    T[:m, -1] = Binv @ b
+    if T[:m, -1].min() < -1e-9 or not np.isfinite(T).all():
+        return None
+    T[:m, -1] = np.maximum(T[:m, -1], 0.0)
+    T[:m, cols] = np.eye(m)  # exact unit columns
+    return _Tableau(T, cols)
+
+
 def project_standard_form(
     A: NDArray[np.float64],
     b: NDArray[np.float64],
@@ -202,7 +251,7 @@ def project_standard_form(
     A = np.asarray(A, dtype=float)
     b = np.asarray(b, dtype=float)
     L = np.asarray(L, dtype=float)
-    tab = _phase_one(A, b, max_pivots)
+    tab = _crash(A, b, L) or _phase_one(A, b, max_pivots)
     if tab is None:
         return Projection2D("infeasible", np.zeros((0, 2)), 0)
     T, m = tab.T, tab.m
@@ -221,17 +270,30 @@ def project_standard_form(
     # alpha_j - pi/2 (mod 2 pi). The RHS entries of the two rows are minus the
     # current point.
     ra, rb, point = T[m, :-1], T[m + 1, :-1], T[m : m + 2, -1]  # views, updated in place
+    n = T.shape[1] - 1
+    # +inf for the basic columns (their reduced costs are exact zeros); the
+    # columns of zero reduced cost in every direction (internal forces,
+    # duplicates) are skipped when met
+    penalty = np.zeros(n)
+    penalty[tab.basis] = np.inf
+    delta = np.empty(n)
+    basis = tab.basis
     points: list[list[float]] = []
     theta = 0.0
     end = _TWO_PI - 1e-9
     degenerate = 0
     while True:
         # shift by _ANGLE_TOL so that a crossing at theta itself lands near 0, not 2 pi
-        delta = np.mod(np.arctan2(rb, ra) - (theta + _HALF_PI - _ANGLE_TOL), _TWO_PI)
-        # basic columns (exact zeros) and columns of zero reduced cost in every
-        # direction (internal forces, duplicates) never enter
-        delta[np.hypot(ra, rb) <= _TOL] = np.inf
-        k = int(delta.argmin())
+        np.arctan2(rb, ra, out=delta)
+        delta -= theta + _HALF_PI - _ANGLE_TOL
+        np.mod(delta, _TWO_PI, out=delta)
+        delta += penalty
+        while True:
+            k = int(delta.argmin())
+            a_k, b_k = float(ra[k]), float(rb[k])
+            if math.hypot(a_k, b_k) > _TOL:
+                break
+            delta[k] = math.inf  # zero reduced costs (in this basis): does not enter
         step = float(delta[k]) - _ANGLE_TOL
         if step > _ANGLE_TOL:
             # no column can enter at theta: the point is a vertex, optimal on
@@ -242,41 +304,26 @@ def project_standard_form(
             theta += step
             degenerate = 0
         else:
+            # several pivots at one angle (walking an edge of the polygon):
+            # the steepest rising column; after a long run, Bland's rule
+            # (smallest index), which cannot cycle
             c, s = math.cos(theta), math.sin(theta)
-            if not _rising(ra[k], rb[k], c, s):
-                # a column with (numerically) zero reduced costs: skip it
-                delta[k] = np.inf
-                k = int(delta.argmin())
-                step = float(delta[k]) - _ANGLE_TOL
-                if step > _ANGLE_TOL:
-                    points.append(point.tolist())
-                    if not theta + step < end:
-                        break
-                    theta += step
-                    degenerate = 0
-            if step <= _ANGLE_TOL:
-                # several pivots at one angle (walking an edge of the polygon):
-                # the steepest rising column; after a long run, Bland's rule
-                # (smallest index), which cannot cycle
-                degenerate += 1
-                cand = delta <= 2.0 * _ANGLE_TOL
-                if degenerate > 20:
-                    k = int(np.flatnonzero(cand)[0])
-                else:
-                    k = int(np.where(cand, c * rb - s * ra, -np.inf).argmax())
+            degenerate += 1
+            cand = delta <= 2.0 * _ANGLE_TOL
+            if degenerate > 20:
+                k = int(np.flatnonzero(cand)[0])
+            else:
+                k = int(np.where(cand, c * rb - s * ra, -np.inf).argmax())
         row, _ = tab.ratio(k, bland=degenerate > 20)
         if row < 0:
             ray = np.array([math.cos(theta), math.sin(theta)])
             return Projection2D("unbounded", np.zeros((0, 2)), tab.pivots, ray)
+        penalty[basis[row]] = 0.0
+        penalty[k] = math.inf
         tab.pivot(row, k)
         if tab.pivots > max_pivots:
             raise RuntimeError("parametric simplex did not terminate")
     return Projection2D("ok", _clean_ccw(-np.array(points)), tab.pivots)
-
-
-def _rising(a: float, b: float, c: float, s: float) -> bool:
-    """Tell whether reduced costs (a, b) are zero at (c, s) and rising: a column may enter."""
-    return abs(a * c + b * s) <= _TOL and (b * c - a * s) > _TOL
 
 
 def _clean_ccw(pts: NDArray[np.float64]) -> NDArray[np.float64]:
