@@ -560,7 +560,6 @@ class CentroidalQP:
         self._n_in = n_in
         self._J = np.zeros((6, n))  # world wrench about the origin, from z
         self._K = np.zeros((nc, 6))  # its constant part, one row per contact
-        self._known = np.zeros((nc, 3))  # known forces (prescribed, sliding)
         self._P = np.zeros((n, n))
         self._P_wrench = np.zeros((n, n))
         self._q = np.zeros(n)
@@ -576,8 +575,11 @@ class CentroidalQP:
         self._n_fixed = len(fixed)
         # indices of the fixed contacts' local wrench variables in z
         self._fixed_idx = np.array([s.start + j for s in fixed for j in range(6)], dtype=np.intp)
-        self._fixed_RT = np.zeros((len(fixed), 3, 3))
+        self._fixed_Rw = np.zeros((len(fixed), 3, 3))  # -w_W R per fixed contact
         self._fixed_pos = np.zeros((len(fixed), 3))
+        self._pos_sum = [0.0, 0.0, 0.0]
+        self._w_share = np.zeros((2, 3))  # desired (force, torque) of each fixed contact
+        self._d_fixed = np.zeros((len(fixed), 2, 3))
         self._fixed_slot_pos = {s.index: k for k, s in enumerate(fixed)}
         self._names = tuple(names)
         self._slices = tuple(slice(s.start, s.start + s.size) for s in slots)
@@ -586,7 +588,6 @@ class CentroidalQP:
         self._key = tuple((c.name, c.mode) for c in contacts)
         self._reasons: list[str | None] = [None] * nc
         self._D2 = np.eye(2)
-        self._weight = np.array([0.0, 0.0, self._mg])
         self._problem = CentroidalProblem(
             P=self._P,
             q=self._q,
@@ -666,7 +667,6 @@ class CentroidalQP:
             K[3] = py * fz - pz * fy
             K[4] = pz * fx - px * fz
             K[5] = px * fy - py * fx
-            self._known[slot.index] = f
         if not same_matrices:
             # M: world wrench about p from z (the local wrench's free part
             # rotated); J: the same about the origin (moment += p x force).
@@ -676,8 +676,9 @@ class CentroidalQP:
                 M[:3, :3] = R
                 M[3:, 3:] = R
                 k = self._fixed_slot_pos[slot.index]
-                self._fixed_RT[k] = -self._ww2 * R.T
+                self._fixed_Rw[k] = -self._ww2 * R
                 self._fixed_pos[k] = c.position
+                self._pos_sum = self._fixed_pos.sum(axis=0).tolist()
                 D = None if same_geometry else np.eye(6)
             elif mode is ContactMode.PRESCRIBED:
                 M[:3, :2] = R[:, :2]
@@ -796,25 +797,24 @@ class CentroidalQP:
         # and the horizontal moment (about the origin) that balance gravity at
         # the desired CoM with the known forces; zero desired yaw torque.
         # sum_i p_i x f = (sum_i p_i) x f.
-        # _fixed_RT holds -w_W R^T per fixed contact: d_i = -w_W R^T w_des.
         d = self._d
         if self._n_fixed:
+            # K's rows of the fixed contacts are zero: (k0, k1, k2) is the known force
             inv = 1.0 / self._n_fixed
-            f_share = (self._weight - self._known.sum(axis=0)) * inv
-            fx, fy, fz = f_share.tolist()
-            px, py, pz = self._fixed_pos.sum(axis=0).tolist()
+            fx, fy, fz = -k0 * inv, -k1 * inv, (mg - k2) * inv
+            px, py, pz = self._pos_sum
             xd, yd = cd.tolist()
-            w_share = np.array(
-                [
-                    [fx, fy, fz],
-                    [
-                        (mg * yd - k3 - (py * fz - pz * fy)) * inv,
-                        (-mg * xd - k4 - (pz * fx - px * fz)) * inv,
-                        0.0,
-                    ],
-                ]
+            self._w_share[:] = (
+                (fx, fy, fz),
+                (
+                    (mg * yd - k3 - (py * fz - pz * fy)) * inv,
+                    (-mg * xd - k4 - (pz * fx - px * fz)) * inv,
+                    0.0,
+                ),
             )
-            d[self._fixed_idx] = (self._fixed_RT @ w_share.T).transpose(0, 2, 1).ravel()
+            # row form: (-w_W R^T w)^T = w^T (-w_W R), for force and torque at once
+            np.matmul(self._w_share, self._fixed_Rw, out=self._d_fixed)
+            d[self._fixed_idx] = self._d_fixed.reshape(-1)
         q = self._q
         np.matmul(Cc.T, (c0 - cd) * self._wc2, out=q)
         q += d
