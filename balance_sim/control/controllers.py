@@ -54,6 +54,11 @@ Vec = NDArray[np.float64]
 WALL_PALM_ROTATION = np.column_stack([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
 
 _FOOT_SENSOR = {names.R_SOLE: names.RIGHT_FOOT_SENSOR, names.L_SOLE: names.LEFT_FOOT_SENSOR}
+#: A sole contact is rebuilt when the observed sole moved by more than this
+#: (m, rad) since it was built: 0.1 mm moves the QP's CoM by less than 0.1 mm,
+#: far below the CoM tracking error, and the estimate's jitter is smaller.
+FOOT_MOVE_TOL = (1e-4, 1e-3)
+
 _HAND_SENSOR = {names.R_PALM: names.RIGHT_HAND_SENSOR, names.L_PALM: names.LEFT_HAND_SENSOR}
 
 
@@ -109,6 +114,21 @@ class ComSmoother:
         else:
             self.value = self.slewed.copy()
         return self.value
+
+
+def _finite_state(state: RobotState) -> bool:
+    """Tell whether the estimate is free of NaN and infinity.
+
+    Cheaper than RobotState.is_valid, which also checks every rotation's
+    orthonormality (about 0.4 ms a tick).
+    """
+    return bool(
+        np.all(np.isfinite(state.base_position))
+        and np.all(np.isfinite(state.base_quat))
+        and np.all(np.isfinite(state.q))
+        and np.all(np.isfinite(state.com))
+        and all(np.all(np.isfinite(p.position)) for p in state.frames.values())
+    )
 
 
 def _contact_spec(scenario: Scenario, site: str) -> ContactSpec:
@@ -190,6 +210,7 @@ class PushWallController:
         self._feet_des = {names.L_SOLE: 0.0, names.R_SOLE: 0.0}
         self._wrench_targets: dict[str, Wrench] = {}
         self._anchors: dict[str, tuple[Vec, NDArray[np.float64]]] = {}
+        self._foot_cache: dict[str, tuple[Vec, float, Contact]] = {}
         self._waist_rot = np.eye(3)
         self._torso_rot = np.eye(3)
         self._palm_start = (np.zeros(3), np.eye(3))
@@ -225,6 +246,7 @@ class PushWallController:
         total = sum(self._sole_force(measurements, s) for s in self.feet_specs)
         self._feet_des = {s: 0.5 * total for s in self.feet_specs}
         self._wrench_targets = {}
+        self._foot_cache = {}
         self.sm.reset(0.0)
         self.foot_force.reset()
         # The servos start at half-sitting (the plant's reset sets ctrl so).
@@ -253,25 +275,39 @@ class PushWallController:
         (the soles' mean height at reset) and their normal is vertical. The
         estimate's micrometres and tenths of a degree must not take the
         stance out of the paper's CSA assumptions (flat feet at one height).
+
+        A sole that moved less than ``FOOT_MOVE_TOL`` since its contact was
+        built keeps the same Contact object: the centroidal QP then reuses
+        that contact's rows (and the validation is not paid again).
         """
         out = []
         for site, spec in self.feet_specs.items():
             frame = state.frames[site]
             position = np.array(frame.position, dtype=float)
             position[2] = self._floor_z
-            out.append(
-                Contact(
-                    name=spec.name,
-                    position=position,
-                    rotation=rot_z(yaw_of(np.asarray(frame.rotation))),
-                    half_length=spec.half_length,
-                    half_width=spec.half_width,
-                    friction=spec.friction,
-                    mode=ContactMode.FIXED,
-                    min_normal_force=spec.min_normal_force,
-                    max_normal_force=spec.max_normal_force,
-                )
+            yaw = yaw_of(np.asarray(frame.rotation))
+            cached = self._foot_cache.get(site)
+            if cached is not None:
+                c_pos, c_yaw, contact = cached
+                if (
+                    float(np.max(np.abs(position - c_pos))) < FOOT_MOVE_TOL[0]
+                    and abs(yaw - c_yaw) < FOOT_MOVE_TOL[1]
+                ):
+                    out.append(contact)
+                    continue
+            contact = Contact(
+                name=spec.name,
+                position=position,
+                rotation=rot_z(yaw),
+                half_length=spec.half_length,
+                half_width=spec.half_width,
+                friction=spec.friction,
+                mode=ContactMode.FIXED,
+                min_normal_force=spec.min_normal_force,
+                max_normal_force=spec.max_normal_force,
             )
+            self._foot_cache[site] = (position, yaw, contact)
+            out.append(contact)
         return out
 
     def palm_contact(self, state: RobotState, normal_force: float) -> Contact:
@@ -365,7 +401,7 @@ class PushWallController:
         except (ValueError, ArithmeticError) as exc:  # a broken estimate
             tel.events.append(f"t={t:.3f} s: observer failed ({exc}); command held")
             return ControlOutput(self._last_q.copy(), ControllerStatus.SENSOR_FAULT, tel)
-        if not state.is_valid():
+        if not _finite_state(state):
             tel.events.append(f"t={t:.3f} s: state estimate rejected; command held")
             return ControlOutput(self._last_q.copy(), ControllerStatus.SENSOR_FAULT, tel)
         self._state = state
