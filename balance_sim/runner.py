@@ -43,7 +43,15 @@ from balance_sim.sim.plant import GroundTruth, Plant, Status
 from balance_sim.sim.scene import SceneConfig
 
 #: Run statuses, worst first: the run's status is the worst that happened.
-STATUSES = ("diverged", "fell", "infeasible", "lost-contact", "sensor-fault", "ok")
+STATUSES = (
+    "diverged",
+    "fell",
+    "infeasible",
+    "lost-contact",
+    "force-not-reached",
+    "sensor-fault",
+    "ok",
+)
 
 #: The hand counts as having lost the wall when, with a target above twice the
 #: contact threshold, the measured force stays under the threshold this long, s.
@@ -317,6 +325,10 @@ def _loop(
         sc.name, kind, status, {}, series, None, events=events, soles=sole0, support_areas=areas
     )
     result.metrics = _metrics(sc, kind, plant, series, status, wall, phases, sole0)
+    held = result.metrics["hold_force_mean_N"]
+    if math.isfinite(held) and abs(held - sc.force.target) > sc.force.tolerance:
+        result.status = _worst(result.status, "force-not-reached")
+        result.metrics["status"] = result.status
     bounds = {n: (b.min, b.max) for n, b in sc.success.items()}
     result.failed_criteria = metrics.check_success(result.metrics, bounds)
     result.metrics["success"] = {"passed": not result.failed_criteria, **result.failed_criteria}

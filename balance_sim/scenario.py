@@ -106,6 +106,9 @@ class ForceProfile(_Strict):
         ramp_down: s.
         rest: s.
         contact_threshold: Normal force that counts as contact detected, N.
+        tolerance: The hold counts as reached when its mean normal force is
+            within this of ``target``, N; otherwise the run's status is
+            "force-not-reached" (the fixed-CoM baseline's failure).
     """
 
     target: NonNegative = 60.0
@@ -115,6 +118,7 @@ class ForceProfile(_Strict):
     ramp_down: Positive = 3.0
     rest: Positive = 2.0
     contact_threshold: Positive = 3.0
+    tolerance: Positive = 2.0
 
     @property
     def total(self) -> float:

@@ -93,3 +93,23 @@ def test_same_scenario_same_series(loaded):
     b = run_scenario(loaded, log=False, controller_factory=lambda s, p, ground_truth: HoldPosture())
     assert np.array_equal(a.series["com_gt"], b.series["com_gt"])
     assert np.array_equal(a.series["lf_fz"], b.series["lf_fz"])
+
+
+class ShortOfForce(HoldPosture):
+    """Reports a hand force that stays 5 N under a constant 20 N target."""
+
+    def step(self, measurements, t):
+        out = super().step(measurements, t)
+        out.telemetry.hand_force_target = 20.0
+        out.telemetry.hand_force_measured = 15.0
+        return out
+
+
+def test_a_force_short_of_the_target_is_the_runs_status(tmp_path):
+    p = tmp_path / "short.toml"
+    p.write_text(SCENARIO.replace("target = 0.0", "target = 20.0\ntolerance = 2.0"))
+    result = run_scenario(
+        load_scenario(p), log=False, controller_factory=lambda s, p, ground_truth: ShortOfForce()
+    )
+    assert result.status == "force-not-reached"
+    assert result.metrics["hold_force_mean_N"] == pytest.approx(15.0)
