@@ -884,6 +884,15 @@ class CentroidalQP:
         message = ""
         z: Array | None = None
         iterations = 0
+        foreign = problem is not getattr(self, "_problem", None)
+        if foreign:
+            # not this object's buffers (e.g. a copy): send every matrix
+            if self._qp is None or problem.n != self._n or problem.C.shape[0] != self._n_in:
+                raise InputError(
+                    "solve() takes the problem returned by this object's build()",
+                    field="problem",
+                )
+            self._dirty_H = self._dirty_A = self._dirty_C = True
         if problem.infeasible_reason is not None:
             status, message = QPStatus.INFEASIBLE, problem.infeasible_reason
             self._warm = False
@@ -910,6 +919,9 @@ class CentroidalQP:
                         status = QPStatus.FAILED
                         message = f"proxsuite stopped with {res.info.status.name}"
             self._warm = status is QPStatus.SOLVED
+            if foreign:
+                # proxsuite now holds the copy's matrices: resend ours next tick
+                self._dirty_H = self._dirty_A = self._dirty_C = True
         if status is QPStatus.SOLVED:
             assert z is not None
             z = z.copy()

@@ -6,8 +6,10 @@ contact point) as a table, or as JSON with ``--json``::
     {"status": "solved", "com": [x, y, z],
      "wrenches": {name: {"force": [...], "torque": [...]}}, "solve_time_us": t}
 
-Exit status: 0 solved, 3 infeasible (no static equilibrium; ``"com": []`` and
-no wrenches), 1 solver failure, 2 bad input.
+``solve_time_us`` is the QP's build and solve time (a first, cold solve; not
+the support-area computation behind the default desired CoM). Exit status: 0
+solved, 3 infeasible (no static equilibrium; ``"com": []`` and no wrenches),
+1 solver failure, 2 bad input.
 """
 
 from __future__ import annotations

@@ -469,3 +469,22 @@ def test_backend_errors_are_re_raised_as_balance_sim_errors(monkeypatch):
     monkeypatch.setattr(qp, "_qp", Broken())
     with pytest.raises(SolverError, match="proxsuite failed on the centroidal QP"):
         qp.solve_contacts(FEET, (0.01, 0.0))
+
+
+def test_solving_a_copied_problem_sends_all_its_matrices():
+    qp = CentroidalQP(MASS)
+    moved = hand(force=20.0)
+    first = [*FEET, moved.with_changes(position=moved.position + np.array([0.0, 0.1, -0.2]))]
+    kept = qp.build(first, (0.05, 0.0)).copy()
+    qp.solve_contacts([*FEET, hand(force=60.0)], (0.15, 0.0))
+    again = qp.solve(kept, first)
+    fresh = CentroidalQP(MASS).solve_contacts(first, (0.05, 0.0))
+    assert again.ok
+    np.testing.assert_allclose(again.com, fresh.com, atol=1e-6)
+    # and the next tick (same matrices as before the copy) is solved with its own
+    later = [*FEET, hand(force=61.0)]
+    nxt = qp.solve_contacts(later, (0.15, 0.0))
+    ref = CentroidalQP(MASS).solve_contacts(later, (0.15, 0.0))
+    np.testing.assert_allclose(nxt.com, ref.com, atol=1e-6)
+    with pytest.raises(InputError, match="this object's build"):
+        CentroidalQP(MASS).solve(kept, first)
