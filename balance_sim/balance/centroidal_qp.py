@@ -475,7 +475,12 @@ class CentroidalQP:
     inspected (:class:`CentroidalProblem`) or handed to another solver. Pass
     the same :class:`Contact` object for a contact that has not changed since
     the previous tick: it is then skipped. When only normal forces changed,
-    proxsuite keeps its matrices and factorisation and gets new vectors only.
+    proxsuite gets new vectors only (its matrices are not resent).
+
+    Costs measured here (``balance-sim bench``, 2 shared cores): a warm tick
+    about 75-95 us, of which proxsuite about 35-40 us; a change of the
+    contacts' names or modes reallocates the QP and solves cold (about
+    0.5 ms); an infeasible tick adds an LP (about 1 ms).
 
     Args:
         mass: Robot mass, kg (> 0).
