@@ -480,7 +480,7 @@ class CentroidalQP:
     Costs measured here (``balance-sim bench``, 2 shared cores): a warm tick
     about 75-95 us, of which proxsuite about 35-40 us; a change of the
     contacts' names or modes reallocates the QP and solves cold (about
-    0.5 ms); an infeasible tick adds an LP (about 1 ms).
+    0.5 ms); an infeasible tick, a cold solve and an LP, about 2 ms.
 
     Args:
         mass: Robot mass, kg (> 0).
