@@ -211,6 +211,7 @@ class PushWallController:
         self._wrench_targets: dict[str, Wrench] = {}
         self._anchors: dict[str, tuple[Vec, NDArray[np.float64]]] = {}
         self._foot_cache: dict[str, tuple[Vec, float, Contact]] = {}
+        self._in_sensor_fault = False
         self._waist_rot = np.eye(3)
         self._torso_rot = np.eye(3)
         self._palm_start = (np.zeros(3), np.eye(3))
@@ -247,6 +248,7 @@ class PushWallController:
         self._feet_des = {s: 0.5 * total for s in self.feet_specs}
         self._wrench_targets = {}
         self._foot_cache = {}
+        self._in_sensor_fault = False
         self.sm.reset(0.0)
         self.foot_force.reset()
         # The servos start at half-sitting (the plant's reset sets ctrl so).
@@ -391,6 +393,13 @@ class PushWallController:
         cmd.feedforward[2] = -speed
         return cmd
 
+    def _sensor_fault(self, tel: Telemetry, why: str) -> ControlOutput:
+        """Hold the last command; log the fault when it starts."""
+        if not self._in_sensor_fault:
+            tel.events.append(f"{why}; joint command held")
+            self._in_sensor_fault = True
+        return ControlOutput(self._last_q.copy(), ControllerStatus.SENSOR_FAULT, tel)
+
     # ------------------------------------------------------------------- tick
     def step(self, measurements: Measurements, t: float) -> ControlOutput:
         """Compute the joint targets for the next control period."""
@@ -399,11 +408,12 @@ class PushWallController:
         try:
             state = self.observer.update(measurements)
         except (ValueError, ArithmeticError) as exc:  # a broken estimate
-            tel.events.append(f"t={t:.3f} s: observer failed ({exc}); command held")
-            return ControlOutput(self._last_q.copy(), ControllerStatus.SENSOR_FAULT, tel)
+            return self._sensor_fault(tel, f"observer failed ({exc})")
         if not _finite_state(state):
-            tel.events.append(f"t={t:.3f} s: state estimate rejected; command held")
-            return ControlOutput(self._last_q.copy(), ControllerStatus.SENSOR_FAULT, tel)
+            return self._sensor_fault(tel, "state estimate not finite")
+        if self._in_sensor_fault:
+            tel.events.append("state estimate valid again")
+            self._in_sensor_fault = False
         self._state = state
         tr = t - self._t0
         wrench = self._palm_wrench(measurements)
@@ -442,7 +452,7 @@ class PushWallController:
         if res.ok:
             self._last_q = res.q_target
         else:
-            tel.events.append(f"t={t:.3f} s: IK failed ({res.message}); command held")
+            tel.events.append(f"IK failed ({res.message}); command held")
             status = ControllerStatus.SENSOR_FAULT
         tel.phase = self.sm.state.value
         tel.com_target = com_target
@@ -481,10 +491,10 @@ class CentroidalQPController(PushWallController):
         )
         self._last_ok = True
 
-    def _fault(self, telemetry: Telemetry, t: float, message: str) -> ControllerStatus:
+    def _fault(self, telemetry: Telemetry, message: str) -> ControllerStatus:
         """Hold the last targets; log the message when the fault starts."""
         if self._last_ok:
-            telemetry.events.append(f"t={t:.3f} s: {message}; CoM target and feet split held")
+            telemetry.events.append(f"{message}; CoM target and feet split held")
         self._last_ok = False
         return ControllerStatus.INFEASIBLE
 
@@ -501,11 +511,11 @@ class CentroidalQPController(PushWallController):
         except AssumptionError as exc:  # the paper's CSA outside its assumptions
             telemetry.qp_status = "infeasible"
             telemetry.qp_time_us = (time.perf_counter() - t0) * 1e6
-            return self._fault(telemetry, state.t, f"CoM support area: {exc}")
+            return self._fault(telemetry, f"CoM support area: {exc}")
         if area.is_empty:
             telemetry.qp_status = "infeasible"
             telemetry.qp_time_us = (time.perf_counter() - t0) * 1e6
-            return self._fault(telemetry, state.t, "CoM support area empty")
+            return self._fault(telemetry, "CoM support area empty")
         self._support = area.vertices
         com_des = area.centroid() if cfg.com_target == "centroid" else area.chebyshev_center()
         result = self.qp.solve_contacts(contacts, com_des)
@@ -513,11 +523,9 @@ class CentroidalQPController(PushWallController):
         telemetry.qp_time_us = (time.perf_counter() - t0) * 1e6
         com = result.com
         if not result.ok or not np.all(np.isfinite(com[:2])):
-            return self._fault(
-                telemetry, state.t, f"centroidal QP {result.status.value}: {result.message}"
-            )
+            return self._fault(telemetry, f"centroidal QP {result.status.value}: {result.message}")
         if not self._last_ok:
-            telemetry.events.append(f"t={state.t:.3f} s: centroidal QP solved")
+            telemetry.events.append("centroidal QP solved")
         self._last_ok = True
         self._com_raw = np.array(com[:2], dtype=float)
         by_name = {self.feet_specs[s].name: s for s in self.feet_specs}

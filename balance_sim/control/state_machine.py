@@ -9,8 +9,9 @@
   backs off by the standoff distance.
 - ``rest``: the palm holds the pre-contact pose.
 
-Every transition is an event string (``"t=3.215 s: approach -> push (contact
-detected, 3.4 N)"``) that the controller puts in its telemetry.
+Every transition is an event string (``"approach -> push (contact detected,
+3.4 N)"``) that the controller puts in the telemetry of that tick (the runner
+stamps it with the tick's time).
 """
 
 from __future__ import annotations
@@ -60,7 +61,7 @@ class HandStateMachine:
         self._low_since = None
 
     def _go(self, new: State, t: float, why: str, events: list[str]) -> None:
-        events.append(f"t={t:.3f} s: {self.state.value} -> {new.value} ({why})")
+        events.append(f"{self.state.value} -> {new.value} ({why})")
         self.state = new
         self.entered = t
 
@@ -86,12 +87,12 @@ class HandStateMachine:
                     self._low_since = t
                 elif not self.contact_lost and t - self._low_since >= self.lost_after:
                     self.contact_lost = True
-                    events.append(f"t={t:.3f} s: contact lost ({f_normal:.1f} N)")
+                    events.append(f"contact lost ({f_normal:.1f} N)")
             else:
                 self._low_since = None
                 if self.contact_lost and f_normal >= self.contact_threshold:
                     self.contact_lost = False
-                    events.append(f"t={t:.3f} s: contact regained ({f_normal:.1f} N)")
+                    events.append(f"contact regained ({f_normal:.1f} N)")
         elif self.state is State.RELEASE and since >= self.release_time:
             self._go(State.REST, t, "palm backed off", events)
         return events

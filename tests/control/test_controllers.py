@@ -8,6 +8,7 @@ import pytest
 
 from balance_sim.control.base import ControllerStatus, Telemetry
 from balance_sim.control.factory import make_controller
+from balance_sim.exceptions import InputError
 from balance_sim.runner import run_scenario, scene_config
 from balance_sim.scenario import SCENARIO_DIR, load_scenario
 from balance_sim.sim.plant import Plant
@@ -57,6 +58,11 @@ def test_centroidal_qp_holds_40_N_with_the_com_shift_statics_asks_for(qp_run):
     predicted = sc.scene.palm_height * 40.0 / (m["mass_kg"] * 9.81)
     assert m["com_shift_at_target_m"] == pytest.approx(predicted, rel=0.15)
     assert m["observer_com_error_max_m"] < 0.01
+    # the real CoM tracked the target: the IK is closed on the observed robot
+    s = res.series
+    hold = s["hand_force_target"] == 40.0
+    err = np.abs(s["com_gt"][hold, 0] - s["com_target"][hold, 0])
+    assert np.max(err) < 0.005
     # the state machine went through its phases, each transition an event
     texts = [e for _, e in res.events]
     for step in ("reach -> approach", "approach -> push", "push -> release", "release -> rest"):
@@ -115,3 +121,51 @@ def test_an_infeasible_qp_holds_the_com_target(standing):
     assert tel.qp_status == "infeasible"
     np.testing.assert_array_equal(ctrl._com_raw, held)
     assert any("held" in e for e in tel.events)
+
+
+def test_the_fault_is_logged_once_and_the_controller_recovers(standing):
+    _, plant, ctrl = standing
+    meas = plant.read()
+    bad = dataclasses.replace(meas, q=np.full_like(meas.q, np.nan))
+    first = ctrl.step(bad, meas.t)
+    second = ctrl.step(bad, meas.t + 0.005)
+    assert first.telemetry.events == ["state estimate not finite; joint command held"]
+    assert second.telemetry.events == []
+    again = ctrl.step(meas, meas.t + 0.01)
+    assert again.status is ControllerStatus.OK
+    assert again.telemetry.events == ["state estimate valid again"]
+
+
+def test_same_inputs_same_commands():
+    """Two controllers on two plants from the same scenario command the same joints."""
+    outs = []
+    for _ in range(2):
+        loaded = load_scenario(PUSH_WALL)
+        plant = Plant(scene=scene_config(loaded.scenario))
+        ctrl = make_controller(
+            loaded.scenario, loaded.source, ground_truth=lambda p=plant: p.ground_truth(False)
+        )
+        ctrl.reset(plant.read())
+        qs = []
+        for _ in range(100):
+            m = plant.read()
+            out = ctrl.step(m, m.t)
+            plant.apply(out.q_target)
+            plant.step(loaded.scenario.substeps)
+            qs.append(out.q_target)
+        outs.append(np.array(qs))
+    np.testing.assert_array_equal(outs[0], outs[1])
+
+
+def test_factory_errors_name_the_file_and_the_field(tmp_path):
+    loaded = load_scenario(PUSH_WALL, {"controller.hand.admittance_push": -1.0})
+    with pytest.raises(InputError) as e:
+        make_controller(loaded.scenario, loaded.source)
+    assert str(e.value).startswith(f"{PUSH_WALL}: field 'controller.hand.admittance_push'")
+    text = PUSH_WALL.read_text()
+    no_palm = text[: text.index("# Palm:")] + text[text.index("[force]") :]
+    p = tmp_path / "no_palm.toml"
+    p.write_text(no_palm)
+    loaded = load_scenario(p)
+    with pytest.raises(InputError, match=r"'contact'.*no contact on site 'r_palm'"):
+        make_controller(loaded.scenario, loaded.source)

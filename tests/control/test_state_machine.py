@@ -11,7 +11,7 @@ def test_transitions_are_events():
         if 3.0 <= t < 3.3:
             f = 0.0  # lost for 0.3 s while 10 N are asked
         log += sm.update(t, f, 10.0 if 2.0 <= t < 5.0 else 0.0)
-    states = [e.split(": ")[1].split(" (")[0] for e in log]
+    states = [e.split(" (")[0] for e in log]
     assert states == [
         "reach -> approach",
         "approach -> push",
@@ -21,5 +21,4 @@ def test_transitions_are_events():
         "release -> rest",
     ]
     assert sm.state is State.REST
-    assert log[1].startswith("t=2.000 s")
-    assert "contact detected, 10.0 N" in log[1]
+    assert log[1] == "approach -> push (contact detected, 10.0 N)"
