@@ -80,9 +80,29 @@ def _print_table(figures: dict[str, Any]) -> None:
         )
     console.print(table)
     console.print(f"qp_ratio_vs_best_alternative = {figures['qp_ratio_vs_best_alternative']:.2f}")
-    rest = {k: v for k, v in figures.items() if k not in ("qp", "qp_ratio_vs_best_alternative")}
-    for key, value in rest.items():
-        console.print(f"{key} = {value}")
+    csa = figures.get("csa")
+    if isinstance(csa, dict) and csa:
+        t2 = Table(title="exact CoM support area: median us (pypoman's Bretl projection)")
+        present = {k for f in csa.values() if isinstance(f, dict) for k in f}
+        preferred = ("exact_us", "pypoman_us", "speedup", "vertices", "pypoman_hausdorff_mm")
+        keys = [k for k in preferred if k in present]
+        t2.add_column("stance")
+        for k in keys:
+            t2.add_column(k, justify="right")
+        for name, f in csa.items():
+            if isinstance(f, dict):
+                t2.add_row(name, *(_fmt(f.get(k)) for k in keys))
+        console.print(t2)
+    skip = ("qp", "qp_ratio_vs_best_alternative", "csa")
+    for key, value in figures.items():
+        if key not in skip:
+            console.print(f"{key} = {_fmt(value)}")
+
+
+def _fmt(value: object) -> str:
+    if isinstance(value, float):
+        return f"{value:.1f}" if abs(value) >= 1 else f"{value:.3g}"
+    return "" if value is None else str(value)
 
 
 def run(args: argparse.Namespace) -> int:
