@@ -278,6 +278,8 @@ def project_standard_form(
     penalty[tab.basis] = np.inf
     delta = np.empty(n)
     basis = tab.basis
+    rows = tab.rows
+    rhs = T[:m, -1]
     points: list[list[float]] = []
     theta = 0.0
     end = _TWO_PI - 1e-9
@@ -314,13 +316,29 @@ def project_standard_form(
                 k = int(np.flatnonzero(cand)[0])
             else:
                 k = int(np.where(cand, c * rb - s * ra, -np.inf).argmax())
-        row, _ = tab.ratio(k, bland=degenerate > 20)
+        # ratio test (plain Python over the m rows)
+        col = T[:, k].copy()
+        cl = col.tolist()
+        rh = rhs.tolist()
+        row, best = -1, math.inf
+        bland = degenerate > 20
+        for i in range(m):
+            a = cl[i]
+            if a > _TOL:
+                t = (rh[i] if rh[i] > 0.0 else 0.0) / a
+                if t < best or (bland and t == best and basis[i] < basis[row]):
+                    row, best = i, t
         if row < 0:
             ray = np.array([math.cos(theta), math.sin(theta)])
             return Projection2D("unbounded", np.zeros((0, 2)), tab.pivots, ray)
         penalty[basis[row]] = 0.0
         penalty[k] = math.inf
-        tab.pivot(row, k)
+        # pivot: T -= (col - e_row) prow^T with prow = T[row] / T[row, k]
+        prow = rows[row] * (1.0 / cl[row])
+        col[row] -= 1.0
+        _dger(-1.0, col, prow, a=T, overwrite_a=1)
+        basis[row] = k
+        tab.pivots += 1
         if tab.pivots > max_pivots:
             raise RuntimeError("parametric simplex did not terminate")
     return Projection2D("ok", _clean_ccw(-np.array(points)), tab.pivots)
