@@ -212,6 +212,7 @@ class PushWallController:
         self._anchors: dict[str, tuple[Vec, NDArray[np.float64]]] = {}
         self._foot_cache: dict[str, tuple[Vec, float, Contact]] = {}
         self._in_sensor_fault = False
+        self._bad_sensors: set[str] = set()
         self._waist_rot = np.eye(3)
         self._torso_rot = np.eye(3)
         self._palm_start = (np.zeros(3), np.eye(3))
@@ -249,6 +250,7 @@ class PushWallController:
         self._wrench_targets = {}
         self._foot_cache = {}
         self._in_sensor_fault = False
+        self._bad_sensors = set()
         self.sm.reset(0.0)
         self.foot_force.reset()
         # The servos start at half-sitting (the plant's reset sets ctrl so).
@@ -361,7 +363,10 @@ class PushWallController:
             return FrameCommand.hold(pos, rot)
         _, rot = self._palm_ref
         into_wall = -rot[:, 2]  # the palm's z is the normal into the robot
-        pressing = st is State.PUSH and float(wrench.force[2]) >= self.sm.contact_threshold
+        hand_ok = bool(np.all(np.isfinite(wrench.force)) and np.all(np.isfinite(wrench.torque)))
+        pressing = (
+            hand_ok and st is State.PUSH and float(wrench.force[2]) >= self.sm.contact_threshold
+        )
         if pressing:
             v, w = self.admittance.twist(wrench, f_des)
             cmd = FrameCommand.hold(np.array(palm.position), rot)
@@ -375,7 +380,9 @@ class PushWallController:
             self._palm_ref = (np.array(palm.position), rot)
             self._palm_positional = True
         speed = 0.0
-        if st is State.APPROACH:
+        if not hand_ok:
+            pass  # no force reading: hold the palm where it is
+        elif st is State.APPROACH:
             # fast until slowdown_distance from the expected wall, then slowing
             # down to contact_speed: the wall is stiff (10 ms contact time
             # constant), so the impact force grows with the contact speed
@@ -392,6 +399,26 @@ class PushWallController:
         # feed-forward of the reference's velocity (local -z is into the wall)
         cmd.feedforward[2] = -speed
         return cmd
+
+    def _check_sensors(self, tel: Telemetry, wrench: Wrench, f_l: float, f_r: float) -> bool:
+        """Log force readings that turn non-finite (or finite again); return all finite.
+
+        A NaN hand reading holds the palm where it is; a NaN sole reading
+        stops foot force difference control (its law ignores it); balance
+        goes on with the rest.
+        """
+        bad = set()
+        if not (np.all(np.isfinite(wrench.force)) and np.all(np.isfinite(wrench.torque))):
+            bad.add(_HAND_SENSOR[self.palm_site])
+        for site, f in ((names.L_SOLE, f_l), (names.R_SOLE, f_r)):
+            if not math.isfinite(f):
+                bad.add(_FOOT_SENSOR[site])
+        for name in sorted(bad - self._bad_sensors):
+            tel.events.append(f"{name} reads non-finite values: its law holds")
+        for name in sorted(self._bad_sensors - bad):
+            tel.events.append(f"{name} reads finite values again")
+        self._bad_sensors = bad
+        return not bad
 
     def _sensor_fault(self, tel: Telemetry, why: str) -> ControlOutput:
         """Hold the last command; log the fault when it starts."""
@@ -418,6 +445,9 @@ class PushWallController:
         tr = t - self._t0
         wrench = self._palm_wrench(measurements)
         f_n = float(wrench.force[2])
+        f_l = self._sole_force(measurements, names.L_SOLE)
+        f_r = self._sole_force(measurements, names.R_SOLE)
+        sensors_ok = self._check_sensors(tel, wrench, f_l, f_r)
         f_profile = self.reference.force(tr)
         tel.events.extend(self.sm.update(tr, f_n, f_profile))
         f_des = 0.0
@@ -427,13 +457,13 @@ class PushWallController:
             f_des = f_profile if tr >= self.reference.t_rest else max(f_profile, self._preload)
 
         status = self._com_and_split(state, f_des, tel)
+        if not sensors_ok and status is ControllerStatus.OK:
+            status = ControllerStatus.SENSOR_FAULT
         prev_xy = self.com_smoother.value.copy()
         com_xy = self.com_smoother.update(self._com_raw)
         com_target = np.array([com_xy[0], com_xy[1], self._com0[2]])
         com_velocity = np.array([*(com_xy - prev_xy) / self.dt, 0.0])
 
-        f_l = self._sole_force(measurements, names.L_SOLE)
-        f_r = self._sole_force(measurements, names.R_SOLE)
         z_dot = self.foot_force.update(
             f_l, f_r, self._feet_des[names.L_SOLE], self._feet_des[names.R_SOLE], self.dt
         )

@@ -169,3 +169,33 @@ def test_factory_errors_name_the_file_and_the_field(tmp_path):
     loaded = load_scenario(p)
     with pytest.raises(InputError, match=r"'contact'.*no contact on site 'r_palm'"):
         make_controller(loaded.scenario, loaded.source)
+
+
+def test_a_nan_hand_reading_holds_the_palm_and_balance_goes_on():
+    loaded = load_scenario(PUSH_WALL, {**SHORT, "force.target": 40.0, "force.ramp_up": 2.0})
+    plant = Plant(scene=scene_config(loaded.scenario))
+    ctrl = make_controller(
+        loaded.scenario, loaded.source, ground_truth=lambda: plant.ground_truth(False)
+    )
+    ctrl.reset(plant.read())
+    events, statuses, palm_x = [], [], []
+    for _ in range(int(5.0 / 0.005)):
+        m = plant.read()
+        if m.t >= 4.5:  # mid-ramp, pressing the wall
+            w = m.wrenches_local["RightHandForceSensor"]
+            nan = type(w)(np.full(3, np.nan), np.full(3, np.nan))
+            local = {**m.wrenches_local, "RightHandForceSensor": nan}
+            m = dataclasses.replace(m, wrenches_local=local)
+        out = ctrl.step(m, m.t)
+        plant.apply(out.q_target)
+        plant.step(loaded.scenario.substeps)
+        events += out.telemetry.events
+        if m.t >= 4.5:
+            statuses.append(out.status)
+            palm_x.append(plant.ground_truth(False).sites["r_palm"][0])
+        assert np.all(np.isfinite(out.q_target))
+    assert "RightHandForceSensor reads non-finite values: its law holds" in events
+    assert set(statuses) == {ControllerStatus.SENSOR_FAULT}
+    assert plant.status == "ok"
+    # the palm stays put (within a millimetre), it does not wind into the wall
+    assert np.ptp(palm_x) < 1e-3
