@@ -17,8 +17,10 @@ sampled uniformly (a list is then sampled from its values), seeded by
 - ``force``: the hand's normal-force target, N.
 
 The runs go over ``--jobs`` processes (spawned, so safe everywhere). A case
-counts as balanced when its run's status is "ok"; it holds the target when it
-is balanced and its mean hold force is within 5 % of the target. Outputs, in
+counts as balanced when its run's status is "ok" and no sole slid more than
+5 mm (a run on a slippery floor can end "ok" with the feet 0.4 m away); it
+holds the target when it is balanced and its mean hold force is within 5 % of
+the target. Outputs, in
 ``--out`` (written to a temporary folder and moved into place at the end):
 ``sweep.json`` (every case, its status and figures, and the summary),
 ``sweep.md`` (the same as a table) and ``sweep.png`` (balanced cases over the
@@ -77,6 +79,8 @@ PARAMS: dict[str, Param] = {
 
 #: Default push duration, s (issue 7's 40 N, 0.2 s push).
 PUSH_DURATION = 0.2
+#: Largest sole slip of a balanced case, m (issue 4's acceptance: 5 mm).
+MAX_SLIP = 0.005
 #: A case holds its target when its mean hold force is within this fraction of it.
 HOLD_TOLERANCE = 0.05
 #: The summary's friction question: the lowest friction that holds this force, N.
@@ -255,7 +259,8 @@ def _run_case(job: tuple[int, LoadedScenario, dict[str, float], Any]) -> dict[st
     m = result.metrics
     target = loaded.scenario.force.target
     hold = m.get("hold_force_mean_N")
-    balanced = result.status == "ok"
+    slip = m.get("max_foot_slip_m")
+    balanced = result.status == "ok" and slip is not None and slip <= MAX_SLIP
     holds = (
         balanced
         and hold is not None
@@ -344,7 +349,8 @@ def write_markdown(path: Path, spec: SweepSpec, result: SweepResult) -> None:
         f"# Sweep of {spec.scenario.name}",
         "",
         f"{len(result.cases)} cases ({'grid' if spec.samples is None else 'seeded sample'}, "
-        f"seed {spec.seed}); balanced = status ok; holds = balanced and hold force within "
+        f"seed {spec.seed}); balanced = status ok and sole slip <= {MAX_SLIP * 1e3:g} mm; "
+        f"holds = balanced and hold force within "
         f"{HOLD_TOLERANCE:.0%} of the target.",
         "",
         "| " + " | ".join(head) + " |",

@@ -161,3 +161,12 @@ def test_cli_refuses_a_case_the_scenario_refuses(base, tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2 and "fault[0].time" in err and "Traceback" not in err
     assert not out.exists()
+
+
+def test_feet_sliding_away_is_not_balanced_even_when_the_run_is_ok(base):
+    s = spec(base, floor_friction=[0.05, 1.0], push=[40.0], push_duration=[0.4])
+    result = sweep.run_sweep(s, jobs=1, controller_factory=HoldFactory())
+    slippery, dry = result.cases
+    assert slippery["status"] == "ok" and slippery["max_foot_slip_m"] > sweep.MAX_SLIP
+    assert not slippery["balanced"]
+    assert dry["balanced"] and dry["max_foot_slip_m"] < 1e-3
