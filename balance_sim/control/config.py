@@ -194,12 +194,16 @@ class IkSettings(_Strict):
         max_deflection: Limit of |command - encoder| per joint, rad; bounds
             the windup of the integral loop when the robot cannot follow
             (a tipping baseline) at ten times the half-sitting servo sag.
+        closed_loop: Run the IK on the observed robot (true, see
+            balance_sim.control.whole_body) or on its own integrated
+            configuration (false: the open-loop IK, for comparison only).
     """
 
     solver: Literal["daqp", "quadprog", "osqp", "proxqp"] = "daqp"
     damping: float = Field(default=1e-3, ge=0.0, le=10.0, allow_inf_nan=False)
     max_joint_speed: float = Field(default=3.0, gt=0.0, le=20.0, allow_inf_nan=False)
     max_deflection: float = Field(default=0.15, gt=0.0, le=1.0, allow_inf_nan=False)
+    closed_loop: bool = True
 
 
 class ControllerConfig(_Strict):

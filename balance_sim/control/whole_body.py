@@ -276,15 +276,24 @@ class WholeBodyIK:
         self._hi = model.jnt_range[[model.dof_jntid[d] for d in self._dof_idx], 1].copy()
         self.posture_task.set_target(description.half_sitting_qpos(model))
         self._qpos = np.zeros(model.nq)
+        self._own_started = False
         self.q_cmd = description.half_sitting_targets(model).copy()
 
     def reset(self, q_cmd: Vec) -> None:
         """Set the joint command (the targets the servos have at the start), rad."""
         self.q_cmd = np.array(q_cmd, dtype=float)
+        self._own_started = False
 
     def load(self, qpos: Vec) -> None:
-        """Put the observed configuration (MuJoCo qpos: base, quat wxyz, joints) in the IK."""
-        self._qpos[:] = qpos
+        """Put the observed configuration (MuJoCo qpos: base, quat wxyz, joints) in the IK.
+
+        With ``ik.closed_loop = false`` (for comparison only) the observed
+        configuration is used once, at the first call; afterwards the IK runs
+        on its own integrated configuration, as an open-loop IK would.
+        """
+        if self.config.ik.closed_loop or not self._own_started:
+            self._qpos[:] = qpos
+            self._own_started = True
         self.configuration.update(self._qpos)
 
     def com(self) -> Vec:
@@ -352,6 +361,14 @@ class WholeBodyIK:
             )
         step_max = self.config.ik.max_joint_speed * dt
         np.clip(dq, -step_max, step_max, out=dq)
+        if not self.config.ik.closed_loop:
+            # open loop: the IK's own configuration, base included, is the command
+            v[self._dof_idx] = dq / dt
+            mujoco.mj_integratePos(m, self._qpos, v, dt)
+            q = np.clip(self._qpos[self._qpos_idx], self._lo, self._hi)
+            self._qpos[self._qpos_idx] = q
+            self.q_cmd = q
+            return IkResult(q.copy(), True, (time.perf_counter() - t0) * 1e6)
         q = self.q_cmd + dq
         defl = self.config.ik.max_deflection
         q = np.clip(q, q_measured - defl, q_measured + defl)

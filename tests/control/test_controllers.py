@@ -33,6 +33,32 @@ def qp_run():
     return _run(**{"force.target": 40.0, "force.ramp_up": 2.0, "force.hold": 2.0})
 
 
+def _hold_com_error(res, force):
+    """Ground-truth CoM x minus its target over the last second of the hold, m."""
+    s = res.series
+    hold = s["hand_force_target"] == force
+    late = hold & (s.t >= s.t[hold][-1] - 1.0)
+    return s["com_gt"][late, 0] - s["com_target"][late, 0]
+
+
+def test_the_closed_loop_removes_the_servo_sag_of_the_open_loop_ik(qp_run):
+    _, closed = qp_run
+    _, open_loop = _run(
+        **{
+            "force.target": 40.0,
+            "force.ramp_up": 2.0,
+            "force.hold": 2.0,
+            "controller.ik.closed_loop": False,
+        }
+    )
+    e_closed = np.mean(np.abs(_hold_com_error(closed, 40.0)))
+    e_open = np.mean(np.abs(_hold_com_error(open_loop, 40.0)))
+    # the open-loop IK believes its CoM is on target while the sagging body is
+    # about 1.5 mm behind (stiff servos: kp 3000); closed, a few tenths of a mm
+    assert e_open > 1e-3
+    assert e_closed < e_open / 4
+
+
 @pytest.fixture(scope="module")
 def fixed_run():
     # the baseline is asked for the full 60 N: statics says it stops near 38 N
@@ -59,10 +85,7 @@ def test_centroidal_qp_holds_40_N_with_the_com_shift_statics_asks_for(qp_run):
     assert m["com_shift_at_target_m"] == pytest.approx(predicted, rel=0.15)
     assert m["observer_com_error_max_m"] < 0.01
     # the real CoM tracked the target: the IK is closed on the observed robot
-    s = res.series
-    hold = s["hand_force_target"] == 40.0
-    err = np.abs(s["com_gt"][hold, 0] - s["com_target"][hold, 0])
-    assert np.max(err) < 0.005
+    assert np.max(np.abs(_hold_com_error(res, 40.0))) < 0.005
     # the state machine went through its phases, each transition an event
     texts = [e for _, e in res.events]
     for step in ("reach -> approach", "approach -> push", "push -> release", "release -> rest"):
