@@ -31,6 +31,7 @@ import numpy as np
 from daqp import solve as _daqp_solve
 from numpy.typing import NDArray
 from scipy.linalg.blas import dger as _dger
+from scipy.linalg.lapack import dgesv as _dgesv
 
 from balance_sim.balance.polygon import convex_hull
 
@@ -202,8 +203,10 @@ def _crash(
     _, _, flag, info = _daqp_solve(None, b, np.ascontiguousarray(A.T), _INF[:n], L[0])
     if flag != 1:
         return None
-    x = -np.asarray(info["lam"])
-    cols = [int(j) for j in np.argsort(-x)[:m] if x[j] > 1e-12]
+    x = -info["lam"]
+    cols = np.flatnonzero(x > 1e-12).tolist()
+    if len(cols) > m:
+        return None
     if len(cols) < m:
         Q, _ = np.linalg.qr(A[:, cols]) if cols else (np.zeros((m, 0)), None)
         rest = A - Q @ (Q.T @ A)
@@ -216,16 +219,17 @@ def _crash(
             cols.append(j)
             q = rest[:, j] / math.sqrt(norms[j])
             rest -= np.outer(q, q @ rest)
-    try:
-        Binv = np.linalg.inv(A[:, cols])
-    except np.linalg.LinAlgError:
-        return None
     T = np.zeros((m + 2, n + 1), order="F")
-    T[:m, :n] = Binv @ A
-    T[:m, -1] = Binv @ b
-    if T[:m, -1].min() < -1e-9 or not np.isfinite(T).all():
+    T[:m, :n] = A
+    T[:m, -1] = b
+    _, _, sol, info_lu = _dgesv(A[:, cols], T[:m])
+    if info_lu != 0:
+        return None  # singular
+    T[:m] = sol
+    rhs = T[:m, -1]
+    if rhs.min() < -1e-9 or not np.isfinite(rhs).all():
         return None
-    T[:m, -1] = np.maximum(T[:m, -1], 0.0)
+    np.maximum(rhs, 0.0, out=rhs)
     T[:m, cols] = np.eye(m)  # exact unit columns
     return _Tableau(T, cols)
 
@@ -271,16 +275,12 @@ def project_standard_form(
     # current point.
     ra, rb, point = T[m, :-1], T[m + 1, :-1], T[m : m + 2, -1]  # views, updated in place
     n = T.shape[1] - 1
-    # +inf for the basic columns (their reduced costs are exact zeros); the
-    # columns of zero reduced cost in every direction (internal forces,
-    # duplicates) are skipped when met
-    penalty = np.zeros(n)
-    penalty[tab.basis] = np.inf
     delta = np.empty(n)
     basis = tab.basis
     rows = tab.rows
     rhs = T[:m, -1]
     points: list[list[float]] = []
+    last = [math.inf, math.inf]
     theta = 0.0
     end = _TWO_PI - 1e-9
     degenerate = 0
@@ -289,18 +289,23 @@ def project_standard_form(
         np.arctan2(rb, ra, out=delta)
         delta -= theta + _HALF_PI - _ANGLE_TOL
         np.mod(delta, _TWO_PI, out=delta)
-        delta += penalty
         while True:
             k = int(delta.argmin())
-            a_k, b_k = float(ra[k]), float(rb[k])
-            if math.hypot(a_k, b_k) > _TOL:
+            col = T[:, k].copy()
+            cl = col.tolist()
+            if abs(cl[m]) + abs(cl[m + 1]) > _TOL:
                 break
-            delta[k] = math.inf  # zero reduced costs (in this basis): does not enter
+            # zero reduced costs in every direction: a basic column (exact
+            # zeros), an internal force or a duplicate; it does not enter
+            delta[k] = math.inf
         step = float(delta[k]) - _ANGLE_TOL
         if step > _ANGLE_TOL:
             # no column can enter at theta: the point is a vertex, optimal on
             # [theta, theta + step]
-            points.append(point.tolist())
+            p = point.tolist()
+            if abs(p[0] - last[0]) + abs(p[1] - last[1]) > 1e-12:
+                points.append(p)
+                last = p
             if not theta + step < end:
                 break
             theta += step
@@ -311,14 +316,18 @@ def project_standard_form(
             # (smallest index), which cannot cycle
             c, s = math.cos(theta), math.sin(theta)
             degenerate += 1
-            cand = delta <= 2.0 * _ANGLE_TOL
-            if degenerate > 20:
-                k = int(np.flatnonzero(cand)[0])
-            else:
-                k = int(np.where(cand, c * rb - s * ra, -np.inf).argmax())
+            slope = c * rb - s * ra
+            cand = (delta <= 2.0 * _ANGLE_TOL) & (slope > _TOL)
+            j = (
+                int(np.flatnonzero(cand)[0])
+                if degenerate > 20
+                else int(np.where(cand, slope, -np.inf).argmax())
+            )
+            if j != k:
+                k = j
+                col = T[:, k].copy()
+                cl = col.tolist()
         # ratio test (plain Python over the m rows)
-        col = T[:, k].copy()
-        cl = col.tolist()
         rh = rhs.tolist()
         row, best = -1, math.inf
         bland = degenerate > 20
@@ -331,8 +340,6 @@ def project_standard_form(
         if row < 0:
             ray = np.array([math.cos(theta), math.sin(theta)])
             return Projection2D("unbounded", np.zeros((0, 2)), tab.pivots, ray)
-        penalty[basis[row]] = 0.0
-        penalty[k] = math.inf
         # pivot: T -= (col - e_row) prow^T with prow = T[row] / T[row, k]
         prow = rows[row] * (1.0 / cl[row])
         col[row] -= 1.0
@@ -341,7 +348,10 @@ def project_standard_form(
         tab.pivots += 1
         if tab.pivots > max_pivots:
             raise RuntimeError("parametric simplex did not terminate")
-    return Projection2D("ok", _clean_ccw(-np.array(points)), tab.pivots)
+    if len(points) > 1 and abs(points[0][0] - last[0]) + abs(points[0][1] - last[1]) <= 1e-12:
+        points.pop()
+    # consecutive repeats are gone; the turn visits the vertices in CCW order
+    return Projection2D("ok", -np.array(points), tab.pivots)
 
 
 def _clean_ccw(pts: NDArray[np.float64]) -> NDArray[np.float64]:

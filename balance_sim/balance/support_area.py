@@ -342,6 +342,47 @@ def _generators(c: Contact) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     return np.repeat(points, e, axis=0), np.tile(forces, (k, 1))
 
 
+def _all_generators(
+    contacts: Sequence[Contact],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], list[int]]:
+    """Return the generators' points and forces (N, 3) and each contact's count.
+
+    Rectangular contacts with friction that are not sliding (16 generators
+    each, the common case) are computed in one batch; the others one by one.
+    The order is the contacts' order.
+    """
+    regular = [
+        i
+        for i, c in enumerate(contacts)
+        if c.mode is not ContactMode.SLIDING
+        and c.half_length > 0.0
+        and c.half_width > 0.0
+        and c.friction > 0.0
+    ]
+    blocks: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+    if regular:
+        R = np.array([contacts[i].rotation[:, :2] for i in regular])  # (C, 3, 2)
+        nz = np.array([contacts[i].rotation[:, 2] for i in regular])  # (C, 3)
+        pos = np.array([contacts[i].position for i in regular])  # (C, 3)
+        size = np.array([(contacts[i].half_length, contacts[i].half_width) for i in regular])
+        mu = np.array([contacts[i].friction for i in regular])
+        corners = pos[:, None, :] + (_CORNERS[None] * size[:, None, :]) @ R.transpose(0, 2, 1)
+        forces = (_EDGES[None] * mu[:, None, None]) @ R.transpose(0, 2, 1) + nz[:, None, :]
+        pts = np.repeat(corners, 4, axis=1)  # (C, 16, 3): corner-major
+        frc = np.tile(forces, (1, 4, 1))
+        for b, i in enumerate(regular):
+            blocks[i] = (pts[b], frc[b])
+    for i, c in enumerate(contacts):
+        if i not in blocks:
+            blocks[i] = _generators(c)
+    order = [blocks[i] for i in range(len(contacts))]
+    return (
+        np.concatenate([p for p, _ in order]),
+        np.concatenate([f for _, f in order]),
+        [len(p) for p, _ in order],
+    )
+
+
 def build_equilibrium_lp(
     contacts: Sequence[Contact], mg: float, bounds: NDArray[np.float64] | None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None:
@@ -356,14 +397,7 @@ def build_equilibrium_lp(
     moments of each generator. None if a prescribed normal force violates its
     own bounds (no equilibrium).
     """
-    pts, frc, sizes = [], [], []
-    for c in contacts:
-        p, f = _generators(c)
-        pts.append(p)
-        frc.append(f)
-        sizes.append(len(p))
-    P = np.concatenate(pts)
-    F = np.concatenate(frc)
+    P, F, sizes = _all_generators(contacts)
     n_gen = len(F)
     extra: list[tuple[int, int, float, float]] = []  # (start, stop, slack sign, rhs)
     start = 0

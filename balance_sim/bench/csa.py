@@ -2,8 +2,9 @@
 
 Three stances from scenarios/stances/: ``push_wall`` and ``wipe`` (two feet
 and a hand) and ``feet`` (the same two feet alone). For each, the median
-wall-clock time of :func:`support_area` with ``method="exact"`` and the
-median time of pypoman's Bretl and Lall projection
+wall-clock time of :func:`support_area` with ``method="exact"``, from the
+contacts to the vertices, and the median time, also from the contacts, of
+building pypoman's input and running its Bretl and Lall projection
 (``pypoman.projection.project_polytope(..., method="bretl")``) on the same
 static-equilibrium polytope, written as a user of pypoman would: the CoM and
 one world wrench per contact as variables, the Newton-Euler and mode
@@ -43,7 +44,7 @@ from balance_sim.scenario import SCENARIO_DIR
 
 #: Calls per stance: ours is fast, pypoman takes milliseconds per call.
 EXACT_REPEATS = 300
-PYPOMAN_REPEATS = 15
+PYPOMAN_REPEATS = 21
 
 
 def _median_us(fn: Callable[[], object], repeats: int) -> float:
@@ -60,6 +61,13 @@ def _exact_call(
 ) -> Callable[[], object]:
     def call() -> object:
         return support_area(contacts, mass, gravity, method="exact", closed_form=closed_form)
+
+    return call
+
+
+def _hrep_call(contacts: Sequence[Contact], mass: float, gravity: float) -> Callable[[], object]:
+    def call() -> object:
+        return equilibrium_hrep(contacts, mass, gravity)
 
     return call
 
@@ -143,15 +151,19 @@ def bench_csa() -> dict[str, Any]:
                 _exact_call(contacts, mass, gravity, False), EXACT_REPEATS
             )
         if project_polytope is not None:
-            proj, ineq, eq = equilibrium_hrep(contacts, mass, gravity)
             seeds = iter(range(10**6))
 
-            def peer(proj=proj, ineq=ineq, eq=eq, seeds=seeds) -> list[NDArray]:
+            def peer(contacts=contacts, mass=mass, gravity=gravity, seeds=seeds) -> list[NDArray]:
+                # from the contacts to the vertices, as for ours
+                proj, ineq, eq = equilibrium_hrep(contacts, mass, gravity)
                 random.seed(next(seeds))  # pypoman's Bretl starts at a random angle
                 return project_polytope(proj, ineq, eq, method="bretl")  # type: ignore[no-any-return]
 
             verts = np.array(peer())
             entry["pypoman_us"] = _median_us(peer, PYPOMAN_REPEATS)
+            entry["pypoman_build_us"] = _median_us(
+                _hrep_call(contacts, mass, gravity), EXACT_REPEATS
+            )
             entry["pypoman_vertices"] = len(verts)
             # pypoman merges vertices closer than 1 cm, so some difference is expected
             entry["pypoman_hausdorff_mm"] = 1e3 * polygon.hausdorff(
