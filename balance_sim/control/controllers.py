@@ -166,7 +166,7 @@ class PushWallController:
         self.dt = scenario.control_period
         self.model = description.load_model(names.ROBOT_XML)
         self.mass = description.robot_mass(self.model)
-        self.gravity = 9.81
+        self.gravity = float(np.linalg.norm(self.model.opt.gravity))
         self.robot = RobotModel(names.ROBOT_XML)
         self.observer = make_observer(
             scenario.robot.observer, self.robot, ground_truth=ground_truth
