@@ -17,15 +17,16 @@ sampled uniformly (a list is then sampled from its values), seeded by
 - ``force``: the hand's normal-force target, N.
 
 The runs go over ``--jobs`` processes (spawned, so safe everywhere). A case
-counts as balanced when its run's status is "ok" and no sole slid more than
-5 mm (a run on a slippery floor can end "ok" with the feet 0.4 m away); it
-holds the target when it is balanced and its mean hold force is within 5 % of
-the target. Outputs, in
+*survives* when the robot neither fell nor diverged and no sole slid more
+than 5 mm (a run on a slippery floor can end "ok" with the feet 0.4 m away);
+it is *balanced* when it survives with status "ok"; it *holds* the target
+when it is balanced and its mean hold force is within 5 % of the target. Outputs, in
 ``--out`` (written to a temporary folder and moved into place at the end):
 ``sweep.json`` (every case, its status and figures, and the summary),
 ``sweep.md`` (the same as a table) and ``sweep.png`` (balanced cases over the
-first two parameters). The summary gives the largest push recovered and, for
-each friction swept, the lowest value that still holds a target >= 60 N.
+first two parameters). The summary gives the largest push survived (overall
+and for each combination of the other parameters) and, for each friction
+swept, the lowest value that still holds a target >= 60 N.
 """
 
 from __future__ import annotations
@@ -121,10 +122,11 @@ class SweepResult:
     """Every case and the summary.
 
     Attributes:
-        cases: One dict per case: "params", "status", "balanced", "holds" and
+        cases: One dict per case: "params", "status", "survived", "balanced", "holds" and
             the :data:`FIGURES`.
-        summary: "largest_recovered_push_N", "smallest_failed_push_N" and
-            "lowest_friction_holding_60N" (per friction parameter).
+        summary: "largest_recovered_push_N" (survived), "smallest_failed_push_N",
+            "largest_recovered_push_N_by" (per combination of the other
+            parameters) and "lowest_friction_holding_60N" (per friction).
     """
 
     cases: list[dict[str, Any]]
@@ -260,7 +262,8 @@ def _run_case(job: tuple[int, LoadedScenario, dict[str, float], Any]) -> dict[st
     target = loaded.scenario.force.target
     hold = m.get("hold_force_mean_N")
     slip = m.get("max_foot_slip_m")
-    balanced = result.status == "ok" and slip is not None and slip <= MAX_SLIP
+    survived = result.status not in ("fell", "diverged") and slip is not None and slip <= MAX_SLIP
+    balanced = survived and result.status == "ok"
     holds = (
         balanced
         and hold is not None
@@ -271,6 +274,7 @@ def _run_case(job: tuple[int, LoadedScenario, dict[str, float], Any]) -> dict[st
         "case": index,
         "params": case,
         "status": result.status,
+        "survived": survived,
         "balanced": balanced,
         "holds": bool(holds),
         "target_force_N": target,
@@ -311,13 +315,29 @@ def run_sweep(
 
 def summarise(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """Return the largest recovered push and the lowest friction holding 60 N."""
-    summary: dict[str, Any] = {"cases": len(rows), "balanced": sum(r["balanced"] for r in rows)}
+    summary: dict[str, Any] = {
+        "cases": len(rows),
+        "survived": sum(r["survived"] for r in rows),
+        "balanced": sum(r["balanced"] for r in rows),
+    }
     pushes = [r for r in rows if "push" in r["params"]]
     if pushes:
-        ok = [abs(r["params"]["push"]) for r in pushes if r["balanced"]]
-        bad = [abs(r["params"]["push"]) for r in pushes if not r["balanced"]]
+        ok = [abs(r["params"]["push"]) for r in pushes if r["survived"]]
+        bad = [abs(r["params"]["push"]) for r in pushes if not r["survived"]]
         summary["largest_recovered_push_N"] = max(ok) if ok else None
         summary["smallest_failed_push_N"] = min(bad) if bad else None
+        groups: dict[str, list[float]] = {}
+        for r in pushes:
+            others = {k: v for k, v in r["params"].items() if k != "push"}
+            if others:
+                key = ", ".join(f"{k}={v:g}" for k, v in sorted(others.items()))
+                groups.setdefault(key, [])
+                if r["survived"]:
+                    groups[key].append(abs(r["params"]["push"]))
+        if groups:
+            summary["largest_recovered_push_N_by"] = {
+                k: (max(v) if v else None) for k, v in groups.items()
+            }
     lowest: dict[str, float | None] = {}
     for name in ("floor_friction", "wall_friction"):
         swept = [r for r in rows if name in r["params"] and r["target_force_N"] >= HOLD_FORCE]
@@ -344,13 +364,13 @@ def write_markdown(path: Path, spec: SweepSpec, result: SweepResult) -> None:
     """Write the table of cases and the summary."""
     names = list(spec.axes)
     head = [*(f"{n} ({PARAMS[n].unit})" if PARAMS[n].unit else n for n in names)]
-    head += ["status", "holds", "hold force (N)", "max slip (m)", "max tilt (deg)"]
+    head += ["status", "survived", "holds", "hold force (N)", "max slip (m)", "max tilt (deg)"]
     lines = [
         f"# Sweep of {spec.scenario.name}",
         "",
         f"{len(result.cases)} cases ({'grid' if spec.samples is None else 'seeded sample'}, "
-        f"seed {spec.seed}); balanced = status ok and sole slip <= {MAX_SLIP * 1e3:g} mm; "
-        f"holds = balanced and hold force within "
+        f"seed {spec.seed}); survived = not fell/diverged and sole slip <= "
+        f"{MAX_SLIP * 1e3:g} mm; holds = survived, status ok and hold force within "
         f"{HOLD_TOLERANCE:.0%} of the target.",
         "",
         "| " + " | ".join(head) + " |",
@@ -360,6 +380,7 @@ def write_markdown(path: Path, spec: SweepSpec, result: SweepResult) -> None:
         cells = [_fmt(r["params"][n]) for n in names]
         cells += [
             r["status"],
+            _fmt(r["survived"]),
             _fmt(r["holds"]),
             _fmt(r["hold_force_mean_N"]),
             _fmt(r["max_foot_slip_m"]),
@@ -383,16 +404,17 @@ def write_plot(path: Path, spec: SweepSpec, result: SweepResult) -> None:
     ax = fig.add_subplot()
     x_name = names[0]
     y_name = names[1] if len(names) > 1 else None
-    groups: dict[tuple[float, float], list[bool]] = {}
+    groups: dict[tuple[float, float], list[float]] = {}
     for r in result.cases:
         x = r["params"][x_name]
         y = r["params"][y_name] if y_name else 0.0
-        groups.setdefault((x, y), []).append(bool(r["balanced"]))
+        score = 1.0 if r["holds"] else 0.5 if r["survived"] else 0.0
+        groups.setdefault((x, y), []).append(score)
     xs = np.array([k[0] for k in groups])
     ys = np.array([k[1] for k in groups])
     share = np.array([np.mean(v) for v in groups.values()])
     sc = ax.scatter(xs, ys, c=share, cmap="RdYlGn", vmin=0.0, vmax=1.0, s=120, edgecolors="k")
-    fig.colorbar(sc, ax=ax, label="share of cases balanced (status ok)")
+    fig.colorbar(sc, ax=ax, label="1: holds the target, 0.5: survives, 0: falls or slides")
     ax.set_xlabel(f"{x_name} ({PARAMS[x_name].unit})" if PARAMS[x_name].unit else x_name)
     if y_name:
         ax.set_ylabel(f"{y_name} ({PARAMS[y_name].unit})" if PARAMS[y_name].unit else y_name)
@@ -499,9 +521,13 @@ def run(args: argparse.Namespace) -> int:
     from rich.console import Console
 
     console = Console(file=sys.stdout)
-    console.print(f"{result.summary['balanced']}/{len(result.cases)} cases balanced")
+    n = len(result.cases)
+    console.print(
+        f"{result.summary['survived']}/{n} cases survived, {result.summary['balanced']}/{n} "
+        "balanced with status ok"
+    )
     for key, value in result.summary.items():
-        if key not in ("cases", "balanced"):
+        if key not in ("cases", "survived", "balanced"):
             console.print(f"{key}: {value}")
     console.print(f"outputs: {out}/ (sweep.json, sweep.md, sweep.png)")
     return 0

@@ -116,7 +116,7 @@ def test_sweep_runs_writes_and_summarises(base, tmp_path):
     assert doc["summary"]["largest_recovered_push_N"] == 20.0
     assert [c["params"]["push"] for c in doc["cases"]] == [0.0, 20.0, 600.0]
     md = (out / "sweep.md").read_text()
-    assert "| 600 | fell |" in md and "largest_recovered_push_N: 20" in md
+    assert "| 600 | fell | no | no |" in md and "largest_recovered_push_N: 20" in md
     assert (out / "sweep.png").read_bytes()[:4] == b"\x89PNG"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "sweepme.toml"]
 
@@ -126,6 +126,7 @@ def test_parallel_workers_give_the_same_table(base):
     one = sweep.run_sweep(s, jobs=1, controller_factory=HoldFactory())
     two = sweep.run_sweep(s, jobs=2, controller_factory=HoldFactory())
     assert one.cases == two.cases
+    assert one.summary["largest_recovered_push_N_by"] == {"floor_friction=0.5": 30.0}
     assert one.cases[1]["max_foot_slip_m"] > 0 and np.isfinite(one.cases[1]["max_foot_slip_m"])
 
 
@@ -133,6 +134,7 @@ def test_lowest_friction_holding_60N_from_the_rows():
     def row(mu, holds, target=60.0):
         return {
             "params": {"floor_friction": mu},
+            "survived": holds,
             "balanced": holds,
             "holds": holds,
             "target_force_N": target,
@@ -168,5 +170,5 @@ def test_feet_sliding_away_is_not_balanced_even_when_the_run_is_ok(base):
     result = sweep.run_sweep(s, jobs=1, controller_factory=HoldFactory())
     slippery, dry = result.cases
     assert slippery["status"] == "ok" and slippery["max_foot_slip_m"] > sweep.MAX_SLIP
-    assert not slippery["balanced"]
+    assert not slippery["balanced"] and not slippery["survived"]
     assert dry["balanced"] and dry["max_foot_slip_m"] < 1e-3
