@@ -35,6 +35,7 @@ from balance_sim import __version__, metrics
 from balance_sim.control.base import Controller, ControllerStatus, ControlOutput
 from balance_sim.logging.rerun_log import RunLogger, open_logger
 from balance_sim.logging.series import RunSeries
+from balance_sim.regress import state_sha256
 from balance_sim.robot import names
 from balance_sim.scenario import LoadedScenario, Scenario
 from balance_sim.sim.faults import FaultInjector
@@ -426,6 +427,13 @@ def _metrics(
         s["qp_us"],
         peak=peak,
     )
+    # h: the palm's height above the soles while it pushes (ground truth), or
+    # the scenario's design value when the hand never pushed
+    pushing = np.asarray(s["hand_force_target"]) > 0
+    if np.any(pushing):
+        sole_z = min(float(sole0[c.site][2]) for c in feet) if feet else 0.0
+        h = float(np.mean(s["palm_gt"][pushing, 2])) - sole_z
+    predicted_shift = metrics.predicted_com_shift(mass, g, peak, h)
     out: dict[str, Any] = {
         "scenario": sc.name,
         "controller": kind,
@@ -434,14 +442,18 @@ def _metrics(
         "target_force_N": peak,
         "hand_height_m": h,
         "predicted_baseline_limit_N": metrics.baseline_limit(mass, g, d, h),
-        "predicted_com_shift_m": metrics.predicted_com_shift(mass, g, peak, h),
+        "predicted_com_shift_m": predicted_shift,
         **dataclasses.asdict(fig),
+        "com_shift_ratio": fig.com_shift_at_target_m / predicted_shift
+        if predicted_shift > 0
+        else float("nan"),
         "realtime_factor": duration / wall_s if wall_s > 0 else float("nan"),
         "mass_kg": mass,
         "heel_distance_m": d,
         "phases": phases,
         "seed": sc.seed,
         "scenario_sha256": sc.digest(),
+        "state_sha256": state_sha256(s),  # ground-truth trajectory (determinism)
         "versions": _versions(),
     }
     return out

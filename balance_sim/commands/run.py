@@ -30,6 +30,7 @@ SUMMARY = (
     "predicted_baseline_limit_N",
     "com_shift_at_target_m",
     "predicted_com_shift_m",
+    "com_shift_ratio",
     "com_force_correlation",
     "max_foot_tilt_deg",
     "max_foot_slip_m",
