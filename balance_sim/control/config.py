@@ -217,7 +217,9 @@ class ControllerConfig(_Strict):
         csa_method: CoM support area: "paper" (shifted, scaled feet hull) or
             "exact" (projection of the equilibrium polytope).
         qp_com_weight: CoM weight of the centroidal QP, m^-2 (see
-            balance_sim.balance.centroidal_qp).
+            balance_sim.balance.centroidal_qp). 1e4, the QP's own default: at
+            1e5 the solvers failed on unreachable targets (the paper's
+            centroid can lie outside the exact region).
         com: See :class:`ComGains`.
         posture: See :class:`PostureGains`.
         feet: See :class:`FeetGains`.
@@ -230,7 +232,7 @@ class ControllerConfig(_Strict):
     kind: Literal["centroidal-qp", "fixed-com"] = "centroidal-qp"
     com_target: Literal["centroid", "chebyshev"] = "centroid"
     csa_method: Literal["paper", "exact"] = "paper"
-    qp_com_weight: float = Field(default=1e5, gt=0.0, le=1e9, allow_inf_nan=False)
+    qp_com_weight: float = Field(default=1e4, gt=0.0, le=1e9, allow_inf_nan=False)
     com: ComGains = ComGains()
     posture: PostureGains = PostureGains()
     feet: FeetGains = FeetGains()
