@@ -29,6 +29,7 @@ COMMANDS: tuple[str, ...] = (
     "bench",
     "sweep",
     "soak",
+    "regress",
 )
 
 EXIT_OK = 0
