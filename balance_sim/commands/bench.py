@@ -1,11 +1,16 @@
-"""``balance-sim bench [--core] [--json]``: benchmarks measured in one run.
+"""``balance-sim bench [--core] [--json] [--profile]``: benchmarks measured in one run.
 
-``--core`` (the default, and for now the only group): the centroidal QP's
+Without ``--core``: everything, in one run: the closed loop
+(:mod:`balance_sim.bench.closed_loop`: the controller's tick times, the loop
+and the physics alone per simulated second and their ratio, the real-time
+factor) and then the balance core, with the issue's targets and whether
+they are met. ``--core``: only the balance core: the centroidal QP's
 build+solve per tick against daqp, quadprog and osqp on the same matrices
 (:mod:`balance_sim.bench.qp`), and the exact CoM support area against
-pypoman when :mod:`balance_sim.bench.csa` is present. The figures are
-wall-clock medians on this machine: compare ratios, not absolute numbers,
-across machines.
+pypoman when :mod:`balance_sim.bench.csa` is present. ``--profile`` adds a
+cProfile of the controller's tick (where its time goes, per function). The
+figures are wall-clock medians on this machine: compare ratios, not absolute
+numbers, across machines.
 """
 
 from __future__ import annotations
@@ -13,6 +18,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import math
 import sys
 from typing import Any
 
@@ -20,8 +26,8 @@ from balance_sim.exceptions import InputError
 
 NAME = "bench"
 HELP = (
-    "Benchmarks: centroidal QP build+solve per tick against daqp/quadprog/osqp on the same "
-    "matrices, and the exact CoM support area (--core, the default)."
+    "Benchmarks: the closed loop (controller tick, loop vs physics alone) and the balance "
+    "core (--core only: centroidal QP against daqp/quadprog/osqp, exact CoM support area)."
 )
 
 
@@ -30,7 +36,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--core",
         action="store_true",
-        help="the balance core: centroidal QP and CoM support area (the default)",
+        help="only the balance core: centroidal QP and CoM support area",
+    )
+    parser.add_argument(
+        "--duration",
+        type=float,
+        metavar="S",
+        help="simulated time of the closed-loop run, s (default: the whole push-wall scenario)",
+    )
+    parser.add_argument(
+        "--profile",
+        action="store_true",
+        help="also profile the controller's tick (cProfile) and print where the time goes",
     )
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     parser.add_argument(
@@ -105,14 +122,109 @@ def _fmt(value: object) -> str:
     return "" if value is None else str(value)
 
 
-def run(args: argparse.Namespace) -> int:
-    """Run the benchmarks and print their figures; return 0."""
-    if args.ticks < 10:
-        raise InputError(f"must be at least 10; got {args.ticks}", field="--ticks")
+def _core(args: argparse.Namespace) -> dict[str, Any]:
     from balance_sim.bench.qp import bench_qp
 
     figures: dict[str, Any] = bench_qp(n_ticks=args.ticks, seed=args.seed)
     figures.update(_csa())
+    return figures
+
+
+#: The headline figures of the full benchmark, in order.
+HEADLINE = (
+    "tick_us_median",
+    "tick_us_p99",
+    "physics_only_s_per_sim_s",
+    "closed_loop_s_per_sim_s",
+    "closed_loop_vs_physics_ratio",
+    "realtime_factor",
+    "qp_ratio_vs_best_alternative",
+    "csa_speedup_vs_pypoman",
+)
+
+
+def _everything(args: argparse.Namespace) -> dict[str, Any]:
+    from balance_sim.bench import closed_loop
+
+    loop = closed_loop.bench_closed_loop(duration=args.duration)
+    core = _core(args)
+    merged = {**loop, **core}
+    figures: dict[str, Any] = {k: merged.get(k) for k in HEADLINE}
+    figures["targets"] = closed_loop.check_targets(figures)
+    figures["closed_loop"] = loop
+    figures["core"] = core
+    if args.profile:
+        figures["profile"] = closed_loop.profile_tick(duration=args.duration)
+    return figures
+
+
+def _print_everything(figures: dict[str, Any]) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    _print_table(figures["core"])
+    loop = figures["closed_loop"]
+    t = Table(
+        title=f"closed loop: {loop['scenario']} / {loop['controller']}, {loop['sim_s']:.1f} s"
+    )
+    t.add_column("figure")
+    t.add_column("value", justify="right")
+    for key, value in loop.items():
+        if key not in ("scenario", "controller", "sim_s"):
+            t.add_row(key, _fmt(value))
+    console.print(t)
+    t = Table(title="targets (issue 6)")
+    for col in ("figure", "value", "bound", "met"):
+        t.add_column(col)
+    for name, entry in figures["targets"].items():
+        met = {True: "[green]yes[/]", False: "[red]no[/]", None: "not measured"}[entry["met"]]
+        t.add_row(name, _fmt(entry["value"]), entry["bound"], met)
+    console.print(t)
+    profile = figures.get("profile")
+    if profile:
+        t = Table(
+            title=f"profile of the tick (cProfile, {profile['profiled_tick_us']:.0f} us/tick)"
+        )
+        for col in ("function", "calls/tick", "self us/tick", "cum us/tick"):
+            t.add_column(col, justify="left" if col == "function" else "right")
+        for row in profile["functions"]:
+            t.add_row(
+                row["function"],
+                f"{row['calls_per_tick']:.1f}",
+                f"{row['self_us_per_tick']:.1f}",
+                f"{row['cum_us_per_tick']:.1f}",
+            )
+        console.print(t)
+
+
+def _json_safe(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_safe(v) for v in value]
+    return value
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the benchmarks and print their figures; return 0."""
+    if args.ticks < 10:
+        raise InputError(f"must be at least 10; got {args.ticks}", field="--ticks")
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        raise InputError(
+            f"must be a positive number of seconds, got {args.duration}", field="--duration"
+        )
+    if not args.core:
+        everything = _everything(args)
+        if args.json:
+            json.dump(_json_safe(everything), sys.stdout, indent=1)
+            sys.stdout.write("\n")
+        else:
+            _print_everything(everything)
+        return 0
+    figures = _core(args)
     if args.json:
         json.dump(figures, sys.stdout, indent=1)
         sys.stdout.write("\n")
