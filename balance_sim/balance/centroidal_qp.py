@@ -70,7 +70,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from functools import cached_property
 from typing import Literal
@@ -78,6 +78,7 @@ from typing import Literal
 import numpy as np
 import proxsuite
 from numpy.typing import ArrayLike, NDArray
+from scipy.linalg.lapack import dgesv as _dgesv
 
 from balance_sim.balance.contact import Contact, ContactMode, skew
 from balance_sim.balance.wrench_cone import cone_rows_local, cone_rows_world
@@ -98,6 +99,13 @@ DEFAULT_COM_WEIGHT = 1e4
 RESIDUAL_TOL = 1e-6
 #: proxsuite's absolute accuracy, in the units of the rows (N, N m).
 EPS_ABS = 1e-9
+#: Tolerance of the active-set path's certificate (N, N m, and the same for
+#: the multipliers): primal rows within it of their bounds, active multipliers
+#: not below -it. Well under :data:`RESIDUAL_TOL`, and at proxsuite's accuracy.
+_FAST_TOL = 1e-9
+#: An inequality dual of proxsuite's above this (relative to the largest) marks
+#: its row active.
+_ACTIVE_DUAL = 1e-9
 
 #: Proximal parameters for a warm start. proxsuite restarts from its defaults
 #: (rho 1e-6, mu_eq 1e-3, mu_in 1e-1), which suit a cold start; from the
@@ -368,6 +376,7 @@ class CentroidalResult:
     gravity: float
     com_bounds: Array | None = None
     message: str = ""
+    solver: str = "proxsuite"
     _z: Array | None = field(default=None, repr=False, compare=False)
 
     @property
@@ -502,6 +511,7 @@ class CentroidalQP:
         com_weight: float = DEFAULT_COM_WEIGHT,
         wrench_weight: float = 1.0,
         eps_abs: float = EPS_ABS,
+        active_set: bool = True,
     ):
         for label, value in (
             ("mass", mass),
@@ -521,6 +531,14 @@ class CentroidalQP:
         self.com_weight = float(com_weight)
         self.wrench_weight = float(wrench_weight)
         self.eps_abs = float(eps_abs)
+        self.active_set = bool(active_set)
+        # Hessian of gamma = m g (x, y) (the CoM moment, N m) in the KKT form of
+        # the active-set path: w_c (m g)^2 ||c - c_des||^2 = w_c ||gamma - m g c_des||^2
+        self._hg = 2.0 * self.com_weight
+        self._act: tuple[NDArray[np.intp], Array, NDArray[np.intp]] | None = None
+        self._kkt: Array | None = None
+        self._rhs = np.zeros(0)
+        self._kkt_mats = True
         self._mg = self.mass * self.gravity
         # The cost is scaled by (m g)^2 so that the wrench term is w_W ||dW||^2:
         # w_c (m g)^2 ||dc||^2 + w_W ||dW||^2.
@@ -571,8 +589,12 @@ class CentroidalQP:
         self._A = np.zeros((4, n))
         self._b = np.zeros(4)
         self._C = np.zeros((n_in, n))
-        self._l = np.full(n_in, -_INF)
-        self._u = np.zeros(n_in)
+        # l and u side by side, so that the active-set path takes its bounds in one go
+        self._lu2 = np.zeros(2 * n_in)
+        self._l = self._lu2[:n_in]
+        self._l[:] = -_INF
+        self._u = self._lu2[n_in:]
+        self._n_cone = row
         self._Ccom = np.zeros((2, n))
         self._c0 = np.zeros(2)
         self._d = np.zeros(n)  # E^T (e - w_des), stacked
@@ -583,8 +605,12 @@ class CentroidalQP:
         self._fixed_Rw = np.zeros((len(fixed), 3, 3))  # -w_W R per fixed contact
         self._fixed_pos = np.zeros((len(fixed), 3))
         self._pos_sum = [0.0, 0.0, 0.0]
-        self._w_share = np.zeros((2, 3))  # desired (force, torque) of each fixed contact
-        self._d_fixed = np.zeros((len(fixed), 2, 3))
+        self._w_share6 = np.zeros(6)  # desired (force, torque) of each fixed contact
+        # d = d_map @ w_share6: -w_W R^T (force, torque) in each fixed contact's rows
+        self._d_map = np.zeros((n, 6))
+        self._known_rows = [s.index for s in slots if s.size != 6]
+        self._ksum = [0.0] * 6
+        self._cd = (0.0, 0.0)
         self._fixed_slot_pos = {s.index: k for k, s in enumerate(fixed)}
         self._names = tuple(names)
         self._slices = tuple(slice(s.start, s.start + s.size) for s in slots)
@@ -615,6 +641,8 @@ class CentroidalQP:
         self._new_qp()
         self._warm = False
         self._dirty_H = self._dirty_A = self._dirty_C = True
+        self._act = None
+        self._kkt = None
 
     def _new_qp(self, strict: bool = False) -> None:
         """Create the proxsuite object (a fresh one also serves a cold restart).
@@ -682,6 +710,9 @@ class CentroidalQP:
                 M[3:, 3:] = R
                 k = self._fixed_slot_pos[slot.index]
                 self._fixed_Rw[k] = -self._ww2 * R
+                RT = self._fixed_Rw[k].T
+                self._d_map[slot.start : slot.start + 3, :3] = RT
+                self._d_map[slot.start + 3 : slot.start + 6, 3:] = RT
                 self._fixed_pos[k] = c.position
                 self._pos_sum = self._fixed_pos.sum(axis=0).tolist()
                 D = None if same_geometry else np.eye(6)
@@ -711,6 +742,7 @@ class CentroidalQP:
             if D is not None:
                 self._P_wrench[sl, sl] = self._ww2 * D
             self._dirty_H = self._dirty_A = True
+            self._kkt_mats = True
             if self.com_bounds is not None:
                 self._dirty_C = True
         rows = slice(slot.row, slot.row + slot.n_rows)
@@ -724,6 +756,7 @@ class CentroidalQP:
                 self._l[slot.row : slot.row + 16] = -_INF
                 self._u[slot.row : slot.row + 16] = 0.0
                 self._dirty_C = True
+                self._kkt = None
             self._l[slot.row + 16] = c.min_normal_force
             self._u[slot.row + 16] = _INF if c.max_normal_force is None else c.max_normal_force
         elif mode is ContactMode.PRESCRIBED:
@@ -733,11 +766,13 @@ class CentroidalQP:
                 self._l[rows] = -_INF
                 slot.fz_col = -U[:, 2]
                 self._dirty_C = True
+                self._kkt = None
             np.multiply(slot.fz_col, N, out=self._u[rows])
         else:
             if not same_geometry:
                 self._C[rows, sl] = np.eye(2)
                 self._dirty_C = True
+                self._kkt = None
             self._u[slot.row] = c.half_width * N
             self._l[slot.row] = -c.half_width * N
             self._u[slot.row + 1] = c.half_length * N
@@ -758,6 +793,16 @@ class CentroidalQP:
         Raises:
             InputError: no contacts, duplicate names, a non-finite com_des.
         """
+        self._build_core(contacts, com_des)
+        return self._reduce()
+
+    def _build_core(self, contacts: Sequence[Contact], com_des: ArrayLike) -> None:
+        """Update the per-contact data, the sums and the desired-wrench term.
+
+        This is what both the active-set path (:meth:`_fast_solve`) and the
+        reduced problem (:meth:`_reduce`) need: J, K, the cone rows and
+        bounds, ``d`` and the desired CoM.
+        """
         cd = np.asarray(com_des, dtype=float).reshape(-1)[:2]
         if cd.shape[0] != 2 or not (math.isfinite(cd[0]) and math.isfinite(cd[1])):
             raise InputError(
@@ -777,11 +822,53 @@ class CentroidalQP:
             if old is None or old.name != c.name or old.mode is not c.mode:
                 if (c.name, c.mode) != self._key[slot.index]:
                     self._allocate(contacts)
-                    return self.build(contacts, cd)
+                    self._build_core(contacts, cd)
+                    return
             self._update_slot(slot, c)
         mg = self._mg
+        if self._known_rows:
+            ksum = (
+                self._K.sum(axis=0).tolist()
+                if len(self._known_rows) > 1
+                else self._K[self._known_rows[0]].tolist()
+            )
+        else:
+            ksum = [0.0] * 6
+        self._ksum = ksum
+        k0, k1, k2, k3, k4, _k5 = ksum
+        xd, yd = cd.tolist()
+        self._cd = (xd, yd)
+        # Desired wrenches (see the module docstring): prescribed and sliding
+        # contacts their known force and zero torque (their part of
+        # d = E^T (e - w_des) is 0); the fixed contacts share evenly the force
+        # and the horizontal moment (about the origin) that balance gravity at
+        # the desired CoM with the known forces; zero desired yaw torque.
+        # sum_i p_i x f = (sum_i p_i) x f.
+        if self._n_fixed:
+            # K's rows of the fixed contacts are zero: (k0, k1, k2) is the known force
+            inv = 1.0 / self._n_fixed
+            fx, fy, fz = -k0 * inv, -k1 * inv, (mg - k2) * inv
+            px, py, pz = self._pos_sum
+            self._w_share6[:] = (
+                fx,
+                fy,
+                fz,
+                (mg * yd - k3 - (py * fz - pz * fy)) * inv,
+                (-mg * xd - k4 - (pz * fx - px * fz)) * inv,
+                0.0,
+            )
+            # row form: (-w_W R^T w)^T = w^T (-w_W R), for force and torque at once;
+            # the rows of the other contacts' variables are zero
+            np.matmul(self._d_map, self._w_share6, out=self._d)
+        problem = self._problem
+        problem.com_des[:] = cd
+        problem.infeasible_reason = next((x for x in self._reasons if x is not None), None)
+
+    def _reduce(self) -> CentroidalProblem:
+        """Fill the reduced problem's P, q, A, b and CoM-bound rows (after the core)."""
+        mg = self._mg
         J = self._J
-        k0, k1, k2, k3, k4, k5 = self._K.sum(axis=0).tolist()
+        k0, k1, k2, k3, k4, k5 = self._ksum
         self._b[:] = (-k0, -k1, mg - k2, -k5)
         Cc = self._Ccom
         if self._dirty_A:
@@ -796,43 +883,16 @@ class CentroidalQP:
             self._P += self._P_wrench
         c0 = self._c0
         c0[:] = (-k4 / mg, k3 / mg)
-        # Desired wrenches (see the module docstring): prescribed and sliding
-        # contacts their known force and zero torque (their part of
-        # d = E^T (e - w_des) is 0); the fixed contacts share evenly the force
-        # and the horizontal moment (about the origin) that balance gravity at
-        # the desired CoM with the known forces; zero desired yaw torque.
-        # sum_i p_i x f = (sum_i p_i) x f.
-        d = self._d
-        if self._n_fixed:
-            # K's rows of the fixed contacts are zero: (k0, k1, k2) is the known force
-            inv = 1.0 / self._n_fixed
-            fx, fy, fz = -k0 * inv, -k1 * inv, (mg - k2) * inv
-            px, py, pz = self._pos_sum
-            xd, yd = cd.tolist()
-            self._w_share[:] = (
-                (fx, fy, fz),
-                (
-                    (mg * yd - k3 - (py * fz - pz * fy)) * inv,
-                    (-mg * xd - k4 - (pz * fx - px * fz)) * inv,
-                    0.0,
-                ),
-            )
-            # row form: (-w_W R^T w)^T = w^T (-w_W R), for force and torque at once
-            np.matmul(self._w_share, self._fixed_Rw, out=self._d_fixed)
-            d[self._fixed_idx] = self._d_fixed.reshape(-1)
         q = self._q
-        np.matmul(Cc.T, (c0 - cd) * self._wc2, out=q)
-        q += d
+        np.matmul(Cc.T, (c0 - self._problem.com_des) * self._wc2, out=q)
+        q += self._d
         if self.com_bounds is not None:
             r = self._n_in - 2
             if self._dirty_C:
                 self._C[r:] = Cc
             self._l[r:] = self.com_bounds[:, 0] - c0
             self._u[r:] = self.com_bounds[:, 1] - c0
-        problem = self._problem
-        problem.com_des[:] = cd
-        problem.infeasible_reason = next((x for x in self._reasons if x is not None), None)
-        return problem
+        return self._problem
 
     # ----------------------------------------------------------------- solve
     def _run(self, problem: CentroidalProblem, cold: bool, strict: bool = False) -> None:
@@ -901,6 +961,7 @@ class CentroidalQP:
         if problem.infeasible_reason is not None:
             status, message = QPStatus.INFEASIBLE, problem.infeasible_reason
             self._warm = False
+            self._act = None
         else:
             self._run(problem, cold=not self._warm)
             assert self._qp is not None
@@ -924,6 +985,10 @@ class CentroidalQP:
                         status = QPStatus.FAILED
                         message = f"proxsuite stopped with {res.info.status.name}"
             self._warm = status is QPStatus.SOLVED
+            if status is QPStatus.SOLVED and not foreign:
+                self._set_active(self._qp.results.z)
+            else:
+                self._act = None
             if foreign:
                 # proxsuite now holds the copy's matrices: resend ours next tick
                 self._dirty_H = self._dirty_A = self._dirty_C = True
@@ -999,9 +1064,150 @@ class CentroidalQP:
                 )
             com_des = target
         t0 = time.perf_counter()
-        problem = self.build(contacts, com_des)
-        build_us = (time.perf_counter() - t0) * 1e6
-        return self.solve(problem, contacts, build_us)
+        self._build_core(contacts, com_des)
+        t_fast = 0.0
+        if self._act is not None and self._problem.infeasible_reason is None:
+            t1 = time.perf_counter()
+            fast = self._fast_solve(contacts, (t1 - t0) * 1e6, t1)
+            if fast is not None:
+                return fast
+            t_fast = time.perf_counter() - t1
+        problem = self._reduce()
+        build_us = (time.perf_counter() - t0 - t_fast) * 1e6
+        result = self.solve(problem, contacts, build_us)
+        if t_fast:
+            # the failed active-set attempt counts as solve time
+            result = replace(result, solve_time_us=result.solve_time_us + t_fast * 1e6)
+        return result
+
+    # ------------------------------------------------------ active-set path
+    def _set_active(self, duals: Array) -> None:
+        """Remember the active set of proxsuite's solution (from its inequality duals).
+
+        A row is active when its dual is nonzero: positive at its upper bound,
+        negative at its lower one. The active-set path is off (None) when it is
+        disabled, when a CoM-bound row is active (the KKT form below eliminates
+        the CoM) or when the active rows and the 6 Newton-Euler rows exceed the
+        variables (a degenerate vertex: the KKT matrix would be singular).
+        """
+        self._act = None
+        if not self.active_set:
+            return
+        y = np.asarray(duals, dtype=float)
+        scale = max(1.0, float(np.max(np.abs(y)))) if y.size else 1.0
+        active = np.flatnonzero(np.abs(y) > _ACTIVE_DUAL * scale)
+        n_cone = self._n_cone
+        if active.size and (active[-1] >= n_cone or active.size + 6 > self._n):
+            return
+        sign = np.where(y[active] > 0.0, 1.0, -1.0)
+        # index into [l; u]: the bound each active row sits on
+        bidx = active + np.where(sign > 0.0, self._n_in, 0)
+        self._act = (active, sign, bidx.astype(np.intp))
+        self._kkt = None
+
+    def _assemble_kkt(self) -> Array:
+        """Assemble the KKT matrix of the current active set (see :meth:`_fast_solve`)."""
+        assert self._act is not None
+        rows = self._act[0]
+        n, k = self._n, rows.shape[0]
+        m = n + 6 + k
+        kkt = np.zeros((m, m))
+        kkt[:n, :n] = self._P_wrench
+        kkt[n : n + 6, :n] = self._J
+        kkt[:n, n : n + 6] = self._J.T
+        kkt[n + 3, n + 3] = kkt[n + 4, n + 4] = -1.0 / self._hg
+        if k:
+            Cw = self._C[rows]
+            kkt[n + 6 :, :n] = Cw
+            kkt[:n, n + 6 :] = Cw.T
+        self._kkt = kkt
+        self._rhs = np.zeros(m)
+        self._kkt_mats = False
+        return kkt
+
+    def _fast_solve(
+        self, contacts: Sequence[Contact], build_us: float, t1: float
+    ) -> CentroidalResult | None:
+        """Solve this tick on the previous tick's active set; None when not certified.
+
+        With the CoM written as gamma = m g (x, y) and eliminated through its
+        own stationarity (gamma = m g c_des - (lambda_4, -lambda_3) / h), the
+        KKT system of the active set W is
+
+            [P_w   J^T   C_W^T] [z]        [-d]
+            [J     D     0    ] [lambda] = [h ]
+            [C_W   0     0    ] [mu]       [bounds_W]
+
+        with J the 6 Newton-Euler rows (about the origin, in z), D =
+        diag(0, 0, 0, -1/h, -1/h, 0) and h = 2 w_c. One LU solve (LAPACK's
+        dgesv, backward stable: the KKT rows hold to rounding) gives a point
+        that is the QP's unique optimum when it is primal feasible (every
+        inequality row within :data:`_FAST_TOL`) and dual feasible (each active
+        row's multiplier has the sign of its bound): the KKT conditions of a
+        convex QP, checked here, are its certificate. Otherwise the caller
+        falls back to proxsuite.
+        """
+        assert self._act is not None
+        n = self._n
+        kkt = self._kkt
+        if kkt is None:
+            kkt = self._assemble_kkt()
+        elif self._kkt_mats:
+            J = self._J
+            kkt[:n, :n] = self._P_wrench
+            kkt[n : n + 6, :n] = J
+            kkt[:n, n : n + 6] = J.T
+            self._kkt_mats = False
+        rhs = self._rhs
+        np.negative(self._d, out=rhs[:n])
+        mg = self._mg
+        k0, k1, k2, k3, k4, k5 = self._ksum
+        xd, yd = self._cd
+        rhs[n : n + 6] = (-k0, -k1, mg - k2, -k3 + mg * yd, -k4 - mg * xd, -k5)
+        rows, sign, bidx = self._act
+        if rows.shape[0]:
+            np.take(self._lu2, bidx, out=rhs[n + 6 :])
+        x, info = _dgesv(kkt, rhs)[2:]
+        if info != 0:
+            return None
+        z = x[:n]
+        nc = self._n_cone
+        v = self._C[:nc] @ z
+        if not (
+            (v - self._u[:nc]).max(initial=0.0) <= _FAST_TOL
+            and (self._l[:nc] - v).max(initial=0.0) <= _FAST_TOL
+        ):
+            return None
+        if rows.shape[0] and not (x[n + 6 :] * sign).min() >= -_FAST_TOL:
+            return None
+        s = 1.0 / (self._hg * mg)
+        cx = xd - float(x[n + 4]) * s
+        cy = yd + float(x[n + 3]) * s
+        bx = self.com_bounds
+        if bx is not None and not (
+            bx[0, 0] - _FAST_TOL <= cx <= bx[0, 1] + _FAST_TOL
+            and bx[1, 0] - _FAST_TOL <= cy <= bx[1, 1] + _FAST_TOL
+        ):
+            return None
+        W = (self._M_all @ z + self._m_all).reshape(-1, 6)
+        wrenches = {name: Wrench(W[i, :3], W[i, 3:]) for i, name in enumerate(self._names)}
+        com = np.array((cx, cy, self.com_height))
+        solve_us = (time.perf_counter() - t1) * 1e6
+        return CentroidalResult(
+            status=QPStatus.SOLVED,
+            com=com,
+            wrenches=wrenches,
+            com_des=np.array(self._cd),
+            build_time_us=build_us,
+            solve_time_us=solve_us,
+            iterations=1,
+            contacts=tuple(contacts),
+            mass=self.mass,
+            gravity=self.gravity,
+            com_bounds=self.com_bounds,
+            solver="active-set",
+            _z=z,
+        )
 
 
 def _check_bounds(com_bounds: ArrayLike | None) -> Array | None:

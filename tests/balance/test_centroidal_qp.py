@@ -457,7 +457,7 @@ def test_solved_results_pass_their_own_check():
 
 
 def test_backend_errors_are_re_raised_as_balance_sim_errors(monkeypatch):
-    qp = CentroidalQP(MASS)
+    qp = CentroidalQP(MASS, active_set=False)  # every tick goes to proxsuite
     qp.solve_contacts(FEET, (0.0, 0.0))
 
     class Broken:
