@@ -404,18 +404,18 @@ class Outcome:
     error: str | None = None
 
 
-def _clean(value: Any) -> Any:
+def json_ready(value: Any) -> Any:
     """Return a JSON-ready copy: numpy scalars to Python, NaN/inf to None."""
     if isinstance(value, np.generic):
         value = value.item()
     if isinstance(value, float):
         return value if math.isfinite(value) else None
     if isinstance(value, np.ndarray):
-        return _clean(value.tolist())
+        return json_ready(value.tolist())
     if isinstance(value, Mapping):
-        return {str(k): _clean(v) for k, v in value.items()}
+        return {str(k): json_ready(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
-        return [_clean(v) for v in value]
+        return [json_ready(v) for v in value]
     return value
 
 
@@ -435,7 +435,7 @@ def run_case(case: Case) -> Outcome:
             loaded = load_scenario(case.path, dict(case.overrides))
             result = run_scenario(loaded, out_dir=None, log=False, progress=False)
             metrics = result.metrics
-        return Outcome(case.name, _clean(metrics), time.perf_counter() - t0)
+        return Outcome(case.name, json_ready(metrics), time.perf_counter() - t0)
     except Exception as exc:  # a crash is a failed case, reported with the rest
         where = traceback.extract_tb(exc.__traceback__)[-1]
         text = f"{type(exc).__name__}: {exc} (at {Path(where.filename).name}:{where.lineno})"
@@ -615,7 +615,7 @@ class Report:
             "jobs": self.jobs,
             "wall_s": self.wall_s,
             "updated_baselines": self.updated,
-            "rows": [_clean(r.__dict__) for r in self.rows],
+            "rows": [json_ready(r.__dict__) for r in self.rows],
             "outcomes": {
                 o.case: {"wall_s": o.wall_s, "error": o.error, "metrics": o.metrics}
                 for o in self.outcomes

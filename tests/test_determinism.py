@@ -1,0 +1,70 @@
+"""Same scenario and seed: identical metrics and state trajectory, in-process or in workers."""
+
+import numpy as np
+import pytest
+
+from balance_sim import regress
+from balance_sim.logging.series import RunSeries
+from balance_sim.runner import run_scenario
+from balance_sim.scenario import SCENARIO_DIR, load_scenario
+
+PUSH_WALL = SCENARIO_DIR / "push_wall.toml"
+#: Long enough to reach the wall (contact at ~2.5 s, ramp from 4 s): observer,
+#: QP with the hand, IK and admittance all run.
+SHORT = {"duration": 4.5}
+#: Across processes: reach and approach (observer, feet-only QP, IK).
+SHORTER = {"duration": 2.0}
+
+
+def _deterministic(metrics):
+    """The metrics without the wall-clock figures, NaN as None (NaN != NaN)."""
+    return regress.json_ready({k: v for k, v in metrics.items() if k not in regress.TIMING_METRICS})
+
+
+def test_state_hash_sees_every_state_bit_and_ignores_timings():
+    def series(com_x, tick_us):
+        s = RunSeries(capacity=4)
+        for k in range(3):
+            s.append(0.005 * k, {"com_gt": [com_x, 0.0, 0.8], "tick_us": tick_us})
+        return s
+
+    base = regress.state_sha256(series(0.01, 900.0))
+    assert regress.state_sha256(series(0.01, 1200.0)) == base
+    assert regress.state_sha256(series(np.nextafter(0.01, 1.0), 900.0)) != base
+    assert len(base) == 64
+
+
+def test_same_scenario_and_seed_give_identical_metrics_and_trajectory():
+    loaded = load_scenario(PUSH_WALL, SHORT)
+    first = run_scenario(loaded, log=False, progress=False)
+    second = run_scenario(loaded, log=False, progress=False)
+    assert first.metrics["status"] == "ok"
+    assert _deterministic(first.metrics) == _deterministic(second.metrics)
+    assert first.metrics["state_sha256"] == second.metrics["state_sha256"]
+    assert first.metrics["state_sha256"] == regress.state_sha256(first.series)
+    for name in regress.STATE_COLUMNS:
+        np.testing.assert_array_equal(first.series[name], second.series[name])
+    # what metrics.json records for a post-mortem
+    versions = first.metrics["versions"]
+    assert {"mujoco", "mink", "proxsuite", "pinocchio"} <= set(versions)
+    assert all(versions[k] not in ("", "unknown") for k in ("mujoco", "pinocchio"))
+    assert first.metrics["scenario_sha256"] == loaded.scenario.digest()
+    assert first.metrics["seed"] == loaded.scenario.seed
+
+
+@pytest.mark.slow
+def test_results_do_not_depend_on_the_number_of_jobs():
+    cases = [
+        regress.Case("qp", PUSH_WALL, SHORTER),
+        regress.Case("fixed", PUSH_WALL, {**SHORTER, "controller.kind": "fixed-com"}),
+    ]
+    one = regress.run_cases(cases, jobs=1)
+    two = regress.run_cases(cases, jobs=2)
+    assert [o.error for o in one + two] == [None] * 4
+    for a, b in zip(one, two, strict=True):
+        assert _deterministic(a.metrics) == _deterministic(b.metrics)
+    # a worker's run is this process's run, bit for bit
+    here = run_scenario(load_scenario(PUSH_WALL, SHORTER), log=False, progress=False)
+    assert one[0].metrics["state_sha256"] == here.metrics["state_sha256"]
+    # and the hash tells the two controllers apart
+    assert one[0].metrics["state_sha256"] != one[1].metrics["state_sha256"]
