@@ -41,8 +41,21 @@ format: setup ## Apply ruff's formatter and autofixes
 	$(BIN)/ruff format balance_sim tests examples
 
 .PHONY: bench
-bench: setup ## Benchmarks: figures and ratios against alternatives measured in the same run
+bench: setup ## Benchmarks: closed loop vs physics, tick times, QP and CSA ratios, in one run
+	@# pypoman (the CSA's peer, GPL: the `bench` extra) builds pycddlib against
+	@# libcdd and GMP; without them the CSA speed-up is reported as not measured.
+	@$(BIN)/python -c "import pypoman" 2>/dev/null || { \
+	  dpkg -s libcdd-dev libgmp-dev >/dev/null 2>&1 || \
+	    { [ "$$(id -u)" = 0 ] && apt-get install -y -q libcdd-dev libgmp-dev; } || \
+	    sudo -n apt-get install -y -q libcdd-dev libgmp-dev || \
+	    echo "bench: apt-get install libcdd-dev libgmp-dev failed (needs root)"; \
+	  $(BIN)/pip install --quiet -e '.[bench]' || \
+	    echo "bench: pypoman not installed: csa_speedup_vs_pypoman is not measured"; }
 	$(BIN)/balance-sim bench
+
+.PHONY: regress
+regress: setup ## Every scenario headless against scenarios/baselines.toml (exit 1 on a regression)
+	$(BIN)/balance-sim regress --out runs/regress
 
 .PHONY: soak
 soak: setup ## Push-wall cycles for 10 simulated minutes: memory growth (< 5 %) and tick-time drift
