@@ -125,6 +125,7 @@ class SweepResult:
         cases: One dict per case: "params", "status", "survived", "balanced", "holds" and
             the :data:`FIGURES`.
         summary: "largest_recovered_push_N" (survived), "smallest_failed_push_N",
+            "largest_push_with_status_ok_N" (balanced),
             "largest_recovered_push_N_by" (per combination of the other
             parameters) and "lowest_friction_holding_60N" (per friction).
     """
@@ -326,6 +327,8 @@ def summarise(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         bad = [abs(r["params"]["push"]) for r in pushes if not r["survived"]]
         summary["largest_recovered_push_N"] = max(ok) if ok else None
         summary["smallest_failed_push_N"] = min(bad) if bad else None
+        ok_status = [abs(r["params"]["push"]) for r in pushes if r["balanced"]]
+        summary["largest_push_with_status_ok_N"] = max(ok_status) if ok_status else None
         groups: dict[str, list[float]] = {}
         for r in pushes:
             others = {k: v for k, v in r["params"].items() if k != "push"}

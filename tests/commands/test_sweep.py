@@ -110,6 +110,7 @@ def test_sweep_runs_writes_and_summarises(base, tmp_path):
     assert status[:2] == ["ok", "ok"] and status[2] == "fell"
     assert result.summary["largest_recovered_push_N"] == 20.0
     assert result.summary["smallest_failed_push_N"] == 600.0
+    assert result.summary["largest_push_with_status_ok_N"] == 20.0
     out = tmp_path / "out"
     sweep.write_outputs(out, s, result)
     doc = json.loads((out / "sweep.json").read_text())

@@ -460,3 +460,22 @@ def test_mass_error_of_10_percent_still_holds_60N():
     assert result.status == "ok", result.metrics["events"]
     assert result.metrics["mass_kg"] != pytest.approx(39.0, abs=0.1)  # the plant's, not nominal
     assert result.metrics["hold_force_mean_N"] == pytest.approx(60.0, abs=2.0)
+
+
+@pytest.mark.slow
+def test_nan_on_the_hand_sensor_is_detected_within_one_tick_and_the_robot_stands():
+    loaded = load_scenario(SCENARIO_DIR / "faults" / "sensor_nan.toml", {"duration": 11.0})
+    ticks = []
+
+    def record(plant, meas, out):
+        waist = float(plant.data.xpos[description.body_id(plant.model, names.BASE_BODY), 2])
+        ticks.append((meas.t, out.status.value, bool(np.all(np.isfinite(out.q_target))), waist))
+
+    result = run_scenario(loaded, log=False, progress=False, on_tick=record)
+    t_fault = next(t for t, e in result.events if e.startswith("fault[0] sensor-nan"))
+    first = next(t for t, status, _, _ in ticks if status == "sensor-fault")
+    assert 9.5 <= t_fault < 9.5 + DT
+    assert first - t_fault < DT - 1e-9  # the controller's answer at the fault's own tick
+    assert all(ok for _, _, ok, _ in ticks)
+    assert min(w for *_, w in ticks) > 0.7  # half-sitting: 0.73 m
+    assert result.status == "sensor-fault"
