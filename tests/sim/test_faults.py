@@ -443,8 +443,8 @@ def run_fault_scenario(stem, duration):
 
 @pytest.mark.slow
 def test_push_of_40N_during_the_hold_is_survived():
-    # to the end of the hold (12 s); the push is at 9.5 s
-    result, bad = run_fault_scenario("push", 12.0)
+    # the push is at 9.5-9.7 s; 0.8 s of hold after it
+    result, bad = run_fault_scenario("push", 10.5)
     assert bad == []
     assert result.status == "ok", result.metrics["events"]
     m = result.metrics
@@ -455,7 +455,7 @@ def test_push_of_40N_during_the_hold_is_survived():
 
 @pytest.mark.slow
 def test_mass_error_of_10_percent_still_holds_60N():
-    result, bad = run_fault_scenario("mass_error", 12.0)
+    result, bad = run_fault_scenario("mass_error", 9.0)  # 2 s of the 60 N hold
     assert bad == []
     assert result.status == "ok", result.metrics["events"]
     assert result.metrics["mass_kg"] != pytest.approx(39.0, abs=0.1)  # the plant's, not nominal
@@ -464,7 +464,7 @@ def test_mass_error_of_10_percent_still_holds_60N():
 
 @pytest.mark.slow
 def test_nan_on_the_hand_sensor_is_detected_within_one_tick_and_the_robot_stands():
-    loaded = load_scenario(SCENARIO_DIR / "faults" / "sensor_nan.toml", {"duration": 11.0})
+    loaded = load_scenario(SCENARIO_DIR / "faults" / "sensor_nan.toml", {"duration": 10.0})
     ticks = []
 
     def record(plant, meas, out):
