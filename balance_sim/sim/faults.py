@@ -18,7 +18,9 @@ Each fault has a ``time`` (s, simulation time at which it starts) and a
   scaled by a seeded random factor in ``[1 - scale, 1 + scale]`` and/or
   ``add_mass`` kg is added at the centre of mass of named bodies. The
   controller's model stays nominal, so it balances a robot it does not know
-  exactly.
+  exactly. The plant's force sensors keep compensating the nominal weight of
+  the link below them (as a real robot's compensation uses its model), so a
+  scaled hand or foot link shows as a small force offset (0.1 x its weight).
 
 Timing: the injector acts once per control tick. A fault starts at the first
 tick whose time (the plant's measurement instant) is at or after its ``time``
