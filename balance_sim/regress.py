@@ -153,12 +153,15 @@ class CaseBaseline(_Strict):
         status: The run's status (compared exactly).
         success: Whether the run met its scenario's success criteria (exactly).
         state_sha256: Hash of its state trajectory (reported, not compared).
+        wall_s: Wall-clock time of the case when recorded, s: never compared,
+            only used to start the longest cases first.
         metrics: Metric name -> baseline and tolerance.
     """
 
     status: Annotated[str, Field(min_length=1)]
     success: bool | None = None
     state_sha256: str | None = None
+    wall_s: NonNegative | None = None
     metrics: dict[str, MetricBaseline] = Field(default_factory=dict)
 
 
@@ -274,6 +277,8 @@ def dump_baselines(baselines: Baselines) -> str:
             lines.append(f"success = {_toml_value(case.success)}")
         if case.state_sha256 is not None:
             lines.append(f"state_sha256 = {_toml_value(case.state_sha256)}")
+        if case.wall_s is not None:
+            lines.append(f"wall_s = {_toml_value(case.wall_s)}")
         if case.metrics:
             lines.append(f"[cases.{_toml_key(name)}.metrics]")
             for metric, b in case.metrics.items():
@@ -452,7 +457,10 @@ WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THRE
 
 
 def run_cases(
-    cases: Sequence[Case], jobs: int, on_done: Callable[[Outcome], None] | None = None
+    cases: Sequence[Case],
+    jobs: int,
+    on_done: Callable[[Outcome], None] | None = None,
+    expected_s: Mapping[str, float | None] | None = None,
 ) -> list[Outcome]:
     """Run the cases over ``jobs`` spawned worker processes; return outcomes in case order.
 
@@ -463,6 +471,8 @@ def run_cases(
         cases: The cases.
         jobs: Worker processes (at least 1).
         on_done: Called in this process as each case finishes (progress).
+        expected_s: Expected wall time of each case, s: the longest start
+            first (unknown ones before all), which shortens the suite.
     """
     if jobs < 1:
         raise InputError(f"must be at least 1, got {jobs}", field="--jobs")
@@ -473,8 +483,13 @@ def run_cases(
     try:
         ctx = multiprocessing.get_context("spawn")
         out: dict[int, Outcome] = {}
+        expected = expected_s or {}
+        order = sorted(
+            enumerate(cases),
+            key=lambda ic: -(expected.get(ic[1].name) or math.inf),
+        )
         with ctx.Pool(min(jobs, len(cases)), maxtasksperchild=1) as pool:
-            for i, outcome in pool.imap_unordered(_run_indexed, list(enumerate(cases))):
+            for i, outcome in pool.imap_unordered(_run_indexed, order):
                 out[i] = outcome
                 if on_done is not None:
                     on_done(outcome)
@@ -730,6 +745,7 @@ def updated_baselines(
             status=str(o.metrics.get("status")),
             success=success if isinstance(success, bool) else None,
             state_sha256=o.metrics.get("state_sha256"),
+            wall_s=round(o.wall_s, 1),
             metrics=metrics,
         )
     return Baselines(defaults=baselines.defaults, variants=baselines.variants, cases=cases)

@@ -103,6 +103,7 @@ def test_baselines_file_round_trip(tmp_path):
                 status="force-not-reached",
                 success=False,
                 state_sha256="ab" * 32,
+                wall_s=12.5,
                 metrics={
                     "x": MetricBaseline(value=1e-5, tol=0.5, rel=0.1),
                     "y": MetricBaseline(value=math.nan, tol=0.0),
@@ -117,7 +118,7 @@ def test_baselines_file_round_trip(tmp_path):
     back = regress.load_baselines(path)
     assert back.variants == b.variants and back.defaults == b.defaults
     case = back.cases["push_wall:fixed-com"]
-    assert case.status == "force-not-reached" and case.success is False
+    assert case.status == "force-not-reached" and case.success is False and case.wall_s == 12.5
     assert case.metrics["x"].value == 1e-5 and math.isnan(case.metrics["y"].value)
     assert not list(tmp_path.glob(".*"))  # no temporary file left
 
@@ -154,7 +155,7 @@ def test_update_keeps_tolerances_adds_defaults_and_skips_timings():
     }
     new = regress.updated_baselines(
         old,
-        [Outcome("c", metrics, 1.0), Outcome("crashed", {}, 1.0, "boom")],
+        [Outcome("c", metrics, 6.04), Outcome("crashed", {}, 1.0, "boom")],
         drop=["gone"],
     )
     c = new.cases["c"]
@@ -163,7 +164,7 @@ def test_update_keeps_tolerances_adds_defaults_and_skips_timings():
     assert c.metrics["max_foot_slip_m"] == MetricBaseline(value=1e-4, tol=tol, rel=rel)
     assert math.isnan(c.metrics["com_shift_at_target_m"].value)
     assert "tick_us_median" not in c.metrics and "realtime_factor" not in c.metrics
-    assert c.success is True and c.state_sha256 == "f" * 64
+    assert c.success is True and c.state_sha256 == "f" * 64 and c.wall_s == 6.0
     assert new.cases["crashed"] == old.cases["crashed"]
     assert "gone" not in new.cases
 

@@ -160,15 +160,16 @@ def run_suite(
     every = regress.discover_cases(baselines, source=baselines_path)
     cases = regress.select_cases(every, only)
     stale = [] if only else regress.stale_cases(baselines, every)
+    expected = {name: b.wall_s for name, b in baselines.cases.items()}
     t0 = time.perf_counter()
     if progress and cases:
         with _progress(len(cases)) as bar:
             task = bar.add_task("regress", total=len(cases), last="")
             outcomes = regress.run_cases(
-                cases, jobs, lambda o: bar.update(task, advance=1, last=o.case)
+                cases, jobs, lambda o: bar.update(task, advance=1, last=o.case), expected
             )
     else:
-        outcomes = regress.run_cases(cases, jobs)
+        outcomes = regress.run_cases(cases, jobs, expected_s=expected)
     wall = time.perf_counter() - t0
     rows = regress.compare(cases, outcomes, baselines, stale)
     report = regress.Report(rows, outcomes, min(jobs, max(1, len(cases))), wall)
