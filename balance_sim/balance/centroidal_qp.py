@@ -78,9 +78,9 @@ from typing import Literal
 import numpy as np
 import proxsuite
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg.lapack import dgesv as _dgesv
+from scipy.linalg.lapack import dposv as _dposv
 
-from balance_sim.balance.contact import Contact, ContactMode, skew
+from balance_sim.balance.contact import Contact, ContactMode
 from balance_sim.balance.wrench_cone import cone_rows_local, cone_rows_world
 from balance_sim.exceptions import BalanceSimError, InputError
 from balance_sim.sim.measurements import Wrench
@@ -452,18 +452,25 @@ def _same_geometry(old: Contact | None, new: Contact) -> bool:
     )
 
 
-def _same_matrices(old: Contact | None, new: Contact) -> bool:
+def _same_rotation(old: Contact | None, new: Contact) -> bool:
+    """Return whether the contact frame is unchanged (the same array, or equal)."""
+    if old is None:
+        return False
+    if old.rotation is new.rotation:
+        return True
+    return bool(old.rotation.tolist() == new.rotation.tolist())
+
+
+def _same_matrices(old: Contact | None, new: Contact, same_rotation: bool) -> bool:
     """Return whether the QP's matrices are unchanged (only the normal force may differ)."""
-    if not _same_geometry(old, new):
+    if not (same_rotation and _same_geometry(old, new)):
         return False
     assert old is not None
-    if not (
-        np.array_equal(old.position, new.position) and np.array_equal(old.rotation, new.rotation)
-    ):
+    if old.position is not new.position and old.position.tolist() != new.position.tolist():
         return False
     if new.mode is ContactMode.SLIDING:
         a, b = old.sliding_direction_local, new.sliding_direction_local
-        return a is not None and b is not None and bool(np.array_equal(a, b))
+        return a is not None and b is not None and a.tolist() == b.tolist()
     return True
 
 
@@ -535,9 +542,8 @@ class CentroidalQP:
         # Hessian of gamma = m g (x, y) (the CoM moment, N m) in the KKT form of
         # the active-set path: w_c (m g)^2 ||c - c_des||^2 = w_c ||gamma - m g c_des||^2
         self._hg = 2.0 * self.com_weight
-        self._act: tuple[NDArray[np.intp], Array, NDArray[np.intp]] | None = None
+        self._act: tuple[NDArray[np.intp], list[float], list[int]] | None = None
         self._kkt: Array | None = None
-        self._rhs = np.zeros(0)
         self._kkt_mats = True
         self._mg = self.mass * self.gravity
         # The cost is scaled by (m g)^2 so that the wrench term is w_W ||dW||^2:
@@ -582,9 +588,9 @@ class CentroidalQP:
         self._n = n
         self._n_in = n_in
         self._J = np.zeros((6, n))  # world wrench about the origin, from z
-        self._K = np.zeros((nc, 6))  # its constant part, one row per contact
         self._P = np.zeros((n, n))
         self._P_wrench = np.zeros((n, n))
+        self._H_inv = np.zeros((n, n))  # its inverse (block diagonal)
         self._q = np.zeros(n)
         self._A = np.zeros((4, n))
         self._b = np.zeros(4)
@@ -609,6 +615,8 @@ class CentroidalQP:
         # d = d_map @ w_share6: -w_W R^T (force, torque) in each fixed contact's rows
         self._d_map = np.zeros((n, 6))
         self._known_rows = [s.index for s in slots if s.size != 6]
+        self._hd_map = np.zeros((n, 6))
+        self._K_py: list[list[float]] = [[0.0] * 6 for _ in slots]
         self._ksum = [0.0] * 6
         self._cd = (0.0, 0.0)
         self._fixed_slot_pos = {s.index: k for k, s in enumerate(fixed)}
@@ -671,7 +679,8 @@ class CentroidalQP:
         """Recompute one contact's maps and rows (its Contact object changed)."""
         old = slot.contact
         same_geometry = _same_geometry(old, c)
-        same_matrices = same_geometry and _same_matrices(old, c)
+        same_rotation = _same_rotation(old, c)
+        same_matrices = same_geometry and _same_matrices(old, c, same_rotation)
         R = c.rotation
         mode = c.mode
         N = float(c.normal_force or 0.0)
@@ -693,13 +702,10 @@ class CentroidalQP:
                 assert c.sliding_direction is not None
                 f = (R[:, 2] - c.friction * c.sliding_direction) * N
             slot.m[:3] = f
-            K = self._K[slot.index]
-            K[:3] = f
             px, py, pz = c.position.tolist()
             fx, fy, fz = f.tolist()
-            K[3] = py * fz - pz * fy
-            K[4] = pz * fx - px * fz
-            K[5] = px * fy - py * fx
+            k_row = [fx, fy, fz, py * fz - pz * fy, pz * fx - px * fz, px * fy - py * fx]
+            self._K_py[slot.index] = k_row  # its constant part about the origin
         if not same_matrices:
             # M: world wrench about p from z (the local wrench's free part
             # rotated); J: the same about the origin (moment += p x force).
@@ -713,12 +719,19 @@ class CentroidalQP:
                 RT = self._fixed_Rw[k].T
                 self._d_map[slot.start : slot.start + 3, :3] = RT
                 self._d_map[slot.start + 3 : slot.start + 6, 3:] = RT
+                # H^-1 d_map (the fixed contacts' Hessian block is w_W I)
+                np.multiply(
+                    self._d_map[slot.start : slot.start + 6],
+                    1.0 / self._ww2,
+                    out=self._hd_map[slot.start : slot.start + 6],
+                )
                 self._fixed_pos[k] = c.position
                 self._pos_sum = self._fixed_pos.sum(axis=0).tolist()
                 D = None if same_geometry else np.eye(6)
             elif mode is ContactMode.PRESCRIBED:
-                M[:3, :2] = R[:, :2]
-                M[3:, 2:] = R
+                if not (same_rotation and same_geometry):
+                    M[:3, :2] = R[:, :2]
+                    M[3:, 2:] = R
                 D = None if same_geometry else np.eye(5)
             else:
                 s = c.sliding_direction_local
@@ -737,10 +750,22 @@ class CentroidalQP:
                 J[3:, sl] = M[3:]
             else:
                 J[:3, sl] = M[:3]
-                np.matmul(skew(c.position), M[:3], out=J[3:, sl])
-                J[3:, sl] += M[3:]
+                px, py, pz = c.position.tolist()
+                sk = np.array(((0.0, -pz, py), (pz, 0.0, -px), (-py, px, 0.0)))  # skew(p)
+                Jm = J[3:, sl]
+                np.matmul(sk, M[:3], out=Jm)
+                Jm += M[3:]
             if D is not None:
                 self._P_wrench[sl, sl] = self._ww2 * D
+                if mode is ContactMode.SLIDING:
+                    # D = I + mu^2 s s^T with |s| = 1: det 1 + mu^2
+                    inv = 1.0 / (self._ww2 * (1.0 + m2))
+                    self._H_inv[sl, sl] = (
+                        (D[1, 1] * inv, -D[0, 1] * inv),
+                        (-D[0, 1] * inv, D[0, 0] * inv),
+                    )
+                else:
+                    self._H_inv[sl, sl] = D * (1.0 / self._ww2)
             self._dirty_H = self._dirty_A = True
             self._kkt_mats = True
             if self.com_bounds is not None:
@@ -804,9 +829,10 @@ class CentroidalQP:
         bounds, ``d`` and the desired CoM.
         """
         cd = np.asarray(com_des, dtype=float).reshape(-1)[:2]
-        if cd.shape[0] != 2 or not (math.isfinite(cd[0]) and math.isfinite(cd[1])):
+        cdl = cd.tolist()
+        if len(cdl) != 2 or not (math.isfinite(cdl[0]) and math.isfinite(cdl[1])):
             raise InputError(
-                f"com_des must be two finite numbers (x, y), m; got {cd.tolist()}",
+                f"com_des must be two finite numbers (x, y), m; got {cdl}",
                 field="com_des",
             )
         if not contacts:
@@ -826,17 +852,16 @@ class CentroidalQP:
                     return
             self._update_slot(slot, c)
         mg = self._mg
-        if self._known_rows:
-            ksum = (
-                self._K.sum(axis=0).tolist()
-                if len(self._known_rows) > 1
-                else self._K[self._known_rows[0]].tolist()
-            )
+        known = self._known_rows
+        if len(known) == 1:
+            ksum = self._K_py[known[0]]
+        elif known:
+            ksum = [sum(col) for col in zip(*(self._K_py[i] for i in known), strict=True)]
         else:
             ksum = [0.0] * 6
         self._ksum = ksum
         k0, k1, k2, k3, k4, _k5 = ksum
-        xd, yd = cd.tolist()
+        xd, yd = cdl
         self._cd = (xd, yd)
         # Desired wrenches (see the module docstring): prescribed and sliding
         # contacts their known force and zero torque (their part of
@@ -857,16 +882,16 @@ class CentroidalQP:
                 (-mg * xd - k4 - (pz * fx - px * fz)) * inv,
                 0.0,
             )
-            # row form: (-w_W R^T w)^T = w^T (-w_W R), for force and torque at once;
-            # the rows of the other contacts' variables are zero
-            np.matmul(self._d_map, self._w_share6, out=self._d)
-        problem = self._problem
-        problem.com_des[:] = cd
-        problem.infeasible_reason = next((x for x in self._reasons if x is not None), None)
+            # d = d_map @ w_share6 is formed where it is needed: the rows of
+            # the other contacts' variables are zero
+        self._problem.infeasible_reason = next((x for x in self._reasons if x is not None), None)
 
     def _reduce(self) -> CentroidalProblem:
         """Fill the reduced problem's P, q, A, b and CoM-bound rows (after the core)."""
         mg = self._mg
+        self._problem.com_des[:] = self._cd
+        # row form: (-w_W R^T w)^T = w^T (-w_W R), for force and torque at once
+        np.matmul(self._d_map, self._w_share6, out=self._d)
         J = self._J
         k0, k1, k2, k3, k4, k5 = self._ksum
         self._b[:] = (-k0, -k1, mg - k2, -k5)
@@ -1102,87 +1127,101 @@ class CentroidalQP:
         sign = np.where(y[active] > 0.0, 1.0, -1.0)
         # index into [l; u]: the bound each active row sits on
         bidx = active + np.where(sign > 0.0, self._n_in, 0)
-        self._act = (active, sign, bidx.astype(np.intp))
+        self._act = (active, sign.tolist(), bidx.tolist())
         self._kkt = None
 
-    def _assemble_kkt(self) -> Array:
-        """Assemble the KKT matrix of the current active set (see :meth:`_fast_solve`)."""
+    def _assemble_fast(self) -> None:
+        """Assemble the active-set path's matrices for the current active set."""
         assert self._act is not None
         rows = self._act[0]
         n, k = self._n, rows.shape[0]
-        m = n + 6 + k
-        kkt = np.zeros((m, m))
-        kkt[:n, :n] = self._P_wrench
-        kkt[n : n + 6, :n] = self._J
-        kkt[:n, n : n + 6] = self._J.T
-        kkt[n + 3, n + 3] = kkt[n + 4, n + 4] = -1.0 / self._hg
+        G = np.zeros((6 + k, n))
+        G[:6] = self._J
         if k:
-            Cw = self._C[rows]
-            kkt[n + 6 :, :n] = Cw
-            kkt[:n, n + 6 :] = Cw.T
-        self._kkt = kkt
-        self._rhs = np.zeros(m)
+            G[6:] = self._C[rows]
+        self._G = G
+        self._r = np.zeros(6 + k)
+        # every inequality row twice, -C z <= -l and C z <= u, in the order of
+        # [l; u]; the CoM-bound rows (checked on the CoM itself) are left out
+        nc, n_in = self._n_cone, self._n_in
+        Cs = np.zeros((2 * n_in, n))
+        Cs[:nc] = -self._C[:nc]
+        Cs[n_in : n_in + nc] = self._C[:nc]
+        self._Cs = Cs
+        self._hs = np.zeros(2 * n_in)
+        self._hs_sign = np.zeros(2 * n_in)
+        self._hs_sign[:nc] = -1.0
+        self._hs_sign[n_in : n_in + nc] = 1.0
+        self._kkt = G
         self._kkt_mats = False
-        return kkt
 
     def _fast_solve(
         self, contacts: Sequence[Contact], build_us: float, t1: float
     ) -> CentroidalResult | None:
         """Solve this tick on the previous tick's active set; None when not certified.
 
-        With the CoM written as gamma = m g (x, y) and eliminated through its
-        own stationarity (gamma = m g c_des - (lambda_4, -lambda_3) / h), the
-        KKT system of the active set W is
+        With the CoM written as gamma = m g (x, y) (its moment, N m) and
+        eliminated through its own stationarity (gamma = m g c_des - (lambda_4,
+        -lambda_3) / h, h = 2 w_c), the KKT system of the active set W is
 
-            [P_w   J^T   C_W^T] [z]        [-d]
-            [J     D     0    ] [lambda] = [h ]
-            [C_W   0     0    ] [mu]       [bounds_W]
+            [H   G^T] [z]   [-d]
+            [G  -L  ] [nu] = [r ],    G = [J; C_W],
 
-        with J the 6 Newton-Euler rows (about the origin, in z), D =
-        diag(0, 0, 0, -1/h, -1/h, 0) and h = 2 w_c. One LU solve (LAPACK's
-        dgesv, backward stable: the KKT rows hold to rounding) gives a point
-        that is the QP's unique optimum when it is primal feasible (every
-        inequality row within :data:`_FAST_TOL`) and dual feasible (each active
-        row's multiplier has the sign of its bound): the KKT conditions of a
-        convex QP, checked here, are its certificate. Otherwise the caller
-        falls back to proxsuite.
+        with H = P_w (the wrench weights, block diagonal), J the 6
+        Newton-Euler rows about the origin in z, C_W the active rows, L =
+        diag(0, 0, 0, 1/h, 1/h, 0, 0...) and r their right-hand sides. It is
+        solved through its Schur complement: S nu' = G H^-1 d + r with S = G
+        H^-1 G^T + L (symmetric positive definite, 6 + |W| rows: one Cholesky
+        solve, LAPACK's dposv), nu = -nu' and z = H^-1 G^T nu' - H^-1 d. The
+        rows of G then hold to rounding (Cholesky is backward stable) and
+        stationarity holds by construction. The point is the QP's unique
+        optimum when it is also primal feasible (every inequality row within
+        :data:`_FAST_TOL`) and dual feasible (each active row's multiplier has
+        the sign of its bound): the KKT conditions of a convex QP, checked
+        here, are its certificate. Otherwise the caller falls back to proxsuite.
         """
         assert self._act is not None
-        n = self._n
-        kkt = self._kkt
-        if kkt is None:
-            kkt = self._assemble_kkt()
+        if self._kkt is None:
+            self._assemble_fast()
         elif self._kkt_mats:
-            J = self._J
-            kkt[:n, :n] = self._P_wrench
-            kkt[n : n + 6, :n] = J
-            kkt[:n, n : n + 6] = J.T
+            self._G[:6] = self._J
             self._kkt_mats = False
-        rhs = self._rhs
-        np.negative(self._d, out=rhs[:n])
+        G = self._G
+        H_inv = self._H_inv
         mg = self._mg
         k0, k1, k2, k3, k4, k5 = self._ksum
         xd, yd = self._cd
-        rhs[n : n + 6] = (-k0, -k1, mg - k2, -k3 + mg * yd, -k4 - mg * xd, -k5)
+        r = self._r
+        r[:6] = (-k0, -k1, mg - k2, -k3 + mg * yd, -k4 - mg * xd, -k5)
         rows, sign, bidx = self._act
-        if rows.shape[0]:
-            np.take(self._lu2, bidx, out=rhs[n + 6 :])
-        x, info = _dgesv(kkt, rhs)[2:]
+        lu2 = self._lu2
+        for j, i in enumerate(bidx):
+            r[6 + j] = lu2[i]
+        Y = G @ H_inv
+        S = Y @ G.T
+        h_inv = 1.0 / self._hg
+        S[3, 3] += h_inv
+        S[4, 4] += h_inv
+        Hd = self._hd_map @ self._w_share6  # H^-1 d
+        t = G @ Hd
+        t += r
+        nu, info = _dposv(S.T, t, overwrite_a=1)[1:]
         if info != 0:
             return None
-        z = x[:n]
-        nc = self._n_cone
-        v = self._C[:nc] @ z
-        if not (
-            (v - self._u[:nc]).max(initial=0.0) <= _FAST_TOL
-            and (self._l[:nc] - v).max(initial=0.0) <= _FAST_TOL
-        ):
+        z = Y.T @ nu
+        z -= Hd
+        v = self._Cs @ z
+        v -= np.multiply(lu2, self._hs_sign, out=self._hs)
+        if not v.max() <= _FAST_TOL:
             return None
-        if rows.shape[0] and not (x[n + 6 :] * sign).min() >= -_FAST_TOL:
-            return None
+        if rows.shape[0]:
+            for m, sg in zip(nu[6:].tolist(), sign, strict=True):
+                # multiplier -m: >= 0 at an upper bound, <= 0 at a lower one
+                if m * sg > _FAST_TOL:
+                    return None
         s = 1.0 / (self._hg * mg)
-        cx = xd - float(x[n + 4]) * s
-        cy = yd + float(x[n + 3]) * s
+        cx = xd + float(nu[4]) * s
+        cy = yd - float(nu[3]) * s
         bx = self.com_bounds
         if bx is not None and not (
             bx[0, 0] - _FAST_TOL <= cx <= bx[0, 1] + _FAST_TOL
@@ -1191,23 +1230,37 @@ class CentroidalQP:
             return None
         W = (self._M_all @ z + self._m_all).reshape(-1, 6)
         wrenches = {name: Wrench(W[i, :3], W[i, 3:]) for i, name in enumerate(self._names)}
-        com = np.array((cx, cy, self.com_height))
         solve_us = (time.perf_counter() - t1) * 1e6
-        return CentroidalResult(
-            status=QPStatus.SOLVED,
-            com=com,
-            wrenches=wrenches,
-            com_des=np.array(self._cd),
-            build_time_us=build_us,
-            solve_time_us=solve_us,
-            iterations=1,
-            contacts=tuple(contacts),
-            mass=self.mass,
-            gravity=self.gravity,
-            com_bounds=self.com_bounds,
-            solver="active-set",
-            _z=z,
+        return _result(
+            {
+                "status": QPStatus.SOLVED,
+                "com": np.array((cx, cy, self.com_height)),
+                "wrenches": wrenches,
+                "com_des": np.array(self._cd),
+                "build_time_us": build_us,
+                "solve_time_us": solve_us,
+                "iterations": 1,
+                "contacts": tuple(contacts),
+                "mass": self.mass,
+                "gravity": self.gravity,
+                "com_bounds": self.com_bounds,
+                "message": "",
+                "solver": "active-set",
+                "_z": z,
+            }
         )
+
+
+def _result(fields: dict[str, object]) -> CentroidalResult:
+    """Make a CentroidalResult from all its fields without the dataclass __init__.
+
+    The frozen dataclass's __init__ sets each of its 14 fields through
+    object.__setattr__ (about 3 us a tick); this fills the instance's
+    __dict__ in one go, with the same result (the instance stays frozen).
+    """
+    out = object.__new__(CentroidalResult)
+    out.__dict__.update(fields)
+    return out
 
 
 def _check_bounds(com_bounds: ArrayLike | None) -> Array | None:

@@ -18,12 +18,17 @@ The feet are the same Contact objects every tick (they do not move), which
 is how a controller calls :class:`CentroidalQP`.
 
 For each stance the median time of ``CentroidalQP.solve_contacts`` (build and
-solve, warm-started, one object kept alive) is compared with the solve time
-alone of daqp, quadprog and osqp through qpsolvers, on copies of the very
-matrices our build produced at the same ticks (the reduced problem).
+solve, warm-started, one object kept alive: the call a controller makes) is
+compared with the solve time alone of daqp, quadprog and osqp through
+qpsolvers, on copies of the very matrices our build produced at the same
+ticks (the reduced problem, built outside the timed call).
 ``ratio_vs_best_alternative`` = our build+solve / the fastest alternative's
 solve; ``qp_ratio_vs_best_alternative`` is the largest of the stances'
-ratios (the worst case).
+ratios (the worst case). ``ours_paths`` gives the fraction of ticks that
+each path of :class:`CentroidalQP` answered (``active-set``: one KKT solve on
+the previous tick's active set, certified; ``proxsuite``: the solver of
+record), and ``proxsuite_only_*`` the same loop with the active-set path off
+(every tick through proxsuite), in the same run.
 """
 
 from __future__ import annotations
@@ -122,26 +127,38 @@ def bench_stance(
     qp = CentroidalQP(stance.mass, gravity=stance.gravity, com_height=stance.com_height)
     qp.solve_contacts(ticks[0], com_des)  # the first (cold) solve is not a tick of the loop
     totals, builds, solves, iterations = [], [], [], []
+    paths: dict[str, int] = {}
     problems: list[CentroidalProblem] = []
     reference: list[np.ndarray] = []
     failures = 0
     for i, contacts in enumerate(ticks):
         t0 = time.perf_counter()
-        problem = qp.build(contacts, com_des)
-        t1 = time.perf_counter()
-        result = qp.solve(problem, contacts, (t1 - t0) * 1e6)
-        t2 = time.perf_counter()
-        totals.append(t2 - t0)
-        builds.append(t1 - t0)
-        solves.append(t2 - t1)
+        result = qp.solve_contacts(contacts, com_des)
+        totals.append(time.perf_counter() - t0)
+        builds.append(result.build_time_us * 1e-6)
+        solves.append(result.solve_time_us * 1e-6)
         iterations.append(result.iterations)
+        paths[result.solver] = paths.get(result.solver, 0) + 1
         if not result.ok:
             failures += 1
         elif i % alternatives_every == 0:
-            problems.append(problem.copy())
+            # the same tick's reduced problem (same contacts: nothing is rebuilt)
+            problems.append(qp.build(contacts, com_des).copy())
             assert result._z is not None
             reference.append(result._z.copy())
     ours = _median_us(totals)
+    # the same loop with every tick through proxsuite (the active-set path off)
+    ref_qp = CentroidalQP(
+        stance.mass, gravity=stance.gravity, com_height=stance.com_height, active_set=False
+    )
+    ref_qp.solve_contacts(ticks[0], com_des)
+    ref_totals, ref_builds, ref_solves = [], [], []
+    for contacts in ticks:
+        t0 = time.perf_counter()
+        result = ref_qp.solve_contacts(contacts, com_des)
+        ref_totals.append(time.perf_counter() - t0)
+        ref_builds.append(result.build_time_us * 1e-6)
+        ref_solves.append(result.solve_time_us * 1e-6)
     alt: dict[str, float] = {}
     agreement: dict[str, float] = {}
     for solver in solvers:
@@ -159,6 +176,10 @@ def bench_stance(
         "ours_build_us": _median_us(builds),
         "ours_solve_us": _median_us(solves),
         "ours_iterations_median": float(np.median(iterations)),
+        "ours_paths": {k: v / len(ticks) for k, v in sorted(paths.items())},
+        "proxsuite_only_build_solve_us": _median_us(ref_totals),
+        "proxsuite_only_build_us": _median_us(ref_builds),
+        "proxsuite_only_solve_us": _median_us(ref_solves),
         "alternatives_solve_us": alt,
         "alternatives_max_abs_diff": agreement,
         "best_alternative": best,
