@@ -440,6 +440,8 @@ class _Slot:
     M: Array  # (6, n_i) world wrench about p from z_i
     m: Array  # (6,) world wrench about p, constant part
     fz_col: Array | None = None  # prescribed: -U[:, 2], the cone's bound per newton
+    u_rows: Array | None = None  # view of the upper bounds of its rows
+    cols: list[list[float]] | None = None  # the columns of its rotation (x, y, z)
 
 
 def _same_geometry(old: Contact | None, new: Contact) -> bool:
@@ -545,6 +547,7 @@ class CentroidalQP:
         self._act: tuple[NDArray[np.intp], list[float], list[int]] | None = None
         self._kkt: Array | None = None
         self._kkt_mats = True
+        self._ghd_stale = True
         self._mg = self.mass * self.gravity
         # The cost is scaled by (m g)^2 so that the wrench term is w_W ||dW||^2:
         # w_c (m g)^2 ||dc||^2 + w_W ||dW||^2.
@@ -571,9 +574,16 @@ class CentroidalQP:
         start = 0
         row = 0
         n = sum(_SIZES[c.mode] for c in contacts)
-        # every contact's world wrench about its point, stacked: W = M_all z + m_all
-        self._M_all = np.zeros((6 * len(contacts), n))
-        self._m_all = np.zeros(6 * len(contacts))
+        n_in = sum(_ROWS[c.mode] for c in contacts) + (2 if self.com_bounds is not None else 0)
+        # every contact's world wrench about its point, stacked: W = M_all z + m_all.
+        # For the active-set path, the rows below M_all are the inequality rows
+        # as slacks (C z - l; u - C z) >= 0 and those below m_all their offsets,
+        # so that one product gives the wrenches and the slacks.
+        nw = 6 * len(contacts)
+        self._MC = np.zeros((nw + 2 * n_in, n))
+        self._off = np.zeros(nw + 2 * n_in)
+        self._M_all = self._MC[:nw]
+        self._m_all = self._off[:nw]
         for i, c in enumerate(contacts):
             size = _SIZES[c.mode]
             n_rows = _ROWS[c.mode]
@@ -582,7 +592,6 @@ class CentroidalQP:
             slots.append(_Slot(None, i, start, size, row, n_rows, M, m))
             start += size
             row += n_rows
-        n_in = row + (2 if self.com_bounds is not None else 0)
         nc = len(contacts)
         self._slots = slots
         self._n = n
@@ -600,6 +609,8 @@ class CentroidalQP:
         self._l = self._lu2[:n_in]
         self._l[:] = -_INF
         self._u = self._lu2[n_in:]
+        for slot in slots:
+            slot.u_rows = self._u[slot.row : slot.row + slot.n_rows]
         self._n_cone = row
         self._Ccom = np.zeros((2, n))
         self._c0 = np.zeros(2)
@@ -680,6 +691,16 @@ class CentroidalQP:
         old = slot.contact
         same_geometry = _same_geometry(old, c)
         same_rotation = _same_rotation(old, c)
+        if (
+            same_geometry
+            and same_rotation
+            and c.mode is not ContactMode.FIXED
+            and old is not None
+            and old.min_normal_force == c.min_normal_force
+            and old.max_normal_force == c.max_normal_force
+        ):
+            self._update_known(slot, old, c)
+            return
         same_matrices = same_geometry and _same_matrices(old, c, same_rotation)
         R = c.rotation
         mode = c.mode
@@ -720,6 +741,7 @@ class CentroidalQP:
                 self._d_map[slot.start : slot.start + 3, :3] = RT
                 self._d_map[slot.start + 3 : slot.start + 6, 3:] = RT
                 # H^-1 d_map (the fixed contacts' Hessian block is w_W I)
+                self._ghd_stale = True
                 np.multiply(
                     self._d_map[slot.start : slot.start + 6],
                     1.0 / self._ww2,
@@ -766,10 +788,7 @@ class CentroidalQP:
                     )
                 else:
                     self._H_inv[sl, sl] = D * (1.0 / self._ww2)
-            self._dirty_H = self._dirty_A = True
-            self._kkt_mats = True
-            if self.com_bounds is not None:
-                self._dirty_C = True
+            self._matrices_changed()
         rows = slice(slot.row, slot.row + slot.n_rows)
         if mode is ContactMode.FIXED:
             if not same_geometry:
@@ -802,7 +821,94 @@ class CentroidalQP:
             self._l[slot.row] = -c.half_width * N
             self._u[slot.row + 1] = c.half_length * N
             self._l[slot.row + 1] = -c.half_length * N
+        slot.cols = R.T.tolist()
         slot.contact = c
+
+    def _update_known(self, slot: _Slot, old: Contact, c: Contact) -> None:
+        """Update a prescribed or sliding contact whose frame, size and bounds are unchanged.
+
+        The common per-tick change of a hand (its point, normal force and
+        sliding direction), in floats: the same numbers as :meth:`_update_slot`.
+        """
+        assert slot.cols is not None
+        (x0, x1, x2), (y0, y1, y2), (n0, n1, n2) = slot.cols
+        N = float(c.normal_force or 0.0)
+        hi = c.max_normal_force
+        if N < c.min_normal_force - 1e-12 or (hi is not None and N > hi + 1e-12):
+            self._reasons[slot.index] = (
+                f"contact '{c.name}': normal_force {N:g} N is outside its bounds "
+                f"[{c.min_normal_force:g}, {hi if hi is not None else 'inf'}] N"
+            )
+        else:
+            self._reasons[slot.index] = None
+        px, py, pz = c.position.tolist()
+        moved = old.position is not c.position and old.position.tolist() != [px, py, pz]
+        st = slot.start
+        J = self._J
+        if c.mode is ContactMode.PRESCRIBED:
+            fx, fy, fz = n0 * N, n1 * N, n2 * N
+            if moved:
+                # moments about the origin of the force columns: p x (R e_x), p x (R e_y)
+                J[3:, st : st + 2] = (
+                    (py * x2 - pz * x1, py * y2 - pz * y1),
+                    (pz * x0 - px * x2, pz * y0 - px * y2),
+                    (px * x1 - py * x0, px * y1 - py * y0),
+                )
+                self._matrices_changed()
+            assert slot.fz_col is not None and slot.u_rows is not None
+            np.multiply(slot.fz_col, N, out=slot.u_rows)
+        else:
+            mu = c.friction
+            s_new = c.sliding_direction_local
+            assert s_new is not None
+            s0, s1 = s_new.tolist()
+            # the force N (n - mu s), s = R (s0, s1, 0)
+            fx = N * (n0 - mu * (s0 * x0 + s1 * y0))
+            fy = N * (n1 - mu * (s0 * x1 + s1 * y1))
+            fz = N * (n2 - mu * (s0 * x2 + s1 * y2))
+            s_old = old.sliding_direction_local
+            if s_old is None or s_old.tolist() != [s0, s1]:
+                # tau_z = mu (s_x tau_x + s_y tau_y): M's torque rows R[:, :2] + mu R e_z s^T
+                a, b = mu * s0, mu * s1
+                cols = (
+                    (x0 + a * n0, y0 + b * n0),
+                    (x1 + a * n1, y1 + b * n1),
+                    (x2 + a * n2, y2 + b * n2),
+                )
+                slot.M[3:] = cols
+                J[3:, st : st + 2] = cols  # no free force: the moment rows are M's
+                m2 = mu * mu
+                d00, d11, d01 = 1.0 + m2 * s0 * s0, 1.0 + m2 * s1 * s1, m2 * s0 * s1
+                w = self._ww2
+                self._P_wrench[st : st + 2, st : st + 2] = ((w * d00, w * d01), (w * d01, w * d11))
+                inv = 1.0 / (w * (1.0 + m2))  # det D = 1 + mu^2 (|s| = 1)
+                self._H_inv[st : st + 2, st : st + 2] = (
+                    (d11 * inv, -d01 * inv),
+                    (-d01 * inv, d00 * inv),
+                )
+                self._matrices_changed()
+            up, lo, r = self._u, self._l, slot.row
+            up[r] = c.half_width * N
+            lo[r] = -c.half_width * N
+            up[r + 1] = c.half_length * N
+            lo[r + 1] = -c.half_length * N
+        slot.m[:3] = (fx, fy, fz)
+        self._K_py[slot.index] = [
+            fx,
+            fy,
+            fz,
+            py * fz - pz * fy,
+            pz * fx - px * fz,
+            px * fy - py * fx,
+        ]
+        slot.contact = c
+
+    def _matrices_changed(self) -> None:
+        """Mark J (and so P, A and the active-set matrices) as changed."""
+        self._dirty_H = self._dirty_A = True
+        self._kkt_mats = True
+        if self.com_bounds is not None:
+            self._dirty_C = True
 
     def build(self, contacts: Sequence[Contact], com_des: ArrayLike) -> CentroidalProblem:
         """Build the QP for this tick, reusing what has not changed.
@@ -1140,20 +1246,23 @@ class CentroidalQP:
         if k:
             G[6:] = self._C[rows]
         self._G = G
+        self._GHd = G @ self._hd_map
         self._r = np.zeros(6 + k)
-        # every inequality row twice, -C z <= -l and C z <= u, in the order of
-        # [l; u]; the CoM-bound rows (checked on the CoM itself) are left out
-        nc, n_in = self._n_cone, self._n_in
-        Cs = np.zeros((2 * n_in, n))
-        Cs[:nc] = -self._C[:nc]
-        Cs[n_in : n_in + nc] = self._C[:nc]
-        self._Cs = Cs
-        self._hs = np.zeros(2 * n_in)
+        # the inequality rows as slacks, C z - l >= 0 and u - C z >= 0, in the
+        # order of [l; u], below the wrench map; the CoM-bound rows (checked on
+        # the CoM itself) are left out: zero rows, zero offsets
+        nc, n_in, nw = self._n_cone, self._n_in, 6 * len(self._slots)
+        MC = self._MC
+        MC[nw:] = 0.0
+        MC[nw : nw + nc] = self._C[:nc]
+        MC[nw + n_in : nw + n_in + nc] = -self._C[:nc]
+        self._hs = self._off[nw:]
         self._hs_sign = np.zeros(2 * n_in)
         self._hs_sign[:nc] = -1.0
         self._hs_sign[n_in : n_in + nc] = 1.0
         self._kkt = G
         self._kkt_mats = False
+        self._ghd_stale = False
 
     def _fast_solve(
         self, contacts: Sequence[Contact], build_us: float, t1: float
@@ -1186,6 +1295,9 @@ class CentroidalQP:
         elif self._kkt_mats:
             self._G[:6] = self._J
             self._kkt_mats = False
+            if self._ghd_stale:  # a fixed contact's columns changed
+                self._GHd = self._G @ self._hd_map
+                self._ghd_stale = False
         G = self._G
         H_inv = self._H_inv
         mg = self._mg
@@ -1202,17 +1314,20 @@ class CentroidalQP:
         h_inv = 1.0 / self._hg
         S[3, 3] += h_inv
         S[4, 4] += h_inv
-        Hd = self._hd_map @ self._w_share6  # H^-1 d
-        t = G @ Hd
+        w6 = self._w_share6
+        Hd = self._hd_map @ w6  # H^-1 d
+        t = self._GHd @ w6  # G H^-1 d
         t += r
         nu, info = _dposv(S.T, t, overwrite_a=1)[1:]
         if info != 0:
             return None
         z = Y.T @ nu
         z -= Hd
-        v = self._Cs @ z
-        v -= np.multiply(lu2, self._hs_sign, out=self._hs)
-        if not v.max() <= _FAST_TOL:
+        np.multiply(lu2, self._hs_sign, out=self._hs)
+        out = self._MC @ z
+        out += self._off
+        nw = 6 * len(self._names)
+        if not out[nw:].min() >= -_FAST_TOL:  # the slacks (NaN fails too)
             return None
         if rows.shape[0]:
             for m, sg in zip(nu[6:].tolist(), sign, strict=True):
@@ -1228,7 +1343,7 @@ class CentroidalQP:
             and bx[1, 0] - _FAST_TOL <= cy <= bx[1, 1] + _FAST_TOL
         ):
             return None
-        W = (self._M_all @ z + self._m_all).reshape(-1, 6)
+        W = out[:nw].reshape(-1, 6)
         wrenches = {name: Wrench(W[i, :3], W[i, 3:]) for i, name in enumerate(self._names)}
         solve_us = (time.perf_counter() - t1) * 1e6
         return _result(
