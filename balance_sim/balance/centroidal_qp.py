@@ -546,7 +546,6 @@ class CentroidalQP:
         self._hg = 2.0 * self.com_weight
         self._act: tuple[NDArray[np.intp], list[float], list[int]] | None = None
         self._kkt: Array | None = None
-        self._kkt_mats = True
         self._ghd_stale = True
         self._mg = self.mass * self.gravity
         # The cost is scaled by (m g)^2 so that the wrench term is w_W ||dW||^2:
@@ -627,6 +626,8 @@ class CentroidalQP:
         self._d_map = np.zeros((n, 6))
         self._known_rows = [s.index for s in slots if s.size != 6]
         self._hd_map = np.zeros((n, 6))
+        # sliding contacts' P_w blocks not yet written, by first variable
+        self._pw_pending: dict[int, tuple[tuple[float, float], tuple[float, float]]] = {}
         self._K_py: list[list[float]] = [[0.0] * 6 for _ in slots]
         self._ksum = [0.0] * 6
         self._cd = (0.0, 0.0)
@@ -779,6 +780,7 @@ class CentroidalQP:
                 Jm += M[3:]
             if D is not None:
                 self._P_wrench[sl, sl] = self._ww2 * D
+                self._pw_pending.pop(slot.start, None)
                 if mode is ContactMode.SLIDING:
                     # D = I + mu^2 s s^T with |s| = 1: det 1 + mu^2
                     inv = 1.0 / (self._ww2 * (1.0 + m2))
@@ -875,12 +877,14 @@ class CentroidalQP:
                     (x1 + a * n1, y1 + b * n1),
                     (x2 + a * n2, y2 + b * n2),
                 )
-                slot.M[3:] = cols
-                J[3:, st : st + 2] = cols  # no free force: the moment rows are M's
+                M = slot.M
+                M[3:] = cols
+                J[3:, st : st + 2] = M[3:]  # no free force: the moment rows are M's
                 m2 = mu * mu
                 d00, d11, d01 = 1.0 + m2 * s0 * s0, 1.0 + m2 * s1 * s1, m2 * s0 * s1
                 w = self._ww2
-                self._P_wrench[st : st + 2, st : st + 2] = ((w * d00, w * d01), (w * d01, w * d11))
+                # P_w's block is written by _reduce (only the proxsuite path needs it)
+                self._pw_pending[st] = ((w * d00, w * d01), (w * d01, w * d11))
                 inv = 1.0 / (w * (1.0 + m2))  # det D = 1 + mu^2 (|s| = 1)
                 self._H_inv[st : st + 2, st : st + 2] = (
                     (d11 * inv, -d01 * inv),
@@ -906,7 +910,6 @@ class CentroidalQP:
     def _matrices_changed(self) -> None:
         """Mark J (and so P, A and the active-set matrices) as changed."""
         self._dirty_H = self._dirty_A = True
-        self._kkt_mats = True
         if self.com_bounds is not None:
             self._dirty_C = True
 
@@ -934,8 +937,7 @@ class CentroidalQP:
         reduced problem (:meth:`_reduce`) need: J, K, the cone rows and
         bounds, ``d`` and the desired CoM.
         """
-        cd = np.asarray(com_des, dtype=float).reshape(-1)[:2]
-        cdl = cd.tolist()
+        cdl = np.asarray(com_des, dtype=float).ravel().tolist()[:2]
         if len(cdl) != 2 or not (math.isfinite(cdl[0]) and math.isfinite(cdl[1])):
             raise InputError(
                 f"com_des must be two finite numbers (x, y), m; got {cdl}",
@@ -954,7 +956,7 @@ class CentroidalQP:
             if old is None or old.name != c.name or old.mode is not c.mode:
                 if (c.name, c.mode) != self._key[slot.index]:
                     self._allocate(contacts)
-                    self._build_core(contacts, cd)
+                    self._build_core(contacts, cdl)
                     return
             self._update_slot(slot, c)
         mg = self._mg
@@ -990,12 +992,21 @@ class CentroidalQP:
             )
             # d = d_map @ w_share6 is formed where it is needed: the rows of
             # the other contacts' variables are zero
-        self._problem.infeasible_reason = next((x for x in self._reasons if x is not None), None)
+        reason = None
+        for x in self._reasons:
+            if x is not None:
+                reason = x
+                break
+        self._problem.infeasible_reason = reason
 
     def _reduce(self) -> CentroidalProblem:
         """Fill the reduced problem's P, q, A, b and CoM-bound rows (after the core)."""
         mg = self._mg
         self._problem.com_des[:] = self._cd
+        if self._pw_pending:
+            for st, block in self._pw_pending.items():
+                self._P_wrench[st : st + 2, st : st + 2] = block
+            self._pw_pending.clear()
         # row form: (-w_W R^T w)^T = w^T (-w_W R), for force and torque at once
         np.matmul(self._d_map, self._w_share6, out=self._d)
         J = self._J
@@ -1243,10 +1254,12 @@ class CentroidalQP:
         n, k = self._n, rows.shape[0]
         G = np.zeros((6 + k, n))
         G[:6] = self._J
+        self._J = G[:6]  # J is kept in G from now on (no copy per tick)
         if k:
             G[6:] = self._C[rows]
         self._G = G
-        self._GHd = G @ self._hd_map
+        # [H^-1 d_map; G H^-1 d_map]: H^-1 d and G H^-1 d in one product
+        self._HG = np.vstack([self._hd_map, G @ self._hd_map])
         self._r = np.zeros(6 + k)
         # the inequality rows as slacks, C z - l >= 0 and u - C z >= 0, in the
         # order of [l; u], below the wrench map; the CoM-bound rows (checked on
@@ -1261,7 +1274,6 @@ class CentroidalQP:
         self._hs_sign[:nc] = -1.0
         self._hs_sign[n_in : n_in + nc] = 1.0
         self._kkt = G
-        self._kkt_mats = False
         self._ghd_stale = False
 
     def _fast_solve(
@@ -1292,15 +1304,15 @@ class CentroidalQP:
         assert self._act is not None
         if self._kkt is None:
             self._assemble_fast()
-        elif self._kkt_mats:
-            self._G[:6] = self._J
-            self._kkt_mats = False
-            if self._ghd_stale:  # a fixed contact's columns changed
-                self._GHd = self._G @ self._hd_map
-                self._ghd_stale = False
+        elif self._ghd_stale:  # a fixed contact's columns changed
+            n = self._n
+            self._HG[:n] = self._hd_map
+            np.matmul(self._G, self._hd_map, out=self._HG[n:])
+            self._ghd_stale = False
         G = self._G
         H_inv = self._H_inv
         mg = self._mg
+        n = self._n
         k0, k1, k2, k3, k4, k5 = self._ksum
         xd, yd = self._cd
         r = self._r
@@ -1314,9 +1326,9 @@ class CentroidalQP:
         h_inv = 1.0 / self._hg
         S[3, 3] += h_inv
         S[4, 4] += h_inv
-        w6 = self._w_share6
-        Hd = self._hd_map @ w6  # H^-1 d
-        t = self._GHd @ w6  # G H^-1 d
+        Hdt = self._HG @ self._w_share6
+        Hd = Hdt[:n]  # H^-1 d
+        t = Hdt[n:]  # G H^-1 d
         t += r
         nu, info = _dposv(S.T, t, overwrite_a=1)[1:]
         if info != 0:
@@ -1344,7 +1356,7 @@ class CentroidalQP:
         ):
             return None
         W = out[:nw].reshape(-1, 6)
-        wrenches = {name: Wrench(W[i, :3], W[i, 3:]) for i, name in enumerate(self._names)}
+        wrenches = {name: _wrench(W[i, :3], W[i, 3:]) for i, name in enumerate(self._names)}
         solve_us = (time.perf_counter() - t1) * 1e6
         return _result(
             {
@@ -1364,6 +1376,13 @@ class CentroidalQP:
                 "_z": z,
             }
         )
+
+
+def _wrench(force: Array, torque: Array) -> Wrench:
+    """Make a Wrench without the frozen dataclass __init__ (see :func:`_result`)."""
+    out = object.__new__(Wrench)
+    out.__dict__.update(force=force, torque=torque)
+    return out
 
 
 def _result(fields: dict[str, object]) -> CentroidalResult:
