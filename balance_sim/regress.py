@@ -401,12 +401,15 @@ class Outcome:
         metrics: Its metrics.json content (NaN as None), empty on error.
         wall_s: Wall-clock time of the case in its worker, s.
         error: The exception that stopped the case, or None.
+        cpu_s: CPU time of the case in its worker, s (less sensitive than
+            ``wall_s`` to other processes sharing the cores).
     """
 
     case: str
     metrics: dict[str, Any]
     wall_s: float
     error: str | None = None
+    cpu_s: float = math.nan
 
 
 def json_ready(value: Any) -> Any:
@@ -427,6 +430,7 @@ def json_ready(value: Any) -> Any:
 def run_case(case: Case) -> Outcome:
     """Run one case headless in this process and return its outcome (never raises)."""
     t0 = time.perf_counter()
+    c0 = time.process_time()
     try:
         if case.path is None:
             from balance_sim.commands.stand import simulate_stand
@@ -440,11 +444,13 @@ def run_case(case: Case) -> Outcome:
             loaded = load_scenario(case.path, dict(case.overrides))
             result = run_scenario(loaded, out_dir=None, log=False, progress=False)
             metrics = result.metrics
-        return Outcome(case.name, json_ready(metrics), time.perf_counter() - t0)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        return Outcome(case.name, json_ready(metrics), wall, cpu_s=cpu)
     except Exception as exc:  # a crash is a failed case, reported with the rest
         where = traceback.extract_tb(exc.__traceback__)[-1]
         text = f"{type(exc).__name__}: {exc} (at {Path(where.filename).name}:{where.lineno})"
-        return Outcome(case.name, {}, time.perf_counter() - t0, text)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        return Outcome(case.name, {}, wall, text, cpu)
 
 
 def _run_indexed(job: tuple[int, Case]) -> tuple[int, Outcome]:
@@ -629,10 +635,16 @@ class Report:
             "cases": len(self.outcomes),
             "jobs": self.jobs,
             "wall_s": self.wall_s,
+            "cpu_s": sum(o.cpu_s for o in self.outcomes),
             "updated_baselines": self.updated,
             "rows": [json_ready(r.__dict__) for r in self.rows],
             "outcomes": {
-                o.case: {"wall_s": o.wall_s, "error": o.error, "metrics": o.metrics}
+                o.case: {
+                    "wall_s": o.wall_s,
+                    "cpu_s": o.cpu_s,
+                    "error": o.error,
+                    "metrics": o.metrics,
+                }
                 for o in self.outcomes
             },
         }

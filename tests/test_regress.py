@@ -259,6 +259,7 @@ def test_a_regression_exits_1_and_update_restores_it(tmp_path, capsys):
         ("stand", "com_height_m")
     ]
     assert json.loads((out / "cases" / "stand.json").read_text())["status"] == "ok"
+    assert report["outcomes"]["stand"]["cpu_s"] > 0.0
     assert "## Regressions" in (out / "regress.md").read_text()
 
     assert main([*argv, "--update"]) == 0

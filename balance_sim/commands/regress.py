@@ -67,6 +67,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _progress(total: int) -> Any:
+    from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
     return Progress(
@@ -74,6 +75,7 @@ def _progress(total: int) -> Any:
         BarColumn(),
         MofNCompleteColumn(),
         TextColumn("{task.fields[last]}"),
+        console=Console(file=sys.stderr),
         transient=True,
     )
 
