@@ -30,6 +30,7 @@ COMMANDS: tuple[str, ...] = (
     "sweep",
     "soak",
     "regress",
+    "wipe",
 )
 
 EXIT_OK = 0

@@ -206,6 +206,10 @@ def run_scenario(
         controller_factory = make_controller
     kind = str(sc.controller.get("kind", "centroidal-qp"))
     plant = Plant(scene=scene_config(sc))
+    if sc.stance.feet_width is not None:  # start with the feet apart
+        from balance_sim.control.stance import stance_qpos
+
+        plant.reset(stance_qpos(plant.model, sc.stance.feet_width))
     faults = FaultInjector.from_scenario(sc, plant, loaded.source)  # mass errors: now
     controller = controller_factory(
         sc, loaded.source, ground_truth=lambda: plant.ground_truth(with_contacts=False)
@@ -249,6 +253,9 @@ def _loop(
     phases: list[str] = []
     areas: dict[str, NDArray[np.float64]] = {}
     controller.reset(faults.filter(plant.read(), 0.0))
+    wipe_path = _wipe_path(sc)
+    if wipe_path is not None:
+        logger.log_wall_path(wipe_path.points_3d(sc.scene.wall_distance))
     wall0 = time.perf_counter()
     with _progress(n_ticks, progress) as bar:
         task = bar.add_task(sc.name, total=n_ticks, simt=0.0) if bar is not None else None
@@ -456,6 +463,41 @@ def _metrics(
         "state_sha256": state_sha256(s),  # ground-truth trajectory (determinism)
         "versions": _versions(),
     }
+    if sc.wipe is not None:
+        out.update(_wipe_metrics(s))
+    return out
+
+
+def _wipe_path(sc: Scenario) -> Any:
+    from balance_sim.control.wipe_path import WipePath
+
+    return WipePath.from_scenario(sc)
+
+
+def _wipe_metrics(s: RunSeries) -> dict[str, Any]:
+    """Return the wiping figures (balance_sim.metrics.wipe_figures) of a run."""
+    n = len(s)
+
+    def col(name: str) -> NDArray[np.float64]:
+        return np.asarray(s[name]) if name in s else np.full(n, np.nan)
+
+    fig = metrics.wipe_figures(
+        s.t,
+        s["hand_force_target"],
+        s["hand_force_measured"],
+        col("ctl/wipe_active"),
+        col("ctl/wipe_sliding"),
+        np.column_stack([col("ctl/path_y"), col("ctl/path_z")]),
+        np.asarray(s["palm_gt"])[:, 1:],
+        np.column_stack([col("ctl/hand_ft_x"), col("ctl/hand_ft_y")]),
+        col("ctl/friction_qp"),
+        col("ctl/friction_estimate"),
+        np.asarray(s["com_gt"])[:, 1],
+    )
+    out = dataclasses.asdict(fig)
+    # the CoM support area's extent in y when sliding starts (wider with the feet apart)
+    active = np.flatnonzero(np.nan_to_num(col("ctl/wipe_active")) > 0.5)
+    out["csa_width_y_m"] = float(col("ctl/csa_width_y")[active[0]]) if len(active) else math.nan
     return out
 
 
@@ -521,3 +563,12 @@ def _write_outputs(stage: Path, sc: Scenario, result: RunResult) -> None:
         cops={"left sole": s["lf_cop"], "right sole": s["rf_cop"]},
         **common,
     )
+    wipe_path = _wipe_path(sc)
+    if wipe_path is not None:
+        plots.plot_path(
+            stage / "path.png",
+            wipe_path.points(),
+            np.asarray(s["palm_gt"])[:, 1:],
+            scenario=sc.name,
+            controller=result.controller,
+        )

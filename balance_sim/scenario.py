@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -126,6 +127,98 @@ class ForceProfile(_Strict):
         return self.approach + self.ramp_up + self.hold + self.ramp_down + self.rest
 
 
+class StanceSpec(_Strict):
+    """How the robot stands at the start.
+
+    Attributes:
+        feet_width: Distance between the two soles' centres (y), m; absent:
+            the half-sitting keyframe's (0.157 m). When set, the initial
+            configuration is half-sitting with the hips rolled out: the
+            whole-body IK (:func:`balance_sim.control.stance.stance_qpos`)
+            places both soles flat on the floor, this far apart, the waist
+            upright and centred between them.
+    """
+
+    feet_width: Annotated[float, Field(ge=0.14, le=0.6, allow_inf_nan=False)] | None = None
+
+
+class WipeSpec(_Strict):
+    """The ``[wipe]`` table: the palm slides along the wall during the force hold.
+
+    The palm presses at (``scene.palm_lateral``, ``scene.palm_height``) on the
+    wall; ``start`` seconds into the hold it starts to slide along the path
+    and stops at its end, still pressing; the hold then goes on until the
+    ramp down. Every motion starts and ends at rest: the speed rises to
+    ``speed`` over ``accel_time`` (a quarter sine) and falls the same way.
+
+    Attributes:
+        pattern: "strokes": horizontal back-and-forth strokes along the wall
+            (the first one towards +y), each ``stroke_length`` long; "circle":
+            ``turns`` turns of a circle of ``radius`` whose centre is
+            ``radius`` above the press point, starting there towards +y.
+        start: Time from the start of the hold to the start of sliding, s.
+        speed: Cruise speed along the path, m/s.
+        accel_time: Time from rest to ``speed`` (and back), s.
+        stroke_length: m (strokes).
+        strokes: Number of strokes (strokes).
+        radius: m (circle).
+        turns: Number of turns (circle).
+        friction_source: Kinetic friction coefficient the centroidal QP uses
+            for the sliding palm: "configured" (the palm contact's
+            ``friction``) or "estimated" (the online estimate from the
+            measured tangential / normal force ratio; both are logged).
+        estimate_time: Time constant of the online friction estimate, s.
+        min_speed: Planned speed below which the palm counts as sticking
+            (at a stroke's reversal): its contact is prescribed (friction
+            free in the cone) instead of sliding, m/s.
+    """
+
+    pattern: Literal["strokes", "circle"] = "strokes"
+    start: NonNegative = 1.0
+    speed: Annotated[float, Field(gt=0.0, le=0.5, allow_inf_nan=False)] = 0.1
+    accel_time: Annotated[float, Field(gt=0.0, le=5.0, allow_inf_nan=False)] = 0.5
+    stroke_length: Annotated[float, Field(gt=0.0, le=0.6, allow_inf_nan=False)] = 0.3
+    strokes: Annotated[int, Field(ge=1, le=1000)] = 4
+    radius: Annotated[float, Field(gt=0.0, le=0.3, allow_inf_nan=False)] = 0.1
+    turns: Annotated[float, Field(gt=0.0, le=100.0, allow_inf_nan=False)] = 1.0
+    friction_source: Literal["configured", "estimated"] = "configured"
+    estimate_time: Positive = 0.5
+    min_speed: Positive = 0.01
+
+    @property
+    def segment_length(self) -> float:
+        """Length of one motion from rest to rest, m (a stroke, or the whole circle)."""
+        if self.pattern == "strokes":
+            return self.stroke_length
+        return 2.0 * math.pi * self.radius * self.turns
+
+    @property
+    def segments(self) -> int:
+        """Number of motions from rest to rest."""
+        return self.strokes if self.pattern == "strokes" else 1
+
+    @property
+    def segment_time(self) -> float:
+        """Duration of one motion, s: L / v + 2 T_a (1 - 2 / pi)."""
+        return self.segment_length / self.speed + 2.0 * self.accel_time * (1.0 - 2.0 / math.pi)
+
+    @property
+    def duration(self) -> float:
+        """Sliding time, s."""
+        return self.segments * self.segment_time
+
+    @model_validator(mode="after")
+    def _reaches_speed(self) -> WipeSpec:
+        need = 4.0 * self.accel_time * self.speed / math.pi
+        if self.segment_length < need:
+            raise ValueError(
+                f"a {self.pattern} motion of {self.segment_length:.3g} m is too short to reach "
+                f"speed {self.speed} m/s and stop again within accel_time {self.accel_time} s: "
+                f"it needs >= 4 accel_time speed / pi = {need:.3g} m"
+            )
+        return self
+
+
 class Bound(_Strict):
     """Allowed range of one metric (either end optional)."""
 
@@ -152,6 +245,8 @@ class Scenario(_Strict):
         success: Success criteria: metric name -> allowed range.
         fault: Faults injected on purpose (``[[fault]]`` tables), see
             :mod:`balance_sim.sim.faults`.
+        stance: See :class:`StanceSpec`.
+        wipe: See :class:`WipeSpec`; absent: the palm only pushes.
     """
 
     name: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")]
@@ -167,6 +262,8 @@ class Scenario(_Strict):
     controller: dict[str, Any] = Field(default_factory=dict)
     success: dict[str, Bound] = Field(default_factory=dict)
     fault: list[Fault] = Field(default_factory=list)
+    stance: StanceSpec = StanceSpec()
+    wipe: WipeSpec | None = None
 
     @model_validator(mode="after")
     def _cross_checks(self) -> Scenario:
@@ -185,6 +282,12 @@ class Scenario(_Strict):
         dup_sites = sorted({s for s in sites if sites.count(s) > 1})
         if dup_sites:
             raise ValueError(f"two contacts on the same site: {', '.join(dup_sites)}")
+        if self.wipe is not None and self.wipe.start + self.wipe.duration > self.force.hold:
+            raise ValueError(
+                f"wipe.start + the sliding time ({self.wipe.start} + {self.wipe.duration:.3g} s) "
+                f"must fit in force.hold ({self.force.hold} s): lengthen the hold or "
+                "shorten the path"
+            )
         for i, f in enumerate(self.fault):
             if f.time >= self.sim_duration:
                 raise ValueError(

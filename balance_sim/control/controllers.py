@@ -12,7 +12,12 @@ Both share everything but the CoM target and the feet split:
 - foot force difference control turns the feet split into vertical offsets
   of the soles, the palm admittance turns the force error into the palm's
   velocity along the wall normal;
-- the whole-body IK, run on the observed robot, integrates the joint command.
+- the whole-body IK, run on the observed robot, integrates the joint command;
+- in a wiping scenario (``[wipe]``), during the state ``slide`` the palm
+  tracks the wiping path in the wall plane (position-controlled with the
+  path's velocity fed forward) while the admittance (``admittance_wipe``)
+  keeps the normal force, and the palm's contact is sliding, its friction
+  against the path's planned velocity (:mod:`balance_sim.control.sliding`).
 
 A fault never gives a NaN target: an infeasible QP holds the last valid CoM
 target and feet split (status ``infeasible``), a rejected state estimate or an
@@ -37,8 +42,12 @@ from balance_sim.control.base import ControllerStatus, ControlOutput, Telemetry
 from balance_sim.control.config import ControllerConfig
 from balance_sim.control.foot_force import FootForceDifference
 from balance_sim.control.references import ForceReference
+from balance_sim.control.sliding import FrictionEstimator
+from balance_sim.control.sliding import palm_contact as sliding_palm_contact
+from balance_sim.control.stance import stance_qpos
 from balance_sim.control.state_machine import HandStateMachine, State
 from balance_sim.control.whole_body import FrameCommand, WholeBodyIK, rotation_log
+from balance_sim.control.wipe_path import PathSample, WipePath
 from balance_sim.exceptions import AssumptionError, InputError
 from balance_sim.robot import description, names
 from balance_sim.robot.observer import GroundTruthSource, RobotState, make_observer
@@ -189,6 +198,30 @@ class PushWallController:
             rotational_gain=h.rotational_admittance,
             max_speed=h.max_speed,
         )
+        # wiping: the path (its time origin: the hold's start plus wipe.start),
+        # the sliding state's window and the admittance with the wiping gain
+        self.wipe = scenario.wipe
+        self.path = WipePath.from_scenario(scenario)
+        self.wipe_admittance = SurfaceAdmittance(
+            normal_gain=h.admittance_wipe,
+            tangential_gain=0.0,
+            rotational_gain=h.rotational_admittance,
+            max_speed=h.max_speed,
+        )
+        if self.path is not None:
+            self.sm.slide_start = self.path.t_start
+            self.sm.slide_end = self.path.t_end
+        self.friction = FrictionEstimator(
+            self.palm_spec.friction, self.wipe.estimate_time if self.wipe else 0.5
+        )
+        self._sample: PathSample | None = None
+        # the initial joint command and the posture target: half-sitting, or
+        # half-sitting with the feet apart (the plant starts there too)
+        self._initial_q = description.half_sitting_targets(self.model)
+        if scenario.stance.feet_width is not None:
+            qpos = stance_qpos(self.model, scenario.stance.feet_width)
+            self._initial_q = qpos[description.joint_index(self.model).qpos]
+            self.ik.posture_task.set_target(qpos)
         ff = config.foot_force
         self.foot_force = FootForceDifference(
             ff.admittance, ff.damping, ff.max_offset, ff.max_speed
@@ -253,8 +286,10 @@ class PushWallController:
         self._bad_sensors = set()
         self.sm.reset(0.0)
         self.foot_force.reset()
-        # The servos start at half-sitting (the plant's reset sets ctrl so).
-        self._last_q = description.half_sitting_targets(self.model)
+        # The servos start at the initial stance (the plant's reset sets ctrl so).
+        self._last_q = self._initial_q.copy()
+        self.friction = FrictionEstimator(self.palm_spec.friction, self.friction.time_constant)
+        self._sample = None
         self.ik.reset(self._last_q)
         self._reset_strategy(state)
 
@@ -314,10 +349,35 @@ class PushWallController:
             out.append(contact)
         return out
 
+    @property
+    def qp_friction(self) -> float:
+        """Kinetic friction of the sliding palm in the QP: configured or estimated."""
+        if self.wipe is not None and self.wipe.friction_source == "estimated":
+            return self.friction.value
+        return float(self.palm_spec.friction)
+
     def palm_contact(self, state: RobotState, normal_force: float) -> Contact:
-        """Return the palm contact, prescribed at ``normal_force``, at the observed palm."""
+        """Return the palm contact at the observed palm, its normal force ``normal_force``.
+
+        Prescribed (friction free in the cone) when pushing; sliding against
+        the path's planned velocity while wiping (see
+        :mod:`balance_sim.control.sliding`).
+        """
         spec = self.palm_spec
         frame = state.frames[self.palm_site]
+        sample = self._sample
+        if self.sm.state is State.SLIDE and sample is not None and self.wipe is not None:
+            return sliding_palm_contact(
+                spec.name,
+                np.array(frame.position),
+                np.array(frame.rotation),
+                spec.half_length,
+                spec.half_width,
+                self.qp_friction if sample.sliding else float(spec.friction),
+                normal_force,
+                np.array([0.0, sample.velocity[0], sample.velocity[1]]),
+                self.wipe.min_speed,
+            )
         return Contact(
             name=spec.name,
             position=np.array(frame.position),
@@ -365,8 +425,25 @@ class PushWallController:
         into_wall = -rot[:, 2]  # the palm's z is the normal into the robot
         hand_ok = bool(np.all(np.isfinite(wrench.force)) and np.all(np.isfinite(wrench.torque)))
         pressing = (
-            hand_ok and st is State.PUSH and float(wrench.force[2]) >= self.sm.contact_threshold
+            hand_ok
+            and st in (State.PUSH, State.SLIDE)
+            and float(wrench.force[2]) >= self.sm.contact_threshold
         )
+        if pressing and st is State.SLIDE and self._sample is not None:
+            # wiping: the normal axis and the tilts keep the admittance (with
+            # the wiping gain); the wall-plane axes track the path, its
+            # velocity fed forward, so the palm slides where it is told to
+            # while friction drags on it
+            v, w = self.wipe_admittance.twist(wrench, f_des)
+            sample = self._sample
+            target = np.array([float(palm.position[0]), *sample.position])
+            cmd = FrameCommand.hold(target, rot)
+            cmd.feed[2:5] = True
+            cmd.twist[2] = v[2]
+            cmd.twist[3:5] = w[:2]
+            cmd.feedforward[:2] = (rot.T @ np.array([0.0, *sample.velocity]))[:2]
+            self._palm_positional = False
+            return cmd
         if pressing:
             v, w = self.admittance.twist(wrench, f_des)
             cmd = FrameCommand.hold(np.array(palm.position), rot)
@@ -389,7 +466,7 @@ class PushWallController:
             gap = self.wall_x - float(palm.position[0])
             frac = min(1.0, max(0.0, gap / h.slowdown_distance)) if h.slowdown_distance else 1.0
             speed = h.contact_speed + frac * (h.approach_speed - h.contact_speed)
-        elif st is State.PUSH:
+        elif st in (State.PUSH, State.SLIDE):
             speed = h.contact_speed  # light contact or off the wall: touch it again
         elif st is State.RELEASE:
             speed = -h.approach_speed  # back off
@@ -450,8 +527,14 @@ class PushWallController:
         sensors_ok = self._check_sensors(tel, wrench, f_l, f_r)
         f_profile = self.reference.force(tr)
         tel.events.extend(self.sm.update(tr, f_n, f_profile))
+        sliding_now = False
+        if self.path is not None:
+            self._sample = self.path.sample(tr) if self.sm.state is State.SLIDE else None
+            sliding_now = self._sample is not None and self._sample.sliding
+            if sensors_ok:
+                self.friction.update(np.asarray(wrench.force), sliding_now, self.dt)
         f_des = 0.0
-        if self.sm.state is State.PUSH:
+        if self.sm.state in (State.PUSH, State.SLIDE):
             # keep the palm on the wall between contact and ramp (a palm that
             # hovers at 0 N bounces back onto the wall when the ramp starts)
             f_des = f_profile if tr >= self.reference.t_rest else max(f_profile, self._preload)
@@ -504,6 +587,26 @@ class PushWallController:
                 "tick_us": (time.perf_counter() - t_start) * 1e6,
             }
         )
+        if self.path is not None:
+            sample = self._sample if self._sample is not None else self.path.sample(tr)
+            tel.scalars.update(
+                {
+                    "wipe_active": float(self.sm.state is State.SLIDE),
+                    "wipe_sliding": float(sliding_now),
+                    "path_y": float(sample.position[0]),
+                    "path_z": float(sample.position[1]),
+                    "path_vy": float(sample.velocity[0]),
+                    "path_vz": float(sample.velocity[1]),
+                    "hand_ft_x": float(wrench.force[0]),
+                    "hand_ft_y": float(wrench.force[1]),
+                    "friction_estimate": self.friction.value,
+                    "friction_configured": float(self.palm_spec.friction),
+                    "friction_qp": self.qp_friction,
+                    "csa_width_y": float(np.ptp(self._support[:, 1]))
+                    if self._support is not None and len(self._support)
+                    else math.nan,
+                }
+            )
         return ControlOutput(self._last_q.copy(), status, tel)
 
 

@@ -1,10 +1,12 @@
-"""The controller's state machine: reach, approach, push, release, rest.
+"""The controller's state machine: reach, approach, push, slide, release, rest.
 
 - ``reach``: the palm moves from its posture to the pre-contact pose, a few
   centimetres in front of the wall (``hand.reach_time``).
 - ``approach``: the palm moves along the wall normal at ``approach_speed``
   until the measured normal force exceeds the contact threshold.
 - ``push``: the admittance tracks the force profile.
+- ``slide`` (wiping scenarios only): from ``slide_start`` to ``slide_end``
+  the palm, still pressing, follows the wiping path; then back to ``push``.
 - ``release``: once the profile is back to 0 (its ``rest`` phase), the palm
   backs off by the standoff distance.
 - ``rest``: the palm holds the pre-contact pose.
@@ -16,6 +18,7 @@ stamps it with the tick's time).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from enum import StrEnum
 
@@ -26,6 +29,7 @@ class State(StrEnum):
     REACH = "reach"
     APPROACH = "approach"
     PUSH = "push"
+    SLIDE = "slide"
     RELEASE = "release"
     REST = "rest"
 
@@ -41,6 +45,8 @@ class HandStateMachine:
         t_rest: Time at which the force profile is back to 0 for good, s.
         lost_after: Time below half the threshold, while a force above the
             threshold is asked, after which contact counts as lost, s.
+        slide_start: Time sliding starts, s; None: never (push only).
+        slide_end: Time sliding ends, s.
     """
 
     reach_time: float
@@ -48,6 +54,8 @@ class HandStateMachine:
     release_time: float
     t_rest: float
     lost_after: float = 0.2
+    slide_start: float | None = None
+    slide_end: float = math.inf
     state: State = State.REACH
     entered: float = 0.0
     contact_lost: bool = False
@@ -79,9 +87,17 @@ class HandStateMachine:
             self._go(State.APPROACH, t, "pre-contact pose reached", events)
         elif self.state is State.APPROACH and f_normal >= self.contact_threshold:
             self._go(State.PUSH, t, f"contact detected, {f_normal:.1f} N", events)
-        elif self.state is State.PUSH:
+        elif self.state in (State.PUSH, State.SLIDE):
             if t >= self.t_rest:
                 self._go(State.RELEASE, t, "force profile back to 0", events)
+            elif (
+                self.state is State.PUSH
+                and self.slide_start is not None
+                and self.slide_start <= t < self.slide_end
+            ):
+                self._go(State.SLIDE, t, "sliding starts", events)
+            elif self.state is State.SLIDE and t >= self.slide_end:
+                self._go(State.PUSH, t, "sliding ends", events)
             elif f_des > self.contact_threshold and f_normal < 0.5 * self.contact_threshold:
                 if self._low_since is None:
                     self._low_since = t
@@ -99,5 +115,5 @@ class HandStateMachine:
 
     @property
     def in_contact_phase(self) -> bool:
-        """True while the palm is meant to press (``push``)."""
-        return self.state is State.PUSH
+        """True while the palm is meant to press (``push`` or ``slide``)."""
+        return self.state in (State.PUSH, State.SLIDE)

@@ -1,0 +1,76 @@
+"""Initial configurations with the feet apart (``stance.feet_width``).
+
+The half-sitting keyframe puts the soles' centres 0.157 m apart. For a wider
+stance (the paper's second CoM-support-area figure, feet about 0.45 m apart)
+the robot starts in half-sitting with its hips rolled out: a differential IK
+(mink, the same library as the controller) moves both soles sideways, keeping
+them flat at the keyframe's floor height and heading, keeps the waist upright
+and centred between them (its height free: it drops as the legs spread), and
+stays as close as it can to half-sitting otherwise. The result is a full
+MuJoCo qpos for ``Plant.reset`` and the controller's posture target.
+"""
+
+from __future__ import annotations
+
+import mink
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from balance_sim.exceptions import InputError
+from balance_sim.robot import description, names
+
+#: Residual of the soles' placement that counts as converged, m.
+STANCE_TOL = 1e-6
+
+
+def stance_qpos(
+    model: mujoco.MjModel, feet_width: float, iterations: int = 400
+) -> NDArray[np.float64]:
+    """Return half-sitting with the soles' centres ``feet_width`` apart (y), flat, m.
+
+    Args:
+        model: The robot's MjModel (the robot alone, or the scene).
+        feet_width: Distance between the soles' centres, m.
+        iterations: IK iterations (each removes most of the remaining error).
+
+    Raises:
+        InputError: the IK cannot place the soles within 1 micrometre (out of
+            the legs' reach, field ``stance.feet_width``).
+    """
+    q0 = description.half_sitting_qpos(model)
+    conf = mink.Configuration(model, q0)
+    d = conf.data
+    sole_tasks = {}
+    for site, side in ((names.R_SOLE, -1.0), (names.L_SOLE, 1.0)):
+        sid = description.site_id(model, site)
+        p = np.array(d.site_xpos[sid])
+        p[1] = side * 0.5 * feet_width
+        rot = np.array(d.site_xmat[sid]).reshape(3, 3)
+        task = mink.FrameTask(site, "site", position_cost=1e3, orientation_cost=1e3)
+        task.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(rot), p))
+        sole_tasks[site] = task
+    base = names.BASE_BODY
+    bid = description.body_id(model, base)
+    waist = mink.FrameTask(base, "body", position_cost=[10.0, 10.0, 0.0], orientation_cost=100.0)
+    waist.set_target(
+        mink.SE3.from_rotation_and_translation(
+            mink.SO3.from_matrix(np.array(d.xmat[bid]).reshape(3, 3)), np.array(d.xpos[bid])
+        )
+    )
+    posture = mink.PostureTask(model, cost=1e-2)
+    posture.set_target(q0)
+    tasks = [*sole_tasks.values(), waist, posture]
+    limits = [mink.ConfigurationLimit(model)]
+    dt = 0.05
+    for _ in range(iterations):
+        v = mink.solve_ik(conf, tasks, dt, "daqp", damping=1e-6, limits=limits)
+        conf.integrate_inplace(v, dt)
+    err = max(float(np.linalg.norm(t.compute_error(conf))) for t in sole_tasks.values())
+    if not err < STANCE_TOL:
+        raise InputError(
+            f"cannot place the soles {feet_width} m apart (residual {err:.2g}); "
+            "allowed: a width the legs reach, e.g. 0.14 to 0.5 m",
+            field="stance.feet_width",
+        )
+    return np.array(conf.q)

@@ -1,0 +1,146 @@
+"""The wiping path: where the palm slides on the wall, and how fast.
+
+The path lives in the wall plane, in world coordinates (y, z): the wall's
+normal is x. It starts at the press point (``scene.palm_lateral``,
+``scene.palm_height``) at the time sliding starts and is made of motions from
+rest to rest (a stroke, or the whole circle). Along each motion of length L
+the speed follows a quarter sine up to the cruise speed v in T_a, stays there,
+and falls back the same way (no jump of velocity, so no jump of the friction
+force's magnitude other than the one at the onset of sliding):
+
+    s_dot(tau) = v sin(pi tau / (2 T_a))   for tau in [0, T_a],
+    s(T_a) = 2 v T_a / pi,   duration L / v + 2 T_a (1 - 2 / pi).
+
+The planned velocity gives the sliding direction of the palm contact each
+tick (the direction of the kinetic friction, against it).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from balance_sim.scenario import Scenario, WipeSpec
+
+Vec = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class PathSample:
+    """The path at one instant.
+
+    Attributes:
+        position: Planned palm position in the wall plane, (y, z) world, m.
+        velocity: Its velocity, (y, z), m/s.
+        sliding: Whether the planned speed is above ``min_speed`` (the palm is
+            meant to slide, not to stick), and the time is inside the wipe.
+    """
+
+    position: Vec
+    velocity: Vec
+    sliding: bool
+
+    @property
+    def speed(self) -> float:
+        """Planned speed, m/s."""
+        return float(np.hypot(self.velocity[0], self.velocity[1]))
+
+
+def _profile(tau: float, length: float, speed: float, accel_time: float) -> tuple[float, float]:
+    """Return (s, s_dot) of one rest-to-rest motion at time tau (m, m/s)."""
+    ta = accel_time
+    ramp = 2.0 * speed * ta / math.pi  # distance covered while accelerating
+    total = length / speed + 2.0 * ta * (1.0 - 2.0 / math.pi)
+    tau = min(max(tau, 0.0), total)
+    if tau <= ta:
+        a = math.pi * tau / (2.0 * ta)
+        return ramp * (1.0 - math.cos(a)), speed * math.sin(a)
+    rest = total - tau
+    if rest <= ta:
+        a = math.pi * rest / (2.0 * ta)
+        return length - ramp * (1.0 - math.cos(a)), speed * math.sin(a)
+    return ramp + speed * (tau - ta), speed
+
+
+@dataclass(frozen=True)
+class WipePath:
+    """The wiping path of a scenario (see the module docstring).
+
+    Attributes:
+        spec: The scenario's ``[wipe]`` table.
+        origin: The press point, (y, z) world, m.
+        t_start: Time sliding starts, s (the controller's clock).
+    """
+
+    spec: WipeSpec
+    origin: Vec
+    t_start: float
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario) -> WipePath | None:
+        """Return a scenario's path (None without ``[wipe]``).
+
+        It starts at the press point (``scene.palm_lateral``, ``scene.palm_height``)
+        ``wipe.start`` seconds after the force hold begins (time from the start
+        of the run).
+        """
+        wipe = scenario.wipe
+        if wipe is None:
+            return None
+        f = scenario.force
+        origin = np.array([scenario.scene.palm_lateral, scenario.scene.palm_height])
+        return cls(wipe, origin, f.approach + f.ramp_up + wipe.start)
+
+    def points_3d(self, wall_x: float, n: int = 400) -> Vec:
+        """Return the path's points in the world, (n, 3) m, on the wall face at x = wall_x."""
+        yz = self.points(n)
+        return np.column_stack([np.full(len(yz), float(wall_x)), yz])
+
+    @property
+    def t_end(self) -> float:
+        """Time sliding ends, s."""
+        return self.t_start + self.spec.duration
+
+    def sample(self, t: float) -> PathSample:
+        """Return the planned palm position and velocity at time t (s)."""
+        sp = self.spec
+        o = np.asarray(self.origin, dtype=float)
+        tau = t - self.t_start
+        if tau <= 0.0 or tau >= sp.duration:
+            end = tau >= sp.duration
+            return PathSample(self._end_point() if end else o.copy(), np.zeros(2), False)
+        k = min(int(tau // sp.segment_time), sp.segments - 1)
+        s, s_dot = _profile(tau - k * sp.segment_time, sp.segment_length, sp.speed, sp.accel_time)
+        if sp.pattern == "strokes":
+            sign = 1.0 if k % 2 == 0 else -1.0
+            y0 = o[0] if k % 2 == 0 else o[0] + sp.stroke_length
+            pos = np.array([y0 + sign * s, o[1]])
+            vel = np.array([sign * s_dot, 0.0])
+        else:
+            r = sp.radius
+            theta = -0.5 * math.pi + s / r
+            centre = o + np.array([0.0, r])
+            pos = centre + r * np.array([math.cos(theta), math.sin(theta)])
+            vel = s_dot * np.array([-math.sin(theta), math.cos(theta)])
+        return PathSample(pos, vel, bool(s_dot > sp.min_speed))
+
+    def _end_point(self) -> Vec:
+        sp = self.spec
+        o = np.asarray(self.origin, dtype=float)
+        if sp.pattern == "strokes":
+            return o + np.array([sp.stroke_length if sp.strokes % 2 else 0.0, 0.0])
+        theta = -0.5 * math.pi + sp.segment_length / sp.radius
+        return (
+            o
+            + np.array([0.0, sp.radius])
+            + sp.radius * np.array([math.cos(theta), math.sin(theta)])
+        )
+
+    def points(self, n: int = 400) -> Vec:
+        """Return n points of the whole path, (n, 2) (y, z) m, for plots and the log."""
+        ts = np.linspace(self.t_start, self.t_end, max(2, n))
+        pts = np.array([self.sample(float(t)).position for t in ts[:-1]])
+        return np.vstack([pts, self._end_point()])

@@ -1,0 +1,37 @@
+"""Initial stance with the feet apart."""
+
+import mujoco
+import pytest
+
+from balance_sim.control.stance import stance_qpos
+from balance_sim.exceptions import InputError
+from balance_sim.robot import description, names
+
+
+@pytest.fixture(scope="module")
+def model():
+    return description.load_model(names.ROBOT_XML)
+
+
+def test_soles_are_flat_on_the_floor_and_apart(model):
+    d = mujoco.MjData(model)
+    d.qpos[:] = description.half_sitting_qpos(model)
+    mujoco.mj_forward(model, d)
+    ids = [description.site_id(model, s) for s in (names.R_SOLE, names.L_SOLE)]
+    z0 = [float(d.site_xpos[i][2]) for i in ids]
+    d.qpos[:] = stance_qpos(model, 0.45)
+    mujoco.mj_forward(model, d)
+    (pr, pl) = (d.site_xpos[i] for i in ids)
+    assert pl[1] - pr[1] == pytest.approx(0.45, abs=1e-6)
+    for i, z in zip(ids, z0, strict=True):
+        assert d.site_xpos[i][2] == pytest.approx(z, abs=1e-6)
+        assert d.site_xmat[i].reshape(3, 3)[2, 2] == pytest.approx(1.0, abs=1e-9)
+    # the waist stays centred and upright
+    base = description.body_id(model, names.BASE_BODY)
+    assert d.xpos[base][1] == pytest.approx(0.0, abs=1e-6)
+    assert d.xmat[base].reshape(3, 3)[2, 2] == pytest.approx(1.0, abs=1e-6)
+
+
+def test_out_of_reach_names_the_field(model):
+    with pytest.raises(InputError, match=r"stance\.feet_width"):
+        stance_qpos(model, 1.5, iterations=50)
