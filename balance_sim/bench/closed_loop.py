@@ -24,7 +24,11 @@ Figures (wall-clock, this machine; compare ratios across machines):
   controller);
 - ``runner_us_per_tick``: what the loop costs beyond the physics and the
   controller's step (the runner's bookkeeping), us per tick;
-- ``realtime_factor``: simulated time over the loop's wall time.
+- ``realtime_factor``: simulated time over the loop's wall time;
+- ``load_average_1min``: the machine's 1-minute load average (the larger of
+  before and after): wall-clock figures taken with a load above the number
+  of cores are inflated by other processes (the physics replay is short, so
+  it suffers more than the loop: the ratio moves either way).
 
 :func:`profile_tick` runs the loop with cProfile around ``controller.step``
 only and returns where the tick's time goes, per function.
@@ -34,6 +38,7 @@ from __future__ import annotations
 
 import cProfile
 import math
+import os
 import pstats
 import statistics
 import time
@@ -147,6 +152,7 @@ def bench_closed_loop(
     if physics_repeats < 1:
         raise InputError(f"must be at least 1, got {physics_repeats}", field="physics_repeats")
     loaded = load(scenario, duration)
+    load_before = _load_average()
     observer_us: list[float] = []
     targets: list[np.ndarray] = []
     plants: list[Any] = []
@@ -202,7 +208,16 @@ def bench_closed_loop(
         "closed_loop_vs_physics_ratio": closed / physics,
         "realtime_factor": realtime,
         "replay_max_abs_qpos_diff": diff,
+        "load_average_1min": max(load_before, _load_average()),
+        "cores": os.cpu_count(),
     }
+
+
+def _load_average() -> float:
+    try:
+        return float(os.getloadavg()[0])
+    except (AttributeError, OSError):  # not on every platform
+        return math.nan
 
 
 def _where(filename: str) -> str:
