@@ -320,8 +320,70 @@ class LoadedScenario:
     source: Path
 
 
+#: Deepest chain of ``extends`` (a file that extends a file that extends ...).
+_MAX_EXTENDS = 8
+
+
+def _merged(base: dict[str, Any], child: dict[str, Any]) -> dict[str, Any]:
+    """Return base with child on top: tables merged key by key, anything else replaced."""
+    out = dict(base)
+    for key, value in child.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merged(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def read_scenario_tables(path: str | Path) -> dict[str, Any]:
+    """Read a scenario file with its ``extends`` chain resolved (not validated).
+
+    ``extends = "../push_wall.toml"`` (relative to the file) takes every field
+    of that scenario and puts this file's on top: tables are merged key by
+    key, any other value (numbers, strings, arrays such as ``[[contact]]`` or
+    ``[[fault]]``) replaces the base's. The fault scenarios use it to stay in
+    step with the experiment they disturb.
+
+    Raises:
+        InputError: a missing base file or a cycle, naming the field ``extends``.
+    """
+    chain: list[Path] = []
+    p = Path(path)
+    layers: list[dict[str, Any]] = []
+    while True:
+        data = load_toml(p)
+        chain.append(p.resolve())
+        base = data.pop("extends", None)
+        layers.append(data)
+        if base is None:
+            break
+        if not isinstance(base, str) or not base:
+            raise InputError(
+                "must be the path of a scenario file, relative to this one",
+                field="extends",
+                source=str(p),
+            )
+        nxt = p.parent / base
+        if not nxt.is_file():
+            raise InputError(f"no such file: '{nxt}'", field="extends", source=str(p))
+        if nxt.resolve() in chain or len(chain) >= _MAX_EXTENDS:
+            raise InputError(
+                "the chain of 'extends' loops or is deeper than "
+                f"{_MAX_EXTENDS}: {' -> '.join(c.name for c in chain)} -> {nxt.name}",
+                field="extends",
+                source=str(p),
+            )
+        p = nxt
+    merged: dict[str, Any] = {}
+    for layer in reversed(layers):
+        merged = _merged(merged, layer)
+    return merged
+
+
 def load_scenario(path: str | Path, overrides: dict[str, Any] | None = None) -> LoadedScenario:
     """Load and validate a scenario file, with optional dotted-key overrides.
+
+    The file may extend another one (see :func:`read_scenario_tables`).
 
     Args:
         path: The TOML file.
@@ -331,7 +393,7 @@ def load_scenario(path: str | Path, overrides: dict[str, Any] | None = None) -> 
     Raises:
         InputError: naming the file, the field and what is allowed.
     """
-    data = load_toml(path)
+    data = read_scenario_tables(path)
     for key, value in (overrides or {}).items():
         node = data
         parts = key.split(".")

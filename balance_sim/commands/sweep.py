@@ -46,8 +46,12 @@ from typing import Any
 import numpy as np
 
 from balance_sim.exceptions import InputError
-from balance_sim.scenario import LoadedScenario, find_scenario, load_scenario
-from balance_sim.validation import load_toml
+from balance_sim.scenario import (
+    LoadedScenario,
+    find_scenario,
+    load_scenario,
+    read_scenario_tables,
+)
 
 NAME = "sweep"
 HELP = (
@@ -211,7 +215,7 @@ def case_scenario(spec: SweepSpec, case: dict[str, float]) -> LoadedScenario:
     Raises:
         InputError: a case the scenario refuses (e.g. a push after the end).
     """
-    raw = load_toml(spec.scenario)
+    raw = read_scenario_tables(spec.scenario)
     faults = list(raw.get("fault", []))
     overrides: dict[str, Any] = {}
     if spec.duration is not None:

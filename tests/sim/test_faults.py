@@ -1,9 +1,5 @@
 """Faults: validation of [[fault]] tables, the injector's effect on plant and readings."""
 
-import math
-import tomllib
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -401,17 +397,43 @@ def test_a_fault_scenario_for_each_kind():
 
 @pytest.mark.parametrize("path", FAULT_FILES, ids=lambda p: p.stem)
 def test_fault_scenarios_are_push_wall_plus_their_faults(path):
-    """Keep scenarios/faults/*.toml in step with scenarios/push_wall.toml."""
-    base = tomllib.loads((SCENARIO_DIR / "push_wall.toml").read_text())
-    mine = tomllib.loads(Path(path).read_text())
+    base = load_scenario(SCENARIO_DIR / "push_wall.toml").scenario.model_dump()
+    mine = load_scenario(path).scenario.model_dump()
+    assert (mine["name"] == f"fault_{path.stem}" and mine["fault"]) or "300" in path.stem
     for key in ("name", "description", "fault"):
-        base.pop(key, None)
-        mine.pop(key, None)
+        base.pop(key)
+        mine.pop(key)
     if path.stem == "infeasible_300N":
         assert mine["force"].pop("target") == 300.0
         base["force"].pop("target")
-    assert mine == base, f"{path.name} drifted from push_wall.toml: re-copy it"
-    assert math.isfinite(load_scenario(path).scenario.sim_duration)
+    assert mine == base
+
+
+def test_extends_merges_tables_and_replaces_the_rest(tmp_path):
+    (tmp_path / "base.toml").write_text(
+        BASE + "[scene]\nwall_friction = 0.7\nfloor_friction = 0.9\n"
+    )
+    child = tmp_path / "child.toml"
+    child.write_text(
+        'name = "child"\nextends = "base.toml"\n[scene]\nfloor_friction = 0.4\n'
+        "[[contact]]\nname = 'only'\nsite = 'r_sole'\nhalf_length = 0.1\nhalf_width = 0.05\n"
+        "friction = 0.5\n"
+    )
+    sc = load_scenario(child).scenario
+    assert sc.name == "child" and sc.duration == 1.0  # from the base
+    assert (sc.scene.wall_friction, sc.scene.floor_friction) == (0.7, 0.4)  # merged table
+    assert [c.name for c in sc.contact] == ["only"]  # arrays replaced
+
+
+def test_bad_extends_names_the_field(tmp_path):
+    a, b = tmp_path / "a.toml", tmp_path / "b.toml"
+    a.write_text('extends = "b.toml"\n' + BASE)
+    b.write_text('extends = "a.toml"\n' + BASE)
+    with pytest.raises(InputError, match=r"field 'extends': the chain of 'extends' loops"):
+        load_scenario(a)
+    a.write_text('extends = "nope.toml"\n' + BASE)
+    with pytest.raises(InputError, match=r"a\.toml: field 'extends': no such file: .*nope\.toml"):
+        load_scenario(a)
 
 
 def test_fault_scenario_runs_in_closed_loop_with_its_events():
