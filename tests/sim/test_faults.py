@@ -399,7 +399,8 @@ def test_a_fault_scenario_for_each_kind():
 def test_fault_scenarios_are_push_wall_plus_their_faults(path):
     base = load_scenario(SCENARIO_DIR / "push_wall.toml").scenario.model_dump()
     mine = load_scenario(path).scenario.model_dump()
-    assert (mine["name"] == f"fault_{path.stem}" and mine["fault"]) or "300" in path.stem
+    assert mine["name"] == f"fault_{path.stem}"
+    assert mine["fault"] or path.stem == "infeasible_300N"
     for key in ("name", "description", "fault"):
         base.pop(key)
         mine.pop(key)
