@@ -1237,15 +1237,48 @@ class CentroidalQP:
             return
         y = np.asarray(duals, dtype=float)
         scale = max(1.0, float(np.max(np.abs(y)))) if y.size else 1.0
-        active = np.flatnonzero(np.abs(y) > _ACTIVE_DUAL * scale)
-        n_cone = self._n_cone
-        if active.size and (active[-1] >= n_cone or active.size + 6 > self._n):
+        found = np.flatnonzero(np.abs(y) > _ACTIVE_DUAL * scale)
+        if found.size and found[-1] >= self._n_cone:
+            return
+        active = self._independent_rows(found, y) if found.size else found
+        if active is None:
             return
         sign = np.where(y[active] > 0.0, 1.0, -1.0)
         # index into [l; u]: the bound each active row sits on
         bidx = active + np.where(sign > 0.0, self._n_in, 0)
         self._act = (active, sign.tolist(), bidx.tolist())
         self._kkt = None
+
+    def _independent_rows(self, active: NDArray[np.intp], duals: Array) -> NDArray[np.intp] | None:
+        """Return active rows that are independent of each other and of J, or None.
+
+        At a degenerate vertex (e.g. a foot's friction pyramid at a corner) more
+        rows are active than independent, and proxsuite's multipliers are one
+        of many. The rows are taken greedily, largest multiplier first, while
+        they add to the rank of [J; rows]; the KKT system of that subset is
+        nonsingular and, when its multipliers have the right signs and the
+        other rows hold, certifies the same optimum. Runs only when the active
+        set changes.
+        """
+        n = self._n
+        # the rows in (z, gamma): the moment rows 3 and 4 hold gamma (the CoM) too
+        basis = np.zeros((6, n + 2))
+        basis[:, :n] = self._J
+        basis[4, n] = 1.0
+        basis[3, n + 1] = -1.0
+        if np.linalg.matrix_rank(basis) < 6:
+            return None
+        keep = []
+        row = np.zeros(n + 2)
+        for i in sorted(active.tolist(), key=lambda i: -abs(float(duals[i]))):
+            row[:n] = self._C[i]
+            cand = np.vstack([basis, row])
+            if np.linalg.matrix_rank(cand) > basis.shape[0]:
+                basis = cand
+                keep.append(i)
+                if basis.shape[0] == n + 2:
+                    break
+        return np.array(sorted(keep), dtype=np.intp)
 
     def _assemble_fast(self) -> None:
         """Assemble the active-set path's matrices for the current active set."""

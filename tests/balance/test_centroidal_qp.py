@@ -488,3 +488,113 @@ def test_solving_a_copied_problem_sends_all_its_matrices():
     np.testing.assert_allclose(nxt.com, ref.com, atol=1e-6)
     with pytest.raises(InputError, match="this object's build"):
         CentroidalQP(MASS).solve(kept, first)
+
+
+# ------------------------------------------------------- active-set path
+def _cold(contacts, com_des, **kwargs):
+    """proxsuite alone, from a cold start (a fresh object, the active-set path off)."""
+    return CentroidalQP(MASS, active_set=False, **kwargs).solve_contacts(contacts, com_des)
+
+
+def _assert_same(a, b, tol=1e-8):
+    assert a.ok and b.ok
+    np.testing.assert_allclose(a.com, b.com, rtol=0, atol=tol)
+    assert a.wrenches.keys() == b.wrenches.keys()
+    for name in a.wrenches:
+        np.testing.assert_allclose(
+            a.wrenches[name].as_vector(), b.wrenches[name].as_vector(), rtol=0, atol=tol
+        )
+
+
+@pytest.mark.parametrize("mode", ["prescribed", "sliding"])
+def test_active_set_path_equals_cold_proxsuite_on_perturbed_ticks(mode):
+    """A loop like the controller's: the hand moves, its force ripples, it slides on a circle."""
+    rng = np.random.default_rng(3)
+    qp = CentroidalQP(MASS)
+    base = hand(mode, 60.0 if mode == "prescribed" else 30.0)
+    u, v = base.rotation[:, 0], base.rotation[:, 1]
+    paths = []
+    for tick in range(40):
+        phase = 0.15 * tick
+        changes: dict = {"normal_force": base.normal_force + 3.0 * math.sin(phase)}
+        if mode == "prescribed":
+            changes["position"] = base.position + base.normal * rng.normal(0.0, 2e-4)
+        else:
+            changes["position"] = base.position + 0.1 * (math.cos(phase) * u + math.sin(phase) * v)
+            changes["sliding_direction"] = -math.sin(phase) * u + math.cos(phase) * v
+        contacts = [*FEET, base.with_changes(**changes)]
+        com_des = (0.15 + 0.002 * math.sin(phase), 0.003 * math.cos(phase))
+        r = qp.solve_contacts(contacts, com_des)
+        r.check()
+        _assert_same(r, _cold(contacts, com_des))
+        paths.append(r.solver)
+    assert paths[0] == "proxsuite"  # the first tick has no active set yet
+    assert paths[1:].count("active-set") >= 35
+    assert set(paths) <= {"active-set", "proxsuite"}
+
+
+def test_active_set_path_answers_with_a_cone_row_active():
+    """An unreachable desired CoM: the answer sits on the region's boundary (rows active)."""
+    qp = CentroidalQP(MASS)
+    contacts = [*FEET, hand(force=60.0)]
+    first = qp.solve_contacts(contacts, (0.6, 0.0))
+    assert first.solver == "proxsuite"
+    assert qp._act is not None and qp._act[0].size > 0  # rows are active
+    for k in range(1, 6):
+        contacts = [*FEET, hand(force=60.0 + 0.5 * k)]
+        r = qp.solve_contacts(contacts, (0.6, 0.001 * k))
+        assert r.solver == "active-set"
+        _assert_same(r, _cold(contacts, (0.6, 0.001 * k)))
+
+
+def test_a_tick_whose_active_set_changes_falls_back_to_proxsuite():
+    qp = CentroidalQP(MASS)
+    contacts = [*FEET, hand(force=60.0)]
+    inside, outside = (0.15, 0.0), (0.6, 0.0)
+    assert qp.solve_contacts(contacts, inside).solver == "proxsuite"
+    assert qp.solve_contacts(contacts, inside).solver == "active-set"
+    # out of the region: rows become active -> the old active set's point violates them
+    r = qp.solve_contacts(contacts, outside)
+    assert r.solver == "proxsuite"
+    _assert_same(r, _cold(contacts, outside))
+    assert qp.solve_contacts(contacts, outside).solver == "active-set"
+    # back inside: the active rows' multipliers would change sign -> proxsuite again
+    r = qp.solve_contacts(contacts, inside)
+    assert r.solver == "proxsuite"
+    _assert_same(r, _cold(contacts, inside))
+    assert np.linalg.norm(r.com[:2] - np.array(inside)) < 1e-3
+
+
+def test_active_set_path_is_off_with_active_com_bounds_and_respects_inactive_ones():
+    bounds = [[-0.2, 0.12], [-0.3, 0.3]]
+    contacts = [*FEET, hand(force=60.0)]
+    qp = CentroidalQP(MASS, com_bounds=bounds)
+    qp.solve_contacts(contacts, (0.15, 0.0))  # the box binds: x = 0.12
+    r = qp.solve_contacts(contacts, (0.15, 0.001))
+    assert r.solver == "proxsuite"  # a CoM-bound row is active: no active-set path
+    assert r.com[0] == pytest.approx(0.12, abs=1e-6)
+    _assert_same(r, _cold(contacts, (0.15, 0.001), com_bounds=bounds))
+    # well inside the box: the path runs, and leaving the box is not certified
+    qp.solve_contacts(contacts, (0.05, 0.0))
+    assert qp.solve_contacts(contacts, (0.05, 0.001)).solver == "active-set"
+    r = qp.solve_contacts(contacts, (0.15, 0.0))
+    assert r.solver == "proxsuite" and r.com[0] == pytest.approx(0.12, abs=1e-6)
+
+
+def test_an_infeasible_tick_after_active_set_ticks_is_still_infeasible():
+    stance = load_stance(STANCES / "push_wall_infeasible.toml")
+    qp = CentroidalQP(stance.mass)
+    feasible = [*stance.contacts[:2], hand(force=60.0)]
+    qp.solve_contacts(feasible, (0.15, 0.0))
+    assert qp.solve_contacts(feasible, (0.15, 0.001)).solver == "active-set"
+    r = qp.solve_contacts(stance.contacts, (0.15, 0.0))
+    assert r.status is QPStatus.INFEASIBLE and r.solver == "proxsuite"
+    again = qp.solve_contacts(feasible, (0.15, 0.0))
+    assert again.ok and again.solver == "proxsuite"  # no active set kept from a failure
+
+
+def test_disabled_active_set_path_always_uses_proxsuite():
+    qp = CentroidalQP(MASS, active_set=False)
+    for k in range(3):
+        r = qp.solve_contacts([*FEET, hand(force=60.0 + k)], (0.15, 0.0))
+        assert r.ok and r.solver == "proxsuite" and r.iterations > 0
