@@ -57,6 +57,23 @@ Per tick, :meth:`CentroidalQP.build` recomputes only the contacts whose
 frozen, so an unchanged object has unchanged data) and the sums; the proxsuite
 object is kept and warm-started from the previous solution.
 
+Active-set path. Between control ticks the set of binding inequality rows
+rarely changes. :meth:`CentroidalQP.solve_contacts` therefore first solves
+the KKT system of the previous tick's active set (one Cholesky solve of 6 +
+|W| rows through the Schur complement, with the CoM and the moment equations
+kept as KKT rows instead of the reduced problem's dense Hessian; see
+:meth:`CentroidalQP._fast_solve`) and accepts it only with its certificate:
+every inequality row holds (within 1e-9) and every active row's multiplier
+has the sign of its bound, which are, with the solved stationarity and
+equality rows, the KKT conditions of this convex QP, so the point is its
+unique optimum. Anything else (no active set yet, a changed active set, an
+active CoM-bound row, a problem known infeasible) goes to proxsuite, the
+solver of record, whose solution gives the next active set. The result says
+which path answered (``solver``). The reduced problem (P, q, A, b) is only
+formed when proxsuite, :meth:`CentroidalQP.build` or another solver needs it.
+Measured on the benchmark loops (``balance-sim bench``, 2000 ticks): 100 %
+(push-wall) and 99.5 % (wiping) of the ticks take the active-set path.
+
 Infeasible problems. proxsuite answers an infeasible problem with a "closest"
 point; that answer is never returned as valid. When proxsuite does not report
 a solution whose residuals pass, an LP (scipy's HiGHS) decides whether the
@@ -356,12 +373,16 @@ class CentroidalResult:
         com_des: The desired CoM (x, y), m, NaN when none could be found.
         build_time_us: Time spent building the QP, us.
         solve_time_us: Time spent solving it (and deciding its status), us.
-        iterations: proxsuite's iterations (0 when no solve ran).
+        iterations: proxsuite's iterations (0 when no solve ran; 1 for the
+            active-set path's one KKT solve).
         contacts: The contacts the QP was built for.
         mass: kg.
         gravity: m/s^2.
         com_bounds: The CoM box, or None.
         message: Why the status is not ``solved`` (empty otherwise).
+        solver: Which path answered: ``"active-set"`` (the previous tick's
+            active set, certified by its KKT conditions) or ``"proxsuite"``
+            (the solver of record; also for every status but ``solved``).
     """
 
     status: QPStatus
@@ -495,10 +516,12 @@ class CentroidalQP:
     the previous tick: it is then skipped. When only normal forces changed,
     proxsuite gets new vectors only (its matrices are not resent).
 
-    Costs measured here (``balance-sim bench``, 2 shared cores): a warm tick
-    about 75-95 us, of which proxsuite about 35-40 us; a change of the
-    contacts' names or modes reallocates the QP and solves cold (about
-    0.5 ms); an infeasible tick, a cold solve and an LP, about 2 ms.
+    Costs measured here (``balance-sim bench``, 2 shared cores): a tick on
+    the active-set path about 20-30 us (build 6-10, solve 14-17, the result
+    objects the rest), a warm proxsuite tick about 65-90 us, of which
+    proxsuite about 35-40 us; a change of the contacts' names or modes
+    reallocates the QP and solves cold (about 0.5 ms); an infeasible tick, a
+    cold solve and an LP, about 2 ms.
 
     Args:
         mass: Robot mass, kg (> 0).
@@ -508,6 +531,8 @@ class CentroidalQP:
         com_weight: CoM weight, m^-2 (see :data:`DEFAULT_COM_WEIGHT`).
         wrench_weight: Wrench weight, in units of 1 / (m g)^2.
         eps_abs: proxsuite's absolute accuracy (N, N m).
+        active_set: Try the previous tick's active set before proxsuite (see
+            the module docstring); False sends every tick to proxsuite.
     """
 
     def __init__(
