@@ -25,6 +25,10 @@ Figures (wall-clock, this machine; compare ratios across machines):
 - ``runner_us_per_tick``: what the loop costs beyond the physics and the
   controller's step (the runner's bookkeeping), us per tick;
 - ``realtime_factor``: simulated time over the loop's wall time;
+- ``*_cpu_s_per_sim_s`` and ``closed_loop_vs_physics_ratio_cpu``: the same
+  with the process's CPU time (``time.process_time``) instead of the wall
+  clock: on a machine shared with other processes these are the figures to
+  trust (they agree with the wall-clock ones on an idle machine);
 - ``load_average_1min``: the machine's 1-minute load average (the larger of
   before and after): wall-clock figures taken with a load above the number
   of cores are inflated by other processes (the physics replay is short, so
@@ -114,7 +118,7 @@ def _factory(wrap: Callable[[Controller], None]) -> Any:
     return factory
 
 
-def replay_physics(loaded: LoadedScenario, targets: np.ndarray) -> tuple[float, np.ndarray]:
+def replay_physics(loaded: LoadedScenario, targets: np.ndarray) -> tuple[float, np.ndarray, float]:
     """Step the scenario's plant with recorded joint targets, no controller.
 
     Args:
@@ -122,7 +126,7 @@ def replay_physics(loaded: LoadedScenario, targets: np.ndarray) -> tuple[float, 
         targets: (ticks, joints) joint targets, rad, one row per control tick.
 
     Returns:
-        (wall time per simulated second, final qpos).
+        (wall time per simulated second, final qpos, CPU time per simulated second).
     """
     from balance_sim.runner import scene_config
     from balance_sim.sim.plant import Plant
@@ -130,12 +134,12 @@ def replay_physics(loaded: LoadedScenario, targets: np.ndarray) -> tuple[float, 
     sc = loaded.scenario
     plant = Plant(scene=scene_config(sc))
     n = sc.substeps
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for q in targets:
         plant.apply(q)
         plant.step(n)
-    wall = time.perf_counter() - t0
-    return wall / plant.time, np.array(plant.data.qpos)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return wall / plant.time, np.array(plant.data.qpos), cpu / plant.time
 
 
 def _median(x: np.ndarray) -> float:
@@ -156,10 +160,13 @@ def bench_closed_loop(
     observer_us: list[float] = []
     targets: list[np.ndarray] = []
     plants: list[Any] = []
+    clock: dict[str, float] = {}
 
     def on_tick(plant: Any, measurements: Any, output: Any) -> None:
         if not plants:
             plants.append(plant)
+            clock["cpu0"] = time.process_time()
+        clock["cpu1"] = time.process_time()
         targets.append(plant.joint_targets)  # what the servos got (held if non-finite)
 
     result = run_scenario(
@@ -176,6 +183,11 @@ def bench_closed_loop(
     q_final = np.array(plants[0].data.qpos)
     replays = [replay_physics(loaded, np.array(targets)) for _ in range(physics_repeats)]
     physics = statistics.median(r[0] for r in replays)
+    physics_cpu = statistics.median(r[2] for r in replays)
+    # CPU of the loop between the first and the last tick's end: ticks - 1 periods
+    period = loaded.scenario.control_period
+    spans = max(1, len(targets) - 1)
+    closed_cpu = (clock["cpu1"] - clock["cpu0"]) / (spans * period)
     diff = max(float(np.max(np.abs(r[1] - q_final))) for r in replays)
 
     tick = np.asarray(s["tick_us"], dtype=float)
@@ -184,7 +196,6 @@ def bench_closed_loop(
     obs = np.asarray(observer_us, dtype=float)
     rest = tick - np.nan_to_num(qp) - np.nan_to_num(ik) - obs if len(obs) == len(tick) else None
     ticks = len(s)
-    period = loaded.scenario.control_period
     closed_us = closed * period * 1e6
     physics_us = physics * period * 1e6
     return {
@@ -207,6 +218,9 @@ def bench_closed_loop(
         "runner_us_per_tick": closed_us - physics_us - float(np.mean(tick)),
         "closed_loop_vs_physics_ratio": closed / physics,
         "realtime_factor": realtime,
+        "physics_only_cpu_s_per_sim_s": physics_cpu,
+        "closed_loop_cpu_s_per_sim_s": closed_cpu,
+        "closed_loop_vs_physics_ratio_cpu": closed_cpu / physics_cpu,
         "replay_max_abs_qpos_diff": diff,
         "load_average_1min": max(load_before, _load_average()),
         "cores": os.cpu_count(),

@@ -137,6 +137,7 @@ HEADLINE = (
     "physics_only_s_per_sim_s",
     "closed_loop_s_per_sim_s",
     "closed_loop_vs_physics_ratio",
+    "closed_loop_vs_physics_ratio_cpu",
     "realtime_factor",
     "qp_ratio_vs_best_alternative",
     "csa_speedup_vs_pypoman",

@@ -15,6 +15,7 @@ HEADLINE = {
     "physics_only_s_per_sim_s",
     "closed_loop_s_per_sim_s",
     "closed_loop_vs_physics_ratio",
+    "closed_loop_vs_physics_ratio_cpu",
     "realtime_factor",
     "qp_ratio_vs_best_alternative",
     "csa_speedup_vs_pypoman",
@@ -39,6 +40,10 @@ def test_figures_are_consistent(figures):
         f["closed_loop_s_per_sim_s"] / f["physics_only_s_per_sim_s"], rel=1e-12
     )
     assert f["realtime_factor"] == pytest.approx(1.0 / f["closed_loop_s_per_sim_s"], rel=1e-12)
+    assert f["closed_loop_vs_physics_ratio_cpu"] == pytest.approx(
+        f["closed_loop_cpu_s_per_sim_s"] / f["physics_only_cpu_s_per_sim_s"], rel=1e-12
+    )
+    assert f["physics_only_cpu_s_per_sim_s"] > 0
     period_us = 5000.0
     assert f["closed_loop_us_per_tick"] == pytest.approx(f["closed_loop_s_per_sim_s"] * period_us)
     assert f["physics_us_per_tick"] == pytest.approx(f["physics_only_s_per_sim_s"] * period_us)
