@@ -571,6 +571,16 @@ class CentroidalQP:
         self._hg = 2.0 * self.com_weight
         self._act: tuple[NDArray[np.intp], list[float], list[int]] | None = None
         self._kkt: Array | None = None
+        # the active-set result's fields that do not change between ticks
+        self._fast_fields: dict[str, object] = {
+            "status": QPStatus.SOLVED,
+            "iterations": 1,
+            "mass": self.mass,
+            "gravity": self.gravity,
+            "com_bounds": self.com_bounds,
+            "message": "",
+            "solver": "active-set",
+        }
         self._ghd_stale = True
         self._mg = self.mass * self.gravity
         # The cost is scaled by (m g)^2 so that the wrench term is w_W ||dW||^2:
@@ -1308,7 +1318,7 @@ class CentroidalQP:
     def _assemble_fast(self) -> None:
         """Assemble the active-set path's matrices for the current active set."""
         assert self._act is not None
-        rows = self._act[0]
+        rows, sign, bidx = self._act
         n, k = self._n, rows.shape[0]
         G = np.zeros((6 + k, n))
         G[:6] = self._J
@@ -1316,9 +1326,17 @@ class CentroidalQP:
         if k:
             G[6:] = self._C[rows]
         self._G = G
-        # [H^-1 d_map; G H^-1 d_map]: H^-1 d and G H^-1 d in one product
-        self._HG = np.vstack([self._hd_map, G @ self._hd_map])
-        self._r = np.zeros(6 + k)
+        # [H^-1 d_map, 0; G H^-1 d_map, r] @ (w_share, 1) = (H^-1 d, G H^-1 d + r):
+        # one product; r (the rows' right-hand sides) lives in the last column
+        HG = np.zeros((n + 6 + k, 7))
+        HG[:n, :6] = self._hd_map
+        np.matmul(G, self._hd_map, out=HG[n:, :6])
+        self._HG = HG
+        self._w7 = np.zeros(7)
+        self._w7[:6] = self._w_share6  # this tick's shares, already computed
+        self._w7[6] = 1.0
+        self._w_share6 = self._w7[:6]  # the core writes the shares straight into w7
+        r = HG[n:, 6]
         # the inequality rows as slacks, C z - l >= 0 and u - C z >= 0, in the
         # order of [l; u], below the wrench map; the CoM-bound rows (checked on
         # the CoM itself) are left out: zero rows, zero offsets
@@ -1327,10 +1345,25 @@ class CentroidalQP:
         MC[nw:] = 0.0
         MC[nw : nw + nc] = self._C[:nc]
         MC[nw + n_in : nw + n_in + nc] = -self._C[:nc]
-        self._hs = self._off[nw:]
-        self._hs_sign = np.zeros(2 * n_in)
-        self._hs_sign[:nc] = -1.0
-        self._hs_sign[n_in : n_in + nc] = 1.0
+        hs_sign = np.zeros(2 * n_in)
+        hs_sign[:nc] = -1.0
+        hs_sign[n_in : n_in + nc] = 1.0
+        self._fast_refs = (
+            G,
+            HG,
+            self._w7,
+            r,
+            n,
+            nw,
+            MC,
+            self._off,
+            self._off[nw:],
+            hs_sign,
+            self._lu2,
+            [(6 + j, i) for j, i in enumerate(bidx)],
+            sign,
+            k,
+        )
         self._kkt = G
         self._ghd_stale = False
 
@@ -1363,43 +1396,34 @@ class CentroidalQP:
         if self._kkt is None:
             self._assemble_fast()
         elif self._ghd_stale:  # a fixed contact's columns changed
-            n = self._n
-            self._HG[:n] = self._hd_map
-            np.matmul(self._G, self._hd_map, out=self._HG[n:])
+            HG, n = self._HG, self._n
+            HG[:n, :6] = self._hd_map
+            np.matmul(self._G, self._hd_map, out=HG[n:, :6])
             self._ghd_stale = False
-        G = self._G
-        H_inv = self._H_inv
+        G, HG, w7, r, n, nw, MC, off, hs, hs_sign, lu2, bounds, sign, k = self._fast_refs
         mg = self._mg
-        n = self._n
         k0, k1, k2, k3, k4, k5 = self._ksum
         xd, yd = self._cd
-        r = self._r
         r[:6] = (-k0, -k1, mg - k2, -k3 + mg * yd, -k4 - mg * xd, -k5)
-        rows, sign, bidx = self._act
-        lu2 = self._lu2
-        for j, i in enumerate(bidx):
-            r[6 + j] = lu2[i]
-        Y = G @ H_inv
+        for j, i in bounds:
+            r[j] = lu2[i]
+        Y = G @ self._H_inv
         S = Y @ G.T
         h_inv = 1.0 / self._hg
         S[3, 3] += h_inv
         S[4, 4] += h_inv
-        Hdt = self._HG @ self._w_share6
-        Hd = Hdt[:n]  # H^-1 d
-        t = Hdt[n:]  # G H^-1 d
-        t += r
-        nu, info = _dposv(S.T, t, overwrite_a=1)[1:]
+        Hdt = HG @ w7
+        nu, info = _dposv(S.T, Hdt[n:], overwrite_a=1)[1:]  # t = G H^-1 d + r
         if info != 0:
             return None
         z = Y.T @ nu
-        z -= Hd
-        np.multiply(lu2, self._hs_sign, out=self._hs)
-        out = self._MC @ z
-        out += self._off
-        nw = 6 * len(self._names)
+        z -= Hdt[:n]  # H^-1 d
+        np.multiply(lu2, hs_sign, out=hs)
+        out = MC @ z
+        out += off
         if not out[nw:].min() >= -_FAST_TOL:  # the slacks (NaN fails too)
             return None
-        if rows.shape[0]:
+        if k:
             for m, sg in zip(nu[6:].tolist(), sign, strict=True):
                 # multiplier -m: >= 0 at an upper bound, <= 0 at a lower one
                 if m * sg > _FAST_TOL:
@@ -1416,24 +1440,15 @@ class CentroidalQP:
         W = out[:nw].reshape(-1, 6)
         wrenches = {name: _wrench(W[i, :3], W[i, 3:]) for i, name in enumerate(self._names)}
         solve_us = (time.perf_counter() - t1) * 1e6
-        return _result(
-            {
-                "status": QPStatus.SOLVED,
-                "com": np.array((cx, cy, self.com_height)),
-                "wrenches": wrenches,
-                "com_des": np.array(self._cd),
-                "build_time_us": build_us,
-                "solve_time_us": solve_us,
-                "iterations": 1,
-                "contacts": tuple(contacts),
-                "mass": self.mass,
-                "gravity": self.gravity,
-                "com_bounds": self.com_bounds,
-                "message": "",
-                "solver": "active-set",
-                "_z": z,
-            }
-        )
+        fields = self._fast_fields.copy()
+        fields["com"] = np.array((cx, cy, self.com_height))
+        fields["wrenches"] = wrenches
+        fields["com_des"] = np.array((xd, yd))
+        fields["build_time_us"] = build_us
+        fields["solve_time_us"] = solve_us
+        fields["contacts"] = tuple(contacts)
+        fields["_z"] = z
+        return _result(fields)
 
 
 def _wrench(force: Array, torque: Array) -> Wrench:
