@@ -109,6 +109,7 @@ def scene_config(scenario: Scenario) -> SceneConfig:
         wall_distance=scenario.scene.wall_distance,
         wall_friction=scenario.scene.wall_friction,
         floor_friction=scenario.scene.floor_friction,
+        wall_timeconst=scenario.scene.wall_timeconst,
         timestep=scenario.timestep,
     )
 
@@ -565,10 +566,12 @@ def _write_outputs(stage: Path, sc: Scenario, result: RunResult) -> None:
     )
     wipe_path = _wipe_path(sc)
     if wipe_path is not None:
+        # the hand's trace while it presses on the wall (not the reach)
+        pressing = np.asarray(s["hand_force_measured"]) >= sc.force.contact_threshold
         plots.plot_path(
             stage / "path.png",
             wipe_path.points(),
-            np.asarray(s["palm_gt"])[:, 1:],
+            np.asarray(s["palm_gt"])[pressing, 1:],
             scenario=sc.name,
             controller=result.controller,
         )

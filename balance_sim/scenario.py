@@ -59,6 +59,13 @@ class SceneSpec(_Strict):
         floor_friction: Friction coefficient of the floor in MuJoCo.
         palm_height: Height of the palm contact point above the soles, m.
         palm_lateral: Lateral (y) position of the palm contact point, m.
+        wall_timeconst: Time constant of the palm-wall contact in MuJoCo
+            (solref, critically damped), s. 0.01: a stiff wall (30 N press in
+            about 10 um). A sliding palm needs a softer one: on that stiff
+            contact the friction, through the arm's compliance, makes the
+            palm hop at about 150 Hz (10 um off the wall and back: the normal
+            force chatters between 0 and 45 N, measured); at 0.1 the palm
+            presses 2.6 mm at 30 N, about 11 kN/m, a padded hand.
     """
 
     wall_distance: Positive = 0.45
@@ -66,6 +73,7 @@ class SceneSpec(_Strict):
     floor_friction: NonNegative = 1.0
     palm_height: Positive = 1.0
     palm_lateral: Finite = -0.2
+    wall_timeconst: Annotated[float, Field(ge=0.002, le=1.0, allow_inf_nan=False)] = 0.01
 
 
 class ContactSpec(_Strict):

@@ -28,7 +28,7 @@ def wipe_run():
 def test_it_slides_the_whole_stroke_and_stays_balanced(wipe_run):
     sc, res = wipe_run
     m = res.metrics
-    assert res.status in ("ok", "force-not-reached")
+    assert res.status == "ok"
     assert "slide" in m["phases"]
     assert m["sliding_time_s"] == pytest.approx(sc.wipe.duration, abs=0.01)
     assert m["max_foot_tilt_deg"] < 1.0
@@ -57,11 +57,6 @@ def test_com_moves_against_the_friction(wipe_run):
     assert shift == pytest.approx(predicted, rel=0.25)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the palm box rocks on the wall box while sliding (1-4 contacts, some steps none):"
-    " the normal force chatters; needs a contact-model change in the scene (see issue 5 notes)",
-)
 def test_force_and_path_meet_the_acceptance(wipe_run):
     m = wipe_run[1].metrics
     assert abs(m["sliding_force_mean_N"] - 30.0) <= 1.5
