@@ -95,3 +95,14 @@ def test_friction_estimator_converges_to_the_measured_ratio():
     est.update(np.array([5.0, 0.0, 1.0]), sliding=True, dt=0.005)  # too light to trust
     est.update(np.array([np.nan, 0.0, 30.0]), sliding=True, dt=0.005)
     assert est.value == before
+
+
+@pytest.mark.parametrize(("source", "expected"), [("configured", 0.3), ("estimated", 0.27)])
+def test_the_qp_friction_is_a_scenario_setting(source, expected):
+    from balance_sim.control.factory import make_controller
+    from balance_sim.scenario import SCENARIO_DIR, load_scenario
+
+    loaded = load_scenario(SCENARIO_DIR / "wipe.toml", {"wipe.friction_source": source})
+    ctl = make_controller(loaded.scenario, loaded.source)
+    ctl.friction.value = 0.27  # what the online estimate would have reached
+    assert ctl.qp_friction == pytest.approx(expected)

@@ -1,0 +1,42 @@
+"""wipe_far_feet: the robot starts with its soles 0.45 m apart, stands, and its CSA is wider."""
+
+import numpy as np
+import pytest
+
+from balance_sim.control.factory import make_controller
+from balance_sim.control.stance import stance_qpos
+from balance_sim.runner import run_scenario, scene_config
+from balance_sim.scenario import SCENARIO_DIR, load_scenario
+from balance_sim.sim.plant import Plant
+
+
+def _csa_width(name):
+    loaded = load_scenario(SCENARIO_DIR / f"{name}.toml")
+    sc = loaded.scenario
+    plant = Plant(scene=scene_config(sc))
+    if sc.stance.feet_width is not None:
+        plant.reset(stance_qpos(plant.model, sc.stance.feet_width))
+    ctl = make_controller(sc, loaded.source)
+    ctl.reset(plant.read())
+    out = ctl.step(plant.read(), 0.0)
+    area = out.telemetry.support_area
+    assert area is not None
+    return float(np.ptp(area[:, 1]))
+
+
+def test_csa_is_wider_in_y_with_the_feet_apart():
+    near, far = _csa_width("wipe"), _csa_width("wipe_far_feet")
+    # the feet hull's width: 0.157 + 2 * 0.069 vs 0.45 + 2 * 0.069 (m), scaled alike
+    assert far / near == pytest.approx((0.45 + 0.138) / (0.157 + 0.138), rel=0.02)
+
+
+def test_it_stands_still_on_the_wide_stance():
+    loaded = load_scenario(SCENARIO_DIR / "wipe_far_feet.toml", {"duration": 1.0})
+    res = run_scenario(loaded, out_dir=None, log=False, progress=False)
+    assert res.status == "ok"
+    gap = res.soles["l_sole"][1] - res.soles["r_sole"][1]
+    assert gap == pytest.approx(0.45, abs=1e-4)
+    assert res.metrics["max_foot_slip_m"] < 1e-3
+    assert res.metrics["max_foot_tilt_deg"] < 1.0
+    com = res.series["com_gt"]
+    assert np.max(np.abs(com[:, 1])) < 0.005  # centred between the feet
