@@ -291,6 +291,8 @@ def project_standard_form(
         np.mod(delta, _TWO_PI, out=delta)
         while True:
             k = int(delta.argmin())
+            if delta[k] == math.inf:
+                break  # no column can ever enter: the point is the whole polygon
             col = T[:, k].copy()
             cl = col.tolist()
             if abs(cl[m]) + abs(cl[m + 1]) > _TOL:
@@ -366,3 +368,69 @@ def _clean_ccw(pts: NDArray[np.float64]) -> NDArray[np.float64]:
         if (e[:, 0] * en[:, 1] - e[:, 1] * en[:, 0]).min() <= 1e-14:
             return convex_hull(pts, tol=1e-12)
     return pts
+
+
+def project_by_support_lps(
+    A: NDArray[np.float64],
+    b: NDArray[np.float64],
+    L: NDArray[np.float64],
+    tol: float = 1e-7,
+    max_lps: int = 2000,
+) -> Projection2D:
+    """Return L({x >= 0 : A x = b}) by Bretl and Lall's iterative projection.
+
+    The slow, robust fallback of :func:`project_standard_form`: one HiGHS LP
+    per direction, starting from four axis directions and then along the
+    outward normal of every edge of the inner polygon until no LP finds a
+    point farther than ``tol`` (m) beyond that edge. Each vertex found is a
+    support point, so the result is exact up to ``tol``.
+    """
+    from scipy.optimize import linprog
+
+    n = A.shape[1]
+    bounds = [(0.0, None)] * n
+    count = 0
+
+    def extreme(d: NDArray[np.float64]) -> NDArray[np.float64] | str:
+        nonlocal count
+        count += 1
+        res = linprog(-(d @ L), A_eq=A, b_eq=b, bounds=bounds, method="highs")
+        if res.status == 2:
+            return "infeasible"
+        if res.status == 3:
+            return "unbounded"
+        if res.status != 0:
+            raise RuntimeError(f"HiGHS failed: {res.message}")
+        return np.asarray(L @ res.x)
+
+    pts: list[NDArray[np.float64]] = []
+    for d in ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)):
+        p = extreme(np.array(d))
+        if isinstance(p, str):
+            ray = np.array(d) if p == "unbounded" else None
+            return Projection2D(p, np.zeros((0, 2)), 0, ray)
+        pts.append(p)
+    done: set[tuple[float, float, float, float]] = set()
+    while count < max_lps:
+        hull = convex_hull(np.array(pts), tol=1e-12)
+        if len(hull) < 3:
+            return Projection2D("ok", hull, 0)
+        new = False
+        for i in range(len(hull)):
+            p, q = hull[i], hull[(i + 1) % len(hull)]
+            key = (*np.round(p, 12), *np.round(q, 12))
+            if key in done:
+                continue
+            e = q - p
+            normal = np.array([e[1], -e[0]]) / np.linalg.norm(e)
+            r = extreme(normal)
+            if isinstance(r, str):  # pragma: no cover - bounded by the first four
+                raise RuntimeError(f"LP {r} after a bounded start")
+            if normal @ (r - p) > tol:
+                pts.append(r)
+                new = True
+            else:
+                done.add(key)
+        if not new:
+            return Projection2D("ok", hull, 0)
+    raise RuntimeError("iterative projection did not converge")

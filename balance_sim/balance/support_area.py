@@ -73,7 +73,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from balance_sim.balance import polygon
 from balance_sim.balance.contact import Contact, ContactMode
-from balance_sim.balance.projection import project_standard_form
+from balance_sim.balance.projection import (
+    Projection2D,
+    project_by_support_lps,
+    project_standard_form,
+)
 from balance_sim.exceptions import AssumptionError, InputError
 
 METHODS = ("paper", "exact")
@@ -448,6 +452,16 @@ def build_equilibrium_lp(
     return A, b, L
 
 
+def _project(
+    A: NDArray[np.float64], b: NDArray[np.float64], L: NDArray[np.float64]
+) -> Projection2D:
+    """The parametric simplex; on numerical trouble, the slow iterative projection."""
+    try:
+        return project_standard_form(A, b, L)
+    except RuntimeError:
+        return project_by_support_lps(A, b, L)
+
+
 def _exact(
     contacts: Sequence[Contact],
     mg: float,
@@ -460,7 +474,7 @@ def _exact(
     lp = build_equilibrium_lp(contacts, mg, bounds)
     if lp is None:
         return np.zeros((0, 2)), ["a prescribed normal force is outside its bounds"], False
-    res = project_standard_form(*lp)
+    res = _project(*lp)
     if res.status == "infeasible":
         return np.zeros((0, 2)), [], False
     if res.status == "ok":
@@ -471,7 +485,7 @@ def _exact(
     lp = build_equilibrium_lp(contacts, mg, box)
     assert lp is not None
     ray = res.ray
-    res = project_standard_form(*lp)
+    res = _project(*lp)
     note = (
         "the static-equilibrium CoM region is unbounded (direction "
         f"{np.round(ray, 3).tolist() if ray is not None else '?'}); clipped to "
