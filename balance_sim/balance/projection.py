@@ -13,13 +13,22 @@ interval of positive length gives a vertex of L(P), so one turn of the
 circle visits them all in counter-clockwise order, with one pivot per
 breakpoint: the polygon is exact to rounding, with no inner/outer
 refinement (Bretl and Lall's iterative projection queries each edge twice
-and solves a fresh LP each time).
+and solves a fresh LP each time). Where L(P) has an edge, several pivots
+happen at one angle (the optimal face is walked from one end to the other
+with Dantzig's rule on d'(theta), Bland's rule after a long run, which
+cannot cycle).
 
-The problems here are tiny (4 to 10 equality rows, a few dozen columns), so
-the whole tableau is kept dense and updated by rank-1 eliminations.
-Degenerate pivots at one angle are resolved with Bland's rule on the
-lexicographic objective "d(theta) first, d'(theta) to break ties", which
-cannot cycle.
+The start: DAQP (C, ~8 us) solves the LP for theta = 0 through its dual and
+its multipliers give a basis (:func:`_crash`); phase 1 with artificial
+variables is the fallback, and the one that decides infeasibility and drops
+redundant rows.
+
+Cost. The problems are tiny (4 to 10 equality rows, a few dozen columns):
+the whole tableau is dense and each pivot is one BLAS rank-1 update (dger);
+what a pivot costs is the dozen numpy calls around it (~8 us here), so the
+loop keeps them few (the ratio test runs in plain Python over the m rows).
+Two feet and a hand take ~25 pivots. :func:`project_by_support_lps`
+(HiGHS, one LP per direction) is the slow fallback for numerical trouble.
 """
 
 from __future__ import annotations

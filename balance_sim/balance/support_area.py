@@ -58,7 +58,19 @@ Why the two differ (tests/balance/test_support_area.py shows each case):
 
 Both methods agree (to rounding) for flat coplanar feet with ample friction
 when every other force is known, acts at a point and has no horizontal
-component (no yaw moment to balance).
+component (no yaw moment to balance). They also ignore (paper) or honour
+(exact) the contacts' normal-force bounds.
+
+Regions without bound. Internal forces (palms squeezing two walls) can make
+every CoM statically feasible: without ``com_bounds`` the region is then
+clipped to +-CLIP_HALF_SIZE m about the contacts' mean, ``clipped`` is set
+and a note says so. No static equilibrium gives an empty region
+(``is_empty``, vertices of shape (0, 2)).
+
+Speed (``balance-sim bench``): two feet and a hand take ~0.3 ms here,
+about 8-10 times less than pypoman's Bretl projection on the same stances,
+which is also less accurate (its output merges vertices closer than 1 cm:
+up to 6 mm off); two feet alone take ~0.04 ms (closed form).
 """
 
 from __future__ import annotations
