@@ -383,6 +383,15 @@ def _log_tick(
             "timing/qp_us": tel.qp_time_us,
         }
     )
+    if "friction_estimate" in tel.scalars:  # wiping: the friction beside the model's
+        logger.log_scalars(
+            {
+                "friction/estimate": tel.scalars["friction_estimate"],
+                "friction/configured": tel.scalars["friction_configured"],
+                "com_y/ground_truth": float(gt.com[1]),
+                "com_y/target": float(tel.com_target[1]),
+            }
+        )
     logger.log_hand(gt.sites[names.R_PALM])
     for text in tel.events:
         logger.log_event(text, "WARN" if "fault" in text or "infeasible" in text else "INFO")
@@ -566,6 +575,18 @@ def _write_outputs(stage: Path, sc: Scenario, result: RunResult) -> None:
     )
     wipe_path = _wipe_path(sc)
     if wipe_path is not None:
+        # sideways friction moves the CoM in y: its own plot
+        plots.plot_com(
+            stage / "com_y.png",
+            s.t,
+            measured=s["com_est"][:, 1],
+            ground_truth=s["com_gt"][:, 1],
+            target=s["com_target"][:, 1],
+            force=s["hand_force_measured"],
+            phases=phases,
+            axis="y",
+            **common,
+        )
         # the hand's trace while it presses on the wall (not the reach)
         pressing = np.asarray(s["hand_force_measured"]) >= sc.force.contact_threshold
         plots.plot_path(
