@@ -302,9 +302,7 @@ def project_standard_form(
             k = int(delta.argmin())
             if delta[k] == math.inf:
                 break  # no column can ever enter: the point is the whole polygon
-            col = T[:, k].copy()
-            cl = col.tolist()
-            if abs(cl[m]) + abs(cl[m + 1]) > _TOL:
+            if abs(float(ra[k])) + abs(float(rb[k])) > _TOL:
                 break
             # zero reduced costs in every direction: a basic column (exact
             # zeros), an internal force or a duplicate; it does not enter
@@ -334,11 +332,10 @@ def project_standard_form(
                 if degenerate > 20
                 else int(np.where(cand, slope, -np.inf).argmax())
             )
-            if j != k:
-                k = j
-                col = T[:, k].copy()
-                cl = col.tolist()
+            k = j
         # ratio test (plain Python over the m rows)
+        col = T[:, k].copy()
+        cl = col.tolist()
         rh = rhs.tolist()
         row, best = -1, math.inf
         bland = degenerate > 20
