@@ -220,7 +220,10 @@ def chebyshev_center(vertices: ArrayLike) -> tuple[Points, float]:
     """Return the centre and radius of the largest circle inside a convex polygon.
 
     Solved as the LP max r s.t. a_i . x + r <= b_i over the unit-normal edges.
-    A polygon with fewer than 3 vertices returns its vertex mean and radius 0.
+    The centres of largest circles can form a segment (a rectangle's do): then
+    the middle of that segment is returned, so that the answer does not depend
+    on the LP solver's choice. A polygon with fewer than 3 vertices returns its
+    vertex mean and radius 0.
 
     Returns:
         (centre (2,), radius m).
@@ -243,4 +246,29 @@ def chebyshev_center(vertices: ArrayLike) -> tuple[Points, float]:
     )
     if res.status != 0:  # pragma: no cover - a convex polygon always has one
         return centroid(v), 0.0
-    return np.asarray(res.x[:2]) + o, float(res.x[2])
+    r = float(res.x[2])
+    # the set of centres: the polygon with every edge moved in by r (less a hair)
+    inner = v - o
+    shrink = max(r - 1e-11 * max(1.0, r), 0.0)
+    for a_i, b_i in zip(A, b, strict=True):
+        inner = _clip_halfplane(inner, a_i, b_i - shrink)
+    if len(inner) == 0:  # pragma: no cover - the LP's point is in it
+        return np.asarray(res.x[:2]) + o, r
+    # the middle of the (segment-like) set: halfway between its two farthest vertices
+    gaps = np.linalg.norm(inner[:, None, :] - inner[None, :, :], axis=2)
+    i, j = np.unravel_index(int(gaps.argmax()), gaps.shape)
+    return 0.5 * (inner[i] + inner[j]) + o, r
+
+
+def _clip_halfplane(poly: Points, a: Points, b: float) -> Points:
+    """Return the part of the convex polygon ``poly`` with a . x <= b (Sutherland-Hodgman)."""
+    out: list[Points] = []
+    n = len(poly)
+    for k in range(n):
+        p, q = poly[k], poly[(k + 1) % n]
+        dp, dq = float(a @ p - b), float(a @ q - b)
+        if dp <= 0.0:
+            out.append(p)
+        if (dp < 0.0 < dq) or (dq < 0.0 < dp):
+            out.append(p + dp / (dp - dq) * (q - p))
+    return np.array(out).reshape(-1, 2)

@@ -443,12 +443,29 @@ def test_area_dataclass_checks_itself():
     assert area.contains([0.12, 0.165])
     assert not area.contains([0.13, 0.0])
     np.testing.assert_allclose(area.centroid(), [0.0, 0.0], atol=1e-12)
-    np.testing.assert_allclose(area.chebyshev_center()[0], 0.0, atol=1e-9)
+    # the largest circles (radius 0.12) have centres on a segment along y: its middle
+    np.testing.assert_allclose(area.chebyshev_center(), [0.0, 0.0], atol=1e-8)
     assert area.chebyshev_radius() == pytest.approx(0.12)
     assert area.time_us > 0
     verts = area.vertices
     assert polygon.area(verts) > 0  # counter-clockwise
     assert area.to_json()["vertices"] == verts.tolist()
+
+
+def test_chebyshev_center_is_the_point_of_largest_margin():
+    rng = np.random.default_rng(9)
+    for _ in range(5):
+        pts = rng.normal(size=(12, 2)) * [0.2, 0.1]
+        hull = polygon.convex_hull(pts)
+        centre, r = polygon.chebyshev_center(hull)
+        A, b = polygon.halfplanes(hull)
+        margins = b - A @ centre
+        assert margins.min() == pytest.approx(r, abs=1e-9)  # touches the nearest edge
+        # no point of a fine grid has a larger margin
+        xs = np.linspace(hull[:, 0].min(), hull[:, 0].max(), 60)
+        ys = np.linspace(hull[:, 1].min(), hull[:, 1].max(), 60)
+        grid = np.array([(x, y) for x in xs for y in ys])
+        assert (b[None, :] - grid @ A.T).min(axis=1).max() <= r + 1e-9
 
 
 def test_sliding_yaw_equality_matches_corner_forces():
