@@ -53,6 +53,9 @@ _INF = np.full(4096, 1e30)  # DAQP's "no upper bound"
 _HALF_PI = 0.5 * math.pi
 #: A basis optimal over a turn shorter than this (rad) is not recorded as a vertex.
 _ANGLE_TOL = 1e-10
+#: Vertices closer than this (L1, m) are one: no edge is shorter, so every edge
+#: has a well-defined normal.
+_SAME_POINT = 1e-9
 
 
 @dataclass(frozen=True)
@@ -312,7 +315,7 @@ def project_standard_form(
             # no column can enter at theta: the point is a vertex, optimal on
             # [theta, theta + step]
             p = point.tolist()
-            if abs(p[0] - last[0]) + abs(p[1] - last[1]) > 1e-12:
+            if abs(p[0] - last[0]) + abs(p[1] - last[1]) > _SAME_POINT:
                 points.append(p)
                 last = p
             if not theta + step < end:
@@ -356,24 +359,10 @@ def project_standard_form(
         tab.pivots += 1
         if tab.pivots > max_pivots:
             raise RuntimeError("parametric simplex did not terminate")
-    if len(points) > 1 and abs(points[0][0] - last[0]) + abs(points[0][1] - last[1]) <= 1e-12:
+    if len(points) > 1 and abs(points[0][0] - last[0]) + abs(points[0][1] - last[1]) <= _SAME_POINT:
         points.pop()
     # consecutive repeats are gone; the turn visits the vertices in CCW order
     return Projection2D("ok", -np.array(points), tab.pivots)
-
-
-def _clean_ccw(pts: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Drop repeated consecutive vertices of a CCW polygon; hull it if not convex."""
-    if len(pts) > 1:
-        step = np.abs(np.diff(pts, axis=0, prepend=pts[-1:])).max(axis=1)
-        keep = step > 1e-12
-        pts = pts[keep] if keep.any() else pts[:1]
-    if len(pts) >= 3:
-        e = np.diff(pts, axis=0, append=pts[:1])
-        en = np.concatenate((e[1:], e[:1]))
-        if (e[:, 0] * en[:, 1] - e[:, 1] * en[:, 0]).min() <= 1e-14:
-            return convex_hull(pts, tol=1e-12)
-    return pts
 
 
 def project_by_support_lps(
