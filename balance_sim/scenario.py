@@ -179,6 +179,13 @@ class WipeSpec(_Strict):
         min_speed: Planned speed below which the palm counts as sticking
             (at a stroke's reversal): its contact is prescribed (friction
             free in the cone) instead of sliding, m/s.
+        preview: The centroidal QP takes the sliding direction from the
+            path this far ahead, s. The friction flips when a stroke
+            reverses, but the CoM follows its target with a lag (the
+            reference filter's ``controller.com.filter_time`` and the CoM
+            loop); meanwhile the soles' CoPs carry the moment. Previewing by
+            about half that lag splits the mismatch before and after the
+            reversal.
     """
 
     pattern: Literal["strokes", "circle"] = "strokes"
@@ -192,6 +199,7 @@ class WipeSpec(_Strict):
     friction_source: Literal["configured", "estimated"] = "configured"
     estimate_time: Positive = 0.5
     min_speed: Positive = 0.01
+    preview: Annotated[float, Field(ge=0.0, le=5.0, allow_inf_nan=False)] = 0.0
 
     @property
     def segment_length(self) -> float:

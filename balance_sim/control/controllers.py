@@ -215,6 +215,7 @@ class PushWallController:
             self.palm_spec.friction, self.wipe.estimate_time if self.wipe else 0.5
         )
         self._sample: PathSample | None = None
+        self._qp_sample: PathSample | None = None
         # the initial joint command and the posture target: half-sitting, or
         # half-sitting with the feet apart (the plant starts there too)
         self._initial_q = description.half_sitting_targets(self.model)
@@ -290,6 +291,7 @@ class PushWallController:
         self._last_q = self._initial_q.copy()
         self.friction = FrictionEstimator(self.palm_spec.friction, self.friction.time_constant)
         self._sample = None
+        self._qp_sample = None
         self.ik.reset(self._last_q)
         self._reset_strategy(state)
 
@@ -365,7 +367,7 @@ class PushWallController:
         """
         spec = self.palm_spec
         frame = state.frames[self.palm_site]
-        sample = self._sample
+        sample = self._qp_sample
         if self.sm.state is State.SLIDE and sample is not None and self.wipe is not None:
             return sliding_palm_contact(
                 spec.name,
@@ -530,6 +532,10 @@ class PushWallController:
         sliding_now = False
         if self.path is not None:
             self._sample = self.path.sample(tr) if self.sm.state is State.SLIDE else None
+            # the QP's sliding direction, previewed (see WipeSpec.preview)
+            self._qp_sample = (
+                self.path.sample(tr + self.path.spec.preview) if self._sample is not None else None
+            )
             sliding_now = self._sample is not None and self._sample.sliding
             if sensors_ok:
                 self.friction.update(np.asarray(wrench.force), sliding_now, self.dt)
