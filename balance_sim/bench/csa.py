@@ -21,7 +21,9 @@ an optional dependency (the ``bench`` extra; pycddlib needs
 
 Figures: ``csa`` per stance, ``csa_us_median`` and ``pypoman_us_median``
 (the medians over the stances' medians) and ``csa_speedup_vs_pypoman``, the
-smallest per-stance ratio pypoman / ours (None when pypoman is missing).
+smallest per-stance ratio pypoman / ours (None when pypoman is missing). The
+ratio comes from calls timed in alternation (``exact_us_interleaved`` against
+``pypoman_us``), so that both see the same load on a shared machine.
 """
 
 from __future__ import annotations
@@ -54,6 +56,22 @@ def _median_us(fn: Callable[[], object], repeats: int) -> float:
         fn()
         times.append(time.perf_counter() - t0)
     return statistics.median(times) * 1e6
+
+
+def _interleaved(
+    ours: Callable[[], object], peer: Callable[[], object], rounds: int, batch: int = 15
+) -> tuple[float, float]:
+    """Median us of ``ours`` and ``peer``, timed in alternation (batch calls of ours per peer)."""
+    t_ours, t_peer = [], []
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        peer()
+        t_peer.append(time.perf_counter() - t0)
+        for _ in range(batch):
+            t0 = time.perf_counter()
+            ours()
+            t_ours.append(time.perf_counter() - t0)
+    return statistics.median(t_ours) * 1e6, statistics.median(t_peer) * 1e6
 
 
 def _exact_call(
@@ -160,7 +178,12 @@ def bench_csa() -> dict[str, Any]:
                 return project_polytope(proj, ineq, eq, method="bretl")  # type: ignore[no-any-return]
 
             verts = np.array(peer())
-            entry["pypoman_us"] = _median_us(peer, PYPOMAN_REPEATS)
+            # interleaved with ours, so that both see the same load on a shared machine
+            ours_t, peer_t = _interleaved(
+                _exact_call(contacts, mass, gravity, True), peer, PYPOMAN_REPEATS
+            )
+            entry["exact_us_interleaved"] = ours_t
+            entry["pypoman_us"] = peer_t
             entry["pypoman_build_us"] = _median_us(
                 _hrep_call(contacts, mass, gravity), EXACT_REPEATS
             )
@@ -169,7 +192,7 @@ def bench_csa() -> dict[str, Any]:
             entry["pypoman_hausdorff_mm"] = 1e3 * polygon.hausdorff(
                 area.vertices, polygon.convex_hull(verts)
             )
-            entry["speedup"] = entry["pypoman_us"] / entry["exact_us"]
+            entry["speedup"] = peer_t / ours_t
         out[name] = entry
     ours = statistics.median(e["exact_us"] for e in out.values())
     figures: dict[str, Any] = {"csa": out, "csa_us_median": ours}
