@@ -86,7 +86,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from functools import cached_property
@@ -97,6 +97,7 @@ import proxsuite
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg.lapack import dposv as _dposv
 
+from balance_sim.balance import kkt_kernel
 from balance_sim.balance.contact import Contact, ContactMode
 from balance_sim.balance.wrench_cone import cone_rows_local, cone_rows_world
 from balance_sim.exceptions import BalanceSimError, InputError
@@ -120,6 +121,12 @@ EPS_ABS = 1e-9
 #: the multipliers): primal rows within it of their bounds, active multipliers
 #: not below -it. Well under :data:`RESIDUAL_TOL`, and at proxsuite's accuracy.
 _FAST_TOL = 1e-9
+#: Tolerance on the rows the active-set path solves (Newton-Euler and the
+#: active rows), N or N m: 100 times below :data:`RESIDUAL_TOL`. Rounding
+#: leaves about 5e-10 there when the multipliers are large (1e6, an
+#: unreachable desired CoM held by the CoM weight); a nearly singular system
+#: leaves more, and falls back to proxsuite.
+_FAST_ROW_TOL = 1e-8
 #: An inequality dual of proxsuite's above this (relative to the largest) marks
 #: its row active.
 _ACTIVE_DUAL = 1e-9
@@ -533,6 +540,9 @@ class CentroidalQP:
         eps_abs: proxsuite's absolute accuracy (N, N m).
         active_set: Try the previous tick's active set before proxsuite (see
             the module docstring); False sends every tick to proxsuite.
+        compiled: Run the active-set path's linear algebra as one numba-compiled
+            call (:mod:`balance_sim.balance.kkt_kernel`) when numba is
+            installed; False (or no numba) uses numpy calls, same results.
     """
 
     def __init__(
@@ -546,6 +556,7 @@ class CentroidalQP:
         wrench_weight: float = 1.0,
         eps_abs: float = EPS_ABS,
         active_set: bool = True,
+        compiled: bool = True,
     ):
         for label, value in (
             ("mass", mass),
@@ -566,6 +577,10 @@ class CentroidalQP:
         self.wrench_weight = float(wrench_weight)
         self.eps_abs = float(eps_abs)
         self.active_set = bool(active_set)
+        self.compiled = bool(compiled)
+        # the compiled kernel of the active-set path, loaded at its first use
+        self._kernel: Callable[..., float] | None = None
+        self._kernel_loaded = False
         # Hessian of gamma = m g (x, y) (the CoM moment, N m) in the KKT form of
         # the active-set path: w_c (m g)^2 ||c - c_des||^2 = w_c ||gamma - m g c_des||^2
         self._hg = 2.0 * self.com_weight
@@ -1366,6 +1381,9 @@ class CentroidalQP:
         )
         self._kkt = G
         self._ghd_stale = False
+        if not self._kernel_loaded:
+            self._kernel = kkt_kernel.load() if self.compiled else None
+            self._kernel_loaded = True
 
     def _fast_solve(
         self, contacts: Sequence[Contact], build_us: float, t1: float
@@ -1407,22 +1425,53 @@ class CentroidalQP:
         r[:6] = (-k0, -k1, mg - k2, -k3 + mg * yd, -k4 - mg * xd, -k5)
         for j, i in bounds:
             r[j] = lu2[i]
-        Y = G @ self._H_inv
-        S = Y @ G.T
         h_inv = 1.0 / self._hg
-        S[3, 3] += h_inv
-        S[4, 4] += h_inv
-        Hdt = HG @ w7
-        nu, info = _dposv(S.T, Hdt[n:], overwrite_a=1)[1:]  # t = G H^-1 d + r
-        if info != 0:
-            return None
-        z = Y.T @ nu
-        z -= Hdt[:n]  # H^-1 d
-        np.multiply(lu2, hs_sign, out=hs)
-        out = MC @ z
-        out += off
-        if not out[nw:].min() >= -_FAST_TOL:  # the slacks (NaN fails too)
-            return None
+        kernel = self._kernel
+        if kernel is not None:
+            # the same arithmetic in one compiled call (balance_sim.balance.kkt_kernel)
+            z, out, nu = np.empty(n), np.empty(MC.shape[0]), np.empty(G.shape[0])
+            worst = kernel(
+                G,
+                self._H_inv,
+                HG,
+                w7,
+                MC,
+                off,
+                lu2,
+                hs_sign,
+                n,
+                nw,
+                h_inv,
+                _FAST_ROW_TOL,
+                z,
+                out,
+                nu,
+            )
+            if not worst >= -_FAST_TOL:  # a slack below -tol, NaN, S not PD, rows missed
+                return None
+        else:
+            Y = G @ self._H_inv
+            S = Y @ G.T
+            S[3, 3] += h_inv
+            S[4, 4] += h_inv
+            Hdt = HG @ w7
+            nu, info = _dposv(S.T, Hdt[n:], overwrite_a=1)[1:]  # t = G H^-1 d + r
+            if info != 0:
+                return None
+            z = Y.T @ nu
+            z -= Hdt[:n]  # H^-1 d
+            # the rows of G hold (a nearly singular S would not give them)
+            e = G @ z
+            e -= HG[n:, 6]
+            e[3] += h_inv * nu[3]
+            e[4] += h_inv * nu[4]
+            if not np.abs(e).max() <= _FAST_ROW_TOL:
+                return None
+            np.multiply(lu2, hs_sign, out=hs)
+            out = MC @ z
+            out += off
+            if not out[nw:].min() >= -_FAST_TOL:  # the slacks (NaN fails too)
+                return None
         if k:
             for m, sg in zip(nu[6:].tolist(), sign, strict=True):
                 # multiplier -m: >= 0 at an upper bound, <= 0 at a lower one

@@ -506,11 +506,12 @@ def _assert_same(a, b, tol=1e-8):
         )
 
 
+@pytest.mark.parametrize("compiled", [True, False])
 @pytest.mark.parametrize("mode", ["prescribed", "sliding"])
-def test_active_set_path_equals_cold_proxsuite_on_perturbed_ticks(mode):
+def test_active_set_path_equals_cold_proxsuite_on_perturbed_ticks(mode, compiled):
     """A loop like the controller's: the hand moves, its force ripples, it slides on a circle."""
     rng = np.random.default_rng(3)
-    qp = CentroidalQP(MASS)
+    qp = CentroidalQP(MASS, compiled=compiled)
     base = hand(mode, 60.0 if mode == "prescribed" else 30.0)
     u, v = base.rotation[:, 0], base.rotation[:, 1]
     paths = []
@@ -598,3 +599,15 @@ def test_disabled_active_set_path_always_uses_proxsuite():
     for k in range(3):
         r = qp.solve_contacts([*FEET, hand(force=60.0 + k)], (0.15, 0.0))
         assert r.ok and r.solver == "proxsuite" and r.iterations > 0
+
+
+def test_compiled_and_numpy_active_set_paths_agree():
+    pytest.importorskip("numba")
+    fast, plain = CentroidalQP(MASS), CentroidalQP(MASS, compiled=False)
+    for k in range(8):
+        contacts = [*FEET, hand("sliding", 30.0 + k, s=(0, math.cos(0.3 * k), math.sin(0.3 * k)))]
+        a = fast.solve_contacts(contacts, (0.08, 0.01))
+        b = plain.solve_contacts(contacts, (0.08, 0.01))
+        assert a.solver == b.solver
+        _assert_same(a, b, tol=1e-11)
+    assert fast._kernel is not None and plain._kernel is None

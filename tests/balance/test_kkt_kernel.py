@@ -1,0 +1,77 @@
+"""The active-set path's kernel, run as plain Python against numpy's own solve."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from balance_sim.balance import kkt_kernel
+
+
+def _problem(rng, m=7, n=12, nw=6, n_in=5):
+    G = rng.normal(size=(m, n))
+    A = rng.normal(size=(n, n))
+    H_inv = A @ A.T + n * np.eye(n)
+    HG = rng.normal(size=(n + m, 7))
+    # [H^-1 d_map, 0; G H^-1 d_map, r], as the QP builds it
+    HG[:n, 6] = 0.0
+    HG[n:, :6] = G @ HG[:n, :6]
+    w7 = rng.normal(size=7)
+    MC = rng.normal(size=(nw + 2 * n_in, n))
+    off = rng.normal(size=nw + 2 * n_in)
+    lu2 = rng.normal(size=2 * n_in)
+    hs_sign = rng.choice([-1.0, 0.0, 1.0], size=2 * n_in)
+    return G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_schur_solve_matches_numpy(seed):
+    G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw = _problem(np.random.default_rng(seed))
+    m = G.shape[0]
+    z, out, nu = np.zeros(n), np.zeros(MC.shape[0]), np.zeros(m)
+    worst = kkt_kernel.schur_solve(
+        G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw, 0.3, 1e-6, z, out, nu
+    )
+    S = G @ H_inv @ G.T + np.diag([0, 0, 0, 0.3, 0.3, 0, 0])
+    hdt = HG @ w7
+    nu_ref = np.linalg.solve(S, hdt[n:])
+    z_ref = H_inv @ G.T @ nu_ref - hdt[:n]
+    out_ref = MC @ z_ref + np.concatenate([off[:nw], lu2 * hs_sign])
+    np.testing.assert_allclose(nu, nu_ref, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(z, z_ref, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(out, out_ref, rtol=1e-10, atol=1e-10)
+    assert worst == pytest.approx(out_ref[nw:].min(), rel=1e-12, abs=1e-12)
+
+
+def test_schur_solve_reports_a_singular_system_and_nan_slacks():
+    G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw = _problem(np.random.default_rng(9))
+    m = G.shape[0]
+    z, out, nu = np.zeros(n), np.zeros(MC.shape[0]), np.zeros(m)
+    G[6] = G[5]  # two equal rows with other right-hand sides: S is singular
+    HG[n:, :6] = G @ HG[:n, :6]
+    HG[n + 6, 6] = HG[n + 5, 6] + 1.0
+    args = (H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw, 0.3, 1e-6, z, out, nu)
+    assert kkt_kernel.schur_solve(G, *args) == -math.inf
+    G[6] += 1.0  # independent again: solved
+    HG[n:, :6] = G @ HG[:n, :6]
+    assert kkt_kernel.schur_solve(G, *args) > -math.inf
+    lu2[0] = math.nan
+    hs_sign[0] = 1.0
+    assert kkt_kernel.schur_solve(G, *args) == -math.inf
+
+
+def test_the_compiled_kernel_equals_the_python_one():
+    pytest.importorskip("numba")
+    kernel = kkt_kernel.load()
+    assert kernel is not None
+    G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw = _problem(np.random.default_rng(4))
+    outs = []
+    for f in (kernel, kkt_kernel.schur_solve):
+        z, out, nu = np.zeros(n), np.zeros(MC.shape[0]), np.zeros(G.shape[0])
+        worst = f(G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw, 0.3, 1e-6, z, out, nu)
+        outs.append((worst, z, out, nu))
+    assert outs[0][0] == pytest.approx(outs[1][0], rel=1e-13)
+    for a, b in zip(outs[0][1:], outs[1][1:], strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-13)
