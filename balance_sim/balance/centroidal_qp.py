@@ -987,7 +987,10 @@ class CentroidalQP:
         reduced problem (:meth:`_reduce`) need: J, K, the cone rows and
         bounds, ``d`` and the desired CoM.
         """
-        cdl = np.asarray(com_des, dtype=float).ravel().tolist()[:2]
+        if type(com_des) is np.ndarray and com_des.shape == (2,) and com_des.dtype == np.float64:
+            cdl = com_des.tolist()  # the common case, without a conversion
+        else:
+            cdl = np.asarray(com_des, dtype=float).ravel().tolist()[:2]
         if len(cdl) != 2 or not (math.isfinite(cdl[0]) and math.isfinite(cdl[1])):
             raise InputError(
                 f"com_des must be two finite numbers (x, y), m; got {cdl}",
