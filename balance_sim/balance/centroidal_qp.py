@@ -936,10 +936,10 @@ class CentroidalQP:
                 # P_w's block is written by _reduce (only the proxsuite path needs it)
                 self._pw_pending[st] = ((w * d00, w * d01), (w * d01, w * d11))
                 inv = 1.0 / (w * (1.0 + m2))  # det D = 1 + mu^2 (|s| = 1)
-                self._H_inv[st : st + 2, st : st + 2] = (
-                    (d11 * inv, -d01 * inv),
-                    (-d01 * inv, d00 * inv),
-                )
+                H_inv = self._H_inv  # four scalars: cheaper than a 2 x 2 block here
+                H_inv[st, st] = d11 * inv
+                H_inv[st, st + 1] = H_inv[st + 1, st] = -d01 * inv
+                H_inv[st + 1, st + 1] = d00 * inv
                 self._matrices_changed()
             up, lo, r = self._u, self._l, slot.row
             up[r] = c.half_width * N
