@@ -277,69 +277,98 @@ def project_standard_form(
     LB = L[:, B]
     obj[:, :-1] = L - LB @ T[:m, :-1]
     obj[:, -1] = -(LB @ T[:m, -1])
-    if tab.optimize(m, max_pivots, lexicographic=True) == "unbounded":
+    # optimal for d = (1, 0); ties along d' = (0, 1) are the turn's first pivots
+    if tab.optimize(m, max_pivots, lexicographic=False) == "unbounded":
         return Projection2D("unbounded", np.zeros((0, 2)), tab.pivots, np.array([1.0, 0.0]))
-    # The rows stay in the fixed frame: ra, rb are the reduced costs of L_x
-    # and L_y, so column j's reduced cost for d(theta) is
-    # ra_j cos(theta) + rb_j sin(theta) = rho_j cos(theta - alpha_j) with
-    # alpha_j = atan2(rb_j, ra_j): it turns positive when theta passes
-    # alpha_j - pi/2 (mod 2 pi). The RHS entries of the two rows are minus the
-    # current point.
-    ra, rb, point = T[m, :-1], T[m + 1, :-1], T[m : m + 2, -1]  # views, updated in place
+    return _turn(tab, L, max_pivots)
+
+
+def _turn(tab: _Tableau, L: NDArray[np.float64], max_pivots: int) -> Projection2D:
+    """Turn the direction once around the circle from an optimal basis for theta = 0.
+
+    The two objective rows are kept negated and in the frame that turns with
+    the direction: row m holds N_j = -(reduced cost of d(theta) . L), row
+    m + 1 holds S_j = -(reduced cost of d'(theta) . L), and their RHS entries
+    the current point's coordinates along d and d'. When the direction turns
+    by phi the two rows turn with it (one 2 x 2 product per vertex, not per
+    pivot). Column j's reduced cost at theta + phi is rho_j cos(beta_j + phi)
+    ... written with beta_j = atan2(S_j, N_j) (in (-pi, pi]): it is
+    -rho_j cos(beta_j + phi), zero and rising at phi = -pi/2 - beta_j.
+    Optimality keeps every nonbasic beta_j in [-pi/2, pi/2] up to rounding,
+    so the first column to enter is the one of smallest beta_j, after a turn
+    of beta_j + pi/2, and one arctan2 over the row pair finds it (no wrap
+    around: the cut of arctan2 lies where no optimal reduced cost can be).
+    Basic columns are kept out by an infinite penalty, not by their
+    (rounded) zero reduced costs.
+
+    Per pivot: one arctan2, one penalty add, one argmin, the entering column
+    read once, the ratio test in plain Python over the m rows and one BLAS
+    rank-1 update (dger) of the whole tableau.
+    """
+    T, m = tab.T, tab.m
     n = T.shape[1] - 1
-    delta = np.empty(n)
+    rows = T[m : m + 2]  # the turning objective rows, a view
+    np.negative(rows, out=rows)
+    nrow, srow = T[m, :-1], T[m + 1, :-1]  # views
     basis = tab.basis
-    rows = tab.rows
+    pen = np.zeros(n)
+    pen[basis] = math.inf
+    beta = np.empty(n)
     rhs = T[:m, -1]
     points: list[list[float]] = []
     last = [math.inf, math.inf]
-    theta = 0.0
+    theta, c, s = 0.0, 1.0, 0.0
     end = _TWO_PI - 1e-9
+    lim = _ANGLE_TOL - _HALF_PI  # beta below this: enters at theta itself
     degenerate = 0
+    pivots = tab.pivots
+    lx, ly = L[0].tolist(), L[1].tolist()
     while True:
-        # shift by _ANGLE_TOL so that a crossing at theta itself lands near 0, not 2 pi
-        np.arctan2(rb, ra, out=delta)
-        delta -= theta + _HALF_PI - _ANGLE_TOL
-        np.mod(delta, _TWO_PI, out=delta)
-        while True:
-            k = int(delta.argmin())
-            if delta[k] == math.inf:
-                break  # no column can ever enter: the point is the whole polygon
-            if abs(float(ra[k])) + abs(float(rb[k])) > _TOL:
-                break
-            # zero reduced costs in every direction: a basic column (exact
-            # zeros), an internal force or a duplicate; it does not enter
-            delta[k] = math.inf
-        step = float(delta[k]) - _ANGLE_TOL
-        if step > _ANGLE_TOL:
-            # no column can enter at theta: the point is a vertex, optimal on
-            # [theta, theta + step]
-            p = point.tolist()
+        rh = rhs.tolist()
+        np.arctan2(srow, nrow, out=beta)
+        beta += pen
+        k = int(beta.argmin())
+        b_k = float(beta[k])
+        while b_k != math.inf and abs(float(nrow[k])) + abs(float(srow[k])) <= _TOL:
+            # zero reduced costs in every direction (an internal force or a
+            # duplicate of a basic column): it never enters
+            beta[k] = math.inf
+            k = int(beta.argmin())
+            b_k = float(beta[k])
+        phi = b_k + _HALF_PI
+        if phi > _ANGLE_TOL:
+            # no column enters at theta: the point is a vertex, optimal on
+            # [theta, theta + phi]
+            p = [0.0, 0.0]
+            for i in range(m):
+                j, x = basis[i], rh[i]
+                p[0] += lx[j] * x
+                p[1] += ly[j] * x
             if abs(p[0] - last[0]) + abs(p[1] - last[1]) > _SAME_POINT:
                 points.append(p)
                 last = p
-            if not theta + step < end:
+            if not theta + phi < end:
                 break
-            theta += step
+            theta += phi
+            c, s = math.cos(theta), math.sin(theta)
+            cp, sp = math.cos(phi), math.sin(phi)
+            np.matmul(np.array(((cp, sp), (-sp, cp))), rows, out=rows)
             degenerate = 0
         else:
             # several pivots at one angle (walking an edge of the polygon):
-            # the steepest rising column; after a long run, Bland's rule
-            # (smallest index), which cannot cycle
-            c, s = math.cos(theta), math.sin(theta)
+            # the steepest rising column (most negative S); after a long run,
+            # Bland's rule (smallest index), which cannot cycle
+            # (every column with beta <= lim has S = rho sin(beta) < 0; the
+            # most negative S is at most S_k < -_TOL, so no column of zero
+            # reduced costs is picked)
             degenerate += 1
-            slope = c * rb - s * ra
-            cand = (delta <= 2.0 * _ANGLE_TOL) & (slope > _TOL)
-            j = (
-                int(np.flatnonzero(cand)[0])
-                if degenerate > 20
-                else int(np.where(cand, slope, -np.inf).argmax())
-            )
-            k = j
+            if degenerate > 20:
+                k = int(np.flatnonzero((beta <= lim) & (srow < -_TOL))[0])
+            else:
+                k = int(np.where(beta <= lim, srow, math.inf).argmin())
         # ratio test (plain Python over the m rows)
         col = T[:, k].copy()
         cl = col.tolist()
-        rh = rhs.tolist()
         row, best = -1, math.inf
         bland = degenerate > 20
         for i in range(m):
@@ -349,20 +378,23 @@ def project_standard_form(
                 if t < best or (bland and t == best and basis[i] < basis[row]):
                     row, best = i, t
         if row < 0:
-            ray = np.array([math.cos(theta), math.sin(theta)])
-            return Projection2D("unbounded", np.zeros((0, 2)), tab.pivots, ray)
-        # pivot: T -= (col - e_row) prow^T with prow = T[row] / T[row, k]
-        prow = rows[row] * (1.0 / cl[row])
-        col[row] -= 1.0
-        _dger(-1.0, col, prow, a=T, overwrite_a=1)
+            tab.pivots = pivots
+            return Projection2D("unbounded", np.zeros((0, 2)), pivots, np.array([c, s]))
+        # pivot: T -= (col - e_row) T[row] / a, one rank-1 update
+        a = cl[row]
+        col[row] = a - 1.0
+        _dger(-1.0 / a, col, T[row], a=T, overwrite_a=1)
+        pen[basis[row]] = 0.0
+        pen[k] = math.inf
         basis[row] = k
-        tab.pivots += 1
-        if tab.pivots > max_pivots:
+        pivots += 1
+        if pivots > max_pivots:
             raise RuntimeError("parametric simplex did not terminate")
+    tab.pivots = pivots
     if len(points) > 1 and abs(points[0][0] - last[0]) + abs(points[0][1] - last[1]) <= _SAME_POINT:
         points.pop()
     # consecutive repeats are gone; the turn visits the vertices in CCW order
-    return Projection2D("ok", -np.array(points), tab.pivots)
+    return Projection2D("ok", np.array(points), pivots)
 
 
 def project_by_support_lps(
