@@ -1380,6 +1380,7 @@ class CentroidalQP:
             self._lu2,
             [(6 + j, i) for j, i in enumerate(bidx)],
             sign,
+            np.array(sign, dtype=float),
             k,
         )
         self._kkt = G
@@ -1421,7 +1422,7 @@ class CentroidalQP:
             HG[:n, :6] = self._hd_map
             np.matmul(self._G, self._hd_map, out=HG[n:, :6])
             self._ghd_stale = False
-        G, HG, w7, r, n, nw, MC, off, hs, hs_sign, lu2, bounds, sign, k = self._fast_refs
+        G, HG, w7, r, n, nw, MC, off, hs, hs_sign, lu2, bounds, sign, sign_arr, k = self._fast_refs
         mg = self._mg
         k0, k1, k2, k3, k4, k5 = self._ksum
         xd, yd = self._cd
@@ -1446,12 +1447,14 @@ class CentroidalQP:
                 nw,
                 h_inv,
                 _FAST_ROW_TOL,
+                sign_arr,
+                _FAST_TOL,
                 z,
                 out,
                 nu,
             )
-            if not worst >= -_FAST_TOL:  # a slack below -tol, NaN, S not PD, rows missed
-                return None
+            if not worst >= -_FAST_TOL:  # a slack below -tol, NaN, S not PD, rows missed,
+                return None  # or a multiplier of the wrong sign
         else:
             Y = G @ self._H_inv
             S = Y @ G.T
@@ -1475,7 +1478,7 @@ class CentroidalQP:
             out += off
             if not out[nw:].min() >= -_FAST_TOL:  # the slacks (NaN fails too)
                 return None
-        if k:
+        if k and kernel is None:
             for m, sg in zip(nu[6:].tolist(), sign, strict=True):
                 # multiplier -m: >= 0 at an upper bound, <= 0 at a lower one
                 if m * sg > _FAST_TOL:

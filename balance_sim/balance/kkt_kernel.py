@@ -42,15 +42,18 @@ def schur_solve(
     nw: int,
     h_inv: float,
     tol: float,
+    sign: Array,
+    dual_tol: float,
     z: Array,
     out: Array,
     nu: Array,
 ) -> float:
     """Solve the active set's KKT system; return the smallest slack, or -inf.
 
-    -inf means no certificate: S is not positive definite, a slack is NaN, or
+    -inf means no certificate: S is not positive definite, a slack is NaN,
     the rows of G miss their right-hand sides by more than ``tol`` (a nearly
-    singular S, whose solution is not accurate enough to be trusted).
+    singular S, whose solution is not accurate enough to be trusted), or an
+    active row's multiplier has the wrong sign (beyond ``dual_tol``).
 
     Writes, with t = (HG w7)[n:] and H^-1 d = (HG w7)[:n]:
 
@@ -73,6 +76,8 @@ def schur_solve(
         nw: Wrench rows (6 per contact).
         h_inv: 1 / h, the CoM rows' diagonal term.
         tol: Largest residual accepted on the rows of G (N, N m).
+        sign: +1 (upper bound) or -1 (lower bound) for each active row, (m - 6,).
+        dual_tol: The multipliers -nu[6 + j] must have the sign sign[j], within it.
         z: Output, (n,).
         out: Output, (nw + 2 n_in,).
         nu: Output, (m,).
@@ -125,6 +130,10 @@ def schur_solve(
         for k in range(i + 1, m):
             acc -= L[k, i] * nu[k]
         nu[i] = acc / L[i, i]
+    # dual feasibility: the KKT multiplier -nu is >= 0 at an upper bound, <= 0 at a lower one
+    for j in range(m - 6):
+        if not nu[6 + j] * sign[j] <= dual_tol:
+            return -math.inf
     for j in range(n):
         acc = -hdt[j]
         for i in range(m):
@@ -194,6 +203,8 @@ def load() -> Callable[..., float] | None:
             n,
             1.0,
             1e-12,
+            -np.ones(1),  # row 6 taken at a lower bound: its multiplier -nu[6] = -1 <= 0
+            0.0,
             z,
             out,
             nu,

@@ -9,6 +9,8 @@ import pytest
 
 from balance_sim.balance import kkt_kernel
 
+ANY = np.array([1.0])  # with an infinite dual tolerance: any sign
+
 
 def _problem(rng, m=7, n=12, nw=6, n_in=5):
     G = rng.normal(size=(m, n))
@@ -26,23 +28,34 @@ def _problem(rng, m=7, n=12, nw=6, n_in=5):
     return G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw
 
 
+def _reference(G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw):
+    S = G @ H_inv @ G.T + np.diag([0, 0, 0, 0.3, 0.3, 0, 0])
+    hdt = HG @ w7
+    nu = np.linalg.solve(S, hdt[n:])
+    z = H_inv @ G.T @ nu - hdt[:n]
+    out = MC @ z + np.concatenate([off[:nw], lu2 * hs_sign])
+    return nu, z, out
+
+
 @pytest.mark.parametrize("seed", range(5))
 def test_schur_solve_matches_numpy(seed):
     G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw = _problem(np.random.default_rng(seed))
+    nu_ref, z_ref, out_ref = _reference(G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw)
     m = G.shape[0]
     z, out, nu = np.zeros(n), np.zeros(MC.shape[0]), np.zeros(m)
+    right = np.array([-np.sign(nu_ref[6])])  # the sign its multiplier -nu[6] has
     worst = kkt_kernel.schur_solve(
-        G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw, 0.3, 1e-6, z, out, nu
+        G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw, 0.3, 1e-6, right, 1e-9, z, out, nu
     )
-    S = G @ H_inv @ G.T + np.diag([0, 0, 0, 0.3, 0.3, 0, 0])
-    hdt = HG @ w7
-    nu_ref = np.linalg.solve(S, hdt[n:])
-    z_ref = H_inv @ G.T @ nu_ref - hdt[:n]
-    out_ref = MC @ z_ref + np.concatenate([off[:nw], lu2 * hs_sign])
     np.testing.assert_allclose(nu, nu_ref, rtol=1e-10, atol=1e-12)
     np.testing.assert_allclose(z, z_ref, rtol=1e-10, atol=1e-12)
     np.testing.assert_allclose(out, out_ref, rtol=1e-10, atol=1e-10)
     assert worst == pytest.approx(out_ref[nw:].min(), rel=1e-12, abs=1e-12)
+    # the other sign: that multiplier is not dual feasible, no certificate
+    worst = kkt_kernel.schur_solve(
+        G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw, 0.3, 1e-6, -right, 1e-9, z, out, nu
+    )
+    assert worst == -math.inf
 
 
 def test_schur_solve_reports_a_singular_system_and_nan_slacks():
@@ -52,7 +65,7 @@ def test_schur_solve_reports_a_singular_system_and_nan_slacks():
     G[6] = G[5]  # two equal rows with other right-hand sides: S is singular
     HG[n:, :6] = G @ HG[:n, :6]
     HG[n + 6, 6] = HG[n + 5, 6] + 1.0
-    args = (H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw, 0.3, 1e-6, z, out, nu)
+    args = (H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw, 0.3, 1e-6, ANY, math.inf, z, out, nu)
     assert kkt_kernel.schur_solve(G, *args) == -math.inf
     G[6] += 1.0  # independent again: solved
     HG[n:, :6] = G @ HG[:n, :6]
@@ -70,7 +83,9 @@ def test_the_compiled_kernel_equals_the_python_one():
     outs = []
     for f in (kernel, kkt_kernel.schur_solve):
         z, out, nu = np.zeros(n), np.zeros(MC.shape[0]), np.zeros(G.shape[0])
-        worst = f(G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw, 0.3, 1e-6, z, out, nu)
+        worst = f(
+            G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw, 0.3, 1e-6, ANY, math.inf, z, out, nu
+        )
         outs.append((worst, z, out, nu))
     assert outs[0][0] == pytest.approx(outs[1][0], rel=1e-13)
     for a, b in zip(outs[0][1:], outs[1][1:], strict=True):
