@@ -72,7 +72,11 @@ solver of record, whose solution gives the next active set. The result says
 which path answered (``solver``). The reduced problem (P, q, A, b) is only
 formed when proxsuite, :meth:`CentroidalQP.build` or another solver needs it.
 Measured on the benchmark loops (``balance-sim bench``, 2000 ticks): 100 %
-(push-wall) and 99.5 % (wiping) of the ticks take the active-set path.
+(push-wall) and 99.5 % (wiping) of the ticks take the active-set path. At a
+degenerate vertex (more rows active than independent, e.g. an unreachable
+desired CoM at a corner of a friction pyramid) an independent subset of the
+active rows is used. The solve itself is one compiled call when numba is
+installed (:mod:`balance_sim.balance.kkt_kernel`), numpy calls otherwise.
 
 Infeasible problems. proxsuite answers an infeasible problem with a "closest"
 point; that answer is never returned as valid. When proxsuite does not report
@@ -524,9 +528,10 @@ class CentroidalQP:
     proxsuite gets new vectors only (its matrices are not resent).
 
     Costs measured here (``balance-sim bench``, 2 shared cores): a tick on
-    the active-set path about 20-30 us (build 6-10, solve 14-17, the result
-    objects the rest), a warm proxsuite tick about 65-90 us, of which
-    proxsuite about 35-40 us; a change of the contacts' names or modes
+    the active-set path about 16-18 us with the compiled kernel (build 6-9,
+    solve about 7, the result objects the rest; about 25-30 us with numpy
+    calls only), a warm proxsuite tick about 65-70 us, of which proxsuite
+    about 35-40 us; a change of the contacts' names or modes
     reallocates the QP and solves cold (about 0.5 ms); an infeasible tick, a
     cold solve and an LP, about 2 ms.
 
