@@ -14,8 +14,10 @@ cannot compile), and the caller then uses its numpy path, which computes the
 same quantities (they agree to rounding, about 1e-15 relative).
 
 The compiled function is cached on disk next to this module (numba's
-``cache=True``; set ``NUMBA_CACHE_DIR`` to move it), so a process pays the
-compilation (about 6 s) once per installation and then about 0.3 s to load it.
+``cache=True``; set ``NUMBA_CACHE_DIR`` to move it), so the compilation
+(measured: 2-4 s) happens once per installation; afterwards a process pays
+about 0.6 s of CPU to import numba and load it, at the first tick that takes
+the active-set path (never in a process that does not).
 """
 
 from __future__ import annotations
