@@ -40,6 +40,7 @@ import numpy as np
 from daqp import solve as _daqp_solve
 from numpy.typing import NDArray
 from scipy.linalg.blas import dger as _dger
+from scipy.linalg.blas import drot as _drot
 from scipy.linalg.lapack import dgesv as _dgesv
 
 from balance_sim.balance.polygon import convex_hull
@@ -95,12 +96,11 @@ class _Tableau:
         self.basis = basis
         self.m = len(basis)
         self.pivots = 0
-        self.rows = list(T)  # views of the rows
         self.rhs = T[: self.m, -1]
 
     def pivot(self, r: int, j: int) -> None:
         T = self.T
-        prow = self.rows[r] * (1.0 / T[r, j])
+        prow = T[r] * (1.0 / T[r, j])
         col = T[:, j].copy()
         col[r] -= 1.0  # so that row r becomes prow itself
         _dger(-1.0, col, prow, a=T, overwrite_a=1)
@@ -200,7 +200,7 @@ def _phase_one(A: NDArray[np.float64], b: NDArray[np.float64], max_pivots: int) 
 def _crash(
     A: NDArray[np.float64], b: NDArray[np.float64], L: NDArray[np.float64]
 ) -> _Tableau | None:
-    """Return a tableau on an optimal basis for theta = 0, or None.
+    """Return a tableau, objective rows included, on a basis for theta = 0, or None.
 
     The LP max L_x x (A x = b, x >= 0) is solved through its dual,
     min b.y s.t. A^T y >= L_x (m variables), by DAQP (a dual active-set
@@ -210,6 +210,14 @@ def _crash(
     feasible. Optimality is not trusted: the caller's simplex finishes the
     job. None sends the caller to phase 1 (which also decides infeasibility
     and drops redundant rows).
+
+    The whole tableau comes from one LU solve of size m + 2: with the basis
+    matrix B and its projection L_B,
+
+        [[B, 0], [L_B, I]] X = [[A, b], [L, 0]]
+
+    gives X = [[B^-1 A, B^-1 b], [L - L_B B^-1 A, -L_B B^-1 b]], the
+    constraint rows and the reduced costs of L_x and L_y with their RHS.
     """
     m, n = A.shape
     _, _, flag, info = _daqp_solve(None, b, np.ascontiguousarray(A.T), _INF[:n], L[0])
@@ -233,16 +241,18 @@ def _crash(
             rest -= np.outer(q, q @ rest)
     T = np.zeros((m + 2, n + 1), order="F")
     T[:m, :n] = A
-    T[:m, -1] = b
-    _, _, sol, info_lu = _dgesv(A[:, cols], T[:m])
+    T[:m, n] = b
+    T[m:, :n] = L
+    M = np.eye(m + 2, order="F")
+    M[:m, :m] = A[:, cols]
+    M[m:, :m] = L[:, cols]
+    _, _, T, info_lu = _dgesv(M, T, overwrite_a=1, overwrite_b=1)
     if info_lu != 0:
         return None  # singular
-    T[:m] = sol
-    rhs = T[:m, -1]
-    if rhs.min() < -1e-9 or not np.isfinite(rhs).all():
+    rhs = T[:m, n]
+    if not rhs.min() >= -1e-9:  # also catches NaN
         return None
     np.maximum(rhs, 0.0, out=rhs)
-    T[:m, cols] = np.eye(m)  # exact unit columns
     return _Tableau(T, cols)
 
 
@@ -267,18 +277,20 @@ def project_standard_form(
     A = np.asarray(A, dtype=float)
     b = np.asarray(b, dtype=float)
     L = np.asarray(L, dtype=float)
-    tab = _crash(A, b, L) or _phase_one(A, b, max_pivots)
+    tab = _crash(A, b, L)
     if tab is None:
-        return Projection2D("infeasible", np.zeros((0, 2)), 0)
+        tab = _phase_one(A, b, max_pivots)
+        if tab is None:
+            return Projection2D("infeasible", np.zeros((0, 2)), 0)
+        # theta = 0: value row for d = (1, 0), slope row for d' = (0, 1)
+        T, m = tab.T, tab.m
+        obj = T[m : m + 2]
+        LB = L[:, tab.basis]
+        obj[:, :-1] = L - LB @ T[:m, :-1]
+        obj[:, -1] = -(LB @ T[:m, -1])
     T, m = tab.T, tab.m
-    B = tab.basis
-    # theta = 0: value row for d = (1, 0), slope row for d' = (0, 1)
-    obj = T[m : m + 2]
-    LB = L[:, B]
-    obj[:, :-1] = L - LB @ T[:m, :-1]
-    obj[:, -1] = -(LB @ T[:m, -1])
     # optimal for d = (1, 0); ties along d' = (0, 1) are the turn's first pivots
-    if tab.optimize(m, max_pivots, lexicographic=False) == "unbounded":
+    if T[m, :-1].max() > _TOL and tab.optimize(m, max_pivots, False) == "unbounded":
         return Projection2D("unbounded", np.zeros((0, 2)), tab.pivots, np.array([1.0, 0.0]))
     return _turn(tab, L, max_pivots)
 
@@ -310,6 +322,7 @@ def _turn(tab: _Tableau, L: NDArray[np.float64], max_pivots: int) -> Projection2
     rows = T[m : m + 2]  # the turning objective rows, a view
     np.negative(rows, out=rows)
     nrow, srow = T[m, :-1], T[m + 1, :-1]  # views
+    flat = T.reshape(-1, order="F")  # a view: T is Fortran-ordered
     basis = tab.basis
     pen = np.zeros(n)
     pen[basis] = math.inf
@@ -352,7 +365,8 @@ def _turn(tab: _Tableau, L: NDArray[np.float64], max_pivots: int) -> Projection2
             theta += phi
             c, s = math.cos(theta), math.sin(theta)
             cp, sp = math.cos(phi), math.sin(phi)
-            np.matmul(np.array(((cp, sp), (-sp, cp))), rows, out=rows)
+            # turn the two rows in place: one BLAS plane rotation on strided views
+            _drot(flat, flat, cp, sp, n + 1, m, m + 2, m + 1, m + 2, 1, 1)
             degenerate = 0
         else:
             # several pivots at one angle (walking an edge of the polygon):
