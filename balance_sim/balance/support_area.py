@@ -79,6 +79,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -320,83 +321,94 @@ def _flat_feet_only(contacts: Sequence[Contact], mg: float) -> bool:
 
 #: Unit-normal corner forces on the four edges of a square friction pyramid, / mu
 #: for the tangential part: (+-1, +-1) in the order of corner_force_span.
-_EDGES = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
-_CORNERS = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
+_EDGES = ((1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0))
+#: Corner signs in the order of Contact.corners(): (X, Y), (-X, Y), (-X, -Y), (X, -Y).
+_CORNERS = _EDGES
 
 
-def _generators(c: Contact) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Return the points (k, 3) and unit-normal forces (k, 3) of a contact's generators.
+@lru_cache(maxsize=256)
+def _local_generators(
+    half_length: float, half_width: float, mu: float, slide: tuple[float, float] | None
+) -> NDArray[np.float64]:
+    """Return a contact's generators in its own frame: (3, 2k) = [forces | torques].
 
-    Fixed and prescribed contacts: a force on each edge of the square friction
-    pyramid at each corner (the columns of :func:`corner_force_span`); sliding
-    contacts: the one kinetic-friction force e_z - mu s at each corner.
-    Repeated corners (a line or point contact) and repeated edges (mu = 0)
-    are dropped. World frame.
+    Column j < k is the unit-normal force of generator j, column k + j its
+    torque about the contact point (corner offset x force), both in the
+    contact frame. Fixed and prescribed contacts: a force on each edge of
+    the square friction pyramid at each corner (the columns of
+    :func:`corner_force_span`), corner-major; sliding contacts (``slide``,
+    the unit sliding direction in the contact plane): the one
+    kinetic-friction force e_z - mu s at each corner. Repeated corners (a
+    line or point contact) and repeated edges (mu = 0) are dropped.
+
+    These depend on the contact's shape and friction only, not on its pose,
+    so they are cached: a fresh Contact object of the same size reuses them.
     """
-    X, Y, mu = c.half_length, c.half_width, c.friction
-    # corners in the order of Contact.corners(): (X, Y), (-X, Y), (-X, -Y), (X, -Y)
+    X, Y = half_length, half_width
     if X == 0.0 and Y == 0.0:
-        offsets = np.zeros((1, 2))
+        offsets: list[tuple[float, float]] = [(0.0, 0.0)]
     elif X == 0.0:
-        offsets = np.array([[0.0, Y], [0.0, -Y]])
+        offsets = [(0.0, Y), (0.0, -Y)]
     elif Y == 0.0:
-        offsets = np.array([[X, 0.0], [-X, 0.0]])
+        offsets = [(X, 0.0), (-X, 0.0)]
     else:
-        offsets = _CORNERS * (X, Y)
-    if c.mode is ContactMode.SLIDING:
-        s = c.sliding_direction_local
-        assert s is not None
-        tang = -mu * s[None, :]
+        offsets = [(sx * X, sy * Y) for sx, sy in _CORNERS]
+    if slide is not None:
+        tang = [(-mu * slide[0], -mu * slide[1])]
     elif mu == 0.0:
-        tang = np.zeros((1, 2))
+        tang = [(0.0, 0.0)]
     else:
-        tang = mu * _EDGES
-    R = c.rotation
-    points = c.position + offsets @ R[:, :2].T
-    forces = tang @ R[:, :2].T + R[:, 2]
-    k, e = len(points), len(forces)
-    return np.repeat(points, e, axis=0), np.tile(forces, (k, 1))
+        tang = [(mu * ex, mu * ey) for ex, ey in _EDGES]
+    k = len(offsets) * len(tang)
+    out = np.zeros((3, 2 * k))
+    j = 0
+    for ox, oy in offsets:
+        for fx, fy in tang:
+            # force (fx, fy, 1); torque (ox, oy, 0) x (fx, fy, 1)
+            out[:, j] = (fx, fy, 1.0)
+            out[:, k + j] = (oy, -ox, ox * fy - oy * fx)
+            j += 1
+    out.flags.writeable = False
+    return out
 
 
-def _all_generators(
+def _world_generators(
     contacts: Sequence[Contact],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], list[int]]:
-    """Return the generators' points and forces (N, 3) and each contact's count.
+    """Return the generators' world forces F (3, N), torques about the origin M (3, N) and counts.
 
-    Rectangular contacts with friction that are not sliding (16 generators
-    each, the common case) are computed in one batch; the others one by one.
-    The order is the contacts' order.
+    Each contact's cached local generators are turned by one 3 x 3 product;
+    the moments about the origin, p x f + R tau, are then formed for all
+    columns at once. The order is the contacts' order.
     """
-    regular = [
-        i
-        for i, c in enumerate(contacts)
-        if c.mode is not ContactMode.SLIDING
-        and c.half_length > 0.0
-        and c.half_width > 0.0
-        and c.friction > 0.0
-    ]
-    blocks: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
-    if regular:
-        R = np.array([contacts[i].rotation[:, :2] for i in regular])  # (C, 3, 2)
-        nz = np.array([contacts[i].rotation[:, 2] for i in regular])  # (C, 3)
-        pos = np.array([contacts[i].position for i in regular])  # (C, 3)
-        size = np.array([(contacts[i].half_length, contacts[i].half_width) for i in regular])
-        mu = np.array([contacts[i].friction for i in regular])
-        corners = pos[:, None, :] + (_CORNERS[None] * size[:, None, :]) @ R.transpose(0, 2, 1)
-        forces = (_EDGES[None] * mu[:, None, None]) @ R.transpose(0, 2, 1) + nz[:, None, :]
-        pts = np.repeat(corners, 4, axis=1)  # (C, 16, 3): corner-major
-        frc = np.tile(forces, (1, 4, 1))
-        for b, i in enumerate(regular):
-            blocks[i] = (pts[b], frc[b])
-    for i, c in enumerate(contacts):
-        if i not in blocks:
-            blocks[i] = _generators(c)
-    order = [blocks[i] for i in range(len(contacts))]
-    return (
-        np.concatenate([p for p, _ in order]),
-        np.concatenate([f for _, f in order]),
-        [len(p) for p, _ in order],
-    )
+    blocks = []
+    sizes = []
+    for c in contacts:
+        s = c.sliding_direction_local if c.mode is ContactMode.SLIDING else None
+        g = _local_generators(
+            c.half_length,
+            c.half_width,
+            c.friction,
+            None if s is None else (float(s[0]), float(s[1])),
+        )
+        blocks.append(c.rotation @ g)
+        sizes.append(g.shape[1] // 2)
+    n = sum(sizes)
+    F = np.empty((3, n))
+    M = np.empty((3, n))
+    P = np.empty((3, n))
+    start = 0
+    for c, w, k in zip(contacts, blocks, sizes, strict=True):
+        stop = start + k
+        F[:, start:stop] = w[:, :k]
+        M[:, start:stop] = w[:, k:]
+        P[:, start:stop] = c.position[:, None]
+        start = stop
+    # moments about the origin: torque about the point plus p x f
+    M[0] += P[1] * F[2] - P[2] * F[1]
+    M[1] += P[2] * F[0] - P[0] * F[2]
+    M[2] += P[0] * F[1] - P[1] * F[0]
+    return F, M, sizes
 
 
 def build_equilibrium_lp(
@@ -413,8 +425,8 @@ def build_equilibrium_lp(
     moments of each generator. None if a prescribed normal force violates its
     own bounds (no equilibrium).
     """
-    P, F, sizes = _all_generators(contacts)
-    n_gen = len(F)
+    F, M, sizes = _world_generators(contacts)
+    n_gen = F.shape[1]
     extra: list[tuple[int, int, float, float]] = []  # (start, stop, slack sign, rhs)
     start = 0
     for c, size in zip(contacts, sizes, strict=True):
@@ -437,13 +449,11 @@ def build_equilibrium_lp(
     m_rows = 4 + len(extra) + n_box
     A = np.zeros((m_rows, n_gen + n_slack))
     b = np.zeros(m_rows)
-    A[:3, :n_gen] = F.T
-    Px, Py, Pz = P.T
-    Fx, Fy, Fz = F.T
-    A[3, :n_gen] = Px * Fy - Py * Fx  # yaw moment about the origin
+    A[:3, :n_gen] = F
+    A[3, :n_gen] = M[2]  # yaw moment about the origin
     L = np.zeros((2, n_gen + n_slack))
-    L[0, :n_gen] = Px * Fz - Pz * Fx  # -M_y
-    L[1, :n_gen] = Py * Fz - Pz * Fy  # M_x
+    L[0, :n_gen] = -M[1]
+    L[1, :n_gen] = M[0]
     b[2] = 1.0
     col = n_gen
     for i, (lo, hi, sign, rhs) in enumerate(extra):
