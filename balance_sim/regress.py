@@ -108,12 +108,25 @@ def state_sha256(series: RunSeries) -> str:
     """
     h = hashlib.sha256()
     h.update(b"t")
-    h.update(np.ascontiguousarray(series.t, dtype="<f8").tobytes())
+    h.update(_canonical_bytes(series.t))
     for name in STATE_COLUMNS:
         if name in series:
             h.update(name.encode())
-            h.update(np.ascontiguousarray(series[name], dtype="<f8").tobytes())
+            h.update(_canonical_bytes(series[name]))
     return h.hexdigest()
+
+
+def _canonical_bytes(x: Any) -> bytes:
+    """Little-endian float64 bytes with every NaN as the one canonical NaN.
+
+    A NaN's sign and payload bits are not part of its value and do vary from
+    run to run: numpy's SIMD loops pick which NaN operand propagates by the
+    arrays' memory alignment (seen on the wipe scenario: equal series, two
+    hashes).
+    """
+    a = np.array(x, dtype="<f8")
+    a[np.isnan(a)] = np.nan
+    return a.tobytes()
 
 
 # --------------------------------------------------------- baselines file

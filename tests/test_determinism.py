@@ -31,6 +31,12 @@ def test_state_hash_sees_every_state_bit_and_ignores_timings():
     base = regress.state_sha256(series(0.01, 900.0))
     assert regress.state_sha256(series(0.01, 1200.0)) == base
     assert regress.state_sha256(series(np.nextafter(0.01, 1.0), 900.0)) != base
+    # a NaN is a NaN whatever its sign and payload bits
+    negative_nan = -np.float64(np.nan)
+    assert np.signbit(negative_nan)
+    assert regress.state_sha256(series(negative_nan, 900.0)) == regress.state_sha256(
+        series(np.nan, 900.0)
+    )
     assert len(base) == 64
 
 
