@@ -19,15 +19,29 @@ pypoman is GPL: it is imported here only, inside :func:`bench_csa`, and is
 an optional dependency (the ``bench`` extra; pycddlib needs
 ``apt-get install libcdd-dev libgmp-dev`` to build).
 
+Fresh, same and moved stances. A control loop builds new Contact objects
+every tick, so the headline figures are timed on fresh stances: every call
+gets newly constructed contacts (``exact_us``), and pypoman is timed on the
+same fresh stances. ``exact_same_us`` is the median over repeated calls on
+one list of Contact objects, for comparison (what a cache of per-object
+results would gain; the projection caches only the contacts' per-shape
+local generators, which a fresh contact of the same size reuses). The
+``*_moved`` entries time the same stances with every contact moved by up to
+FRESH_SHIFT in x and y, different at each call: the stance files are
+symmetric, and a generic stance (as the controller sees) has more vertices
+(about 20 instead of 14 for push_wall) and takes more pivots.
+
 Figures: ``csa`` per stance, ``csa_us_median`` and ``pypoman_us_median``
 (the medians over the stances' medians) and ``csa_speedup_vs_pypoman``, the
-smallest per-stance ratio pypoman / ours (None when pypoman is missing). The
-ratio comes from calls timed in alternation (``exact_us_interleaved`` against
-``pypoman_us``), so that both see the same load on a shared machine.
+smallest per-stance ratio pypoman / ours on fresh stances (None when
+pypoman is missing). The ratio comes from calls timed in alternation
+(``exact_us_interleaved`` against ``pypoman_us``), so that both see the same
+load on a shared machine.
 """
 
 from __future__ import annotations
 
+import itertools
 import random
 import statistics
 import time
@@ -47,6 +61,31 @@ from balance_sim.scenario import SCENARIO_DIR
 #: Calls per stance: ours is fast, pypoman takes milliseconds per call.
 EXACT_REPEATS = 300
 PYPOMAN_REPEATS = 21
+
+
+#: Largest shift of a fresh stance's contacts in x and y, m.
+FRESH_SHIFT = 1e-3
+
+
+def _fresh_stances(
+    contacts: Sequence[Contact], count: int, seed: int, shift: float
+) -> Callable[[], list[Contact]]:
+    """Return a function giving, at each call, the next of ``count`` newly built stances.
+
+    Each stance is new Contact objects, each moved by up to ``shift`` (m) in
+    x and y (a stance of flat feet stays one of flat feet on one floor). The
+    stances are built before timing; they cycle after ``count`` calls.
+    """
+    rng = np.random.default_rng(seed)
+    pool = [
+        [
+            c.with_changes(position=c.position + np.append(rng.uniform(-shift, shift, 2), 0.0))
+            for c in contacts
+        ]
+        for _ in range(count)
+    ]
+    it = itertools.cycle(pool)
+    return lambda: next(it)
 
 
 def _median_us(fn: Callable[[], object], repeats: int) -> float:
@@ -75,9 +114,10 @@ def _interleaved(
 
 
 def _exact_call(
-    contacts: Sequence[Contact], mass: float, gravity: float, closed_form: bool
+    stance: Callable[[], Sequence[Contact]], mass: float, gravity: float, closed_form: bool
 ) -> Callable[[], object]:
     def call() -> object:
+        contacts = stance()
         return support_area(contacts, mass, gravity, method="exact", closed_form=closed_form)
 
     return call
@@ -150,6 +190,54 @@ def _stances() -> dict[str, tuple[list[Contact], float, float]]:
     }
 
 
+def _entry(
+    contacts: Sequence[Contact],
+    mass: float,
+    gravity: float,
+    shift: float,
+    seed: int,
+    project_polytope: Callable[..., list[NDArray]] | None,
+) -> dict[str, Any]:
+    """Return one stance's figures; ``shift`` > 0 times moved copies of the stance."""
+    fresh = _fresh_stances(contacts, EXACT_REPEATS + 16 * PYPOMAN_REPEATS, seed, shift)
+    first = fresh()  # the stance the vertex counts and the comparison are taken on
+    area = support_area(first, mass, gravity, method="exact")
+    same = lambda: first  # noqa: E731
+    entry: dict[str, Any] = {
+        "vertices": len(area.vertices),
+        "area_m2": area.area,
+        "exact_us": _median_us(_exact_call(fresh, mass, gravity, True), EXACT_REPEATS),
+        "exact_same_us": _median_us(_exact_call(same, mass, gravity, True), EXACT_REPEATS),
+    }
+    if "closed form" in " ".join(area.notes):
+        entry["exact_general_us"] = _median_us(
+            _exact_call(fresh, mass, gravity, False), EXACT_REPEATS
+        )
+    if project_polytope is None:
+        return entry
+    seeds = iter(range(10**6))
+
+    def peer() -> list[NDArray]:
+        # from the contacts to the vertices, as for ours
+        proj, ineq, eq = equilibrium_hrep(fresh(), mass, gravity)
+        random.seed(next(seeds))  # pypoman's Bretl starts at a random angle
+        return project_polytope(proj, ineq, eq, method="bretl")
+
+    verts = np.array(project_polytope(*equilibrium_hrep(first, mass, gravity), method="bretl"))
+    # interleaved with ours, so that both see the same load on a shared machine
+    ours_t, peer_t = _interleaved(_exact_call(fresh, mass, gravity, True), peer, PYPOMAN_REPEATS)
+    entry["exact_us_interleaved"] = ours_t
+    entry["pypoman_us"] = peer_t
+    entry["pypoman_build_us"] = _median_us(_hrep_call(first, mass, gravity), EXACT_REPEATS)
+    entry["pypoman_vertices"] = len(verts)
+    # pypoman merges vertices closer than 1 cm, so some difference is expected
+    entry["pypoman_hausdorff_mm"] = 1e3 * polygon.hausdorff(
+        area.vertices, polygon.convex_hull(verts)
+    )
+    entry["speedup"] = peer_t / ours_t
+    return entry
+
+
 def bench_csa() -> dict[str, Any]:
     """Run the CSA benchmark; return its figures (see the module docstring)."""
     try:
@@ -157,43 +245,11 @@ def bench_csa() -> dict[str, Any]:
     except ImportError:
         project_polytope = None
     out: dict[str, Any] = {}
-    for name, (contacts, mass, gravity) in _stances().items():
-        area = support_area(contacts, mass, gravity, method="exact")
-        entry: dict[str, Any] = {
-            "vertices": len(area.vertices),
-            "area_m2": area.area,
-            "exact_us": _median_us(_exact_call(contacts, mass, gravity, True), EXACT_REPEATS),
-        }
-        if "closed form" in " ".join(area.notes):
-            entry["exact_general_us"] = _median_us(
-                _exact_call(contacts, mass, gravity, False), EXACT_REPEATS
-            )
-        if project_polytope is not None:
-            seeds = iter(range(10**6))
-
-            def peer(contacts=contacts, mass=mass, gravity=gravity, seeds=seeds) -> list[NDArray]:
-                # from the contacts to the vertices, as for ours
-                proj, ineq, eq = equilibrium_hrep(contacts, mass, gravity)
-                random.seed(next(seeds))  # pypoman's Bretl starts at a random angle
-                return project_polytope(proj, ineq, eq, method="bretl")  # type: ignore[no-any-return]
-
-            verts = np.array(peer())
-            # interleaved with ours, so that both see the same load on a shared machine
-            ours_t, peer_t = _interleaved(
-                _exact_call(contacts, mass, gravity, True), peer, PYPOMAN_REPEATS
-            )
-            entry["exact_us_interleaved"] = ours_t
-            entry["pypoman_us"] = peer_t
-            entry["pypoman_build_us"] = _median_us(
-                _hrep_call(contacts, mass, gravity), EXACT_REPEATS
-            )
-            entry["pypoman_vertices"] = len(verts)
-            # pypoman merges vertices closer than 1 cm, so some difference is expected
-            entry["pypoman_hausdorff_mm"] = 1e3 * polygon.hausdorff(
-                area.vertices, polygon.convex_hull(verts)
-            )
-            entry["speedup"] = peer_t / ours_t
-        out[name] = entry
+    for index, (name, (contacts, mass, gravity)) in enumerate(_stances().items()):
+        out[name] = _entry(contacts, mass, gravity, 0.0, index, project_polytope)
+        out[f"{name}_moved"] = _entry(
+            contacts, mass, gravity, FRESH_SHIFT, 100 + index, project_polytope
+        )
     ours = statistics.median(e["exact_us"] for e in out.values())
     figures: dict[str, Any] = {"csa": out, "csa_us_median": ours}
     if project_polytope is None:
