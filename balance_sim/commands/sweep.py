@@ -39,6 +39,7 @@ import multiprocessing
 import os
 import sys
 from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -312,9 +313,12 @@ def run_sweep(
     if jobs <= 1 or len(jobs_list) == 1:
         rows = [_run_case(j) for j in jobs_list]
     else:
+        # An executor, not a Pool: a worker that dies (e.g. cannot unpickle its
+        # job) raises BrokenProcessPool here instead of hanging the sweep.
         ctx = multiprocessing.get_context("spawn")
-        with ctx.Pool(min(jobs, len(jobs_list))) as pool:
-            rows = list(pool.imap(_run_case, jobs_list, chunksize=1))
+        workers = min(jobs, len(jobs_list))
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+            rows = list(pool.map(_run_case, jobs_list))
     return SweepResult(rows, summarise(rows))
 
 

@@ -1,6 +1,8 @@
 """balance-sim sweep: cases, parallel runs, outputs, summary; a posture-holding double."""
 
 import json
+from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -122,7 +124,9 @@ def test_sweep_runs_writes_and_summarises(base, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "sweepme.toml"]
 
 
-def test_parallel_workers_give_the_same_table(base):
+def test_parallel_workers_give_the_same_table(base, monkeypatch):
+    # spawned workers unpickle HoldFactory from this module: let them import it
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[2]))
     s = spec(base, push=[0.0, 30.0], floor_friction=[0.5])
     one = sweep.run_sweep(s, jobs=1, controller_factory=HoldFactory())
     two = sweep.run_sweep(s, jobs=2, controller_factory=HoldFactory())
@@ -173,3 +177,16 @@ def test_feet_sliding_away_is_not_balanced_even_when_the_run_is_ok(base):
     assert slippery["status"] == "ok" and slippery["max_foot_slip_m"] > sweep.MAX_SLIP
     assert not slippery["balanced"] and not slippery["survived"]
     assert dry["balanced"] and dry["max_foot_slip_m"] < 1e-3
+
+
+class BreaksInWorkers:
+    """Pickles in the parent; unpickling it in a worker raises (int("x"))."""
+
+    def __reduce__(self):
+        return (int, ("not a factory",))
+
+
+def test_a_worker_that_cannot_start_its_case_fails_the_sweep_instead_of_hanging(base):
+    s = spec(base, push=[0.0, 10.0])
+    with pytest.raises(BrokenProcessPool):
+        sweep.run_sweep(s, jobs=2, controller_factory=BreaksInWorkers())
