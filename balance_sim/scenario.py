@@ -304,6 +304,13 @@ class Scenario(_Strict):
                 f"must fit in force.hold ({self.force.hold} s): lengthen the hold or "
                 "shorten the path"
             )
+        for i, c in enumerate(self.contact):
+            if c.mode == "sliding" and self.wipe is None:
+                raise ValueError(
+                    f"contact[{i}].mode is 'sliding' but the scenario has no [wipe] table, "
+                    "whose path gives the sliding direction: add one, or use mode 'fixed' "
+                    "or 'prescribed'"
+                )
         for i, f in enumerate(self.fault):
             if f.time >= self.sim_duration:
                 raise ValueError(

@@ -168,6 +168,12 @@ SCENARIO_CASES = [
         "controller.com.weight",
         "greater than 0",
     ),
+    (
+        "sliding-without-direction",
+        sub(SCENARIO, 'mode = "prescribed"', 'mode = "sliding"'),
+        "contact[2].mode",
+        "add one, or use mode 'fixed' or 'prescribed'",
+    ),
     ("bad-toml", SCENARIO + "oops = \n", "", "not valid TOML"),
 ]
 
