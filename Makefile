@@ -22,8 +22,8 @@ $(STAMP): pyproject.toml
 setup: $(STAMP) ## Create .venv and install the package editable with the dev extra (quick when done)
 
 .PHONY: demo
-demo: setup ## Run the main job headless (until push-wall lands: stand), writing runs/
-	$(BIN)/balance-sim stand --out runs/stand
+demo: setup ## Run the main job headless: push-wall, writing runs/push_wall-centroidal-qp/
+	$(BIN)/balance-sim push-wall --out runs/push_wall-centroidal-qp
 
 .PHONY: test
 test: setup ## Run the test suite
