@@ -430,8 +430,25 @@ def load_scenario(path: str | Path, overrides: dict[str, Any] | None = None) -> 
     return LoadedScenario(validate(Scenario, data, path), Path(path))
 
 
+#: Files in scenarios/ that are not scenarios.
+NOT_SCENARIOS = frozenset({"baselines.toml"})
+
+
+def shipped_scenarios(scenario_dir: Path = SCENARIO_DIR) -> list[str]:
+    """Return the names of the scenarios in scenarios/ ("push_wall", "faults/push", ...)."""
+    top = [f.stem for f in sorted(scenario_dir.glob("*.toml")) if f.name not in NOT_SCENARIOS]
+    sub = [
+        f"{d.name}/{f.stem}"
+        for d in sorted(scenario_dir.iterdir())
+        if d.is_dir()
+        for f in sorted(d.glob("*.toml"))
+        if d.name != "stances"
+    ]
+    return top + sub
+
+
 def find_scenario(name_or_path: str) -> Path:
-    """Resolve a scenario name ("push_wall") or path to a file.
+    """Resolve a scenario name ("push_wall", "faults/push") or path to a file.
 
     Raises:
         InputError: listing the scenarios shipped in scenarios/.
@@ -439,10 +456,10 @@ def find_scenario(name_or_path: str) -> Path:
     p = Path(name_or_path)
     if p.suffix == ".toml" and p.is_file():
         return p
-    candidate = SCENARIO_DIR / f"{name_or_path.replace('-', '_')}.toml"
-    if candidate.is_file():
-        return candidate
-    available = sorted(f.stem for f in SCENARIO_DIR.glob("*.toml"))
+    name = name_or_path.removesuffix(".toml").replace("-", "_")
+    if name in shipped_scenarios():
+        return SCENARIO_DIR / f"{name}.toml"
     raise InputError(
-        f"no scenario '{name_or_path}': give a .toml file or one of: {', '.join(available)}"
+        f"no scenario '{name_or_path}': give a .toml file or one of: "
+        + ", ".join(shipped_scenarios())
     )

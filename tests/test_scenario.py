@@ -88,3 +88,15 @@ def test_missing_file_and_bad_toml(tmp_path):
 def test_overrides_are_validated(tmp_path):
     with pytest.raises(InputError, match=r"field 'force\.target'"):
         load_scenario(write(tmp_path, MINIMAL), {"force.target": math.inf})
+
+
+def test_find_scenario_lists_the_shipped_scenarios_but_not_the_baselines():
+    from balance_sim.scenario import find_scenario, shipped_scenarios
+
+    names = shipped_scenarios()
+    assert "push_wall" in names and "faults/push" in names
+    assert "baselines" not in names and not any(n.startswith("stances/") for n in names)
+    assert find_scenario("push-wall").name == "push_wall.toml"
+    with pytest.raises(InputError, match="one of: push_wall") as info:
+        find_scenario("baselines")
+    assert "baselines" not in str(info.value).split("one of:")[1]
