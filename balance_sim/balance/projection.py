@@ -330,43 +330,46 @@ def _turn(tab: _Tableau, L: NDArray[np.float64], max_pivots: int) -> Projection2
     rhs = T[:m, -1]
     points: list[list[float]] = []
     last = [math.inf, math.inf]
-    theta, c, s = 0.0, 1.0, 0.0
+    theta = 0.0
     end = _TWO_PI - 1e-9
     lim = _ANGLE_TOL - _HALF_PI  # beta below this: enters at theta itself
     degenerate = 0
     pivots = tab.pivots
     lx, ly = L[0].tolist(), L[1].tolist()
+    # local names: the loop runs a few dozen times and is all call overhead
+    inf, tol, angle_tol, half_pi = math.inf, _TOL, _ANGLE_TOL, _HALF_PI
+    cos, sin, arctan2, dger, drot = math.cos, math.sin, np.arctan2, _dger, _drot
+    argmin, beta_at, n_at, s_at = beta.argmin, beta.item, nrow.item, srow.item
+    t_rows, t_cols = list(T), list(T.T)  # views of the rows and columns
     while True:
         rh = rhs.tolist()
-        np.arctan2(srow, nrow, out=beta)
+        arctan2(srow, nrow, out=beta)
         beta += pen
-        k = int(beta.argmin())
-        b_k = float(beta[k])
-        while b_k != math.inf and abs(float(nrow[k])) + abs(float(srow[k])) <= _TOL:
+        k = int(argmin())
+        b_k = beta_at(k)
+        while b_k != inf and abs(n_at(k)) + abs(s_at(k)) <= tol:
             # zero reduced costs in every direction (an internal force or a
             # duplicate of a basic column): it never enters
-            beta[k] = math.inf
-            k = int(beta.argmin())
-            b_k = float(beta[k])
-        phi = b_k + _HALF_PI
-        if phi > _ANGLE_TOL:
+            beta[k] = inf
+            k = int(argmin())
+            b_k = beta_at(k)
+        phi = b_k + half_pi
+        if phi > angle_tol:
             # no column enters at theta: the point is a vertex, optimal on
             # [theta, theta + phi]
-            p = [0.0, 0.0]
+            px = py = 0.0
             for i in range(m):
                 j, x = basis[i], rh[i]
-                p[0] += lx[j] * x
-                p[1] += ly[j] * x
-            if abs(p[0] - last[0]) + abs(p[1] - last[1]) > _SAME_POINT:
-                points.append(p)
-                last = p
+                px += lx[j] * x
+                py += ly[j] * x
+            if abs(px - last[0]) + abs(py - last[1]) > _SAME_POINT:
+                last = [px, py]
+                points.append(last)
             if not theta + phi < end:
                 break
             theta += phi
-            c, s = math.cos(theta), math.sin(theta)
-            cp, sp = math.cos(phi), math.sin(phi)
             # turn the two rows in place: one BLAS plane rotation on strided views
-            _drot(flat, flat, cp, sp, n + 1, m, m + 2, m + 1, m + 2, 1, 1)
+            drot(flat, flat, cos(phi), sin(phi), n + 1, m, m + 2, m + 1, m + 2, 1, 1)
             degenerate = 0
         else:
             # several pivots at one angle (walking an edge of the polygon):
@@ -377,29 +380,30 @@ def _turn(tab: _Tableau, L: NDArray[np.float64], max_pivots: int) -> Projection2
             # reduced costs is picked)
             degenerate += 1
             if degenerate > 20:
-                k = int(np.flatnonzero((beta <= lim) & (srow < -_TOL))[0])
+                k = int(np.flatnonzero((beta <= lim) & (srow < -tol))[0])
             else:
-                k = int(np.where(beta <= lim, srow, math.inf).argmin())
+                k = int(np.where(beta <= lim, srow, inf).argmin())
         # ratio test (plain Python over the m rows)
-        col = T[:, k].copy()
+        col = t_cols[k].copy()
         cl = col.tolist()
-        row, best = -1, math.inf
+        row, best = -1, inf
         bland = degenerate > 20
         for i in range(m):
             a = cl[i]
-            if a > _TOL:
+            if a > tol:
                 t = (rh[i] if rh[i] > 0.0 else 0.0) / a
                 if t < best or (bland and t == best and basis[i] < basis[row]):
                     row, best = i, t
         if row < 0:
             tab.pivots = pivots
-            return Projection2D("unbounded", np.zeros((0, 2)), pivots, np.array([c, s]))
+            ray = np.array([cos(theta), sin(theta)])
+            return Projection2D("unbounded", np.zeros((0, 2)), pivots, ray)
         # pivot: T -= (col - e_row) T[row] / a, one rank-1 update
         a = cl[row]
         col[row] = a - 1.0
-        _dger(-1.0 / a, col, T[row], a=T, overwrite_a=1)
+        dger(-1.0 / a, col, t_rows[row], 1, 1, T, 1, 1, 1)
         pen[basis[row]] = 0.0
-        pen[k] = math.inf
+        pen[k] = inf
         basis[row] = k
         pivots += 1
         if pivots > max_pivots:
