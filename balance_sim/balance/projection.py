@@ -243,9 +243,9 @@ def _crash(
     T[:m, :n] = A
     T[:m, n] = b
     T[m:, :n] = L
-    M = np.eye(m + 2, order="F")
-    M[:m, :m] = A[:, cols]
-    M[m:, :m] = L[:, cols]
+    M = np.zeros((m + 2, m + 2), order="F")
+    M[:, :m] = T[:, cols]
+    M[m, m] = M[m + 1, m + 1] = 1.0
     _, _, T, info_lu = _dgesv(M, T, overwrite_a=1, overwrite_b=1)
     if info_lu != 0:
         return None  # singular
@@ -327,6 +327,8 @@ def _turn(tab: _Tableau, L: NDArray[np.float64], max_pivots: int) -> Projection2
     pen = np.zeros(n)
     pen[basis] = math.inf
     beta = np.empty(n)
+    cand = np.empty(n, dtype=bool)
+    key = np.empty(n)
     rhs = T[:m, -1]
     points: list[list[float]] = []
     last = [math.inf, math.inf]
@@ -382,7 +384,10 @@ def _turn(tab: _Tableau, L: NDArray[np.float64], max_pivots: int) -> Projection2
             if degenerate > 20:
                 k = int(np.flatnonzero((beta <= lim) & (srow < -tol))[0])
             else:
-                k = int(np.where(beta <= lim, srow, inf).argmin())
+                # S where beta <= lim, 0 elsewhere: the argmin is a candidate
+                np.less_equal(beta, lim, out=cand)
+                np.multiply(srow, cand, out=key)
+                k = int(key.argmin())
         # ratio test (plain Python over the m rows)
         col = t_cols[k].copy()
         cl = col.tolist()
