@@ -110,3 +110,17 @@ def test_support_area_falls_back_when_the_simplex_gives_up(monkeypatch):
     monkeypatch.setattr(sa, "project_standard_form", give_up)
     slow = sa.support_area([*feet, hand], 39.0, method="exact")
     assert polygon.hausdorff(fast.vertices, slow.vertices) < 1e-6
+
+
+def test_phase_one_start_gives_the_same_polygon_as_the_dual_start(monkeypatch):
+    from balance_sim.balance import projection
+
+    rng = np.random.default_rng(8)
+    problems = [random_polytope(rng, 5, 30, degenerate=d) for d in (False, True, True)]
+    fast = [project_standard_form(*p) for p in problems]
+    monkeypatch.setattr(projection, "_crash", lambda A, b, L: None)
+    for p, f in zip(problems, fast, strict=True):
+        slow = project_standard_form(*p)
+        assert slow.status == f.status == "ok"
+        assert len(slow.vertices) == len(f.vertices)
+        assert polygon.hausdorff(slow.vertices, f.vertices) < 1e-9

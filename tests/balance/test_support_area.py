@@ -486,3 +486,43 @@ def test_sliding_yaw_equality_matches_corner_forces():
         U = cone_rows_local(X, Y, mu)
         w = np.concatenate([n.sum() * np.array([-mu * s[0], -mu * s[1], 1.0]), tau])
         assert (U[4:8] @ w).max() <= 1e-12
+
+
+def test_cached_local_generators_are_the_corner_force_span():
+    from balance_sim.balance.support_area import _local_generators
+    from balance_sim.balance.wrench_cone import corner_force_span
+
+    g = _local_generators(0.12, 0.065, 0.5, None)
+    span = corner_force_span(0.12, 0.065, 0.5)  # local wrenches about the centre
+    np.testing.assert_allclose(g[:, :16], span[:3], atol=1e-15)
+    np.testing.assert_allclose(g[:, 16:], span[3:], atol=1e-15)
+    assert not g.flags.writeable  # shared by every contact of that size
+    # sliding: one force e_z - mu s per corner, torque about the centre
+    s = _local_generators(0.1, 0.05, 0.1, (0.0, 1.0))
+    np.testing.assert_allclose(s[:, :4], np.tile([[0.0], [-0.1], [1.0]], 4), atol=1e-15)
+    np.testing.assert_allclose(s[:, 4], np.cross([0.1, 0.05, 0.0], [0.0, -0.1, 1.0]))
+
+
+def test_fresh_contacts_give_the_same_lp_as_the_originals():
+    from balance_sim.balance.support_area import build_equilibrium_lp
+
+    for name in ("push_wall.toml", "wipe.toml"):
+        stance = load_stance(STANCES / name)
+        fresh = [c.with_changes() for c in stance.contacts]
+        assert all(a is not b for a, b in zip(fresh, stance.contacts, strict=True))
+        mg = stance.mass * stance.gravity
+        for x, y in zip(
+            build_equilibrium_lp(stance.contacts, mg, None),
+            build_equilibrium_lp(fresh, mg, None),
+            strict=True,
+        ):
+            np.testing.assert_array_equal(x, y)
+        # and moving a contact moves its columns: nothing stale is reused
+        moved = [
+            *fresh[:2],
+            fresh[2].with_changes(position=fresh[2].position + np.array([0, 0.01, 0])),
+        ]
+        a = support_area(stance.contacts, stance.mass, method="exact")
+        b = support_area(moved, stance.mass, method="exact")
+        assert polygon.hausdorff(a.vertices, b.vertices) > 1e-4
+        assert_matches_reference(moved, b, n_dirs=24)
