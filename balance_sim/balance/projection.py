@@ -25,10 +25,14 @@ redundant rows.
 
 Cost. The problems are tiny (4 to 10 equality rows, a few dozen columns):
 the whole tableau is dense and each pivot is one BLAS rank-1 update (dger);
-what a pivot costs is the dozen numpy calls around it (~8 us here), so the
-loop keeps them few (the ratio test runs in plain Python over the m rows).
-Two feet and a hand take ~25 pivots. :func:`project_by_support_lps`
-(HiGHS, one LP per direction) is the slow fallback for numerical trouble.
+what a pivot costs is the calls around it, so :func:`_turn` keeps them few:
+the two objective rows turn with the direction (one BLAS plane rotation per
+vertex), so one arctan2 and one argmin find the entering column; the ratio
+test runs in plain Python over the m rows; ~5 us per pivot here. The crash
+builds the whole starting tableau in one LU solve. Two feet and a hand take
+~25 pivots on the stance files (symmetric) and ~35 on a generic stance
+(more vertices). :func:`project_by_support_lps` (HiGHS, one LP per
+direction) is the slow fallback for numerical trouble.
 """
 
 from __future__ import annotations
@@ -302,22 +306,27 @@ def _turn(tab: _Tableau, L: NDArray[np.float64], max_pivots: int) -> Projection2
     the direction: row m holds N_j = -(reduced cost of d(theta) . L), row
     m + 1 holds S_j = -(reduced cost of d'(theta) . L), and their RHS entries
     the current point's coordinates along d and d'. When the direction turns
-    by phi the two rows turn with it (one 2 x 2 product per vertex, not per
-    pivot). Column j's reduced cost at theta + phi is rho_j cos(beta_j + phi)
-    ... written with beta_j = atan2(S_j, N_j) (in (-pi, pi]): it is
-    -rho_j cos(beta_j + phi), zero and rising at phi = -pi/2 - beta_j.
-    Optimality keeps every nonbasic beta_j in [-pi/2, pi/2] up to rounding,
-    so the first column to enter is the one of smallest beta_j, after a turn
-    of beta_j + pi/2, and one arctan2 over the row pair finds it (no wrap
-    around: the cut of arctan2 lies where no optimal reduced cost can be).
-    Basic columns are kept out by an infinite penalty, not by their
-    (rounded) zero reduced costs.
+    by phi the two rows turn with it (one BLAS plane rotation, drot, per
+    vertex, not per pivot). With rho_j >= 0 and beta_j = atan2(S_j, N_j) in
+    (-pi, pi], so that (N_j, S_j) = rho_j (cos beta_j, sin beta_j), column
+    j's reduced cost at theta + phi is -rho_j cos(phi - beta_j): it turns
+    positive when phi passes beta_j + pi/2. Optimality (reduced costs <= 0,
+    N_j >= 0) keeps every nonbasic beta_j in [-pi/2, pi/2] up to rounding,
+    so the first column to enter is the one of smallest beta_j, and one
+    arctan2 over the row pair finds it with no wrap-around (the cut of
+    arctan2, N < 0 = S, lies where no optimal reduced cost can be; a column
+    rounded to a slightly positive reduced cost and rising, beta_j < -pi/2,
+    enters at once). Basic columns are kept
+    out by an infinite penalty, not by their (rounded) zero reduced costs.
+    The vertices' points are L_B x_B, formed from the basis (exact, not
+    through the turned rows).
 
     Per pivot: one arctan2, one penalty add, one argmin, the entering column
     read once, the ratio test in plain Python over the m rows and one BLAS
     rank-1 update (dger) of the whole tableau.
     """
-    T, m = tab.T, tab.m
+    T = tab.T = np.asfortranarray(tab.T)  # the flat view below needs Fortran order
+    m = tab.m
     n = T.shape[1] - 1
     rows = T[m : m + 2]  # the turning objective rows, a view
     np.negative(rows, out=rows)
