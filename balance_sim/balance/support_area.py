@@ -67,10 +67,16 @@ clipped to +-CLIP_HALF_SIZE m about the contacts' mean, ``clipped`` is set
 and a note says so. No static equilibrium gives an empty region
 (``is_empty``, vertices of shape (0, 2)).
 
-Speed (``balance-sim bench``): two feet and a hand take ~0.3 ms here,
-about 8-10 times less than pypoman's Bretl projection on the same stances,
-which is also less accurate (its output merges vertices closer than 1 cm:
-up to 6 mm off); two feet alone take ~0.04 ms (closed form).
+Speed (``balance-sim bench``, fresh Contact objects at every call): two
+feet and a hand take ~0.21 ms on the stance files and ~0.27-0.30 ms on
+generic (moved) copies of them, 11-16 times less than pypoman's Bretl
+projection on the same stances, which is also less accurate (its output
+merges vertices closer than 1 cm: up to 6 mm off); two feet alone take
+~0.04 ms (closed form). Of the 0.21 ms, ~0.15 ms is the turn (~25 pivots at
+~5 us, all call overhead on tiny arrays), ~0.02 ms building the LP (the
+contacts' local generators are cached per shape: only the pose is new) and
+~0.02 ms the DAQP start. Nothing is cached per Contact object: a new object
+with the same values costs the same.
 """
 
 from __future__ import annotations
