@@ -1275,6 +1275,22 @@ class CentroidalQP:
         problem = self._reduce()
         build_us = (time.perf_counter() - t0 - t_fast) * 1e6
         result = self.solve(problem, contacts, build_us)
+        if result.ok and self._act is not None:
+            # Polish: the answer on proxsuite's active set, by the same KKT solve
+            # as the fast path. proxsuite's last bits depend on where its
+            # buffers sit in memory (SIMD alignment), so its raw answer differs
+            # by ~1e-11 between identical runs; the KKT solve on the active set
+            # it found does not, and runs stay bit-identical.
+            t2 = time.perf_counter()
+            polished = self._fast_solve(contacts, build_us, t2)
+            if polished is not None:
+                spent = result.solve_time_us + t_fast * 1e6
+                return replace(
+                    polished,
+                    solver="proxsuite",
+                    iterations=result.iterations,
+                    solve_time_us=polished.solve_time_us + spent,
+                )
         if t_fast:
             # the failed active-set attempt counts as solve time
             result = replace(result, solve_time_us=result.solve_time_us + t_fast * 1e6)
