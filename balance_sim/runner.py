@@ -475,6 +475,14 @@ def _metrics(
     }
     if sc.wipe is not None:
         out.update(_wipe_metrics(s))
+    if "ctl/force_limit_N" in s:  # an infeasible target: the force the controller fell back to
+        limit = np.asarray(s["ctl/force_limit_N"], dtype=float)
+        capped = np.isfinite(limit)
+        out["force_limit_N"] = float(np.min(limit[capped])) if np.any(capped) else math.nan
+        # the largest measured normal force held over 0.5 s while the limit applied
+        n = max(1, round(0.5 / float(np.median(np.diff(s.t))))) if len(s) > 1 else 1
+        held = np.convolve(np.asarray(s["hand_force_measured"]), np.ones(n) / n, mode="same")
+        out["force_reached_N"] = float(np.max(held[capped])) if np.any(capped) else math.nan
     return out
 
 

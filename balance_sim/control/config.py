@@ -216,6 +216,22 @@ class ControllerConfig(_Strict):
             (the paper) or its "chebyshev" centre (largest margin).
         csa_method: CoM support area: "paper" (shifted, scaled feet hull) or
             "exact" (projection of the equilibrium polytope).
+        com_reach: Half side of the reachable-CoM box of the centroidal QP
+            (``com_bounds``), centred on the initial CoM, m. 0.2: measured
+            with the whole-body IK (its tasks and joint limits, the palm held
+            on the wall at 0.5 m, 1.1 m high, the soles fixed), the CoM
+            follows a target moved forward exactly up to 0.2 m, where the
+            right elbow reaches its limit (the arm straight); beyond it the
+            IK trades the CoM's height (5 mm lower at 0.26 m) and then more
+            joints hit their limits (hip, chest, shoulder at 0.28 m). The
+            other directions use the same half side: the soles' support
+            (0.12 m behind, 0.17 m sideways) binds there first.
+        cop_margin: Margin of the feet's CoP to the soles' edges when the
+            controller looks for the largest hand force it can balance, m
+            (see balance_sim.control.force_limit). 0.03: an eighth of the
+            sole's length; a CoP on the edge is the edge of tipping, and the
+            CoM lags its target by a few centimetres while it moves (the
+            filter's v * 0.5 s).
         qp_com_weight: CoM weight of the centroidal QP, m^-2 (see
             balance_sim.balance.centroidal_qp). 1e4, the QP's own default: at
             1e5 the solvers failed on unreachable targets (the paper's
@@ -233,6 +249,8 @@ class ControllerConfig(_Strict):
     com_target: Literal["centroid", "chebyshev"] = "centroid"
     csa_method: Literal["paper", "exact"] = "paper"
     qp_com_weight: float = Field(default=1e4, gt=0.0, le=1e9, allow_inf_nan=False)
+    com_reach: float = Field(default=0.2, gt=0.0, le=1.0, allow_inf_nan=False)
+    cop_margin: float = Field(default=0.03, ge=0.0, le=0.1, allow_inf_nan=False)
     com: ComGains = ComGains()
     posture: PostureGains = PostureGains()
     feet: FeetGains = FeetGains()

@@ -19,9 +19,22 @@ Both share everything but the CoM target and the feet split:
   keeps the normal force, and the palm's contact is sliding, its friction
   against the path's planned velocity (:mod:`balance_sim.control.sliding`).
 
-A fault never gives a NaN target: an infeasible QP holds the last valid CoM
-target and feet split (status ``infeasible``), a rejected state estimate or an
-IK failure holds the last command (status ``sensor-fault``).
+A fault never gives a NaN target:
+
+- a hand force target that the robot cannot balance (the feet's friction,
+  their CoP, the reachable CoM ``com_reach``) falls back to the largest force
+  it can (:mod:`balance_sim.control.force_limit`: bisection once, then
+  tracked), logged when it starts and ends, status ``infeasible``, the limit
+  in the telemetry (``force_limit_N``); a QP still infeasible holds the last
+  valid CoM target and feet split;
+- a palm sensor that reads NaN, repeats itself bit for bit while pressing or
+  disagrees with the feet's horizontal forces
+  (:mod:`balance_sim.control.sensor_check`) latches a hand-sensor fault
+  (status ``sensor-fault``, an event naming the sensor): the force target is
+  frozen and ramped to 0, the admittance runs on the force the feet balance,
+  and the palm is released;
+- a rejected state estimate or an IK failure holds the last command (status
+  ``sensor-fault``).
 """
 
 from __future__ import annotations
@@ -41,7 +54,9 @@ from balance_sim.control.admittance import SurfaceAdmittance
 from balance_sim.control.base import ControllerStatus, ControlOutput, Telemetry
 from balance_sim.control.config import ControllerConfig
 from balance_sim.control.foot_force import FootForceDifference
+from balance_sim.control.force_limit import ForceLimit
 from balance_sim.control.references import ForceReference
+from balance_sim.control.sensor_check import ConsistencyCheck, StuckDetector, feet_normal_force
 from balance_sim.control.sliding import FrictionEstimator
 from balance_sim.control.sliding import palm_contact as sliding_palm_contact
 from balance_sim.control.stance import stance_qpos
@@ -69,6 +84,15 @@ _FOOT_SENSOR = {names.R_SOLE: names.RIGHT_FOOT_SENSOR, names.L_SOLE: names.LEFT_
 FOOT_MOVE_TOL = (1e-4, 1e-3)
 
 _HAND_SENSOR = {names.R_PALM: names.RIGHT_HAND_SENSOR, names.L_PALM: names.LEFT_HAND_SENSOR}
+
+#: The palm-feet consistency check (balance_sim.control.sensor_check) runs once
+#: the force target has been steady (within STEADY_FORCE_TOL, N) for
+#: STEADY_TIME (s). While the target ramps, the feet's horizontal force lags
+#: the palm's here by about 0.3 s (a 6.3 N gap on the 20 N/s ramp to 60 N,
+#: measured with the body's CoM at constant speed), and it decays within 1 s
+#: after the ramp ends (under 1.5 N, 1.1 s into the hold).
+STEADY_FORCE_TOL = 0.5
+STEADY_TIME = 1.0
 
 
 def _min_jerk(s: float) -> float:
@@ -247,6 +271,15 @@ class PushWallController:
         self._foot_cache: dict[str, tuple[Vec, float, Contact]] = {}
         self._in_sensor_fault = False
         self._bad_sensors: set[str] = set()
+        # hand-sensor plausibility (see balance_sim.control.sensor_check) and the
+        # latched hand fault: (time s, force target frozen N, reason)
+        self.stuck = StuckDetector()
+        self.consistency = ConsistencyCheck(self.dt)
+        self._hand_fault: tuple[float, float, str] | None = None
+        self._f_applied = 0.0
+        self._f_filtered = 0.0
+        self._steady_value = 0.0
+        self._steady_since = 0.0
         self._waist_rot = np.eye(3)
         self._torso_rot = np.eye(3)
         self._palm_start = (np.zeros(3), np.eye(3))
@@ -285,6 +318,13 @@ class PushWallController:
         self._foot_cache = {}
         self._in_sensor_fault = False
         self._bad_sensors = set()
+        self.stuck.reset()
+        self.consistency.reset()
+        self._hand_fault = None
+        self._f_applied = 0.0
+        self._f_filtered = 0.0
+        self._steady_value = 0.0
+        self._steady_since = 0.0
         self.sm.reset(0.0)
         self.foot_force.reset()
         # The servos start at the initial stance (the plant's reset sets ctrl so).
@@ -499,6 +539,76 @@ class PushWallController:
         self._bad_sensors = bad
         return not bad
 
+    def _check_hand(
+        self,
+        measurements: Measurements,
+        state: RobotState,
+        wrench: Wrench,
+        tr: float,
+        f_profile: float,
+        tel: Telemetry,
+    ) -> tuple[Wrench, float, float]:
+        """Check the palm sensor; under a hand-sensor fault, go to the safe behaviour.
+
+        The checks (:mod:`balance_sim.control.sensor_check`): non-finite,
+        stuck (bit-identical while pressing) and inconsistent with the feet's
+        horizontal forces (a bias). A fault is latched. The safe behaviour:
+        the force target is frozen at its value at detection and ramped to 0
+        at the profile's ramp-down rate (the CoM, which the QP moves with the
+        target, can follow it), the palm's admittance runs on the normal
+        force estimated from the feet instead of the faulty sensor, and once
+        the target is 0 the palm backs off (``release``). Balance goes on
+        with the feet.
+
+        Returns:
+            The wrench and normal force the palm's law uses, and the force
+            profile's value (frozen and ramping down under a fault).
+        """
+        name = _HAND_SENSOR[self.palm_site]
+        pressing = self.sm.state in (State.PUSH, State.SLIDE)
+        finite = bool(np.all(np.isfinite(wrench.force)) and np.all(np.isfinite(wrench.torque)))
+        feet = [
+            measurements.wrenches[_FOOT_SENSOR[s]].force
+            for s in self.feet_specs
+            if _FOOT_SENSOR[s] in measurements.wrenches
+        ]
+        normal = np.asarray(state.frames[self.palm_site].rotation)[:, 2]
+        f_feet = feet_normal_force(feet, normal) if len(feet) == 2 else math.nan
+        # the force target applied at the previous tick, steady for how long
+        if abs(self._f_applied - self._steady_value) > STEADY_FORCE_TOL:
+            self._steady_value = self._f_applied
+            self._steady_since = tr
+        steady = tr - self._steady_since >= STEADY_TIME
+        if self._hand_fault is None:
+            f_n = float(wrench.force[2])
+            why = ""
+            loaded = pressing and finite and f_n >= self.sm.contact_threshold
+            if not finite:
+                why = f"{name} reads non-finite values"
+            elif self.stuck.update(wrench.as_vector(), loaded):
+                why = f"{name} stuck: {self.stuck.ticks} identical readings while pressing"
+            elif self.consistency.update(f_n, f_feet, loaded and steady and math.isfinite(f_feet)):
+                why = (
+                    f"{name} inconsistent with the feet: it reads {f_n:.1f} N, the feet "
+                    f"balance {f_feet:.1f} N (gap {self.consistency.gap:.1f} N over "
+                    f"{self.consistency.window:.1f} s)"
+                )
+            if why and self.sm.state in (State.APPROACH, State.PUSH, State.SLIDE):
+                frozen = self._f_applied if pressing else 0.0
+                self._hand_fault = (tr, frozen, why)
+                tel.events.append(
+                    f"sensor fault: {why}; force target frozen at {frozen:.1f} N and ramped "
+                    "to 0, palm released, balance kept"
+                )
+        if self._hand_fault is None:
+            return wrench, float(wrench.force[2]), f_profile
+        t_fault, frozen, _ = self._hand_fault
+        profile = self.reference.profile
+        rate = profile.target / max(profile.ramp_down, 1e-6)  # N/s, the profile's own
+        f_safe = max(0.0, frozen - rate * (tr - t_fault))
+        est = f_feet if math.isfinite(f_feet) else 0.0
+        return Wrench(np.array([0.0, 0.0, est]), np.zeros(3)), est, min(f_profile, f_safe)
+
     def _sensor_fault(self, tel: Telemetry, why: str) -> ControlOutput:
         """Hold the last command; log the fault when it starts."""
         if not self._in_sensor_fault:
@@ -528,7 +638,16 @@ class PushWallController:
         f_r = self._sole_force(measurements, names.R_SOLE)
         sensors_ok = self._check_sensors(tel, wrench, f_l, f_r)
         f_profile = self.reference.force(tr)
+        wrench, f_n, f_profile = self._check_hand(measurements, state, wrench, tr, f_profile, tel)
         tel.events.extend(self.sm.update(tr, f_n, f_profile))
+        if (
+            self._hand_fault is not None
+            and f_profile <= 0.0
+            and self.sm.state in (State.PUSH, State.SLIDE)
+        ):
+            self.sm.state = State.RELEASE  # the frozen target is back to 0: back off
+            self.sm.entered = tr
+            tel.events.append("push -> release (hand sensor fault: force target ramped to 0)")
         sliding_now = False
         if self.path is not None:
             self._sample = self.path.sample(tr) if self.sm.state is State.SLIDE else None
@@ -545,8 +664,12 @@ class PushWallController:
             # hovers at 0 N bounces back onto the wall when the ramp starts)
             f_des = f_profile if tr >= self.reference.t_rest else max(f_profile, self._preload)
 
+        self._f_applied = f_des
         status = self._com_and_split(state, f_des, tel)
-        if not sensors_ok and status is ControllerStatus.OK:
+        f_des = self._f_applied  # the variant may lower an infeasible target
+        if math.isfinite(f_n):  # the normal force reached, filtered over 0.5 s
+            self._f_filtered += self.dt / (0.5 + self.dt) * (f_n - self._f_filtered)
+        if (not sensors_ok or self._hand_fault is not None) and status is ControllerStatus.OK:
             status = ControllerStatus.SENSOR_FAULT
         prev_xy = self.com_smoother.value.copy()
         com_xy = self.com_smoother.update(self._com_raw)
@@ -590,6 +713,9 @@ class PushWallController:
                 "right_sole_fz_target": self._feet_des[names.R_SOLE],
                 "left_sole_fz": f_l,
                 "right_sole_fz": f_r,
+                "hand_force_gap_N": self.consistency.gap,
+                "force_reached_N": self._f_filtered,
+                "hand_fault": float(self._hand_fault is not None),
                 "tick_us": (time.perf_counter() - t_start) * 1e6,
             }
         )
@@ -622,13 +748,27 @@ class CentroidalQPController(PushWallController):
     kind = "centroidal-qp"
 
     def _reset_strategy(self, state: RobotState) -> None:
+        reach = self.config.com_reach
+        c0 = np.asarray(state.com, dtype=float)
+        self.com_bounds = np.array([[c0[0] - reach, c0[0] + reach], [c0[1] - reach, c0[1] + reach]])
         self.qp = CentroidalQP(
             self.mass,
             gravity=self.gravity,
             com_height=float(state.com[2]),
+            com_bounds=self.com_bounds,
             com_weight=self.config.qp_com_weight,
         )
+        self.limiter = ForceLimit(
+            CentroidalQP(
+                self.mass,
+                gravity=self.gravity,
+                com_height=float(state.com[2]),
+                com_bounds=self.com_bounds,
+            ),
+            cop_margin=self.config.cop_margin,
+        )
         self._last_ok = True
+        self._limited = False
 
     def _fault(self, telemetry: Telemetry, message: str) -> ControllerStatus:
         """Hold the last targets; log the message when the fault starts."""
@@ -643,7 +783,16 @@ class CentroidalQPController(PushWallController):
         t0 = time.perf_counter()
         contacts = self.foot_contacts(state)
         if f_des > 0.0:
-            contacts.append(self.palm_contact(state, f_des))
+            palm = self.palm_contact(state, f_des)
+            f_use = self.limiter.update(contacts, palm, f_des)
+            self._log_limit(telemetry, f_des, f_use)
+            if f_use < f_des:
+                palm = self.palm_contact(state, f_use)
+                self._f_applied = f_use
+            if f_use > 0.0:
+                contacts.append(palm)
+        elif self._limited:
+            self._log_limit(telemetry, f_des, f_des)
         cfg = self.config
         try:
             area = support_area(contacts, self.mass, self.gravity, method=cfg.csa_method)
@@ -672,7 +821,26 @@ class CentroidalQPController(PushWallController):
             if name in by_name:
                 self._feet_des[by_name[name]] = float(w.force[2])
         self._wrench_targets = dict(result.wrenches)
+        if self._limited:
+            return ControllerStatus.INFEASIBLE
         return ControllerStatus.OK
+
+    def _log_limit(self, telemetry: Telemetry, f_des: float, f_use: float) -> None:
+        """Log when the fallback to the force limit starts and ends; report the limit."""
+        limited = f_use < f_des
+        if limited and not self._limited:
+            telemetry.events.append(
+                f"hand force target {f_des:.1f} N infeasible (centroidal QP with "
+                f"{self.limiter.cop_margin * 1000:.0f} mm CoP margin and the reachable CoM): "
+                f"falling back to the largest force balanced, {f_use:.1f} N "
+                f"({self.limiter.probes} probes)"
+            )
+        elif self._limited and not limited:
+            telemetry.events.append(f"hand force target {f_des:.1f} N feasible again")
+        self._limited = limited
+        limit = self.limiter.limit
+        telemetry.scalars["force_limit_N"] = limit if math.isfinite(limit) else math.nan
+        telemetry.scalars["force_applied_N"] = f_use
 
 
 class FixedComController(PushWallController):

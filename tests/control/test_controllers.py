@@ -131,14 +131,39 @@ def test_a_nan_reading_holds_the_last_command(standing):
     assert out.telemetry.events
 
 
-def test_an_infeasible_qp_holds_the_com_target(standing):
+def test_an_infeasible_target_falls_back_to_the_largest_force_balanced(standing):
+    _, plant, ctrl = standing
+    meas = plant.read()
+    state = ctrl.observer.update(meas)
+    tel = Telemetry()
+    ctrl._f_applied = 40.0
+    assert ctrl._com_and_split(state, 40.0, tel) is ControllerStatus.OK
+    assert ctrl._f_applied == 40.0
+    # 10 kN on the palm: no friction of the feet can balance it
+    tel = Telemetry()
+    ctrl._f_applied = 1e4
+    assert ctrl._com_and_split(state, 1e4, tel) is ControllerStatus.INFEASIBLE
+    limit = ctrl._f_applied
+    # the largest force the probe balances, to the bisection's 1 N
+    feet = ctrl.foot_contacts(state)
+    palm = ctrl.palm_contact(state, limit)
+    assert 0.0 < limit < 1e4
+    assert ctrl.limiter.feasible(feet, palm, limit)
+    assert not ctrl.limiter.feasible(feet, palm, limit + ctrl.limiter.tolerance)
+    assert tel.qp_status == "solved" and tel.scalars["force_limit_N"] == limit
+    assert np.all(ctrl._com_raw <= ctrl.com_bounds[:, 1] + 1e-9)
+    assert any("falling back to the largest force balanced" in e for e in tel.events)
+
+
+def test_an_infeasible_qp_holds_the_com_target(standing, monkeypatch):
     _, plant, ctrl = standing
     meas = plant.read()
     state = ctrl.observer.update(meas)
     tel = Telemetry()
     assert ctrl._com_and_split(state, 40.0, tel) is ControllerStatus.OK
     held = ctrl._com_raw.copy()
-    # 10 kN on the palm: no friction of the feet can balance it
+    # without the fallback (a limiter that grants every target) the QP is infeasible
+    monkeypatch.setattr(ctrl.limiter, "update", lambda feet, palm, target: target)
     tel = Telemetry()
     assert ctrl._com_and_split(state, 1e4, tel) is ControllerStatus.INFEASIBLE
     assert tel.qp_status == "infeasible"
@@ -194,7 +219,7 @@ def test_factory_errors_name_the_file_and_the_field(tmp_path):
         make_controller(loaded.scenario, loaded.source)
 
 
-def test_a_nan_hand_reading_holds_the_palm_and_balance_goes_on():
+def test_a_nan_hand_reading_releases_the_palm_and_balance_goes_on():
     loaded = load_scenario(PUSH_WALL, {**SHORT, "force.target": 40.0, "force.ramp_up": 2.0})
     plant = Plant(scene=scene_config(loaded.scenario))
     ctrl = make_controller(
@@ -220,5 +245,8 @@ def test_a_nan_hand_reading_holds_the_palm_and_balance_goes_on():
     assert "RightHandForceSensor reads non-finite values: its law holds" in events
     assert set(statuses) == {ControllerStatus.SENSOR_FAULT}
     assert plant.status == "ok"
-    # the palm stays put (within a millimetre), it does not wind into the wall
-    assert np.ptp(palm_x) < 1e-3
+    # the safe behaviour: the palm does not wind into the wall (within a
+    # millimetre); the frozen target ramps to 0 and the palm backs off
+    assert max(palm_x) - palm_x[0] < 1e-3
+    assert palm_x[-1] < palm_x[0] - 0.003
+    assert any(e.startswith("sensor fault: RightHandForceSensor reads non-finite") for e in events)

@@ -1,0 +1,146 @@
+"""The largest hand force the robot can balance: bisection on the centroidal QP's feasibility.
+
+A pushing target beyond what the feet's friction, the feet's CoP or the
+reachable CoM can balance makes the centroidal QP infeasible. The controller
+then falls back to the largest normal force it can balance, found by
+bisection over the palm's prescribed normal force with the QP's feasibility
+(:class:`ForceLimit`), once when the target first becomes infeasible; after
+that the limit is tracked: every tick the probe is solved at the limit
+(a feasible, warm-started solve), and a limit that turned infeasible (the
+palm or the feet moved) is bisected again below it.
+
+The probe is a separate :class:`~balance_sim.balance.centroidal_qp.CentroidalQP`
+on conservative contacts, so that the force it grants can be held by the real
+robot and not only by the QP's model of it:
+
+- the soles shrunk by ``cop_margin`` on every side (the CoP keeps that much
+  margin to the sole's edges: a CoP at the heel's edge is the edge of tipping);
+- the palm without friction (the controller regulates only the palm's normal
+  force: its tangential force is not commanded, so the probe must not count
+  on the wall carrying part of the weight);
+- the same reachable-CoM box as the controller's QP.
+
+Cost: an infeasible probe is a cold proxsuite solve plus an LP, about 2 ms
+(see CentroidalQP); a bisection over [0, f] to ``tolerance`` takes
+log2(f / tolerance) of them (8 for 300 N at 1 N), about 16 ms once. A
+feasible probe is a warm solve, about 0.1 ms, and a target at or below the
+largest force already balanced on the same soles is not probed (a steady
+hold costs nothing).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from balance_sim.balance.centroidal_qp import CentroidalQP
+from balance_sim.balance.contact import Contact, ContactMode
+
+
+def conservative_foot(c: Contact, cop_margin: float) -> Contact:
+    """Return a sole contact shrunk by ``cop_margin`` (m) on every side."""
+    return dataclasses.replace(
+        c,
+        half_length=max(1e-3, c.half_length - cop_margin),
+        half_width=max(1e-3, c.half_width - cop_margin),
+    )
+
+
+def frictionless_palm(c: Contact, force: float) -> Contact:
+    """Return the palm as a prescribed, frictionless contact pressing with ``force`` (N)."""
+    return Contact(
+        name=c.name,
+        position=c.position,
+        rotation=c.rotation,
+        half_length=c.half_length,
+        half_width=c.half_width,
+        friction=0.0,
+        mode=ContactMode.PRESCRIBED,
+        normal_force=float(force),
+    )
+
+
+@dataclasses.dataclass
+class ForceLimit:
+    """Tracks the largest palm normal force that the probe QP can balance.
+
+    Attributes:
+        probe: The probe QP (same mass, gravity and CoM bounds as the controller's).
+        cop_margin: CoP margin to the soles' edges, m.
+        tolerance: Bisection tolerance, N.
+        limit: The tracked limit, N; inf while no target was found infeasible.
+        probes: Number of probe solves so far (for the telemetry).
+        verified: Largest force the probe balanced on the current sole
+            contacts, N: a target below it is not probed again (a steady hold
+            costs nothing).
+    """
+
+    probe: CentroidalQP
+    cop_margin: float = 0.03
+    tolerance: float = 1.0
+    limit: float = math.inf
+    probes: int = 0
+    verified: float = 0.0
+    _feet_key: tuple[int, ...] = ()
+    _feet: list[Contact] = dataclasses.field(default_factory=list)
+
+    def reset(self) -> None:
+        """Forget the limit."""
+        self.limit = math.inf
+        self.verified = 0.0
+
+    def feasible(self, feet: Sequence[Contact], palm: Contact, force: float) -> bool:
+        """Tell whether the probe balances ``force`` (N) on the palm with these feet."""
+        self.probes += 1
+        self._use_feet(feet)
+        contacts = [*self._feet, frictionless_palm(palm, force)]
+        centre = np.mean([c.position[:2] for c in feet], axis=0)
+        ok = self.probe.solve_contacts(contacts, centre).ok
+        if ok:
+            self.verified = max(self.verified, float(force))
+        return ok
+
+    def _use_feet(self, feet: Sequence[Contact]) -> None:
+        key = tuple(id(c) for c in feet)
+        if key != self._feet_key:  # the same sole objects: the probe reuses their rows
+            self._feet_key = key
+            self._feet = [conservative_foot(c, self.cop_margin) for c in feet]
+            self.verified = 0.0
+
+    def update(self, feet: Sequence[Contact], palm: Contact, target: float) -> float:
+        """Return the force to apply for ``target`` (N): the target, or the limit below it.
+
+        Args:
+            feet: The fixed sole contacts of this tick.
+            palm: The palm's contact (its normal force is replaced).
+            target: The desired normal force, N.
+        """
+        if target <= 0.0:
+            return target
+        self._use_feet(feet)
+        if target <= self.verified:  # already balanced by the probe on these feet
+            return target
+        if target < self.limit:
+            if math.isfinite(self.limit) or self.feasible(feet, palm, target):
+                return target
+            self.limit = self._bisect(feet, palm, 0.0, target)
+            return self.limit
+        if self.limit <= self.verified or self.feasible(feet, palm, self.limit):
+            return self.limit
+        self.limit = self._bisect(feet, palm, 0.0, self.limit)
+        return self.limit
+
+    def _bisect(self, feet: Sequence[Contact], palm: Contact, lo: float, hi: float) -> float:
+        """Return the largest feasible force in [lo, hi] to ``tolerance`` (hi known infeasible)."""
+        if not self.feasible(feet, palm, lo):
+            return 0.0
+        while hi - lo > self.tolerance:
+            mid = 0.5 * (lo + hi)
+            if self.feasible(feet, palm, mid):
+                lo = mid
+            else:
+                hi = mid
+        return lo

@@ -1,0 +1,133 @@
+"""Force-sensor plausibility checks a real controller can run: stuck readings, biased ones.
+
+- :class:`StuckDetector`: a six-axis reading that stays bit-identical for
+  ``ticks`` consecutive control ticks while it is loaded is stuck. A real
+  strain-gauge sensor's noise (and MuJoCo's contact forces, which change at
+  every physics step) never repeat all six 64-bit values even twice in a row;
+  ``ticks`` = 5 (25 ms at 200 Hz) leaves margin for a quantised sensor that
+  repeats a value now and then, and is far below the time the body needs to
+  react to a wrong force.
+- :class:`ConsistencyCheck`: the palm's normal force against the feet's
+  horizontal forces. In statics the feet's horizontal ground reaction balances
+  the wall's force on the palm (the only other horizontal force, with no
+  push, is the body's inertia m a), so the hand's normal force estimated from
+  the feet, ``f_feet = -(F_left + F_right) . n`` (n the palm normal into the
+  robot, horizontal part), must match the palm sensor's. The gap, averaged
+  over ``window`` (0.2 s, which averages the body's sway and the sensors'
+  noise), must stay under ``threshold`` (5 N): in the nominal 60 N hold the
+  averaged gap is under 1.5 N one second after the ramp (the controller
+  checks only a steady target: during a ramp the feet lag), and a 5 N error
+  at 1.1 m moves the balancing CoM by only h dF / (m g) = 1.4 cm, a tenth of
+  the sole's half length. It must stay above the threshold for ``persist``
+  (0.5 s) to count: an external push (issue 7's 40 N for 0.2 s on the torso)
+  breaks the same balance while it lasts (its 0.2 s mean exceeds 5 N for
+  about 0.35 s), and a push is a disturbance for balance to reject, not a
+  sensor fault.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+Vec = NDArray[np.float64]
+
+
+@dataclass
+class StuckDetector:
+    """Flags a reading that repeats bit for bit.
+
+    Attributes:
+        ticks: Consecutive identical readings that make it stuck.
+        repeats: Current count of identical readings.
+    """
+
+    ticks: int = 5
+    repeats: int = 0
+    _last: bytes | None = field(default=None, repr=False)
+
+    def reset(self) -> None:
+        """Forget the history."""
+        self.repeats = 0
+        self._last = None
+
+    def update(self, reading: Vec, loaded: bool) -> bool:
+        """Return True once the reading has been identical for ``ticks`` ticks while loaded."""
+        raw = np.ascontiguousarray(reading, dtype=np.float64).tobytes()
+        if loaded and raw == self._last:
+            self.repeats += 1
+        else:
+            self.repeats = 0
+        self._last = raw
+        return self.repeats + 1 >= self.ticks
+
+
+@dataclass
+class ConsistencyCheck:
+    """Flags a palm normal force that the feet's horizontal forces do not confirm.
+
+    Attributes:
+        dt: Control period, s.
+        threshold: Largest averaged gap, N.
+        window: Averaging window, s.
+        persist: Time the averaged gap must stay above the threshold, s.
+        gap: The averaged gap (sensor minus feet estimate), N.
+    """
+
+    dt: float
+    threshold: float = 5.0
+    window: float = 0.2
+    persist: float = 0.5
+    gap: float = math.nan
+    _values: deque[float] = field(default_factory=deque, repr=False)
+    _sum: float = 0.0
+    _above: float = 0.0
+
+    def reset(self) -> None:
+        """Forget the history."""
+        self._values.clear()
+        self._sum = 0.0
+        self._above = 0.0
+        self.gap = math.nan
+
+    def update(self, f_sensor: float, f_feet: float, active: bool) -> bool:
+        """Add one tick; return True when the gap has been too large for ``persist``.
+
+        Args:
+            f_sensor: Palm sensor's normal force, N.
+            f_feet: The same force estimated from the feet, N.
+            active: Whether the check applies (the palm pressing, readings finite).
+        """
+        if not active:
+            self.reset()
+            return False
+        n = max(1, round(self.window / self.dt))
+        value = f_sensor - f_feet
+        self._values.append(value)
+        self._sum += value
+        if len(self._values) > n:
+            self._sum -= self._values.popleft()
+        if len(self._values) < n:
+            return False
+        self.gap = self._sum / n
+        self._above = self._above + self.dt if abs(self.gap) > self.threshold else 0.0
+        return self._above >= self.persist - 1e-9
+
+
+def feet_normal_force(feet_forces: list[Vec], normal: Vec) -> float:
+    """The palm's normal force that balances the feet's horizontal forces, N.
+
+    Args:
+        feet_forces: Ground reaction force on each sole, world, N.
+        normal: Palm normal into the robot, world.
+    """
+    total = np.sum(feet_forces, axis=0)
+    n = np.array([normal[0], normal[1], 0.0])
+    norm = float(np.linalg.norm(n))
+    if norm < 1e-6:
+        return math.nan
+    return float(-(total @ n) / norm)

@@ -1,0 +1,82 @@
+"""The largest palm force the robot balances: bisection on the probe QP, against statics."""
+
+import math
+
+import numpy as np
+import pytest
+
+from balance_sim.balance.centroidal_qp import CentroidalQP
+from balance_sim.balance.contact import Contact, ContactMode
+from balance_sim.control.controllers import WALL_PALM_ROTATION
+from balance_sim.control.force_limit import ForceLimit, conservative_foot, frictionless_palm
+
+M, G = 39.0, 9.81
+H = 1.1  # palm height above the soles, m
+X_MAX = 0.2  # reachable CoM, m ahead of the soles' centre
+MARGIN = 0.03
+
+
+def feet():
+    return [
+        Contact(f"foot{i}", np.array([0.0, y, 0.0]), np.eye(3), 0.12, 0.069, 0.5)
+        for i, y in enumerate((0.1, -0.1))
+    ]
+
+
+def palm(force=10.0, friction=0.5):
+    return Contact(
+        "palm",
+        np.array([0.5, -0.2, H]),
+        WALL_PALM_ROTATION,
+        0.04,
+        0.03,
+        friction,
+        mode=ContactMode.PRESCRIBED,
+        normal_force=force,
+    )
+
+
+def limiter(x_max=X_MAX):
+    qp = CentroidalQP(M, gravity=G, com_bounds=[[-x_max, x_max], [-x_max, x_max]])
+    return ForceLimit(qp, cop_margin=MARGIN)
+
+
+def test_reachable_com_limits_the_force_as_statics_says():
+    lim = limiter()
+    got = lim.update(feet(), palm(), 300.0)
+    # moments about the heel's margin line: the CoM at its bound, the CoP 3 cm
+    # inside the heel, the palm's pressure at its lowest edge (half_length 0.04
+    # along the palm's x, which is up)
+    statics = M * G * (X_MAX - (-0.12 + MARGIN)) / (H - 0.04)
+    assert statics - lim.tolerance <= got <= statics + 1e-6
+    assert lim.limit == got
+    # tracked: the next tick probes at the limit only (one feasible probe)
+    before = lim.probes
+    assert lim.update(feet(), palm(), 300.0) == got
+    assert lim.probes - before <= 1
+    # below the limit the target is granted as it is
+    assert lim.update(feet(), palm(), 50.0) == 50.0
+
+
+def test_the_feet_friction_limits_the_force_when_the_com_can_go_anywhere():
+    lim = limiter(x_max=5.0)
+    got = lim.update(feet(), palm(), 300.0)
+    # frictionless palm: the feet carry m g and resist at most mu m g horizontally
+    assert 0.5 * M * G - lim.tolerance <= got <= 0.5 * M * G + 1e-6
+
+
+def test_a_feasible_target_is_not_limited_and_costs_one_probe():
+    lim, soles = limiter(), feet()
+    assert lim.update(soles, palm(), 60.0) == 60.0
+    assert lim.probes == 1 and math.isinf(lim.limit)
+    # the same sole objects: 60 N is verified on them, not probed again
+    assert lim.update(soles, palm(), 60.0) == 60.0 and lim.probes == 1
+    assert lim.update(feet(), palm(), 60.0) == 60.0 and lim.probes == 2  # new soles
+    assert lim.update(soles, palm(), 0.0) == 0.0
+
+
+def test_probe_contacts_are_conservative():
+    foot = conservative_foot(feet()[0], MARGIN)
+    assert (foot.half_length, foot.half_width) == pytest.approx((0.09, 0.039))
+    p = frictionless_palm(palm(friction=0.5), 42.0)
+    assert p.friction == 0.0 and p.normal_force == 42.0 and p.mode is ContactMode.PRESCRIBED

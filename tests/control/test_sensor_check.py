@@ -1,0 +1,67 @@
+"""Force-sensor plausibility checks: stuck readings, palm force against the feet's."""
+
+import math
+
+import numpy as np
+import pytest
+
+from balance_sim.control.sensor_check import ConsistencyCheck, StuckDetector, feet_normal_force
+
+DT = 0.005
+
+
+def test_stuck_after_n_identical_loaded_readings():
+    det = StuckDetector(ticks=5)
+    rng = np.random.default_rng(0)
+    for _ in range(50):  # a noisy live reading never repeats
+        assert not det.update(rng.normal(size=6), loaded=True)
+    frozen = rng.normal(size=6)
+    flags = [det.update(frozen.copy(), loaded=True) for _ in range(6)]
+    assert flags == [False, False, False, False, True, True]  # the 5th identical reading
+
+
+def test_an_unloaded_sensor_may_repeat():
+    det = StuckDetector(ticks=5)
+    assert not any(det.update(np.zeros(6), loaded=False) for _ in range(20))
+    # one ulp of change is a live sensor
+    x = np.ones(6)
+    det.reset()
+    for _ in range(20):
+        x = np.nextafter(x, 2.0)
+        assert not det.update(x, loaded=True)
+
+
+def test_feet_normal_force_balances_the_palm():
+    # the wall pushes the robot along -x (palm normal into the robot): the feet push +x
+    normal = np.array([-1.0, 0.0, 0.0])
+    feet = [np.array([25.0, 1.0, 200.0]), np.array([35.0, -1.0, 180.0])]
+    assert feet_normal_force(feet, normal) == pytest.approx(60.0)
+    assert math.isnan(feet_normal_force(feet, np.array([0.0, 0.0, 1.0])))
+
+
+def test_consistency_flags_a_persistent_gap_only():
+    check = ConsistencyCheck(DT, threshold=5.0, window=0.2, persist=0.5)
+    n = 0
+    # 2 N of disagreement for 3 s: never
+    for _ in range(600):
+        assert not check.update(62.0, 60.0, active=True)
+    assert check.gap == pytest.approx(2.0)
+    # a 40 N disagreement for 0.2 s (a push on the torso): not a sensor fault
+    for _ in range(40):
+        assert not check.update(100.0, 60.0, active=True)
+    for _ in range(200):
+        assert not check.update(60.0, 60.0, active=True)
+    # a 10 N bias: flagged once the 0.2 s mean has been above 5 N for 0.5 s
+    while not check.update(70.0, 60.0, active=True):
+        n += 1
+        assert n < 1000
+    # the mean crosses 5 N half-way through the window, then 0.5 s
+    assert (n + 1) * DT == pytest.approx(0.1 + 0.5, abs=2 * DT)
+
+
+def test_consistency_restarts_when_inactive():
+    check = ConsistencyCheck(DT)
+    for _ in range(100):
+        check.update(70.0, 60.0, active=True)
+    assert not check.update(70.0, 60.0, active=False)
+    assert math.isnan(check.gap)
