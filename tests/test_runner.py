@@ -4,47 +4,12 @@ import json
 
 import numpy as np
 import pytest
+from doubles import HoldPosture, standing_scenario
 
-from balance_sim.control.base import ControlOutput, Telemetry
 from balance_sim.runner import run_scenario
 from balance_sim.scenario import load_scenario
 
-SCENARIO = """
-name = "hold"
-duration = 1.0
-[force]
-target = 0.0
-[[contact]]
-name = "right_foot"
-site = "r_sole"
-half_length = 0.12
-half_width = 0.069
-friction = 0.5
-[[contact]]
-name = "left_foot"
-site = "l_sole"
-half_length = 0.12
-half_width = 0.069
-friction = 0.5
-[success.max_foot_slip_m]
-max = 0.0005
-"""
-
-
-class HoldPosture:
-    """Sends the initial joint angles back: position control alone."""
-
-    def __init__(self, fail_at=None):
-        self.q0 = None
-        self.fail_at = fail_at
-
-    def reset(self, measurements):
-        self.q0 = measurements.q.copy()
-
-    def step(self, measurements, t):
-        if self.fail_at is not None and t >= self.fail_at:
-            raise RuntimeError("boom")
-        return ControlOutput(self.q0.copy(), telemetry=Telemetry(phase="stand"))
+SCENARIO = standing_scenario("hold", 1.0, "[success.max_foot_slip_m]\nmax = 0.0005\n")
 
 
 @pytest.fixture

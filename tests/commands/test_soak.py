@@ -1,50 +1,27 @@
 """balance-sim soak: memory after warm-up over ~20 s of simulated cycles (a double)."""
 
 import pytest
+from doubles import HoldFactory, standing_scenario
 
 from balance_sim.cli import main
 from balance_sim.commands import soak
-from balance_sim.control.base import ControlOutput, Telemetry
 from balance_sim.scenario import load_scenario
 
-SCENARIO = """\
-name = "soakme"
-duration = 2.0
-[force]
-target = 0.0
-[[contact]]
-name = "right_foot"
-site = "r_sole"
-half_length = 0.12
-half_width = 0.069
-friction = 0.5
-[[contact]]
-name = "left_foot"
-site = "l_sole"
-half_length = 0.12
-half_width = 0.069
-friction = 0.5
-[[fault]]
-time = 1.0
-kind = "push"
-force = [-20.0, 0.0, 0.0]
-duration = 0.2
-"""
-
-
-class Hold:
-    def reset(self, measurements):
-        self.q0 = measurements.q.copy()
-
-    def step(self, measurements, t):
-        return ControlOutput(self.q0.copy(), telemetry=Telemetry(phase="stand"))
+SCENARIO = standing_scenario(
+    "soakme",
+    2.0,
+    '[[fault]]\ntime = 1.0\nkind = "push"\nforce = [-20.0, 0.0, 0.0]\nduration = 0.2\n',
+)
 
 
 def test_memory_does_not_grow_over_20_simulated_seconds(tmp_path):
     p = tmp_path / "soakme.toml"
     p.write_text(SCENARIO)
     result = soak.run_soak(
-        load_scenario(p), 20.0 / 60.0, warmup_cycles=2, controller_factory=lambda *a, **k: Hold()
+        load_scenario(p),
+        20.0 / 60.0,
+        warmup_cycles=2,
+        controller_factory=HoldFactory(),
     )
     assert result.cycles == 10
     assert result.simulated_s == pytest.approx(20.0, abs=0.05)

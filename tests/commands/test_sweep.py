@@ -2,49 +2,16 @@
 
 import json
 from concurrent.futures.process import BrokenProcessPool
-from pathlib import Path
 
 import numpy as np
 import pytest
+from doubles import HoldFactory, standing_scenario
 
 from balance_sim.cli import main
 from balance_sim.commands import sweep
-from balance_sim.control.base import ControlOutput, Telemetry
 from balance_sim.exceptions import InputError
 
-SCENARIO = """\
-name = "sweepme"
-duration = 1.2
-[force]
-target = 0.0
-[[contact]]
-name = "right_foot"
-site = "r_sole"
-half_length = 0.12
-half_width = 0.069
-friction = 0.5
-[[contact]]
-name = "left_foot"
-site = "l_sole"
-half_length = 0.12
-half_width = 0.069
-friction = 0.5
-"""
-
-
-class Hold:
-    def reset(self, measurements):
-        self.q0 = measurements.q.copy()
-
-    def step(self, measurements, t):
-        return ControlOutput(self.q0.copy(), telemetry=Telemetry(phase="stand"))
-
-
-class HoldFactory:
-    """Picklable (a module-level class) so that spawned workers can build it."""
-
-    def __call__(self, scenario, source, ground_truth=None):
-        return Hold()
+SCENARIO = standing_scenario("sweepme", 1.2)
 
 
 @pytest.fixture
@@ -124,9 +91,8 @@ def test_sweep_runs_writes_and_summarises(base, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "sweepme.toml"]
 
 
-def test_parallel_workers_give_the_same_table(base, monkeypatch):
-    # spawned workers unpickle HoldFactory from this module: let them import it
-    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[2]))
+def test_parallel_workers_give_the_same_table(base):
+    # spawned workers unpickle HoldFactory from tests/doubles.py (they inherit sys.path)
     s = spec(base, push=[0.0, 30.0], floor_friction=[0.5])
     one = sweep.run_sweep(s, jobs=1, controller_factory=HoldFactory())
     two = sweep.run_sweep(s, jobs=2, controller_factory=HoldFactory())

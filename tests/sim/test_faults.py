@@ -2,8 +2,8 @@
 
 import numpy as np
 import pytest
+from doubles import HoldPosture, standing_scenario
 
-from balance_sim.control.base import ControlOutput, Telemetry
 from balance_sim.exceptions import InputError
 from balance_sim.robot import description, names
 from balance_sim.runner import run_scenario
@@ -12,24 +12,7 @@ from balance_sim.sim.faults import FaultInjector
 from balance_sim.sim.plant import Plant
 from balance_sim.sim.scene import SceneConfig
 
-BASE = """
-name = "faulty"
-duration = 1.0
-[force]
-target = 0.0
-[[contact]]
-name = "right_foot"
-site = "r_sole"
-half_length = 0.12
-half_width = 0.069
-friction = 0.5
-[[contact]]
-name = "left_foot"
-site = "l_sole"
-half_length = 0.12
-half_width = 0.069
-friction = 0.5
-"""
+BASE = standing_scenario("faulty", 1.0)
 
 DT = 0.005
 SUB = 5
@@ -40,24 +23,6 @@ def scenario(tmp_path, faults, base=BASE):
     p = tmp_path / "faulty.toml"
     p.write_text(base + faults)
     return load_scenario(p)
-
-
-class HoldPosture:
-    """Sends the initial joint angles back, and keeps what it was shown."""
-
-    def __init__(self):
-        self.seen = []
-
-    def reset(self, measurements):
-        self.q0 = measurements.q.copy()
-
-    def step(self, measurements, t):
-        self.seen.append(measurements)
-        # reports the hand force it sees, as the push-wall controllers do
-        f_n = float(measurements.wrenches_local[names.RIGHT_HAND_SENSOR].force[2])
-        return ControlOutput(
-            self.q0.copy(), telemetry=Telemetry(phase="stand", hand_force_measured=f_n)
-        )
 
 
 def hold_factory(box):

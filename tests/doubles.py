@@ -1,0 +1,57 @@
+"""Test doubles and scenario texts shared by the tests (on pytest's pythonpath)."""
+
+from balance_sim.control.base import ControlOutput, Telemetry
+from balance_sim.robot import names
+
+#: Both soles as fixed contacts, the model's sole size, the authors' foot friction.
+FEET = """
+[[contact]]
+name = "right_foot"
+site = "r_sole"
+half_length = 0.12
+half_width = 0.069
+friction = 0.5
+[[contact]]
+name = "left_foot"
+site = "l_sole"
+half_length = 0.12
+half_width = 0.069
+friction = 0.5
+"""
+
+
+def standing_scenario(name: str, duration: float, extra: str = "") -> str:
+    """Return the TOML of a scenario that only stands on both feet (no hand force)."""
+    return f'name = "{name}"\nduration = {duration}\n[force]\ntarget = 0.0\n' + FEET + extra
+
+
+class HoldPosture:
+    """Sends the initial joint angles back (position control alone).
+
+    It reports the hand force it is shown, as the push-wall controllers do,
+    keeps every measurement it saw, and raises at ``fail_at`` (s) if given.
+    """
+
+    def __init__(self, fail_at=None):
+        self.q0 = None
+        self.fail_at = fail_at
+        self.seen = []
+
+    def reset(self, measurements):
+        self.q0 = measurements.q.copy()
+
+    def step(self, measurements, t):
+        if self.fail_at is not None and t >= self.fail_at:
+            raise RuntimeError("boom")
+        self.seen.append(measurements)
+        f_n = float(measurements.wrenches_local[names.RIGHT_HAND_SENSOR].force[2])
+        return ControlOutput(
+            self.q0.copy(), telemetry=Telemetry(phase="stand", hand_force_measured=f_n)
+        )
+
+
+class HoldFactory:
+    """Builds a :class:`HoldPosture`; a module-level class, so spawned workers can pickle it."""
+
+    def __call__(self, scenario, source, ground_truth=None):
+        return HoldPosture()
