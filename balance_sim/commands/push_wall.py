@@ -11,37 +11,20 @@ the flags as overrides.
 from __future__ import annotations
 
 import argparse
-import math
 
-from balance_sim.commands.run import add_common_arguments, common_overrides, execute
-from balance_sim.exceptions import InputError
+from balance_sim.commands.run import add_experiment_arguments, execute, experiment_overrides
 from balance_sim.scenario import find_scenario
 
 NAME = "push-wall"
 HELP = "Push a wall with the right palm (scenarios/push_wall.toml with overrides)."
 
-CONTROLLERS = ("centroidal-qp", "fixed-com")
-
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add push-wall's arguments."""
-    parser.add_argument(
-        "--controller", choices=CONTROLLERS, help="controller variant (default: the scenario's)"
-    )
-    parser.add_argument("--force", type=float, metavar="N", help="peak normal force, N")
-    parser.add_argument(
-        "--scenario", default="push_wall", metavar="FILE", help="scenario file (push_wall)"
-    )
-    add_common_arguments(parser)
+    add_experiment_arguments(parser, "push_wall", "peak normal force, N")
 
 
 def run(args: argparse.Namespace) -> int:
     """Run ``balance-sim push-wall``."""
-    overrides = common_overrides(args)
-    if args.controller is not None:
-        overrides["controller.kind"] = args.controller
-    if args.force is not None:
-        if not math.isfinite(args.force) or args.force < 0:
-            raise InputError(f"must be a finite force >= 0 N, got {args.force}", field="--force")
-        overrides["force.target"] = args.force
+    overrides = experiment_overrides(args)
     return execute(find_scenario(args.scenario), overrides, args)

@@ -65,6 +65,42 @@ def add_common_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+#: Controller variants an experiment command can ask for.
+CONTROLLERS = ("centroidal-qp", "fixed-com")
+
+
+def add_experiment_arguments(
+    parser: argparse.ArgumentParser, scenario: str, force_help: str
+) -> None:
+    """Add the flags of an experiment command (push-wall, wipe), then the common ones.
+
+    Args:
+        parser: The subcommand's parser.
+        scenario: The default scenario file's name.
+        force_help: What ``--force`` sets, for the help text.
+    """
+    parser.add_argument(
+        "--controller", choices=CONTROLLERS, help="controller variant (default: the scenario's)"
+    )
+    parser.add_argument("--force", type=float, metavar="N", help=force_help)
+    parser.add_argument(
+        "--scenario", default=scenario, metavar="FILE", help=f"scenario file ({scenario})"
+    )
+    add_common_arguments(parser)
+
+
+def experiment_overrides(args: argparse.Namespace) -> dict[str, Any]:
+    """Map an experiment command's flags (and the common ones) to scenario overrides."""
+    overrides = common_overrides(args)
+    if args.controller is not None:
+        overrides["controller.kind"] = args.controller
+    if args.force is not None:
+        if not math.isfinite(args.force) or args.force < 0:
+            raise InputError(f"must be a finite force >= 0 N, got {args.force}", field="--force")
+        overrides["force.target"] = args.force
+    return overrides
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add ``run``'s arguments."""
     parser.add_argument("scenario", metavar="SCENARIO.toml", help="scenario file or name")
