@@ -39,6 +39,7 @@ import math
 import time
 from dataclasses import dataclass, field
 
+import daqp
 import mink
 import mujoco
 import numpy as np
@@ -270,6 +271,7 @@ class WholeBodyIK:
             self.posture_task,
         ]
         self.limits = [mink.ConfigurationLimit(model)]
+        self._init_direct_qp(model)
         self._qpos_idx = np.asarray(jidx.qpos)
         self._dof_idx = np.asarray(jidx.dof)
         self._lo = model.jnt_range[[model.dof_jntid[d] for d in self._dof_idx], 0].copy()
@@ -278,6 +280,84 @@ class WholeBodyIK:
         self._qpos = np.zeros(model.nq)
         self._own_started = False
         self.q_cmd = description.half_sitting_targets(model).copy()
+
+    def _init_direct_qp(self, model: mujoco.MjModel) -> None:
+        """Preallocate the stacked QP of :meth:`_solve_direct` (mink's, without its objects).
+
+        The rows of the weighted Jacobian ``W`` follow ``self.tasks``; the
+        posture task's weighted Jacobian (cost times the identity, free-joint
+        columns zeroed) and the joint-limit matrix do not depend on the
+        configuration and are built once.
+        """
+        nv = model.nv
+        rows = [int(getattr(t, "k")) for t in self.tasks]  # noqa: B009
+        self._rows = np.cumsum([0, *rows])
+        self._w = np.zeros((int(self._rows[-1]), nv))
+        self._we = np.zeros(int(self._rows[-1]))
+        self._com_jac = np.zeros((3, nv))
+        self._post_err = np.zeros(nv)
+        post = self.posture_task
+        post_jac = np.eye(nv)
+        if post._v_ids is not None:
+            post_jac[:, post._v_ids] = 0.0
+        r0 = int(self._rows[len(self.tasks) - 1])
+        self._w[r0:] = post.cost[:, None] * post_jac
+        for t in self.tasks:
+            if t.lm_damping != 0.0:
+                raise ValueError("the direct IK QP assumes lm_damping = 0 for every task")
+        lim = self.limits[0]
+        proj = lim.projection_matrix
+        assert proj is not None  # the robot has limited joints
+        self._lim = lim
+        self._lim_g = np.vstack([proj, -proj])
+        self._lim_lo = np.full(self._lim_g.shape[0], -1e30)
+        self._lim_sense = np.zeros(self._lim_g.shape[0], dtype=np.intc)
+        self._dq_max = np.empty(nv)
+        self._dq_min = np.empty(nv)
+
+    def _solve_direct(self) -> Vec | None:
+        """Solve mink's IK QP with one daqp call; return v (rad/s) or None.
+
+        Same problem, same arithmetic and same daqp arguments as
+        ``mink.solve_ik(..., "daqp")`` through qpsolvers: ``W`` stacks
+        ``cost * J`` of every task, ``e`` stacks ``cost * (-gain * error)``,
+        ``H = W^T W + damping I``, ``c = -e W``, and the configuration limit
+        ``[P; -P] dq <= gain [q_max - q; q - q_min]``; only the per-task
+        objects and the Problem/Solution wrappers are gone.
+        """
+        m, d = self.model, self.data
+        w, we, rows = self._w, self._we, self._rows
+        for i, task in enumerate(self.tasks[:-1]):
+            r0, r1 = int(rows[i]), int(rows[i + 1])
+            if task is self.com_task:
+                mujoco.mj_jacSubtreeCom(m, d, self._com_jac, 1)
+                err = d.subtree_com[1] - task.target_com
+                jac = self._com_jac
+            else:
+                assert isinstance(task, LocalFrameTask)
+                err, jac = task._err, task._jac
+            we[r0:r1] = task.cost * (-task.gain * err)
+            np.multiply(task.cost[:, None], jac, out=w[r0:r1])
+        post = self.posture_task
+        r0 = int(rows[-2])
+        mujoco.mj_differentiatePos(m, self._post_err, 1.0, post.target_q, d.qpos)
+        if post._v_ids is not None:
+            self._post_err[post._v_ids] = 0.0
+        we[r0:] = post.cost * (-post.gain * self._post_err)
+        h_mat = w.T @ w
+        c = -(we @ w)
+        h_mat.flat[:: m.nv + 1] += self.config.ik.damping + 0.0
+        lim = self._lim
+        mujoco.mj_differentiatePos(m, self._dq_max, 1.0, d.qpos, lim.upper)
+        mujoco.mj_differentiatePos(m, self._dq_min, 1.0, lim.lower, d.qpos)
+        h = np.hstack([lim.gain * self._dq_max[lim.indices], lim.gain * self._dq_min[lim.indices]])
+        x, _, exitflag, _ = daqp.solve(
+            h_mat, c, self._lim_g, h, self._lim_lo, self._lim_sense, primal_start=None
+        )
+        if exitflag <= 0:
+            return None
+        v: Vec = x / self.dt
+        return v
 
     def reset(self, q_cmd: Vec) -> None:
         """Set the joint command (the targets the servos have at the start), rad."""
@@ -343,17 +423,24 @@ class WholeBodyIK:
         torso_rot = waist_rotation if torso_rotation is None else torso_rotation
         self.torso.set_command(m, d, FrameCommand.hold(d.xpos[self.torso.id], torso_rot), dt)
         self.palm.set_command(m, d, palm, dt)
-        try:
-            v = mink.solve_ik(
-                self.configuration,
-                self.tasks,
-                dt,
-                self.config.ik.solver,
-                damping=self.config.ik.damping,
-                limits=self.limits,
-            )
-        except mink.NoSolutionFound as exc:
-            return IkResult(self.q_cmd.copy(), False, (time.perf_counter() - t0) * 1e6, str(exc))
+        if self.config.ik.solver == "daqp":
+            v_direct = self._solve_direct()
+        else:
+            try:
+                v_direct = mink.solve_ik(
+                    self.configuration,
+                    self.tasks,
+                    dt,
+                    self.config.ik.solver,
+                    damping=self.config.ik.damping,
+                    limits=self.limits,
+                )
+            except mink.NoSolutionFound:
+                v_direct = None
+        if v_direct is None:
+            msg = str(mink.NoSolutionFound(self.config.ik.solver))
+            return IkResult(self.q_cmd.copy(), False, (time.perf_counter() - t0) * 1e6, msg)
+        v = v_direct
         dq = v[self._dof_idx] * dt
         if not np.all(np.isfinite(dq)):
             return IkResult(

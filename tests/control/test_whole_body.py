@@ -80,3 +80,30 @@ def test_ik_holds_a_standing_robot_still_and_keeps_the_command_finite(model):
     assert res.ok
     # every task met already: the command does not move
     np.testing.assert_allclose(res.q_target, q0, atol=1e-6)
+
+
+def test_the_direct_daqp_qp_gives_minks_answer_bit_for_bit(model):
+    ik = WholeBodyIK(model, ControllerConfig(), 0.005)
+    qpos = description.half_sitting_qpos(model)
+    qpos[7:] += np.random.default_rng(0).normal(0.0, 0.02, model.nq - 7)
+    ik.load(qpos)
+    m, d, dt = ik.model, ik.data, ik.dt
+    ik.com_task.set_target(ik.com() + 0.01)
+    for task in ik.feet.values():
+        cmd = FrameCommand.hold(*ik.frame_pose(task))
+        cmd.position += 0.01
+        task.set_command(m, d, cmd, dt)
+    ik.waist.set_command(m, d, FrameCommand.hold(d.xpos[ik.waist.id], np.eye(3)), dt)
+    ik.torso.set_command(m, d, FrameCommand.hold(*ik.frame_pose(ik.torso)), dt)
+    palm = FrameCommand.hold(*ik.frame_pose(ik.palm))
+    palm.position += 0.02
+    palm.feed[2] = True
+    palm.twist[2] = -0.05
+    ik.palm.set_command(m, d, palm, dt)
+    v_mink = mink.solve_ik(
+        ik.configuration, ik.tasks, dt, "daqp", damping=ik.config.ik.damping, limits=ik.limits
+    )
+    v = ik._solve_direct()
+    assert v is not None
+    assert np.abs(v_mink).max() > 0.1  # the tasks do move the robot
+    np.testing.assert_array_equal(v, v_mink)
