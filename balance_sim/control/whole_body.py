@@ -53,11 +53,16 @@ Vec = NDArray[np.float64]
 
 def rotation_log(rot: NDArray[np.float64]) -> Vec:
     """Return the rotation vector (axis * angle, rad) of a rotation matrix."""
-    cos = max(-1.0, min(1.0, 0.5 * (float(np.trace(rot)) - 1.0)))
+    # on Python floats: the same operations, in the same order, as numpy's
+    # trace and element-wise products (bit-identical), at a fraction of the
+    # cost of numpy calls on a 3x3 matrix
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rot.tolist()
+    cos = max(-1.0, min(1.0, 0.5 * (r00 + r11 + r22 - 1.0)))
     angle = math.acos(cos)
-    w = np.array([rot[2, 1] - rot[1, 2], rot[0, 2] - rot[2, 0], rot[1, 0] - rot[0, 1]])
+    w0, w1, w2 = r21 - r12, r02 - r20, r10 - r01
     if angle < 1e-6:
-        return 0.5 * w
+        return np.array([0.5 * w0, 0.5 * w1, 0.5 * w2])
+    w = np.array([w0, w1, w2])
     if math.pi - angle < 1e-3:
         # near pi the antisymmetric part vanishes: the symmetric part gives
         # a a^T = ((R + R^T) / 2 - cos I) / (1 - cos); w gives the sign
@@ -68,7 +73,8 @@ def rotation_log(rot: NDArray[np.float64]) -> Vec:
         if float(axis @ w) < 0.0:
             axis = -axis
         return angle * axis
-    return angle / (2.0 * math.sin(angle)) * w
+    scale = angle / (2.0 * math.sin(angle))
+    return np.array([scale * w0, scale * w1, scale * w2])
 
 
 @dataclass
@@ -154,10 +160,11 @@ class LocalFrameTask(mink.Task):
         err = self._err
         err[:3] = rot.T @ (cmd.position - p)
         err[3:] = rotation_log(rot.T @ cmd.rotation)
-        if np.any(cmd.feedforward):
+        if cmd.feedforward.any():
             err += cmd.feedforward * dt / self.gain
-        if np.any(cmd.feed):
-            err[cmd.feed] = cmd.twist[cmd.feed] * dt / self.gain
+        feed = cmd.feed
+        if feed.any():
+            err[feed] = cmd.twist[feed] * dt / self.gain
         # the IK solves J dq = -gain * e: with e the twist towards the reference,
         # J = -(body Jacobian)
         if self.kind == "site":
@@ -272,6 +279,8 @@ class WholeBodyIK:
         ]
         self.limits = [mink.ConfigurationLimit(model)]
         self._init_direct_qp(model)
+        # the waist's and torso's hold command, refilled every tick
+        self._hold = FrameCommand.hold(np.zeros(3), np.eye(3))
         self._qpos_idx = np.asarray(jidx.qpos)
         self._dof_idx = np.asarray(jidx.dof)
         self._lo = model.jnt_range[[model.dof_jntid[d] for d in self._dof_idx], 0].copy()
@@ -419,9 +428,13 @@ class WholeBodyIK:
         self.com_task.set_target(com_target + com_velocity * (dt / self.com_task.gain))
         for site, task in self.feet.items():
             task.set_command(m, d, feet[site], dt)
-        self.waist.set_command(m, d, FrameCommand.hold(d.xpos[self.waist.id], waist_rotation), dt)
-        torso_rot = waist_rotation if torso_rotation is None else torso_rotation
-        self.torso.set_command(m, d, FrameCommand.hold(d.xpos[self.torso.id], torso_rot), dt)
+        hold = self._hold
+        hold.position[:] = d.xpos[self.waist.id]
+        hold.rotation[:] = waist_rotation
+        self.waist.set_command(m, d, hold, dt)
+        hold.position[:] = d.xpos[self.torso.id]
+        hold.rotation[:] = waist_rotation if torso_rotation is None else torso_rotation
+        self.torso.set_command(m, d, hold, dt)
         self.palm.set_command(m, d, palm, dt)
         if self.config.ik.solver == "daqp":
             v_direct = self._solve_direct()
@@ -442,7 +455,7 @@ class WholeBodyIK:
             return IkResult(self.q_cmd.copy(), False, (time.perf_counter() - t0) * 1e6, msg)
         v = v_direct
         dq = v[self._dof_idx] * dt
-        if not np.all(np.isfinite(dq)):
+        if not np.isfinite(dq).all():
             return IkResult(
                 self.q_cmd.copy(), False, (time.perf_counter() - t0) * 1e6, "non-finite IK"
             )
