@@ -30,6 +30,25 @@ Mat3 = NDArray[np.float64]
 _PARALLEL_COS = 0.9999
 
 
+def _orthonormal(rot: NDArray[np.float64]) -> bool:
+    """Tell whether ``rot^T rot`` is the identity: ``np.allclose(rot.T @ rot, I, atol=1e-6)``.
+
+    The same test (``|g - i| <= atol + rtol |i|`` per entry, rtol = 1e-5,
+    NaN rejected) on Python floats: a Contact is built every tick, and
+    allclose's array machinery cost more than the rest of the validation.
+    """
+    g = (rot.T @ rot).tolist()
+    for i in range(3):
+        row = g[i]
+        for j in range(3):
+            if i == j:
+                if not abs(row[j] - 1.0) <= 1e-6 + 1e-5:
+                    return False
+            elif not abs(row[j]) <= 1e-6:
+                return False
+    return True
+
+
 class ContactMode(StrEnum):
     """How the centroidal QP treats a contact's wrench.
 
@@ -137,14 +156,14 @@ class Contact:
     def __post_init__(self) -> None:
         name = self.name
         pos = np.asarray(self.position, dtype=float).reshape(-1)
-        if pos.shape != (3,) or not np.all(np.isfinite(pos)):
+        if pos.shape != (3,) or not all(math.isfinite(x) for x in pos.tolist()):
             raise InputError(
                 f"the position of contact '{name}' must be three finite numbers (m); "
                 f"got {pos.tolist()}",
                 field=f"{name}.position",
             )
         rot = np.asarray(self.rotation, dtype=float)
-        if rot.shape != (3, 3) or not np.allclose(rot.T @ rot, np.eye(3), atol=1e-6):
+        if rot.shape != (3, 3) or not _orthonormal(rot):
             raise InputError(
                 f"the rotation of contact '{name}' must be a 3x3 rotation matrix",
                 field=f"{name}.rotation",

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from balance_sim.control.finite import all_finite
 from balance_sim.sim.measurements import Wrench
 
 
@@ -92,6 +93,6 @@ class SurfaceAdmittance:
         w[:2] = np.clip(
             self.rotational_gain * tau[:2], -self.max_angular_speed, self.max_angular_speed
         )
-        if not (np.all(np.isfinite(v)) and np.all(np.isfinite(w))):
+        if not all_finite(v, w):
             return np.zeros(3), np.zeros(3)
         return v, w

@@ -53,6 +53,7 @@ from balance_sim.balance.support_area import support_area
 from balance_sim.control.admittance import SurfaceAdmittance
 from balance_sim.control.base import ControllerStatus, ControlOutput, Telemetry
 from balance_sim.control.config import ControllerConfig
+from balance_sim.control.finite import all_finite
 from balance_sim.control.foot_force import FootForceDifference
 from balance_sim.control.force_limit import ForceLimit
 from balance_sim.control.references import ForceReference
@@ -155,12 +156,12 @@ def _finite_state(state: RobotState) -> bool:
     Cheaper than RobotState.is_valid, which also checks every rotation's
     orthonormality (about 0.4 ms a tick).
     """
-    return bool(
-        np.all(np.isfinite(state.base_position))
-        and np.all(np.isfinite(state.base_quat))
-        and np.all(np.isfinite(state.q))
-        and np.all(np.isfinite(state.com))
-        and all(np.all(np.isfinite(p.position)) for p in state.frames.values())
+    return all_finite(
+        state.base_position,
+        state.base_quat,
+        state.q,
+        state.com,
+        *(p.position for p in state.frames.values()),
     )
 
 
@@ -465,7 +466,7 @@ class PushWallController:
             return FrameCommand.hold(pos, rot)
         _, rot = self._palm_ref
         into_wall = -rot[:, 2]  # the palm's z is the normal into the robot
-        hand_ok = bool(np.all(np.isfinite(wrench.force)) and np.all(np.isfinite(wrench.torque)))
+        hand_ok = all_finite(wrench.force, wrench.torque)
         pressing = (
             hand_ok
             and st in (State.PUSH, State.SLIDE)
@@ -527,7 +528,7 @@ class PushWallController:
         goes on with the rest.
         """
         bad = set()
-        if not (np.all(np.isfinite(wrench.force)) and np.all(np.isfinite(wrench.torque))):
+        if not all_finite(wrench.force, wrench.torque):
             bad.add(_HAND_SENSOR[self.palm_site])
         for site, f in ((names.L_SOLE, f_l), (names.R_SOLE, f_r)):
             if not math.isfinite(f):
@@ -566,7 +567,7 @@ class PushWallController:
         """
         name = _HAND_SENSOR[self.palm_site]
         pressing = self.sm.state in (State.PUSH, State.SLIDE)
-        finite = bool(np.all(np.isfinite(wrench.force)) and np.all(np.isfinite(wrench.torque)))
+        finite = all_finite(wrench.force, wrench.torque)
         feet = [
             measurements.wrenches[_FOOT_SENSOR[s]].force
             for s in self.feet_specs
@@ -810,7 +811,7 @@ class CentroidalQPController(PushWallController):
         telemetry.qp_status = result.status.value
         telemetry.qp_time_us = (time.perf_counter() - t0) * 1e6
         com = result.com
-        if not result.ok or not np.all(np.isfinite(com[:2])):
+        if not result.ok or not all_finite(com[:2]):
             return self._fault(telemetry, f"centroidal QP {result.status.value}: {result.message}")
         if not self._last_ok:
             telemetry.events.append("centroidal QP solved")

@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from balance_sim.balance.contact import Contact, ContactMode
+from balance_sim.control.finite import all_finite
 
 Vec = NDArray[np.float64]
 
@@ -111,7 +112,7 @@ class FrictionEstimator:
         """
         f = np.asarray(force_local, dtype=float)
         fn = float(f[2])
-        if not sliding or not np.all(np.isfinite(f)) or fn < self.min_normal_force:
+        if not sliding or not all_finite(f) or fn < self.min_normal_force:
             return self.value
         ratio = float(np.hypot(f[0], f[1])) / fn
         a = dt / (self.time_constant + dt)
