@@ -26,6 +26,20 @@ log2(f / tolerance) of them (8 for 300 N at 1 N), about 16 ms once. A
 feasible probe is a warm solve, about 0.1 ms, and a target at or below the
 largest force already balanced on the same soles is not probed (a steady
 hold costs nothing).
+
+A ramping target would otherwise be probed every tick (it always exceeds
+the force verified at the previous tick): 400 probes over a 2 s ramp, and
+a probe that proxsuite solves cold costs tens of milliseconds. So, once a
+force has been verified on the current soles, a target above it is probed
+``lookahead`` times higher (``LOOKAHEAD``): if that force balances, every
+target up to it is granted without a probe, so a ramp costs a logarithmic
+number of probes. The set of prescribed palm forces that the probe
+balances is an interval (the probe's constraints are linear in the force,
+so its feasible set is a polyhedron and its projection on the force
+convex), as the bisection and the verified force already assume: a target
+between two balanced forces is balanced. A look-ahead that fails is
+remembered (``_ahead_failed``) and the target itself is then probed, as
+without the look-ahead, so the limit found is the same.
 """
 
 from __future__ import annotations
@@ -38,6 +52,10 @@ import numpy as np
 
 from balance_sim.balance.centroidal_qp import CentroidalQP
 from balance_sim.balance.contact import Contact, ContactMode
+
+#: Factor of the look-ahead probe above a ramping target (chosen: 1.25 turns
+#: a ramp from 1 N to 300 N into about 26 probes instead of one per tick).
+LOOKAHEAD = 1.25
 
 
 def conservative_foot(c: Contact, cop_margin: float) -> Contact:
@@ -84,6 +102,8 @@ class ForceLimit:
     limit: float = math.inf
     probes: int = 0
     verified: float = 0.0
+    lookahead: float = LOOKAHEAD
+    _ahead_failed: float = math.inf
     _feet_key: tuple[int, ...] = ()
     _feet: list[Contact] = dataclasses.field(default_factory=list)
 
@@ -91,6 +111,7 @@ class ForceLimit:
         """Forget the limit."""
         self.limit = math.inf
         self.verified = 0.0
+        self._ahead_failed = math.inf
 
     def feasible(self, feet: Sequence[Contact], palm: Contact, force: float) -> bool:
         """Tell whether the probe balances ``force`` (N) on the palm with these feet."""
@@ -109,6 +130,7 @@ class ForceLimit:
             self._feet_key = key
             self._feet = [conservative_foot(c, self.cop_margin) for c in feet]
             self.verified = 0.0
+            self._ahead_failed = math.inf
 
     def update(self, feet: Sequence[Contact], palm: Contact, target: float) -> float:
         """Return the force to apply for ``target`` (N): the target, or the limit below it.
@@ -124,7 +146,9 @@ class ForceLimit:
         if target <= self.verified:  # already balanced by the probe on these feet
             return target
         if target < self.limit:
-            if math.isfinite(self.limit) or self.feasible(feet, palm, target):
+            if math.isfinite(self.limit) or self._ahead(feet, palm, target):
+                return target
+            if self.feasible(feet, palm, target):
                 return target
             self.limit = self._bisect(feet, palm, 0.0, target)
             return self.limit
@@ -132,6 +156,18 @@ class ForceLimit:
             return self.limit
         self.limit = self._bisect(feet, palm, 0.0, self.limit)
         return self.limit
+
+    def _ahead(self, feet: Sequence[Contact], palm: Contact, target: float) -> bool:
+        """Probe ``lookahead * target`` (N) when a lower force is verified; True if it balances."""
+        if self.verified <= 0.0:
+            return False  # nothing verified on these soles yet: probe the target itself
+        ahead = self.lookahead * target
+        if ahead >= self._ahead_failed:
+            return False
+        if self.feasible(feet, palm, ahead):
+            return True
+        self._ahead_failed = ahead
+        return False
 
     def _bisect(self, feet: Sequence[Contact], palm: Contact, lo: float, hi: float) -> float:
         """Return the largest feasible force in [lo, hi] to ``tolerance`` (hi known infeasible)."""

@@ -80,3 +80,21 @@ def test_probe_contacts_are_conservative():
     assert (foot.half_length, foot.half_width) == pytest.approx((0.09, 0.039))
     p = frictionless_palm(palm(friction=0.5), 42.0)
     assert p.friction == 0.0 and p.normal_force == 42.0 and p.mode is ContactMode.PRESCRIBED
+
+
+def test_a_ramp_costs_a_logarithmic_number_of_probes_and_the_same_limit():
+    lim, soles = limiter(), feet()
+    ramp = np.linspace(1.0, 300.0, 400)
+    got = [lim.update(soles, palm(), f) for f in ramp]
+    # every tick below the limit is granted as asked, then the limit holds
+    statics = M * G * (X_MAX - (-0.12 + MARGIN)) / (H - 0.04)
+    assert all(g == f for g, f in zip(got, ramp, strict=True) if f < statics - lim.tolerance)
+    assert statics - lim.tolerance <= got[-1] <= statics + 1e-6
+    # the look-ahead: about log(300) / log(1.25) probes to reach the limit,
+    # a bisection, then one probe per tick at the tracked limit
+    # (without it: one probe per tick of the ramp)
+    ticks_at_limit = sum(1 for f in ramp if f >= lim.limit)
+    assert lim.probes <= 30 + 12 + ticks_at_limit
+    # the same limit as a limiter that sees the final target at once
+    once = limiter()
+    assert abs(once.update(feet(), palm(), 300.0) - lim.limit) <= lim.tolerance
