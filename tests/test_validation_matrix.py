@@ -8,28 +8,20 @@ traceback, and no output folder.
 import re
 
 import pytest
+from doubles import FEET
 
 from balance_sim.cli import main
 
-SCENARIO = """\
+SCENARIO = (
+    """\
 name = "matrix"
 duration = 0.5
 [scene]
 wall_friction = 0.5
 [force]
-target = 60.0
-[[contact]]
-name = "right_foot"
-site = "r_sole"
-half_length = 0.12
-half_width = 0.069
-friction = 0.5
-[[contact]]
-name = "left_foot"
-site = "l_sole"
-half_length = 0.12
-half_width = 0.069
-friction = 0.5
+target = 60.0"""
+    + FEET
+    + """\
 [[contact]]
 name = "right_hand"
 site = "r_palm"
@@ -38,6 +30,7 @@ half_width = 0.03
 friction = 0.5
 mode = "prescribed"
 """
+)
 
 STANCE = """\
 mass = 39.0
