@@ -19,6 +19,31 @@ half_width = 0.069
 friction = 0.5
 """
 
+#: A stance file's right foot (world coordinates) and a hand sliding on a wall at +x.
+STANCE_FOOT = """
+[[contact]]
+name = "right_foot"
+position = [0.0, -0.1, 0.0]
+normal = [0, 0, 1]
+x_axis = [1, 0, 0]
+half_length = 0.12
+half_width = 0.065
+friction = 0.5
+"""
+STANCE_SLIDING_HAND = """
+[[contact]]
+name = "right_hand"
+position = [0.45, -0.2, 1.0]
+normal = [-1, 0, 0]
+x_axis = [0, 0, 1]
+half_length = 0.1
+half_width = 0.05
+friction = 0.1
+mode = "sliding"
+normal_force = 30.0
+sliding_direction = [0, 1, 0]
+"""
+
 
 def standing_scenario(name: str, duration: float, extra: str = "") -> str:
     """Return the TOML of a scenario that only stands on both feet (no hand force)."""

@@ -8,7 +8,7 @@ traceback, and no output folder.
 import re
 
 import pytest
-from doubles import FEET
+from doubles import FEET, STANCE_FOOT, STANCE_SLIDING_HAND
 
 from balance_sim.cli import main
 
@@ -32,37 +32,12 @@ mode = "prescribed"
 """
 )
 
-STANCE = """\
-mass = 39.0
-com_height = 0.78
-[[contact]]
-name = "right_foot"
-position = [0.0, -0.1, 0.0]
-normal = [0, 0, 1]
-x_axis = [1, 0, 0]
-half_length = 0.12
-half_width = 0.065
-friction = 0.5
-[[contact]]
-name = "left_foot"
-position = [0.0, 0.1, 0.0]
-normal = [0, 0, 1]
-x_axis = [1, 0, 0]
-half_length = 0.12
-half_width = 0.065
-friction = 0.5
-[[contact]]
-name = "right_hand"
-position = [0.45, -0.2, 1.0]
-normal = [-1, 0, 0]
-x_axis = [0, 0, 1]
-half_length = 0.1
-half_width = 0.05
-friction = 0.1
-mode = "sliding"
-normal_force = 30.0
-sliding_direction = [0, 1, 0]
-"""
+STANCE = (
+    "mass = 39.0\ncom_height = 0.78"
+    + STANCE_FOOT
+    + STANCE_FOOT.replace("right_foot", "left_foot").replace("-0.1,", "0.1,")[1:]
+    + STANCE_SLIDING_HAND[1:]
+)
 
 PUSH = "[[fault]]\ntime = 0.1\nkind = 'push'\nforce = [-40.0, 0, 0]\nduration = 0.2\n"
 

@@ -4,6 +4,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from doubles import STANCE_FOOT, STANCE_SLIDING_HAND
 
 from balance_sim.balance.contact import ContactMode
 from balance_sim.balance.stance import ContactSpec, load_stance
@@ -12,29 +13,8 @@ from balance_sim.exceptions import InputError
 STANCES = Path(__file__).resolve().parents[2] / "scenarios" / "stances"
 
 HEAD = "mass = 39.0\n"
-FOOT = """
-[[contact]]
-name = "right_foot"
-position = [0.0, -0.1, 0.0]
-normal = [0, 0, 1]
-x_axis = [1, 0, 0]
-half_length = 0.12
-half_width = 0.065
-friction = 0.5
-"""
-HAND = """
-[[contact]]
-name = "right_hand"
-position = [0.45, -0.2, 1.0]
-normal = [-1, 0, 0]
-x_axis = [0, 0, 1]
-half_length = 0.1
-half_width = 0.05
-friction = 0.1
-mode = "sliding"
-normal_force = 30.0
-sliding_direction = [0, 1, 0]
-"""
+FOOT = STANCE_FOOT
+HAND = STANCE_SLIDING_HAND
 
 
 def write(tmp_path: Path, text: str) -> Path:
