@@ -136,15 +136,20 @@ class ComSmoother:
 
     def update(self, target: Vec) -> Vec:
         """Move towards target; return the smoothed value."""
-        step = np.asarray(target, dtype=float) - self.slewed
-        norm = float(np.linalg.norm(step))
+        # two floats: plain arithmetic (numpy's dispatch would cost more than the math)
+        sx, sy = float(self.slewed[0]), float(self.slewed[1])
+        dx, dy = float(target[0]) - sx, float(target[1]) - sy
+        norm = math.sqrt(dx * dx + dy * dy)
         limit = self.max_speed * self.dt
         if norm > limit:
-            step *= limit / norm
-        self.slewed = self.slewed + step
+            scale = limit / norm
+            dx, dy = dx * scale, dy * scale
+        sx, sy = sx + dx, sy + dy
+        self.slewed = np.array([sx, sy])
         if self.filter_time > 0.0:
             a = self.dt / (self.filter_time + self.dt)
-            self.value = self.value + a * (self.slewed - self.value)
+            vx, vy = float(self.value[0]), float(self.value[1])
+            self.value = np.array([vx + a * (sx - vx), vy + a * (sy - vy)])
         else:
             self.value = self.slewed.copy()
         return self.value
@@ -365,18 +370,20 @@ class PushWallController:
         out = []
         for site, spec in self.feet_specs.items():
             frame = state.frames[site]
-            position = np.array(frame.position, dtype=float)
-            position[2] = self._floor_z
-            yaw = yaw_of(np.asarray(frame.rotation))
+            x, y = float(frame.position[0]), float(frame.position[1])
+            yaw = yaw_of(frame.rotation)
             cached = self._foot_cache.get(site)
             if cached is not None:
                 c_pos, c_yaw, contact = cached
+                # (z is the floor's: it does not move)
                 if (
-                    float(np.max(np.abs(position - c_pos))) < FOOT_MOVE_TOL[0]
+                    abs(x - c_pos[0]) < FOOT_MOVE_TOL[0]
+                    and abs(y - c_pos[1]) < FOOT_MOVE_TOL[0]
                     and abs(yaw - c_yaw) < FOOT_MOVE_TOL[1]
                 ):
                     out.append(contact)
                     continue
+            position = np.array([x, y, self._floor_z])
             contact = Contact(
                 name=spec.name,
                 position=position,
@@ -568,12 +575,9 @@ class PushWallController:
         name = _HAND_SENSOR[self.palm_site]
         pressing = self.sm.state in (State.PUSH, State.SLIDE)
         finite = all_finite(wrench.force, wrench.torque)
-        feet = [
-            measurements.wrenches[_FOOT_SENSOR[s]].force
-            for s in self.feet_specs
-            if _FOOT_SENSOR[s] in measurements.wrenches
-        ]
-        normal = np.asarray(state.frames[self.palm_site].rotation)[:, 2]
+        world = measurements.wrenches
+        feet = [world[_FOOT_SENSOR[s]].force for s in self.feet_specs if _FOOT_SENSOR[s] in world]
+        normal = state.frames[self.palm_site].rotation[:, 2]
         f_feet = feet_normal_force(feet, normal) if len(feet) == 2 else math.nan
         # the force target applied at the previous tick, steady for how long
         if abs(self._f_applied - self._steady_value) > STEADY_FORCE_TOL:
@@ -586,7 +590,7 @@ class PushWallController:
             loaded = pressing and finite and f_n >= self.sm.contact_threshold
             if not finite:
                 why = f"{name} reads non-finite values"
-            elif self.stuck.update(wrench.as_vector(), loaded):
+            elif self.stuck.update((wrench.force, wrench.torque), loaded):
                 why = f"{name} stuck: {self.stuck.ticks} identical readings while pressing"
             elif self.consistency.update(f_n, f_feet, loaded and steady and math.isfinite(f_feet)):
                 why = (
@@ -672,10 +676,10 @@ class PushWallController:
             self._f_filtered += self.dt / (0.5 + self.dt) * (f_n - self._f_filtered)
         if (not sensors_ok or self._hand_fault is not None) and status is ControllerStatus.OK:
             status = ControllerStatus.SENSOR_FAULT
-        prev_xy = self.com_smoother.value.copy()
-        com_xy = self.com_smoother.update(self._com_raw)
-        com_target = np.array([com_xy[0], com_xy[1], self._com0[2]])
-        com_velocity = np.array([*(com_xy - prev_xy) / self.dt, 0.0])
+        prev_x, prev_y = self.com_smoother.value.tolist()
+        com_x, com_y = self.com_smoother.update(self._com_raw).tolist()
+        com_target = np.array([com_x, com_y, self._com0[2]])
+        com_velocity = np.array([(com_x - prev_x) / self.dt, (com_y - prev_y) / self.dt, 0.0])
 
         z_dot = self.foot_force.update(
             f_l, f_r, self._feet_des[names.L_SOLE], self._feet_des[names.R_SOLE], self.dt

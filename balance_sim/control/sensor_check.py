@@ -55,9 +55,16 @@ class StuckDetector:
         self.repeats = 0
         self._last = None
 
-    def update(self, reading: Vec, loaded: bool) -> bool:
-        """Return True once the reading has been identical for ``ticks`` ticks while loaded."""
-        raw = np.ascontiguousarray(reading, dtype=np.float64).tobytes()
+    def update(self, reading: Vec | tuple[Vec, ...], loaded: bool) -> bool:
+        """Return True once the reading has been identical for ``ticks`` ticks while loaded.
+
+        Args:
+            reading: The six values, one array or several (force, torque):
+                compared bit for bit.
+            loaded: Whether the sensor is loaded (a stuck check applies).
+        """
+        parts = reading if isinstance(reading, tuple) else (reading,)
+        raw = b"".join(np.ascontiguousarray(r, dtype=np.float64).tobytes() for r in parts)
         if loaded and raw == self._last:
             self.repeats += 1
         else:
@@ -125,9 +132,12 @@ def feet_normal_force(feet_forces: list[Vec], normal: Vec) -> float:
         feet_forces: Ground reaction force on each sole, world, N.
         normal: Palm normal into the robot, world.
     """
-    total = np.sum(feet_forces, axis=0)
-    n = np.array([normal[0], normal[1], 0.0])
-    norm = float(np.linalg.norm(n))
+    # plain floats: a handful of products, where numpy's dispatch on a list of
+    # 3-vectors costs tens of microseconds a tick
+    nx, ny = float(normal[0]), float(normal[1])
+    norm = math.sqrt(nx * nx + ny * ny)
     if norm < 1e-6:
         return math.nan
-    return float(-(total @ n) / norm)
+    fx = sum(float(f[0]) for f in feet_forces)
+    fy = sum(float(f[1]) for f in feet_forces)
+    return -(fx * nx + fy * ny) / norm

@@ -250,3 +250,26 @@ def test_a_nan_hand_reading_releases_the_palm_and_balance_goes_on():
     assert max(palm_x) - palm_x[0] < 1e-3
     assert palm_x[-1] < palm_x[0] - 0.003
     assert any(e.startswith("sensor fault: RightHandForceSensor reads non-finite") for e in events)
+
+
+def test_com_smoother_slew_limits_then_filters():
+    from balance_sim.control.controllers import ComSmoother
+
+    dt, speed, tau = 0.005, 0.1, 0.05
+    sm = ComSmoother(speed, tau, dt, np.zeros(2), np.zeros(2))
+    sm.reset(np.array([0.01, -0.02]))
+    target = np.array([0.11, 0.08])  # 0.1 m away along (1, 1)/sqrt(2)
+    slewed, value = np.array([0.01, -0.02]), np.array([0.01, -0.02])
+    a = dt / (tau + dt)
+    for _ in range(600):  # 0.14 m at 0.1 m/s: 1.4 s, then the filter settles
+        step = target - slewed
+        norm = np.linalg.norm(step)
+        if norm > speed * dt:
+            step = step * (speed * dt / norm)
+        slewed = slewed + step
+        value = value + a * (slewed - value)
+        out = sm.update(target)
+        np.testing.assert_allclose(out, value, rtol=0, atol=1e-15)
+        # the slew limit: never faster than max_speed
+        assert np.linalg.norm(sm.slewed - (slewed - step)) <= speed * dt * (1 + 1e-12)
+    np.testing.assert_allclose(sm.value, target, atol=1e-9)  # settled

@@ -39,6 +39,27 @@ def test_feet_normal_force_balances_the_palm():
     assert math.isnan(feet_normal_force(feet, np.array([0.0, 0.0, 1.0])))
 
 
+def test_feet_normal_force_is_the_vector_formula():
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        feet = [rng.normal(scale=50.0, size=3) for _ in range(2)]
+        normal = rng.normal(size=3)
+        total = np.sum(feet, axis=0)
+        n = np.array([normal[0], normal[1], 0.0])
+        expected = float(-(total @ n) / np.linalg.norm(n))
+        # to round-off: numpy's dot may fuse the multiply-adds
+        assert feet_normal_force(feet, normal) == pytest.approx(expected, rel=1e-14, abs=1e-12)
+
+
+def test_stuck_reading_as_force_and_torque_parts_is_the_six_vector():
+    rng = np.random.default_rng(4)
+    whole, parts = StuckDetector(ticks=3), StuckDetector(ticks=3)
+    readings = [rng.normal(size=6) for _ in range(5)] + [np.ones(6)] * 4
+    for r in readings:
+        assert whole.update(r, loaded=True) == parts.update((r[:3], r[3:]), loaded=True)
+    assert parts.repeats == 3
+
+
 def test_consistency_flags_a_persistent_gap_only():
     check = ConsistencyCheck(DT, threshold=5.0, window=0.2, persist=0.5)
     n = 0
