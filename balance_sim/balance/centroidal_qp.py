@@ -583,9 +583,10 @@ class CentroidalQP:
         self.eps_abs = float(eps_abs)
         self.active_set = bool(active_set)
         self.compiled = bool(compiled)
-        # the compiled kernel of the active-set path, loaded at its first use
-        self._kernel: Callable[..., float] | None = None
-        self._kernel_loaded = False
+        # The one-off costs of the solve path, paid here and not at a control
+        # tick: the compiled kernel of the active-set path and the LP's import
+        # (see :func:`warm_up`).
+        self._kernel: Callable[..., float] | None = warm_up(compiled=self.compiled)
         # Hessian of gamma = m g (x, y) (the CoM moment, N m) in the KKT form of
         # the active-set path: w_c (m g)^2 ||c - c_des||^2 = w_c ||gamma - m g c_des||^2
         self._hg = 2.0 * self.com_weight
@@ -1296,6 +1297,35 @@ class CentroidalQP:
             result = replace(result, solve_time_us=result.solve_time_us + t_fast * 1e6)
         return result
 
+    def feasible(self, contacts: Sequence[Contact], com_des: ArrayLike) -> bool:
+        """Return whether the QP of these contacts has a solution (``solve_contacts(...).ok``).
+
+        The force limit's probe (:class:`~balance_sim.control.force_limit.ForceLimit`)
+        only needs the verdict, not the optimum. So the active-set path's KKT
+        point is accepted as soon as it satisfies every row of the QP
+        (Newton-Euler and the mode rows within :data:`_FAST_ROW_TOL`, the
+        inequalities and the CoM bounds within :data:`_FAST_TOL`), whatever
+        the signs of its multipliers: a feasible point proves the problem
+        feasible. Only when that point misses a row does the probe go to
+        :meth:`solve_contacts` (proxsuite, then the LP when proxsuite has no
+        answer), whose verdict is then returned and whose active set warm-
+        starts the next probe. The verdicts differ from ``solve_contacts``
+        only for problems within those tolerances of infeasible (proxsuite
+        accepts residuals up to :data:`RESIDUAL_TOL`). The active set, the
+        proxsuite warm start and the results of later solves are the ones
+        :meth:`solve_contacts` leaves, except after a probe answered here,
+        which leaves them as they were.
+
+        Args:
+            contacts: The contacts (as for :meth:`solve_contacts`).
+            com_des: Desired CoM (x, y), m.
+        """
+        self._build_core(contacts, com_des)
+        if self._act is not None and self._problem.infeasible_reason is None:
+            if self._fast_point(math.inf) is not None:
+                return True
+        return self.solve_contacts(contacts, com_des).ok
+
     # ------------------------------------------------------ active-set path
     def _set_active(self, duals: Array) -> None:
         """Remember the active set of proxsuite's solution (from its inequality duals).
@@ -1406,14 +1436,39 @@ class CentroidalQP:
         )
         self._kkt = G
         self._ghd_stale = False
-        if not self._kernel_loaded:
-            self._kernel = kkt_kernel.load() if self.compiled else None
-            self._kernel_loaded = True
 
     def _fast_solve(
         self, contacts: Sequence[Contact], build_us: float, t1: float
     ) -> CentroidalResult | None:
         """Solve this tick on the previous tick's active set; None when not certified.
+
+        See :meth:`_fast_point` for the equations and the certificate.
+        """
+        found = self._fast_point(_FAST_TOL)
+        if found is None:
+            return None
+        z, out, cx, cy = found
+        W = out[: 6 * len(self._slots)].reshape(-1, 6)
+        wrenches = {name: _wrench(W[i, :3], W[i, 3:]) for i, name in enumerate(self._names)}
+        solve_us = (time.perf_counter() - t1) * 1e6
+        fields = self._fast_fields.copy()
+        fields["com"] = np.array((cx, cy, self.com_height))
+        fields["wrenches"] = wrenches
+        fields["com_des"] = np.array(self._cd)
+        fields["build_time_us"] = build_us
+        fields["solve_time_us"] = solve_us
+        fields["contacts"] = tuple(contacts)
+        fields["_z"] = z
+        return _result(fields)
+
+    def _fast_point(self, dual_tol: float) -> tuple[Array, Array, float, float] | None:
+        """Solve the KKT system of the previous tick's active set; None when not certified.
+
+        Returns (z, the wrenches and slacks, the CoM x and y) of a point that
+        satisfies every row of the QP, and whose active multipliers have the
+        signs of their bounds within ``dual_tol``: with :data:`_FAST_TOL` the
+        point is the QP's optimum, with ``inf`` it is only known feasible
+        (:meth:`feasible`).
 
         With the CoM written as gamma = m g (x, y) (its moment, N m) and
         eliminated through its own stationarity (gamma = m g c_des - (lambda_4,
@@ -1469,7 +1524,7 @@ class CentroidalQP:
                 h_inv,
                 _FAST_ROW_TOL,
                 sign_arr,
-                _FAST_TOL,
+                dual_tol,
                 z,
                 out,
                 nu,
@@ -1502,7 +1557,7 @@ class CentroidalQP:
         if k and kernel is None:
             for m, sg in zip(nu[6:].tolist(), sign, strict=True):
                 # multiplier -m: >= 0 at an upper bound, <= 0 at a lower one
-                if m * sg > _FAST_TOL:
+                if m * sg > dual_tol:
                     return None
         s = 1.0 / (self._hg * mg)
         cx = xd + float(nu[4]) * s
@@ -1513,18 +1568,7 @@ class CentroidalQP:
             and bx[1, 0] - _FAST_TOL <= cy <= bx[1, 1] + _FAST_TOL
         ):
             return None
-        W = out[:nw].reshape(-1, 6)
-        wrenches = {name: _wrench(W[i, :3], W[i, 3:]) for i, name in enumerate(self._names)}
-        solve_us = (time.perf_counter() - t1) * 1e6
-        fields = self._fast_fields.copy()
-        fields["com"] = np.array((cx, cy, self.com_height))
-        fields["wrenches"] = wrenches
-        fields["com_des"] = np.array((xd, yd))
-        fields["build_time_us"] = build_us
-        fields["solve_time_us"] = solve_us
-        fields["contacts"] = tuple(contacts)
-        fields["_z"] = z
-        return _result(fields)
+        return z, out, cx, cy
 
 
 def _wrench(force: Array, torque: Array) -> Wrench:
@@ -1557,6 +1601,47 @@ def _check_bounds(com_bounds: ArrayLike | None) -> Array | None:
             field="com_bounds",
         )
     return bx
+
+
+_LP_READY = False
+
+
+def warm_up(compiled: bool = True) -> Callable[..., float] | None:
+    """Pay the solve path's one-off costs now; return the compiled kernel (or None).
+
+    The first tick that needs them would otherwise pay: the import of
+    scipy.optimize and HiGHS's first LP (measured: about 0.4 s of CPU, at the
+    first infeasible or failed solve, :func:`_lp_feasible`) and numba's
+    import and load of :mod:`~balance_sim.balance.kkt_kernel` from its cache
+    (about 0.4 s, at the first active-set solve; 2-4 s when it compiles).
+    :class:`CentroidalQP` calls this at construction, so a controller that
+    builds its QPs in its reset pays it there; later calls cost nothing (the
+    import, the LP and the kernel are kept for the process). The results of
+    later solves do not depend on it: the LP and the kernel test-run here are
+    stateless.
+
+    Args:
+        compiled: Also load (or compile) the numba kernel; False: only the LP.
+
+    Returns:
+        The kernel, None when ``compiled`` is False or numba is missing.
+    """
+    global _LP_READY
+    if not _LP_READY:
+        from scipy.optimize import linprog
+
+        # a two-variable LP with a known answer: HiGHS's first call costs more
+        linprog(
+            np.zeros(2),
+            A_ub=np.array([[1.0, 1.0]]),
+            b_ub=np.array([1.0]),
+            A_eq=np.array([[1.0, -1.0]]),
+            b_eq=np.zeros(1),
+            bounds=[(None, None)] * 2,
+            method="highs",
+        )
+        _LP_READY = True
+    return kkt_kernel.load() if compiled else None
 
 
 def _lp_feasible(problem: CentroidalProblem) -> bool:

@@ -16,8 +16,10 @@ same quantities (they agree to rounding, about 1e-15 relative).
 The compiled function is cached on disk next to this module (numba's
 ``cache=True``; set ``NUMBA_CACHE_DIR`` to move it), so the compilation
 (measured: 2-4 s) happens once per installation; afterwards a process pays
-about 0.6 s of CPU to import numba and load it, at the first tick that takes
-the active-set path (never in a process that does not).
+about 0.4-0.6 s of CPU to import numba and load it, when the first
+:class:`~balance_sim.balance.centroidal_qp.CentroidalQP` is built (its
+``compiled`` option; :func:`~balance_sim.balance.centroidal_qp.warm_up`), so
+that no control tick pays it.
 """
 
 from __future__ import annotations

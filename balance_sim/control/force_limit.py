@@ -119,7 +119,7 @@ class ForceLimit:
         self._use_feet(feet)
         contacts = [*self._feet, frictionless_palm(palm, force)]
         centre = np.mean([c.position[:2] for c in feet], axis=0)
-        ok = self.probe.solve_contacts(contacts, centre).ok
+        ok = self.probe.feasible(contacts, centre)
         if ok:
             self.verified = max(self.verified, float(force))
         return ok
