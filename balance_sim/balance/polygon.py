@@ -7,6 +7,10 @@ set, N = 1 a point and N = 2 a segment.
 
 from __future__ import annotations
 
+import itertools
+import math
+from collections.abc import Sequence
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -17,11 +21,20 @@ def _cross(o: Points, a: Points, b: Points) -> float:
     return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
 
 
+#: The grid (m) convex_hull snaps its input to (np.round to 12 decimals).
+_GRID = 1e-12
+
+
 def convex_hull(points: ArrayLike, tol: float = 1e-12) -> Points:
     """Return the convex hull of 2-D points, CCW, without collinear vertices.
 
     Andrew's monotone chain. Vertices closer than ``tol`` (m) to the line of
     their neighbours are dropped, so the result has only true corners.
+
+    The points are snapped to a 1e-12 m grid first (points on one vertical
+    line must sort by y, not by the rounding noise of their x), then sorted,
+    deduplicated and chained as Python floats: for the few points of a stance
+    (8 sole corners) that is several times faster than array operations.
 
     Args:
         points: (N, 2) points.
@@ -33,40 +46,179 @@ def convex_hull(points: ArrayLike, tol: float = 1e-12) -> Points:
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     if pts.shape[0] == 0:
         return np.zeros((0, 2))
-    # snap to a 1e-12 m grid: points on one vertical line must sort by y, not by
-    # the rounding noise of their x
-    pts = np.round(pts, 12)
-    pts = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
-    keep = np.ones(len(pts), dtype=bool)
-    keep[1:] = np.any(np.abs(np.diff(pts, axis=0)) > tol, axis=1)
-    pts = pts[keep]
-    if len(pts) <= 2:
-        if len(pts) == 2 and np.linalg.norm(pts[1] - pts[0]) <= tol:
-            return pts[:1]
-        return pts
-    rows = pts.tolist()
+    rows: list[list[float]] = np.round(pts, 12).tolist()
+    # lexicographic (x, then y) and stable, as np.lexsort((y, x))
+    rows.sort()
+    # drop a point equal (within tol) to the one sorted before it
+    kept = [rows[0]]
+    prev = rows[0]
+    for p in rows[1:]:
+        if abs(p[0] - prev[0]) > tol or abs(p[1] - prev[1]) > tol:
+            kept.append(p)
+        prev = p
+    if len(kept) <= 2:
+        if len(kept) == 2 and math.hypot(kept[1][0] - kept[0][0], kept[1][1] - kept[0][1]) <= tol:
+            return np.array(kept[:1])
+        return np.array(kept)
+    lower = _chain(kept, tol)
+    upper = _chain(kept[::-1], tol)
+    hull = lower[:-1] + upper[:-1]
+    if len(hull) < 3:
+        # all points collinear: keep the two extremes
+        return np.array([kept[0], kept[-1]]) if len(hull) != 1 else np.array(hull)
+    return np.array(hull)
 
-    def chain(seq: list[list[float]]) -> list[list[float]]:
-        out: list[list[float]] = []
-        for p in seq:
+
+def _chain(seq: list[list[float]], tol: float) -> list[list[float]]:
+    """Return one monotone chain of the sorted points ``seq`` (left turns only)."""
+    out: list[list[float]] = []
+    for p in seq:
+        px, py = p
+        while len(out) >= 2:
+            o, a = out[-2], out[-1]
+            ox, oy = o
+            cr = (a[0] - ox) * (py - oy) - (a[1] - oy) * (px - ox)
+            span = max(abs(px - ox), abs(py - oy), 1e-300)
+            if cr <= tol * span:
+                out.pop()
+            else:
+                break
+        out.append(p)
+    return out
+
+
+class ScaledHull:
+    """The convex hull of the images ``shift + scale * P`` of fixed points P.
+
+    For scale > 0 the hull of an image is the image of the hull, so it can be
+    found once for P and reused for every shift and scale: the paper's CSA is
+    ``A + S_c * conv(sole corners)`` with the corners fixed over a run and
+    only A and S_c changing with the hand's force. :meth:`image` returns the
+    very array :func:`convex_hull` returns for the image (bit for bit): the
+    same vertices, in the same order, snapped to the same grid.
+
+    That holds when every decision of the monotone chain on P is far from
+    its threshold compared to the grid: distinct sorted coordinates differ by
+    more than ``gap``, and each turn's cross product is either exactly zero
+    on an axis-parallel line (three equal x or y stay equal under the map)
+    or larger than ``turn`` in magnitude. ``gap`` and ``turn`` bound, 10
+    times over, what snapping to the 1e-12 m grid and the map's rounding
+    (< 1e-12 m per coordinate for coordinates below MAX_COORD) can do to the
+    decisions of the image's chain when scale >= MIN_SCALE. Otherwise (near
+    ties or nearly collinear points, a tiny or huge image) :meth:`image`
+    computes :func:`convex_hull` of the image.
+
+    Attributes:
+        points: (N, 2) the fixed points (a read-only copy), m.
+        index: Indices into ``points`` of the hull's vertices in the order of
+            :func:`convex_hull`, or None when the hull is not reused.
+    """
+
+    #: Smallest scale for which the hull of P is reused.
+    MIN_SCALE = 0.1
+    #: Largest coordinate (m) of an image for which the hull of P is reused.
+    MAX_COORD = 1e3
+
+    def __init__(self, points: ArrayLike, tol: float = 1e-12) -> None:
+        """Find the hull of ``points`` ((N, 2), m) and whether images can reuse it."""
+        pts = np.array(points, dtype=float).reshape(-1, 2)
+        pts.flags.writeable = False
+        self.points = pts
+        self.tol = float(tol)
+        self.index = _robust_hull_index(pts, self.tol)
+        if self.index is None:
+            self._vertices = pts[:0]
+            self._reach = math.inf
+        else:
+            self._vertices = pts[self.index]
+            self._reach = float(np.max(np.abs(pts))) if len(pts) else 0.0
+
+    def image(self, shift: Sequence[float] | Points, scale: float) -> Points:
+        """Return ``convex_hull(shift + scale * points)`` (shift (2,) m, scale >= 0)."""
+        s = float(scale)
+        sx, sy = shift
+        sx, sy = float(sx), float(sy)
+        # (the negated test is also True for NaN)
+        if not (
+            s >= self.MIN_SCALE
+            and abs(sx) + s * self._reach <= self.MAX_COORD
+            and abs(sy) + s * self._reach <= self.MAX_COORD
+        ):
+            return convex_hull(np.array([sx, sy]) + s * self.points, self.tol)
+        # the same operations as convex_hull's np.round(shift + scale * points, 12)
+        out = s * self._vertices
+        out += (sx, sy)
+        return np.round(out, 12, out=out)
+
+
+def _robust_hull_index(pts: Points, tol: float) -> list[int] | None:
+    """Return the hull's vertex indices if every chain decision is robust (ScaledHull)."""
+    n = len(pts)
+    if n < 3 or not np.all(np.isfinite(pts)):
+        return None
+    # what the map and the grid can move a coordinate by: half the grid plus the
+    # rounding of shift + scale * x below MAX_COORD (1.2e-13), rounded up
+    delta = _GRID
+    safety, s_min = 10.0, ScaledHull.MIN_SCALE
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    diam = float(np.hypot(*(hi - lo)))
+    # a sorted coordinate gap g becomes >= s g - 2 delta: must stay above tol
+    gap = safety * (2.0 * delta + tol) / s_min
+    # a cross product cr becomes s^2 cr + e, |e| <= 4 sqrt(2) delta s diam, and is
+    # compared with tol * (s span + 2 delta), span <= diam
+    turn = safety * ((6.0 * delta + tol) * diam / s_min + 2.0 * tol * delta / s_min**2)
+    order = np.lexsort((pts[:, 1], pts[:, 0])).tolist()
+    rows = pts.tolist()
+    kept = [order[0]]
+    for i, j in itertools.pairwise(order):
+        dx = rows[j][0] - rows[i][0]
+        dy = rows[j][1] - rows[i][1]
+        if dx == 0.0 and dy == 0.0:
+            continue  # an exact duplicate: dropped from the image too
+        if not (dx > gap or (dx == 0.0 and dy > gap)):
+            return None
+        kept.append(j)
+    if len(kept) < 3:
+        return None
+
+    def chain(seq: list[int]) -> list[int] | None:
+        out: list[int] = []
+        for k in seq:
+            px, py = rows[k]
             while len(out) >= 2:
-                o, a = out[-2], out[-1]
-                cr = (a[0] - o[0]) * (p[1] - o[1]) - (a[1] - o[1]) * (p[0] - o[0])
-                span = max(abs(p[0] - o[0]), abs(p[1] - o[1]), 1e-300)
-                if cr <= tol * span:
+                ox, oy = rows[out[-2]]
+                ax, ay = rows[out[-1]]
+                if (ox == ax == px) or (oy == ay == py):
+                    out.pop()  # exactly collinear along an axis: so is the image
+                    continue
+                cr = (ax - ox) * (py - oy) - (ay - oy) * (px - ox)
+                if abs(cr) <= turn:
+                    return None
+                if cr < 0.0:
                     out.pop()
                 else:
                     break
-            out.append(p)
+            out.append(k)
         return out
 
-    lower = chain(rows)
-    upper = chain(rows[::-1])
-    hull = np.array(lower[:-1] + upper[:-1])
-    if len(hull) < 3:
-        # all points collinear: keep the two extremes
-        return np.array([rows[0], rows[-1]]) if len(hull) != 1 else hull
-    return hull
+    lower = chain(kept)
+    upper = chain(kept[::-1])
+    if lower is None or upper is None or len(lower) + len(upper) - 2 < 3:
+        return None
+    return lower[:-1] + upper[:-1]
+
+
+def _shoelace(rows: list[list[float]]) -> float:
+    """Return twice the signed area of the polygon ``rows`` about its first vertex, m^2."""
+    ox, oy = rows[0]
+    total = 0.0
+    xp, yp = 0.0, 0.0
+    for x, y in rows[1:]:
+        x -= ox
+        y -= oy
+        total += xp * y - x * yp
+        xp, yp = x, y
+    return total
 
 
 def area(vertices: ArrayLike) -> float:
@@ -74,27 +226,35 @@ def area(vertices: ArrayLike) -> float:
     v = np.asarray(vertices, dtype=float).reshape(-1, 2)
     if len(v) < 3:
         return 0.0
-    x, y = v[:, 0], v[:, 1]
-    return 0.5 * float(x[:-1] @ y[1:] - y[:-1] @ x[1:] + x[-1] * y[0] - y[-1] * x[0])
+    return 0.5 * _shoelace(v.tolist())
 
 
 def centroid(vertices: ArrayLike) -> Points:
-    """Return the area centroid of a CCW polygon (the vertex mean if degenerate)."""
+    """Return the area centroid of a CCW polygon (the vertex mean if degenerate).
+
+    The shoelace sums about the first vertex (accurate far from the origin),
+    as Python floats: a stance's polygon has a handful of vertices.
+    """
     v = np.asarray(vertices, dtype=float).reshape(-1, 2)
     if len(v) == 0:
         raise ValueError("the empty polygon has no centroid")
-    a = area(v)
-    if len(v) < 3 or a <= 1e-15:
+    if len(v) < 3:
         return v.mean(axis=0)
-    # shift to the first vertex for accuracy far from the origin
-    o = v[0]
-    w = v - o
-    x, y = w[:, 0], w[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
-    cr = x * yn - xn * y
-    cx = float(np.dot(x + xn, cr)) / (6.0 * a)
-    cy = float(np.dot(y + yn, cr)) / (6.0 * a)
-    return np.array([cx, cy]) + o
+    rows = v.tolist()
+    ox, oy = rows[0]
+    twice = sx = sy = 0.0
+    xp, yp = 0.0, 0.0
+    for x, y in rows[1:]:
+        x -= ox
+        y -= oy
+        cr = xp * y - x * yp
+        twice += cr
+        sx += (xp + x) * cr
+        sy += (yp + y) * cr
+        xp, yp = x, y
+    if 0.5 * twice <= 1e-15:
+        return v.mean(axis=0)
+    return np.array([ox + sx / (3.0 * twice), oy + sy / (3.0 * twice)])
 
 
 def halfplanes(vertices: ArrayLike) -> tuple[Points, Points]:

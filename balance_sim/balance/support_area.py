@@ -77,12 +77,21 @@ merges vertices closer than 1 cm: up to 6 mm off); two feet alone take
 contacts' local generators are cached per shape: only the pose is new) and
 ~0.02 ms the DAQP start. Nothing is cached per Contact object: a new object
 with the same values costs the same.
+
+The paper's method costs ~12 us per call in the controller's loop (~45 us
+before): its feet checks and the hull of the sole corners depend only on the
+feet's poses and sizes, which stay put during a run, so they are kept for
+the last few sole geometries (keyed on the exact bytes of the feet's
+positions and rotations) and each call only maps the kept hull vertices by
+A + S_c x (:class:`polygon.ScaledHull`, which returns the very array the
+hull of the mapped corners would be, bit for bit).
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -132,14 +141,23 @@ class SupportArea:
     time_us: float
     clipped: bool = False
     notes: tuple[str, ...] = field(default=())
+    _centroid: NDArray[np.float64] | None = field(
+        default=None, init=False, repr=False, compare=False
+    )
 
     def centroid(self) -> NDArray[np.float64]:
         """Return the area centroid, m (the vertex mean for a degenerate region).
 
+        Computed on the first call and kept (a copy is returned).
+
         Raises:
             ValueError: if the region is empty.
         """
-        return polygon.centroid(self.vertices)
+        c = self._centroid
+        if c is None:
+            c = polygon.centroid(self.vertices)
+            object.__setattr__(self, "_centroid", c)
+        return c.copy()
 
     def chebyshev_center(self) -> NDArray[np.float64]:
         """Return the centre of the largest inscribed circle, m: the point of largest margin.
@@ -267,14 +285,35 @@ def known_force(contact: Contact) -> NDArray[np.float64]:
     return float(contact.normal_force) * contact.normal
 
 
-def _paper(contacts: Sequence[Contact], mg: float) -> NDArray[np.float64]:
-    feet = [c for c in contacts if c.mode is ContactMode.FIXED]
-    if not feet:
-        raise AssumptionError(
-            "the paper's CSA needs at least one fixed contact (a foot on the floor) to "
-            "carry the rest of the weight; this stance has none; use --method exact",
-            field="contact",
-        )
+#: Sole geometry -> its checked floor height and sole-corner hull, most recent last.
+_FEET_CACHE: OrderedDict[tuple[object, ...], tuple[float, polygon.ScaledHull]] = OrderedDict()
+#: Stances whose feet the cache remembers (a run has one, or a few if a foot moves).
+_FEET_CACHE_SIZE = 8
+
+
+def _feet_key(feet: Sequence[Contact]) -> tuple[object, ...]:
+    """Return what the feet's checks and corners depend on, exactly (array bytes)."""
+    return tuple(
+        (c.position.tobytes(), c.rotation.tobytes(), c.half_length, c.half_width) for c in feet
+    )
+
+
+def _paper_feet(feet: Sequence[Contact]) -> tuple[float, polygon.ScaledHull]:
+    """Check the feet against the paper's assumptions; return floor height and corner hull.
+
+    The result depends only on the feet's poses and sizes, so it is kept for
+    the last few sole geometries (keyed on the exact bytes of position and
+    rotation): in a run the feet stay put and only the hand's force changes.
+
+    Raises:
+        AssumptionError: a fixed contact is not a flat foot, or the feet are
+            not at one height (never cached: raised again every call).
+    """
+    key = _feet_key(feet)
+    hit = _FEET_CACHE.get(key)
+    if hit is not None:
+        _FEET_CACHE.move_to_end(key)
+        return hit
     for c in feet:
         if c.normal[2] < _FLAT_COS:
             raise AssumptionError(
@@ -293,22 +332,41 @@ def _paper(contacts: Sequence[Contact], mg: float) -> NDArray[np.float64]:
                 "contact on one common floor height; use --method exact",
                 field=f"{c.name}.position",
             )
-    shift = np.zeros(2)
+    corners = np.vstack([c.corners()[:, :2] for c in feet])
+    value = (h, polygon.ScaledHull(corners))
+    _FEET_CACHE[key] = value
+    if len(_FEET_CACHE) > _FEET_CACHE_SIZE:
+        _FEET_CACHE.popitem(last=False)
+    return value
+
+
+def _paper(contacts: Sequence[Contact], mg: float) -> NDArray[np.float64]:
+    feet = [c for c in contacts if c.mode is ContactMode.FIXED]
+    if not feet:
+        raise AssumptionError(
+            "the paper's CSA needs at least one fixed contact (a foot on the floor) to "
+            "carry the rest of the weight; this stance has none; use --method exact",
+            field="contact",
+        )
+    h, hull = _paper_feet(feet)
+    # A and S_c as Python floats: the same IEEE operations, in the same order, as
+    # shift += f_z p_xy - (p_z - h) f_xy on arrays (so the same bits), faster
+    shift_x = shift_y = 0.0
     fz_known = 0.0
     for c in contacts:
         if c.mode is ContactMode.FIXED:
             continue
-        f = known_force(c)
-        p = c.position
-        shift += f[2] * p[:2] - (p[2] - h) * f[:2]
-        fz_known += float(f[2])
-    A = shift / mg
+        fx, fy, fz = known_force(c).tolist()
+        px, py, pz = c.position.tolist()
+        dz = pz - h
+        shift_x += fz * px - dz * fx
+        shift_y += fz * py - dz * fy
+        fz_known += fz
     S = 1.0 - fz_known / mg
     if S < -1e-12:
         # the known forces lift more than the weight: the feet would have to pull
         return np.zeros((0, 2))
-    corners = np.vstack([c.corners()[:, :2] for c in feet])
-    return polygon.convex_hull(A + max(S, 0.0) * corners)
+    return hull.image((shift_x / mg, shift_y / mg), max(S, 0.0))
 
 
 def _flat_feet_only(contacts: Sequence[Contact], mg: float) -> bool:
