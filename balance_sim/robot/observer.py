@@ -19,7 +19,7 @@ Use :func:`make_observer` to build either from a scenario's setting::
     observer = make_observer(scenario.robot.observer, robot,
                              ground_truth=plant.ground_truth)  # GT kind only
     state = observer.reset(plant.read())      # robot standing: anchors the soles
-    state = observer.update(measurements)     # every tick (~0.1 ms)
+    state = observer.update(measurements)     # every tick (~35 us)
     state.com, state.frames["r_palm"], state.qpos()  # qpos: mink's convention
 """
 
@@ -35,14 +35,16 @@ from numpy.typing import NDArray
 
 from balance_sim.exceptions import AssumptionError, InputError, ModelError
 from balance_sim.robot import names
-from balance_sim.robot.pinocchio_model import BaseFrameKinematics, RobotModel
+from balance_sim.robot.pinocchio_model import RawBaseKinematics, RobotModel
 from balance_sim.robot.pose import (
     Pose,
-    cross,
-    matrix_to_quat_wxyz,
-    quat_wxyz_to_matrix,
-    rot_z,
-    with_yaw,
+    Rot9,
+    Vec3f,
+    mat_mul9,
+    mat_vec9,
+    quat_to_rot9,
+    rot9_to_quat,
+    rot_z9,
     yaw_of,
 )
 from balance_sim.sim.measurements import Measurements
@@ -216,37 +218,131 @@ def imu_in_base(model: RobotModel) -> NDArray[np.float64]:
     return model.base_frame_kinematics(zeros, zeros).frames[names.IMU_SITE].rotation.copy()
 
 
+def _sole_cops(measurements: Measurements) -> tuple[list[float], list[float], list[float]]:
+    """Return each sole's normal force and CoP (x, y), :data:`_SOLES` order, as floats.
+
+    :func:`read_soles` without the dataclasses and arrays (the observer's hot path).
+    """
+    fz_out, cx_out, cy_out = [], [], []
+    local, world = measurements.wrenches_local, measurements.wrenches
+    for sensor in SOLE_SENSORS.values():
+        w = local.get(sensor) or world.get(sensor)
+        if w is None:
+            fz, cx, cy = 0.0, 0.0, 0.0
+        else:
+            fz = float(w.force[2])
+            cx = cy = 0.0
+            if fz > _COP_MIN_FORCE_N:
+                torque = w.torque
+                cx = -float(torque[1]) / fz
+                cy = float(torque[0]) / fz
+        fz_out.append(fz)
+        cx_out.append(cx)
+        cy_out.append(cy)
+    return fz_out, cx_out, cy_out
+
+
+def _split(rows: list[list[float]]) -> tuple[Rot9, Vec3f]:
+    """Return (rotation 9-tuple, position) of a homogeneous matrix's rows."""
+    r0, r1, r2 = rows[0], rows[1], rows[2]
+    return (r0[0], r0[1], r0[2], r1[0], r1[1], r1[2], r2[0], r2[1], r2[2]), (r0[3], r1[3], r2[3])
+
+
 def _compose_state(
     t: float,
-    base: Pose,
-    v_base: Vec3,
-    omega: Vec3,
-    kin: BaseFrameKinematics,
+    position: Sequence[float],
+    rot: Rot9,
+    v_base: Sequence[float],
+    omega: Sequence[float],
+    kin: RawBaseKinematics,
     measurements: Measurements,
     stance: Sequence[str],
     forces: Mapping[str, float],
 ) -> RobotState:
-    """Build a RobotState from a base pose and twist and the base-frame kinematics."""
-    rot = base.rotation
-    com_rel = rot @ kin.com
-    com = base.position + com_rel
-    com_velocity = v_base + cross(omega, com_rel) + rot @ kin.com_velocity
-    frames = {n: base @ kin.frames[n] for n in STATE_FRAMES if n in kin.frames}
+    """Build a RobotState from a base pose and twist and the base-frame kinematics.
+
+    All on floats; the state's vectors and matrices are views into one array
+    (one numpy call instead of about thirty).
+    """
+    px, py, pz = position
+    r0, r1, r2, r3, r4, r5, r6, r7, r8 = rot
+    cx, cy, cz = kin.com
+    crx = r0 * cx + r1 * cy + r2 * cz  # CoM relative to the base origin, world axes
+    cry = r3 * cx + r4 * cy + r5 * cz
+    crz = r6 * cx + r7 * cy + r8 * cz
+    wx, wy, wz = omega
+    dx, dy, dz = kin.com_velocity
+    values = [
+        px,
+        py,
+        pz,
+        *rot9_to_quat(rot),
+        *rot,
+        *v_base,
+        wx,
+        wy,
+        wz,
+        px + crx,
+        py + cry,
+        pz + crz,
+        v_base[0] + (wy * crz - wz * cry) + (r0 * dx + r1 * dy + r2 * dz),
+        v_base[1] + (wz * crx - wx * crz) + (r3 * dx + r4 * dy + r5 * dz),
+        v_base[2] + (wx * cry - wy * crx) + (r6 * dx + r7 * dy + r8 * dz),
+    ]
+    for rows in kin.placements:
+        (a0, a1, a2, ax), (a3, a4, a5, ay), (a6, a7, a8, az) = rows[0], rows[1], rows[2]
+        values += (
+            r0 * ax + r1 * ay + r2 * az + px,
+            r3 * ax + r4 * ay + r5 * az + py,
+            r6 * ax + r7 * ay + r8 * az + pz,
+            r0 * a0 + r1 * a3 + r2 * a6,
+            r0 * a1 + r1 * a4 + r2 * a7,
+            r0 * a2 + r1 * a5 + r2 * a8,
+            r3 * a0 + r4 * a3 + r5 * a6,
+            r3 * a1 + r4 * a4 + r5 * a7,
+            r3 * a2 + r4 * a5 + r5 * a8,
+            r6 * a0 + r7 * a3 + r8 * a6,
+            r6 * a1 + r7 * a4 + r8 * a7,
+            r6 * a2 + r7 * a5 + r8 * a8,
+        )
+    buf = np.fromiter(values, dtype=float, count=len(values))
+    frames = {}
+    k = _STATE_HEAD
+    for name in STATE_FRAMES:
+        frames[name] = Pose(buf[k : k + 3], buf[k + 3 : k + 12].reshape(3, 3))
+        k += 12
     return RobotState(
         t=t,
-        base_position=base.position,
-        base_quat=matrix_to_quat_wxyz(rot),
-        base_rotation=rot,
-        base_linear_velocity=v_base,
-        base_angular_velocity=omega,
+        base_position=buf[0:3],
+        base_quat=buf[3:7],
+        base_rotation=buf[7:16].reshape(3, 3),
+        base_linear_velocity=buf[16:19],
+        base_angular_velocity=buf[19:22],
         q=np.array(measurements.q, dtype=float),
         qdot=np.array(measurements.qdot, dtype=float),
-        com=com,
-        com_velocity=com_velocity,
+        com=buf[22:25],
+        com_velocity=buf[25:28],
         frames=frames,
         stance=tuple(sorted(stance)),
         sole_forces=dict(forces),
     )
+
+
+#: Number of values before the frames in :func:`_compose_state`'s array.
+_STATE_HEAD = 28
+
+
+class _Frames:
+    """Pinocchio ids of the observer's frames, looked up once.
+
+    Raises:
+        ModelError: if the model lacks one.
+    """
+
+    def __init__(self, model: RobotModel):
+        #: Ids of STATE_FRAMES (poses), and of _SOLES (velocities), in those orders.
+        self.frames = tuple(model.frame_id(n) for n in STATE_FRAMES)
+        self.soles = tuple(model.frame_id(n) for n in _SOLES)
 
 
 class KinematicInertialObserver:
@@ -294,10 +390,18 @@ class KinematicInertialObserver:
     loaded soles' centres is put at ``origin`` (the scene's world origin is
     the soles' midpoint at half-sitting, on the floor).
 
+    The arithmetic is on Python floats (3-vectors, 3x3 matrices as 9-tuples):
+    numpy's per-call overhead would cost several times the update (~0.1 ms
+    against ~35 us). ``tests/robot/test_observer.py`` checks it against a
+    numpy reference of the same equations to 1e-12.
+
     Args:
         model: The controller's robot model.
         contact_threshold_N: Normal force above which a sole is in contact, N.
         origin: World position of the loaded soles' midpoint at reset, m.
+
+    Raises:
+        ModelError: if the model lacks a sole, palm or IMU frame.
     """
 
     def __init__(
@@ -315,14 +419,59 @@ class KinematicInertialObserver:
         self.model = model
         self.contact_threshold_N = float(contact_threshold_N)
         self.origin = np.array(origin, dtype=float)
+        #: World pose of each anchored sole (where it landed).
         self.anchors: dict[str, Pose] = {}
+        # anchor -> (its Pose, rotation 9-tuple, position, yaw): floats for the hot path,
+        # rebuilt whenever self.anchors holds another Pose object for that sole
+        self._anchor_floats: dict[str, tuple[Pose, Rot9, Vec3f, float]] = {}
         self._imu_in_base = imu_in_base(model)
+        self._imu_b: Rot9 = _rot9(self._imu_in_base)
+        self._imu_b_t: Rot9 = _rot9(self._imu_in_base.T)
+        self._ids = _Frames(model)
         self._state: RobotState | None = None
 
     @property
     def state(self) -> RobotState | None:
         """Return the last estimate (None before reset)."""
         return self._state
+
+    def _kinematics(self, measurements: Measurements) -> RawBaseKinematics:
+        ids = self._ids
+        return self.model.base_kinematics_raw(
+            measurements.q, measurements.qdot, ids.frames, ids.soles
+        )
+
+    def _imu_rotation(self, measurements: Measurements) -> Rot9:
+        """Return world-from-base as the IMU reports it (its yaw drifts)."""
+        w, x, y, z = np.asarray(measurements.imu.orientation, dtype=float).tolist()
+        return mat_mul9(quat_to_rot9(w, x, y, z), self._imu_b_t)
+
+    def _omega(self, rot: Rot9, measurements: Measurements) -> Vec3f:
+        """Return the gyro's rate in world axes with the estimated orientation ``rot``."""
+        return mat_vec9(
+            rot, mat_vec9(self._imu_b, np.asarray(measurements.imu.gyro, dtype=float).tolist())
+        )
+
+    def _anchor(self, sole: str) -> tuple[Pose, Rot9, Vec3f, float]:
+        pose = self.anchors[sole]
+        cached = self._anchor_floats.get(sole)
+        if cached is None or cached[0] is not pose:
+            rot = _rot9(pose.rotation)
+            pos = pose.position.tolist()
+            cached = (pose, rot, (pos[0], pos[1], pos[2]), math.atan2(rot[3], rot[0]))
+            self._anchor_floats[sole] = cached
+        return cached
+
+    def _set_anchor(self, sole: str, placement: list[list[float]], rot: Rot9, p: Vec3f) -> None:
+        """Anchor ``sole`` at base (p, rot) composed with its placement in the base."""
+        r_sb, p_sb = _split(placement)
+        pos = mat_vec9(rot, p_sb)
+        pose = Pose(
+            np.array([pos[0] + p[0], pos[1] + p[1], pos[2] + p[2]]),
+            np.array(mat_mul9(rot, r_sb)).reshape(3, 3),
+        )
+        self.anchors[sole] = pose
+        self._anchor(sole)
 
     def reset(self, measurements: Measurements) -> RobotState:
         """Anchor the loaded soles and return the initial state.
@@ -331,11 +480,9 @@ class KinematicInertialObserver:
             AssumptionError: if no sole carries more than the contact threshold
                 (the observer needs the robot standing to fix the world frame).
         """
-        kin = self.model.base_frame_kinematics(
-            measurements.q, measurements.qdot, STATE_FRAMES, _SOLES
-        )
-        soles = read_soles(measurements)
-        forces = {s: r.normal_force for s, r in soles.items()}
+        kin = self._kinematics(measurements)
+        fz, cop_x, cop_y = _sole_cops(measurements)
+        forces = dict(zip(_SOLES, fz, strict=True))
         stance = [s for s, f in forces.items() if f > self.contact_threshold_N]
         if not stance:
             raise AssumptionError(
@@ -346,17 +493,56 @@ class KinematicInertialObserver:
                 + ")",
                 field="robot.observer",
             )
-        imu = measurements.imu
-        rot = quat_wxyz_to_matrix(imu.orientation) @ self._imu_in_base.T
-        mid = np.mean([rot @ kin.frames[s].position for s in stance], axis=0)
-        base = Pose(self.origin - mid, rot)
-        self.anchors = {s: base @ kin.frames[s] for s in stance}
-        omega = rot @ (self._imu_in_base @ np.asarray(imu.gyro, dtype=float))
-        v_base = self._base_velocity(kin, rot, omega, self._weights(stance, forces), soles)
+        rot = self._imu_rotation(measurements)
+        mx = my = mz = 0.0
+        for s in stance:
+            x, y, z = mat_vec9(rot, _split(kin.placements[_FRAME_INDEX[s]])[1])
+            mx, my, mz = mx + x, my + y, mz + z
+        n = len(stance)
+        ox, oy, oz = self.origin.tolist()
+        position = (ox - mx / n, oy - my / n, oz - mz / n)
+        self.anchors = {}
+        self._anchor_floats = {}
+        for s in stance:
+            self._set_anchor(s, kin.placements[_FRAME_INDEX[s]], rot, position)
+        omega = self._omega(rot, measurements)
+        weights = self._weights(stance, forces)
+        _, v_base = self._fixed_points(kin, rot, omega, weights, cop_x, cop_y)
         self._state = _compose_state(
-            measurements.t, base, v_base, omega, kin, measurements, stance, forces
+            measurements.t, position, rot, v_base, omega, kin, measurements, stance, forces
         )
         return self._state
+
+    def _fixed_points(
+        self,
+        kin: RawBaseKinematics,
+        rot: Rot9,
+        omega: Vec3f,
+        weights: Mapping[str, float],
+        cop_x: Sequence[float],
+        cop_y: Sequence[float],
+    ) -> tuple[Vec3f, Vec3f]:
+        """Return the base position and velocity that keep the anchored soles' CoPs still.
+
+        Weighted means over the anchored stance soles (see the class doc):
+        ``p = sum w_i (anchor_i * c_i - R p_ci)`` and ``v = -sum w_i (w x (R
+        p_ci) + R pdot_ci)``.
+        """
+        px = py = pz = vx = vy = vz = 0.0
+        ox, oy, oz = omega
+        for s, w in weights.items():
+            i = _SOLE_INDEX[s]
+            cx, cy = cop_x[i], cop_y[i]
+            rp, vp = _cop_point(kin, s, cx, cy, rot)
+            _, (b0, b1, _, b3, b4, _, b6, b7, _), (ax, ay, az), _ = self._anchor(s)
+            # anchor * c_i: world, where the CoP point stays (the CoP's z is 0)
+            px += w * ((b0 * cx + b1 * cy + ax) - rp[0])
+            py += w * ((b3 * cx + b4 * cy + ay) - rp[1])
+            pz += w * ((b6 * cx + b7 * cy + az) - rp[2])
+            vx -= w * ((oy * rp[2] - oz * rp[1]) + vp[0])
+            vy -= w * ((oz * rp[0] - ox * rp[2]) + vp[1])
+            vz -= w * ((ox * rp[1] - oy * rp[0]) + vp[2])
+        return (px, py, pz), (vx, vy, vz)
 
     def _weights(self, stance: Sequence[str], forces: Mapping[str, float]) -> dict[str, float]:
         raw = {s: max(forces[s] - self.contact_threshold_N, 0.0) for s in stance}
@@ -365,80 +551,93 @@ class KinematicInertialObserver:
             return {s: 1.0 / len(stance) for s in stance}
         return {s: w / total for s, w in raw.items()}
 
-    @staticmethod
-    def _base_velocity(
-        kin: BaseFrameKinematics,
-        rot: NDArray[np.float64],
-        omega: Vec3,
-        weights: Mapping[str, float],
-        soles: Mapping[str, SoleReading],
-    ) -> Vec3:
-        """Base velocity that keeps the stance soles' CoP points still (see class doc)."""
-        v = np.zeros(3)
-        for s, w in weights.items():
-            sole = kin.frames[s]
-            motion = kin.frame_motions[s]
-            arm = sole.rotation @ soles[s].cop  # sole centre -> CoP, base axes
-            p_c = sole.position + arm
-            pdot_c = motion.linear + cross(motion.angular, arm)
-            v -= w * (cross(omega, rot @ p_c) + rot @ pdot_c)
-        return v
-
     def update(self, measurements: Measurements) -> RobotState:
         """Return the state estimated from this tick's measurements."""
         prev = self._state
         if prev is None:
             return self.reset(measurements)
-        dt = max(measurements.t - prev.t, 0.0)
-        kin = self.model.base_frame_kinematics(
-            measurements.q, measurements.qdot, STATE_FRAMES, _SOLES
-        )
-        soles = read_soles(measurements)
-        forces = {s: r.normal_force for s, r in soles.items()}
+        kin = self._kinematics(measurements)
+        fz, cop_x, cop_y = _sole_cops(measurements)
+        forces = dict(zip(_SOLES, fz, strict=True))
         threshold = self.contact_threshold_N
         loaded = [s for s, f in forces.items() if f > threshold]
         anchors = self.anchors
         for s in [s for s in anchors if s not in loaded]:
             del anchors[s]  # lifted off: forget where it was
+            self._anchor_floats.pop(s, None)
         anchored = [s for s in loaded if s in anchors]
 
-        imu = measurements.imu
-        rot_imu = quat_wxyz_to_matrix(imu.orientation) @ self._imu_in_base.T
+        rot_imu = self._imu_rotation(measurements)
+        placements = kin.placements
         if anchored:
             weights = self._weights(anchored, forces)
             sin = cos = 0.0
+            i0, i1, i2, i3, i4, i5 = rot_imu[:6]
             for s, w in weights.items():
                 # Turn the IMU's orientation about the vertical until the sole's
                 # heading (its x axis seen from above) is the anchor's.
-                delta = yaw_of(anchors[s].rotation) - yaw_of(rot_imu @ kin.frames[s].rotation)
+                rows = placements[_FRAME_INDEX[s]]
+                x0, x1, x2 = rows[0][0], rows[1][0], rows[2][0]  # the sole's x axis, base
+                heading = math.atan2(i3 * x0 + i4 * x1 + i5 * x2, i0 * x0 + i1 * x1 + i2 * x2)
+                delta = self._anchor(s)[3] - heading
                 sin += w * math.sin(delta)
                 cos += w * math.cos(delta)
-            rot = rot_z(math.atan2(sin, cos)) @ rot_imu
-            position = np.zeros(3)
-            for s, w in weights.items():
-                cop = soles[s].cop
-                fixed_point = anchors[s].apply(cop)  # world, where the CoP point stays
-                position += w * (fixed_point - rot @ kin.frames[s].apply(cop))
+            rot = mat_mul9(rot_z9(math.atan2(sin, cos)), rot_imu)
+            # The gyro reads the base's angular velocity in IMU axes; rotate it with
+            # the estimated orientation (its yaw is ours, not the IMU's).
+            omega = self._omega(rot, measurements)
+            position, v_base = self._fixed_points(kin, rot, omega, weights, cop_x, cop_y)
         else:
-            weights = {}
+            dt = max(measurements.t - prev.t, 0.0)
             omega_prev = prev.base_angular_velocity
-            rot = with_yaw(rot_imu, yaw_of(prev.base_rotation) + omega_prev[2] * dt)
-            position = prev.base_position + prev.base_linear_velocity * dt
-        base = Pose(position, rot)
+            yaw = yaw_of(prev.base_rotation) + float(omega_prev[2]) * dt
+            rot = mat_mul9(rot_z9(yaw - math.atan2(rot_imu[3], rot_imu[0])), rot_imu)
+            omega = self._omega(rot, measurements)
+            p0, v0 = prev.base_position.tolist(), prev.base_linear_velocity.tolist()
+            position = (p0[0] + v0[0] * dt, p0[1] + v0[1] * dt, p0[2] + v0[2] * dt)
+            v_base = (v0[0], v0[1], v0[2])
         for s in loaded:
-            if s not in anchors:
-                anchors[s] = base @ kin.frames[s]  # landed: anchor where it is now
-        # The gyro reads the base's angular velocity in IMU axes; rotate it with
-        # the estimated orientation (its yaw is ours, not the IMU's).
-        omega = rot @ (self._imu_in_base @ np.asarray(imu.gyro, dtype=float))
-        if weights:
-            v_base = self._base_velocity(kin, rot, omega, weights, soles)
-        else:
-            v_base = prev.base_linear_velocity
+            if s not in anchors:  # landed: anchor where it is now
+                self._set_anchor(s, placements[_FRAME_INDEX[s]], rot, position)
         self._state = _compose_state(
-            measurements.t, base, v_base, omega, kin, measurements, loaded, forces
+            measurements.t, position, rot, v_base, omega, kin, measurements, loaded, forces
         )
         return self._state
+
+
+#: Index of each sole in STATE_FRAMES (RawBaseKinematics.placements).
+_FRAME_INDEX: dict[str, int] = {s: STATE_FRAMES.index(s) for s in _SOLES}
+#: Index of each sole in _SOLES (RawBaseKinematics.motions, _sole_cops' lists).
+_SOLE_INDEX: dict[str, int] = {s: i for i, s in enumerate(_SOLES)}
+
+
+def _rot9(rot: NDArray[np.float64]) -> Rot9:
+    r = np.asarray(rot, dtype=float).ravel().tolist()
+    return (r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8])
+
+
+def _cop_point(
+    kin: RawBaseKinematics, sole: str, cx: float, cy: float, rot: Rot9
+) -> tuple[Vec3f, Vec3f]:
+    """Return a sole's CoP point seen from the base origin, and its velocity relative to the base.
+
+    Both in world axes, with the base orientation ``rot``: ``(R p_c, R pdot_c)``
+    where ``p_c`` is the CoP (``cx``, ``cy``, 0 in the sole frame) in the base
+    frame and ``pdot_c`` its velocity due to the joint rates.
+    """
+    rows = kin.placements[_FRAME_INDEX[sole]]
+    (a0, a1, _, x), (a3, a4, _, y), (a6, a7, _, z) = rows[0], rows[1], rows[2]
+    lx, ly, lz, wx, wy, wz = kin.motions[_SOLE_INDEX[sole]]
+    arm_x = a0 * cx + a1 * cy  # sole centre -> CoP, base axes (the CoP's z is 0)
+    arm_y = a3 * cx + a4 * cy
+    arm_z = a6 * cx + a7 * cy
+    # pdot_c = linear + angular x arm
+    pdot_c = (
+        lx + (wy * arm_z - wz * arm_y),
+        ly + (wz * arm_x - wx * arm_z),
+        lz + (wx * arm_y - wy * arm_x),
+    )
+    return mat_vec9(rot, (x + arm_x, y + arm_y, z + arm_z)), mat_vec9(rot, pdot_c)
 
 
 class GroundTruthSource(Protocol):
@@ -489,6 +688,8 @@ class GroundTruthObserver:
         self._ground_truth = ground_truth
         self.contact_threshold_N = float(contact_threshold_N)
         self._imu_in_base = imu_in_base(model)
+        self._imu_b: Rot9 = _rot9(self._imu_in_base)
+        self._ids = _Frames(model)
 
     def reset(self, measurements: Measurements) -> RobotState:
         """Return the true state (there is nothing to initialise)."""
@@ -497,17 +698,21 @@ class GroundTruthObserver:
     def update(self, measurements: Measurements) -> RobotState:
         """Return the true state at this tick."""
         truth = self._ground_truth()
-        rot = quat_wxyz_to_matrix(truth.base_quat)
-        base = Pose(np.array(truth.base_position, dtype=float), rot)
-        kin = self.model.base_frame_kinematics(
-            measurements.q, measurements.qdot, STATE_FRAMES, _SOLES
+        w, x, y, z = np.asarray(truth.base_quat, dtype=float).tolist()
+        rot = quat_to_rot9(w, x, y, z)
+        position = np.asarray(truth.base_position, dtype=float).tolist()
+        ids = self._ids
+        kin = self.model.base_kinematics_raw(
+            measurements.q, measurements.qdot, ids.frames, ids.soles
         )
-        forces = sole_normal_forces(measurements)
+        forces = dict(zip(_SOLES, _sole_cops(measurements)[0], strict=True))
         stance = [s for s, f in forces.items() if f > self.contact_threshold_N]
-        omega = rot @ (self._imu_in_base @ np.asarray(measurements.imu.gyro, dtype=float))
-        v_base = np.array(truth.base_linear_velocity, dtype=float)
+        omega = mat_vec9(
+            rot, mat_vec9(self._imu_b, np.asarray(measurements.imu.gyro, dtype=float).tolist())
+        )
+        v_base = np.asarray(truth.base_linear_velocity, dtype=float).tolist()
         return _compose_state(
-            measurements.t, base, v_base, omega, kin, measurements, stance, forces
+            measurements.t, position, rot, v_base, omega, kin, measurements, stance, forces
         )
 
 

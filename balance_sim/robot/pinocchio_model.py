@@ -27,6 +27,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -81,6 +82,29 @@ class BaseFrameKinematics:
     com_velocity: Vec
     frames: dict[str, Pose]
     frame_motions: dict[str, FrameMotion]
+
+
+class RawBaseKinematics(NamedTuple):
+    """:class:`BaseFrameKinematics` as plain Python floats, for the observer's hot path.
+
+    Same quantities and frames (base at the identity, at rest), without numpy
+    arrays or dictionaries: lists in the order of the frame ids asked for.
+
+    Attributes:
+        com: CoM in the base frame, m, [x, y, z].
+        com_velocity: d/dt of ``com`` (joint motion only), base frame, m/s.
+        placements: Each frame's pose in the base frame as its homogeneous
+            matrix's rows, ``[[r00, r01, r02, x], [r10, r11, r12, y],
+            [r20, r21, r22, z], [0, 0, 0, 1]]``.
+        motions: Each motion frame's velocity relative to the base, base axes:
+            ``[vx, vy, vz, wx, wy, wz]`` (origin's velocity, then angular), m/s
+            and rad/s.
+    """
+
+    com: list[float]
+    com_velocity: list[float]
+    placements: list[list[list[float]]]
+    motions: list[list[float]]
 
 
 class RobotModel:
@@ -147,6 +171,10 @@ class RobotModel:
         self.mass: float = float(pin.computeTotalMass(model))
         self._q0 = pin.neutral(model)
         self._v0 = np.zeros(model.nv)
+        # The joints are usually in the parser's order: a slice is cheaper than an index array.
+        n = len(jq)
+        self._q_slice = slice(7, 7 + n) if jq == list(range(7, 7 + n)) else None
+        self._v_slice = slice(6, 6 + n) if jv == list(range(6, 6 + n)) else None
 
     # --- conversions -------------------------------------------------------
 
@@ -307,6 +335,54 @@ class RobotModel:
             frames=poses,
             frame_motions=motion,
         )
+
+    def base_kinematics_raw(
+        self,
+        joints: Vec,
+        joints_dot: Vec,
+        frame_ids: Sequence[int],
+        motion_ids: Sequence[int],
+    ) -> RawBaseKinematics:
+        """Return :meth:`base_frame_kinematics`'s quantities as plain floats (a few us).
+
+        The same pinocchio pass (CoM with its velocity, which runs the forward
+        kinematics), then only the frames asked for are placed (pinocchio's
+        ``updateFramePlacement`` for each, not all of the model's frames) and
+        only the motion frames' velocities are read. Other frames in
+        ``self.data.oMf`` are left as they were.
+
+        Args:
+            joints: Joint angles, rad, ``joint_names`` order.
+            joints_dot: Joint velocities, rad/s.
+            frame_ids: Pinocchio ids of the frames to place (see :meth:`frame_id`).
+            motion_ids: Pinocchio ids of the frames whose velocities to return.
+        """
+        q = self._q0
+        v = self._v0
+        if self._q_slice is not None:
+            q[self._q_slice] = joints
+        else:
+            q[self.joint_q_index] = joints
+        if self._v_slice is not None:
+            v[self._v_slice] = joints_dot
+        else:
+            v[self.joint_v_index] = joints_dot
+        model, data = self.model, self.data
+        com = pin.centerOfMass(model, data, q, v, False).tolist()
+        ufp = pin.updateFramePlacement
+        placements = [ufp(model, data, i).homogeneous.tolist() for i in frame_ids]
+        gfv = pin.getFrameVelocity
+        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        motions = [gfv(model, data, i, lwa).vector.tolist() for i in motion_ids]
+        return RawBaseKinematics(com, data.vcom[0].tolist(), placements, motions)
+
+    def frame_id(self, name: str) -> int:
+        """Return the pinocchio id of a frame looked up at construction.
+
+        Raises:
+            ModelError: if the model was built without that frame.
+        """
+        return self._frame_id(name)
 
     def _frame_id(self, name: str) -> int:
         fid = self.frame_ids.get(name)
