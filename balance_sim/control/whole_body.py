@@ -29,8 +29,12 @@ vertical offsets of foot force difference control. Each frame command says,
 per local axis, whether it is position-controlled or velocity-fed
 (:class:`FrameCommand`).
 
-Cost per tick: the tasks are built once; per tick only their errors and
-Jacobians are refreshed in preallocated arrays, then one mink QP is solved.
+Cost per tick (solver ``daqp``): mink's QP is assembled directly, without
+its task objects, in preallocated arrays: the frames' errors in Python floats,
+their world Jacobians written by MuJoCo into one weighted matrix ``W`` (``H =
+W^T W`` is one product), the posture task as a diagonal, and the joint limits
+as daqp's simple bounds on ``dq``. The other solvers go through
+``mink.solve_ik`` with the same tasks.
 """
 
 from __future__ import annotations
@@ -51,30 +55,53 @@ from balance_sim.robot import description, names
 Vec = NDArray[np.float64]
 
 
+def _rotation_vector(
+    trace: float, w0: float, w1: float, w2: float
+) -> tuple[float, float, float] | None:
+    """Return the rotation vector of a rotation from its trace and ``R - R^T``.
+
+    Args:
+        trace: Trace of the rotation matrix R.
+        w0: ``R[2, 1] - R[1, 2]``.
+        w1: ``R[0, 2] - R[2, 0]``.
+        w2: ``R[1, 0] - R[0, 1]``.
+
+    Returns:
+        axis * angle (rad), or None within 1e-3 rad of pi, where the
+        antisymmetric part vanishes and the symmetric part is needed (see
+        :func:`rotation_log`).
+    """
+    cos = max(-1.0, min(1.0, 0.5 * (trace - 1.0)))
+    angle = math.acos(cos)
+    if angle < 1e-6:
+        return 0.5 * w0, 0.5 * w1, 0.5 * w2
+    if math.pi - angle < 1e-3:
+        return None
+    scale = angle / (2.0 * math.sin(angle))
+    return scale * w0, scale * w1, scale * w2
+
+
 def rotation_log(rot: NDArray[np.float64]) -> Vec:
     """Return the rotation vector (axis * angle, rad) of a rotation matrix."""
     # on Python floats: the same operations, in the same order, as numpy's
     # trace and element-wise products (bit-identical), at a fraction of the
     # cost of numpy calls on a 3x3 matrix
     (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rot.tolist()
+    w0, w1, w2 = r21 - r12, r02 - r20, r10 - r01
+    res = _rotation_vector(r00 + r11 + r22, w0, w1, w2)
+    if res is not None:
+        return np.array(res)
+    # near pi the antisymmetric part vanishes: the symmetric part gives
+    # a a^T = ((R + R^T) / 2 - cos I) / (1 - cos); w gives the sign
     cos = max(-1.0, min(1.0, 0.5 * (r00 + r11 + r22 - 1.0)))
     angle = math.acos(cos)
-    w0, w1, w2 = r21 - r12, r02 - r20, r10 - r01
-    if angle < 1e-6:
-        return np.array([0.5 * w0, 0.5 * w1, 0.5 * w2])
-    w = np.array([w0, w1, w2])
-    if math.pi - angle < 1e-3:
-        # near pi the antisymmetric part vanishes: the symmetric part gives
-        # a a^T = ((R + R^T) / 2 - cos I) / (1 - cos); w gives the sign
-        aat = (0.5 * (rot + rot.T) - cos * np.eye(3)) / (1.0 - cos)
-        k = int(np.argmax(np.diag(aat)))
-        axis = aat[:, k] / math.sqrt(max(aat[k, k], 1e-300))
-        axis /= np.linalg.norm(axis)
-        if float(axis @ w) < 0.0:
-            axis = -axis
-        return angle * axis
-    scale = angle / (2.0 * math.sin(angle))
-    return np.array([scale * w0, scale * w1, scale * w2])
+    aat = (0.5 * (rot + rot.T) - cos * np.eye(3)) / (1.0 - cos)
+    k = int(np.argmax(np.diag(aat)))
+    axis = aat[:, k] / math.sqrt(max(aat[k, k], 1e-300))
+    axis /= np.linalg.norm(axis)
+    if float(axis @ np.array([w0, w1, w2])) < 0.0:
+        axis = -axis
+    return angle * axis
 
 
 @dataclass
@@ -160,10 +187,11 @@ class LocalFrameTask(mink.Task):
         err = self._err
         err[:3] = rot.T @ (cmd.position - p)
         err[3:] = rotation_log(rot.T @ cmd.rotation)
-        if cmd.feedforward.any():
+        # any() on the lists: a tenth of numpy's any() on 6 elements
+        if any(cmd.feedforward.tolist()):
             err += cmd.feedforward * dt / self.gain
         feed = cmd.feed
-        if feed.any():
+        if True in feed.tolist():
             err[feed] = cmd.twist[feed] * dt / self.gain
         # the IK solves J dq = -gain * e: with e the twist towards the reference,
         # J = -(body Jacobian)
@@ -199,6 +227,45 @@ class IkResult:
     ok: bool
     time_us: float
     message: str = ""
+
+
+class _Frame:
+    """One frame task's rows in the direct QP (see :meth:`WholeBodyIK._velocity_daqp`).
+
+    Args:
+        task: The task.
+        data: The IK's MjData (the pose views point into it).
+        w: The weighted Jacobian ``W`` of the QP (rows written by MuJoCo).
+        row: First row of the task in ``W``.
+    """
+
+    __slots__ = ("ang", "cost", "gain", "jac", "lin", "pos", "rot", "rows", "task")
+
+    def __init__(self, task: LocalFrameTask, data: mujoco.MjData, w: NDArray[np.float64], row: int):
+        self.task = task
+        self.gain = float(task.gain)
+        cost = np.asarray(task.cost, dtype=float)
+        # an axis group of zero cost adds nothing to the QP: no rows
+        self.lin = bool(np.any(cost[:3] != 0.0))
+        self.ang = bool(np.any(cost[3:] != 0.0))
+        if task.kind == "site":
+            self.pos, self.rot = data.site_xpos[task.id], data.site_xmat[task.id]
+            fn = mujoco.mj_jacSite
+        else:
+            self.pos, self.rot = data.xpos[task.id], data.xmat[task.id]
+            fn = mujoco.mj_jacBody
+        r = row
+        jacp = jacr = None
+        weights: list[float] = []
+        if self.lin:
+            jacp, r = w[r : r + 3], r + 3
+            weights += list(cost[:3])
+        if self.ang:
+            jacr, r = w[r : r + 3], r + 3
+            weights += list(cost[3:])
+        self.rows = slice(row, r)
+        self.jac = (fn, jacp, jacr, task.id)
+        self.cost = weights
 
 
 class WholeBodyIK:
@@ -278,95 +345,272 @@ class WholeBodyIK:
             self.posture_task,
         ]
         self.limits = [mink.ConfigurationLimit(model)]
-        self._init_direct_qp(model)
-        # the waist's and torso's hold command, refilled every tick
+        # the waist's and torso's hold command (mink path), refilled every tick
         self._hold = FrameCommand.hold(np.zeros(3), np.eye(3))
         self._qpos_idx = np.asarray(jidx.qpos)
-        self._dof_idx = np.asarray(jidx.dof)
-        self._lo = model.jnt_range[[model.dof_jntid[d] for d in self._dof_idx], 0].copy()
-        self._hi = model.jnt_range[[model.dof_jntid[d] for d in self._dof_idx], 1].copy()
+        self._dof_idx = _as_index(np.asarray(jidx.dof))
+        self._lo = model.jnt_range[[model.dof_jntid[d] for d in jidx.dof], 0].copy()
+        self._hi = model.jnt_range[[model.dof_jntid[d] for d in jidx.dof], 1].copy()
         self.posture_task.set_target(description.half_sitting_qpos(model))
         self._qpos = np.zeros(model.nq)
         self._own_started = False
         self.q_cmd = description.half_sitting_targets(model).copy()
+        self._init_direct_qp(model)
 
     def _init_direct_qp(self, model: mujoco.MjModel) -> None:
-        """Preallocate the stacked QP of :meth:`_solve_direct` (mink's, without its objects).
+        """Preallocate the QP of :meth:`_velocity_daqp` (mink's, without its objects).
 
-        The rows of the weighted Jacobian ``W`` follow ``self.tasks``; the
-        posture task's weighted Jacobian (cost times the identity, free-joint
-        columns zeroed) and the joint-limit matrix do not depend on the
-        configuration and are built once.
+        Rows of ``W``: the frame tasks (feet, waist, torso, palm; an axis
+        group of zero cost has no rows), then the CoM. Costs and gains are
+        read here, once: the tasks' ``cost`` and ``gain`` are fixed after
+        construction. The posture task's ``W^T W`` block is diagonal (cost
+        squared, zero on the free joint) and goes straight onto ``H``'s
+        diagonal with the damping.
+
+        Raises:
+            ValueError: a task with Levenberg-Marquardt damping, or a limit
+                the simple bounds cannot express (ball joints).
         """
         nv = model.nv
-        rows = [int(getattr(t, "k")) for t in self.tasks]  # noqa: B009
-        self._rows = np.cumsum([0, *rows])
-        self._w = np.zeros((int(self._rows[-1]), nv))
-        self._we = np.zeros(int(self._rows[-1]))
-        self._com_jac = np.zeros((3, nv))
-        self._post_err = np.zeros(nv)
-        post = self.posture_task
-        post_jac = np.eye(nv)
-        if post._v_ids is not None:
-            post_jac[:, post._v_ids] = 0.0
-        r0 = int(self._rows[len(self.tasks) - 1])
-        self._w[r0:] = post.cost[:, None] * post_jac
         for t in self.tasks:
             if t.lm_damping != 0.0:
                 raise ValueError("the direct IK QP assumes lm_damping = 0 for every task")
+        d = self.data
+        rows = 6 * 4 + 3  # upper bound; trimmed below
+        w = np.zeros((rows, nv))
+        frame_tasks = [*self.feet.values(), self.waist, self.torso, self.palm]
+        self._frames: list[_Frame] = []
+        r = 0
+        cost: list[float] = []
+        gain: list[float] = []
+        for task in frame_tasks:
+            fr = _Frame(task, d, w, r)
+            self._frames.append(fr)
+            r = fr.rows.stop
+            cost += fr.cost
+            gain += [fr.gain] * len(fr.cost)
+        self._f_feet = self._frames[:2]
+        self._f_waist, self._f_torso, self._f_palm = self._frames[2:]
+        self._com_rows = slice(r, r + 3)
+        self._com_jac = w[r : r + 3]
+        self._com_view = d.subtree_com[1]
+        com_cost = np.broadcast_to(np.asarray(self.com_task.cost, dtype=float), (3,))
+        cost += list(com_cost)
+        gain += [float(self.com_task.gain)] * 3
+        r += 3
+        self._w = w[:r]
+        if not self._w.flags.c_contiguous:  # pragma: no cover - a row slice is contiguous
+            raise AssertionError("W must be C-contiguous for MuJoCo's Jacobians")
+        self._w_cost = np.array(cost)[:, None]
+        # e = cost * gain * (error towards the target); c = -(e W)
+        self._k = np.array(cost) * np.array(gain)
+        self._e = np.zeros(r)
+        self._h = np.zeros((nv, nv))
+        self._h_diag = self._h.reshape(-1)[:: nv + 1]  # a view of H's diagonal
+        self._c = np.zeros(nv)
+        self._tmp = np.zeros(nv)
+        post = self.posture_task
+        post_cost = np.broadcast_to(np.asarray(post.cost, dtype=float), (nv,)).copy()
+        if post._v_ids is not None:
+            post_cost[post._v_ids] = 0.0
+        # mink: W_post = cost I (free columns zeroed), e_post = cost (-gain err)
+        self._post_k = post_cost * post_cost * float(post.gain)
+        self._post_err = np.zeros(nv)
+        self._diag_add = post_cost * post_cost + (self.config.ik.damping + 0.0)
+        # mink's ConfigurationLimit: [P; -P] dq <= gain [q_max - q; q - q_min] with
+        # P selecting the limited dofs, i.e. a box on those dofs of dq: daqp's
+        # simple bounds (bupper/blower longer than A's rows), +-1e30 elsewhere
+        # (the free base)
         lim = self.limits[0]
-        proj = lim.projection_matrix
-        assert proj is not None  # the robot has limited joints
-        self._lim = lim
-        self._lim_g = np.vstack([proj, -proj])
-        self._lim_lo = np.full(self._lim_g.shape[0], -1e30)
-        self._lim_sense = np.zeros(self._lim_g.shape[0], dtype=np.intc)
-        self._dq_max = np.empty(nv)
-        self._dq_min = np.empty(nv)
+        if len(lim._ball_qposadr) > 0:
+            raise ValueError("the direct IK QP does not handle limited ball joints")
+        self._lim_gain = float(lim.gain)
+        dofs = np.asarray(lim.indices, dtype=np.intp)
+        qadr = np.array([model.jnt_qposadr[model.dof_jntid[v]] for v in dofs], dtype=np.intp)
+        self._lim_v = _as_index(dofs)
+        self._lim_q = _as_index(qadr)
+        self._lim_upper = lim.upper[qadr].copy()
+        self._lim_lower = lim.lower[qadr].copy()
+        self._lim_tmp = np.zeros(len(dofs))
+        self._bu = np.full(nv, 1e30)
+        self._bl = np.full(nv, -1e30)
+        self._a0 = np.zeros((0, nv))
+        self._sense = np.zeros(nv, dtype=np.intc)
 
-    def _solve_direct(self) -> Vec | None:
+    def _frame_error(
+        self, fr: _Frame, out: list[float], rotation: NDArray[np.float64], cmd: FrameCommand | None
+    ) -> None:
+        """Append a frame's error towards its reference, world axes, to ``out``.
+
+        The same error as :meth:`LocalFrameTask.set_command` (local twist,
+        fed axes and feed-forward in local axes), rotated to world axes: with
+        the world Jacobian it gives the same ``W^T W`` and ``e W`` (R is
+        orthonormal). ``cmd`` None: hold the current position, reach
+        ``rotation``, nothing fed.
+        """
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = fr.rot.tolist()
+        (c00, c01, c02), (c10, c11, c12), (c20, c21, c22) = rotation.tolist()
+        if cmd is None:
+            dx = dy = dz = 0.0
+            feed: list[bool] | None = None
+            ff: list[float] | None = None
+        else:
+            px, py, pz = fr.pos.tolist()
+            cx, cy, cz = cmd.position.tolist()
+            dx, dy, dz = cx - px, cy - py, cz - pz
+            feed = cmd.feed.tolist()
+            ff = cmd.feedforward.tolist()
+            if True not in feed:
+                feed = None
+            if not any(ff):
+                ff = None
+        # trace of R^T Rc (= trace of Rc R^T)
+        trace = (
+            r00 * c00 + r01 * c01 + r02 * c02
+            + r10 * c10 + r11 * c11 + r12 * c12
+            + r20 * c20 + r21 * c21 + r22 * c22
+        )  # fmt: skip
+        if feed is None and ff is None:
+            # world axes directly: the rotation vector of Rc R^T
+            a = _rotation_vector(
+                trace,
+                (c20 * r10 + c21 * r11 + c22 * r12) - (c10 * r20 + c11 * r21 + c12 * r22),
+                (c00 * r20 + c01 * r21 + c02 * r22) - (c20 * r00 + c21 * r01 + c22 * r02),
+                (c10 * r00 + c11 * r01 + c12 * r02) - (c00 * r10 + c01 * r11 + c02 * r12),
+            )
+            if a is None:
+                a = tuple(rotation_log(rotation @ fr.rot.reshape(3, 3).T).tolist())
+            if fr.lin:
+                out += (dx, dy, dz)
+            if fr.ang:
+                out += a
+            return
+        # local axes: R^T (pc - p) and the rotation vector of R^T Rc
+        a = _rotation_vector(
+            trace,
+            (r02 * c01 + r12 * c11 + r22 * c21) - (r01 * c02 + r11 * c12 + r21 * c22),
+            (r00 * c02 + r10 * c12 + r20 * c22) - (r02 * c00 + r12 * c10 + r22 * c20),
+            (r01 * c00 + r11 * c10 + r21 * c20) - (r00 * c01 + r10 * c11 + r20 * c21),
+        )
+        if a is None:
+            a = tuple(rotation_log(fr.rot.reshape(3, 3).T @ rotation).tolist())
+        loc = [
+            r00 * dx + r10 * dy + r20 * dz,
+            r01 * dx + r11 * dy + r21 * dz,
+            r02 * dx + r12 * dy + r22 * dz,
+            *a,
+        ]
+        dt, g = self.dt, fr.gain
+        if ff is not None:
+            loc = [e + f * dt / g for e, f in zip(loc, ff, strict=True)]
+        if feed is not None:
+            assert cmd is not None
+            tw = cmd.twist.tolist()
+            for i in range(6):
+                if feed[i]:
+                    loc[i] = tw[i] * dt / g
+        l0, l1, l2, a0, a1, a2 = loc
+        if fr.lin:
+            out += (
+                r00 * l0 + r01 * l1 + r02 * l2,
+                r10 * l0 + r11 * l1 + r12 * l2,
+                r20 * l0 + r21 * l1 + r22 * l2,
+            )
+        if fr.ang:
+            out += (
+                r00 * a0 + r01 * a1 + r02 * a2,
+                r10 * a0 + r11 * a1 + r12 * a2,
+                r20 * a0 + r21 * a1 + r22 * a2,
+            )
+
+    def _velocity_daqp(
+        self,
+        com_target: Vec,
+        com_velocity: Vec,
+        feet: dict[str, FrameCommand],
+        waist_rotation: NDArray[np.float64],
+        palm: FrameCommand,
+        torso_rotation: NDArray[np.float64],
+    ) -> Vec | None:
         """Solve mink's IK QP with one daqp call; return v (rad/s) or None.
 
-        Same problem, same arithmetic and same daqp arguments as
-        ``mink.solve_ik(..., "daqp")`` through qpsolvers: ``W`` stacks
-        ``cost * J`` of every task, ``e`` stacks ``cost * (-gain * error)``,
-        ``H = W^T W + damping I``, ``c = -e W``, and the configuration limit
-        ``[P; -P] dq <= gain [q_max - q; q - q_min]``; only the per-task
-        objects and the Problem/Solution wrappers are gone.
+        The problem of ``mink.solve_ik(..., "daqp")`` with the tasks as
+        :meth:`_set_task_commands` sets them (see :meth:`step` for the
+        arguments): ``H = W^T W + diag(posture cost^2) + damping I``, ``c =
+        -(e W) + posture cost^2 gain (q - q_posture)``, where ``W`` stacks
+        ``cost * J`` of the frames (world Jacobians) and the CoM, and ``e``
+        stacks ``cost * gain * error``; the configuration limit is daqp's
+        simple bounds ``gain (q_min - q) <= dq <= gain (q_max - q)`` on the
+        limited dofs. Same QP, so the same answer to round-off and daqp's
+        tolerance; it costs a third of mink's assembly.
         """
         m, d = self.model, self.data
-        w, we, rows = self._w, self._we, self._rows
-        for i, task in enumerate(self.tasks[:-1]):
-            r0, r1 = int(rows[i]), int(rows[i + 1])
-            if task is self.com_task:
-                mujoco.mj_jacSubtreeCom(m, d, self._com_jac, 1)
-                err = d.subtree_com[1] - task.target_com
-                jac = self._com_jac
-            else:
-                assert isinstance(task, LocalFrameTask)
-                err, jac = task._err, task._jac
-            we[r0:r1] = task.cost * (-task.gain * err)
-            np.multiply(task.cost[:, None], jac, out=w[r0:r1])
-        post = self.posture_task
-        r0 = int(rows[-2])
-        mujoco.mj_differentiatePos(m, self._post_err, 1.0, post.target_q, d.qpos)
-        if post._v_ids is not None:
-            self._post_err[post._v_ids] = 0.0
-        we[r0:] = post.cost * (-post.gain * self._post_err)
-        h_mat = w.T @ w
-        c = -(we @ w)
-        h_mat.flat[:: m.nv + 1] += self.config.ik.damping + 0.0
-        lim = self._lim
-        mujoco.mj_differentiatePos(m, self._dq_max, 1.0, d.qpos, lim.upper)
-        mujoco.mj_differentiatePos(m, self._dq_min, 1.0, lim.lower, d.qpos)
-        h = np.hstack([lim.gain * self._dq_max[lim.indices], lim.gain * self._dq_min[lim.indices]])
-        x, _, exitflag, _ = daqp.solve(
-            h_mat, c, self._lim_g, h, self._lim_lo, self._lim_sense, primal_start=None
-        )
+        err: list[float] = []
+        for fr, site in zip(self._f_feet, self.feet, strict=True):
+            cmd = feet[site]
+            self._frame_error(fr, err, cmd.rotation, cmd)
+        self._frame_error(self._f_waist, err, waist_rotation, None)
+        self._frame_error(self._f_torso, err, torso_rotation, None)
+        self._frame_error(self._f_palm, err, palm.rotation, palm)
+        com = self.com_task
+        # the IK moves the CoM by gain * (target - com): a target shifted by
+        # v dt / gain adds the feed-forward v dt
+        target = com_target + com_velocity * (self.dt / com.gain)
+        com.target_com = target
+        t0, t1, t2 = target.tolist()
+        c0, c1, c2 = self._com_view.tolist()
+        err += (t0 - c0, t1 - c1, t2 - c2)
+        e = self._e
+        e[:] = err
+        np.multiply(e, self._k, out=e)
+        w = self._w
+        for fn, jacp, jacr, i in (fr.jac for fr in self._frames):
+            fn(m, d, jacp, jacr, i)
+        mujoco.mj_jacSubtreeCom(m, d, self._com_jac, 1)
+        np.multiply(w, self._w_cost, out=w)
+        h, c = self._h, self._c
+        np.matmul(w.T, w, out=h)
+        np.add(self._h_diag, self._diag_add, out=self._h_diag)
+        np.matmul(e, w, out=c)
+        mujoco.mj_differentiatePos(m, self._post_err, 1.0, self.posture_task.target_q, d.qpos)
+        np.multiply(self._post_k, self._post_err, out=self._tmp)
+        np.subtract(self._tmp, c, out=c)
+        q = d.qpos[self._lim_q]
+        g, tmp = self._lim_gain, self._lim_tmp
+        np.subtract(self._lim_upper, q, out=tmp)
+        np.multiply(tmp, g, out=tmp)
+        self._bu[self._lim_v] = tmp
+        np.subtract(self._lim_lower, q, out=tmp)
+        np.multiply(tmp, g, out=tmp)
+        self._bl[self._lim_v] = tmp
+        x, _, exitflag, _ = daqp.solve(h, c, self._a0, self._bu, self._bl, self._sense)
         if exitflag <= 0:
             return None
         v: Vec = x / self.dt
         return v
+
+    def _set_task_commands(
+        self,
+        com_target: Vec,
+        com_velocity: Vec,
+        feet: dict[str, FrameCommand],
+        waist_rotation: NDArray[np.float64],
+        palm: FrameCommand,
+        torso_rotation: NDArray[np.float64],
+    ) -> None:
+        """Set every task's target, error and Jacobian for ``mink.solve_ik``."""
+        m, d, dt = self.model, self.data, self.dt
+        self.com_task.set_target(com_target + com_velocity * (dt / self.com_task.gain))
+        for site, task in self.feet.items():
+            task.set_command(m, d, feet[site], dt)
+        hold = self._hold
+        hold.position[:] = d.xpos[self.waist.id]
+        hold.rotation[:] = waist_rotation
+        self.waist.set_command(m, d, hold, dt)
+        hold.position[:] = d.xpos[self.torso.id]
+        hold.rotation[:] = torso_rotation
+        self.torso.set_command(m, d, hold, dt)
+        self.palm.set_command(m, d, palm, dt)
 
     def reset(self, q_cmd: Vec) -> None:
         """Set the joint command (the targets the servos have at the start), rad."""
@@ -383,7 +627,16 @@ class WholeBodyIK:
         if self.config.ik.closed_loop or not self._own_started:
             self._qpos[:] = qpos
             self._own_started = True
-        self.configuration.update(self._qpos)
+        m = self.model
+        if m.neq > 0:
+            self.configuration.update(self._qpos)
+            return
+        # mink's Configuration.update without equality constraints: frames
+        # (mj_kinematics), subtree CoMs and cdof for the Jacobians (mj_comPos)
+        d = self.data
+        d.qpos[:] = self._qpos
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
 
     def com(self) -> Vec:
         """Return the CoM of the loaded configuration, m."""
@@ -406,6 +659,11 @@ class WholeBodyIK:
     ) -> IkResult:
         """Solve one tick at the loaded configuration (call :meth:`load` first).
 
+        With the solver ``daqp`` the QP is assembled directly
+        (:meth:`_velocity_daqp`): the tasks' ``compute_error`` and
+        ``compute_jacobian`` (and the waist's hold command) are then not
+        refreshed; with another solver they are, and mink solves.
+
         Args:
             q_measured: Encoders, rad (to bound the command's deflection).
             com_target: CoM target, world, m.
@@ -422,36 +680,28 @@ class WholeBodyIK:
             The new joint command (held when mink fails).
         """
         t0 = time.perf_counter()
-        m, d, dt = self.model, self.data, self.dt
-        # the IK moves the CoM by gain * (target - com): a target shifted by
-        # v dt / gain adds the feed-forward v dt
-        self.com_task.set_target(com_target + com_velocity * (dt / self.com_task.gain))
-        for site, task in self.feet.items():
-            task.set_command(m, d, feet[site], dt)
-        hold = self._hold
-        hold.position[:] = d.xpos[self.waist.id]
-        hold.rotation[:] = waist_rotation
-        self.waist.set_command(m, d, hold, dt)
-        hold.position[:] = d.xpos[self.torso.id]
-        hold.rotation[:] = waist_rotation if torso_rotation is None else torso_rotation
-        self.torso.set_command(m, d, hold, dt)
-        self.palm.set_command(m, d, palm, dt)
-        if self.config.ik.solver == "daqp":
-            v_direct = self._solve_direct()
+        m, dt = self.model, self.dt
+        torso = waist_rotation if torso_rotation is None else torso_rotation
+        ik = self.config.ik
+        if ik.solver == "daqp":
+            v_direct = self._velocity_daqp(
+                com_target, com_velocity, feet, waist_rotation, palm, torso
+            )
         else:
+            self._set_task_commands(com_target, com_velocity, feet, waist_rotation, palm, torso)
             try:
                 v_direct = mink.solve_ik(
                     self.configuration,
                     self.tasks,
                     dt,
-                    self.config.ik.solver,
-                    damping=self.config.ik.damping,
+                    ik.solver,
+                    damping=ik.damping,
                     limits=self.limits,
                 )
             except mink.NoSolutionFound:
                 v_direct = None
         if v_direct is None:
-            msg = str(mink.NoSolutionFound(self.config.ik.solver))
+            msg = str(mink.NoSolutionFound(ik.solver))
             return IkResult(self.q_cmd.copy(), False, (time.perf_counter() - t0) * 1e6, msg)
         v = v_direct
         dq = v[self._dof_idx] * dt
@@ -459,9 +709,10 @@ class WholeBodyIK:
             return IkResult(
                 self.q_cmd.copy(), False, (time.perf_counter() - t0) * 1e6, "non-finite IK"
             )
-        step_max = self.config.ik.max_joint_speed * dt
-        np.clip(dq, -step_max, step_max, out=dq)
-        if not self.config.ik.closed_loop:
+        step_max = ik.max_joint_speed * dt
+        # np.maximum/np.minimum: np.clip's result (NaN included), a third of its cost
+        np.minimum(np.maximum(dq, -step_max, out=dq), step_max, out=dq)
+        if not ik.closed_loop:
             # open loop: the IK's own configuration, base included, is the command
             v[self._dof_idx] = dq / dt
             mujoco.mj_integratePos(m, self._qpos, v, dt)
@@ -470,8 +721,15 @@ class WholeBodyIK:
             self.q_cmd = q
             return IkResult(q.copy(), True, (time.perf_counter() - t0) * 1e6)
         q = self.q_cmd + dq
-        defl = self.config.ik.max_deflection
-        q = np.clip(q, q_measured - defl, q_measured + defl)
-        q = np.clip(q, self._lo, self._hi)
+        defl = ik.max_deflection
+        np.minimum(np.maximum(q, q_measured - defl, out=q), q_measured + defl, out=q)
+        np.minimum(np.maximum(q, self._lo, out=q), self._hi, out=q)
         self.q_cmd = q
         return IkResult(q.copy(), True, (time.perf_counter() - t0) * 1e6)
+
+
+def _as_index(idx: NDArray[np.intp]) -> slice | NDArray[np.intp]:
+    """Return a slice when ``idx`` is a contiguous ascending run (views, no copies)."""
+    if len(idx) > 0 and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
+        return slice(int(idx[0]), int(idx[0]) + len(idx))
+    return idx

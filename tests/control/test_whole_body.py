@@ -82,28 +82,113 @@ def test_ik_holds_a_standing_robot_still_and_keeps_the_command_finite(model):
     np.testing.assert_allclose(res.q_target, q0, atol=1e-6)
 
 
-def test_the_direct_daqp_qp_gives_minks_answer_bit_for_bit(model):
+def _random_case(ik, rng, near_pi=False):
+    """A random configuration (some joints next to a limit) and random commands."""
+    model = ik.model
+    qpos = description.half_sitting_qpos(model)
+    qpos[:3] = rng.normal(0.0, 0.3, 3)
+    qpos[3:7] = Rotation.from_rotvec(rng.normal(0.0, 0.3, 3)).as_quat(scalar_first=True)
+    lo, hi = ik._lo, ik._hi
+    q = rng.uniform(lo + 0.02 * (hi - lo), hi - 0.02 * (hi - lo))
+    # a few joints 1e-4 rad from a limit: the tasks push them onto their bound
+    for j in rng.choice(len(q), 6, replace=False):
+        q[j] = hi[j] - 1e-4 if rng.random() < 0.5 else lo[j] + 1e-4
+    qpos[ik._qpos_idx] = q
+    ik.load(qpos)
+    posture = description.half_sitting_qpos(model)
+    posture[ik._qpos_idx] += rng.normal(0.0, 0.1, len(q))
+    ik.posture_task.set_target(posture)
+
+    def command(task, feed_p):
+        p, r = ik.frame_pose(task)
+        rv = rng.normal(0.0, 0.05, 3)
+        if near_pi:
+            rv = rv / np.linalg.norm(rv) * (np.pi - 1e-4)
+        cmd = FrameCommand.hold(
+            p + rng.normal(0.0, 0.01, 3), r @ Rotation.from_rotvec(rv).as_matrix()
+        )
+        cmd.feed[:] = rng.random(6) < feed_p
+        cmd.twist[:] = rng.normal(0.0, 0.05, 6)
+        if rng.random() < 0.5:
+            cmd.feedforward[:] = rng.normal(0.0, 0.05, 6)
+        return cmd
+
+    feet = {s: command(t, 0.3) for s, t in ik.feet.items()}
+    palm = command(ik.palm, 0.3)
+    # the waist and torso rotations: world targets near their current ones
+    rot = {}
+    for name, task in (("waist", ik.waist), ("torso", ik.torso)):
+        rv = rng.normal(0.0, 0.05, 3)
+        if near_pi:
+            rv = rv / np.linalg.norm(rv) * (np.pi - 2e-4)
+        rot[name] = ik.frame_pose(task)[1] @ Rotation.from_rotvec(rv).as_matrix()
+    com_target = ik.com() + rng.normal(0.0, 0.01, 3)
+    com_velocity = rng.normal(0.0, 0.05, 3)
+    return (com_target, com_velocity, feet, rot["waist"], palm, rot["torso"])
+
+
+@pytest.mark.parametrize("near_pi", [False, True])
+def test_the_direct_daqp_qp_gives_minks_answer(model, near_pi):
+    """The directly assembled QP (simple bounds, world axes) solves mink's own IK problem."""
+    ik = WholeBodyIK(model, ControllerConfig(), 0.005)
+    rng = np.random.default_rng(7 if near_pi else 3)
+    n_active = 0
+    for _ in range(15 if near_pi else 40):
+        args = _random_case(ik, rng, near_pi)
+        ik._set_task_commands(*args)
+        v_mink = mink.solve_ik(
+            ik.configuration,
+            ik.tasks,
+            ik.dt,
+            "daqp",
+            damping=ik.config.ik.damping,
+            limits=ik.limits,
+        )
+        v = ik._velocity_daqp(*args)
+        assert v is not None
+        assert np.abs(v_mink).max() > 0.1  # the tasks do move the robot
+        # round-off of a QP with entries up to ~1e6 (cost 1000 squared): 1e-8
+        # rad/s, relative to the velocity when it exceeds 1 rad/s (the near-pi
+        # commands ask for tens of rad/s)
+        scale = max(1.0, float(np.abs(v_mink).max()))
+        np.testing.assert_allclose(v, v_mink, rtol=0.0, atol=1e-8 * scale)
+        # count the joint-limit bounds the solution sits on
+        q = ik.data.qpos[ik._qpos_idx]
+        dq = v[ik._dof_idx] * ik.dt
+        gain = ik.limits[0].gain
+        n_active += int(np.sum(np.isclose(dq, gain * (ik._hi - q), rtol=0, atol=1e-12)))
+        n_active += int(np.sum(np.isclose(dq, gain * (ik._lo - q), rtol=0, atol=1e-12)))
+    assert n_active >= 5  # the bounds are exercised, not only the tasks
+
+
+def test_step_with_daqp_gives_the_command_of_step_through_mink(model):
+    """step's fast path and its mink path (another solver) agree on the joint command."""
+    fast = WholeBodyIK(model, ControllerConfig(), 0.005)
+    config = ControllerConfig.model_validate({"ik": {"solver": "quadprog"}})
+    ref = WholeBodyIK(model, config, 0.005)
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        args = _random_case(fast, rng)
+        ref.load(fast.data.qpos.copy())
+        ref.posture_task.set_target(fast.posture_task.target_q)
+        q0 = fast.data.qpos[fast._qpos_idx].copy()
+        fast.reset(q0)
+        ref.reset(q0)
+        a = fast.step(q0, *args)
+        b = ref.step(q0, *args)
+        assert a.ok and b.ok
+        assert np.abs(a.q_target - q0).max() > 1e-4  # the command moves
+        # quadprog's and daqp's own tolerances
+        np.testing.assert_allclose(a.q_target, b.q_target, rtol=0.0, atol=1e-9)
+
+
+def test_load_gives_minks_kinematics(model):
+    """load runs what mink's Configuration.update runs: the same frames, CoM and Jacobians."""
     ik = WholeBodyIK(model, ControllerConfig(), 0.005)
     qpos = description.half_sitting_qpos(model)
-    qpos[7:] += np.random.default_rng(0).normal(0.0, 0.02, model.nq - 7)
+    qpos[7:] += np.random.default_rng(5).normal(0.0, 0.05, model.nq - 7)
     ik.load(qpos)
-    m, d, dt = ik.model, ik.data, ik.dt
-    ik.com_task.set_target(ik.com() + 0.01)
-    for task in ik.feet.values():
-        cmd = FrameCommand.hold(*ik.frame_pose(task))
-        cmd.position += 0.01
-        task.set_command(m, d, cmd, dt)
-    ik.waist.set_command(m, d, FrameCommand.hold(d.xpos[ik.waist.id], np.eye(3)), dt)
-    ik.torso.set_command(m, d, FrameCommand.hold(*ik.frame_pose(ik.torso)), dt)
-    palm = FrameCommand.hold(*ik.frame_pose(ik.palm))
-    palm.position += 0.02
-    palm.feed[2] = True
-    palm.twist[2] = -0.05
-    ik.palm.set_command(m, d, palm, dt)
-    v_mink = mink.solve_ik(
-        ik.configuration, ik.tasks, dt, "daqp", damping=ik.config.ik.damping, limits=ik.limits
-    )
-    v = ik._solve_direct()
-    assert v is not None
-    assert np.abs(v_mink).max() > 0.1  # the tasks do move the robot
-    np.testing.assert_array_equal(v, v_mink)
+    conf = mink.Configuration(model)
+    conf.update(qpos)
+    for field in ("xpos", "xmat", "site_xpos", "site_xmat", "subtree_com", "cdof"):
+        np.testing.assert_array_equal(getattr(ik.data, field), getattr(conf.data, field))
