@@ -7,9 +7,14 @@ import pytest
 from scipy.optimize import linprog
 
 from balance_sim.balance import polygon
-from balance_sim.balance.contact import Contact, ContactMode
+from balance_sim.balance.contact import Contact, ContactMode, frame_from_normal
 from balance_sim.balance.stance import load_stance
-from balance_sim.balance.support_area import CLIP_HALF_SIZE, support_area
+from balance_sim.balance.support_area import (
+    _FEET_CACHE,
+    CLIP_HALF_SIZE,
+    known_force,
+    support_area,
+)
 from balance_sim.balance.wrench_cone import cone_rows_local, contact_inequalities_world
 from balance_sim.exceptions import AssumptionError, InputError
 from balance_sim.scenario import SCENARIO_DIR
@@ -323,6 +328,97 @@ def test_paper_scales_about_the_world_origin():
     corners = np.vstack([c.corners()[:, :2] for c in feet()])
     expected = polygon.convex_hull(80.0 * np.array([0.3, -0.25]) / mg + (1 - 80.0 / mg) * corners)
     assert polygon.hausdorff(paper.vertices, expected) < 1e-12
+
+
+def paper_reference(contacts, mass, gravity):
+    """The paper's region computed from scratch: hull of A + S_c * (sole corners)."""
+    feet_ = [c for c in contacts if c.mode is ContactMode.FIXED]
+    h = float(feet_[0].position[2])
+    shift, fz = np.zeros(2), 0.0
+    for c in contacts:
+        if c.mode is not ContactMode.FIXED:
+            f = known_force(c)
+            shift += f[2] * c.position[:2] - (c.position[2] - h) * f[:2]
+            fz += float(f[2])
+    mg = mass * gravity
+    corners = np.vstack([c.corners()[:, :2] for c in feet_])
+    return polygon.convex_hull(shift / mg + max(1.0 - fz / mg, 0.0) * corners)
+
+
+@pytest.mark.parametrize("name", ["push_wall.toml", "wipe.toml"])
+def test_paper_kept_feet_hull_gives_the_hull_of_each_stance(name):
+    # a run's ticks: the same feet, the hand's force and pose changing; the kept
+    # hull of the soles, mapped by A + S_c, is the hull computed afresh, bit for bit
+    _FEET_CACHE.clear()
+    contacts, mass, gravity = stance_file(name)
+    *soles, hand = contacts
+    rng = np.random.default_rng(4)
+    for k in range(60):
+        moved = hand.with_changes(
+            position=hand.position + rng.normal(size=3) * 0.05,
+            normal_force=float(rng.uniform(0.0, 120.0)),
+        )
+        stance = [*soles, moved] if k % 4 else list(soles)
+        area = support_area(stance, mass, gravity, method="paper")
+        expected = paper_reference(stance, mass, gravity)
+        assert area.vertices.shape == expected.shape
+        assert np.max(np.abs(area.vertices - expected)) <= 1e-12
+        np.testing.assert_array_equal(area.vertices, expected)
+        assert area.area == pytest.approx(polygon.area(expected), rel=1e-12, abs=1e-15)
+    assert len(_FEET_CACHE) == 1  # one sole geometry: computed once, reused
+
+
+def test_paper_cache_follows_a_moved_foot():
+    _FEET_CACHE.clear()
+    hand = wall_hand(force=40.0)
+    before = support_area([*feet(), hand], MASS, method="paper")
+    left, right = feet()
+    # 5 cm forward: a new hull (the cache must not give the old one)
+    stepped = [left, right.with_changes(position=right.position + np.array([0.05, 0.0, 0.0])), hand]
+    after = support_area(stepped, MASS, method="paper")
+    np.testing.assert_array_equal(after.vertices, paper_reference(stepped, MASS, G))
+    assert after.vertices[:, 0].max() == pytest.approx(
+        before.vertices[:, 0].max() + 0.05 * (1.0 - known_force(hand)[2] / (MASS * G)), abs=1e-12
+    )
+    # a last-bit move of one corner's foot is a new key too
+    nudged = [left, right.with_changes(position=np.nextafter(right.position, 1.0)), hand]
+    np.testing.assert_array_equal(
+        support_area(nudged, MASS, method="paper").vertices, paper_reference(nudged, MASS, G)
+    )
+    # and the first stance again: its hull is still right
+    again = support_area([*feet(), hand], MASS, method="paper")
+    np.testing.assert_array_equal(again.vertices, before.vertices)
+    assert len(_FEET_CACHE) == 3
+
+
+def test_paper_refusal_is_not_cached():
+    tilted = feet()[0].with_changes(rotation=frame_from_normal([0.1, 0, 1], [1, 0, 0]))
+    for _ in range(2):
+        with pytest.raises(AssumptionError, match="'left_foot' is fixed but not a flat foot"):
+            support_area([tilted, feet()[1]], MASS, method="paper")
+
+
+def test_area_centroid_is_the_fan_centroid_and_kept():
+    rng = np.random.default_rng(8)
+    for _ in range(100):
+        hand = table_hand(float(rng.uniform(0, 200)), position=(*rng.normal(size=2) * 0.3, 0.8))
+        soles = feet(y=float(rng.uniform(0.07, 0.2)))
+        soles[1] = soles[1].with_changes(
+            rotation=frame_from_normal([0, 0, 1], [1.0, float(rng.uniform(-0.5, 0.5)), 0.0])
+        )
+        area = support_area([*soles, hand], MASS, method="paper")
+        v = area.vertices
+        m = v.mean(axis=0)
+        tri = [
+            (0.5 * ((a - m)[0] * (b - m)[1] - (a - m)[1] * (b - m)[0]), (m + a + b) / 3.0)
+            for a, b in zip(v, np.roll(v, -1, axis=0), strict=True)
+        ]
+        fan = sum(t * c for t, c in tri) / sum(t for t, _ in tri)
+        c = area.centroid()
+        np.testing.assert_allclose(c, fan, rtol=0, atol=1e-12)
+        first = c.copy()
+        c += 1.0  # the caller's copy: the kept centroid does not move
+        np.testing.assert_array_equal(area.centroid(), first)
 
 
 def test_low_foot_friction_with_large_hand_force():

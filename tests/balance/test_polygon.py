@@ -1,0 +1,116 @@
+"""Convex polygons: hull, area and centroid against independent references; ScaledHull."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.spatial import ConvexHull
+
+from balance_sim.balance import polygon
+
+SOLE = np.array([[0.12, 0.069], [-0.12, 0.069], [-0.12, -0.069], [0.12, -0.069]])
+
+
+def two_soles(yaw=0.0, dx=0.0):
+    """The 8 sole corners of two feet 0.157 m apart, the right one yawed and moved."""
+    R = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
+    return np.vstack([SOLE + np.array([0.0, 0.0785]), SOLE @ R.T + np.array([dx, -0.0785])])
+
+
+def fan_area_centroid(v):
+    """Area and centroid by a fan of triangles from the vertex mean (a different formula)."""
+    m = v.mean(axis=0)
+    total, moment = 0.0, np.zeros(2)
+    for a, b in zip(v, np.roll(v, -1, axis=0), strict=True):
+        t = 0.5 * ((a[0] - m[0]) * (b[1] - m[1]) - (a[1] - m[1]) * (b[0] - m[0]))
+        total += t
+        moment += t * (m + a + b) / 3.0
+    return total, moment / total
+
+
+def test_hull_of_random_points_matches_qhull():
+    rng = np.random.default_rng(3)
+    for _ in range(100):
+        pts = rng.normal(size=(int(rng.integers(3, 30)), 2))
+        hull = polygon.convex_hull(pts)
+        ref = pts[ConvexHull(pts).vertices]  # qhull: CCW, another algorithm
+        assert sorted(map(tuple, hull.round(12))) == sorted(map(tuple, ref.round(12)))
+        assert polygon.area(hull) > 0  # counter-clockwise
+        assert tuple(hull[0]) == min(map(tuple, hull))  # starts at the lowest x, then y
+
+
+def test_hull_drops_duplicates_and_collinear_points():
+    # two aligned soles: the inner corners lie on the outer edges
+    hull = polygon.convex_hull(np.vstack([two_soles(), two_soles()[:3]]))
+    np.testing.assert_array_equal(
+        hull, [[-0.12, -0.1475], [0.12, -0.1475], [0.12, 0.1475], [-0.12, 0.1475]]
+    )
+    line = polygon.convex_hull([[0, 0], [1, 1], [0.5, 0.5], [2, 2]])
+    np.testing.assert_array_equal(line, [[0, 0], [2, 2]])
+    np.testing.assert_array_equal(polygon.convex_hull([[1, 2], [1, 2]]), [[1, 2]])
+    assert polygon.convex_hull(np.zeros((0, 2))).shape == (0, 2)
+
+
+def test_area_and_centroid_match_a_triangle_fan_on_random_convex_polygons():
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        offset = rng.normal(size=2) * 5.0
+        v = polygon.convex_hull(rng.normal(size=(int(rng.integers(3, 40)), 2)) * 0.3 + offset)
+        a, c = fan_area_centroid(v)
+        assert polygon.area(v) == pytest.approx(a, rel=1e-12)
+        np.testing.assert_allclose(polygon.centroid(v), c, rtol=0, atol=1e-12)
+
+
+def test_centroid_of_degenerate_polygons_is_the_vertex_mean():
+    np.testing.assert_array_equal(polygon.centroid([[1.0, 2.0]]), [1.0, 2.0])
+    np.testing.assert_array_equal(polygon.centroid([[0.0, 0.0], [2.0, 4.0]]), [1.0, 2.0])
+    np.testing.assert_allclose(polygon.centroid([[0, 0], [1, 1], [2, 2 + 1e-17]]), [1, 1])
+    with pytest.raises(ValueError, match="the empty polygon has no centroid"):
+        polygon.centroid(np.zeros((0, 2)))
+
+
+def test_scaled_hull_is_the_hull_of_the_image_bit_for_bit():
+    rng = np.random.default_rng(1)
+    reused = 0
+    for trial in range(300):
+        if trial % 3 == 0:
+            pts = two_soles()  # axis-parallel collinear corners: exact, reused
+        elif trial % 3 == 1:
+            pts = two_soles(yaw=rng.uniform(-0.3, 0.3), dx=rng.uniform(-0.1, 0.1))
+        else:
+            pts = rng.normal(size=(int(rng.integers(3, 12)), 2)) * 0.2
+        hull = polygon.ScaledHull(pts)
+        reused += hull.index is not None
+        for _ in range(5):
+            shift = rng.normal(size=2) * 0.2
+            scale = float(rng.choice([0.0, 0.05, rng.uniform(0.1, 3.0), 1.0]))
+            expected = polygon.convex_hull(shift + scale * pts)
+            got = hull.image(shift, scale)
+            assert got.shape == expected.shape
+            np.testing.assert_array_equal(got, expected)
+    assert reused >= 250
+
+
+def test_scaled_hull_falls_back_on_near_ties_and_tiny_images():
+    # a corner 1e-13 m off its neighbour's x: its order after the 1e-12 m snapping
+    # depends on the map, so the hull is computed for each image
+    pts = two_soles()
+    pts[1, 0] += 1e-13
+    hull = polygon.ScaledHull(pts)
+    assert hull.index is None
+    rng = np.random.default_rng(2)
+    for _ in range(50):
+        shift, scale = rng.normal(size=2), float(rng.uniform(0.1, 2.0))
+        np.testing.assert_array_equal(
+            hull.image(shift, scale), polygon.convex_hull(shift + scale * pts)
+        )
+    # nearly collinear corners (a sole yawed by 1e-12 rad) are not reused either
+    assert polygon.ScaledHull(two_soles(yaw=1e-12)).index is None
+    # a reused hull still gives the point for scale 0 and a huge shift's hull
+    good = polygon.ScaledHull(two_soles())
+    assert good.index is not None
+    np.testing.assert_array_equal(good.image((0.3, -0.2), 0.0), [[0.3, -0.2]])
+    far = (2e3, 0.0)
+    np.testing.assert_array_equal(
+        good.image(far, 1.0), polygon.convex_hull(np.array(far) + two_soles())
+    )
