@@ -22,6 +22,8 @@ from balance_sim.robot.pose import (
     quat_wxyz_to_matrix,
     rot_z,
     rotation_angle,
+    with_yaw,
+    yaw_of,
 )
 from balance_sim.sim.measurements import ImuReading, Measurements, Wrench
 from balance_sim.sim.plant import Plant
@@ -351,3 +353,252 @@ def test_state_qpos_round_trip(robot):
     np.testing.assert_allclose(
         state.base_rotation @ qvel[3:6], state.base_angular_velocity, atol=1e-12
     )
+
+
+# ------------------------------------------------- the float path against numpy
+class ReferenceObserver:
+    """The kinematic-inertial observer's equations written plainly with numpy and Pose.
+
+    The observer computes on Python floats for speed; this is the same
+    estimate (see KinematicInertialObserver's docstring) from the full
+    pinocchio pass, to check it to rounding error.
+    """
+
+    def __init__(self, robot, threshold=20.0):
+        self.robot = robot
+        self.threshold = threshold
+        kin0 = robot.base_frame_kinematics(np.zeros(len(names.JOINTS)), np.zeros(len(names.JOINTS)))
+        self.imu_in_base = kin0.frames[names.IMU_SITE].rotation
+        self.anchors = {}
+        self.prev = None
+
+    def soles(self, meas):
+        out = {}
+        for sole, sensor in (
+            (names.R_SOLE, names.RIGHT_FOOT_SENSOR),
+            (names.L_SOLE, names.LEFT_FOOT_SENSOR),
+        ):
+            w = meas.wrenches_local.get(sensor) or meas.wrenches.get(sensor)
+            fz = 0.0 if w is None else float(w.force[2])
+            cop = np.zeros(3)
+            if w is not None and fz > 1.0:
+                cop[:2] = -w.torque[1] / fz, w.torque[0] / fz
+            out[sole] = (fz, cop)
+        return out
+
+    def weights(self, stance, soles):
+        raw = {s: max(soles[s][0] - self.threshold, 0.0) for s in stance}
+        total = sum(raw.values())
+        if total <= 0.0:
+            return {s: 1.0 / len(stance) for s in stance}
+        return {s: w / total for s, w in raw.items()}
+
+    def velocity(self, kin, rot, omega, weights, soles):
+        v = np.zeros(3)
+        for s, w in weights.items():
+            arm = kin.frames[s].rotation @ soles[s][1]
+            p_c = kin.frames[s].position + arm
+            pdot_c = kin.frame_motions[s].linear + np.cross(kin.frame_motions[s].angular, arm)
+            v -= w * (np.cross(omega, rot @ p_c) + rot @ pdot_c)
+        return v
+
+    def state(self, meas, position, rot, v, omega, kin, stance, soles):
+        base = Pose(position, rot)
+        com_rel = rot @ kin.com
+        self.prev = dict(
+            t=meas.t,
+            base_position=position,
+            base_quat=matrix_to_quat_wxyz(rot),
+            base_rotation=rot,
+            base_linear_velocity=v,
+            base_angular_velocity=omega,
+            q=np.array(meas.q),
+            qdot=np.array(meas.qdot),
+            com=position + com_rel,
+            com_velocity=v + np.cross(omega, com_rel) + rot @ kin.com_velocity,
+            frames={n: base @ kin.frames[n] for n in SITES},
+            stance=tuple(sorted(stance)),
+            sole_forces={s: f for s, (f, _) in soles.items()},
+        )
+        return self.prev
+
+    def reset(self, meas):
+        kin = self.robot.base_frame_kinematics(meas.q, meas.qdot)
+        soles = self.soles(meas)
+        stance = [s for s, (f, _) in soles.items() if f > self.threshold]
+        rot = quat_wxyz_to_matrix(meas.imu.orientation) @ self.imu_in_base.T
+        base = Pose(-np.mean([rot @ kin.frames[s].position for s in stance], axis=0), rot)
+        self.anchors = {s: base @ kin.frames[s] for s in stance}
+        omega = rot @ self.imu_in_base @ meas.imu.gyro
+        v = self.velocity(kin, rot, omega, self.weights(stance, soles), soles)
+        return self.state(meas, base.position, rot, v, omega, kin, stance, soles)
+
+    def update(self, meas):
+        kin = self.robot.base_frame_kinematics(meas.q, meas.qdot)
+        soles = self.soles(meas)
+        loaded = [s for s, (f, _) in soles.items() if f > self.threshold]
+        self.anchors = {s: a for s, a in self.anchors.items() if s in loaded}
+        anchored = [s for s in loaded if s in self.anchors]
+        rot_imu = quat_wxyz_to_matrix(meas.imu.orientation) @ self.imu_in_base.T
+        prev = self.prev
+        weights = self.weights(anchored, soles) if anchored else {}
+        if weights:
+            turn = 0.0j
+            for s, w in weights.items():
+                delta = yaw_of(self.anchors[s].rotation) - yaw_of(rot_imu @ kin.frames[s].rotation)
+                turn += w * complex(math.cos(delta), math.sin(delta))
+            rot = rot_z(math.atan2(turn.imag, turn.real)) @ rot_imu
+            position = sum(
+                w * (self.anchors[s].apply(soles[s][1]) - rot @ kin.frames[s].apply(soles[s][1]))
+                for s, w in weights.items()
+            )
+        else:
+            dt = meas.t - prev["t"]
+            yaw = yaw_of(prev["base_rotation"]) + prev["base_angular_velocity"][2] * dt
+            rot = with_yaw(rot_imu, yaw)
+            position = prev["base_position"] + prev["base_linear_velocity"] * dt
+        for s in loaded:
+            self.anchors.setdefault(s, Pose(position, rot) @ kin.frames[s])
+        omega = rot @ self.imu_in_base @ meas.imu.gyro
+        v = (
+            self.velocity(kin, rot, omega, weights, soles)
+            if weights
+            else prev["base_linear_velocity"]
+        )
+        return self.state(meas, position, rot, v, omega, kin, loaded, soles)
+
+
+def random_measurements(n, seed, dt=0.005):
+    """A sequence of random but continuous measurements through every contact case.
+
+    Joints, IMU and gyro are random smooth signals; the soles go through
+    double support, single support on each foot, a flight phase (no anchor),
+    a light touch (below the CoP's 1 N), a sensor that only gives its world
+    wrench, and a missing sensor.
+    """
+    rng = np.random.default_rng(seed)
+    nj = len(names.JOINTS)
+    amp, freq, phase = rng.uniform(0, 0.4, nj), rng.uniform(0.5, 3.0, nj), rng.uniform(0, 6, nj)
+    tilt_axis = rng.normal(size=3)
+    out = []
+    for k in range(n):
+        t = k * dt
+        q = amp * np.sin(freq * t + phase)
+        qdot = amp * freq * np.cos(freq * t + phase)
+        angle = 0.2 * math.sin(1.3 * t) + 0.1
+        axis = tilt_axis / np.linalg.norm(tilt_axis)
+        quat = np.array([math.cos(angle / 2), *(math.sin(angle / 2) * axis)])
+        imu = ImuReading(quat, rng.normal(scale=0.3, size=3), np.array([0.0, 0.0, 9.81]))
+
+        def wrench(fz):
+            return Wrench(np.array([*rng.normal(size=2), fz]), rng.normal(scale=5.0, size=3))
+
+        phase_k = (k // 10) % 8
+        f_r, f_l = rng.uniform(50, 300, 2)
+        if phase_k == 1:
+            f_l = rng.uniform(-2, 15)  # left foot in the air
+        elif phase_k == 2:
+            f_r = rng.uniform(-2, 15)
+        elif phase_k == 3:
+            f_r, f_l = 0.5, 10.0  # flight: no sole loaded, light touches
+        local = {names.RIGHT_FOOT_SENSOR: wrench(f_r), names.LEFT_FOOT_SENSOR: wrench(f_l)}
+        world = dict(local)
+        if phase_k == 5:
+            del local[names.LEFT_FOOT_SENSOR]  # the world wrench only
+        elif phase_k == 6:
+            del local[names.RIGHT_FOOT_SENSOR], world[names.RIGHT_FOOT_SENSOR]  # no sensor
+        elif phase_k == 7:
+            f_r = 20.0 + 1e-9  # a load barely above the threshold: tiny weight
+            local[names.RIGHT_FOOT_SENSOR] = wrench(f_r)
+            local[names.LEFT_FOOT_SENSOR] = wrench(20.0 + 1e-9)
+        out.append(Measurements(t, q, qdot, imu, world, local))
+    return out
+
+
+STATE_ARRAYS = (
+    "base_position",
+    "base_quat",
+    "base_rotation",
+    "base_linear_velocity",
+    "base_angular_velocity",
+    "q",
+    "qdot",
+    "com",
+    "com_velocity",
+)
+
+
+def assert_same_state(state, ref, tol=1e-12):
+    assert state.t == ref["t"]
+    for f in STATE_ARRAYS:
+        got = getattr(state, f)
+        assert got.shape == np.shape(ref[f]), f
+        np.testing.assert_allclose(got, ref[f], rtol=0, atol=tol, err_msg=f)
+    assert state.stance == ref["stance"]
+    assert state.sole_forces == ref["sole_forces"]
+    assert list(state.frames) == list(SITES)
+    for n in SITES:
+        np.testing.assert_allclose(state.frames[n].position, ref["frames"][n].position, atol=tol)
+        np.testing.assert_allclose(state.frames[n].rotation, ref["frames"][n].rotation, atol=tol)
+    assert state.is_valid()
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_kinematic_inertial_equals_the_numpy_reference(robot, seed):
+    seq = random_measurements(400, seed)
+    obs, ref = KinematicInertialObserver(robot), ReferenceObserver(robot)
+    stances = set()
+    for k, meas in enumerate(seq):
+        if k in (0, 200):  # a second reset re-anchors mid-run
+            state, expected = obs.reset(meas), ref.reset(meas)
+        else:
+            state, expected = obs.update(meas), ref.update(meas)
+        assert_same_state(state, expected)
+        assert set(obs.anchors) == set(ref.anchors)
+        for s, pose in ref.anchors.items():
+            np.testing.assert_allclose(obs.anchors[s].position, pose.position, atol=1e-12)
+            np.testing.assert_allclose(obs.anchors[s].rotation, pose.rotation, atol=1e-12)
+        stances.add(state.stance)
+    # every contact case was met
+    assert stances == {(), (names.L_SOLE,), (names.R_SOLE,), (names.L_SOLE, names.R_SOLE)}
+
+
+def test_ground_truth_observer_equals_the_numpy_reference(robot):
+    rng = np.random.default_rng(7)
+    seq = random_measurements(80, 11)
+
+    class Truth:
+        base_position = rng.normal(size=3)
+        base_quat = rng.normal(size=4)  # normalised by the observer
+        base_linear_velocity = rng.normal(size=3)
+
+    truth = Truth()
+    obs, ref = GroundTruthObserver(robot, lambda: truth), ReferenceObserver(robot)
+    for meas in seq:
+        truth.base_position = truth.base_position + 0.01 * rng.normal(size=3)
+        rot = quat_wxyz_to_matrix(truth.base_quat)
+        kin = robot.base_frame_kinematics(meas.q, meas.qdot)
+        soles = ref.soles(meas)
+        stance = [s for s, (f, _) in soles.items() if f > ref.threshold]
+        omega = rot @ ref.imu_in_base @ meas.imu.gyro
+        expected = ref.state(
+            meas, truth.base_position, rot, truth.base_linear_velocity, omega, kin, stance, soles
+        )
+        assert_same_state(obs.update(meas), expected)
+
+
+def test_a_replaced_anchor_is_used(robot):
+    """The observer caches its anchors as floats; replacing one in ``anchors`` takes effect."""
+    seq = random_measurements(3, 0)
+    obs, ref = KinematicInertialObserver(robot), ReferenceObserver(robot)
+    obs.reset(seq[0])
+    ref.reset(seq[0])
+    moved = Pose(obs.anchors[names.R_SOLE].position + np.array([0.01, -0.02, 0.0]), rot_z(0.1))
+    obs.anchors[names.R_SOLE] = moved
+    ref.anchors[names.R_SOLE] = moved
+    state, expected = obs.update(seq[1]), ref.update(seq[1])
+    assert_same_state(state, expected)
+    plain = KinematicInertialObserver(robot)
+    plain.reset(seq[0])
+    # the replacement moved the estimate
+    assert np.linalg.norm(state.base_position - plain.update(seq[1]).base_position) > 1e-3

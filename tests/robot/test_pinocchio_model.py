@@ -178,3 +178,35 @@ def test_missing_joint_is_a_model_error():
 def test_missing_file_is_an_input_error(tmp_path):
     with pytest.raises(InputError, match="does not exist"):
         RobotModel(tmp_path / "nope.xml")
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_base_kinematics_raw_equals_the_full_pass(robot, mj, seed):
+    """The fast pass (few frames, floats) gives base_frame_kinematics' values."""
+    model, data = mj
+    random_state(model, data, np.random.default_rng(500 + seed))
+    joints, rates = data.qpos[7:].copy(), data.qvel[6:].copy()
+    frames = (names.L_PALM, names.R_SOLE, names.IMU_SITE)
+    motions = (names.L_SOLE, names.R_PALM)
+    raw = robot.base_kinematics_raw(
+        joints, rates, [robot.frame_id(n) for n in frames], [robot.frame_id(n) for n in motions]
+    )
+    full = robot.base_frame_kinematics(joints, rates)
+    np.testing.assert_allclose(raw.com, full.com, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(raw.com_velocity, full.com_velocity, rtol=0, atol=1e-12)
+    assert len(raw.placements) == len(frames)
+    for name, rows in zip(frames, raw.placements, strict=True):
+        h = np.array(rows)
+        np.testing.assert_array_equal(h[3], [0.0, 0.0, 0.0, 1.0])
+        np.testing.assert_allclose(h[:3, :3], full.frames[name].rotation, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(h[:3, 3], full.frames[name].position, rtol=0, atol=1e-12)
+    for name, mo in zip(motions, raw.motions, strict=True):
+        np.testing.assert_allclose(mo[:3], full.frame_motions[name].linear, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(mo[3:], full.frame_motions[name].angular, rtol=0, atol=1e-12)
+
+
+def test_frame_id_of_a_missing_frame_is_a_model_error():
+    robot = RobotModel(frames=(names.R_SOLE,))
+    assert robot.frame_id(names.R_SOLE) == robot.frame_ids[names.R_SOLE]
+    with pytest.raises(ModelError, match=r"frame \(site\) 'l_palm' does not exist"):
+        robot.frame_id(names.L_PALM)
