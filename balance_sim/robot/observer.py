@@ -19,7 +19,7 @@ Use :func:`make_observer` to build either from a scenario's setting::
     observer = make_observer(scenario.robot.observer, robot,
                              ground_truth=plant.ground_truth)  # GT kind only
     state = observer.reset(plant.read())      # robot standing: anchors the soles
-    state = observer.update(measurements)     # every tick (~35 us)
+    state = observer.update(measurements)     # every tick (~45 us)
     state.com, state.frames["r_palm"], state.qpos()  # qpos: mink's convention
 """
 
@@ -89,6 +89,9 @@ class RobotState:
         frames: World pose of each sole and palm site (``r_sole`` ...).
         stance: Soles in contact (normal force above the threshold), sorted.
         sole_forces: Normal force on each sole, N (positive: pressed).
+
+    The observers build the base, CoM and frame arrays of one state as views
+    into one array (one allocation); they are fresh for each state.
     """
 
     t: float
@@ -391,8 +394,8 @@ class KinematicInertialObserver:
     the soles' midpoint at half-sitting, on the floor).
 
     The arithmetic is on Python floats (3-vectors, 3x3 matrices as 9-tuples):
-    numpy's per-call overhead would cost several times the update (~0.1 ms
-    against ~35 us). ``tests/robot/test_observer.py`` checks it against a
+    numpy's per-call overhead made the update twice as slow (~0.1 ms against
+    ~45 us). ``tests/robot/test_observer.py`` checks it against a
     numpy reference of the same equations to 1e-12.
 
     Args:
