@@ -389,6 +389,7 @@ class WholeBodyIK:
             r = fr.rows.stop
             cost += fr.cost
             gain += [fr.gain] * len(fr.cost)
+        self._jac_calls = [fr.jac for fr in self._frames]
         self._f_feet = self._frames[:2]
         self._f_waist, self._f_torso, self._f_palm = self._frames[2:]
         self._com_rows = slice(r, r + 3)
@@ -564,7 +565,7 @@ class WholeBodyIK:
         e[:] = err
         np.multiply(e, self._k, out=e)
         w = self._w
-        for fn, jacp, jacr, i in (fr.jac for fr in self._frames):
+        for fn, jacp, jacr, i in self._jac_calls:
             fn(m, d, jacp, jacr, i)
         mujoco.mj_jacSubtreeCom(m, d, self._com_jac, 1)
         np.multiply(w, self._w_cost, out=w)

@@ -127,11 +127,22 @@ def _random_case(ik, rng, near_pi=False):
     return (com_target, com_velocity, feet, rot["waist"], palm, rot["torso"])
 
 
-@pytest.mark.parametrize("near_pi", [False, True])
-def test_the_direct_daqp_qp_gives_minks_answer(model, near_pi):
-    """The directly assembled QP (simple bounds, world axes) solves mink's own IK problem."""
-    ik = WholeBodyIK(model, ControllerConfig(), 0.005)
-    rng = np.random.default_rng(7 if near_pi else 3)
+ZERO_WEIGHTS = {
+    "waist": {"torso_weight": 0.0},
+    "hand": {"orientation_weight": 0.0},
+}
+
+
+@pytest.mark.parametrize(("near_pi", "overrides"), [(False, {}), (True, {}), (False, ZERO_WEIGHTS)])
+def test_the_direct_daqp_qp_gives_minks_answer(model, near_pi, overrides):
+    """The directly assembled QP (simple bounds, world axes) solves mink's own IK problem.
+
+    Random configurations and commands (fed axes, feed-forward), rotations
+    near pi (the rotation log's other branch), and zero-cost axis groups
+    (no rows in the direct QP).
+    """
+    ik = WholeBodyIK(model, ControllerConfig.model_validate(overrides), 0.005)
+    rng = np.random.default_rng(7 if near_pi else 3 + len(overrides))
     n_active = 0
     for _ in range(15 if near_pi else 40):
         args = _random_case(ik, rng, near_pi)
