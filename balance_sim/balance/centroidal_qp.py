@@ -747,17 +747,27 @@ class CentroidalQP:
         """Recompute one contact's maps and rows (its Contact object changed)."""
         old = slot.contact
         same_geometry = _same_geometry(old, c)
-        same_rotation = _same_rotation(old, c)
         if (
             same_geometry
-            and same_rotation
             and c.mode is not ContactMode.FIXED
             and old is not None
             and old.min_normal_force == c.min_normal_force
             and old.max_normal_force == c.max_normal_force
         ):
-            self._update_known(slot, old, c)
-            return
+            if old.rotation is c.rotation:
+                self._update_known(slot, old, c)
+                return
+            cols = c.rotation.T.tolist()
+            if cols == slot.cols:  # the same frame (as _same_rotation tells)
+                self._update_known(slot, old, c)
+                return
+            if c.mode is ContactMode.PRESCRIBED and slot.fz_col is not None:
+                # a pushing hand's frame follows the measured palm: it turns
+                # a little every tick, its cone rows (local) do not change
+                self._rotate_prescribed(slot, c, cols)
+                self._update_known(slot, old, c, rotated=True)
+                return
+        same_rotation = _same_rotation(old, c)
         same_matrices = same_geometry and _same_matrices(old, c, same_rotation)
         R = c.rotation
         mode = c.mode
@@ -882,11 +892,34 @@ class CentroidalQP:
         slot.cols = R.T.tolist()
         slot.contact = c
 
-    def _update_known(self, slot: _Slot, old: Contact, c: Contact) -> None:
+    def _rotate_prescribed(self, slot: _Slot, c: Contact, cols: list[list[float]]) -> None:
+        """Write a prescribed contact's new frame into M and J (size and bounds unchanged).
+
+        The columns :meth:`_update_slot` writes when only the rotation R of a
+        prescribed contact changed: M = [R e_x, R e_y, 0; 0, R] and J's
+        columns R e_x, R e_y (force rows) and R (moment rows, torque
+        variables); J's moment rows of the force variables, p x (R e_x) and
+        p x (R e_y), follow in :meth:`_update_known` (``rotated``).
+        """
+        R = c.rotation
+        st = slot.start
+        M, J = slot.M, self._J
+        M[:3, :2] = R[:, :2]
+        M[3:, 2:] = R
+        J[:3, st : st + 2] = R[:, :2]
+        J[3:, st + 2 : st + 5] = R
+        slot.cols = cols
+        self._matrices_changed()
+
+    def _update_known(
+        self, slot: _Slot, old: Contact, c: Contact, *, rotated: bool = False
+    ) -> None:
         """Update a prescribed or sliding contact whose frame, size and bounds are unchanged.
 
         The common per-tick change of a hand (its point, normal force and
-        sliding direction), in floats: the same numbers as :meth:`_update_slot`.
+        sliding direction), in floats: the same numbers as :meth:`_update_slot`
+        (to rounding). ``rotated``: a prescribed contact whose frame changed,
+        already written by :meth:`_rotate_prescribed`.
         """
         assert slot.cols is not None
         (x0, x1, x2), (y0, y1, y2), (n0, n1, n2) = slot.cols
@@ -905,7 +938,7 @@ class CentroidalQP:
         J = self._J
         if c.mode is ContactMode.PRESCRIBED:
             fx, fy, fz = n0 * N, n1 * N, n2 * N
-            if moved:
+            if moved or rotated:
                 # moments about the origin of the force columns: p x (R e_x), p x (R e_y)
                 J[3:, st : st + 2] = (
                     (py * x2 - pz * x1, py * y2 - pz * y1),
@@ -1306,24 +1339,33 @@ class CentroidalQP:
         (Newton-Euler and the mode rows within :data:`_FAST_ROW_TOL`, the
         inequalities and the CoM bounds within :data:`_FAST_TOL`), whatever
         the signs of its multipliers: a feasible point proves the problem
-        feasible. Only when that point misses a row does the probe go to
-        :meth:`solve_contacts` (proxsuite, then the LP when proxsuite has no
-        answer), whose verdict is then returned and whose active set warm-
-        starts the next probe. The verdicts differ from ``solve_contacts``
-        only for problems within those tolerances of infeasible (proxsuite
-        accepts residuals up to :data:`RESIDUAL_TOL`). The active set, the
-        proxsuite warm start and the results of later solves are the ones
-        :meth:`solve_contacts` leaves, except after a probe answered here,
-        which leaves them as they were.
+        feasible. When that point misses a row, the LP that
+        :meth:`solve_contacts` runs after a failed proxsuite solve decides
+        first (about 2 ms): an infeasible problem is answered without
+        proxsuite, whose warm start can take seconds to declare a problem
+        just past the limit infeasible (measured: 49 s on one stance, 0.1 s
+        on push-wall's); a feasible one goes to :meth:`solve_contacts`, whose
+        verdict is returned and whose active set warm-starts the next probe.
+        The verdicts differ from ``solve_contacts`` only for problems within
+        those tolerances of infeasible (proxsuite accepts residuals up to
+        :data:`RESIDUAL_TOL`, the LP 1e-6). The active set and the proxsuite
+        warm start are the ones :meth:`solve_contacts` leaves, except after a
+        probe answered by the active-set point, which leaves them as they
+        were.
 
         Args:
             contacts: The contacts (as for :meth:`solve_contacts`).
             com_des: Desired CoM (x, y), m.
         """
         self._build_core(contacts, com_des)
-        if self._act is not None and self._problem.infeasible_reason is None:
-            if self._fast_point(math.inf) is not None:
+        if self._problem.infeasible_reason is None:
+            if self._act is not None and self._fast_point(math.inf) is not None:
                 return True
+            if not _lp_feasible(self._reduce()):
+                # what solve() leaves after an infeasible problem: a cold start next
+                self._warm = False
+                self._act = None
+                return False
         return self.solve_contacts(contacts, com_des).ok
 
     # ------------------------------------------------------ active-set path

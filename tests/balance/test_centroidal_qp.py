@@ -611,3 +611,114 @@ def test_compiled_and_numpy_active_set_paths_agree():
         assert a.solver == b.solver
         _assert_same(a, b, tol=1e-11)
     assert fast._kernel is not None and plain._kernel is None
+
+
+def _turned(rotation, angle, axis):
+    """Return rotation turned by angle (rad) about a world axis (Rodrigues)."""
+    k = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return (np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K) @ rotation
+
+
+def test_a_prescribed_hand_whose_frame_turns_every_tick_matches_fresh_solves():
+    """The measured palm's frame changes a little every tick (its cone rows do not)."""
+    qp = CentroidalQP(MASS)
+    base = hand("prescribed", 60.0)
+    paths = []
+    for tick in range(30):
+        phase = 0.2 * tick
+        turned = _turned(base.rotation, 0.01 * math.sin(phase), (0.3, 1.0, 0.2))
+        contacts = [
+            *FEET,
+            base.with_changes(
+                rotation=turned,
+                position=base.position + np.array([0.0, 1e-3 * math.cos(phase), 0.0]),
+                normal_force=60.0 + 2.0 * math.sin(phase),
+            ),
+        ]
+        com_des = (0.15, 0.002 * math.sin(phase))
+        r = qp.solve_contacts(contacts, com_des)
+        r.check()
+        # the same answer as a fresh object (every matrix built from scratch) ...
+        fresh = CentroidalQP(MASS).solve_contacts(contacts, com_des)
+        _assert_same(r, fresh, tol=1e-9)
+        # ... and as proxsuite alone
+        _assert_same(r, _cold(contacts, com_des))
+        # the hand's world force is N times its turned normal
+        np.testing.assert_allclose(
+            r.wrenches["right_hand"].force[:3] @ turned[:, 2],
+            contacts[-1].normal_force,
+            rtol=0,
+            atol=1e-9,
+        )
+        paths.append(r.solver)
+    assert paths[1:].count("active-set") >= 25
+
+
+def test_feasible_agrees_with_solve_contacts_and_answers_on_the_active_set():
+    """The probe's verdict: the active-set point proves feasibility, proxsuite decides the rest."""
+    stance = load_stance(STANCES / "push_wall_infeasible.toml")
+    bounds = [[-0.2, 0.2], [-0.2, 0.2]]
+    probe = CentroidalQP(MASS, com_bounds=bounds)
+    calls = []
+    solve = probe.solve_contacts
+
+    def counted(contacts, com_des=None, **kwargs):
+        calls.append(contacts[-1].normal_force)
+        return solve(contacts, com_des, **kwargs)
+
+    probe.solve_contacts = counted  # type: ignore[method-assign]
+    forces = [20.0, 20.5, 21.0, 21.5, 22.0, 400.0, 22.5, 23.0]
+    for f in forces:
+        contacts = [*FEET, hand(force=f, mu=0.0)]
+        ref = CentroidalQP(MASS, com_bounds=bounds, active_set=False)
+        expected = ref.solve_contacts(contacts, (0.0, 0.0)).ok
+        assert probe.feasible(contacts, (0.0, 0.0)) is expected
+    # 400 N is beyond what the feet's friction holds (0.5 m g = 191 N)
+    too_much = [*FEET, hand(force=400.0, mu=0.0)]
+    assert CentroidalQP(MASS).solve_contacts(too_much, (0, 0)).status is QPStatus.INFEASIBLE
+    # proxsuite ran for the first probe and the one after the infeasible one
+    # only (no active set left); the LP alone answered the infeasible one
+    assert calls == [20.0, 22.5]
+    # an infeasible stance is infeasible for the probe too
+    assert not CentroidalQP(stance.mass).feasible(stance.contacts, (0.0, 0.0))
+
+
+def test_construction_pays_the_one_off_costs_not_the_first_solves():
+    """A fresh interpreter: building the QP imports scipy.optimize and loads the kernel."""
+    pytest.importorskip("numba")
+    script = """
+import sys
+import numpy as np
+from balance_sim.balance import kkt_kernel
+from balance_sim.balance.centroidal_qp import CentroidalQP
+from balance_sim.balance.contact import Contact, ContactMode
+
+before = "scipy.optimize" in sys.modules, kkt_kernel._KERNEL is not None
+qp = CentroidalQP(39.0)
+kernel = kkt_kernel._KERNEL
+sigs = len(kernel.signatures)
+mods = set(sys.modules)
+feet = [Contact.from_normal(n, [0, y, 0], [0, 0, 1], [1, 0, 0], 0.12, 0.065, 0.5)
+        for n, y in (("r", -0.1), ("l", 0.1))]
+hand = lambda f: Contact.from_normal("h", [0.45, -0.2, 1.0], [-1, 0, 0], [0, 0, 1], 0.1, 0.05,
+                                     0.0, mode=ContactMode.PRESCRIBED, normal_force=f)
+paths = [qp.solve_contacts([*feet, hand(f)], (0.1, 0.0)).solver for f in (60.0, 61.0, 62.0)]
+infeasible = qp.solve_contacts([*feet, hand(400.0)], (0.1, 0.0)).status.value  # runs the LP
+new = sorted(m for m in set(sys.modules) - mods if m.startswith(("scipy", "numba")))
+print(before, "scipy.optimize" in sys.modules, qp._kernel is kernel, sigs,
+      len(kernel.signatures), paths, infeasible, new)
+"""
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, check=True, timeout=120
+    ).stdout.split(maxsplit=5)
+    # nothing loaded before; after construction: scipy.optimize and the compiled kernel
+    assert out[0] == "(False," and out[1] == "False)"
+    assert out[2] == "True" and out[3] == "True"
+    assert int(out[4]) >= 1  # the kernel's signature, compiled or loaded from the cache
+    rest = out[5]
+    # the solves (active-set ones and an LP) added no signature and imported nothing
+    assert rest.startswith(out[4] + " ['proxsuite', 'active-set', 'active-set'] infeasible []")

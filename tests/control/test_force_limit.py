@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from balance_sim.balance.centroidal_qp import CentroidalQP
+from balance_sim.balance.centroidal_qp import CentroidalQP, _lp_feasible
 from balance_sim.balance.contact import Contact, ContactMode
 from balance_sim.control.controllers import WALL_PALM_ROTATION
 from balance_sim.control.force_limit import ForceLimit, conservative_foot, frictionless_palm
@@ -98,3 +98,85 @@ def test_a_ramp_costs_a_logarithmic_number_of_probes_and_the_same_limit():
     # the same limit as a limiter that sees the final target at once
     once = limiter()
     assert abs(once.update(feet(), palm(), 300.0) - lim.limit) <= lim.tolerance
+
+
+def _stance(case):
+    """Feet and a palm: spacing, sole yaw, palm height and lateral offset, CoM reach."""
+    spacing, yaw, height, lateral, reach = case
+    c, s = math.cos(yaw), math.sin(yaw)
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    soles = [
+        Contact(f"foot{i}", np.array([0.0, y, 0.0]), rot, 0.12, 0.069, 0.5)
+        for i, y in enumerate((spacing, -spacing))
+    ]
+    hand = Contact(
+        "palm",
+        np.array([0.5, lateral, height]),
+        WALL_PALM_ROTATION,
+        0.04,
+        0.03,
+        0.5,
+        mode=ContactMode.PRESCRIBED,
+        normal_force=10.0,
+    )
+    return soles, hand, reach
+
+
+def _lp_probe(qp):
+    """The verdict of the LP alone (HiGHS) on the probe's problem."""
+
+    def feasible(contacts, com_des):
+        problem = qp.build(contacts, com_des)
+        return problem.infeasible_reason is None and _lp_feasible(problem)
+
+    return feasible
+
+
+def _proxsuite_probe(qp):
+    """The verdict of solve_contacts (proxsuite, then the LP when it has no answer)."""
+    return lambda contacts, com_des: qp.solve_contacts(contacts, com_des).ok
+
+
+@pytest.mark.parametrize(
+    ("case", "proxsuite_too"),
+    [
+        ((0.1, 0.0, 1.1, -0.2, 0.2), True),  # the unit tests' stance: the reachable CoM binds
+        ((0.0785, 0.0, 1.1, -0.2, 0.2), True),  # push_wall's feet
+        # turned soles, a lower palm, less reach; here a warm proxsuite takes
+        # tens of seconds to call a force just past the limit infeasible
+        ((0.1, 0.2, 0.9, 0.1, 0.15), False),
+        ((0.12, -0.1, 1.3, -0.3, 5.0), True),  # the feet's friction binds
+    ],
+)
+def test_probes_on_the_active_set_find_the_limit_proxsuite_finds(case, proxsuite_too):
+    """A ramp to 300 N: the same limits as probes that ask the LP, or proxsuite, every time."""
+    soles, hand, reach = _stance(case)
+    bounds = [[-reach, reach], [-reach, reach]]
+
+    def make(probe=None):
+        lim = ForceLimit(CentroidalQP(M, gravity=G, com_bounds=bounds), cop_margin=MARGIN)
+        if probe is not None:
+            lim.probe.feasible = probe(lim.probe)  # type: ignore[method-assign]
+        return lim
+
+    fast = make()
+    refs = [make(_lp_probe)] + ([make(_proxsuite_probe)] if proxsuite_too else [])
+    slow_probes = []
+    solve = fast.probe.solve_contacts
+
+    def counted(contacts, com_des=None, **kwargs):
+        slow_probes.append(contacts[-1].normal_force)
+        return solve(contacts, com_des, **kwargs)
+
+    fast.probe.solve_contacts = counted  # type: ignore[method-assign]
+    for f in np.linspace(1.0, 300.0, 200):
+        got = fast.update(soles, hand, f)
+        for ref in refs:
+            assert abs(got - ref.update(soles, hand, f)) <= 0.1
+    assert 10.0 < fast.limit < 300.0
+    for ref in refs:
+        assert abs(fast.limit - ref.limit) <= 0.1
+        assert fast.probes == ref.probes  # the same bisection
+    # a third of the probes at least (two thirds and more where the active set
+    # changes less often) were answered by the active-set point, not proxsuite
+    assert len(slow_probes) <= 2 / 3 * fast.probes
