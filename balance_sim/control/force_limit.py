@@ -20,12 +20,15 @@ robot and not only by the QP's model of it:
   on the wall carrying part of the weight);
 - the same reachable-CoM box as the controller's QP.
 
-Cost: an infeasible probe is a cold proxsuite solve plus an LP, about 2 ms
-(see CentroidalQP); a bisection over [0, f] to ``tolerance`` takes
-log2(f / tolerance) of them (8 for 300 N at 1 N), about 16 ms once. A
-feasible probe is a warm solve, about 0.1 ms, and a target at or below the
-largest force already balanced on the same soles is not probed (a steady
-hold costs nothing).
+Cost: a probe asks the probe QP's :meth:`~balance_sim.balance.centroidal_qp.CentroidalQP.feasible`:
+the KKT point of the previous probe's active set, when it satisfies every
+row, proves the force balanced (about 25 us, most probes); otherwise an LP
+(about 1-2 ms) and, when it is feasible, a warm proxsuite solve (about
+1 ms) that gives the next probes their active set. Measured on push-wall's
+recorded ticks: 12 probes, median 25 us, ForceLimit.update 4.6 us a tick
+on average (100 us before); the 300 N fault: 41 probes, median 25 us, at
+most 6 ms. A target at or below the largest force already balanced on
+the same soles is not probed (a steady hold costs nothing).
 
 A ramping target would otherwise be probed every tick (it always exceeds
 the force verified at the previous tick): 400 probes over a 2 s ramp, and
