@@ -114,17 +114,74 @@ def scene_config(scenario: Scenario) -> SceneConfig:
     )
 
 
+#: The series' columns that every tick writes, in the order they first appear
+#: (the controller's target_fz/* and ctl/* follow).
+ROW_NAMES = (
+    "hand_force_target",
+    "hand_force_measured",
+    "hand_force_seen",
+    "com_gt",
+    "com_est",
+    "com_target",
+    "foot_tilt_deg",
+    "foot_slip_m",
+    "tick_us",
+    "qp_us",
+    "ik_us",
+    "phase",
+    "palm_gt",
+    "faults_active",
+    "rf_fz",
+    "rf_cop",
+    "lf_fz",
+    "lf_cop",
+)
+
+_NO_COP = (math.nan, math.nan)
+
+
 def _tilt_deg(rotation: NDArray[np.float64]) -> float:
     """Angle between a site's z axis and the world's vertical, deg."""
     return math.degrees(math.acos(max(-1.0, min(1.0, float(rotation[2, 2])))))
 
 
-def _cop(point: NDArray[np.float64], force: NDArray[np.float64], torque: NDArray[np.float64]):
-    """Centre of pressure on a horizontal sole, from a wrench about ``point``."""
+def _slip(position: NDArray[np.float64], start: NDArray[np.float64]) -> float:
+    """Horizontal distance, m, of a site from its start.
+
+    ``np.linalg.norm`` of the difference's x, y, computed as norm does (the
+    dot product with itself, then the square root: the same bits) without
+    its dispatch.
+    """
+    d = (position - start)[:2]
+    return math.sqrt(d.dot(d))
+
+
+def _cop(
+    point: NDArray[np.float64], force: NDArray[np.float64], torque: NDArray[np.float64]
+) -> tuple[float, float]:
+    """Centre of pressure (x, y) on a horizontal sole, from a wrench about ``point``, m."""
     fz = float(force[2])
     if fz < 1.0:
-        return np.full(2, np.nan)
-    return np.array([point[0] - torque[1] / fz, point[1] + torque[0] / fz])
+        return _NO_COP
+    return (float(point[0]) - float(torque[1]) / fz, float(point[1]) + float(torque[0]) / fz)
+
+
+def _row_names(
+    cache: dict[tuple[tuple[str, ...], tuple[str, ...]], tuple[str, ...]],
+    targets: tuple[str, ...],
+    scalars: tuple[str, ...],
+) -> tuple[str, ...]:
+    """Return a tick's column names: :data:`ROW_NAMES`, target_fz/*, ctl/* (cached)."""
+    key = (targets, scalars)
+    out = cache.get(key)
+    if out is None:
+        out = (
+            ROW_NAMES
+            + tuple(f"target_fz/{n}" for n in targets)
+            + tuple(f"ctl/{n}" for n in scalars)
+        )
+        cache[key] = out
+    return out
 
 
 def _versions() -> dict[str, str]:
@@ -252,7 +309,12 @@ def _loop(
     events: list[tuple[float, str]] = []
     status = "ok"
     phases: list[str] = []
+    phase_index: dict[str, float] = {}  # phase -> index of its first appearance
     areas: dict[str, NDArray[np.float64]] = {}
+    names_cache: dict[tuple[tuple[str, ...], tuple[str, ...]], tuple[str, ...]] = {}
+    r_sole0, l_sole0 = sole0[names.R_SOLE], sole0[names.L_SOLE]
+    force_target = sc.force.target
+    log_ticks = type(logger) is not RunLogger  # --no-log: no per-tick logging at all
     controller.reset(faults.filter(plant.read(), 0.0))
     wipe_path = _wipe_path(sc)
     if wipe_path is not None:
@@ -265,10 +327,11 @@ def _loop(
             # ground truth of the same instant as the measurements (before stepping)
             gt = plant.ground_truth(with_contacts=False)
             # pushes and friction changes; the controller sees the faulty readings
-            faults.before_step(plant, meas.t)
-            seen = faults.filter(meas, meas.t)
+            t = meas.t
+            faults.before_step(plant, t)
+            seen = faults.filter(meas, t)
             tic = time.perf_counter()
-            out = controller.step(seen, meas.t)
+            out = controller.step(seen, t)
             tick_us = 1e6 * (time.perf_counter() - tic)
             plant.apply(out.q_target)
             plant_status = plant.step(sc.substeps)
@@ -276,52 +339,54 @@ def _loop(
             if out.status is not ControllerStatus.OK:
                 status = _worst(status, out.status.value)
             for text in tel.events:
-                events.append((meas.t, text))
+                events.append((t, text))
             for t_fault, text in faults.pop_events():
                 events.append((t_fault, text))
                 logger.log_event(text, "WARN")
             if tel.support_area is not None and len(tel.support_area):
                 if not areas:
                     areas["CSA at rest"] = np.array(tel.support_area)
-                if tel.hand_force_target >= sc.force.target > 0:
+                if tel.hand_force_target >= force_target > 0:
                     areas["CSA at peak force"] = np.array(tel.support_area)
-            if tel.phase and (not phases or phases[-1] != tel.phase):
-                phases.append(tel.phase)
-            tilt = max(_tilt_deg(gt.site_rotations[s]) for s in sole_sensor)
-            slip = max(float(np.linalg.norm((gt.sites[s] - sole0[s])[:2])) for s in sole_sensor)
-            row: dict[str, Any] = {
-                "hand_force_target": tel.hand_force_target,
-                "hand_force_measured": tel.hand_force_measured
+            phase = tel.phase
+            if phase and (not phases or phases[-1] != phase):
+                phases.append(phase)
+                phase_index.setdefault(phase, float(len(phases) - 1))
+            sites, rotations, wrenches = gt.sites, gt.site_rotations, meas.wrenches
+            r_sole, l_sole = sites[names.R_SOLE], sites[names.L_SOLE]
+            w_rf, w_lf = wrenches[names.RIGHT_FOOT_SENSOR], wrenches[names.LEFT_FOOT_SENSOR]
+            row: list[Any] = [
+                tel.hand_force_target,
+                tel.hand_force_measured
                 if seen is meas  # under a sensor fault the metrics keep the true reading
                 else float(meas.wrenches_local[names.RIGHT_HAND_SENSOR].force[2]),
-                "hand_force_seen": tel.hand_force_measured,
-                "com_gt": gt.com,
-                "com_est": tel.com_estimate,
-                "com_target": tel.com_target,
-                "foot_tilt_deg": tilt,
-                "foot_slip_m": slip,
-                "tick_us": tick_us,
-                "qp_us": tel.qp_time_us,
-                "ik_us": tel.ik_time_us,
-                "phase": float(phases.index(tel.phase)) if tel.phase in phases else -1.0,
-                "palm_gt": gt.sites[names.R_PALM],
-                "faults_active": float(len(faults.active(meas.t))),
-            }
-            for site, sensor in sole_sensor.items():
-                w = meas.wrenches[sensor]
-                side = "rf" if site == names.R_SOLE else "lf"
-                row[f"{side}_fz"] = float(w.force[2])
-                row[f"{side}_cop"] = _cop(gt.sites[site], w.force, w.torque)
-            for name, w in tel.wrench_targets.items():
-                row[f"target_fz/{name}"] = float(w.force[2])
-            for name, value in tel.scalars.items():
-                row[f"ctl/{name}"] = value
-            series.append(meas.t, row)
-            _log_tick(logger, plant, meas, gt, out, site_of)
+                tel.hand_force_measured,
+                gt.com,
+                tel.com_estimate,
+                tel.com_target,
+                max(_tilt_deg(rotations[names.R_SOLE]), _tilt_deg(rotations[names.L_SOLE])),
+                max(_slip(r_sole, r_sole0), _slip(l_sole, l_sole0)),
+                tick_us,
+                tel.qp_time_us,
+                tel.ik_time_us,
+                phase_index.get(phase, -1.0),
+                sites[names.R_PALM],
+                float(faults.count_active(t)),
+                float(w_rf.force[2]),
+                _cop(r_sole, w_rf.force, w_rf.torque),
+                float(w_lf.force[2]),
+                _cop(l_sole, w_lf.force, w_lf.torque),
+            ]
+            targets = tel.wrench_targets
+            row += [float(w.force[2]) for w in targets.values()]
+            row += tel.scalars.values()
+            series.append_row(t, _row_names(names_cache, tuple(targets), tuple(tel.scalars)), row)
+            if log_ticks:
+                _log_tick(logger, plant, meas, gt, out, site_of)
             if on_tick is not None:
                 on_tick(plant, meas, out)
             if bar is not None and task is not None and k % 20 == 0:
-                bar.update(task, completed=k + 1, simt=meas.t)
+                bar.update(task, completed=k + 1, simt=t)
             if plant_status is not Status.OK:
                 status = _worst(status, plant_status.value)
                 events.append((plant.time, f"plant: {plant_status.value}: {plant.fault}"))

@@ -1,18 +1,23 @@
 """A run's time series, recorded once per control tick.
 
 :class:`RunSeries` holds one numpy column per named signal (a scalar or a
-small vector per tick), next to the tick times. Appending costs a dictionary
-look-up and a row copy per signal: the columns are preallocated and doubled
-when full, so a 200 Hz loop never reallocates per tick. The metrics and the
-PNG plots read these columns; ``to_npz`` / ``from_npz`` keep them beside the
-run's other outputs, bit for bit.
+small vector per tick), next to the tick times. The columns are preallocated
+and doubled when full, so a 200 Hz loop never reallocates per tick. The
+scalar signals are the rows of one 2-D block, so that a tick's scalars are
+written with one numpy assignment; a row's layout (which names, scalar or
+vector, where) is worked out the first time those names come and reused
+after. The metrics and the PNG plots read these columns; ``to_npz`` /
+``from_npz`` keep them beside the run's other outputs, bit for bit.
 """
 
 from __future__ import annotations
 
 import json
-from collections.abc import Iterator, Mapping
+import operator
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -23,6 +28,32 @@ from balance_sim.exceptions import InputError
 TIME_KEY = "t"
 #: Name under which :attr:`RunSeries.meta` is stored (a JSON string) in the .npz file.
 META_KEY = "__meta__"
+
+#: The block's rows are padded to a multiple of this many values (64 bytes), so
+#: that every scalar column starts as aligned as an array of its own would.
+_ROW_ALIGN = 8
+#: Layouts kept (a loop has a handful; a caller that varies its names every
+#: row only pays for building them).
+_MAX_PLANS = 64
+
+
+def _stride(capacity: int) -> int:
+    return -(-capacity // _ROW_ALIGN) * _ROW_ALIGN
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """Where one row layout's values go.
+
+    Attributes:
+        rows: Block row of each scalar value.
+        scalars: Picks the scalar values out of a row's values, in ``rows`` order.
+        vectors: (column, position in the row's values, name) of the others.
+    """
+
+    rows: NDArray[np.intp]
+    scalars: Callable[[Sequence[Any]], Any] | None
+    vectors: tuple[tuple[NDArray[np.float64], int, str], ...]
 
 
 class RunSeries:
@@ -49,7 +80,11 @@ class RunSeries:
         self._capacity = int(capacity)
         self._n = 0
         self._t = np.empty(self._capacity)
+        # name -> column: a row of the scalar block, or an array of its own
         self._columns: dict[str, NDArray[np.float64]] = {}
+        self._scalar_row: dict[str, int] = {}
+        self._block = np.full((0, _stride(self._capacity)), np.nan)
+        self._plans: dict[tuple[str, ...], _Plan] = {}
         self.meta: dict[str, str] = dict(meta or {})
 
     def __len__(self) -> int:
@@ -109,28 +144,108 @@ class RunSeries:
         Raises:
             InputError: A value's shape differs from the signal's.
         """
+        self.append_row(t, tuple(values), tuple(values.values()))
+
+    def append_row(
+        self, t: float, names: tuple[str, ...], values: Sequence[float | ArrayLike]
+    ) -> None:
+        """Add one row given as names and their values, in the same order.
+
+        The same row as ``append(t, dict(zip(names, values)))``, cheaper when
+        the same ``names`` come again (a loop's rows): their layout is reused,
+        and the scalars are written in one assignment.
+
+        Args:
+            t: Time of the row, s.
+            names: Signal names, all different.
+            values: Their values, as many as ``names``.
+
+        Raises:
+            InputError: A value's shape differs from the signal's, a name is
+                repeated, or names and values differ in number.
+        """
+        plan = self._plans.get(names)
+        if plan is None or len(values) != len(names):
+            plan = self._plan(names, values)
         n = self._n
         if n == self._capacity:
             self._grow()
+            plan = self._plan(names, values)
         self._t[n] = t
-        columns = self._columns
-        for name, value in values.items():
-            column = columns.get(name)
-            if column is None:
-                column = self._new_column(name, np.shape(value))
+        try:
+            if plan.scalars is not None:
+                self._block[plan.rows, n] = plan.scalars(values)
+        except (ValueError, TypeError):
+            # a value numpy cannot take as a float: write one by one, for the
+            # message that names the signal (or the same error as append's)
+            self._write_each(n, names, values)
+            self._n = n + 1
+            return
+        for column, i, name in plan.vectors:
+            try:
+                column[n] = values[i]
+            except ValueError:
+                raise self._shape_error(name, column, values[i]) from None
+        self._n = n + 1
+
+    def _plan(self, names: tuple[str, ...], values: Sequence[Any]) -> _Plan:
+        if len(names) != len(values):
+            raise InputError(f"a row has {len(names)} names but {len(values)} values")
+        if len(set(names)) != len(names):
+            repeated = sorted({x for x in names if names.count(x) > 1})
+            raise InputError(f"a row names a series twice: {', '.join(repeated)}")
+        for name, value in zip(names, values, strict=True):
+            if name not in self._columns:
+                self._new_column(name, np.shape(value))
+        rows, where, vectors = [], [], []
+        for i, name in enumerate(names):
+            row = self._scalar_row.get(name)
+            if row is None:
+                vectors.append((self._columns[name], i, name))
+            else:
+                rows.append(row)
+                where.append(i)
+        scalars = operator.itemgetter(*where) if where else None
+        plan = _Plan(np.array(rows, dtype=np.intp), scalars, tuple(vectors))
+        if len(self._plans) >= _MAX_PLANS:
+            self._plans.clear()
+        self._plans[names] = plan
+        return plan
+
+    def _write_each(self, n: int, names: tuple[str, ...], values: Sequence[Any]) -> None:
+        for name, value in zip(names, values, strict=True):
+            column = self._columns[name]
             try:
                 column[n] = value
             except ValueError:
-                raise InputError(
-                    f"series '{name}' holds values of shape {column.shape[1:]}, "
-                    f"got shape {np.shape(value)}"
-                ) from None
-        self._n = n + 1
+                raise self._shape_error(name, column, value) from None
+
+    @staticmethod
+    def _shape_error(name: str, column: NDArray[np.float64], value: Any) -> InputError:
+        return InputError(
+            f"series '{name}' holds values of shape {column.shape[1:]}, got shape {np.shape(value)}"
+        )
 
     def _new_column(self, name: str, shape: tuple[int, ...]) -> NDArray[np.float64]:
-        column = np.full((self._capacity, *shape), np.nan)
+        if shape:
+            column = np.full((self._capacity, *shape), np.nan)
+        else:
+            row = len(self._scalar_row)
+            if row == self._block.shape[0]:
+                self._resize_block(max(16, 2 * row), self._block.shape[1])
+            self._scalar_row[name] = row
+            column = self._block[row, : self._capacity]
         self._columns[name] = column
         return column
+
+    def _resize_block(self, rows: int, stride: int) -> None:
+        """Reallocate the scalar block (the values kept), and point the columns at it."""
+        block = np.full((rows, stride), np.nan)
+        old = self._block
+        block[: old.shape[0], : self._n] = old[:, : self._n]
+        self._block = block
+        for name, row in self._scalar_row.items():
+            self._columns[name] = block[row, : self._capacity]
 
     def _grow(self) -> None:
         capacity = 2 * self._capacity
@@ -138,10 +253,14 @@ class RunSeries:
         t[: self._n] = self._t[: self._n]
         self._t = t
         for name, column in self._columns.items():
+            if name in self._scalar_row:
+                continue
             grown = np.full((capacity, *column.shape[1:]), np.nan)
             grown[: self._n] = column[: self._n]
             self._columns[name] = grown
         self._capacity = capacity
+        self._resize_block(self._block.shape[0], _stride(capacity))
+        self._plans.clear()  # they hold the old vector columns
 
     def to_npz(self, path: str | Path) -> Path:
         """Write the columns to an uncompressed .npz file (exact values).

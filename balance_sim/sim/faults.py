@@ -359,6 +359,12 @@ class FaultInjector:
             "wall": description.geom_id(m, WALL_GEOM) if WALL_GEOM in self._geoms() else -1,
             "floor": description.geom_id(m, FLOOR_GEOM),
         }
+        # what filter() looks at: the sensor faults, in their order
+        self._sensor_faults = tuple(
+            (i, f)
+            for i, f in enumerate(self.faults)
+            if isinstance(f, SensorFault | SensorBiasFault)
+        )
         self._started: set[int] = set()
         self._ended: set[int] = set()
         self._stuck: dict[int, Any] = {}
@@ -426,6 +432,12 @@ class FaultInjector:
         """Return the indices of the faults active at time t (mass errors: always)."""
         return [i for i, w in enumerate(self._windows) if w.contains(t)]
 
+    def count_active(self, t: float) -> int:
+        """Return how many faults are active at time t: ``len(active(t))``, cheaper."""
+        if not self._windows:
+            return 0
+        return sum(1 for w in self._windows if w.contains(t))
+
     # --------------------------------------------------------- mass error
     def _apply_mass_error(self, i: int, f: MassErrorFault, seed: int) -> None:
         m = self.plant.model
@@ -468,6 +480,8 @@ class FaultInjector:
     # ---------------------------------------------------------- per tick
     def before_step(self, plant: Plant, t: float) -> None:
         """Apply the pushes and friction changes due at tick time ``t``, s."""
+        if not self.faults:
+            return
         wrench: dict[int, NDArray[np.float64]] = {}
         d = plant.data
         for i, f in enumerate(self.faults):
@@ -508,11 +522,12 @@ class FaultInjector:
             self._event(t, f"fault[{i}] {f.kind} ended")
 
     def filter(self, measurements: Measurements, t: float) -> Measurements:
-        """Return what the controller sees at tick time ``t``: the faulty readings."""
+        """Return what the controller sees at tick time ``t``: the faulty readings.
+
+        With no sensor fault active, this is ``measurements`` itself (the same object).
+        """
         out = measurements
-        for i, f in enumerate(self.faults):
-            if not isinstance(f, SensorFault | SensorBiasFault):
-                continue
+        for i, f in self._sensor_faults:
             self._track(i, f, t)
             if not self._windows[i].contains(t):
                 continue

@@ -78,3 +78,41 @@ class Measurements:
     imu: ImuReading
     wrenches: dict[str, Wrench] = field(default_factory=dict)
     wrenches_local: dict[str, Wrench] = field(default_factory=dict)
+
+
+# Frozen dataclasses set each field through object.__setattr__ in __init__:
+# about 0.5 us per instance, and the plant makes eleven a tick. These fill the
+# instance's __dict__ in one go instead: the same frozen instance, equal field
+# by field, without __init__'s (absent) checks. The caller passes the arrays
+# it means the instance to hold (no copy).
+_new = object.__new__
+
+
+def make_wrench(force: Vec3, torque: Vec3) -> Wrench:
+    """Return ``Wrench(force, torque)``, built without the dataclass __init__."""
+    out = _new(Wrench)
+    out.__dict__.update(force=force, torque=torque)
+    return out
+
+
+def make_imu(orientation: NDArray[np.float64], gyro: Vec3, accelerometer: Vec3) -> ImuReading:
+    """Return ``ImuReading(orientation, gyro, accelerometer)``, built the same way."""
+    out = _new(ImuReading)
+    out.__dict__.update(orientation=orientation, gyro=gyro, accelerometer=accelerometer)
+    return out
+
+
+def make_measurements(
+    t: float,
+    q: NDArray[np.float64],
+    qdot: NDArray[np.float64],
+    imu: ImuReading,
+    wrenches: dict[str, Wrench],
+    wrenches_local: dict[str, Wrench],
+) -> Measurements:
+    """Return ``Measurements(t, q, qdot, imu, wrenches, wrenches_local)``, built the same way."""
+    out = _new(Measurements)
+    out.__dict__.update(
+        t=t, q=q, qdot=qdot, imu=imu, wrenches=wrenches, wrenches_local=wrenches_local
+    )
+    return out

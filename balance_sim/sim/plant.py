@@ -33,7 +33,12 @@ from numpy.typing import NDArray
 
 from balance_sim.exceptions import InputError
 from balance_sim.robot import description, names
-from balance_sim.sim.measurements import ImuReading, Measurements, Wrench
+from balance_sim.sim.measurements import (
+    Measurements,
+    make_imu,
+    make_measurements,
+    make_wrench,
+)
 from balance_sim.sim.scene import SceneConfig, build_model
 
 Vec3 = NDArray[np.float64]
@@ -47,6 +52,9 @@ SENSOR_CONTACT_SITE: dict[str, str] = {
 }
 
 _CONTACT_SITES = (names.R_SOLE, names.L_SOLE, names.R_PALM, names.L_PALM)
+
+
+_new = object.__new__
 
 
 class Status(enum.StrEnum):
@@ -141,13 +149,18 @@ class _Sensor:
     link_mass: float
 
 
+#: Column permutations of a row-wise cross product: (a x b)_j = a_P1 b_P2 - a_P2 b_P1.
+_P1 = np.array([1, 2, 0], dtype=np.intp)
+_P2 = np.array([2, 0, 1], dtype=np.intp)
+
+
 def _cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Row-wise cross product of two (n, 3) arrays (cheaper than np.cross for small n)."""
-    out = np.empty_like(a)
-    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
-    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
-    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-    return out
+    """Row-wise cross product of two (n, 3) arrays (cheaper than np.cross for small n).
+
+    The same products and differences as ``np.cross``, component by component,
+    so the same bits: seven numpy calls in all instead of one per component.
+    """
+    return a.take(_P1, axis=1) * b.take(_P2, axis=1) - a.take(_P2, axis=1) * b.take(_P1, axis=1)
 
 
 class Plant:
@@ -192,10 +205,40 @@ class Plant:
         self._s_force = np.array([np.arange(s.force.start, s.force.stop) for s in self._sensors])
         self._s_torque = np.array([np.arange(s.torque.start, s.torque.stop) for s in self._sensors])
         self._s_weight = np.array([s.link_mass * self._gravity for s in self._sensors])
+        # read() gathers the sensor sites then the contact sites in one go, and
+        # computes both levers' moments with one cross product: rows [:n] are
+        # the sensor site's lever and force, rows [n:] the link CoM's lever and
+        # weight (a constant, set here once).
+        ns = len(self._sensors)
+        self._rot_sites = np.concatenate([self._s_site, self._c_site])
+        self._lever = np.empty((2 * ns, 3))
+        self._arm = np.empty((2 * ns, 3))
+        self._arm[ns:] = self._s_weight
+        # Live views of MjData's arrays (MuJoCo never moves them), so that the
+        # per-tick reads do not rebuild them attribute by attribute.
+        d = self.data
+        self._sd = d.sensordata
+        self._site_xpos = d.site_xpos
+        self._site_xmat = d.site_xmat
+        self._subtree_com = d.subtree_com
+        self._xpos = d.xpos
+        self._xmat = d.xmat
+        self._xquat = d.xquat
+        self._ctrl = d.ctrl
         self._contact_sites = {s: description.site_id(m, s) for s in _CONTACT_SITES}
         self._gyro = description.sensor_slice(m, names.IMU_GYRO)
         self._accel = description.sensor_slice(m, names.IMU_ACCEL)
         self._quat = description.sensor_slice(m, names.IMU_QUAT)
+        # The IMU's three readings in one gather: orientation, gyro, accelerometer.
+        self._imu_idx = np.r_[self._quat, self._gyro, self._accel].astype(np.intp)
+        n_quat, n_gyro = self._quat.stop - self._quat.start, self._gyro.stop - self._gyro.start
+        self._imu_split: tuple[slice, slice, slice] = (
+            slice(0, n_quat),
+            slice(n_quat, n_quat + n_gyro),
+            slice(n_quat + n_gyro, len(self._imu_idx)),
+        )
+        self._cs_names = tuple(self._contact_sites)
+        self._cs_idx = np.array(list(self._contact_sites.values()), dtype=np.intp)
         self._robot_geom = np.zeros(m.ngeom, dtype=bool)
         self._robot_geom[description.robot_geoms(m)] = True
         self.mass = description.robot_mass(m)
@@ -204,6 +247,9 @@ class Plant:
         self._qvel_meas = np.zeros(m.nv)
         self._t_meas = 0.0
         self._warnings = self.data.warning.number  # a live view, read every substep
+        # The same counters as a memoryview: any() over it costs a seventh of
+        # ndarray.any() (five times per tick).
+        self._warning_view = memoryview(self._warnings)
         self.status = Status.OK
         self.fault: str | None = None
         self.reset()
@@ -280,14 +326,16 @@ class Plant:
                 f"joint targets must have shape ({len(names.JOINTS)},), got {t.shape}",
                 field="targets",
             )
-        if not np.all(np.isfinite(t)):
+        # t . t is finite exactly when every target is (or it overflowed: then
+        # the exact test below decides).
+        if not math.isfinite(t.dot(t)) and not np.all(np.isfinite(t)):
             bad = [names.JOINTS[i] for i in np.flatnonzero(~np.isfinite(t))]
             self._set_fault(Status.DIVERGED, "non-finite joint targets for " + ", ".join(bad))
             return
         if self._joints.contiguous:
-            self.data.ctrl[: t.size] = t
+            self._ctrl[: t.size] = t
         else:
-            self.data.ctrl[self._joints.actuator] = t
+            self._ctrl[self._joints.actuator] = t
 
     def step(self, n: int = 1) -> Status:
         """Advance the physics by ``n`` time steps (none once a fault happened).
@@ -308,11 +356,11 @@ class Plant:
                 self._qvel_meas[:] = d.qvel
                 self._t_meas = d.time
             mujoco.mj_step(m, d)
-            if self._warnings.any():
+            if any(self._warning_view):
                 self._set_fault(Status.DIVERGED, self._warning_text())
                 return self.status
-        z = d.xpos[self._base, 2]
-        cos_tilt = d.xmat[self._base, 8]
+        z = self._xpos[self._base, 2]
+        cos_tilt = self._xmat[self._base, 8]
         if not (math.isfinite(z) and math.isfinite(cos_tilt)):
             self._set_fault(Status.DIVERGED, "non-finite base pose")
         elif z < self.fall.min_waist_height:
@@ -382,34 +430,43 @@ class Plant:
 
     # -------------------------------------------------------------- reading
     def read(self) -> Measurements:
-        """Return the sensors' readings (what a controller may see)."""
-        d = self.data
-        sd = d.sensordata
-        imu = ImuReading(
-            orientation=np.array(sd[self._quat]),
-            gyro=np.array(sd[self._gyro]),
-            accelerometer=np.array(sd[self._accel]),
-        )
+        """Return the sensors' readings (what a controller may see).
+
+        Every call returns fresh arrays (a controller may keep them): the
+        wrenches of each frame are rows of one (4, 3) array, the IMU's readings
+        slices of one array.
+        """
+        sd = self._sd
+        imu_data = sd.take(self._imu_idx)
+        quat, gyro, accel = self._imu_split
+        imu = make_imu(imu_data[quat], imu_data[gyro], imu_data[accel])
         # All four sensors at once (see the module docstring for the equations).
-        r_s = d.site_xmat[self._s_site].reshape(-1, 3, 3)
-        r_c = d.site_xmat[self._c_site].reshape(-1, 3, 3)
-        f_parent = np.matmul(r_s, sd[self._s_force][..., None])[..., 0]
-        t_parent = np.matmul(r_s, sd[self._s_torque][..., None])[..., 0]
-        c = d.site_xpos[self._c_site]
-        lever_sensor = d.site_xpos[self._s_site] - c
-        lever_com = d.subtree_com[self._s_link] - c
+        ns = len(self._s_names)
+        rot = self._site_xmat.take(self._rot_sites, axis=0).reshape(-1, 3, 3)
+        pos = self._site_xpos.take(self._rot_sites, axis=0)
+        r_s, r_c, c = rot[:ns], rot[ns:], pos[ns:]
+        f_parent = np.matmul(r_s, sd.take(self._s_force)[..., None])[..., 0]
+        t_parent = np.matmul(r_s, sd.take(self._s_torque)[..., None])[..., 0]
+        lever, arm = self._lever, self._arm
+        np.subtract(pos[:ns], c, out=lever[:ns])  # sensor site from contact site
+        np.subtract(self._subtree_com.take(self._s_link, axis=0), c, out=lever[ns:])
+        arm[:ns] = f_parent  # arm[ns:] holds the links' weights
+        moment = _cross(lever, arm)
         f_env = -f_parent - self._s_weight
-        t_env = -t_parent - _cross(lever_sensor, f_parent) - _cross(lever_com, self._s_weight)
+        t_env = -t_parent - moment[:ns] - moment[ns:]
         r_ct = r_c.transpose(0, 2, 1)
         f_loc = np.matmul(r_ct, f_env[..., None])[..., 0]
         t_loc = np.matmul(r_ct, t_env[..., None])[..., 0]
-        wrenches = {n: Wrench(f_env[k], t_env[k]) for k, n in enumerate(self._s_names)}
-        local = {n: Wrench(f_loc[k], t_loc[k]) for k, n in enumerate(self._s_names)}
-        q = self._qpos_meas[self._joints.qpos]
-        qdot = self._qvel_meas[self._joints.dof]
-        return Measurements(
-            t=self._t_meas, q=q, qdot=qdot, imu=imu, wrenches=wrenches, wrenches_local=local
-        )
+        wrenches = dict(zip(self._s_names, map(make_wrench, f_env, t_env), strict=False))
+        local = dict(zip(self._s_names, map(make_wrench, f_loc, t_loc), strict=False))
+        if self._joints.contiguous:
+            n = len(names.JOINTS)
+            q = self._qpos_meas[7 : 7 + n].copy()
+            qdot = self._qvel_meas[6 : 6 + n].copy()
+        else:
+            q = self._qpos_meas[self._joints.qpos]
+            qdot = self._qvel_meas[self._joints.dof]
+        return make_measurements(self._t_meas, q, qdot, imu, wrenches, local)
 
     def ground_truth(self, with_contacts: bool = True) -> GroundTruth:
         """Return the simulator's truth, consistent with :meth:`read`'s snapshot.
@@ -417,10 +474,32 @@ class Plant:
         Args:
             with_contacts: Also list the contacts (about 40 us more per call).
         """
+        contacts = self._contacts() if with_contacts else ()
+        # one gather per array; each site's entry is a row of it (fresh copies)
+        sites = self._site_xpos.take(self._cs_idx, axis=0)
+        rotations = self._site_xmat.take(self._cs_idx, axis=0).reshape(-1, 3, 3)
+        base = self._base
+        # GroundTruth(...) without the frozen dataclass's __init__ (see
+        # balance_sim.sim.measurements.make_wrench): the same instance
+        truth = _new(GroundTruth)
+        truth.__dict__.update(
+            t=self._t_meas,
+            base_position=self._xpos[base].copy(),
+            base_quat=self._xquat[base].copy(),
+            base_linear_velocity=self._qvel_meas[0:3].copy(),
+            com=self._subtree_com[base].copy(),
+            sites=dict(zip(self._cs_names, sites, strict=False)),
+            site_rotations=dict(zip(self._cs_names, rotations, strict=False)),
+            contacts=contacts,
+        )
+        return truth
+
+    def _contacts(self) -> tuple[Contact, ...]:
+        """Return every robot-world contact of the snapshot."""
         m, d = self.model, self.data
         contacts = []
         f6 = np.zeros(6)
-        for i in range(d.ncon if with_contacts else 0):
+        for i in range(d.ncon):
             con = d.contact[i]
             g1, g2 = int(con.geom1), int(con.geom2)
             r1, r2 = self._robot_geom[g1], self._robot_geom[g2]
@@ -442,15 +521,4 @@ class Plant:
                     penetration=float(-con.dist),
                 )
             )
-        return GroundTruth(
-            t=self._t_meas,
-            base_position=np.array(d.xpos[self._base]),
-            base_quat=np.array(d.xquat[self._base]),
-            base_linear_velocity=np.array(self._qvel_meas[0:3]),
-            com=np.array(d.subtree_com[self._base]),
-            sites={k: np.array(d.site_xpos[i]) for k, i in self._contact_sites.items()},
-            site_rotations={
-                k: d.site_xmat[i].reshape(3, 3).copy() for k, i in self._contact_sites.items()
-            },
-            contacts=tuple(contacts),
-        )
+        return tuple(contacts)
