@@ -66,13 +66,17 @@ kept as KKT rows instead of the reduced problem's dense Hessian; see
 every inequality row holds (within 1e-9) and every active row's multiplier
 has the sign of its bound, which are, with the solved stationarity and
 equality rows, the KKT conditions of this convex QP, so the point is its
-unique optimum. Anything else (no active set yet, a changed active set, an
-active CoM-bound row, a problem known infeasible) goes to proxsuite, the
-solver of record, whose solution gives the next active set. The result says
+unique optimum. An active CoM-bound row holds that CoM coordinate at its
+bound (its moment row becomes an equality there, and the bound's multiplier
+must push outwards). Anything else (no active set yet, a changed active set,
+a problem known infeasible) goes to proxsuite, the solver of record, whose
+solution gives the next active set. The result says
 which path answered (``solver``). The reduced problem (P, q, A, b) is only
 formed when proxsuite, :meth:`CentroidalQP.build` or another solver needs it.
 Measured on the benchmark loops (``balance-sim bench``, 2000 ticks): 100 %
-(push-wall) and 99.5 % (wiping) of the ticks take the active-set path. At a
+(push-wall) and 99.5 % (wiping) of the ticks take the active-set path; on
+the 300 N fault's recorded ticks, where the CoM sits on its reachable box,
+99.6 % (43 % before the held CoM coordinates: 98 us against 21 us median). At a
 degenerate vertex (more rows active than independent, e.g. an unreachable
 desired CoM at a corner of a friction pyramid) an independent subset of the
 active rows is used. The solve itself is one compiled call when numba is
@@ -591,6 +595,9 @@ class CentroidalQP:
         # the active-set path: w_c (m g)^2 ||c - c_des||^2 = w_c ||gamma - m g c_des||^2
         self._hg = 2.0 * self.com_weight
         self._act: tuple[NDArray[np.intp], list[float], list[int]] | None = None
+        # the CoM coordinates held at a bound by the active set: (x, y) as +1
+        # (upper), -1 (lower) or 0 (free), and the bounds they sit on, m
+        self._com_act: tuple[int, int, float, float] = (0, 0, 0.0, 0.0)
         self._kkt: Array | None = None
         # the active-set result's fields that do not change between ticks
         self._fast_fields: dict[str, object] = {
@@ -1373,10 +1380,12 @@ class CentroidalQP:
         """Remember the active set of proxsuite's solution (from its inequality duals).
 
         A row is active when its dual is nonzero: positive at its upper bound,
-        negative at its lower one. The active-set path is off (None) when it is
-        disabled, when a CoM-bound row is active (the KKT form below eliminates
-        the CoM) or when the active rows and the 6 Newton-Euler rows exceed the
-        variables (a degenerate vertex: the KKT matrix would be singular).
+        negative at its lower one. An active CoM-bound row holds that
+        coordinate of the CoM at its bound (``_com_act``: +1 upper, -1 lower,
+        0 free; see :meth:`_fast_point`). The active-set path is off (None)
+        when it is disabled or when the active rows and the 6 Newton-Euler
+        rows exceed the variables (a degenerate vertex: the KKT matrix would
+        be singular).
         """
         self._act = None
         if not self.active_set:
@@ -1384,8 +1393,16 @@ class CentroidalQP:
         y = np.asarray(duals, dtype=float)
         scale = max(1.0, float(np.max(np.abs(y)))) if y.size else 1.0
         found = np.flatnonzero(np.abs(y) > _ACTIVE_DUAL * scale)
+        held = [0, 0]
+        bound = [0.0, 0.0]
         if found.size and found[-1] >= self._n_cone:
-            return
+            assert self.com_bounds is not None
+            for i in found[found >= self._n_cone].tolist():
+                axis = i - self._n_cone
+                held[axis] = 1 if y[i] > 0.0 else -1
+                bound[axis] = float(self.com_bounds[axis, 1 if y[i] > 0.0 else 0])
+            found = found[found < self._n_cone]
+        self._com_act = (held[0], held[1], bound[0], bound[1])
         active = self._independent_rows(found, y) if found.size else found
         if active is None:
             return
@@ -1410,8 +1427,9 @@ class CentroidalQP:
         # the rows in (z, gamma): the moment rows 3 and 4 hold gamma (the CoM) too
         basis = np.zeros((6, n + 2))
         basis[:, :n] = self._J
-        basis[4, n] = 1.0
-        basis[3, n + 1] = -1.0
+        # a CoM coordinate held at its bound is no variable: its column is zero
+        basis[4, n] = 0.0 if self._com_act[0] else 1.0
+        basis[3, n + 1] = 0.0 if self._com_act[1] else -1.0
         if np.linalg.matrix_rank(basis) < 6:
             return None
         keep = []
@@ -1531,6 +1549,12 @@ class CentroidalQP:
         :data:`_FAST_TOL`) and dual feasible (each active row's multiplier has
         the sign of its bound): the KKT conditions of a convex QP, checked
         here, are its certificate. Otherwise the caller falls back to proxsuite.
+
+        A CoM coordinate held at its bound by the active set (``_com_act``) is
+        no variable: its moment row is the equality at the bound (r uses the
+        bound, L has no 1/h there), and the bound's multiplier, h m g times
+        how far beyond the bound the CoM that the row's multiplier asks lies
+        (towards the outside), must not be negative (within ``dual_tol``).
         """
         assert self._act is not None
         if self._kkt is None:
@@ -1544,10 +1568,15 @@ class CentroidalQP:
         mg = self._mg
         k0, k1, k2, k3, k4, k5 = self._ksum
         xd, yd = self._cd
-        r[:6] = (-k0, -k1, mg - k2, -k3 + mg * yd, -k4 - mg * xd, -k5)
+        held_x, held_y, bound_x, bound_y = self._com_act
+        h_inv = 1.0 / self._hg
+        # a CoM coordinate held at its bound: its moment row is an equality at
+        # the bound (no 1/h term), otherwise at the desired CoM with 1/h
+        h3, ya = (0.0, bound_y) if held_y else (h_inv, yd)
+        h4, xa = (0.0, bound_x) if held_x else (h_inv, xd)
+        r[:6] = (-k0, -k1, mg - k2, -k3 + mg * ya, -k4 - mg * xa, -k5)
         for j, i in bounds:
             r[j] = lu2[i]
-        h_inv = 1.0 / self._hg
         kernel = self._kernel
         if kernel is not None:
             # the same arithmetic in one compiled call (balance_sim.balance.kkt_kernel)
@@ -1563,7 +1592,8 @@ class CentroidalQP:
                 hs_sign,
                 n,
                 nw,
-                h_inv,
+                h3,
+                h4,
                 _FAST_ROW_TOL,
                 sign_arr,
                 dual_tol,
@@ -1576,8 +1606,8 @@ class CentroidalQP:
         else:
             Y = G @ self._H_inv
             S = Y @ G.T
-            S[3, 3] += h_inv
-            S[4, 4] += h_inv
+            S[3, 3] += h3
+            S[4, 4] += h4
             Hdt = HG @ w7
             nu, info = _dposv(S.T, Hdt[n:], overwrite_a=1)[1:]  # t = G H^-1 d + r
             if info != 0:
@@ -1587,8 +1617,8 @@ class CentroidalQP:
             # the rows of G hold (a nearly singular S would not give them)
             e = G @ z
             e -= HG[n:, 6]
-            e[3] += h_inv * nu[3]
-            e[4] += h_inv * nu[4]
+            e[3] += h3 * nu[3]
+            e[4] += h4 * nu[4]
             if not np.abs(e).max() <= _FAST_ROW_TOL:
                 return None
             np.multiply(lu2, hs_sign, out=hs)
@@ -1601,9 +1631,22 @@ class CentroidalQP:
                 # multiplier -m: >= 0 at an upper bound, <= 0 at a lower one
                 if m * sg > dual_tol:
                     return None
-        s = 1.0 / (self._hg * mg)
+        hm = self._hg * mg
+        s = 1.0 / hm
+        # the CoM that the moment rows' multipliers ask (gamma's stationarity)
         cx = xd + float(nu[4]) * s
         cy = yd - float(nu[3]) * s
+        if held_x or held_y:
+            # a held coordinate: the bound's multiplier, h m g (asked - bound)
+            # towards the outside, must not be negative
+            if held_x:
+                if not held_x * (cx - bound_x) * hm >= -dual_tol:
+                    return None
+                cx = bound_x
+            if held_y:
+                if not held_y * (cy - bound_y) * hm >= -dual_tol:
+                    return None
+                cy = bound_y
         bx = self.com_bounds
         if bx is not None and not (
             bx[0, 0] - _FAST_TOL <= cx <= bx[0, 1] + _FAST_TOL

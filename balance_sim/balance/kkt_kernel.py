@@ -44,7 +44,8 @@ def schur_solve(
     hs_sign: Array,
     n: int,
     nw: int,
-    h_inv: float,
+    h3: float,
+    h4: float,
     tol: float,
     sign: Array,
     dual_tol: float,
@@ -62,7 +63,7 @@ def schur_solve(
     Writes, with t = (HG w7)[n:] and H^-1 d = (HG w7)[:n]:
 
     - ``nu`` (6 + |W|): the solution of S nu = t, S = G H^-1 G^T + L, L =
-      diag(0, 0, 0, h_inv, h_inv, 0, 0...), by Cholesky;
+      diag(0, 0, 0, h3, h4, 0, 0...), by Cholesky;
     - ``z`` (n): H^-1 G^T nu - H^-1 d;
     - ``out``: MC z + (off[:nw], lu2 * hs_sign): the wrenches, then the
       inequality slacks.
@@ -78,7 +79,9 @@ def schur_solve(
         hs_sign: Sign of each bound in the slacks, (2 n_in).
         n: Variables.
         nw: Wrench rows (6 per contact).
-        h_inv: 1 / h, the CoM rows' diagonal term.
+        h3: 1 / h, the CoM y row's diagonal term (0 when the CoM's y is held
+            at a bound).
+        h4: The same for the CoM x row.
         tol: Largest residual accepted on the rows of G (N, N m).
         sign: +1 (upper bound) or -1 (lower bound) for each active row, (m - 6,).
         dual_tol: The multipliers -nu[6 + j] must have the sign sign[j], within it.
@@ -101,8 +104,8 @@ def schur_solve(
             for k in range(n):
                 acc += Y[i, k] * G[j, k]
             L[i, j] = acc
-    L[3, 3] += h_inv
-    L[4, 4] += h_inv
+    L[3, 3] += h3
+    L[4, 4] += h4
     nh = HG.shape[0]
     hdt = np.zeros(nh)
     for i in range(nh):
@@ -148,8 +151,10 @@ def schur_solve(
         acc = -HG[n + i, 6] * w7[6]
         for k in range(n):
             acc += G[i, k] * z[k]
-        if i == 3 or i == 4:
-            acc += h_inv * nu[i]
+        if i == 3:
+            acc += h3 * nu[3]
+        elif i == 4:
+            acc += h4 * nu[4]
         if not abs(acc) <= tol:
             return -math.inf
     worst = math.inf
@@ -205,6 +210,7 @@ def load() -> Callable[..., float] | None:
             np.zeros(0),
             n,
             n,
+            1.0,
             1.0,
             1e-12,
             -np.ones(1),  # row 6 taken at a lower bound: its multiplier -nu[6] = -1 <= 0

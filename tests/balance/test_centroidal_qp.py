@@ -566,20 +566,42 @@ def test_a_tick_whose_active_set_changes_falls_back_to_proxsuite():
     assert np.linalg.norm(r.com[:2] - np.array(inside)) < 1e-3
 
 
-def test_active_set_path_is_off_with_active_com_bounds_and_respects_inactive_ones():
-    bounds = [[-0.2, 0.12], [-0.3, 0.3]]
+@pytest.mark.parametrize("compiled", [True, False])
+@pytest.mark.parametrize("corner", [(0.12, None), (None, -0.05), (0.12, -0.05)])
+def test_active_set_path_holds_the_com_at_an_active_bound_and_respects_inactive_ones(
+    corner, compiled
+):
+    """The box binds in x, in y or in both: the CoM sits on it, as proxsuite finds."""
+    xb, yb = corner
+    bounds = [[-0.2, 0.3 if xb is None else xb], [-0.3 if yb is None else yb, 0.3]]
+    target = (0.15, -0.1)
     contacts = [*FEET, hand(force=60.0)]
-    qp = CentroidalQP(MASS, com_bounds=bounds)
-    qp.solve_contacts(contacts, (0.15, 0.0))  # the box binds: x = 0.12
-    r = qp.solve_contacts(contacts, (0.15, 0.001))
-    assert r.solver == "proxsuite"  # a CoM-bound row is active: no active-set path
-    assert r.com[0] == pytest.approx(0.12, abs=1e-6)
-    _assert_same(r, _cold(contacts, (0.15, 0.001), com_bounds=bounds))
-    # well inside the box: the path runs, and leaving the box is not certified
-    qp.solve_contacts(contacts, (0.05, 0.0))
+    qp = CentroidalQP(MASS, com_bounds=bounds, compiled=compiled)
+    assert qp.solve_contacts(contacts, target).solver == "proxsuite"
+    paths = []
+    for k in range(1, 6):
+        com_des = (target[0], target[1] + 2e-4 * k)
+        moved = [*FEET, hand(force=60.0 + 0.1 * k)]
+        r = qp.solve_contacts(moved, com_des)
+        paths.append(r.solver)
+        r.check()
+        if xb is not None:
+            assert r.com[0] == xb
+        if yb is not None:
+            assert r.com[1] == yb
+        _assert_same(r, _cold(moved, com_des, com_bounds=bounds), tol=1e-7)
+    # the held coordinates are KKT rows too: the active set answers
+    assert paths.count("active-set") >= 4
+    # well inside the box: the bound lets go (its multiplier would be negative)
+    r = qp.solve_contacts(contacts, (0.05, 0.0))
+    assert r.solver == "proxsuite"
+    assert np.linalg.norm(r.com[:2] - (0.05, 0.0)) < 1e-3
     assert qp.solve_contacts(contacts, (0.05, 0.001)).solver == "active-set"
-    r = qp.solve_contacts(contacts, (0.15, 0.0))
-    assert r.solver == "proxsuite" and r.com[0] == pytest.approx(0.12, abs=1e-6)
+    # leaving the box is not certified: proxsuite puts the CoM back on the bound
+    r = qp.solve_contacts(contacts, target)
+    assert r.solver == "proxsuite"
+    if xb is not None:
+        assert r.com[0] == pytest.approx(xb, abs=1e-9)
 
 
 def test_an_infeasible_tick_after_active_set_ticks_is_still_infeasible():

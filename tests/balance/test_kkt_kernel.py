@@ -28,8 +28,8 @@ def _problem(rng, m=7, n=12, nw=6, n_in=5):
     return G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw
 
 
-def _reference(G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw):
-    S = G @ H_inv @ G.T + np.diag([0, 0, 0, 0.3, 0.3, 0, 0])
+def _reference(G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw, h3=0.3, h4=0.2):
+    S = G @ H_inv @ G.T + np.diag([0, 0, 0, h3, h4, 0, 0])
     hdt = HG @ w7
     nu = np.linalg.solve(S, hdt[n:])
     z = H_inv @ G.T @ nu - hdt[:n]
@@ -45,7 +45,7 @@ def test_schur_solve_matches_numpy(seed):
     z, out, nu = np.zeros(n), np.zeros(MC.shape[0]), np.zeros(m)
     right = np.array([-np.sign(nu_ref[6])])  # the sign its multiplier -nu[6] has
     worst = kkt_kernel.schur_solve(
-        G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw, 0.3, 1e-6, right, 1e-9, z, out, nu
+        G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw, 0.3, 0.2, 1e-6, right, 1e-9, z, out, nu
     )
     np.testing.assert_allclose(nu, nu_ref, rtol=1e-10, atol=1e-12)
     np.testing.assert_allclose(z, z_ref, rtol=1e-10, atol=1e-12)
@@ -53,9 +53,26 @@ def test_schur_solve_matches_numpy(seed):
     assert worst == pytest.approx(out_ref[nw:].min(), rel=1e-12, abs=1e-12)
     # the other sign: that multiplier is not dual feasible, no certificate
     worst = kkt_kernel.schur_solve(
-        G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw, 0.3, 1e-6, -right, 1e-9, z, out, nu
+        G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw, 0.3, 0.2, 1e-6, -right, 1e-9, z, out, nu
     )
     assert worst == -math.inf
+
+
+def test_a_com_coordinate_held_at_its_bound_drops_its_diagonal_term():
+    """h4 = 0: the CoM x row is a plain equality (the CoM held at a bound)."""
+    G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw = _problem(np.random.default_rng(7))
+    nu_ref, z_ref, _ = _reference(G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw, h4=0.0)
+    z, out, nu = np.zeros(n), np.zeros(MC.shape[0]), np.zeros(G.shape[0])
+    worst = kkt_kernel.schur_solve(
+        G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw, 0.3, 0.0, 1e-6, ANY, math.inf, z, out, nu
+    )
+    assert worst > -math.inf
+    np.testing.assert_allclose(nu, nu_ref, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(z, z_ref, rtol=1e-10, atol=1e-12)
+    # row 4 holds exactly (no multiplier term), row 3 with its 0.3 nu_3
+    t = HG[n:, 6] * w7[6]
+    assert abs(G[4] @ z - t[4]) < 1e-9
+    assert abs(G[3] @ z + 0.3 * nu[3] - t[3]) < 1e-9
 
 
 def test_schur_solve_reports_a_singular_system_and_nan_slacks():
@@ -65,7 +82,7 @@ def test_schur_solve_reports_a_singular_system_and_nan_slacks():
     G[6] = G[5]  # two equal rows with other right-hand sides: S is singular
     HG[n:, :6] = G @ HG[:n, :6]
     HG[n + 6, 6] = HG[n + 5, 6] + 1.0
-    args = (H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw, 0.3, 1e-6, ANY, math.inf, z, out, nu)
+    args = (H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw, 0.3, 0.2, 1e-6, ANY, math.inf, z, out, nu)
     assert kkt_kernel.schur_solve(G, *args) == -math.inf
     G[6] += 1.0  # independent again: solved
     HG[n:, :6] = G @ HG[:n, :6]
@@ -84,7 +101,24 @@ def test_the_compiled_kernel_equals_the_python_one():
     for f in (kernel, kkt_kernel.schur_solve):
         z, out, nu = np.zeros(n), np.zeros(MC.shape[0]), np.zeros(G.shape[0])
         worst = f(
-            G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw, 0.3, 1e-6, ANY, math.inf, z, out, nu
+            G,
+            H_inv,
+            HG,
+            w7,
+            MC,
+            off,
+            lu2,
+            hs_sign,
+            n,
+            nw,
+            0.3,
+            0.2,
+            1e-6,
+            ANY,
+            math.inf,
+            z,
+            out,
+            nu,
         )
         outs.append((worst, z, out, nu))
     assert outs[0][0] == pytest.approx(outs[1][0], rel=1e-13)
