@@ -40,7 +40,7 @@ from balance_sim.robot import names
 from balance_sim.scenario import LoadedScenario, Scenario
 from balance_sim.sim.faults import FaultInjector
 from balance_sim.sim.measurements import Measurements
-from balance_sim.sim.plant import GroundTruth, Plant, Status
+from balance_sim.sim.plant import CONTACT_SITES, GroundTruth, Plant, Status
 from balance_sim.sim.scene import SceneConfig
 
 #: Run statuses, worst first: the run's status is the worst that happened.
@@ -313,7 +313,15 @@ def _loop(
     areas: dict[str, NDArray[np.float64]] = {}
     names_cache: dict[tuple[tuple[str, ...], tuple[str, ...]], tuple[str, ...]] = {}
     r_sole0, l_sole0 = sole0[names.R_SOLE], sole0[names.L_SOLE]
+    i_rs, i_ls, i_palm = (
+        CONTACT_SITES.index(s) for s in (names.R_SOLE, names.L_SOLE, names.R_PALM)
+    )
+    rf_sensor, lf_sensor = names.RIGHT_FOOT_SENSOR, names.LEFT_FOOT_SENSOR
+    hand_sensor = names.RIGHT_HAND_SENSOR
     force_target = sc.force.target
+    substeps = sc.substeps
+    clock = time.perf_counter
+    ok = ControllerStatus.OK
     log_ticks = type(logger) is not RunLogger  # --no-log: no per-tick logging at all
     controller.reset(faults.filter(plant.read(), 0.0))
     wipe_path = _wipe_path(sc)
@@ -325,18 +333,19 @@ def _loop(
         for k in range(n_ticks):
             meas = plant.read()
             # ground truth of the same instant as the measurements (before stepping)
-            gt = plant.ground_truth(with_contacts=False)
+            com, site_pos, site_rot = plant.truth_arrays()
+            gt = plant.ground_truth(with_contacts=False) if log_ticks else None
             # pushes and friction changes; the controller sees the faulty readings
             t = meas.t
             faults.before_step(plant, t)
             seen = faults.filter(meas, t)
-            tic = time.perf_counter()
+            tic = clock()
             out = controller.step(seen, t)
-            tick_us = 1e6 * (time.perf_counter() - tic)
+            tick_us = 1e6 * (clock() - tic)
             plant.apply(out.q_target)
-            plant_status = plant.step(sc.substeps)
+            plant_status = plant.step(substeps)
             tel = out.telemetry
-            if out.status is not ControllerStatus.OK:
+            if out.status is not ok:
                 status = _worst(status, out.status.value)
             for text in tel.events:
                 events.append((t, text))
@@ -352,25 +361,25 @@ def _loop(
             if phase and (not phases or phases[-1] != phase):
                 phases.append(phase)
                 phase_index.setdefault(phase, float(len(phases) - 1))
-            sites, rotations, wrenches = gt.sites, gt.site_rotations, meas.wrenches
-            r_sole, l_sole = sites[names.R_SOLE], sites[names.L_SOLE]
-            w_rf, w_lf = wrenches[names.RIGHT_FOOT_SENSOR], wrenches[names.LEFT_FOOT_SENSOR]
+            r_sole, l_sole = site_pos[i_rs], site_pos[i_ls]
+            wrenches = meas.wrenches
+            w_rf, w_lf = wrenches[rf_sensor], wrenches[lf_sensor]
             row: list[Any] = [
                 tel.hand_force_target,
                 tel.hand_force_measured
                 if seen is meas  # under a sensor fault the metrics keep the true reading
-                else float(meas.wrenches_local[names.RIGHT_HAND_SENSOR].force[2]),
+                else float(meas.wrenches_local[hand_sensor].force[2]),
                 tel.hand_force_measured,
-                gt.com,
+                com,
                 tel.com_estimate,
                 tel.com_target,
-                max(_tilt_deg(rotations[names.R_SOLE]), _tilt_deg(rotations[names.L_SOLE])),
+                max(_tilt_deg(site_rot[i_rs]), _tilt_deg(site_rot[i_ls])),
                 max(_slip(r_sole, r_sole0), _slip(l_sole, l_sole0)),
                 tick_us,
                 tel.qp_time_us,
                 tel.ik_time_us,
                 phase_index.get(phase, -1.0),
-                sites[names.R_PALM],
+                site_pos[i_palm],
                 float(faults.count_active(t)),
                 float(w_rf.force[2]),
                 _cop(r_sole, w_rf.force, w_rf.torque),
@@ -381,7 +390,7 @@ def _loop(
             row += [float(w.force[2]) for w in targets.values()]
             row += tel.scalars.values()
             series.append_row(t, _row_names(names_cache, tuple(targets), tuple(tel.scalars)), row)
-            if log_ticks:
+            if gt is not None:
                 _log_tick(logger, plant, meas, gt, out, site_of)
             if on_tick is not None:
                 on_tick(plant, meas, out)

@@ -51,7 +51,9 @@ SENSOR_CONTACT_SITE: dict[str, str] = {
     names.LEFT_HAND_SENSOR: names.L_PALM,
 }
 
-_CONTACT_SITES = (names.R_SOLE, names.L_SOLE, names.R_PALM, names.L_PALM)
+#: The contact sites that :meth:`Plant.ground_truth` and :meth:`Plant.truth_arrays` report.
+CONTACT_SITES = (names.R_SOLE, names.L_SOLE, names.R_PALM, names.L_PALM)
+_CONTACT_SITES = CONTACT_SITES
 
 
 _new = object.__new__
@@ -205,15 +207,26 @@ class Plant:
         self._s_force = np.array([np.arange(s.force.start, s.force.stop) for s in self._sensors])
         self._s_torque = np.array([np.arange(s.torque.start, s.torque.stop) for s in self._sensors])
         self._s_weight = np.array([s.link_mass * self._gravity for s in self._sensors])
-        # read() gathers the sensor sites then the contact sites in one go, and
-        # computes both levers' moments with one cross product: rows [:n] are
-        # the sensor site's lever and force, rows [n:] the link CoM's lever and
-        # weight (a constant, set here once).
+        # read() works on the four sensors at once, force and torque stacked
+        # (rows [:n] forces, [n:] torques): one gather of the rotations (sensor
+        # site twice, then contact site twice) and one matrix-vector product
+        # per frame change; both levers' moments come from one cross product,
+        # rows [:n] the sensor site's lever and force, rows [n:] the link CoM's
+        # lever and weight (a constant, set here once). The levers are the
+        # points minus the contact site.
         ns = len(self._sensors)
-        self._rot_sites = np.concatenate([self._s_site, self._c_site])
-        self._lever = np.empty((2 * ns, 3))
+        self._rot_sites = np.concatenate([self._s_site, self._s_site, self._c_site, self._c_site])
+        self._s_ft = np.concatenate([self._s_force, self._s_torque])
+        self._c_site2 = np.concatenate([self._c_site, self._c_site])
+        self._points = np.empty((2 * ns, 3))
+        self._points_site, self._points_com = self._points[:ns], self._points[ns:]
         self._arm = np.empty((2 * ns, 3))
+        self._arm_force = self._arm[:ns]
         self._arm[ns:] = self._s_weight
+        # what the wrenches subtract from minus the parent's: [weight; moment of the force]
+        self._minus = np.empty((2 * ns, 3))
+        self._minus_moment = self._minus[ns:]
+        self._minus[:ns] = self._s_weight
         # Live views of MjData's arrays (MuJoCo never moves them), so that the
         # per-tick reads do not rebuild them attribute by attribute.
         d = self.data
@@ -443,30 +456,43 @@ class Plant:
         # All four sensors at once (see the module docstring for the equations).
         ns = len(self._s_names)
         rot = self._site_xmat.take(self._rot_sites, axis=0).reshape(-1, 3, 3)
-        pos = self._site_xpos.take(self._rot_sites, axis=0)
-        r_s, r_c, c = rot[:ns], rot[ns:], pos[ns:]
-        f_parent = np.matmul(r_s, sd.take(self._s_force)[..., None])[..., 0]
-        t_parent = np.matmul(r_s, sd.take(self._s_torque)[..., None])[..., 0]
-        lever, arm = self._lever, self._arm
-        np.subtract(pos[:ns], c, out=lever[:ns])  # sensor site from contact site
-        np.subtract(self._subtree_com.take(self._s_link, axis=0), c, out=lever[ns:])
-        arm[:ns] = f_parent  # arm[ns:] holds the links' weights
-        moment = _cross(lever, arm)
-        f_env = -f_parent - self._s_weight
-        t_env = -t_parent - moment[:ns] - moment[ns:]
-        r_ct = r_c.transpose(0, 2, 1)
-        f_loc = np.matmul(r_ct, f_env[..., None])[..., 0]
-        t_loc = np.matmul(r_ct, t_env[..., None])[..., 0]
-        wrenches = dict(zip(self._s_names, map(make_wrench, f_env, t_env), strict=False))
-        local = dict(zip(self._s_names, map(make_wrench, f_loc, t_loc), strict=False))
-        if self._joints.contiguous:
-            n = len(names.JOINTS)
-            q = self._qpos_meas[7 : 7 + n].copy()
-            qdot = self._qvel_meas[6 : 6 + n].copy()
-        else:
-            q = self._qpos_meas[self._joints.qpos]
-            qdot = self._qvel_meas[self._joints.dof]
-        return make_measurements(self._t_meas, q, qdot, imu, wrenches, local)
+        parent = np.matmul(rot[: 2 * ns], sd.take(self._s_ft)[..., None])[..., 0]
+        f_parent = parent[:ns]
+        # levers from the contact site: of the sensor site, of the link's CoM
+        self._site_xpos.take(self._s_site, axis=0, out=self._points_site, mode="clip")
+        self._subtree_com.take(self._s_link, axis=0, out=self._points_com, mode="clip")
+        lever = self._points - self._site_xpos.take(self._c_site2, axis=0)
+        self._arm_force[...] = f_parent  # the arm's other rows: the links' weights
+        moment = _cross(lever, self._arm)
+        # force: -f_parent - weight; torque: -t_parent - lever x f_parent - lever x weight
+        self._minus_moment[...] = moment[:ns]
+        env = -parent - self._minus
+        t_env = env[ns:]
+        np.subtract(t_env, moment[ns:], out=t_env)
+        local = np.matmul(rot[2 * ns :].transpose(0, 2, 1), env[..., None])[..., 0]
+        rows = list(env)
+        wrenches = dict(zip(self._s_names, map(make_wrench, rows[:ns], rows[ns:]), strict=False))
+        rows = list(local)
+        local_w = dict(zip(self._s_names, map(make_wrench, rows[:ns], rows[ns:]), strict=False))
+        q = self._qpos_meas.take(self._joints.qpos)
+        qdot = self._qvel_meas.take(self._joints.dof)
+        return make_measurements(self._t_meas, q, qdot, imu, wrenches, local_w)
+
+    def truth_arrays(self) -> tuple[Vec3, NDArray[np.float64], NDArray[np.float64]]:
+        """Return the parts of :meth:`ground_truth` that a loop records, as bare arrays.
+
+        The same values as ``ground_truth().com``, ``.sites`` and
+        ``.site_rotations`` (fresh copies), without building the dictionaries.
+
+        Returns:
+            (CoM, world, m (3,); the positions of :data:`CONTACT_SITES`,
+            world, m (4, 3); their rotation matrices, site to world (4, 3, 3)).
+        """
+        return (
+            self._subtree_com[self._base].copy(),
+            self._site_xpos.take(self._cs_idx, axis=0),
+            self._site_xmat.take(self._cs_idx, axis=0).reshape(-1, 3, 3),
+        )
 
     def ground_truth(self, with_contacts: bool = True) -> GroundTruth:
         """Return the simulator's truth, consistent with :meth:`read`'s snapshot.
