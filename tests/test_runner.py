@@ -1,11 +1,13 @@
 """The runner's loop and outputs, with a controller that only holds the posture."""
 
 import json
+import math
 
 import numpy as np
 import pytest
 from doubles import HoldPosture, standing_scenario
 
+from balance_sim.robot import names
 from balance_sim.runner import run_scenario
 from balance_sim.scenario import load_scenario
 
@@ -78,3 +80,88 @@ def test_a_force_short_of_the_target_is_the_runs_status(tmp_path):
     )
     assert result.status == "force-not-reached"
     assert result.metrics["hold_force_mean_N"] == pytest.approx(15.0)
+
+
+class Chatty(HoldPosture):
+    """Holds the posture, records the ground truth of each tick, and reports
+    wrench targets and scalars, some of which start late."""
+
+    def __init__(self, ground_truth):
+        super().__init__()
+        self.truth = ground_truth
+        self.truths = []
+        self.outs = []
+
+    def step(self, measurements, t):
+        from balance_sim.sim.measurements import Wrench
+
+        out = super().step(measurements, t)
+        self.truths.append(self.truth())  # the tick's snapshot, as the runner's
+        tel = out.telemetry
+        tel.phase = "stand" if t < 0.3 else "lean"
+        tel.wrench_targets = {"left_foot": Wrench(np.array([0.0, 0.0, 100.0 + t]), np.zeros(3))}
+        tel.scalars = {"a": 2.0 * t}
+        if t >= 0.5:
+            tel.wrench_targets["right_hand"] = Wrench(np.array([0.0, 0.0, -t]), np.zeros(3))
+            tel.scalars = {"late": -t, "a": 2.0 * t}
+        self.outs.append(out)
+        return out
+
+
+def test_series_rows_are_the_plain_formulas_of_each_ticks_readings(loaded, monkeypatch):
+    from balance_sim.runner import ROW_NAMES
+    from balance_sim.sim.plant import Plant
+
+    calls = []
+    plain_truth = Plant.ground_truth
+
+    def counted(self, with_contacts=True):
+        calls.append(with_contacts)
+        return plain_truth(self, with_contacts)
+
+    monkeypatch.setattr(Plant, "ground_truth", counted)
+    box = []
+
+    def factory(s, p, ground_truth):
+        box.append(Chatty(ground_truth))
+        return box[-1]
+
+    result = run_scenario(loaded, log=False, controller_factory=factory)
+    s, ctl = result.series, box[0]
+    n = len(s)
+    assert n == 200 and len(ctl.truths) == n
+    # --no-log: the loop builds no GroundTruth (one at the start, then the controller's)
+    assert len(calls) == 1 + n
+    assert s.names == [
+        *ROW_NAMES,
+        "target_fz/left_foot",
+        "ctl/a",
+        "target_fz/right_hand",
+        "ctl/late",
+    ]
+    t = s.t
+    late = t >= 0.5
+    np.testing.assert_array_equal(s["target_fz/left_foot"], 100.0 + t)
+    np.testing.assert_array_equal(s["ctl/a"], 2.0 * t)
+    assert np.isnan(s["ctl/late"][~late]).all() and np.isnan(s["target_fz/right_hand"][~late]).all()
+    np.testing.assert_array_equal(s["ctl/late"][late], -t[late])
+    np.testing.assert_array_equal(s["phase"], np.where(t < 0.3, 0.0, 1.0))
+    assert result.metrics["phases"] == ["stand", "lean"]
+    # the ground-truth columns, bit for bit, against numpy's plain formulas
+    sole0 = {k: ctl.truths[0].sites[k] for k in (names.R_SOLE, names.L_SOLE)}
+    for i, (gt, meas) in enumerate(zip(ctl.truths, ctl.seen, strict=True)):
+        assert s["com_gt"][i].tobytes() == gt.com.tobytes()
+        assert s["palm_gt"][i].tobytes() == gt.sites[names.R_PALM].tobytes()
+        slip = max(float(np.linalg.norm((gt.sites[k] - sole0[k])[:2])) for k in sole0)
+        assert s["foot_slip_m"][i] == slip
+        cos = [float(gt.site_rotations[k][2, 2]) for k in sole0]
+        assert s["foot_tilt_deg"][i] == max(math.degrees(math.acos(min(1.0, c))) for c in cos)
+        for side, site, sensor in (
+            ("rf", names.R_SOLE, names.RIGHT_FOOT_SENSOR),
+            ("lf", names.L_SOLE, names.LEFT_FOOT_SENSOR),
+        ):
+            w, p = meas.wrenches[sensor], gt.sites[site]
+            fz = float(w.force[2])
+            assert s[f"{side}_fz"][i] == fz
+            cop = np.array([p[0] - w.torque[1] / fz, p[1] + w.torque[0] / fz])
+            assert s[f"{side}_cop"][i].tobytes() == cop.tobytes()

@@ -238,6 +238,7 @@ class Plant:
         self._xmat = d.xmat
         self._xquat = d.xquat
         self._ctrl = d.ctrl
+        self._ones = np.ones(len(names.JOINTS))
         self._contact_sites = {s: description.site_id(m, s) for s in _CONTACT_SITES}
         self._gyro = description.sensor_slice(m, names.IMU_GYRO)
         self._accel = description.sensor_slice(m, names.IMU_ACCEL)
@@ -339,9 +340,9 @@ class Plant:
                 f"joint targets must have shape ({len(names.JOINTS)},), got {t.shape}",
                 field="targets",
             )
-        # t . t is finite exactly when every target is (or it overflowed: then
-        # the exact test below decides).
-        if not math.isfinite(t.dot(t)) and not np.all(np.isfinite(t)):
+        # the sum is finite exactly when every target is (or it overflowed,
+        # past 1e307 rad: then the exact test decides)
+        if not math.isfinite(t.dot(self._ones)) and not np.all(np.isfinite(t)):
             bad = [names.JOINTS[i] for i in np.flatnonzero(~np.isfinite(t))]
             self._set_fault(Status.DIVERGED, "non-finite joint targets for " + ", ".join(bad))
             return

@@ -61,3 +61,63 @@ def test_errors_name_the_series(tmp_path):
         RunSeries.from_npz(bad)
     with pytest.raises(InputError, match=r"missing\.npz: cannot read a run series"):
         RunSeries.from_npz(tmp_path / "missing.npz")
+
+
+def test_append_row_records_what_append_records():
+    rng = np.random.default_rng(11)
+    by_dict, by_row = RunSeries(capacity=4), RunSeries(capacity=4)  # both grow
+    rows = []
+    for i in range(150):
+        row = {"f": float(rng.normal()), "com": rng.normal(size=3), "flag": i % 3 == 0}
+        if i >= 7:  # a vector and 20 scalars that start late: the block gets more rows
+            row["cop"] = rng.normal(size=2)
+            row.update({f"ctl/s{j}": float(j * i) for j in range(20)})
+        if i % 10 == 4:
+            row["rare"] = np.float64(i)  # missing from most rows
+        rows.append(row)
+        by_dict.append(i * 0.005, row)
+        by_row.append_row(i * 0.005, tuple(row), list(row.values()))
+    assert by_row.names == by_dict.names
+    assert by_row.names[:5] == ["f", "com", "flag", "rare", "cop"]
+    np.testing.assert_array_equal(by_row.t, by_dict.t)
+    for name in by_dict:
+        # the plain construction: NaN where a row lacks the signal
+        shape = np.shape(next(r[name] for r in rows if name in r))
+        expected = np.full((len(rows), *shape), np.nan)
+        for i, r in enumerate(rows):
+            if name in r:
+                expected[i] = r[name]
+        for got in (by_row[name], by_dict[name]):
+            assert got.shape == expected.shape and got.tobytes() == expected.tobytes(), name
+            assert got.flags.c_contiguous and got.ctypes.data % 16 == 0, name
+
+
+def test_append_row_keeps_reading_views_read_only_and_values_exact(tmp_path):
+    series = RunSeries(capacity=2)
+    for i in range(5):
+        series.append_row(float(i), ("a", "v"), (1.0 / (i + 3), np.full(3, i)))
+    assert series["a"].tolist() == [1.0 / 3, 1.0 / 4, 1.0 / 5, 1.0 / 6, 1.0 / 7]
+    with pytest.raises(ValueError, match="read-only"):
+        series["a"][0] = 0.0
+    back = RunSeries.from_npz(series.to_npz(tmp_path / "s.npz"))
+    assert back["a"].tobytes() == series["a"].tobytes()
+    back.append_row(9.0, ("a", "v"), (2.0, np.zeros(3)))
+    assert len(back) == 6 and back["a"][-1] == 2.0
+
+
+def test_append_row_errors_name_the_series():
+    series = RunSeries()
+    series.append_row(0.0, ("x", "com"), (1.0, np.zeros(3)))
+    with pytest.raises(
+        InputError, match=r"series 'x' holds values of shape \(\), got shape \(3,\)"
+    ):
+        series.append_row(0.005, ("x", "com"), (np.ones(3), np.zeros(3)))
+    with pytest.raises(
+        InputError, match=r"series 'com' holds values of shape \(3,\), got shape \(2,\)"
+    ):
+        series.append_row(0.005, ("x", "com"), (1.0, np.zeros(2)))
+    with pytest.raises(InputError, match="a row names a series twice: x"):
+        series.append_row(0.005, ("x", "x"), (1.0, 2.0))
+    with pytest.raises(InputError, match="a row has 2 names but 1 values"):
+        series.append_row(0.005, ("x", "com"), (1.0,))
+    assert len(series) == 1  # no failed row was counted

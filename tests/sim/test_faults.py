@@ -467,3 +467,40 @@ def test_nan_on_the_hand_sensor_is_detected_within_one_tick_and_the_robot_stands
     assert all(ok for _, _, ok, _ in ticks)
     assert min(w for *_, w in ticks) > 0.7  # half-sitting: 0.73 m
     assert result.status == "sensor-fault"
+
+
+# ------------------------------------------------------------ per-tick fast paths
+def test_without_faults_the_injector_passes_readings_through_untouched():
+    plant = make_plant()
+    inj = FaultInjector((), plant)
+    before = plant.data.xfrc_applied.copy()
+    meas = plant.read()
+    inj.before_step(plant, 0.0)
+    assert inj.filter(meas, 0.0) is meas  # the same object: the runner relies on it
+    assert inj.pop_events() == [] and inj.active(0.0) == [] and inj.count_active(0.0) == 0
+    np.testing.assert_array_equal(plant.data.xfrc_applied, before)
+
+
+def test_count_active_is_the_number_of_active_faults_and_filter_acts_only_inside(tmp_path):
+    loaded = scenario(
+        tmp_path,
+        "[[fault]]\ntime = 0.1\nkind = 'push'\nforce = [5.0, 0, 0]\nduration = 0.2\n"
+        "[[fault]]\ntime = 0.2\nkind = 'sensor-bias'\nsensor = 'LeftFootForceSensor'\n"
+        "force = [0, 0, 7.0]\nduration = 0.2\n"
+        "[[fault]]\ntime = 0.0\nkind = 'mass-error'\nadd_mass = {torso = 0.5}\n",
+    )
+    plant = make_plant()
+    inj = FaultInjector.from_scenario(loaded.scenario, plant, loaded.source)
+    counts, same = [], []
+    for meas, seen in run_plant(plant, inj, 0.5):
+        counts.append((meas.t, inj.count_active(meas.t), len(inj.active(meas.t))))
+        same.append(seen is meas)
+        lf = names.LEFT_FOOT_SENSOR
+        delta = seen.wrenches_local[lf].force - meas.wrenches_local[lf].force
+        np.testing.assert_allclose(delta, [0, 0, 7.0] if seen is not meas else 0.0, atol=1e-9)
+    t, fast, plain = (np.array(c) for c in zip(*counts, strict=True))
+    np.testing.assert_array_equal(fast, plain)
+    # mass error always; the push over [0.1, 0.3); the bias over [0.2, 0.4)
+    expected = 1 + ((t >= 0.1 - 1e-9) & (t < 0.3 - 1e-9)) + ((t >= 0.2 - 1e-9) & (t < 0.4 - 1e-9))
+    np.testing.assert_array_equal(fast, expected)
+    np.testing.assert_array_equal(same, ~((t >= 0.2 - 1e-9) & (t < 0.4 - 1e-9)))

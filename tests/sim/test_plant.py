@@ -245,3 +245,124 @@ def test_soles_do_not_creep_under_a_sustained_push(plant):
     meas = plant.read()
     fx = sum(meas.wrenches[s].force[0] for s in (names.RIGHT_FOOT_SENSOR, names.LEFT_FOOT_SENSOR))
     assert fx == pytest.approx(-35.0, abs=0.5)
+
+
+# ------------------------------------------------ fast paths vs the plain code
+def _reference_read(plant: Plant):
+    """read() as first written: one numpy expression per quantity, dataclass __init__s."""
+    from balance_sim.sim.measurements import ImuReading, Measurements, Wrench
+
+    d, sd = plant.data, plant.data.sensordata
+    imu = ImuReading(
+        np.array(sd[plant._quat]), np.array(sd[plant._gyro]), np.array(sd[plant._accel])
+    )
+    r_s = d.site_xmat[plant._s_site].reshape(-1, 3, 3)
+    r_c = d.site_xmat[plant._c_site].reshape(-1, 3, 3)
+    f_parent = np.matmul(r_s, sd[plant._s_force][..., None])[..., 0]
+    t_parent = np.matmul(r_s, sd[plant._s_torque][..., None])[..., 0]
+    c = d.site_xpos[plant._c_site]
+    lever_sensor = d.site_xpos[plant._s_site] - c
+    lever_com = d.subtree_com[plant._s_link] - c
+    f_env = -f_parent - plant._s_weight
+    t_env = -t_parent - np.cross(lever_sensor, f_parent) - np.cross(lever_com, plant._s_weight)
+    r_ct = r_c.transpose(0, 2, 1)
+    f_loc = np.matmul(r_ct, f_env[..., None])[..., 0]
+    t_loc = np.matmul(r_ct, t_env[..., None])[..., 0]
+    sensors = names.FORCE_SENSORS
+    return Measurements(
+        t=plant._t_meas,
+        q=plant._qpos_meas[plant._joints.qpos],
+        qdot=plant._qvel_meas[plant._joints.dof],
+        imu=imu,
+        wrenches={n: Wrench(f_env[k], t_env[k]) for k, n in enumerate(sensors)},
+        wrenches_local={n: Wrench(f_loc[k], t_loc[k]) for k, n in enumerate(sensors)},
+    )
+
+
+def _assert_same_measurements(a, b):
+    assert a.t == b.t
+    for x, y in ((a.q, b.q), (a.qdot, b.qdot)):
+        assert x.dtype == y.dtype and np.array_equal(x, y)
+    for f in ("orientation", "gyro", "accelerometer"):
+        assert np.array_equal(getattr(a.imu, f), getattr(b.imu, f)), f
+    for frame in ("wrenches", "wrenches_local"):
+        wa, wb = getattr(a, frame), getattr(b, frame)
+        assert list(wa) == list(wb)
+        for n in wa:
+            # bit for bit: the controller's trajectory depends on every bit
+            assert wa[n].force.tobytes() == wb[n].force.tobytes(), (frame, n)
+            assert wa[n].torque.tobytes() == wb[n].torque.tobytes(), (frame, n)
+
+
+def test_read_is_bit_identical_to_the_plain_computation():
+    plant = Plant(scene=SceneConfig(wall_distance=0.45))
+    rng = np.random.default_rng(3)
+    q0 = plant.joint_targets
+    for k in range(60):  # standing, swaying under pushes and moving joints
+        if k % 20 == 5:
+            plant.push(rng.normal(0.0, 30.0, 3), body=names.TORSO_BODY)
+        plant.apply(q0 + rng.normal(0.0, 0.02, q0.size))
+        assert plant.step(5) is Status.OK, plant.fault
+        _assert_same_measurements(plant.read(), _reference_read(plant))
+
+
+def test_read_returns_fresh_arrays_each_call(plant):
+    settle(plant, 0.05)
+    a = plant.read()
+    keep = a.wrenches[names.RIGHT_FOOT_SENSOR].force.copy()
+    plant.step(5)
+    b = plant.read()
+    # what a controller kept from the previous tick is not overwritten
+    np.testing.assert_array_equal(a.wrenches[names.RIGHT_FOOT_SENSOR].force, keep)
+    assert not np.shares_memory(a.wrenches[names.RIGHT_FOOT_SENSOR].force, b.q)
+    assert not np.array_equal(b.wrenches[names.RIGHT_FOOT_SENSOR].force, keep)
+
+
+def test_fast_built_readings_are_the_dataclasses_they_stand_for(plant):
+    import dataclasses
+
+    from balance_sim.sim.measurements import Measurements, Wrench
+
+    meas = plant.read()
+    w = meas.wrenches[names.LEFT_FOOT_SENSOR]
+    assert type(w) is Wrench and type(meas) is Measurements
+    assert dataclasses.asdict(w).keys() == {"force", "torque"}
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        w.force = np.zeros(3)  # type: ignore[misc]
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        meas.t = 1.0  # type: ignore[misc]
+    np.testing.assert_array_equal(w.as_vector(), np.concatenate([w.force, w.torque]))
+    copy = dataclasses.replace(meas, t=2.0)  # what the fault injector does
+    assert copy.t == 2.0 and copy.wrenches is meas.wrenches
+
+
+def test_truth_arrays_are_the_ground_truths_values(plant):
+    from balance_sim.sim.plant import CONTACT_SITES
+
+    settle(plant, 0.05)
+    com, pos, rot = plant.truth_arrays()
+    truth = plant.ground_truth(with_contacts=False)
+    assert truth.contacts == ()
+    assert com.tobytes() == truth.com.tobytes()
+    for i, site in enumerate(CONTACT_SITES):
+        assert pos[i].tobytes() == truth.sites[site].tobytes()
+        assert rot[i].tobytes() == truth.site_rotations[site].tobytes()
+        sid = description.site_id(plant.model, site)
+        np.testing.assert_array_equal(truth.sites[site], plant.data.site_xpos[sid])
+        np.testing.assert_array_equal(
+            truth.site_rotations[site], plant.data.site_xmat[sid].reshape(3, 3)
+        )
+    np.testing.assert_array_equal(truth.com, plant.data.subtree_com[1])
+    # copies: stepping does not change what was returned
+    before = pos.copy()
+    plant.step(5)
+    np.testing.assert_array_equal(pos, before)
+
+
+def test_huge_finite_targets_are_applied(plant):
+    for value in (1e200, 1.7e308):  # the second one's sum overflows to inf
+        big = np.full(len(J), value)
+        with np.errstate(over="ignore"):
+            plant.apply(big)
+        assert plant.status is Status.OK
+        np.testing.assert_array_equal(plant.joint_targets, big)
