@@ -46,12 +46,13 @@ class _Plan:
     """Where one row layout's values go.
 
     Attributes:
-        rows: Block row of each scalar value.
+        rows: Block rows of the scalar values, ascending: a slice when they
+            follow each other (a loop's usual layout), else an index array.
         scalars: Picks the scalar values out of a row's values, in ``rows`` order.
         vectors: (column, position in the row's values, name) of the others.
     """
 
-    rows: NDArray[np.intp]
+    rows: slice | NDArray[np.intp]
     scalars: Callable[[Sequence[Any]], Any] | None
     vectors: tuple[tuple[NDArray[np.float64], int, str], ...]
 
@@ -174,7 +175,7 @@ class RunSeries:
         self._t[n] = t
         try:
             if plan.scalars is not None:
-                self._block[plan.rows, n] = plan.scalars(values)
+                self._block[:, n][plan.rows] = plan.scalars(values)
         except (ValueError, TypeError):
             # a value numpy cannot take as a float: write one by one, for the
             # message that names the signal (or the same error as append's)
@@ -205,8 +206,13 @@ class RunSeries:
             else:
                 rows.append(row)
                 where.append(i)
+        order = sorted(range(len(rows)), key=rows.__getitem__)
+        rows, where = [rows[k] for k in order], [where[k] for k in order]
+        span: slice | NDArray[np.intp] = np.array(rows, dtype=np.intp)
+        if rows and rows == list(range(rows[0], rows[0] + len(rows))):
+            span = slice(rows[0], rows[0] + len(rows))
         scalars = operator.itemgetter(*where) if where else None
-        plan = _Plan(np.array(rows, dtype=np.intp), scalars, tuple(vectors))
+        plan = _Plan(span, scalars, tuple(vectors))
         if len(self._plans) >= _MAX_PLANS:
             self._plans.clear()
         self._plans[names] = plan
