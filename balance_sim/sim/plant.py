@@ -210,19 +210,28 @@ class Plant:
         # read() works on the four sensors at once, force and torque stacked
         # (rows [:n] forces, [n:] torques): one gather of the rotations (sensor
         # site twice, then contact site twice) and one matrix-vector product
-        # per frame change; both levers' moments come from one cross product,
+        # per frame change. Both levers' moments come from one cross product,
         # rows [:n] the sensor site's lever and force, rows [n:] the link CoM's
-        # lever and weight (a constant, set here once). The levers are the
-        # points minus the contact site.
+        # lever and weight (a constant, set here once); its operands are
+        # gathered with their columns already permuted (see _cross): the levers
+        # as [P1 | P2], the forces as [P2 | P1].
         ns = len(self._sensors)
         self._rot_sites = np.concatenate([self._s_site, self._s_site, self._c_site, self._c_site])
-        self._s_ft = np.concatenate([self._s_force, self._s_torque])
-        self._c_site2 = np.concatenate([self._c_site, self._c_site])
-        self._points = np.empty((2 * ns, 3))
+        self._ft_idx = np.concatenate([self._s_force, self._s_torque])[..., None]
+        self._ft = np.empty(self._ft_idx.shape)
+        self._parent_out = np.empty(self._ft_idx.shape)
+        self._parent = self._parent_out[..., 0]
+        lever_cols, force_cols = np.r_[_P1, _P2], np.r_[_P2, _P1]
+        self._force_cols = force_cols
+        c_site2 = np.concatenate([self._c_site, self._c_site])
+        self._site_lever_idx = self._s_site[:, None] * 3 + lever_cols
+        self._com_lever_idx = self._s_link[:, None] * 3 + lever_cols
+        self._contact_lever_idx = c_site2[:, None] * 3 + lever_cols
+        self._points = np.empty((2 * ns, 6))
         self._points_site, self._points_com = self._points[:ns], self._points[ns:]
-        self._arm = np.empty((2 * ns, 3))
+        self._arm = np.empty((2 * ns, 6))
         self._arm_force = self._arm[:ns]
-        self._arm[ns:] = self._s_weight
+        self._arm[ns:] = self._s_weight[:, force_cols]
         # what the wrenches subtract from minus the parent's: [weight; moment of the force]
         self._minus = np.empty((2 * ns, 3))
         self._minus_moment = self._minus[ns:]
@@ -234,6 +243,8 @@ class Plant:
         self._site_xpos = d.site_xpos
         self._site_xmat = d.site_xmat
         self._subtree_com = d.subtree_com
+        self._site_xpos_flat = d.site_xpos.reshape(-1)  # views (C-ordered arrays)
+        self._subtree_com_flat = d.subtree_com.reshape(-1)
         self._xpos = d.xpos
         self._xmat = d.xmat
         self._xquat = d.xquat
@@ -457,14 +468,17 @@ class Plant:
         # All four sensors at once (see the module docstring for the equations).
         ns = len(self._s_names)
         rot = self._site_xmat.take(self._rot_sites, axis=0).reshape(-1, 3, 3)
-        parent = np.matmul(rot[: 2 * ns], sd.take(self._s_ft)[..., None])[..., 0]
-        f_parent = parent[:ns]
-        # levers from the contact site: of the sensor site, of the link's CoM
-        self._site_xpos.take(self._s_site, axis=0, out=self._points_site, mode="clip")
-        self._subtree_com.take(self._s_link, axis=0, out=self._points_com, mode="clip")
-        lever = self._points - self._site_xpos.take(self._c_site2, axis=0)
-        self._arm_force[...] = f_parent  # the arm's other rows: the links' weights
-        moment = _cross(lever, self._arm)
+        sd.take(self._ft_idx, out=self._ft, mode="clip")
+        np.matmul(rot[: 2 * ns], self._ft, out=self._parent_out)
+        parent = self._parent  # [force; torque] the parent exerts, world
+        # levers from the contact site, of the sensor site and of the link's
+        # CoM, and the arm they act on: the cross product's permuted columns
+        self._site_xpos_flat.take(self._site_lever_idx, out=self._points_site, mode="clip")
+        self._subtree_com_flat.take(self._com_lever_idx, out=self._points_com, mode="clip")
+        lever = self._points - self._site_xpos_flat.take(self._contact_lever_idx)
+        parent[:ns].take(self._force_cols, axis=1, out=self._arm_force, mode="clip")
+        product = lever * self._arm
+        moment = product[:, :3] - product[:, 3:]
         # force: -f_parent - weight; torque: -t_parent - lever x f_parent - lever x weight
         self._minus_moment[...] = moment[:ns]
         env = -parent - self._minus
