@@ -140,9 +140,13 @@ ROW_NAMES = (
 _NO_COP = (math.nan, math.nan)
 
 
-def _tilt_deg(rotation: NDArray[np.float64]) -> float:
-    """Angle between a site's z axis and the world's vertical, deg."""
-    return math.degrees(math.acos(max(-1.0, min(1.0, float(rotation[2, 2])))))
+def _tilt_deg(cos_z: float) -> float:
+    """Angle, deg, between a site's z axis and the world's vertical, from its cosine.
+
+    Args:
+        cos_z: The z component of the site's z axis (its rotation's [2, 2]).
+    """
+    return math.degrees(math.acos(max(-1.0, min(1.0, float(cos_z)))))
 
 
 def _slip(position: NDArray[np.float64], start: NDArray[np.float64]) -> float:
@@ -373,7 +377,7 @@ def _loop(
                 com,
                 tel.com_estimate,
                 tel.com_target,
-                max(_tilt_deg(site_rot[i_rs]), _tilt_deg(site_rot[i_ls])),
+                max(_tilt_deg(site_rot[i_rs, 2, 2]), _tilt_deg(site_rot[i_ls, 2, 2])),
                 max(_slip(r_sole, r_sole0), _slip(l_sole, l_sole0)),
                 tick_us,
                 tel.qp_time_us,

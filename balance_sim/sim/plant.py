@@ -151,18 +151,10 @@ class _Sensor:
     link_mass: float
 
 
-#: Column permutations of a row-wise cross product: (a x b)_j = a_P1 b_P2 - a_P2 b_P1.
+#: Column permutations of a row-wise cross product: (a x b)_j = a_P1 b_P2 - a_P2 b_P1,
+#: the same products and difference as ``np.cross`` component by component.
 _P1 = np.array([1, 2, 0], dtype=np.intp)
 _P2 = np.array([2, 0, 1], dtype=np.intp)
-
-
-def _cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Row-wise cross product of two (n, 3) arrays (cheaper than np.cross for small n).
-
-    The same products and differences as ``np.cross``, component by component,
-    so the same bits: seven numpy calls in all instead of one per component.
-    """
-    return a.take(_P1, axis=1) * b.take(_P2, axis=1) - a.take(_P2, axis=1) * b.take(_P1, axis=1)
 
 
 class Plant:
@@ -213,7 +205,7 @@ class Plant:
         # per frame change. Both levers' moments come from one cross product,
         # rows [:n] the sensor site's lever and force, rows [n:] the link CoM's
         # lever and weight (a constant, set here once); its operands are
-        # gathered with their columns already permuted (see _cross): the levers
+        # gathered with their columns already permuted (see _P1, _P2): the levers
         # as [P1 | P2], the forces as [P2 | P1].
         ns = len(self._sensors)
         self._rot_sites = np.concatenate([self._s_site, self._s_site, self._c_site, self._c_site])
@@ -249,6 +241,7 @@ class Plant:
         self._xmat = d.xmat
         self._xquat = d.xquat
         self._ctrl = d.ctrl
+        self._qpos, self._qvel = d.qpos, d.qvel
         self._ones = np.ones(len(names.JOINTS))
         self._contact_sites = {s: description.site_id(m, s) for s in _CONTACT_SITES}
         self._gyro = description.sensor_slice(m, names.IMU_GYRO)
@@ -375,13 +368,14 @@ class Plant:
         if self.status is not Status.OK:
             return self.status
         m, d = self.model, self.data
+        mj_step, warnings = mujoco.mj_step, self._warning_view
         for k in range(n):
             if k == n - 1:
-                self._qpos_meas[:] = d.qpos
-                self._qvel_meas[:] = d.qvel
+                self._qpos_meas[:] = self._qpos
+                self._qvel_meas[:] = self._qvel
                 self._t_meas = d.time
-            mujoco.mj_step(m, d)
-            if any(self._warning_view):
+            mj_step(m, d)
+            if any(warnings):
                 self._set_fault(Status.DIVERGED, self._warning_text())
                 return self.status
         z = self._xpos[self._base, 2]
