@@ -155,21 +155,6 @@ class ComSmoother:
         return self.value
 
 
-def _finite_state(state: RobotState) -> bool:
-    """Tell whether the estimate is free of NaN and infinity.
-
-    Cheaper than RobotState.is_valid, which also checks every rotation's
-    orthonormality (about 0.4 ms a tick).
-    """
-    return all_finite(
-        state.base_position,
-        state.base_quat,
-        state.q,
-        state.com,
-        *(p.position for p in state.frames.values()),
-    )
-
-
 def _contact_spec(scenario: Scenario, site: str) -> ContactSpec:
     for c in scenario.contact:
         if c.site == site:
@@ -630,7 +615,7 @@ class PushWallController:
             state = self.observer.update(measurements)
         except (ValueError, ArithmeticError) as exc:  # a broken estimate
             return self._sensor_fault(tel, f"observer failed ({exc})")
-        if not _finite_state(state):
+        if not state.is_finite():  # (is_valid also checks orthonormality: slower)
             return self._sensor_fault(tel, "state estimate not finite")
         if self._in_sensor_fault:
             tel.events.append("state estimate valid again")

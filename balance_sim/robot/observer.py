@@ -127,6 +127,27 @@ class RobotState:
             ]
         )
 
+    def is_finite(self) -> bool:
+        """Return whether every array of the state (frames included) is free of NaN and inf.
+
+        Cheaper than :meth:`is_valid` (no orthonormality check): one
+        ``isfinite`` over all the values.
+        """
+        arrays = [
+            self.base_position,
+            self.base_quat,
+            self.base_rotation,
+            self.base_linear_velocity,
+            self.base_angular_velocity,
+            self.q,
+            self.qdot,
+            self.com,
+            self.com_velocity,
+        ]
+        for p in self.frames.values():
+            arrays += (p.position, p.rotation)
+        return bool(np.isfinite(np.concatenate([np.ravel(a) for a in arrays])).all())
+
     def is_valid(self) -> bool:
         """Return whether every value is finite and the rotation is a rotation."""
         arrays = (

@@ -355,6 +355,23 @@ def test_state_qpos_round_trip(robot):
     )
 
 
+def test_is_finite_sees_a_nan_in_any_array_or_frame(robot):
+    import dataclasses
+
+    state = KinematicInertialObserver(robot).reset(Plant().read())
+    assert state.is_finite()
+    for field in ("base_position", "base_quat", "base_rotation", "q", "qdot", "com_velocity"):
+        bad = np.array(getattr(state, field), dtype=float)
+        bad.flat[-1] = np.nan if field != "qdot" else np.inf
+        assert not dataclasses.replace(state, **{field: bad}).is_finite(), field
+    frames = dict(state.frames)
+    p = frames[names.L_PALM]
+    rot = np.array(p.rotation)
+    rot[2, 1] = -np.inf
+    frames[names.L_PALM] = type(p)(p.position, rot)
+    assert not dataclasses.replace(state, frames=frames).is_finite()
+
+
 # ------------------------------------------------- the float path against numpy
 class ReferenceObserver:
     """The kinematic-inertial observer's equations written plainly with numpy and Pose.
