@@ -160,6 +160,10 @@ _P2 = np.array([2, 0, 1], dtype=np.intp)
 class Plant:
     """MuJoCo simulation of the robot in its scene.
 
+    The plant keeps views of ``data``'s arrays for its per-tick reads: change
+    ``data``'s contents freely (MuJoCo functions, pushes), never replace
+    ``data`` itself.
+
     Args:
         model: A compiled scene (see :func:`balance_sim.sim.scene.build_model`);
             built from ``scene`` if None.
