@@ -267,7 +267,7 @@ def run_scenario(
 
         controller_factory = make_controller
     kind = str(sc.controller.get("kind", "centroidal-qp"))
-    plant = Plant(scene=scene_config(sc))
+    plant = Plant(scene=scene_config(sc), force_average=sc.robot.force_sensor_filter != "none")
     if sc.stance.feet_width is not None:  # start with the feet apart
         from balance_sim.control.stance import stance_qpos
 

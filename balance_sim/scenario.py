@@ -43,10 +43,16 @@ class RobotSpec(_Strict):
         model: Robot model; "hrp4" is models/hrp4_mjcf.
         observer: "kinematic-inertial" (IMU + stance soles, as mc_rtc) or
             "ground-truth" (the simulator's state; for debugging only).
+        force_sensor_filter: What the force/torque sensors report each
+            control tick: "tick-mean", their mean over the tick's physics
+            steps (as a sensor's own low-pass filter would; it removes the
+            control-rate ripple's aliasing, see balance_sim.sim.plant), or
+            "none", the instantaneous value at the tick.
     """
 
     model: Literal["hrp4"] = "hrp4"
     observer: Literal["kinematic-inertial", "ground-truth"] = "kinematic-inertial"
+    force_sensor_filter: Literal["tick-mean", "none"] = "tick-mean"
 
 
 class SceneSpec(_Strict):

@@ -48,6 +48,11 @@ def test_digest_changes_with_content(tmp_path):
             "robot.observer",
             "'kinematic-inertial' or 'ground-truth'",
         ),
+        (
+            "[robot]\nforce_sensor_filter = 'kalman'\n",
+            "robot.force_sensor_filter",
+            "'tick-mean' or 'none'",
+        ),
         ("[scene]\nwall_friction = -0.1\n", "scene.wall_friction", "greater than or equal to 0"),
     ],
 )

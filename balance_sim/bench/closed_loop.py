@@ -132,7 +132,7 @@ def replay_physics(loaded: LoadedScenario, targets: np.ndarray) -> tuple[float, 
     from balance_sim.sim.plant import Plant
 
     sc = loaded.scenario
-    plant = Plant(scene=scene_config(sc))
+    plant = Plant(scene=scene_config(sc), force_average=sc.robot.force_sensor_filter != "none")
     n = sc.substeps
     t0, c0 = time.perf_counter(), time.process_time()
     for q in targets:

@@ -88,10 +88,13 @@ _HAND_SENSOR = {names.R_PALM: names.RIGHT_HAND_SENSOR, names.L_PALM: names.LEFT_
 
 #: The palm-feet consistency check (balance_sim.control.sensor_check) runs once
 #: the force target has been steady (within STEADY_FORCE_TOL, N) for
-#: STEADY_TIME (s). While the target ramps, the feet's horizontal force lags
-#: the palm's here by about 0.3 s (a 6.3 N gap on the 20 N/s ramp to 60 N,
-#: measured with the body's CoM at constant speed), and it decays within 1 s
-#: after the ramp ends (under 1.5 N, 1.1 s into the hold).
+#: STEADY_TIME (s): while the CoM starts or stops moving, the body's m a is a
+#: true gap between the palm's and the feet's forces (push_wall, measured: the
+#: gap's 0.2 s mean peaks at 3.8 N as the ramp down starts, close to the
+#: check's 5 N; under 1.5 N in the hold). (The
+#: 6.3 N "lag" of the feet during the 20 N/s ramps, once seen here, was the
+#: control-rate force ripple aliased by instantaneous sensor samples; the
+#: plant's tick-mean F/T readings remove it: see balance_sim.sim.plant.)
 STEADY_FORCE_TOL = 0.5
 STEADY_TIME = 1.0
 

@@ -14,6 +14,19 @@ about the contact site, with the weight of the link between sensor and contact
 removed (as mc_rtc's force-sensor gravity compensation does). Quasi-statics:
 the link's own inertia forces are neglected, as on the real robot.
 
+Force/torque sensors read the mean over the control tick. The servos' targets
+change once per tick (zero-order hold on stiff position servos), so the contact
+forces ripple at the control rate, phase-locked to it: while the push-wall
+force ramps at 20 N/s, the robot's total horizontal contact force per substep
+of a tick averages -6.3, +7.7, +3.2, -0.4, -3.5 N (its mean, +0.14 N, is the
+body's m a), and an instantaneous sample at one phase reads a steady -6.3 N
+that the momentum does not have: the feet seem to lag the palm by 0.3 s. A
+real F/T sensor is read through its own low-pass filter; here the plant
+averages each sensor's raw force and torque over the tick's substeps (a
+boxcar at the physics rate, decimated to the control rate), which removes
+that aliasing (measured: the sampled horizontal balance during the ramp is
++0.14 N, as m a). ``force_average=False`` gives the instantaneous sample.
+
 Timing. ``mj_step`` computes every derived quantity (positions of bodies,
 sensors, contacts) from the state *before* it integrates, so after a step the
 sensor data belong to the previous time. The plant keeps a copy of the state
@@ -169,6 +182,9 @@ class Plant:
             built from ``scene`` if None.
         scene: Scene settings used when ``model`` is None.
         fall: Fall thresholds.
+        force_average: The force/torque sensors read their mean over the
+            last :meth:`step` call's substeps (see the module docstring);
+            False: their value at the snapshot.
 
     Raises:
         ModelError: The model lacks a joint, site, sensor or keyframe of
@@ -181,8 +197,10 @@ class Plant:
         *,
         scene: SceneConfig | None = None,
         fall: FallCriteria | None = None,
+        force_average: bool = True,
     ):
         self.model = model if model is not None else build_model(scene)
+        self.force_average = bool(force_average)
         # Never let MuJoCo reset the state behind our back.
         self.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
         self.data = mujoco.MjData(self.model)
@@ -215,6 +233,13 @@ class Plant:
         self._rot_sites = np.concatenate([self._s_site, self._s_site, self._c_site, self._c_site])
         self._ft_idx = np.concatenate([self._s_force, self._s_torque])[..., None]
         self._ft = np.empty(self._ft_idx.shape)
+        # the span of sensordata that holds the four sensors' forces and
+        # torques: summed over a tick's substeps when force_average is on
+        lo, hi = int(self._ft_idx.min()), int(self._ft_idx.max()) + 1
+        self._ft_span = slice(lo, hi)
+        self._ft_sum = np.zeros(hi - lo)
+        self._ft_mean = np.zeros(m.nsensordata)  # sensordata with the means in the span
+        self._ft_mean_valid = False
         self._parent_out = np.empty(self._ft_idx.shape)
         self._parent = self._parent_out[..., 0]
         lever_cols, force_cols = np.r_[_P1, _P2], np.r_[_P2, _P1]
@@ -327,6 +352,7 @@ class Plant:
         self._qpos_meas[:] = d.qpos
         self._qvel_meas[:] = d.qvel
         self._t_meas = float(d.time)
+        self._ft_mean_valid = False  # no substep yet: read() gives the sample
         self.status = Status.OK
         self.fault = None
 
@@ -373,15 +399,26 @@ class Plant:
             return self.status
         m, d = self.model, self.data
         mj_step, warnings = mujoco.mj_step, self._warning_view
+        average = self.force_average and n > 0
+        if average:
+            acc, span, sd = self._ft_sum, self._ft_span, self._sd
+            acc[:] = 0.0
         for k in range(n):
             if k == n - 1:
                 self._qpos_meas[:] = self._qpos
                 self._qvel_meas[:] = self._qvel
                 self._t_meas = d.time
             mj_step(m, d)
+            if average:
+                acc += sd[span]  # this substep's sensors (of its start state)
             if any(warnings):
                 self._set_fault(Status.DIVERGED, self._warning_text())
                 return self.status
+        if average:
+            mean = self._ft_mean
+            mean[:] = sd
+            np.multiply(acc, 1.0 / n, out=mean[span])
+            self._ft_mean_valid = True
         z = self._xpos[self._base, 2]
         cos_tilt = self._xmat[self._base, 8]
         if not (math.isfinite(z) and math.isfinite(cos_tilt)):
@@ -461,6 +498,8 @@ class Plant:
         """
         sd = self._sd
         imu_data = sd.take(self._imu_idx)
+        if self._ft_mean_valid:
+            sd = self._ft_mean  # the force/torque sensors' means over the tick
         quat, gyro, accel = self._imu_split
         imu = make_imu(imu_data[quat], imu_data[gyro], imu_data[accel])
         # All four sensors at once (see the module docstring for the equations).

@@ -256,6 +256,8 @@ def _reference_read(plant: Plant):
     imu = ImuReading(
         np.array(sd[plant._quat]), np.array(sd[plant._gyro]), np.array(sd[plant._accel])
     )
+    if plant._ft_mean_valid:  # the force/torque sensors' means over the last step
+        sd = plant._ft_mean
     r_s = d.site_xmat[plant._s_site].reshape(-1, 3, 3)
     r_c = d.site_xmat[plant._c_site].reshape(-1, 3, 3)
     f_parent = np.matmul(r_s, sd[plant._s_force][..., None])[..., 0]
@@ -304,6 +306,66 @@ def test_read_is_bit_identical_to_the_plain_computation():
         plant.apply(q0 + rng.normal(0.0, 0.02, q0.size))
         assert plant.step(5) is Status.OK, plant.fault
         _assert_same_measurements(plant.read(), _reference_read(plant))
+
+
+def test_force_sensors_read_their_mean_over_the_tick():
+    """The averaged reading is the mean of the substeps' instantaneous readings."""
+    scene = SceneConfig(wall_distance=0.45, timestep=0.001)
+    avg, inst = Plant(scene=scene), Plant(scene=scene, force_average=False)
+    rng = np.random.default_rng(5)
+    q0 = avg.joint_targets
+    for _ in range(20):
+        q = q0 + rng.normal(0.0, 0.02, q0.size)
+        avg.apply(q)
+        inst.apply(q)
+        assert avg.step(5) is Status.OK
+        samples = []
+        for _ in range(5):  # the same physics, one substep at a time
+            assert inst.step(1) is Status.OK
+            samples.append(np.array(inst.data.sensordata))
+        np.testing.assert_array_equal(avg.data.qpos, inst.data.qpos)  # physics unchanged
+        span = avg._ft_span
+        np.testing.assert_allclose(
+            avg._ft_mean[span], np.mean(samples, axis=0)[span], rtol=1e-13, atol=1e-12
+        )
+    # with one substep per call the mean is the sample
+    one = Plant(scene=scene)
+    one.step(1)
+    np.testing.assert_array_equal(one._ft_mean[one._ft_span], one.data.sensordata[one._ft_span])
+
+
+def test_the_tick_mean_removes_the_control_rate_aliasing():
+    """Joint targets stepping every tick make the contact forces ripple at the tick rate.
+
+    Sampled at one phase, the feet's horizontal force shows a bias that the
+    momentum does not have; the tick mean matches the linear momentum's rate.
+    """
+    scene = SceneConfig(wall_distance=None, timestep=0.001)
+    plants = {"mean": Plant(scene=scene), "sample": Plant(scene=scene, force_average=False)}
+    mass = plants["mean"].mass
+    joint = names.JOINTS.index("R_HIP_P")  # lean: sway the body forward and back
+    err = {}
+    for key, plant in plants.items():
+        q0 = plant.joint_targets
+        gaps = []
+        for k in range(200):  # 1 s: a sine of the hip pitch target, held per 5 ms tick
+            q = q0.copy()
+            q[joint] += 0.05 * math.sin(2 * math.pi * k * 0.005)
+            plant.apply(q)
+            mujoco.mj_subtreeVel(plant.model, plant.data)
+            p0 = mass * np.array(plant.data.subtree_linvel[1])
+            assert plant.step(5) is Status.OK
+            mujoco.mj_subtreeVel(plant.model, plant.data)
+            p1 = mass * np.array(plant.data.subtree_linvel[1])
+            meas = plant.read()
+            feet_x = sum(
+                float(meas.wrenches[s].force[0])
+                for s in (names.RIGHT_FOOT_SENSOR, names.LEFT_FOOT_SENSOR)
+            )
+            gaps.append(feet_x - (p1[0] - p0[0]) / 0.005)  # Newton: sum of forces = dp/dt
+        err[key] = float(np.sqrt(np.mean(np.square(gaps[20:]))))
+    # the mean over the tick spans the same interval as dp (shifted by one substep)
+    assert err["mean"] < 0.5 * err["sample"], err
 
 
 def test_read_returns_fresh_arrays_each_call(plant):
