@@ -642,8 +642,28 @@ class CentroidalQP:
         # as slacks (C z - l; u - C z) >= 0 and those below m_all their offsets,
         # so that one product gives the wrenches and the slacks.
         nw = 6 * len(contacts)
-        self._MC = np.zeros((nw + 2 * n_in, n))
-        self._off = np.zeros(nw + 2 * n_in)
+        n_mc = nw + 2 * n_in
+        # The active-set path's arrays are views of one workspace, so that the
+        # compiled kernel takes them as one argument (kkt_kernel.schur_solve_ws):
+        # MC, off, lu2, H^-1, G = [J; C_W] (at most max(6, n + 2) rows: 6 + the
+        # independent active rows), HG, w7, the slacks' signs, the active signs.
+        g_rows = max(6, n + 2)
+        sizes = (n_mc * n, n_mc, 2 * n_in, n * n, g_rows * n, (n + g_rows) * 7, 7, 2 * n_in)
+        offsets = [0]
+        for size in sizes:
+            offsets.append(offsets[-1] + size)
+        ws = np.zeros(offsets[-1] + g_rows)
+        self._ws = ws
+        self._ws_offsets = offsets
+        o_mc, o_off, o_lu2, o_h, o_g, o_hg, o_w7, o_hs, o_sign = offsets
+        self._MC = ws[o_mc:o_off].reshape(n_mc, n)
+        self._off = ws[o_off:o_lu2]
+        self._G_full = ws[o_g:o_hg].reshape(g_rows, n)
+        self._HG_full = ws[o_hg:o_w7].reshape(n + g_rows, 7)
+        self._w7 = ws[o_w7:o_hs]
+        self._w7[6] = 1.0
+        self._hs_sign = ws[o_hs:o_sign]
+        self._sign_ws = ws[o_sign:]
         self._M_all = self._MC[:nw]
         self._m_all = self._off[:nw]
         for i, c in enumerate(contacts):
@@ -658,16 +678,16 @@ class CentroidalQP:
         self._slots = slots
         self._n = n
         self._n_in = n_in
-        self._J = np.zeros((6, n))  # world wrench about the origin, from z
+        self._J = self._G_full[:6]  # world wrench about the origin, from z (G's first rows)
         self._P = np.zeros((n, n))
         self._P_wrench = np.zeros((n, n))
-        self._H_inv = np.zeros((n, n))  # its inverse (block diagonal)
+        self._H_inv = ws[o_h:o_g].reshape(n, n)  # its inverse (block diagonal)
         self._q = np.zeros(n)
         self._A = np.zeros((4, n))
         self._b = np.zeros(4)
         self._C = np.zeros((n_in, n))
         # l and u side by side, so that the active-set path takes its bounds in one go
-        self._lu2 = np.zeros(2 * n_in)
+        self._lu2 = ws[o_lu2:o_h]
         self._l = self._lu2[:n_in]
         self._l[:] = -_INF
         self._u = self._lu2[n_in:]
@@ -684,7 +704,8 @@ class CentroidalQP:
         self._fixed_Rw = np.zeros((len(fixed), 3, 3))  # -w_W R per fixed contact
         self._fixed_pos = np.zeros((len(fixed), 3))
         self._pos_sum = [0.0, 0.0, 0.0]
-        self._w_share6 = np.zeros(6)  # desired (force, torque) of each fixed contact
+        # desired (force, torque) of each fixed contact, in w7 = (w_share6, 1)
+        self._w_share6 = self._w7[:6]
         # d = d_map @ w_share6: -w_W R^T (force, torque) in each fixed contact's rows
         self._d_map = np.zeros((n, 6))
         self._known_rows = [s.index for s in slots if s.size != 6]
@@ -1449,22 +1470,17 @@ class CentroidalQP:
         assert self._act is not None
         rows, sign, bidx = self._act
         n, k = self._n, rows.shape[0]
-        G = np.zeros((6 + k, n))
-        G[:6] = self._J
-        self._J = G[:6]  # J is kept in G from now on (no copy per tick)
+        G = self._G_full[: 6 + k]  # J in its first 6 rows
         if k:
             G[6:] = self._C[rows]
         self._G = G
         # [H^-1 d_map, 0; G H^-1 d_map, r] @ (w_share, 1) = (H^-1 d, G H^-1 d + r):
         # one product; r (the rows' right-hand sides) lives in the last column
-        HG = np.zeros((n + 6 + k, 7))
+        HG = self._HG_full[: n + 6 + k]
+        HG[:] = 0.0
         HG[:n, :6] = self._hd_map
         np.matmul(G, self._hd_map, out=HG[n:, :6])
         self._HG = HG
-        self._w7 = np.zeros(7)
-        self._w7[:6] = self._w_share6  # this tick's shares, already computed
-        self._w7[6] = 1.0
-        self._w_share6 = self._w7[:6]  # the core writes the shares straight into w7
         r = HG[n:, 6]
         # the inequality rows as slacks, C z - l >= 0 and u - C z >= 0, in the
         # order of [l; u], below the wrench map; the CoM-bound rows (checked on
@@ -1474,9 +1490,14 @@ class CentroidalQP:
         MC[nw:] = 0.0
         MC[nw : nw + nc] = self._C[:nc]
         MC[nw + n_in : nw + n_in + nc] = -self._C[:nc]
-        hs_sign = np.zeros(2 * n_in)
+        hs_sign = self._hs_sign
+        hs_sign[:] = 0.0
         hs_sign[:nc] = -1.0
         hs_sign[n_in : n_in + nc] = 1.0
+        self._sign_ws[:k] = sign
+        o = self._ws_offsets
+        self._lay = kkt_kernel.pack_layout(n, nw, MC.shape[0], 6 + k, o[:9], bidx)
+        self._res_len = MC.shape[0] + n + 6 + k
         self._fast_refs = (
             G,
             HG,
@@ -1491,8 +1512,6 @@ class CentroidalQP:
             self._lu2,
             [(6 + j, i) for j, i in enumerate(bidx)],
             sign,
-            np.array(sign, dtype=float),
-            k,
         )
         self._kkt = G
         self._ghd_stale = False
@@ -1508,8 +1527,15 @@ class CentroidalQP:
         if found is None:
             return None
         z, out, cx, cy = found
-        W = out[: 6 * len(self._slots)].reshape(-1, 6)
-        wrenches = {name: _wrench(W[i, :3], W[i, 3:]) for i, name in enumerate(self._names)}
+        # each contact's force and torque: views of consecutive rows of 3
+        rows = iter(out[: 6 * len(self._slots)].reshape(-1, 3))
+        wrenches = {}
+        for name in self._names:
+            w = _new(Wrench)
+            d = w.__dict__
+            d["force"] = next(rows)
+            d["torque"] = next(rows)
+            wrenches[name] = w
         solve_us = (time.perf_counter() - t1) * 1e6
         fields = self._fast_fields.copy()
         fields["com"] = np.array((cx, cy, self.com_height))
@@ -1564,7 +1590,7 @@ class CentroidalQP:
             HG[:n, :6] = self._hd_map
             np.matmul(self._G, self._hd_map, out=HG[n:, :6])
             self._ghd_stale = False
-        G, HG, w7, r, n, nw, MC, off, hs, hs_sign, lu2, bounds, sign, sign_arr, k = self._fast_refs
+        G, HG, w7, r, n, nw, MC, off, hs, hs_sign, lu2, bounds, sign = self._fast_refs
         mg = self._mg
         k0, k1, k2, k3, k4, k5 = self._ksum
         xd, yd = self._cd
@@ -1574,36 +1600,36 @@ class CentroidalQP:
         # the bound (no 1/h term), otherwise at the desired CoM with 1/h
         h3, ya = (0.0, bound_y) if held_y else (h_inv, yd)
         h4, xa = (0.0, bound_x) if held_x else (h_inv, xd)
-        r[:6] = (-k0, -k1, mg - k2, -k3 + mg * ya, -k4 - mg * xa, -k5)
-        for j, i in bounds:
-            r[j] = lu2[i]
         kernel = self._kernel
         if kernel is not None:
-            # the same arithmetic in one compiled call (balance_sim.balance.kkt_kernel)
-            z, out, nu = np.empty(n), np.empty(MC.shape[0]), np.empty(G.shape[0])
+            # the same arithmetic in one compiled call (balance_sim.balance.kkt_kernel),
+            # which also writes r; res = (wrenches and slacks, z, nu)
+            res = np.empty(self._res_len)
             worst = kernel(
-                G,
-                self._H_inv,
-                HG,
-                w7,
-                MC,
-                off,
-                lu2,
-                hs_sign,
-                n,
-                nw,
+                self._ws,
+                self._lay,
+                -k0,
+                -k1,
+                mg - k2,
+                -k3 + mg * ya,
+                -k4 - mg * xa,
+                -k5,
                 h3,
                 h4,
                 _FAST_ROW_TOL,
-                sign_arr,
                 dual_tol,
-                z,
-                out,
-                nu,
+                res,
             )
             if not worst >= -_FAST_TOL:  # a slack below -tol, NaN, S not PD, rows missed,
                 return None  # or a multiplier of the wrong sign
+            n_mc = MC.shape[0]
+            out = res
+            z = res[n_mc : n_mc + n]
+            nu3, nu4 = res[n_mc + n + 3 : n_mc + n + 5].tolist()
         else:
+            r[:6] = (-k0, -k1, mg - k2, -k3 + mg * ya, -k4 - mg * xa, -k5)
+            for j, i in bounds:
+                r[j] = lu2[i]
             Y = G @ self._H_inv
             S = Y @ G.T
             S[3, 3] += h3
@@ -1626,16 +1652,16 @@ class CentroidalQP:
             out += off
             if not out[nw:].min() >= -_FAST_TOL:  # the slacks (NaN fails too)
                 return None
-        if k and kernel is None:
             for m, sg in zip(nu[6:].tolist(), sign, strict=True):
                 # multiplier -m: >= 0 at an upper bound, <= 0 at a lower one
                 if m * sg > dual_tol:
                     return None
+            nu3, nu4 = nu[3:5].tolist()
         hm = self._hg * mg
         s = 1.0 / hm
         # the CoM that the moment rows' multipliers ask (gamma's stationarity)
-        cx = xd + float(nu[4]) * s
-        cy = yd - float(nu[3]) * s
+        cx = xd + nu4 * s
+        cy = yd - nu3 * s
         if held_x or held_y:
             # a held coordinate: the bound's multiplier, h m g (asked - bound)
             # towards the outside, must not be negative
@@ -1656,11 +1682,7 @@ class CentroidalQP:
         return z, out, cx, cy
 
 
-def _wrench(force: Array, torque: Array) -> Wrench:
-    """Make a Wrench without the frozen dataclass __init__ (see :func:`_result`)."""
-    out = object.__new__(Wrench)
-    out.__dict__.update(force=force, torque=torque)
-    return out
+_new = object.__new__
 
 
 def _result(fields: dict[str, object]) -> CentroidalResult:

@@ -25,7 +25,7 @@ that no control tick pays it.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -171,13 +171,131 @@ def schur_solve(
     return worst
 
 
+#: Entries of a :func:`pack_layout` before the active rows' bound indices.
+HEADER = 14
+
+
+def pack_layout(
+    n: int, nw: int, n_mc: int, m: int, offsets: Sequence[int], bidx: Sequence[int]
+) -> NDArray[np.int64]:
+    """Return the layout :func:`schur_solve_ws` reads its arrays from.
+
+    Args:
+        n: Variables.
+        nw: Wrench rows (6 per contact).
+        n_mc: Rows of MC (nw + 2 n_in).
+        m: Rows of G (6 + the active rows).
+        offsets: Where MC, off, lu2, H_inv, G, HG, w7, hs_sign and sign start
+            in the workspace (9 indices; each array row-major).
+        bidx: For each active row, the index in lu2 of the bound it sits on.
+    """
+    if len(offsets) != 9 or len(bidx) != m - 6:
+        raise ValueError("pack_layout takes 9 offsets and m - 6 bound indices")
+    return np.array([n, nw, n_mc, m, m - 6, *offsets, *bidx], dtype=np.int64)
+
+
+def schur_solve_ws(
+    ws: Array,
+    lay: NDArray[np.int64],
+    r0: float,
+    r1: float,
+    r2: float,
+    r3: float,
+    r4: float,
+    r5: float,
+    h3: float,
+    h4: float,
+    tol: float,
+    dual_tol: float,
+    res: Array,
+) -> float:
+    """:func:`schur_solve` on arrays that live in one workspace; the same return value.
+
+    A compiled call pays for each argument it unboxes (about 50 ns an
+    array): the 18 of :func:`schur_solve` cost about 0.8 us, more than its
+    arithmetic on the benchmark's stances. Here the arrays are views of
+    ``ws`` at the places ``lay`` (:func:`pack_layout`) gives, and the right-
+    hand sides r = (HG[n:, 6]) are written here too: r0..r5 for the 6
+    Newton-Euler rows, and each active row's bound lu2[bidx[j]].
+
+    Args:
+        ws: The workspace (float64, contiguous).
+        lay: Its layout (:func:`pack_layout`).
+        r0: Right-hand side of Newton-Euler row 0 (r1..r5 the others), N or N m.
+        r1: Row 1.
+        r2: Row 2.
+        r3: Row 3.
+        r4: Row 4.
+        r5: Row 5.
+        h3: As for :func:`schur_solve`.
+        h4: As for :func:`schur_solve`.
+        tol: As for :func:`schur_solve`.
+        dual_tol: As for :func:`schur_solve`.
+        res: Output, (n_mc + n + m,): out, then z, then nu.
+    """
+    n, nw, n_mc, m, k = lay[0], lay[1], lay[2], lay[3], lay[4]
+    o_mc, o_off, o_lu2, o_h, o_g, o_hg, o_w7, o_hs, o_sign = (
+        lay[5],
+        lay[6],
+        lay[7],
+        lay[8],
+        lay[9],
+        lay[10],
+        lay[11],
+        lay[12],
+        lay[13],
+    )
+    n_lu = n_mc - nw
+    MC = ws[o_mc : o_mc + n_mc * n].reshape((n_mc, n))
+    off = ws[o_off : o_off + n_mc]
+    lu2 = ws[o_lu2 : o_lu2 + n_lu]
+    H_inv = ws[o_h : o_h + n * n].reshape((n, n))
+    G = ws[o_g : o_g + m * n].reshape((m, n))
+    HG = ws[o_hg : o_hg + (n + m) * 7].reshape((n + m, 7))
+    w7 = ws[o_w7 : o_w7 + 7]
+    hs_sign = ws[o_hs : o_hs + n_lu]
+    sign = ws[o_sign : o_sign + k]
+    HG[n, 6] = r0
+    HG[n + 1, 6] = r1
+    HG[n + 2, 6] = r2
+    HG[n + 3, 6] = r3
+    HG[n + 4, 6] = r4
+    HG[n + 5, 6] = r5
+    for j in range(k):
+        HG[n + 6 + j, 6] = lu2[lay[HEADER + j]]
+    return _inner(
+        G,
+        H_inv,
+        HG,
+        w7,
+        MC,
+        off,
+        lu2,
+        hs_sign,
+        n,
+        nw,
+        h3,
+        h4,
+        tol,
+        sign,
+        dual_tol,
+        res[n_mc : n_mc + n],
+        res[:n_mc],
+        res[n_mc + n :],
+    )
+
+
+#: What :func:`schur_solve_ws` calls: :func:`schur_solve`, or its compiled form
+#: once :func:`load` has compiled it (numba binds globals when it compiles).
+_inner: Callable[..., float] = schur_solve
+
 _KERNEL: Callable[..., float] | None = None
 _TRIED = False
 
 
 def load() -> Callable[..., float] | None:
-    """Return :func:`schur_solve` compiled by numba, or None without numba."""
-    global _KERNEL, _TRIED
+    """Return :func:`schur_solve_ws` compiled by numba, or None without numba."""
+    global _KERNEL, _TRIED, _inner
     if _TRIED:
         return _KERNEL
     _TRIED = True
@@ -187,42 +305,55 @@ def load() -> Callable[..., float] | None:
         return None
     try:
         try:
-            kernel = numba.njit(cache=True)(schur_solve)
+            _inner = numba.njit(cache=True)(schur_solve)
+            kernel = numba.njit(cache=True)(schur_solve_ws)
         except RuntimeError:  # no writable cache location: compile per process
-            kernel = numba.njit(cache=False)(schur_solve)
+            _inner = numba.njit(cache=False)(schur_solve)
+            kernel = numba.njit(cache=False)(schur_solve_ws)
         # compile (or load from the cache) now, on a problem whose answer is known:
         # G = H^-1 = I (7 x 7), t = 1, so S = I + L and nu = z = (1, 1, 1, 1/2, 1/2, 1, 1)
         n = 7
-        HG = np.zeros((2 * n, 7))
-        HG[n:, 6] = 1.0
-        w7 = np.zeros(7)
-        w7[6] = 1.0
-        z, out, nu = np.zeros(n), np.zeros(n), np.zeros(n)
-        eye = np.eye(n)
-        kernel(
-            eye,
-            eye,
-            HG,
-            w7,
-            eye,
-            np.zeros(n),
-            np.zeros(0),
-            np.zeros(0),
-            n,
-            n,
-            1.0,
-            1.0,
-            1e-12,
-            -np.ones(1),  # row 6 taken at a lower bound: its multiplier -nu[6] = -1 <= 0
-            0.0,
-            z,
-            out,
-            nu,
-        )
+        ws, lay = _identity_problem(n)
+        res = np.zeros(3 * n + 1)
+        worst = kernel(ws, lay, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1e-12, 0.0, res)
+        out, z = res[:n], res[n + 1 : 2 * n + 1]
         expected = np.array([1.0, 1.0, 1.0, 0.5, 0.5, 1.0, 1.0])
-        if not (np.allclose(z, expected, rtol=0, atol=1e-15) and np.allclose(out, expected)):
+        if not (
+            worst == 0.0
+            and np.allclose(z, expected, rtol=0, atol=1e-15)
+            and np.allclose(out, expected)
+        ):
             return None
         _KERNEL = kernel
     except Exception:  # a broken numba install or a compile error: the numpy path
         _KERNEL = None
     return _KERNEL
+
+
+def _identity_problem(n: int) -> tuple[Array, NDArray[np.int64]]:
+    """Return a workspace and layout with G = H^-1 = I (n x n), w7 = e_6, r = 1.
+
+    MC is I with one zero slack row below (its bound's sign 0: slack 0).
+    Rows 6.. are taken at a lower bound (sign -1) whose bound is 1: their
+    multipliers -nu = -1 <= 0 have the right sign.
+    """
+    eye = np.eye(n).ravel()
+    parts = {
+        "MC": np.vstack([np.eye(n), np.zeros((1, n))]).ravel(),
+        "off": np.zeros(n + 1),
+        "lu2": np.ones(1),
+        "H": eye,
+        "G": eye,
+        "HG": np.zeros(2 * n * 7),
+        "w7": np.array([0, 0, 0, 0, 0, 0, 1.0]),
+        "hs": np.zeros(1),
+        "sign": -np.ones(n - 6),
+    }
+    offsets, start = [], 0
+    for a in parts.values():
+        offsets.append(start)
+        start += a.size
+    ws = np.concatenate(list(parts.values()))
+    # nw = n: every row of MC is a wrench row, no slacks; lu2 has one entry (the bound)
+    lay = pack_layout(n, n, n + 1, n, offsets, [0] * (n - 6))
+    return ws, lay

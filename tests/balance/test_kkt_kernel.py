@@ -92,13 +92,64 @@ def test_schur_solve_reports_a_singular_system_and_nan_slacks():
     assert kkt_kernel.schur_solve(G, *args) == -math.inf
 
 
+def _packed(G, H_inv, HG, w7, MC, off, lu2, hs_sign, sign, bidx):
+    """Return (ws, layout) holding the arrays as CentroidalQP lays them out."""
+    parts = [MC, off, lu2, H_inv, G, HG, w7, hs_sign, sign]
+    offsets = np.cumsum([0] + [a.size for a in parts[:-1]]).tolist()
+    ws = np.concatenate([np.ravel(a) for a in parts])
+    n, nw = G.shape[1], MC.shape[0] - lu2.size
+    return ws, kkt_kernel.pack_layout(n, nw, MC.shape[0], G.shape[0], offsets, bidx)
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_the_workspace_form_writes_the_right_hand_sides_and_solves_the_same(compiled):
+    """schur_solve_ws: r from its six arguments and the active rows' bounds, then schur_solve."""
+    if compiled:
+        pytest.importorskip("numba")
+    G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw = _problem(np.random.default_rng(11))
+    m = G.shape[0]
+    sign, bidx = np.array([-1.0]), [3]  # row 6 sits on lu2[3]
+    r6 = HG[n : n + 6, 6].copy()
+    ref = HG.copy()
+    ref[n + 6, 6] = lu2[3]
+    z, out, nu = np.zeros(n), np.zeros(MC.shape[0]), np.zeros(m)
+    want = kkt_kernel.schur_solve(
+        G, H_inv, ref, w7, MC, off, lu2, hs_sign, n, nw, 0.3, 0.2, 1e-6, ANY, math.inf, z, out, nu
+    )
+    HG[n:, 6] = 99.0  # overwritten by the call
+    ws, lay = _packed(G, H_inv, HG, w7, MC, off, lu2, hs_sign, sign, bidx)
+    f = kkt_kernel.load() if compiled else kkt_kernel.schur_solve_ws
+    assert f is not None
+    res = np.full(MC.shape[0] + n + m, np.nan)
+    got = f(ws, lay, *r6.tolist(), 0.3, 0.2, 1e-6, math.inf, res)
+    assert got == pytest.approx(want, rel=1e-13, abs=1e-13)
+    np.testing.assert_allclose(res[: MC.shape[0]], out, rtol=1e-13, atol=1e-12)
+    np.testing.assert_allclose(res[MC.shape[0] : MC.shape[0] + n], z, rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(res[MC.shape[0] + n :], nu, rtol=1e-13, atol=1e-13)
+    # the right-hand sides it wrote into HG's last column, in the workspace
+    hg0 = lay[10]
+    written = ws[hg0 : hg0 + (n + m) * 7].reshape(n + m, 7)[n:, 6]
+    np.testing.assert_array_equal(written, ref[n:, 6])
+    # a multiplier of the wrong sign (row 6 taken at the other bound): no certificate
+    right = -np.sign(nu[6])
+    ws, lay = _packed(G, H_inv, HG, w7, MC, off, lu2, hs_sign, np.array([-right]), bidx)
+    assert f(ws, lay, *r6.tolist(), 0.3, 0.2, 1e-6, 1e-9, res) == -math.inf
+
+
+def test_pack_layout_checks_its_sizes():
+    with pytest.raises(ValueError, match="9 offsets and m - 6 bound indices"):
+        kkt_kernel.pack_layout(12, 6, 16, 8, list(range(9)), [0])
+
+
 def test_the_compiled_kernel_equals_the_python_one():
     pytest.importorskip("numba")
     kernel = kkt_kernel.load()
     assert kernel is not None
+    compiled = kkt_kernel._inner  # schur_solve as load() compiled it
+    assert compiled is not kkt_kernel.schur_solve
     G, H_inv, HG, w7, MC, off, lu2, hs_sign, n, nw = _problem(np.random.default_rng(4))
     outs = []
-    for f in (kernel, kkt_kernel.schur_solve):
+    for f in (compiled, kkt_kernel.schur_solve):
         z, out, nu = np.zeros(n), np.zeros(MC.shape[0]), np.zeros(G.shape[0])
         worst = f(
             G,
