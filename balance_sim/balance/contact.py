@@ -33,20 +33,22 @@ _PARALLEL_COS = 0.9999
 def _orthonormal(rot: NDArray[np.float64]) -> bool:
     """Tell whether ``rot^T rot`` is the identity: ``np.allclose(rot.T @ rot, I, atol=1e-6)``.
 
-    The same test (``|g - i| <= atol + rtol |i|`` per entry, rtol = 1e-5,
-    NaN rejected) on Python floats: a Contact is built every tick, and
-    allclose's array machinery cost more than the rest of the validation.
+    The same test (``|g - i| <= atol + rtol |i|`` per entry of the Gram
+    matrix g, rtol = 1e-5, NaN rejected) on Python floats: a Contact is
+    built every tick, and allclose's array machinery (then ``rot.T @ rot``
+    and a loop over its nine entries) cost more than the rest of the
+    validation. g is symmetric, so its six distinct entries are tested.
     """
-    g = (rot.T @ rot).tolist()
-    for i in range(3):
-        row = g[i]
-        for j in range(3):
-            if i == j:
-                if not abs(row[j] - 1.0) <= 1e-6 + 1e-5:
-                    return False
-            elif not abs(row[j]) <= 1e-6:
-                return False
-    return True
+    (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = rot.tolist()
+    diag = 1e-6 + 1e-5  # atol + rtol * 1
+    return (
+        abs(a0 * a0 + b0 * b0 + c0 * c0 - 1.0) <= diag
+        and abs(a1 * a1 + b1 * b1 + c1 * c1 - 1.0) <= diag
+        and abs(a2 * a2 + b2 * b2 + c2 * c2 - 1.0) <= diag
+        and abs(a0 * a1 + b0 * b1 + c0 * c1) <= 1e-6
+        and abs(a0 * a2 + b0 * b2 + c0 * c2) <= 1e-6
+        and abs(a1 * a2 + b1 * b2 + c1 * c2) <= 1e-6
+    )
 
 
 class ContactMode(StrEnum):
@@ -299,6 +301,61 @@ class Contact:
         assert self.normal_force is not None and self.sliding_direction is not None
         fn = float(self.normal_force)
         return fn * self.normal - self.friction * fn * self.sliding_direction
+
+    def _copy_with(self, **fields: object) -> Contact:
+        """Return a copy with ``fields`` replaced, not validated (the caller checked them)."""
+        new = object.__new__(Contact)
+        d = new.__dict__
+        d.update(self.__dict__)
+        d.update(fields)
+        return new
+
+    def with_normal_force(self, normal_force: float) -> Contact:
+        """Return a copy pressing with ``normal_force`` (N), only that value checked.
+
+        The same contact as ``with_changes(normal_force=normal_force)`` (every
+        field equal, the arrays shared with this one), without validating
+        again the fields that did not change: the controller changes a
+        palm's force within a tick. A fixed contact (its normal force a QP
+        variable) or a bad value falls back to the full validation, which
+        raises its InputError.
+        """
+        fn = float(normal_force)
+        if self.mode is ContactMode.FIXED or not (math.isfinite(fn) and fn >= 0.0):
+            return self.with_changes(normal_force=normal_force)
+        return self._copy_with(normal_force=fn)
+
+    def moved(
+        self, position: ArrayLike, rotation: ArrayLike, normal_force: float | None
+    ) -> Contact:
+        """Return a copy at another pose (copies of the arrays), pressing with ``normal_force``.
+
+        The same contact as ``with_changes(position=..., rotation=...,
+        normal_force=...)`` on copies of the arrays: only the changed values
+        are checked (the position finite, the rotation orthonormal, the
+        normal force finite and >= 0, or None for a fixed contact); the
+        name, sizes, friction, mode and force bounds were checked when this
+        one was built. The controller moves its palm contact to the observed
+        palm every tick. A sliding contact (its direction depends on the
+        frame) and anything that fails a check take the full validation,
+        which raises its InputError.
+        """
+        pos = np.array(position, dtype=float)
+        rot = np.array(rotation, dtype=float)
+        fixed = self.mode is ContactMode.FIXED
+        fn = None if normal_force is None else float(normal_force)
+        ok = (
+            self.mode is not ContactMode.SLIDING
+            and pos.shape == (3,)
+            and rot.shape == (3, 3)
+            and (fn is None if fixed else fn is not None and math.isfinite(fn) and fn >= 0.0)
+        )
+        if ok:
+            x, y, z = pos.tolist()
+            ok = math.isfinite(x) and math.isfinite(y) and math.isfinite(z) and _orthonormal(rot)
+        if not ok:
+            return self.with_changes(position=pos, rotation=rot, normal_force=normal_force)
+        return self._copy_with(position=pos, rotation=rot, normal_force=fn)
 
     def with_changes(self, **changes: object) -> Contact:
         """Return a copy with some fields changed (validated again)."""

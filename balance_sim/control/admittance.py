@@ -27,7 +27,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from balance_sim.control.finite import all_finite
 from balance_sim.sim.measurements import Wrench
 
 
@@ -44,6 +43,15 @@ def admittance_speed(f_des: float, f_measured: float, gain: float, max_speed: fl
     if not math.isfinite(v):
         return 0.0
     return min(max_speed, max(-max_speed, v))
+
+
+def _clip(x: float, limit: float) -> float:
+    """Return x clipped to [-limit, limit] as ``np.clip`` does (NaN stays NaN, +-inf clips)."""
+    if x > limit:
+        return limit
+    if x < -limit:
+        return -limit
+    return x
 
 
 @dataclass
@@ -82,17 +90,21 @@ class SurfaceAdmittance:
         Returns:
             (v, w): v in m/s, w in rad/s, both in the contact frame.
         """
-        f = np.asarray(wrench_local.force, dtype=float)
-        tau = np.asarray(wrench_local.torque, dtype=float)
-        ft_des = np.zeros(2) if f_tangent_des is None else np.asarray(f_tangent_des, float)
-        v = np.zeros(3)
+        # plain floats: numpy's dispatch on 2- and 3-vectors (zeros, clip, an
+        # isfinite check) cost more than the arithmetic; the same IEEE results
+        fx, fy, fz = np.asarray(wrench_local.force, dtype=float).tolist()
+        tx, ty, _ = np.asarray(wrench_local.torque, dtype=float).tolist()
+        if f_tangent_des is not None:
+            ftx, fty = np.asarray(f_tangent_des, dtype=float).tolist()
+            fx, fy = fx - ftx, fy - fty
         # into the surface is -z
-        v[2] = -admittance_speed(f_des, float(f[2]), self.normal_gain, self.max_speed)
-        v[:2] = np.clip(self.tangential_gain * (f[:2] - ft_des), -self.max_speed, self.max_speed)
-        w = np.zeros(3)
-        w[:2] = np.clip(
-            self.rotational_gain * tau[:2], -self.max_angular_speed, self.max_angular_speed
-        )
-        if not all_finite(v, w):
+        vz = -admittance_speed(f_des, fz, self.normal_gain, self.max_speed)
+        vmax, wmax = self.max_speed, self.max_angular_speed
+        vx = _clip(self.tangential_gain * fx, vmax)
+        vy = _clip(self.tangential_gain * fy, vmax)
+        wx = _clip(self.rotational_gain * tx, wmax)
+        wy = _clip(self.rotational_gain * ty, wmax)
+        isfinite = math.isfinite
+        if not (isfinite(vx) and isfinite(vy) and isfinite(vz) and isfinite(wx) and isfinite(wy)):
             return np.zeros(3), np.zeros(3)
-        return v, w
+        return np.array([vx, vy, vz]), np.array([wx, wy, 0.0])

@@ -201,6 +201,21 @@ class PushWallController:
         self.feet_specs = {s: _contact_spec(scenario, s) for s in (names.R_SOLE, names.L_SOLE)}
         self.palm_site = names.R_PALM
         self.palm_spec = _contact_spec(scenario, self.palm_site)
+        self._feet_items = tuple(self.feet_specs.items())
+        self._site_of_contact = {spec.name: site for site, spec in self._feet_items}
+        # the pushing palm's contact, validated once: every tick moves it to the
+        # observed palm (Contact.moved checks only the pose and the force)
+        spec = self.palm_spec
+        self._palm_template = Contact(
+            name=spec.name,
+            position=np.zeros(3),
+            rotation=np.eye(3),
+            half_length=spec.half_length,
+            half_width=spec.half_width,
+            friction=spec.friction,
+            mode=ContactMode.PRESCRIBED,
+            normal_force=0.0,
+        )
         self.ik = WholeBodyIK(self.model, config, self.dt, self.palm_site)
         self.reference = ForceReference(scenario.force)
         h = config.hand
@@ -262,7 +277,9 @@ class PushWallController:
         self._feet_des = {names.L_SOLE: 0.0, names.R_SOLE: 0.0}
         self._wrench_targets: dict[str, Wrench] = {}
         self._anchors: dict[str, tuple[Vec, NDArray[np.float64]]] = {}
-        self._foot_cache: dict[str, tuple[Vec, float, Contact]] = {}
+        self._foot_cache: dict[str, tuple[float, float, float, Contact]] = {}
+        self._feet_cmds: dict[str, FrameCommand] = {}
+        self._reach_log = np.zeros(3)
         self._in_sensor_fault = False
         self._bad_sensors: set[str] = set()
         # hand-sensor plausibility (see balance_sim.control.sensor_check) and the
@@ -306,6 +323,16 @@ class PushWallController:
         self._palm_start = (np.array(palm.position), np.array(palm.rotation))
         self._palm_ref = (self._palm_start[0].copy(), self._palm_start[1].copy())
         self._palm_positional = True
+        # reach: the rotation from the start to the wall's palm orientation (constant)
+        self._reach_log = rotation_log(self._palm_start[1].T @ self.palm_rotation)
+        # the soles hold their anchors; only their vertical velocity (foot force
+        # difference control) changes from tick to tick (the IK reads the
+        # commands at each step and keeps no reference to them)
+        self._feet_cmds = {}
+        for site, (pos, rot) in self._anchors.items():
+            cmd = FrameCommand.hold(pos, rot)
+            cmd.feed[2] = True
+            self._feet_cmds[site] = cmd
         total = sum(self._sole_force(measurements, s) for s in self.feet_specs)
         self._feet_des = {s: 0.5 * total for s in self.feet_specs}
         self._wrench_targets = {}
@@ -356,25 +383,23 @@ class PushWallController:
         that contact's rows (and the validation is not paid again).
         """
         out = []
-        for site, spec in self.feet_specs.items():
-            frame = state.frames[site]
-            x, y = float(frame.position[0]), float(frame.position[1])
+        cache = self._foot_cache
+        frames = state.frames
+        tol_p, tol_r = FOOT_MOVE_TOL
+        for site, spec in self._feet_items:
+            frame = frames[site]
+            x, y, _ = frame.position.tolist()
             yaw = yaw_of(frame.rotation)
-            cached = self._foot_cache.get(site)
+            cached = cache.get(site)
             if cached is not None:
-                c_pos, c_yaw, contact = cached
+                c_x, c_y, c_yaw, contact = cached
                 # (z is the floor's: it does not move)
-                if (
-                    abs(x - c_pos[0]) < FOOT_MOVE_TOL[0]
-                    and abs(y - c_pos[1]) < FOOT_MOVE_TOL[0]
-                    and abs(yaw - c_yaw) < FOOT_MOVE_TOL[1]
-                ):
+                if abs(x - c_x) < tol_p and abs(y - c_y) < tol_p and abs(yaw - c_yaw) < tol_r:
                     out.append(contact)
                     continue
-            position = np.array([x, y, self._floor_z])
             contact = Contact(
                 name=spec.name,
-                position=position,
+                position=np.array([x, y, self._floor_z]),
                 rotation=rot_z(yaw),
                 half_length=spec.half_length,
                 half_width=spec.half_width,
@@ -383,7 +408,7 @@ class PushWallController:
                 min_normal_force=spec.min_normal_force,
                 max_normal_force=spec.max_normal_force,
             )
-            self._foot_cache[site] = (position, yaw, contact)
+            cache[site] = (x, y, yaw, contact)
             out.append(contact)
         return out
 
@@ -416,16 +441,8 @@ class PushWallController:
                 np.array([0.0, sample.velocity[0], sample.velocity[1]]),
                 self.wipe.min_speed,
             )
-        return Contact(
-            name=spec.name,
-            position=np.array(frame.position),
-            rotation=np.array(frame.rotation),
-            half_length=spec.half_length,
-            half_width=spec.half_width,
-            friction=spec.friction,
-            mode=ContactMode.PRESCRIBED,
-            normal_force=float(normal_force),
-        )
+        # the validated template moved to the observed palm (copies of the frame's arrays)
+        return self._palm_template.moved(frame.position, frame.rotation, float(normal_force))
 
     def _com_and_split(
         self, state: RobotState, f_des: float, telemetry: Telemetry
@@ -434,7 +451,12 @@ class PushWallController:
         raise NotImplementedError
 
     def _palm_command(
-        self, state: RobotState, wrench: Wrench, f_des: float, s: float
+        self,
+        state: RobotState,
+        wrench: Wrench,
+        f_des: float,
+        s: float,
+        hand_ok: bool | None = None,
     ) -> FrameCommand:
         """Return the palm's task command for the current state-machine state.
 
@@ -447,6 +469,9 @@ class PushWallController:
         control resumes, so it never winds up. A velocity-fed palm off the
         wall would be carried into it by the body's own motion (the CoM
         loop's lag is not seen by the IK): 70 N impacts, measured.
+
+        ``hand_ok`` is whether ``wrench`` is finite, when the caller knows
+        (None: checked here).
         """
         h = self.config.hand
         st = self.sm.state
@@ -455,13 +480,14 @@ class PushWallController:
             p0, r0 = self._palm_start
             a = _min_jerk(s / h.reach_time)
             pos = p0 + a * (self.precontact_position - p0)
-            rot = r0 @ _rot_exp(a * rotation_log(r0.T @ self.palm_rotation))
+            rot = r0 @ _rot_exp(a * self._reach_log)
             self._palm_ref = (pos, rot)
             self._palm_positional = True
             return FrameCommand.hold(pos, rot)
         _, rot = self._palm_ref
         into_wall = -rot[:, 2]  # the palm's z is the normal into the robot
-        hand_ok = all_finite(wrench.force, wrench.torque)
+        if hand_ok is None:
+            hand_ok = all_finite(wrench.force, wrench.torque)
         pressing = (
             hand_ok
             and st in (State.PUSH, State.SLIDE)
@@ -515,15 +541,27 @@ class PushWallController:
         cmd.feedforward[2] = -speed
         return cmd
 
-    def _check_sensors(self, tel: Telemetry, wrench: Wrench, f_l: float, f_r: float) -> bool:
+    def _check_sensors(
+        self,
+        tel: Telemetry,
+        wrench: Wrench,
+        f_l: float,
+        f_r: float,
+        hand_ok: bool | None = None,
+    ) -> bool:
         """Log force readings that turn non-finite (or finite again); return all finite.
 
         A NaN hand reading holds the palm where it is; a NaN sole reading
         stops foot force difference control (its law ignores it); balance
-        goes on with the rest.
+        goes on with the rest. ``hand_ok``: whether ``wrench`` is finite,
+        when the caller knows (None: checked here).
         """
+        if hand_ok is None:
+            hand_ok = all_finite(wrench.force, wrench.torque)
+        if hand_ok and not self._bad_sensors and math.isfinite(f_l) and math.isfinite(f_r):
+            return True  # all finite, as at the last tick: nothing to log
         bad = set()
-        if not all_finite(wrench.force, wrench.torque):
+        if not hand_ok:
             bad.add(_HAND_SENSOR[self.palm_site])
         for site, f in ((names.L_SOLE, f_l), (names.R_SOLE, f_r)):
             if not math.isfinite(f):
@@ -543,6 +581,7 @@ class PushWallController:
         tr: float,
         f_profile: float,
         tel: Telemetry,
+        hand_ok: bool | None = None,
     ) -> tuple[Wrench, float, float]:
         """Check the palm sensor; under a hand-sensor fault, go to the safe behaviour.
 
@@ -556,13 +595,16 @@ class PushWallController:
         the target is 0 the palm backs off (``release``). Balance goes on
         with the feet.
 
+        ``hand_ok``: whether ``wrench`` is finite, when the caller knows
+        (None: checked here).
+
         Returns:
             The wrench and normal force the palm's law uses, and the force
             profile's value (frozen and ramping down under a fault).
         """
         name = _HAND_SENSOR[self.palm_site]
         pressing = self.sm.state in (State.PUSH, State.SLIDE)
-        finite = all_finite(wrench.force, wrench.torque)
+        finite = all_finite(wrench.force, wrench.torque) if hand_ok is None else hand_ok
         world = measurements.wrenches
         feet = [world[_FOOT_SENSOR[s]].force for s in self.feet_specs if _FOOT_SENSOR[s] in world]
         normal = state.frames[self.palm_site].rotation[:, 2]
@@ -629,9 +671,14 @@ class PushWallController:
         f_n = float(wrench.force[2])
         f_l = self._sole_force(measurements, names.L_SOLE)
         f_r = self._sole_force(measurements, names.R_SOLE)
-        sensors_ok = self._check_sensors(tel, wrench, f_l, f_r)
+        hand_ok = all_finite(wrench.force, wrench.torque)
+        sensors_ok = self._check_sensors(tel, wrench, f_l, f_r, hand_ok)
         f_profile = self.reference.force(tr)
-        wrench, f_n, f_profile = self._check_hand(measurements, state, wrench, tr, f_profile, tel)
+        wrench, f_n, f_profile = self._check_hand(
+            measurements, state, wrench, tr, f_profile, tel, hand_ok
+        )
+        # under a hand-sensor fault the palm's law runs on a finite estimate
+        hand_ok = hand_ok or self._hand_fault is not None
         tel.events.extend(self.sm.update(tr, f_n, f_profile))
         if (
             self._hand_fault is not None
@@ -672,13 +719,10 @@ class PushWallController:
         z_dot = self.foot_force.update(
             f_l, f_r, self._feet_des[names.L_SOLE], self._feet_des[names.R_SOLE], self.dt
         )
-        feet = {}
-        for site, (pos, rot) in self._anchors.items():
-            cmd = FrameCommand.hold(pos, rot)
-            cmd.feed[2] = True
+        feet = self._feet_cmds
+        for site, cmd in feet.items():
             cmd.twist[2] = -z_dot if site == names.L_SOLE else z_dot
-            feet[site] = cmd
-        palm_cmd = self._palm_command(state, wrench, f_des, tr - self.sm.entered)
+        palm_cmd = self._palm_command(state, wrench, f_des, tr - self.sm.entered, hand_ok)
 
         self.ik.load(state.qpos())
         res = self.ik.step(
@@ -780,7 +824,9 @@ class CentroidalQPController(PushWallController):
             f_use = self.limiter.update(contacts, palm, f_des)
             self._log_limit(telemetry, f_des, f_use)
             if f_use < f_des:
-                palm = self.palm_contact(state, f_use)
+                # the same contact pressing less (its pose, mode and sliding
+                # direction do not depend on the force): only the force checked
+                palm = palm.with_normal_force(f_use)
                 self._f_applied = f_use
             if f_use > 0.0:
                 contacts.append(palm)
@@ -809,7 +855,7 @@ class CentroidalQPController(PushWallController):
             telemetry.events.append("centroidal QP solved")
         self._last_ok = True
         self._com_raw = np.array(com[:2], dtype=float)
-        by_name = {self.feet_specs[s].name: s for s in self.feet_specs}
+        by_name = self._site_of_contact
         for name, w in result.wrenches.items():
             if name in by_name:
                 self._feet_des[by_name[name]] = float(w.force[2])
