@@ -478,6 +478,24 @@ class _Slot:
     fz_col: Array | None = None  # prescribed: -U[:, 2], the cone's bound per newton
     u_rows: Array | None = None  # view of the upper bounds of its rows
     cols: list[list[float]] | None = None  # the columns of its rotation (x, y, z)
+    # sliding: where in the workspace its per-tick numbers go (see _update_known)
+    scatter: NDArray[np.intp] | None = None
+    scatter_tail: NDArray[np.intp] | None = None  # its last 7: the bounds and the force
+    s_last: list[float] | None = None  # sliding: the direction its M was written for
+
+
+def _flat_index(ws: Array, view: Array) -> NDArray[np.intp]:
+    """Return the indices in ``ws`` (1-D) of a view's elements, in C order."""
+    base = ws.__array_interface__["data"][0]
+    start = (view.__array_interface__["data"][0] - base) // ws.itemsize
+    idx = np.full(view.shape, start, dtype=np.intp)
+    for axis, stride in enumerate(view.strides):
+        shape = [1] * view.ndim
+        shape[axis] = view.shape[axis]
+        idx += (np.arange(view.shape[axis]) * (stride // ws.itemsize)).reshape(shape)
+    out = idx.ravel()
+    assert np.shares_memory(ws, view) and np.array_equal(ws[out], view.ravel())
+    return out
 
 
 def _same_geometry(old: Contact | None, new: Contact) -> bool:
@@ -512,6 +530,8 @@ def _same_matrices(old: Contact | None, new: Contact, same_rotation: bool) -> bo
     return True
 
 
+_FIXED = ContactMode.FIXED
+_PRESCRIBED = ContactMode.PRESCRIBED
 _SIZES = {ContactMode.FIXED: 6, ContactMode.PRESCRIBED: 5, ContactMode.SLIDING: 2}
 _ROWS = {ContactMode.FIXED: 17, ContactMode.PRESCRIBED: 16, ContactMode.SLIDING: 2}
 
@@ -693,6 +713,20 @@ class CentroidalQP:
         self._u = self._lu2[n_in:]
         for slot in slots:
             slot.u_rows = self._u[slot.row : slot.row + slot.n_rows]
+            if slot.size == 2:  # sliding
+                st, r = slot.start, slot.row
+                H = self._H_inv
+                slot.scatter = np.concatenate(
+                    [
+                        _flat_index(ws, slot.M[3:]),
+                        _flat_index(ws, self._J[3:, st : st + 2]),
+                        _flat_index(ws, H[st : st + 2, st : st + 2]),
+                        _flat_index(ws, self._u[r : r + 2]),
+                        _flat_index(ws, self._l[r : r + 2]),
+                        _flat_index(ws, slot.m[:3]),
+                    ]
+                )
+                slot.scatter_tail = slot.scatter[-7:].copy()
         self._n_cone = row
         self._Ccom = np.zeros((2, n))
         self._c0 = np.zeros(2)
@@ -774,11 +808,13 @@ class CentroidalQP:
     def _update_slot(self, slot: _Slot, c: Contact) -> None:
         """Recompute one contact's maps and rows (its Contact object changed)."""
         old = slot.contact
-        same_geometry = _same_geometry(old, c)
+        # a hand's common tick: the same size, friction and bounds (_same_geometry)
         if (
-            same_geometry
-            and c.mode is not ContactMode.FIXED
-            and old is not None
+            old is not None
+            and c.mode is not _FIXED
+            and old.half_length == c.half_length
+            and old.half_width == c.half_width
+            and old.friction == c.friction
             and old.min_normal_force == c.min_normal_force
             and old.max_normal_force == c.max_normal_force
         ):
@@ -795,6 +831,7 @@ class CentroidalQP:
                 self._rotate_prescribed(slot, c, cols)
                 self._update_known(slot, old, c, rotated=True)
                 return
+        same_geometry = _same_geometry(old, c)
         same_rotation = _same_rotation(old, c)
         same_matrices = same_geometry and _same_matrices(old, c, same_rotation)
         R = c.rotation
@@ -918,6 +955,10 @@ class CentroidalQP:
             self._u[slot.row + 1] = c.half_length * N
             self._l[slot.row + 1] = -c.half_length * N
         slot.cols = R.T.tolist()
+        if mode is ContactMode.SLIDING:
+            sd = c.sliding_direction_local
+            assert sd is not None
+            slot.s_last = sd.tolist()  # the direction M's torque rows now hold
         slot.contact = c
 
     def _rotate_prescribed(self, slot: _Slot, c: Contact, cols: list[list[float]]) -> None:
@@ -961,10 +1002,10 @@ class CentroidalQP:
         else:
             self._reasons[slot.index] = None
         px, py, pz = c.position.tolist()
-        moved = old.position is not c.position and old.position.tolist() != [px, py, pz]
         st = slot.start
         J = self._J
-        if c.mode is ContactMode.PRESCRIBED:
+        if c.mode is _PRESCRIBED:
+            moved = old.position is not c.position and old.position.tolist() != [px, py, pz]
             fx, fy, fz = n0 * N, n1 * N, n2 * N
             if moved or rotated:
                 # moments about the origin of the force columns: p x (R e_x), p x (R e_y)
@@ -985,35 +1026,61 @@ class CentroidalQP:
             fx = N * (n0 - mu * (s0 * x0 + s1 * y0))
             fy = N * (n1 - mu * (s0 * x1 + s1 * y1))
             fz = N * (n2 - mu * (s0 * x2 + s1 * y2))
-            s_old = old.sliding_direction_local
-            if s_old is None or s_old.tolist() != [s0, s1]:
+            if slot.s_last != [s0, s1]:  # the direction M's torque rows hold
                 # tau_z = mu (s_x tau_x + s_y tau_y): M's torque rows R[:, :2] + mu R e_z s^T
                 a, b = mu * s0, mu * s1
-                cols = (
-                    (x0 + a * n0, y0 + b * n0),
-                    (x1 + a * n1, y1 + b * n1),
-                    (x2 + a * n2, y2 + b * n2),
-                )
-                M = slot.M
-                M[3:] = cols
-                J[3:, st : st + 2] = M[3:]  # no free force: the moment rows are M's
+                m00, m01 = x0 + a * n0, y0 + b * n0
+                m10, m11 = x1 + a * n1, y1 + b * n1
+                m20, m21 = x2 + a * n2, y2 + b * n2
                 m2 = mu * mu
                 d00, d11, d01 = 1.0 + m2 * s0 * s0, 1.0 + m2 * s1 * s1, m2 * s0 * s1
                 w = self._ww2
                 # P_w's block is written by _reduce (only the proxsuite path needs it)
                 self._pw_pending[st] = ((w * d00, w * d01), (w * d01, w * d11))
                 inv = 1.0 / (w * (1.0 + m2))  # det D = 1 + mu^2 (|s| = 1)
-                H_inv = self._H_inv  # four scalars: cheaper than a 2 x 2 block here
-                H_inv[st, st] = d11 * inv
-                H_inv[st, st + 1] = H_inv[st + 1, st] = -d01 * inv
-                H_inv[st + 1, st + 1] = d00 * inv
-                self._matrices_changed()
-            up, lo, r = self._u, self._l, slot.row
-            up[r] = c.half_width * N
-            lo[r] = -c.half_width * N
-            up[r + 1] = c.half_length * N
-            lo[r + 1] = -c.half_length * N
-        slot.m[:3] = (fx, fy, fz)
+                h01 = -d01 * inv
+                hw, hl = c.half_width * N, c.half_length * N
+                # one scatter into the workspace (slot.scatter): M's torque rows,
+                # J's moment rows of the slot (the same: no free force), the
+                # block of H^-1, the CoP rows' bounds (u, then l) and the force
+                assert slot.scatter is not None
+                self._ws[slot.scatter] = (
+                    m00,
+                    m01,
+                    m10,
+                    m11,
+                    m20,
+                    m21,
+                    m00,
+                    m01,
+                    m10,
+                    m11,
+                    m20,
+                    m21,
+                    d11 * inv,
+                    h01,
+                    h01,
+                    d00 * inv,
+                    hw,
+                    hl,
+                    -hw,
+                    -hl,
+                    fx,
+                    fy,
+                    fz,
+                )
+                slot.s_last = [s0, s1]
+                self._dirty_H = self._dirty_A = True  # _matrices_changed, inline
+                if self.com_bounds is not None:
+                    self._dirty_C = True
+            else:
+                hw, hl = c.half_width * N, c.half_length * N
+                # the CoP rows |tau_x| <= Y N, |tau_y| <= X N and the known force:
+                # the last 7 places of the slot's scatter
+                assert slot.scatter_tail is not None
+                self._ws[slot.scatter_tail] = (hw, hl, -hw, -hl, fx, fy, fz)
+        if c.mode is _PRESCRIBED:
+            slot.m[:3] = (fx, fy, fz)
         self._K_py[slot.index] = [
             fx,
             fy,
@@ -1054,9 +1121,9 @@ class CentroidalQP:
         reduced problem (:meth:`_reduce`) need: J, K, the cone rows and
         bounds, ``d`` and the desired CoM.
         """
-        if type(com_des) is np.ndarray and com_des.shape == (2,) and com_des.dtype == np.float64:
-            cdl = com_des.tolist()  # the common case, without a conversion
-        else:
+        cdl = com_des.tolist() if type(com_des) is np.ndarray else None
+        if cdl is None or len(cdl) != 2 or type(cdl[0]) is not float or type(cdl[1]) is not float:
+            # not the common case (a float64 array of two): convert
             cdl = np.asarray(com_des, dtype=float).ravel().tolist()[:2]
         if len(cdl) != 2 or not (math.isfinite(cdl[0]) and math.isfinite(cdl[1])):
             raise InputError(
@@ -1112,11 +1179,13 @@ class CentroidalQP:
             )
             # d = d_map @ w_share6 is formed where it is needed: the rows of
             # the other contacts' variables are zero
+        reasons = self._reasons
         reason = None
-        for x in self._reasons:
-            if x is not None:
-                reason = x
-                break
+        if any(reasons):  # the reasons are non-empty messages or None
+            for x in reasons:
+                if x is not None:
+                    reason = x
+                    break
         self._problem.infeasible_reason = reason
 
     def _reduce(self) -> CentroidalProblem:
@@ -1537,7 +1606,12 @@ class CentroidalQP:
             d["torque"] = next(rows)
             wrenches[name] = w
         solve_us = (time.perf_counter() - t1) * 1e6
-        fields = self._fast_fields.copy()
+        # The result without the frozen dataclass's __init__, which sets each of
+        # its 14 fields through object.__setattr__ (about 3 us a tick): its
+        # __dict__ filled in place, the same instance (still frozen).
+        result = _new(CentroidalResult)
+        fields = result.__dict__
+        fields.update(self._fast_fields)
         fields["com"] = np.array((cx, cy, self.com_height))
         fields["wrenches"] = wrenches
         fields["com_des"] = np.array(self._cd)
@@ -1545,7 +1619,7 @@ class CentroidalQP:
         fields["solve_time_us"] = solve_us
         fields["contacts"] = tuple(contacts)
         fields["_z"] = z
-        return _result(fields)
+        return result
 
     def _fast_point(self, dual_tol: float) -> tuple[Array, Array, float, float] | None:
         """Solve the KKT system of the previous tick's active set; None when not certified.
@@ -1625,7 +1699,7 @@ class CentroidalQP:
             n_mc = MC.shape[0]
             out = res
             z = res[n_mc : n_mc + n]
-            nu3, nu4 = res[n_mc + n + 3 : n_mc + n + 5].tolist()
+            nu3, nu4 = res.item(n_mc + n + 3), res.item(n_mc + n + 4)
         else:
             r[:6] = (-k0, -k1, mg - k2, -k3 + mg * ya, -k4 - mg * xa, -k5)
             for j, i in bounds:
@@ -1683,18 +1757,6 @@ class CentroidalQP:
 
 
 _new = object.__new__
-
-
-def _result(fields: dict[str, object]) -> CentroidalResult:
-    """Make a CentroidalResult from all its fields without the dataclass __init__.
-
-    The frozen dataclass's __init__ sets each of its 14 fields through
-    object.__setattr__ (about 3 us a tick); this fills the instance's
-    __dict__ in one go, with the same result (the instance stays frozen).
-    """
-    out = object.__new__(CentroidalResult)
-    out.__dict__.update(fields)
-    return out
 
 
 def _check_bounds(com_bounds: ArrayLike | None) -> Array | None:
