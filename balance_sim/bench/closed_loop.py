@@ -22,8 +22,22 @@ Figures (wall-clock, this machine; compare ratios across machines):
   (plant, controller, ground truth, series, fault injection);
 - ``closed_loop_vs_physics_ratio``: their ratio (1.0 is the limit: a free
   controller);
-- ``runner_us_per_tick``: what the loop costs beyond the physics and the
-  controller's step (the runner's bookkeeping), us per tick;
+- ``runner_us_per_tick``: the closed loop per tick minus the physics
+  replay's per tick minus the mean ``controller.step``: what the loop costs
+  beyond the physics *as the replay runs it* and the controller's step. It
+  counts MuJoCo's step running slower in the loop than in the replay (the
+  controller's tick evicts its data from the caches) as the runner's;
+- the in-loop split of a tick, all us per tick, means over the ticks after
+  the first (the loop's steady state, each tick timed whole):
+  ``loop_in_loop_us_per_tick`` (from the end of one tick to the end of the
+  next), ``physics_in_loop_us_per_tick`` (``Plant.step``, timed in the loop),
+  ``controller_in_loop_us_per_tick`` (``controller.step``),
+  ``runner_bookkeeping_us_per_tick`` (the rest: reading the sensors, ground
+  truth, faults, the series row, the log's and progress bar's disabled
+  paths) and ``bench_overhead_us_per_tick`` (the benchmark's own per-tick
+  callback, left out of the bookkeeping): the four add up to the loop;
+  ``physics_in_loop_vs_replay_ratio``: the in-loop step over the replay's;
+  ``in_loop_ticks``: how many ticks that split averages (``ticks - 1``);
 - ``realtime_factor``: simulated time over the loop's wall time;
 - ``*_cpu_s_per_sim_s`` and ``closed_loop_vs_physics_ratio_cpu``: the same
   with the process's CPU time (``time.process_time``) instead of the wall
@@ -107,6 +121,21 @@ def _wrap_observer(controller: Controller, samples: list[float]) -> None:
     observer.update = timed  # type: ignore[union-attr]
 
 
+def _wrap_step(plant: Any, samples: list[float]) -> None:
+    """Time ``plant.step`` into ``samples`` (us) from now on (an instance attribute)."""
+    step = plant.step
+    clock = time.perf_counter
+
+    def timed(n: int = 1) -> Any:
+        t0 = clock()
+        try:
+            return step(n)
+        finally:
+            samples.append((clock() - t0) * 1e6)
+
+    plant.step = timed
+
+
 def _factory(wrap: Callable[[Controller], None]) -> Any:
     from balance_sim.control.factory import make_controller
 
@@ -161,13 +190,25 @@ def bench_closed_loop(
     targets: list[np.ndarray] = []
     plants: list[Any] = []
     clock: dict[str, float] = {}
+    step_us: list[float] = []  # Plant.step in the loop, from the second tick on
+    # s spent in on_tick past its first clock reading: all calls, and the last
+    # one's (outside the window that ends at the last call's first reading)
+    overhead = [0.0, 0.0]
+    wall = time.perf_counter
 
     def on_tick(plant: Any, measurements: Any, output: Any) -> None:
+        t_in = wall()
         if not plants:
             plants.append(plant)
+            _wrap_step(plant, step_us)
             clock["cpu0"] = time.process_time()
+            clock["wall0"] = t_in
         clock["cpu1"] = time.process_time()
+        clock["wall1"] = t_in
         targets.append(plant.joint_targets)  # what the servos got (held if non-finite)
+        spent = wall() - t_in
+        overhead[0] += spent
+        overhead[1] = spent
 
     result = run_scenario(
         loaded,
@@ -198,6 +239,13 @@ def bench_closed_loop(
     ticks = len(s)
     closed_us = closed * period * 1e6
     physics_us = physics * period * 1e6
+    # the in-loop split: the window from the first tick's on_tick to the last
+    # one's holds ticks 2..n whole, each with its step timed
+    steady = max(1, ticks - 1)
+    loop_in_us = (clock["wall1"] - clock["wall0"]) / steady * 1e6 if ticks > 1 else math.nan
+    step_in_us = float(np.mean(step_us)) if step_us else math.nan
+    tick_in_us = float(np.mean(tick[1:])) if ticks > 1 else math.nan
+    overhead_us = (overhead[0] - overhead[1]) / steady * 1e6
     return {
         "scenario": loaded.scenario.name,
         "controller": result.controller,
@@ -217,6 +265,13 @@ def bench_closed_loop(
         "closed_loop_us_per_tick": closed_us,
         "runner_us_per_tick": closed_us - physics_us - float(np.mean(tick)),
         "closed_loop_vs_physics_ratio": closed / physics,
+        "in_loop_ticks": len(step_us),
+        "loop_in_loop_us_per_tick": loop_in_us,
+        "physics_in_loop_us_per_tick": step_in_us,
+        "controller_in_loop_us_per_tick": tick_in_us,
+        "runner_bookkeeping_us_per_tick": loop_in_us - step_in_us - tick_in_us - overhead_us,
+        "bench_overhead_us_per_tick": overhead_us,
+        "physics_in_loop_vs_replay_ratio": step_in_us / physics_us,
         "realtime_factor": realtime,
         "physics_only_cpu_s_per_sim_s": physics_cpu,
         "closed_loop_cpu_s_per_sim_s": closed_cpu,

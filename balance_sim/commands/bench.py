@@ -3,8 +3,9 @@
 Without ``--core``: everything, in one run: the closed loop
 (:mod:`balance_sim.bench.closed_loop`: the controller's tick times, the loop
 and the physics alone per simulated second and their ratio, the real-time
-factor) and then the balance core, with the issue's targets and whether
-they are met. ``--core``: only the balance core: the centroidal QP's
+factor, and the loop's tick split into the physics, the controller and the
+runner's bookkeeping as timed in the loop) and then the balance core, with
+the issue's targets and whether they are met. ``--core``: only the balance core: the centroidal QP's
 build+solve per tick against daqp, quadprog and osqp on the same matrices
 (:mod:`balance_sim.bench.qp`), and the exact CoM support area against
 pypoman when :mod:`balance_sim.bench.csa` is present. ``--profile`` adds a
@@ -138,6 +139,8 @@ HEADLINE = (
     "closed_loop_s_per_sim_s",
     "closed_loop_vs_physics_ratio",
     "closed_loop_vs_physics_ratio_cpu",
+    "physics_in_loop_us_per_tick",
+    "runner_bookkeeping_us_per_tick",
     "realtime_factor",
     "qp_ratio_vs_best_alternative",
     "csa_speedup_vs_pypoman",

@@ -16,6 +16,8 @@ HEADLINE = {
     "closed_loop_s_per_sim_s",
     "closed_loop_vs_physics_ratio",
     "closed_loop_vs_physics_ratio_cpu",
+    "physics_in_loop_us_per_tick",
+    "runner_bookkeeping_us_per_tick",
     "realtime_factor",
     "qp_ratio_vs_best_alternative",
     "csa_speedup_vs_pypoman",
@@ -52,6 +54,27 @@ def test_figures_are_consistent(figures):
         f["closed_loop_us_per_tick"] - f["physics_us_per_tick"] - f["tick_us_mean"]
     )
     assert f["tick_us_p99"] >= f["tick_us_median"] > 0
+
+
+def test_in_loop_split_adds_up_to_the_loop(figures):
+    f = figures
+    n = f["in_loop_ticks"]
+    assert n == f["ticks"] - 1  # every tick after the first had its Plant.step timed
+    parts = (
+        f["physics_in_loop_us_per_tick"],
+        f["controller_in_loop_us_per_tick"],
+        f["runner_bookkeeping_us_per_tick"],
+        f["bench_overhead_us_per_tick"],
+    )
+    assert sum(parts) == pytest.approx(f["loop_in_loop_us_per_tick"], rel=1e-9)
+    assert all(p > 0 for p in parts)
+    # the timed window (ticks 2..n) lies inside the loop's whole wall time ...
+    assert n * f["loop_in_loop_us_per_tick"] < f["ticks"] * f["closed_loop_us_per_tick"]
+    # ... and holds every timed step and every controller step
+    assert n * (parts[0] + parts[1]) < n * f["loop_in_loop_us_per_tick"]
+    assert f["physics_in_loop_vs_replay_ratio"] == pytest.approx(
+        f["physics_in_loop_us_per_tick"] / f["physics_us_per_tick"], rel=1e-12
+    )
     # the parts of the tick are inside it
     for part in ("observer_us_median", "qp_us_median", "ik_us_median"):
         assert 0 < f[part] < f["tick_us_p99"]
