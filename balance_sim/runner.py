@@ -327,6 +327,8 @@ def _loop(
     clock = time.perf_counter
     ok = ControllerStatus.OK
     log_ticks = type(logger) is not RunLogger  # --no-log: no per-tick logging at all
+    has_faults = bool(faults.faults)
+    tilt_deg, slip, cop = _tilt_deg, _slip, _cop  # locals: one lookup less each
     controller.reset(faults.filter(plant.read(), 0.0))
     wipe_path = _wipe_path(sc)
     if wipe_path is not None:
@@ -341,8 +343,11 @@ def _loop(
             gt = plant.ground_truth(with_contacts=False) if log_ticks else None
             # pushes and friction changes; the controller sees the faulty readings
             t = meas.t
-            faults.before_step(plant, t)
-            seen = faults.filter(meas, t)
+            if has_faults:
+                faults.before_step(plant, t)
+                seen = faults.filter(meas, t)
+            else:  # what before_step and filter do without faults: nothing
+                seen = meas
             tic = clock()
             out = controller.step(seen, t)
             tick_us = 1e6 * (clock() - tic)
@@ -353,9 +358,10 @@ def _loop(
                 status = _worst(status, out.status.value)
             for text in tel.events:
                 events.append((t, text))
-            for t_fault, text in faults.pop_events():
-                events.append((t_fault, text))
-                logger.log_event(text, "WARN")
+            if has_faults:  # no faults, no fault events
+                for t_fault, text in faults.pop_events():
+                    events.append((t_fault, text))
+                    logger.log_event(text, "WARN")
             if tel.support_area is not None and len(tel.support_area):
                 if not areas:
                     areas["CSA at rest"] = np.array(tel.support_area)
@@ -377,18 +383,18 @@ def _loop(
                 com,
                 tel.com_estimate,
                 tel.com_target,
-                max(_tilt_deg(site_rot[i_rs, 2, 2]), _tilt_deg(site_rot[i_ls, 2, 2])),
-                max(_slip(r_sole, r_sole0), _slip(l_sole, l_sole0)),
+                max(tilt_deg(site_rot[i_rs, 2, 2]), tilt_deg(site_rot[i_ls, 2, 2])),
+                max(slip(r_sole, r_sole0), slip(l_sole, l_sole0)),
                 tick_us,
                 tel.qp_time_us,
                 tel.ik_time_us,
                 phase_index.get(phase, -1.0),
                 site_pos[i_palm],
-                float(faults.count_active(t)),
+                float(faults.count_active(t)) if has_faults else 0.0,
                 float(w_rf.force[2]),
-                _cop(r_sole, w_rf.force, w_rf.torque),
+                cop(r_sole, w_rf.force, w_rf.torque),
                 float(w_lf.force[2]),
-                _cop(l_sole, w_lf.force, w_lf.torque),
+                cop(l_sole, w_lf.force, w_lf.torque),
             ]
             targets = tel.wrench_targets
             row += [float(w.force[2]) for w in targets.values()]

@@ -250,13 +250,28 @@ class Plant:
         self._contact_lever_idx = c_site2[:, None] * 3 + lever_cols
         self._points = np.empty((2 * ns, 6))
         self._points_site, self._points_com = self._points[:ns], self._points[ns:]
+        self._contact_points = np.empty((2 * ns, 6))
+        self._lever = np.empty((2 * ns, 6))
         self._arm = np.empty((2 * ns, 6))
         self._arm_force = self._arm[:ns]
         self._arm[ns:] = self._s_weight[:, force_cols]
+        self._parent_force = self._parent[:ns]
+        # the cross products' two halves, as views of one product buffer:
+        # rows [:ns] the sensor site's moments, rows [ns:] the link CoM's
+        self._product = np.empty((2 * ns, 6))
+        self._prod_site = (self._product[:ns, :3], self._product[:ns, 3:])
+        self._prod_com = (self._product[ns:, :3], self._product[ns:, 3:])
+        self._moment_com = np.empty((ns, 3))
         # what the wrenches subtract from minus the parent's: [weight; moment of the force]
         self._minus = np.empty((2 * ns, 3))
         self._minus_moment = self._minus[ns:]
         self._minus[:ns] = self._s_weight
+        # the gathered rotations (rows: sensor site x2, contact site x2, flat)
+        # and their views: site to world for the parent's wrench, world to
+        # contact site (transposed) for the local one
+        self._rot = np.empty((4 * ns, 9))
+        self._rot_parent = self._rot[: 2 * ns].reshape(-1, 3, 3)
+        self._rot_local = self._rot[2 * ns :].reshape(-1, 3, 3).transpose(0, 2, 1)
         # Live views of MjData's arrays (MuJoCo never moves them), so that the
         # per-tick reads do not rebuild them attribute by attribute.
         d = self.data
@@ -502,26 +517,30 @@ class Plant:
             sd = self._ft_mean  # the force/torque sensors' means over the tick
         quat, gyro, accel = self._imu_split
         imu = make_imu(imu_data[quat], imu_data[gyro], imu_data[accel])
-        # All four sensors at once (see the module docstring for the equations).
+        # All four sensors at once (see the module docstring for the equations),
+        # every intermediate in a buffer of its own (views set up once): the
+        # same operations on the same layouts as fresh arrays, fewer calls.
         ns = len(self._s_names)
-        rot = self._site_xmat.take(self._rot_sites, axis=0).reshape(-1, 3, 3)
+        self._site_xmat.take(self._rot_sites, axis=0, out=self._rot, mode="clip")
         sd.take(self._ft_idx, out=self._ft, mode="clip")
-        np.matmul(rot[: 2 * ns], self._ft, out=self._parent_out)
+        np.matmul(self._rot_parent, self._ft, out=self._parent_out)
         parent = self._parent  # [force; torque] the parent exerts, world
         # levers from the contact site, of the sensor site and of the link's
         # CoM, and the arm they act on: the cross product's permuted columns
         self._site_xpos_flat.take(self._site_lever_idx, out=self._points_site, mode="clip")
         self._subtree_com_flat.take(self._com_lever_idx, out=self._points_com, mode="clip")
-        lever = self._points - self._site_xpos_flat.take(self._contact_lever_idx)
-        parent[:ns].take(self._force_cols, axis=1, out=self._arm_force, mode="clip")
-        product = lever * self._arm
-        moment = product[:, :3] - product[:, 3:]
+        self._site_xpos_flat.take(self._contact_lever_idx, out=self._contact_points, mode="clip")
+        lever = np.subtract(self._points, self._contact_points, out=self._lever)
+        self._parent_force.take(self._force_cols, axis=1, out=self._arm_force, mode="clip")
+        np.multiply(lever, self._arm, out=self._product)
         # force: -f_parent - weight; torque: -t_parent - lever x f_parent - lever x weight
-        self._minus_moment[...] = moment[:ns]
-        env = -parent - self._minus
+        np.subtract(*self._prod_site, out=self._minus_moment)
+        np.subtract(*self._prod_com, out=self._moment_com)
+        env = np.negative(parent)
+        np.subtract(env, self._minus, out=env)
         t_env = env[ns:]
-        np.subtract(t_env, moment[ns:], out=t_env)
-        local = np.matmul(rot[2 * ns :].transpose(0, 2, 1), env[..., None])[..., 0]
+        np.subtract(t_env, self._moment_com, out=t_env)
+        local = np.matmul(self._rot_local, env[..., None])[..., 0]
         rows = list(env)
         wrenches = dict(zip(self._s_names, map(make_wrench, rows[:ns], rows[ns:]), strict=False))
         rows = list(local)
