@@ -203,6 +203,7 @@ class PushWallController:
         self.palm_spec = _contact_spec(scenario, self.palm_site)
         self._feet_items = tuple(self.feet_specs.items())
         self._site_of_contact = {spec.name: site for site, spec in self._feet_items}
+        self._feet_sensors = tuple(_FOOT_SENSOR[s] for s in self.feet_specs)
         # the pushing palm's contact, validated once: every tick moves it to the
         # observed palm (Contact.moved checks only the pose and the force)
         spec = self.palm_spec
@@ -606,7 +607,7 @@ class PushWallController:
         pressing = self.sm.state in (State.PUSH, State.SLIDE)
         finite = all_finite(wrench.force, wrench.torque) if hand_ok is None else hand_ok
         world = measurements.wrenches
-        feet = [world[_FOOT_SENSOR[s]].force for s in self.feet_specs if _FOOT_SENSOR[s] in world]
+        feet = [world[n].force for n in self._feet_sensors if n in world]
         normal = state.frames[self.palm_site].rotation[:, 2]
         f_feet = feet_normal_force(feet, normal) if len(feet) == 2 else math.nan
         # the force target applied at the previous tick, steady for how long

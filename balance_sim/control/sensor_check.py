@@ -63,8 +63,11 @@ class StuckDetector:
                 compared bit for bit.
             loaded: Whether the sensor is loaded (a stuck check applies).
         """
-        parts = reading if isinstance(reading, tuple) else (reading,)
-        raw = b"".join(np.ascontiguousarray(r, dtype=np.float64).tobytes() for r in parts)
+        # (tobytes gives the C-order bytes of any layout: those of a contiguous copy)
+        if isinstance(reading, tuple):
+            raw = b"".join([np.asarray(r, dtype=np.float64).tobytes() for r in reading])
+        else:
+            raw = np.asarray(reading, dtype=np.float64).tobytes()
         if loaded and raw == self._last:
             self.repeats += 1
         else:
@@ -134,10 +137,13 @@ def feet_normal_force(feet_forces: list[Vec], normal: Vec) -> float:
     """
     # plain floats: a handful of products, where numpy's dispatch on a list of
     # 3-vectors costs tens of microseconds a tick
-    nx, ny = float(normal[0]), float(normal[1])
+    nx, ny = np.asarray(normal, dtype=float).tolist()[:2]
     norm = math.sqrt(nx * nx + ny * ny)
     if norm < 1e-6:
         return math.nan
-    fx = sum(float(f[0]) for f in feet_forces)
-    fy = sum(float(f[1]) for f in feet_forces)
+    fx = fy = 0.0
+    for f in feet_forces:
+        x, y = np.asarray(f, dtype=float).tolist()[:2]
+        fx += x
+        fy += y
     return -(fx * nx + fy * ny) / norm

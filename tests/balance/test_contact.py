@@ -164,3 +164,99 @@ def test_the_rotation_check_is_numpys_allclose_of_rt_r_and_the_identity():
     bad = np.eye(3)
     bad[0, 1] = np.nan
     assert not _orthonormal(bad)
+
+
+_CONTACT_FIELDS = (
+    "name",
+    "position",
+    "rotation",
+    "half_length",
+    "half_width",
+    "friction",
+    "mode",
+    "normal_force",
+    "sliding_direction",
+    "min_normal_force",
+    "max_normal_force",
+    "sliding_direction_local",
+)
+
+
+def _assert_same_contact(a: Contact, b: Contact) -> None:
+    for name in _CONTACT_FIELDS:
+        x, y = getattr(a, name), getattr(b, name)
+        if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
+            np.testing.assert_array_equal(x, y, err_msg=name)
+            assert np.asarray(x).dtype == np.asarray(y).dtype, name
+        else:
+            assert x == y and type(x) is type(y), (name, x, y)
+
+
+def _random_rotation(rng: np.random.Generator) -> np.ndarray:
+    q, r = np.linalg.qr(rng.normal(size=(3, 3)))
+    q = q * np.sign(np.diag(r))
+    return q if np.linalg.det(q) > 0 else -q
+
+
+def test_moved_equals_a_freshly_validated_contact():
+    rng = np.random.default_rng(11)
+    palm = Contact(
+        "hand", np.zeros(3), np.eye(3), 0.05, 0.04, 0.7, mode="prescribed", normal_force=0.0
+    )
+    foot = Contact(
+        "foot", np.zeros(3), np.eye(3), 0.1, 0.05, 0.8, min_normal_force=5.0, max_normal_force=900.0
+    )
+    for _ in range(50):
+        pos, rot = rng.normal(size=3), _random_rotation(rng)
+        fn = float(rng.uniform(0.0, 100.0))
+        moved = palm.moved(pos, rot, fn)
+        _assert_same_contact(moved, palm.with_changes(position=pos, rotation=rot, normal_force=fn))
+        # copies: the caller's arrays may change afterwards
+        assert moved.position is not pos and moved.rotation is not rot
+        pos[0] += 1.0
+        assert moved.position[0] != pos[0]
+        _assert_same_contact(
+            foot.moved(pos, rot, None), foot.with_changes(position=pos, rotation=rot)
+        )
+    # a sliding contact takes the full validation (its direction follows the frame)
+    slide = palm.with_changes(mode="sliding", sliding_direction=np.array([1.0, 0.0, 0.0]))
+    rot = _random_rotation(rng)
+    _assert_same_contact(
+        slide.moved(np.ones(3), rot, 3.0),
+        slide.with_changes(position=np.ones(3), rotation=rot, normal_force=3.0),
+    )
+
+
+def test_moved_rejects_what_the_validation_rejects():
+    palm = Contact(
+        "hand", np.zeros(3), np.eye(3), 0.05, 0.04, 0.7, mode="prescribed", normal_force=0.0
+    )
+    with pytest.raises(InputError, match="position of contact 'hand'"):
+        palm.moved(np.array([0.0, math.nan, 0.0]), np.eye(3), 1.0)
+    with pytest.raises(InputError, match="rotation of contact 'hand'"):
+        palm.moved(np.zeros(3), 2.0 * np.eye(3), 1.0)
+    with pytest.raises(InputError, match="rotation of contact 'hand'"):
+        palm.moved(np.zeros(3), np.eye(2), 1.0)
+    with pytest.raises(InputError, match="normal_force must be a finite number >= 0"):
+        palm.moved(np.zeros(3), np.eye(3), -1.0)
+    with pytest.raises(InputError, match="normal_force must be a finite number >= 0"):
+        palm.moved(np.zeros(3), np.eye(3), None)
+    foot = Contact("foot", np.zeros(3), np.eye(3), 0.1, 0.05, 0.8)
+    with pytest.raises(InputError, match="normal_force must be absent"):
+        foot.moved(np.zeros(3), np.eye(3), 10.0)
+
+
+def test_with_normal_force_equals_a_freshly_validated_contact():
+    palm = Contact(
+        "hand", np.ones(3), np.eye(3), 0.05, 0.04, 0.7, mode="prescribed", normal_force=40.0
+    )
+    lower = palm.with_normal_force(25)
+    _assert_same_contact(lower, palm.with_changes(normal_force=25.0))
+    assert lower.rotation is palm.rotation  # the geometry is shared, not copied
+    slide = palm.with_changes(mode="sliding", sliding_direction=np.array([0.0, 1.0, 0.0]))
+    _assert_same_contact(slide.with_normal_force(7.0), slide.with_changes(normal_force=7.0))
+    with pytest.raises(InputError, match="normal_force must be a finite number >= 0"):
+        palm.with_normal_force(math.inf)
+    foot = Contact("foot", np.zeros(3), np.eye(3), 0.1, 0.05, 0.8)
+    with pytest.raises(InputError, match="normal_force must be absent"):
+        foot.with_normal_force(10.0)

@@ -52,3 +52,39 @@ def test_tangential_compliance_yields_to_friction_and_tilt_to_torque():
     # a desired tangential force (kinetic friction when sliding) is not yielded to
     v2, _ = adm.twist(w, 60.0, np.array([10.0, -5.0]))
     np.testing.assert_allclose(v2, 0.0, atol=1e-15)
+
+
+def _numpy_twist(adm, force, torque, f_des, ft_des):
+    """The law written with numpy arrays (the reference the float code must equal)."""
+    v = np.zeros(3)
+    v[2] = -admittance_speed(f_des, float(force[2]), adm.normal_gain, adm.max_speed)
+    v[:2] = np.clip(adm.tangential_gain * (force[:2] - ft_des), -adm.max_speed, adm.max_speed)
+    w = np.zeros(3)
+    w[:2] = np.clip(adm.rotational_gain * torque[:2], -adm.max_angular_speed, adm.max_angular_speed)
+    if not (np.all(np.isfinite(v)) and np.all(np.isfinite(w))):
+        return np.zeros(3), np.zeros(3)
+    return v, w
+
+
+def test_the_twist_equals_the_numpy_law_bit_for_bit_nan_and_inf_included():
+    rng = np.random.default_rng(3)
+    adm = SurfaceAdmittance(0.003, 0.002, 0.05, max_speed=0.1)
+    specials = [math.nan, math.inf, -math.inf, 0.0, -0.0]
+    for k in range(400):
+        force = rng.normal(0.0, 80.0, 3)
+        torque = rng.normal(0.0, 5.0, 3)
+        if k % 4 == 0:  # a special value somewhere
+            (force if k % 8 == 0 else torque)[rng.integers(3)] = specials[k % 5]
+        ft_des = rng.normal(0.0, 10.0, 2) if k % 2 else None
+        v, w = adm.twist(Wrench(force, torque), 60.0, ft_des)
+        ref_v, ref_w = _numpy_twist(
+            adm, force, torque, 60.0, np.zeros(2) if ft_des is None else ft_des
+        )
+        np.testing.assert_array_equal(v, ref_v)
+        np.testing.assert_array_equal(w, ref_w)
+        assert np.all(np.isfinite(v)) and np.all(np.isfinite(w))
+    # an infinite torque saturates the tilt rate (as np.clip does), a NaN one zeroes the twist
+    _, w = adm.twist(Wrench(np.array([0.0, 0.0, 60.0]), np.array([math.inf, 0.0, 0.0])), 60.0)
+    assert w[0] == adm.max_angular_speed
+    v, w = adm.twist(Wrench(np.array([0.0, 0.0, 50.0]), np.array([math.nan, 0.0, 0.0])), 60.0)
+    np.testing.assert_array_equal(np.concatenate([v, w]), 0.0)

@@ -9,6 +9,7 @@ import pytest
 from balance_sim.control.base import ControllerStatus, Telemetry
 from balance_sim.control.factory import make_controller
 from balance_sim.exceptions import InputError
+from balance_sim.robot import names
 from balance_sim.runner import run_scenario, scene_config
 from balance_sim.scenario import SCENARIO_DIR, load_scenario
 from balance_sim.sim.plant import Plant
@@ -273,3 +274,48 @@ def test_com_smoother_slew_limits_then_filters():
         # the slew limit: never faster than max_speed
         assert np.linalg.norm(sm.slewed - (slewed - step)) <= speed * dt * (1 + 1e-12)
     np.testing.assert_allclose(sm.value, target, atol=1e-9)  # settled
+
+
+def test_the_palm_contact_is_the_freshly_validated_one_and_the_feet_hold_their_anchors(
+    standing,
+):
+    from balance_sim.balance.contact import Contact, ContactMode
+
+    _, plant, ctrl = standing
+    meas = plant.read()
+    state = ctrl.observer.update(meas)
+    spec = ctrl.palm_spec
+    frame = state.frames[ctrl.palm_site]
+    palm = ctrl.palm_contact(state, 35.0)
+    fresh = Contact(
+        name=spec.name,
+        position=np.array(frame.position),
+        rotation=np.array(frame.rotation),
+        half_length=spec.half_length,
+        half_width=spec.half_width,
+        friction=spec.friction,
+        mode=ContactMode.PRESCRIBED,
+        normal_force=35.0,
+    )
+    for name in ("name", "half_length", "half_width", "friction", "mode", "normal_force"):
+        assert getattr(palm, name) == getattr(fresh, name), name
+    np.testing.assert_array_equal(palm.position, fresh.position)
+    np.testing.assert_array_equal(palm.rotation, fresh.rotation)
+    assert palm.sliding_direction is None and palm.max_normal_force is None
+    # its own copies of the frame: the observer may reuse its arrays
+    assert palm.position is not frame.position and palm.rotation is not frame.rotation
+    # the sole commands are built once; each tick sets only their vertical velocity
+    cmds = {site: cmd for site, cmd in ctrl._feet_cmds.items()}
+    for k in range(3):
+        ctrl.step(plant.read(), meas.t + 0.005 * (k + 1))
+        z_dot = ctrl.foot_force.z_dot
+        assert z_dot != 0.0
+        for site, (pos, rot) in ctrl._anchors.items():
+            cmd = ctrl._feet_cmds[site]
+            assert cmd is cmds[site]
+            np.testing.assert_array_equal(cmd.position, pos)
+            np.testing.assert_array_equal(cmd.rotation, rot)
+            np.testing.assert_array_equal(cmd.feed, [False, False, True, False, False, False])
+            sign = -1.0 if site == names.L_SOLE else 1.0
+            np.testing.assert_array_equal(cmd.twist, [0.0, 0.0, sign * z_dot, 0.0, 0.0, 0.0])
+            np.testing.assert_array_equal(cmd.feedforward, 0.0)

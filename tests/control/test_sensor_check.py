@@ -86,3 +86,19 @@ def test_consistency_restarts_when_inactive():
         check.update(70.0, 60.0, active=True)
     assert not check.update(70.0, 60.0, active=False)
     assert math.isnan(check.gap)
+
+
+def test_stuck_compares_the_values_whatever_the_arrays_layout():
+    rng = np.random.default_rng(6)
+    rows = rng.normal(size=(2, 6))
+    strided, packed = StuckDetector(ticks=2), StuckDetector(ticks=2)
+    # a column of a matrix (strided) and its contiguous copy: the same bytes
+    assert not strided.update((rows[:, 0], rows[:, 1]), loaded=True)
+    assert not packed.update((rows[:, 0].copy(), rows[:, 1].copy()), loaded=True)
+    assert strided.update((rows[:, 0].copy(), rows[:, 1].copy()), loaded=True)
+    assert packed.update((rows[:, 0], rows[:, 1]), loaded=True)
+    # one bit of difference is a new reading
+    nudged = rows[:, 1].copy()
+    nudged[0] = np.nextafter(nudged[0], np.inf)
+    assert not strided.update((rows[:, 0], nudged), loaded=True)
+    assert strided.repeats == 0
