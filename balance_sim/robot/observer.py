@@ -90,8 +90,8 @@ class RobotState:
         stance: Soles in contact (normal force above the threshold), sorted.
         sole_forces: Normal force on each sole, N (positive: pressed).
 
-    The observers build the base, CoM and frame arrays of one state as views
-    into one array (one allocation); they are fresh for each state.
+    The observers build every array of one state (base, joints, CoM, frames)
+    as views into one array (one allocation); they are fresh for each state.
     """
 
     t: float
@@ -131,8 +131,18 @@ class RobotState:
         """Return whether every array of the state (frames included) is free of NaN and inf.
 
         Cheaper than :meth:`is_valid` (no orthonormality check): one
-        ``isfinite`` over all the values.
+        ``isfinite`` over all the values. For an observer's state, whose
+        arrays are all views of one array (see :func:`_compose_state`), that
+        array is checked directly, as long as every frame still is such a view
+        (a frame replaced in ``frames`` sends this to the general check).
         """
+        values: NDArray[np.float64] | None = self.__dict__.get("_values")
+        if values is not None and len(self.frames) == len(STATE_FRAMES):
+            for p in self.frames.values():
+                if p.position.base is not values or p.rotation.base is not values:
+                    break
+            else:
+                return bool(np.isfinite(values).all())
         arrays = [
             self.base_position,
             self.base_quat,
@@ -285,8 +295,8 @@ def _compose_state(
 ) -> RobotState:
     """Build a RobotState from a base pose and twist and the base-frame kinematics.
 
-    All on floats; the state's vectors and matrices are views into one array
-    (one numpy call instead of about thirty).
+    All on floats; the state's vectors and matrices (the joints' too) are
+    views into one array (a few numpy calls instead of about thirty).
     """
     px, py, pz = position
     r0, r1, r2, r3, r4, r5, r6, r7, r8 = rot
@@ -313,12 +323,16 @@ def _compose_state(
         v_base[1] + (wz * crx - wx * crz) + (r3 * dx + r4 * dy + r5 * dz),
         v_base[2] + (wx * cry - wy * crx) + (r6 * dx + r7 * dy + r8 * dz),
     ]
+    positions: list[float] = []
+    rotations: list[float] = []
     for rows in kin.placements:
         (a0, a1, a2, ax), (a3, a4, a5, ay), (a6, a7, a8, az) = rows[0], rows[1], rows[2]
-        values += (
+        positions += (
             r0 * ax + r1 * ay + r2 * az + px,
             r3 * ax + r4 * ay + r5 * az + py,
             r6 * ax + r7 * ay + r8 * az + pz,
+        )
+        rotations += (
             r0 * a0 + r1 * a3 + r2 * a6,
             r0 * a1 + r1 * a4 + r2 * a7,
             r0 * a2 + r1 * a5 + r2 * a8,
@@ -329,27 +343,45 @@ def _compose_state(
             r6 * a1 + r7 * a4 + r8 * a7,
             r6 * a2 + r7 * a5 + r8 * a8,
         )
-    buf = np.fromiter(values, dtype=float, count=len(values))
-    frames = {}
-    k = _STATE_HEAD
-    for name in STATE_FRAMES:
-        frames[name] = Pose(buf[k : k + 3], buf[k + 3 : k + 12].reshape(3, 3))
-        k += 12
-    return RobotState(
+    # the frames' positions, then their rotations: one (4, 3) and one (4, 3, 3)
+    # view, whose rows are the frames' (cheaper than a slice and a reshape each)
+    values += positions
+    values += rotations
+    n = len(values)
+    q, qdot = measurements.q, measurements.qdot
+    nj = len(q)
+    buf = np.empty(n + 2 * nj)
+    buf[:n] = values
+    buf[n : n + nj] = q
+    buf[n + nj :] = qdot
+    h, nf = _STATE_HEAD, len(kin.placements)
+    pos = buf[h : h + 3 * nf].reshape(nf, 3)
+    rots = buf[h + 3 * nf : h + 12 * nf].reshape(nf, 3, 3)
+    frames = {name: Pose.make(pos[i], rots[i]) for i, name in enumerate(STATE_FRAMES)}
+    # RobotState's generated __init__ sets its thirteen fields one by one through
+    # object.__setattr__ (frozen): filling the instance's dict directly is the same
+    # object for a third of the cost; _values (not a field) is for is_finite
+    state = _new_object(RobotState)
+    state.__dict__.update(
         t=t,
         base_position=buf[0:3],
         base_quat=buf[3:7],
         base_rotation=buf[7:16].reshape(3, 3),
         base_linear_velocity=buf[16:19],
         base_angular_velocity=buf[19:22],
-        q=np.array(measurements.q, dtype=float),
-        qdot=np.array(measurements.qdot, dtype=float),
+        q=buf[n : n + nj],
+        qdot=buf[n + nj :],
         com=buf[22:25],
         com_velocity=buf[25:28],
         frames=frames,
         stance=tuple(sorted(stance)),
         sole_forces=dict(forces),
+        _values=buf,
     )
+    return state
+
+
+_new_object = object.__new__
 
 
 #: Number of values before the frames in :func:`_compose_state`'s array.
@@ -580,49 +612,107 @@ class KinematicInertialObserver:
         prev = self._state
         if prev is None:
             return self.reset(measurements)
+        # The steps of _weights, _fixed_points, _cop_point, _anchor, _imu_rotation
+        # and _omega, inlined (the same arithmetic in the same order: the same
+        # floats): a Python call costs about as much as the arithmetic it wraps.
         kin = self._kinematics(measurements)
         fz, cop_x, cop_y = _sole_cops(measurements)
         forces = dict(zip(_SOLES, fz, strict=True))
         threshold = self.contact_threshold_N
         loaded = [s for s, f in forces.items() if f > threshold]
         anchors = self.anchors
-        for s in [s for s in anchors if s not in loaded]:
-            del anchors[s]  # lifted off: forget where it was
-            self._anchor_floats.pop(s, None)
+        floats = self._anchor_floats
+        if len(anchors) != len(loaded) or any(s not in loaded for s in anchors):
+            for s in [s for s in anchors if s not in loaded]:
+                del anchors[s]  # lifted off: forget where it was
+                floats.pop(s, None)
         anchored = [s for s in loaded if s in anchors]
 
-        rot_imu = self._imu_rotation(measurements)
+        w, x, y, z = np.asarray(measurements.imu.orientation, dtype=float).tolist()
+        rot_imu = mat_mul9(quat_to_rot9(w, x, y, z), self._imu_b_t)
+        gx, gy, gz = mat_vec9(
+            self._imu_b, np.asarray(measurements.imu.gyro, dtype=float).tolist()
+        )  # the gyro's rate in base axes
         placements = kin.placements
         if anchored:
-            weights = self._weights(anchored, forces)
+            cached = []
+            raw = []
+            for s in anchored:
+                a = floats.get(s)
+                if a is None or a[0] is not anchors[s]:
+                    a = self._anchor(s)
+                cached.append(a)
+                f = forces[s] - threshold
+                raw.append(f if f > 0.0 else 0.0)  # max(f, 0.0)
+            total = sum(raw)
+            if total <= 0.0:
+                weights = [1.0 / len(anchored)] * len(anchored)
+            else:
+                weights = [f / total for f in raw]
             sin = cos = 0.0
             i0, i1, i2, i3, i4, i5 = rot_imu[:6]
-            for s, w in weights.items():
+            for s, wt, a in zip(anchored, weights, cached, strict=True):
                 # Turn the IMU's orientation about the vertical until the sole's
                 # heading (its x axis seen from above) is the anchor's.
                 rows = placements[_FRAME_INDEX[s]]
                 x0, x1, x2 = rows[0][0], rows[1][0], rows[2][0]  # the sole's x axis, base
                 heading = math.atan2(i3 * x0 + i4 * x1 + i5 * x2, i0 * x0 + i1 * x1 + i2 * x2)
-                delta = self._anchor(s)[3] - heading
-                sin += w * math.sin(delta)
-                cos += w * math.cos(delta)
+                delta = a[3] - heading
+                sin += wt * math.sin(delta)
+                cos += wt * math.cos(delta)
             rot = mat_mul9(rot_z9(math.atan2(sin, cos)), rot_imu)
+            r0, r1, r2, r3, r4, r5, r6, r7, r8 = rot
             # The gyro reads the base's angular velocity in IMU axes; rotate it with
             # the estimated orientation (its yaw is ours, not the IMU's).
-            omega = self._omega(rot, measurements)
-            position, v_base = self._fixed_points(kin, rot, omega, weights, cop_x, cop_y)
+            ox = r0 * gx + r1 * gy + r2 * gz
+            oy = r3 * gx + r4 * gy + r5 * gz
+            oz = r6 * gx + r7 * gy + r8 * gz
+            omega = (ox, oy, oz)
+            # the fixed points (see _fixed_points), with _cop_point inlined
+            px = py = pz = vx = vy = vz = 0.0
+            motions = kin.motions
+            for s, wt, a in zip(anchored, weights, cached, strict=True):
+                i = _SOLE_INDEX[s]
+                cx, cy = cop_x[i], cop_y[i]
+                rows = placements[_FRAME_INDEX[s]]
+                (a0, a1, _, sx), (a3, a4, _, sy), (a6, a7, _, sz) = rows[0], rows[1], rows[2]
+                lx, ly, lz, wx, wy, wz = motions[i]
+                arm_x = a0 * cx + a1 * cy  # sole centre -> CoP, base axes (the CoP's z is 0)
+                arm_y = a3 * cx + a4 * cy
+                arm_z = a6 * cx + a7 * cy
+                qx, qy, qz = sx + arm_x, sy + arm_y, sz + arm_z
+                dx = lx + (wy * arm_z - wz * arm_y)  # pdot_c = linear + angular x arm
+                dy = ly + (wz * arm_x - wx * arm_z)
+                dz = lz + (wx * arm_y - wy * arm_x)
+                rp0 = r0 * qx + r1 * qy + r2 * qz  # R p_c
+                rp1 = r3 * qx + r4 * qy + r5 * qz
+                rp2 = r6 * qx + r7 * qy + r8 * qz
+                vp0 = r0 * dx + r1 * dy + r2 * dz  # R pdot_c
+                vp1 = r3 * dx + r4 * dy + r5 * dz
+                vp2 = r6 * dx + r7 * dy + r8 * dz
+                _, (b0, b1, _, b3, b4, _, b6, b7, _), (ax, ay, az), _ = a
+                # anchor * c_i: world, where the CoP point stays (the CoP's z is 0)
+                px += wt * ((b0 * cx + b1 * cy + ax) - rp0)
+                py += wt * ((b3 * cx + b4 * cy + ay) - rp1)
+                pz += wt * ((b6 * cx + b7 * cy + az) - rp2)
+                vx -= wt * ((oy * rp2 - oz * rp1) + vp0)
+                vy -= wt * ((oz * rp0 - ox * rp2) + vp1)
+                vz -= wt * ((ox * rp1 - oy * rp0) + vp2)
+            position: Vec3f = (px, py, pz)
+            v_base: Vec3f = (vx, vy, vz)
         else:
             dt = max(measurements.t - prev.t, 0.0)
             omega_prev = prev.base_angular_velocity
             yaw = yaw_of(prev.base_rotation) + float(omega_prev[2]) * dt
             rot = mat_mul9(rot_z9(yaw - math.atan2(rot_imu[3], rot_imu[0])), rot_imu)
-            omega = self._omega(rot, measurements)
+            omega = mat_vec9(rot, (gx, gy, gz))
             p0, v0 = prev.base_position.tolist(), prev.base_linear_velocity.tolist()
             position = (p0[0] + v0[0] * dt, p0[1] + v0[1] * dt, p0[2] + v0[2] * dt)
             v_base = (v0[0], v0[1], v0[2])
-        for s in loaded:
-            if s not in anchors:  # landed: anchor where it is now
-                self._set_anchor(s, placements[_FRAME_INDEX[s]], rot, position)
+        if len(anchored) != len(loaded):
+            for s in loaded:
+                if s not in anchors:  # landed: anchor where it is now
+                    self._set_anchor(s, placements[_FRAME_INDEX[s]], rot, position)
         self._state = _compose_state(
             measurements.t, position, rot, v_base, omega, kin, measurements, loaded, forces
         )

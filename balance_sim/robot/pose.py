@@ -26,6 +26,20 @@ class Pose:
     rotation: Mat3
 
     @staticmethod
+    def make(position: Vec3, rotation: Mat3) -> Pose:
+        """Return ``Pose(position, rotation)``, built at half the cost (hot paths).
+
+        The generated ``__init__`` of a frozen dataclass sets each field
+        through ``object.__setattr__``; this fills the instance's dict
+        directly. The same object: same fields, equality and repr.
+        """
+        pose = _new_object(Pose)
+        fields = pose.__dict__
+        fields["position"] = position
+        fields["rotation"] = rotation
+        return pose
+
+    @staticmethod
     def identity() -> Pose:
         """Return the identity transform."""
         return Pose(np.zeros(3), np.eye(3))
@@ -52,6 +66,9 @@ class Pose:
             and np.allclose(r.T @ r, np.eye(3), atol=tol)
             and abs(np.linalg.det(r) - 1.0) < tol
         )
+
+
+_new_object = object.__new__
 
 
 def cross(a: Vec3, b: Vec3) -> Vec3:

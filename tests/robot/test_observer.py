@@ -619,3 +619,37 @@ def test_a_replaced_anchor_is_used(robot):
     plain.reset(seq[0])
     # the replacement moved the estimate
     assert np.linalg.norm(state.base_position - plain.update(seq[1]).base_position) > 1e-3
+
+
+def test_is_finite_fast_path_sees_every_value_of_the_state(robot):
+    """An observer's state is checked through its one array: every field's values are in it."""
+    import dataclasses
+
+    state = KinematicInertialObserver(robot).reset(Plant().read())
+    values = state.__dict__["_values"]
+    arrays = [getattr(state, f) for f in STATE_ARRAYS] + [
+        a for p in state.frames.values() for a in (p.position, p.rotation)
+    ]
+    assert all(a.base is values for a in arrays)
+    # the array holds exactly the fields' values, no more
+    assert sum(a.size for a in arrays) == values.size
+    assert state.is_finite()
+    for a in arrays:  # a NaN written in place into any field is seen
+        old = a.flat[0]
+        a.flat[0] = np.nan
+        assert not state.is_finite()
+        a.flat[0] = old
+    assert state.is_finite()
+    # a frame replaced by arrays of its own goes to the general check
+    frames = dict(state.frames)
+    p = frames[names.R_PALM]
+    frames[names.R_PALM] = Pose(p.position.copy(), np.full((3, 3), np.inf))
+    replaced = dataclasses.replace(state, frames=frames)
+    assert not replaced.is_finite()
+    state.frames[names.R_PALM] = Pose(p.position.copy(), np.full((3, 3), np.nan))
+    assert not state.is_finite()
+    # the fast-built state has the dataclass's fields, as its own __init__ sets them
+    copy = dataclasses.replace(state)
+    for f in dataclasses.fields(state):
+        assert getattr(copy, f.name) is getattr(state, f.name), f.name
+    assert "_values" not in copy.__dict__

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from balance_sim.robot.pose import (
+    Pose,
     cross3,
     mat_mul9,
     mat_vec9,
@@ -95,3 +96,17 @@ def test_yaw_helpers():
     turned = with_yaw(tilted, 2.0)
     assert yaw_of(turned) == pytest.approx(2.0, abs=TOL)
     np.testing.assert_allclose(turned.T[:, 2], tilted.T[:, 2], rtol=0, atol=TOL)
+
+
+def test_make_is_the_dataclass_constructor():
+    import dataclasses
+
+    p, r = np.array([1.0, 2.0, 3.0]), rot_z(0.3)
+    fast, plain = Pose.make(p, r), Pose(p, r)
+    assert type(fast) is Pose
+    assert fast.position is p and fast.rotation is r
+    assert [f.name for f in dataclasses.fields(fast)] == ["position", "rotation"]
+    assert repr(fast) == repr(plain)
+    np.testing.assert_array_equal((fast @ plain).position, (plain @ plain).position)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        fast.position = p  # type: ignore[misc]
