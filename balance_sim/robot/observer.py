@@ -138,10 +138,12 @@ class RobotState:
         """
         values: NDArray[np.float64] | None = self.__dict__.get("_values")
         if values is not None and len(self.frames) == len(STATE_FRAMES):
+            views = True
             for p in self.frames.values():
                 if p.position.base is not values or p.rotation.base is not values:
+                    views = False
                     break
-            else:
+            if views:
                 return bool(np.isfinite(values).all())
         arrays = [
             self.base_position,
