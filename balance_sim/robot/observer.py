@@ -136,8 +136,8 @@ class RobotState:
         array is checked directly, as long as every frame still is such a view
         (a frame replaced in ``frames`` sends this to the general check).
         """
-        values: NDArray[np.float64] | None = self.__dict__.get("_values")
-        if values is not None and len(self.frames) == len(STATE_FRAMES):
+        values = self.__dict__.get("_values")
+        if isinstance(values, np.ndarray) and len(self.frames) == len(STATE_FRAMES):
             views = True
             for p in self.frames.values():
                 if p.position.base is not values or p.rotation.base is not values:
