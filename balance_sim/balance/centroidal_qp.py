@@ -478,9 +478,11 @@ class _Slot:
     fz_col: Array | None = None  # prescribed: -U[:, 2], the cone's bound per newton
     u_rows: Array | None = None  # view of the upper bounds of its rows
     cols: list[list[float]] | None = None  # the columns of its rotation (x, y, z)
-    # sliding: where in the workspace its per-tick numbers go (see _update_known)
+    # prescribed and sliding: where in the workspace its per-tick numbers go
+    # (see _update_known), and the last ones (sliding: the bounds and the force,
+    # prescribed: J's moments of the force columns and the force)
     scatter: NDArray[np.intp] | None = None
-    scatter_tail: NDArray[np.intp] | None = None  # its last 7: the bounds and the force
+    scatter_tail: NDArray[np.intp] | None = None
     s_last: list[float] | None = None  # sliding: the direction its M was written for
 
 
@@ -532,6 +534,7 @@ def _same_matrices(old: Contact | None, new: Contact, same_rotation: bool) -> bo
 
 _FIXED = ContactMode.FIXED
 _PRESCRIBED = ContactMode.PRESCRIBED
+_SLIDING = ContactMode.SLIDING
 _SIZES = {ContactMode.FIXED: 6, ContactMode.PRESCRIBED: 5, ContactMode.SLIDING: 2}
 _ROWS = {ContactMode.FIXED: 17, ContactMode.PRESCRIBED: 16, ContactMode.SLIDING: 2}
 
@@ -727,6 +730,20 @@ class CentroidalQP:
                     ]
                 )
                 slot.scatter_tail = slot.scatter[-7:].copy()
+            elif slot.size == 5:  # prescribed: M's and J's frame columns, J's
+                st = slot.start  # moments of the force columns, the known force
+                J = self._J
+                slot.scatter = np.concatenate(
+                    [
+                        _flat_index(ws, slot.M[:3, :2]),
+                        _flat_index(ws, slot.M[3:, 2:]),
+                        _flat_index(ws, J[:3, st : st + 2]),
+                        _flat_index(ws, J[3:, st + 2 : st + 5]),
+                        _flat_index(ws, J[3:, st : st + 2]),
+                        _flat_index(ws, slot.m[:3]),
+                    ]
+                )
+                slot.scatter_tail = slot.scatter[-9:].copy()
         self._n_cone = row
         self._Ccom = np.zeros((2, n))
         self._c0 = np.zeros(2)
@@ -825,11 +842,16 @@ class CentroidalQP:
             if cols == slot.cols:  # the same frame (as _same_rotation tells)
                 self._update_known(slot, old, c)
                 return
-            if c.mode is ContactMode.PRESCRIBED and slot.fz_col is not None:
-                # a pushing hand's frame follows the measured palm: it turns
-                # a little every tick, its cone rows (local) do not change
-                self._rotate_prescribed(slot, c, cols)
+            # a pushing or wiping hand's frame follows the measured palm: it
+            # turns a little every tick, its cone or CoP rows (local) do not change
+            if c.mode is _PRESCRIBED and slot.fz_col is not None:
+                slot.cols = cols
                 self._update_known(slot, old, c, rotated=True)
+                return
+            if c.mode is _SLIDING and slot.cols is not None:
+                slot.cols = cols
+                slot.s_last = None  # M's torque rows depend on the frame too
+                self._update_known(slot, old, c)
                 return
         same_geometry = _same_geometry(old, c)
         same_rotation = _same_rotation(old, c)
@@ -961,34 +983,19 @@ class CentroidalQP:
             slot.s_last = sd.tolist()  # the direction M's torque rows now hold
         slot.contact = c
 
-    def _rotate_prescribed(self, slot: _Slot, c: Contact, cols: list[list[float]]) -> None:
-        """Write a prescribed contact's new frame into M and J (size and bounds unchanged).
-
-        The columns :meth:`_update_slot` writes when only the rotation R of a
-        prescribed contact changed: M = [R e_x, R e_y, 0; 0, R] and J's
-        columns R e_x, R e_y (force rows) and R (moment rows, torque
-        variables); J's moment rows of the force variables, p x (R e_x) and
-        p x (R e_y), follow in :meth:`_update_known` (``rotated``).
-        """
-        R = c.rotation
-        st = slot.start
-        M, J = slot.M, self._J
-        M[:3, :2] = R[:, :2]
-        M[3:, 2:] = R
-        J[:3, st : st + 2] = R[:, :2]
-        J[3:, st + 2 : st + 5] = R
-        slot.cols = cols
-        self._matrices_changed()
-
     def _update_known(
         self, slot: _Slot, old: Contact, c: Contact, *, rotated: bool = False
     ) -> None:
         """Update a prescribed or sliding contact whose frame, size and bounds are unchanged.
 
-        The common per-tick change of a hand (its point, normal force and
-        sliding direction), in floats: the same numbers as :meth:`_update_slot`
-        (to rounding). ``rotated``: a prescribed contact whose frame changed,
-        already written by :meth:`_rotate_prescribed`.
+        The common per-tick change of a hand (its point, normal force, frame
+        and sliding direction), in floats: the same numbers as
+        :meth:`_update_slot` (bit for bit for a prescribed contact, to rounding
+        for a sliding one). ``rotated``: a prescribed contact whose frame
+        (``slot.cols``, already the new one) changed: M = [R e_x, R e_y, 0; 0,
+        R] and J's columns R e_x, R e_y (force rows) and R (moment rows,
+        torque variables) are written too. A sliding contact whose frame
+        changed comes with ``slot.s_last`` None (its M is rewritten).
         """
         assert slot.cols is not None
         (x0, x1, x2), (y0, y1, y2), (n0, n1, n2) = slot.cols
@@ -1003,18 +1010,35 @@ class CentroidalQP:
             self._reasons[slot.index] = None
         px, py, pz = c.position.tolist()
         st = slot.start
-        J = self._J
         if c.mode is _PRESCRIBED:
             moved = old.position is not c.position and old.position.tolist() != [px, py, pz]
             fx, fy, fz = n0 * N, n1 * N, n2 * N
             if moved or rotated:
-                # moments about the origin of the force columns: p x (R e_x), p x (R e_y)
-                J[3:, st : st + 2] = (
-                    (py * x2 - pz * x1, py * y2 - pz * y1),
-                    (pz * x0 - px * x2, pz * y0 - px * y2),
-                    (px * x1 - py * x0, px * y1 - py * y0),
+                # moments about the origin of the force columns, p x (R e_x) and
+                # p x (R e_y) (J[3:, st : st + 2]), and the known force (m), in one
+                # scatter into the workspace; rotated: the frame's columns first
+                cross = (
+                    py * x2 - pz * x1,
+                    py * y2 - pz * y1,
+                    pz * x0 - px * x2,
+                    pz * y0 - px * y2,
+                    px * x1 - py * x0,
+                    px * y1 - py * y0,
+                    fx,
+                    fy,
+                    fz,
                 )
+                if rotated:
+                    assert slot.scatter is not None
+                    r6 = (x0, y0, x1, y1, x2, y2)  # R[:, :2], row-major
+                    r9 = (x0, y0, n0, x1, y1, n1, x2, y2, n2)  # R
+                    self._ws[slot.scatter] = r6 + r9 + r6 + r9 + cross
+                else:
+                    assert slot.scatter_tail is not None
+                    self._ws[slot.scatter_tail] = cross
                 self._matrices_changed()
+            else:
+                slot.m[:3] = (fx, fy, fz)
             assert slot.fz_col is not None and slot.u_rows is not None
             np.multiply(slot.fz_col, N, out=slot.u_rows)
         else:
@@ -1079,8 +1103,6 @@ class CentroidalQP:
                 # the last 7 places of the slot's scatter
                 assert slot.scatter_tail is not None
                 self._ws[slot.scatter_tail] = (hw, hl, -hw, -hl, fx, fy, fz)
-        if c.mode is _PRESCRIBED:
-            slot.m[:3] = (fx, fy, fz)
         self._K_py[slot.index] = [
             fx,
             fy,
