@@ -677,6 +677,70 @@ def test_a_prescribed_hand_whose_frame_turns_every_tick_matches_fresh_solves():
     assert paths[1:].count("active-set") >= 25
 
 
+@pytest.mark.parametrize("compiled", [True, False])
+def test_a_sliding_hand_whose_frame_turns_every_tick_matches_fresh_solves(compiled):
+    """The wiping palm's measured frame turns a little every tick while it slides on a circle."""
+    qp = CentroidalQP(MASS, compiled=compiled)
+    base = hand("sliding", 30.0)
+    u, v = base.rotation[:, 0], base.rotation[:, 1]
+    paths = []
+    for tick in range(30):
+        phase = 0.2 * tick
+        turned = _turned(base.rotation, 0.01 * math.sin(phase), (0.3, 1.0, 0.2))
+        assert not np.array_equal(turned, base.rotation) or tick == 0
+        contacts = [
+            *FEET,
+            base.with_changes(
+                rotation=turned,
+                position=base.position + 0.05 * (math.cos(phase) * u + math.sin(phase) * v),
+                # the same direction in the turned frame for two ticks: then
+                # only the frame changes M's torque rows
+                sliding_direction=turned
+                @ [math.cos(0.4 * (tick // 2)), math.sin(0.4 * (tick // 2)), 0],
+                normal_force=30.0 + 2.0 * math.sin(phase),
+            ),
+        ]
+        com_des = (0.08, 0.002 * math.sin(phase))
+        r = qp.solve_contacts(contacts, com_des)
+        r.check()
+        fresh = CentroidalQP(MASS).solve_contacts(contacts, com_des)
+        _assert_same(r, fresh, tol=1e-9)
+        _assert_same(r, _cold(contacts, com_des))
+        # the hand's force is the sliding force of its turned frame, N (n - mu s)
+        np.testing.assert_allclose(
+            r.wrenches["right_hand"].force, contacts[-1].sliding_force(), rtol=0, atol=1e-9
+        )
+        paths.append(r.solver)
+    assert paths[1:].count("active-set") >= 25
+
+
+def test_the_reduced_problem_after_turning_frames_equals_a_fresh_build():
+    """The per-tick scatters write the same P, q, A, b, C, l, u as a build from scratch."""
+    qp = CentroidalQP(MASS, com_bounds=[[-0.3, 0.3], [-0.2, 0.2]])
+    for mode in ("prescribed", "sliding"):
+        base = hand(mode, 40.0)
+        for tick in range(6):
+            turned = _turned(base.rotation, 0.02 * tick, (0.3, 1.0, 0.2))
+            changes: dict = {
+                "rotation": turned,
+                "position": base.position + np.array([0.0, 1e-3 * tick, 2e-3 * tick]),
+                "normal_force": 40.0 + tick,
+            }
+            if mode == "sliding":
+                changes["sliding_direction"] = turned[:, 0] + 0.3 * tick * turned[:, 1]
+            contacts = [*FEET, base.with_changes(**changes)]
+            qp.solve_contacts(contacts, (0.05, 0.01))
+            ours = qp.build(contacts, (0.05, 0.01)).copy()
+            ref = CentroidalQP(MASS, com_bounds=[[-0.3, 0.3], [-0.2, 0.2]])
+            theirs = ref.build(contacts, (0.05, 0.01))
+            for name in ("P", "q", "A", "b", "C", "l", "u", "com_map", "com_offset"):
+                np.testing.assert_allclose(
+                    getattr(ours, name), getattr(theirs, name), rtol=1e-13, atol=1e-9, err_msg=name
+                )
+            np.testing.assert_allclose(ours.wrench_map_all, theirs.wrench_map_all, atol=1e-13)
+            np.testing.assert_allclose(ours.wrench_offset_all, theirs.wrench_offset_all, atol=1e-12)
+
+
 def test_feasible_agrees_with_solve_contacts_and_answers_on_the_active_set():
     """The probe's verdict: the active-set point proves feasibility, proxsuite decides the rest."""
     stance = load_stance(STANCES / "push_wall_infeasible.toml")
