@@ -90,6 +90,26 @@ class SurfaceAdmittance:
         Returns:
             (v, w): v in m/s, w in rad/s, both in the contact frame.
         """
+        vx, vy, vz, wx, wy = self._rates(wrench_local, f_des, f_tangent_des)
+        return np.array([vx, vy, vz]), np.array([wx, wy, 0.0])
+
+    def twist_vector(
+        self,
+        wrench_local: Wrench,
+        f_des: float,
+        f_tangent_des: NDArray[np.float64] | None = None,
+    ) -> NDArray[np.float64]:
+        """Return :meth:`twist`'s (v, w) as one (6,) array (linear first): an IK command's twist."""
+        vx, vy, vz, wx, wy = self._rates(wrench_local, f_des, f_tangent_des)
+        return np.array([vx, vy, vz, wx, wy, 0.0])
+
+    def _rates(
+        self,
+        wrench_local: Wrench,
+        f_des: float,
+        f_tangent_des: NDArray[np.float64] | None,
+    ) -> tuple[float, float, float, float, float]:
+        """Return (vx, vy, vz, wx, wy) of the law; all 0 when one of them is not finite."""
         # plain floats: numpy's dispatch on 2- and 3-vectors (zeros, clip, an
         # isfinite check) cost more than the arithmetic; the same IEEE results
         fx, fy, fz = np.asarray(wrench_local.force, dtype=float).tolist()
@@ -106,5 +126,5 @@ class SurfaceAdmittance:
         wy = _clip(self.rotational_gain * ty, wmax)
         isfinite = math.isfinite
         if not (isfinite(vx) and isfinite(vy) and isfinite(vz) and isfinite(wx) and isfinite(wy)):
-            return np.zeros(3), np.zeros(3)
-        return np.array([vx, vy, vz]), np.array([wx, wy, 0.0])
+            return 0.0, 0.0, 0.0, 0.0, 0.0
+        return vx, vy, vz, wx, wy

@@ -85,6 +85,8 @@ _FOOT_SENSOR = {names.R_SOLE: names.RIGHT_FOOT_SENSOR, names.L_SOLE: names.LEFT_
 FOOT_MOVE_TOL = (1e-4, 1e-3)
 
 _HAND_SENSOR = {names.R_PALM: names.RIGHT_HAND_SENSOR, names.L_PALM: names.LEFT_HAND_SENSOR}
+#: The pressing palm's velocity-fed axes (vx, vy, vz, wx, wy, wz): all but the yaw.
+_FEED_BUT_YAW = np.array([True, True, True, True, True, False])
 
 #: The palm-feet consistency check (balance_sim.control.sensor_check) runs once
 #: the force target has been steady (within STEADY_FORCE_TOL, N) for
@@ -510,13 +512,13 @@ class PushWallController:
             self._palm_positional = False
             return cmd
         if pressing:
-            v, w = self.admittance.twist(wrench, f_des)
-            cmd = FrameCommand.hold(np.array(palm.position), rot)
-            cmd.feed[:5] = True  # all but the yaw about the normal
-            cmd.twist[:3] = v
-            cmd.twist[3:5] = w[:2]
             self._palm_positional = False
-            return cmd
+            return FrameCommand(
+                np.array(palm.position, dtype=float),
+                np.array(rot, dtype=float),
+                _FEED_BUT_YAW.copy(),  # all but the yaw about the normal
+                self.admittance.twist_vector(wrench, f_des),
+            )
         if not self._palm_positional:
             # resume position control where the palm is
             self._palm_ref = (np.array(palm.position), rot)

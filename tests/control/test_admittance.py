@@ -82,6 +82,10 @@ def test_the_twist_equals_the_numpy_law_bit_for_bit_nan_and_inf_included():
         )
         np.testing.assert_array_equal(v, ref_v)
         np.testing.assert_array_equal(w, ref_w)
+        # the IK's (6,) twist: (v, w), the yaw rate 0
+        vec = adm.twist_vector(Wrench(force, torque), 60.0, ft_des)
+        np.testing.assert_array_equal(vec, np.concatenate([ref_v, ref_w]))
+        assert vec.shape == (6,) and vec[5] == 0.0
         assert np.all(np.isfinite(v)) and np.all(np.isfinite(w))
     # an infinite torque saturates the tilt rate (as np.clip does), a NaN one zeroes the twist
     _, w = adm.twist(Wrench(np.array([0.0, 0.0, 60.0]), np.array([math.inf, 0.0, 0.0])), 60.0)
