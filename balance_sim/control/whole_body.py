@@ -435,6 +435,10 @@ class WholeBodyIK:
         self._lim_tmp = np.zeros(len(dofs))
         self._bu = np.full(nv, 1e30)
         self._bl = np.full(nv, -1e30)
+        # with the limited dofs in one run, the bounds are written in place
+        lim_v = self._lim_v
+        self._bu_lim = self._bu[lim_v] if isinstance(lim_v, slice) else None
+        self._bl_lim = self._bl[lim_v] if isinstance(lim_v, slice) else None
         self._a0 = np.zeros((0, nv))
         self._sense = np.zeros(nv, dtype=np.intc)
 
@@ -556,9 +560,12 @@ class WholeBodyIK:
         com = self.com_task
         # the IK moves the CoM by gain * (target - com): a target shifted by
         # v dt / gain adds the feed-forward v dt
-        target = com_target + com_velocity * (self.dt / com.gain)
-        com.target_com = target
-        t0, t1, t2 = target.tolist()
+        # on floats: numpy's element-wise operations, bit for bit
+        k = self.dt / com.gain
+        g0, g1, g2 = np.asarray(com_target, dtype=float).tolist()
+        v0, v1, v2 = np.asarray(com_velocity, dtype=float).tolist()
+        t0, t1, t2 = g0 + v0 * k, g1 + v1 * k, g2 + v2 * k
+        com.target_com = np.array((t0, t1, t2))
         c0, c1, c2 = self._com_view.tolist()
         err += (t0 - c0, t1 - c1, t2 - c2)
         e = self._e
@@ -577,13 +584,21 @@ class WholeBodyIK:
         np.multiply(self._post_k, self._post_err, out=self._tmp)
         np.subtract(self._tmp, c, out=c)
         q = d.qpos[self._lim_q]
-        g, tmp = self._lim_gain, self._lim_tmp
-        np.subtract(self._lim_upper, q, out=tmp)
-        np.multiply(tmp, g, out=tmp)
-        self._bu[self._lim_v] = tmp
-        np.subtract(self._lim_lower, q, out=tmp)
-        np.multiply(tmp, g, out=tmp)
-        self._bl[self._lim_v] = tmp
+        g = self._lim_gain
+        bu, bl = self._bu_lim, self._bl_lim  # views of the bounds' limited dofs
+        if bu is not None and bl is not None:
+            np.subtract(self._lim_upper, q, out=bu)
+            np.multiply(bu, g, out=bu)
+            np.subtract(self._lim_lower, q, out=bl)
+            np.multiply(bl, g, out=bl)
+        else:
+            tmp = self._lim_tmp
+            np.subtract(self._lim_upper, q, out=tmp)
+            np.multiply(tmp, g, out=tmp)
+            self._bu[self._lim_v] = tmp
+            np.subtract(self._lim_lower, q, out=tmp)
+            np.multiply(tmp, g, out=tmp)
+            self._bl[self._lim_v] = tmp
         x, _, exitflag, _ = daqp.solve(h, c, self._a0, self._bu, self._bl, self._sense)
         if exitflag <= 0:
             return None

@@ -203,3 +203,26 @@ def test_load_gives_minks_kinematics(model):
     conf.update(qpos)
     for field in ("xpos", "xmat", "site_xpos", "site_xmat", "subtree_com", "cdof"):
         np.testing.assert_array_equal(getattr(ik.data, field), getattr(conf.data, field))
+
+
+def test_bounds_written_in_place_equal_the_indexed_writes(model):
+    """The limited dofs' bounds as views of daqp's bounds: the same QP as the indexed path."""
+    fast = WholeBodyIK(model, ControllerConfig(), 0.005)
+    plain = WholeBodyIK(model, ControllerConfig(), 0.005)
+    assert fast._bu_lim is not None and fast._bl_lim is not None  # HRP-4: one run of dofs
+    plain._bu_lim = plain._bl_lim = None  # the general path (index arrays)
+    rng = np.random.default_rng(2)
+    for _ in range(10):
+        args = _random_case(fast, rng)
+        plain.load(fast.data.qpos.copy())
+        plain.posture_task.set_target(fast.posture_task.target_q)
+        v_fast, v_plain = fast._velocity_daqp(*args), plain._velocity_daqp(*args)
+        assert v_fast is not None and v_plain is not None
+        np.testing.assert_array_equal(fast._bu, plain._bu)
+        np.testing.assert_array_equal(fast._bl, plain._bl)
+        np.testing.assert_array_equal(v_fast, v_plain)
+        # the CoM task's target: the feed-forward shift of numpy's arithmetic, bit for bit
+        com_target, com_velocity = args[0], args[1]
+        expected = com_target + com_velocity * (fast.dt / fast.com_task.gain)
+        np.testing.assert_array_equal(fast.com_task.target_com, expected)
+        assert np.all(fast._bu[:6] == 1e30) and np.all(fast._bl[:6] == -1e30)  # the free base
