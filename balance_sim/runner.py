@@ -160,14 +160,19 @@ def _slip(position: NDArray[np.float64], start: NDArray[np.float64]) -> float:
     return math.sqrt(d.dot(d))
 
 
-def _cop(
-    point: NDArray[np.float64], force: NDArray[np.float64], torque: NDArray[np.float64]
-) -> tuple[float, float]:
-    """Centre of pressure (x, y) on a horizontal sole, from a wrench about ``point``, m."""
-    fz = float(force[2])
+def _cop(point: NDArray[np.float64], fz: float, torque: NDArray[np.float64]) -> tuple[float, float]:
+    """Centre of pressure (x, y) on a horizontal sole, from a wrench about ``point``, m.
+
+    Args:
+        point: The sole's centre, world, m.
+        fz: The wrench's vertical force, N (``float(force[2])``).
+        torque: Its torque about ``point``, N m.
+    """
     if fz < 1.0:
         return _NO_COP
-    return (float(point[0]) - float(torque[1]) / fz, float(point[1]) + float(torque[0]) / fz)
+    x, y = point[:2].tolist()
+    tx, ty = torque[:2].tolist()
+    return (x - ty / fz, y + tx / fz)
 
 
 def _row_names(
@@ -329,6 +334,8 @@ def _loop(
     log_ticks = type(logger) is not RunLogger  # --no-log: no per-tick logging at all
     has_faults = bool(faults.faults)
     tilt_deg, slip, cop = _tilt_deg, _slip, _cop  # locals: one lookup less each
+    last_keys: tuple[tuple[str, ...], tuple[str, ...]] | None = None
+    row_names: tuple[str, ...] = ()
     controller.reset(faults.filter(plant.read(), 0.0))
     wipe_path = _wipe_path(sc)
     if wipe_path is not None:
@@ -374,6 +381,7 @@ def _loop(
             r_sole, l_sole = site_pos[i_rs], site_pos[i_ls]
             wrenches = meas.wrenches
             w_rf, w_lf = wrenches[rf_sensor], wrenches[lf_sensor]
+            rf_fz, lf_fz = float(w_rf.force[2]), float(w_lf.force[2])
             row: list[Any] = [
                 tel.hand_force_target,
                 tel.hand_force_measured
@@ -391,15 +399,21 @@ def _loop(
                 phase_index.get(phase, -1.0),
                 site_pos[i_palm],
                 float(faults.count_active(t)) if has_faults else 0.0,
-                float(w_rf.force[2]),
-                cop(r_sole, w_rf.force, w_rf.torque),
-                float(w_lf.force[2]),
-                cop(l_sole, w_lf.force, w_lf.torque),
+                rf_fz,
+                cop(r_sole, rf_fz, w_rf.torque),
+                lf_fz,
+                cop(l_sole, lf_fz, w_lf.torque),
             ]
             targets = tel.wrench_targets
             row += [float(w.force[2]) for w in targets.values()]
-            row += tel.scalars.values()
-            series.append_row(t, _row_names(names_cache, tuple(targets), tuple(tel.scalars)), row)
+            scalars = tel.scalars
+            row += scalars.values()
+            # the same names as the last tick's (the usual case): the same tuple
+            # object, which the series recognises without hashing it
+            keys = (tuple(targets), tuple(scalars))
+            if keys != last_keys:
+                last_keys, row_names = keys, _row_names(names_cache, *keys)
+            series.append_row(t, row_names, row)
             if gt is not None:
                 _log_tick(logger, plant, meas, gt, out, site_of)
             if on_tick is not None:

@@ -165,3 +165,28 @@ def test_series_rows_are_the_plain_formulas_of_each_ticks_readings(loaded, monke
             assert s[f"{side}_fz"][i] == fz
             cop = np.array([p[0] - w.torque[1] / fz, p[1] + w.torque[0] / fz])
             assert s[f"{side}_cop"][i].tobytes() == cop.tobytes()
+
+
+def test_a_run_without_faults_never_calls_the_injector_per_tick(loaded, monkeypatch):
+    from balance_sim.sim.faults import FaultInjector
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("per-tick fault call in a run without faults")
+
+    for method in ("before_step", "pop_events", "count_active", "active"):
+        monkeypatch.setattr(FaultInjector, method, refuse)
+    seen = []
+    filter_ = FaultInjector.filter
+
+    def counted(self, measurements, t):
+        seen.append(t)
+        return filter_(self, measurements, t)
+
+    monkeypatch.setattr(FaultInjector, "filter", counted)
+    result = run_scenario(
+        loaded, log=False, controller_factory=lambda s, p, ground_truth: HoldPosture()
+    )
+    assert result.status == "ok" and len(result.series) == 200
+    assert seen == [0.0]  # only the controller's reset reading
+    np.testing.assert_array_equal(result.series["faults_active"], np.zeros(200))
+    assert result.events == []

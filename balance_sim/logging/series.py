@@ -86,6 +86,9 @@ class RunSeries:
         self._scalar_row: dict[str, int] = {}
         self._block = np.full((0, _stride(self._capacity)), np.nan)
         self._plans: dict[tuple[str, ...], _Plan] = {}
+        # the last row's names (the object) and plan: append_row skips the
+        # lookup (hashing some 40 names) when the same tuple comes again
+        self._last: tuple[tuple[str, ...], _Plan] | None = None
         self.meta: dict[str, str] = dict(meta or {})
 
     def __len__(self) -> int:
@@ -165,13 +168,20 @@ class RunSeries:
             InputError: A value's shape differs from the signal's, a name is
                 repeated, or names and values differ in number.
         """
-        plan = self._plans.get(names)
-        if plan is None or len(values) != len(names):
-            plan = self._plan(names, values)
+        last = self._last
+        if last is not None and last[0] is names and len(values) == len(names):
+            plan = last[1]  # a loop's rows: the very same names tuple again
+        else:
+            cached = self._plans.get(names)
+            if cached is None or len(values) != len(names):
+                cached = self._plan(names, values)
+            plan = cached
+            self._last = (names, plan)
         n = self._n
         if n == self._capacity:
             self._grow()
             plan = self._plan(names, values)
+            self._last = (names, plan)
         self._t[n] = t
         try:
             if plan.scalars is not None:
@@ -267,6 +277,7 @@ class RunSeries:
         self._capacity = capacity
         self._resize_block(self._block.shape[0], _stride(capacity))
         self._plans.clear()  # they hold the old vector columns
+        self._last = None
 
     def to_npz(self, path: str | Path) -> Path:
         """Write the columns to an uncompressed .npz file (exact values).

@@ -8,6 +8,7 @@ to the metrics and the log only.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -91,14 +92,37 @@ _new = object.__new__
 def make_wrench(force: Vec3, torque: Vec3) -> Wrench:
     """Return ``Wrench(force, torque)``, built without the dataclass __init__."""
     out = _new(Wrench)
-    out.__dict__.update(force=force, torque=torque)
+    d = out.__dict__  # item by item: no keyword dict to build (0.27 -> 0.18 us)
+    d["force"] = force
+    d["torque"] = torque
+    return out
+
+
+def make_wrenches(
+    names: tuple[str, ...], forces: Sequence[Vec3], torques: Sequence[Vec3]
+) -> dict[str, Wrench]:
+    """Return ``{name: Wrench(force, torque)}`` over the three sequences, in order.
+
+    The same dictionary as ``dict(zip(names, map(make_wrench, forces, torques)))``.
+    """
+    out: dict[str, Wrench] = {}
+    new, cls = _new, Wrench
+    for name, force, torque in zip(names, forces, torques, strict=True):
+        w = new(cls)
+        d = w.__dict__
+        d["force"] = force
+        d["torque"] = torque
+        out[name] = w
     return out
 
 
 def make_imu(orientation: NDArray[np.float64], gyro: Vec3, accelerometer: Vec3) -> ImuReading:
     """Return ``ImuReading(orientation, gyro, accelerometer)``, built the same way."""
     out = _new(ImuReading)
-    out.__dict__.update(orientation=orientation, gyro=gyro, accelerometer=accelerometer)
+    d = out.__dict__
+    d["orientation"] = orientation
+    d["gyro"] = gyro
+    d["accelerometer"] = accelerometer
     return out
 
 
@@ -112,7 +136,11 @@ def make_measurements(
 ) -> Measurements:
     """Return ``Measurements(t, q, qdot, imu, wrenches, wrenches_local)``, built the same way."""
     out = _new(Measurements)
-    out.__dict__.update(
-        t=t, q=q, qdot=qdot, imu=imu, wrenches=wrenches, wrenches_local=wrenches_local
-    )
+    d = out.__dict__
+    d["t"] = t
+    d["q"] = q
+    d["qdot"] = qdot
+    d["imu"] = imu
+    d["wrenches"] = wrenches
+    d["wrenches_local"] = wrenches_local
     return out

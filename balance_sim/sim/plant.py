@@ -50,7 +50,7 @@ from balance_sim.sim.measurements import (
     Measurements,
     make_imu,
     make_measurements,
-    make_wrench,
+    make_wrenches,
 )
 from balance_sim.sim.scene import SceneConfig, build_model
 
@@ -276,6 +276,8 @@ class Plant:
         # per-tick reads do not rebuild them attribute by attribute.
         d = self.data
         self._sd = d.sensordata
+        self._sd_ft = d.sensordata[self._ft_span]  # views: MuJoCo never moves them
+        self._ft_mean_span = self._ft_mean[self._ft_span]
         self._site_xpos = d.site_xpos
         self._site_xmat = d.site_xmat
         self._subtree_com = d.subtree_com
@@ -416,8 +418,8 @@ class Plant:
         mj_step, warnings = mujoco.mj_step, self._warning_view
         average = self.force_average and n > 0
         if average:
-            acc, span, sd = self._ft_sum, self._ft_span, self._sd
-            acc[:] = 0.0
+            acc, sd_ft = self._ft_sum, self._sd_ft
+            acc.fill(0.0)
         for k in range(n):
             if k == n - 1:
                 self._qpos_meas[:] = self._qpos
@@ -425,14 +427,14 @@ class Plant:
                 self._t_meas = d.time
             mj_step(m, d)
             if average:
-                acc += sd[span]  # this substep's sensors (of its start state)
+                acc += sd_ft  # this substep's sensors (of its start state)
             if any(warnings):
                 self._set_fault(Status.DIVERGED, self._warning_text())
                 return self.status
         if average:
             mean = self._ft_mean
-            mean[:] = sd
-            np.multiply(acc, 1.0 / n, out=mean[span])
+            mean[:] = self._sd
+            np.multiply(acc, 1.0 / n, out=self._ft_mean_span)
             self._ft_mean_valid = True
         z = self._xpos[self._base, 2]
         cos_tilt = self._xmat[self._base, 8]
@@ -542,9 +544,9 @@ class Plant:
         np.subtract(t_env, self._moment_com, out=t_env)
         local = np.matmul(self._rot_local, env[..., None])[..., 0]
         rows = list(env)
-        wrenches = dict(zip(self._s_names, map(make_wrench, rows[:ns], rows[ns:]), strict=False))
+        wrenches = make_wrenches(self._s_names, rows[:ns], rows[ns:])
         rows = list(local)
-        local_w = dict(zip(self._s_names, map(make_wrench, rows[:ns], rows[ns:]), strict=False))
+        local_w = make_wrenches(self._s_names, rows[:ns], rows[ns:])
         q = self._qpos_meas.take(self._joints.qpos)
         qdot = self._qvel_meas.take(self._joints.dof)
         return make_measurements(self._t_meas, q, qdot, imu, wrenches, local_w)

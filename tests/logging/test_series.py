@@ -121,3 +121,28 @@ def test_append_row_errors_name_the_series():
     with pytest.raises(InputError, match="a row has 2 names but 1 values"):
         series.append_row(0.005, ("x", "com"), (1.0,))
     assert len(series) == 1  # no failed row was counted
+
+
+def test_the_same_names_tuple_again_writes_the_same_rows_as_fresh_tuples():
+    # append_row recognises the very tuple object of the last row (a loop's
+    # rows) and skips the lookup: the same columns as equal but new tuples,
+    # across a growth of the columns and a change of layout and back
+    names_a = ("x", "v", "y")
+    names_b = ("y", "x", "w")
+    same, fresh = RunSeries(capacity=2), RunSeries(capacity=2)
+    for i in range(40):
+        layout = names_a if i < 15 or i >= 30 else names_b
+        values = (float(i), np.full(3, -i), 0.5 * i) if layout is names_a else (i, -i, 3.0 * i)
+        same.append_row(0.01 * i, layout, values)
+        fresh.append_row(0.01 * i, tuple(list(layout)), values)
+    assert same.names == fresh.names == ["x", "v", "y", "w"]
+    for name in same:
+        assert same[name].tobytes() == fresh[name].tobytes(), name
+    i = np.arange(40.0)
+    np.testing.assert_array_equal(same["x"], np.where((i >= 15) & (i < 30), -i, i))
+    np.testing.assert_array_equal(same["w"][15:30], 3.0 * i[15:30])
+    assert np.isnan(same["w"][:15]).all() and np.isnan(same["v"][15:30]).all()
+    # the same tuple with too few values is still refused
+    with pytest.raises(InputError, match=r"a row has 3 names but 2 values"):
+        same.append_row(1.0, names_a, (1.0, np.zeros(3)))
+    assert len(same) == 40
