@@ -49,7 +49,7 @@ from numpy.typing import NDArray
 
 from balance_sim.balance.centroidal_qp import CentroidalQP
 from balance_sim.balance.contact import Contact, ContactMode
-from balance_sim.balance.support_area import support_area
+from balance_sim.balance.support_area import SupportArea, support_area
 from balance_sim.control.admittance import SurfaceAdmittance
 from balance_sim.control.base import ControllerStatus, ControlOutput, Telemetry
 from balance_sim.control.config import ControllerConfig
@@ -158,6 +158,16 @@ class ComSmoother:
         else:
             self.value = self.slewed.copy()
         return self.value
+
+
+def _same_objects(a: tuple[Contact, ...], b: list[Contact]) -> bool:
+    """Tell whether a and b hold the very same objects, in the same order."""
+    if len(a) != len(b):
+        return False
+    for x, y in zip(a, b, strict=True):
+        if x is not y:
+            return False
+    return True
 
 
 def _contact_spec(scenario: Scenario, site: str) -> ContactSpec:
@@ -809,6 +819,8 @@ class CentroidalQPController(PushWallController):
         )
         self._last_ok = True
         self._limited = False
+        # the last support area computed: (its contacts, the area, its CoM target)
+        self._csa_memo: tuple[tuple[Contact, ...], SupportArea, Vec] | None = None
 
     def _fault(self, telemetry: Telemetry, message: str) -> ControllerStatus:
         """Hold the last targets; log the message when the fault starts."""
@@ -835,19 +847,26 @@ class CentroidalQPController(PushWallController):
                 contacts.append(palm)
         elif self._limited:
             self._log_limit(telemetry, f_des, f_des)
-        cfg = self.config
-        try:
-            area = support_area(contacts, self.mass, self.gravity, method=cfg.csa_method)
-        except AssumptionError as exc:  # the paper's CSA outside its assumptions
-            telemetry.qp_status = "infeasible"
-            telemetry.qp_time_us = (time.perf_counter() - t0) * 1e6
-            return self._fault(telemetry, f"CoM support area: {exc}")
-        if area.is_empty:
-            telemetry.qp_status = "infeasible"
-            telemetry.qp_time_us = (time.perf_counter() - t0) * 1e6
-            return self._fault(telemetry, "CoM support area empty")
+        memo = self._csa_memo
+        if memo is not None and _same_objects(memo[0], contacts):
+            # the very same (frozen) contacts as at the last tick, e.g. the feet
+            # alone while the palm is off the wall: the same support area
+            area, com_des = memo[1], memo[2].copy()
+        else:
+            cfg = self.config
+            try:
+                area = support_area(contacts, self.mass, self.gravity, method=cfg.csa_method)
+            except AssumptionError as exc:  # the paper's CSA outside its assumptions
+                telemetry.qp_status = "infeasible"
+                telemetry.qp_time_us = (time.perf_counter() - t0) * 1e6
+                return self._fault(telemetry, f"CoM support area: {exc}")
+            if area.is_empty:
+                telemetry.qp_status = "infeasible"
+                telemetry.qp_time_us = (time.perf_counter() - t0) * 1e6
+                return self._fault(telemetry, "CoM support area empty")
+            com_des = area.centroid() if cfg.com_target == "centroid" else area.chebyshev_center()
+            self._csa_memo = (tuple(contacts), area, com_des.copy())
         self._support = area.vertices
-        com_des = area.centroid() if cfg.com_target == "centroid" else area.chebyshev_center()
         result = self.qp.solve_contacts(contacts, com_des)
         telemetry.qp_status = result.status.value
         telemetry.qp_time_us = (time.perf_counter() - t0) * 1e6

@@ -319,3 +319,28 @@ def test_the_palm_contact_is_the_freshly_validated_one_and_the_feet_hold_their_a
             sign = -1.0 if site == names.L_SOLE else 1.0
             np.testing.assert_array_equal(cmd.twist, [0.0, 0.0, sign * z_dot, 0.0, 0.0, 0.0])
             np.testing.assert_array_equal(cmd.feedforward, 0.0)
+
+
+def test_the_same_contacts_reuse_their_support_area_and_new_ones_recompute_it(standing):
+    from balance_sim.balance.support_area import support_area
+
+    _, plant, ctrl = standing
+    state = ctrl.observer.update(plant.read())
+    feet = ctrl.foot_contacts(state)
+    fresh = support_area(feet, ctrl.mass, ctrl.gravity, method=ctrl.config.csa_method)
+    assert ctrl._com_and_split(state, 0.0, Telemetry()) is ControllerStatus.OK
+    first_com = ctrl._com_raw.copy()
+    # the feet alone, the same objects: the area is the memo's, equal to a fresh one
+    assert ctrl._com_and_split(state, 0.0, Telemetry()) is ControllerStatus.OK
+    assert ctrl._csa_memo[0] == tuple(feet)
+    np.testing.assert_array_equal(ctrl._support, fresh.vertices)
+    np.testing.assert_array_equal(ctrl._com_raw, first_com)
+    # the palm pressing: new contacts, a new area (the palm's force moves it)
+    assert ctrl._com_and_split(state, 40.0, Telemetry()) is ControllerStatus.OK
+    palm = ctrl.palm_contact(state, 40.0)
+    pushed = support_area([*feet, palm], ctrl.mass, ctrl.gravity, method=ctrl.config.csa_method)
+    np.testing.assert_allclose(ctrl._support, pushed.vertices, atol=1e-12)
+    assert not np.allclose(pushed.centroid(), fresh.centroid(), atol=1e-3)
+    # back to the feet alone: recomputed (the memo held the palm's stance), the same area
+    assert ctrl._com_and_split(state, 0.0, Telemetry()) is ControllerStatus.OK
+    np.testing.assert_array_equal(ctrl._support, fresh.vertices)
