@@ -245,27 +245,31 @@ class Plant:
         lever_cols, force_cols = np.r_[_P1, _P2], np.r_[_P2, _P1]
         self._force_cols = force_cols
         c_site2 = np.concatenate([self._c_site, self._c_site])
-        self._site_lever_idx = self._s_site[:, None] * 3 + lever_cols
+        site_lever_idx = self._s_site[:, None] * 3 + lever_cols
+        contact_lever_idx = c_site2[:, None] * 3 + lever_cols
+        # one buffer for the gathered points: rows [:2n] the contact sites (the
+        # levers' origin), [2n:3n] the sensor sites, [3n:] the links' CoMs; the
+        # first two gathered from site_xpos in one take
+        self._site_points_idx = np.concatenate([contact_lever_idx, site_lever_idx])
         self._com_lever_idx = self._s_link[:, None] * 3 + lever_cols
-        self._contact_lever_idx = c_site2[:, None] * 3 + lever_cols
-        self._points = np.empty((2 * ns, 6))
-        self._points_site, self._points_com = self._points[:ns], self._points[ns:]
-        self._contact_points = np.empty((2 * ns, 6))
+        gathered = np.empty((4 * ns, 6))
+        self._gathered_sites, self._gathered_com = gathered[: 3 * ns], gathered[3 * ns :]
+        self._contact_points, self._points = gathered[: 2 * ns], gathered[2 * ns :]
         self._lever = np.empty((2 * ns, 6))
         self._arm = np.empty((2 * ns, 6))
         self._arm_force = self._arm[:ns]
         self._arm[ns:] = self._s_weight[:, force_cols]
         self._parent_force = self._parent[:ns]
-        # the cross products' two halves, as views of one product buffer:
-        # rows [:ns] the sensor site's moments, rows [ns:] the link CoM's
+        # the cross products' two halves, as views of one product buffer
         self._product = np.empty((2 * ns, 6))
-        self._prod_site = (self._product[:ns, :3], self._product[:ns, 3:])
-        self._prod_com = (self._product[ns:, :3], self._product[ns:, 3:])
-        self._moment_com = np.empty((ns, 3))
-        # what the wrenches subtract from minus the parent's: [weight; moment of the force]
-        self._minus = np.empty((2 * ns, 3))
-        self._minus_moment = self._minus[ns:]
-        self._minus[:ns] = self._s_weight
+        self._prod_halves = (self._product[:, :3], self._product[:, 3:])
+        # rows [:n] the links' weights, [n:2n] the sensor sites' moments, [2n:]
+        # the links' CoMs' moments: what the wrenches subtract from minus the
+        # parent's is its rows [:2n] ([weight; moment of the force])
+        subtracted = np.empty((3 * ns, 3))
+        subtracted[:ns] = self._s_weight
+        self._moments = subtracted[ns:]
+        self._minus, self._moment_com = subtracted[: 2 * ns], subtracted[2 * ns :]
         # the gathered rotations (rows: sensor site x2, contact site x2, flat)
         # and their views: site to world for the parent's wrench, world to
         # contact site (transposed) for the local one
@@ -529,15 +533,13 @@ class Plant:
         parent = self._parent  # [force; torque] the parent exerts, world
         # levers from the contact site, of the sensor site and of the link's
         # CoM, and the arm they act on: the cross product's permuted columns
-        self._site_xpos_flat.take(self._site_lever_idx, out=self._points_site, mode="clip")
-        self._subtree_com_flat.take(self._com_lever_idx, out=self._points_com, mode="clip")
-        self._site_xpos_flat.take(self._contact_lever_idx, out=self._contact_points, mode="clip")
+        self._site_xpos_flat.take(self._site_points_idx, out=self._gathered_sites, mode="clip")
+        self._subtree_com_flat.take(self._com_lever_idx, out=self._gathered_com, mode="clip")
         lever = np.subtract(self._points, self._contact_points, out=self._lever)
         self._parent_force.take(self._force_cols, axis=1, out=self._arm_force, mode="clip")
         np.multiply(lever, self._arm, out=self._product)
         # force: -f_parent - weight; torque: -t_parent - lever x f_parent - lever x weight
-        np.subtract(*self._prod_site, out=self._minus_moment)
-        np.subtract(*self._prod_com, out=self._moment_com)
+        np.subtract(*self._prod_halves, out=self._moments)
         env = np.negative(parent)
         np.subtract(env, self._minus, out=env)
         t_env = env[ns:]
