@@ -85,6 +85,8 @@ _FOOT_SENSOR = {names.R_SOLE: names.RIGHT_FOOT_SENSOR, names.L_SOLE: names.LEFT_
 FOOT_MOVE_TOL = (1e-4, 1e-3)
 
 _HAND_SENSOR = {names.R_PALM: names.RIGHT_HAND_SENSOR, names.L_PALM: names.LEFT_HAND_SENSOR}
+#: Each state's name, for the telemetry (an enum's .value is a Python-level property).
+_PHASE_NAME = {state: state.value for state in State}
 #: The pressing palm's velocity-fed axes (vx, vy, vz, wx, wy, wz): all but the yaw.
 _FEED_BUT_YAW = np.array([True, True, True, True, True, False])
 
@@ -746,7 +748,7 @@ class PushWallController:
         else:
             tel.events.append(f"IK failed ({res.message}); command held")
             status = ControllerStatus.SENSOR_FAULT
-        tel.phase = self.sm.state.value
+        tel.phase = _PHASE_NAME[self.sm.state]
         tel.com_target = com_target
         tel.com_estimate = np.array(state.com)
         tel.hand_force_target = f_des
@@ -870,13 +872,13 @@ class CentroidalQPController(PushWallController):
         result = self.qp.solve_contacts(contacts, com_des)
         telemetry.qp_status = result.status.value
         telemetry.qp_time_us = (time.perf_counter() - t0) * 1e6
-        com = result.com
-        if not result.ok or not all_finite(com[:2]):
+        com_x, com_y = result.com.tolist()[:2]
+        if not result.ok or not (math.isfinite(com_x) and math.isfinite(com_y)):
             return self._fault(telemetry, f"centroidal QP {result.status.value}: {result.message}")
         if not self._last_ok:
             telemetry.events.append("centroidal QP solved")
         self._last_ok = True
-        self._com_raw = np.array(com[:2], dtype=float)
+        self._com_raw = np.array([com_x, com_y])
         by_name = self._site_of_contact
         for name, w in result.wrenches.items():
             if name in by_name:

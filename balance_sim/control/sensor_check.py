@@ -113,7 +113,10 @@ class ConsistencyCheck:
             active: Whether the check applies (the palm pressing, readings finite).
         """
         if not active:
-            self.reset()
+            if self._values or self._sum or self._above:
+                self.reset()
+            else:  # already reset (the usual case off the wall): only the gap to clear
+                self.gap = math.nan
             return False
         n = max(1, round(self.window / self.dt))
         value = f_sensor - f_feet

@@ -102,3 +102,18 @@ def test_stuck_compares_the_values_whatever_the_arrays_layout():
     nudged[0] = np.nextafter(nudged[0], np.inf)
     assert not strided.update((rows[:, 0], nudged), loaded=True)
     assert strided.repeats == 0
+
+
+def test_consistency_inactive_again_and_again_stays_reset_then_restarts_from_scratch():
+    check, fresh = ConsistencyCheck(DT, persist=0.1), ConsistencyCheck(DT, persist=0.1)
+    for _ in range(100):
+        check.update(70.0, 60.0, active=True)
+    for _ in range(3):  # the first inactive tick resets, the next ones find it reset
+        assert not check.update(70.0, 60.0, active=False)
+        assert math.isnan(check.gap) and not check._values
+        assert check._sum == 0.0 and check._above == 0.0
+    # the history is gone: it behaves as a new check, tick for tick
+    for _ in range(100):
+        assert check.update(70.0, 60.0, active=True) == fresh.update(70.0, 60.0, active=True)
+        assert check.gap == fresh.gap or (math.isnan(check.gap) and math.isnan(fresh.gap))
+    assert check.update(70.0, 60.0, active=True)  # 10 N for longer than persist
