@@ -105,7 +105,7 @@ import proxsuite
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg.lapack import dposv as _dposv
 
-from balance_sim.balance import kkt_kernel
+from balance_sim.balance import kkt_kernel, turn_kernel
 from balance_sim.balance.contact import Contact, ContactMode
 from balance_sim.balance.wrench_cone import cone_rows_local, cone_rows_world
 from balance_sim.exceptions import BalanceSimError, InputError
@@ -1804,7 +1804,8 @@ def warm_up(compiled: bool = True) -> Callable[..., float] | None:
     scipy.optimize and HiGHS's first LP (measured: about 0.4 s of CPU, at the
     first infeasible or failed solve, :func:`_lp_feasible`) and numba's
     import and load of :mod:`~balance_sim.balance.kkt_kernel` from its cache
-    (about 0.4 s, at the first active-set solve; 2-4 s when it compiles).
+    (about 0.4 s, at the first active-set solve; 2-4 s when it compiles),
+    and with it :mod:`~balance_sim.balance.turn_kernel` (the exact CSA's).
     :class:`CentroidalQP` calls this at construction, so a controller that
     builds its QPs in its reset pays it there; later calls cost nothing (the
     import, the LP and the kernel are kept for the process). The results of
@@ -1832,7 +1833,14 @@ def warm_up(compiled: bool = True) -> Callable[..., float] | None:
             method="highs",
         )
         _LP_READY = True
-    return kkt_kernel.load() if compiled else None
+    if not compiled:
+        return None
+    kernel = kkt_kernel.load()
+    if kernel is not None:
+        # the exact CSA's compiled turn too (a controller may ask for that
+        # area every tick): about 5 ms once numba is imported
+        turn_kernel.load()
+    return kernel
 
 
 def _lp_feasible(problem: CentroidalProblem) -> bool:

@@ -31,8 +31,12 @@ vertex), so one arctan2 and one argmin find the entering column; the ratio
 test runs in plain Python over the m rows; ~5 us per pivot here. The crash
 builds the whole starting tableau in one LU solve. Two feet and a hand take
 ~25 pivots on the stance files (symmetric) and ~35 on a generic stance
-(more vertices). :func:`project_by_support_lps` (HiGHS, one LP per
-direction) is the slow fallback for numerical trouble.
+(more vertices). With numba installed the turn runs as one compiled call
+(:mod:`balance_sim.balance.turn_kernel`: the same steps in plain loops; the
+exact CSA of the moved push-wall stance 270 -> 110 us); the numpy path is
+kept for ``compiled=False`` and without numba.
+:func:`project_by_support_lps` (HiGHS, one LP per direction) is the slow
+fallback for numerical trouble.
 """
 
 from __future__ import annotations
@@ -47,6 +51,7 @@ from scipy.linalg.blas import dger as _dger
 from scipy.linalg.blas import drot as _drot
 from scipy.linalg.lapack import dgesv as _dgesv
 
+from balance_sim.balance import turn_kernel
 from balance_sim.balance.polygon import convex_hull
 
 #: Pivot element and reduced-cost tolerance (the rows are scaled to O(1)).
@@ -265,6 +270,8 @@ def project_standard_form(
     b: NDArray[np.float64],
     L: NDArray[np.float64],
     max_pivots: int = 5000,
+    *,
+    compiled: bool = True,
 ) -> Projection2D:
     """Return the polygon L({x >= 0 : A x = b}), exactly, by a parametric simplex.
 
@@ -274,6 +281,10 @@ def project_standard_form(
         L: (2, n) projection.
         max_pivots: Safety cap; exceeding it raises RuntimeError (numerical
             trouble; the caller may fall back to another method).
+        compiled: Run the turn as one numba-compiled call
+            (:mod:`balance_sim.balance.turn_kernel`) when numba is installed;
+            False (or no numba): the numpy path, the same pivots and vertices
+            to rounding.
 
     Returns:
         The polygon, or the status "infeasible" or "unbounded".
@@ -296,10 +307,12 @@ def project_standard_form(
     # optimal for d = (1, 0); ties along d' = (0, 1) are the turn's first pivots
     if T[m, :-1].max() > _TOL and tab.optimize(m, max_pivots, False) == "unbounded":
         return Projection2D("unbounded", np.zeros((0, 2)), tab.pivots, np.array([1.0, 0.0]))
-    return _turn(tab, L, max_pivots)
+    return _turn(tab, L, max_pivots, compiled)
 
 
-def _turn(tab: _Tableau, L: NDArray[np.float64], max_pivots: int) -> Projection2D:
+def _turn(
+    tab: _Tableau, L: NDArray[np.float64], max_pivots: int, compiled: bool = True
+) -> Projection2D:
     """Turn the direction once around the circle from an optimal basis for theta = 0.
 
     The two objective rows are kept negated and in the frame that turns with
@@ -327,6 +340,33 @@ def _turn(tab: _Tableau, L: NDArray[np.float64], max_pivots: int) -> Projection2
     """
     T = tab.T = np.asfortranarray(tab.T)  # the flat view below needs Fortran order
     m = tab.m
+    kernel = turn_kernel.load() if compiled else None
+    if kernel is not None:
+        # the same steps in one compiled call (balance_sim.balance.turn_kernel)
+        basis_arr = np.array(tab.basis, dtype=np.int64)
+        out = np.empty((max_pivots + 2, 2))
+        info = np.zeros(4)
+        status = kernel(
+            T,
+            m,
+            basis_arr,
+            np.ascontiguousarray(L[0]),
+            np.ascontiguousarray(L[1]),
+            tab.pivots,
+            max_pivots,
+            _TOL,
+            _ANGLE_TOL,
+            _SAME_POINT,
+            out,
+            info,
+        )
+        tab.basis = basis_arr.tolist()
+        tab.pivots = int(info[1])
+        if status == turn_kernel.TOO_MANY_PIVOTS:
+            raise RuntimeError("parametric simplex did not terminate")
+        if status == turn_kernel.UNBOUNDED:
+            return Projection2D("unbounded", np.zeros((0, 2)), tab.pivots, info[2:4].copy())
+        return Projection2D("ok", out[: int(info[0])].copy(), tab.pivots)
     n = T.shape[1] - 1
     rows = T[m : m + 2]  # the turning objective rows, a view
     np.negative(rows, out=rows)
