@@ -19,7 +19,7 @@ Use :func:`make_observer` to build either from a scenario's setting::
     observer = make_observer(scenario.robot.observer, robot,
                              ground_truth=plant.ground_truth)  # GT kind only
     state = observer.reset(plant.read())      # robot standing: anchors the soles
-    state = observer.update(measurements)     # every tick (~45 us)
+    state = observer.update(measurements)     # every tick (~23 us compiled, ~40 us not)
     state.com, state.frames["r_palm"], state.qpos()  # qpos: mink's convention
 """
 
@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 
 from balance_sim.exceptions import AssumptionError, InputError, ModelError
 from balance_sim.robot import names
+from balance_sim.robot import observer_kernel as kern
 from balance_sim.robot.pinocchio_model import RawBaseKinematics, RobotModel
 from balance_sim.robot.pose import (
     Pose,
@@ -356,7 +357,26 @@ def _compose_state(
     buf[:n] = values
     buf[n : n + nj] = q
     buf[n + nj :] = qdot
-    h, nf = _STATE_HEAD, len(kin.placements)
+    return _state_from_buffer(t, buf, len(kin.placements), nj, stance, forces)
+
+
+def _state_from_buffer(
+    t: float,
+    buf: NDArray[np.float64],
+    nf: int,
+    nj: int,
+    stance: Sequence[str],
+    forces: Mapping[str, float],
+) -> RobotState:
+    """Return the RobotState whose arrays are views of ``buf`` (:func:`_compose_state`'s layout).
+
+    The layout: base position (3), quaternion (4), rotation (9), linear and
+    angular velocity (3 + 3), CoM and its velocity (3 + 3), the ``nf`` frames'
+    positions (3 each) then rotations (9 each), the joints (``nj``) and their
+    rates (``nj``).
+    """
+    h = _STATE_HEAD
+    n = h + 12 * nf
     pos = buf[h : h + 3 * nf].reshape(nf, 3)
     rots = buf[h + 3 * nf : h + 12 * nf].reshape(nf, 3, 3)
     frames = {name: Pose.make(pos[i], rots[i]) for i, name in enumerate(STATE_FRAMES)}
@@ -450,13 +470,20 @@ class KinematicInertialObserver:
 
     The arithmetic is on Python floats (3-vectors, 3x3 matrices as 9-tuples):
     numpy's per-call overhead made the update twice as slow (~0.1 ms against
-    ~45 us). ``tests/robot/test_observer.py`` checks it against a
-    numpy reference of the same equations to 1e-12.
+    ~40 us). With numba installed, the update's arithmetic runs as one
+    compiled call (:mod:`balance_sim.robot.observer_kernel`, ~23 us in all):
+    the same operations in the same order, the same floats (checked bit for
+    bit against the Python path). ``tests/robot/test_observer.py`` checks
+    both against a numpy reference of the same equations to 1e-12.
 
     Args:
         model: The controller's robot model.
         contact_threshold_N: Normal force above which a sole is in contact, N.
         origin: World position of the loaded soles' midpoint at reset, m.
+        compiled: Run :meth:`update`'s arithmetic compiled by numba when it is
+            installed (the first observer built pays the kernel's load, ~0.6 s
+            of CPU, or its compilation, 2 s, once per installation); False:
+            the Python path, same results.
 
     Raises:
         ModelError: if the model lacks a sole, palm or IMU frame.
@@ -468,6 +495,7 @@ class KinematicInertialObserver:
         *,
         contact_threshold_N: float = DEFAULT_CONTACT_THRESHOLD_N,
         origin: Sequence[float] = (0.0, 0.0, 0.0),
+        compiled: bool = True,
     ):
         if not contact_threshold_N > 0.0:
             raise InputError(
@@ -487,6 +515,16 @@ class KinematicInertialObserver:
         self._imu_b_t: Rot9 = _rot9(self._imu_in_base.T)
         self._ids = _Frames(model)
         self._state: RobotState | None = None
+        # the compiled update's input workspace (see observer_kernel), and views of it
+        self._kernel = kern.load() if compiled else None
+        ws = np.zeros(kern.WS_SIZE)
+        ws[kern.WS_IMU_B : kern.WS_IMU_B + 9] = self._imu_b
+        ws[kern.WS_IMU_BT : kern.WS_IMU_BT + 9] = self._imu_b_t
+        self._ws = ws
+        self._ws_placements = ws[kern.WS_P : kern.WS_P + 16 * len(STATE_FRAMES)].reshape(-1, 4, 4)
+        self._ws_motions = ws[kern.WS_M : kern.WS_M + 6 * len(_SOLES)].reshape(-1, 6)
+        self._ws_com = ws[kern.WS_COM : kern.WS_COM + 3]
+        self._ws_vcom = ws[kern.WS_VCOM : kern.WS_VCOM + 3]
 
     @property
     def state(self) -> RobotState | None:
@@ -518,6 +556,8 @@ class KinematicInertialObserver:
             pos = pose.position.tolist()
             cached = (pose, rot, (pos[0], pos[1], pos[2]), math.atan2(rot[3], rot[0]))
             self._anchor_floats[sole] = cached
+            k = kern.WS_ANC + 13 * _SOLE_INDEX[sole]
+            self._ws[k : k + 13] = [*rot, *cached[2], cached[3]]
         return cached
 
     def _set_anchor(self, sole: str, placement: list[list[float]], rot: Rot9, p: Vec3f) -> None:
@@ -614,6 +654,9 @@ class KinematicInertialObserver:
         prev = self._state
         if prev is None:
             return self.reset(measurements)
+        kernel = self._kernel
+        if kernel is not None and "_values" in prev.__dict__:
+            return self._update_compiled(measurements, prev, kernel)
         # The steps of _weights, _fixed_points, _cop_point, _anchor, _imu_rotation
         # and _omega, inlined (the same arithmetic in the same order: the same
         # floats): a Python call costs about as much as the arithmetic it wraps.
@@ -720,11 +763,89 @@ class KinematicInertialObserver:
         )
         return self._state
 
+    def _update_compiled(
+        self,
+        measurements: Measurements,
+        prev: RobotState,
+        kernel: Callable[..., None],
+    ) -> RobotState:
+        """:meth:`update`'s arithmetic in one compiled call (:mod:`observer_kernel`).
+
+        The same steps and the same floats as the Python path; here Python
+        only gathers the inputs into the workspace, keeps the anchors and the
+        stance, and wraps the kernel's array in the state.
+        """
+        ids = self._ids
+        self.model.base_kinematics_into(
+            measurements.q,
+            measurements.qdot,
+            ids.frames,
+            ids.soles,
+            self._ws_placements,
+            self._ws_motions,
+            self._ws_com,
+            self._ws_vcom,
+        )
+        fz, cop_x, cop_y = _sole_cops(measurements)
+        forces = dict(zip(_SOLES, fz, strict=True))
+        threshold = self.contact_threshold_N
+        loaded = [s for s, f in forces.items() if f > threshold]
+        anchors = self.anchors
+        floats = self._anchor_floats
+        if len(anchors) != len(loaded) or any(s not in loaded for s in anchors):
+            for s in [s for s in anchors if s not in loaded]:
+                del anchors[s]  # lifted off: forget where it was
+                floats.pop(s, None)
+        flags = [0.0, 0.0]
+        n_anchored = 0
+        for s in loaded:
+            if s in anchors:
+                a = floats.get(s)
+                if a is None or a[0] is not anchors[s]:
+                    self._anchor(s)  # (re)writes the workspace's anchor row
+                flags[_SOLE_INDEX[s]] = 1.0
+                n_anchored += 1
+        ws = self._ws
+        imu = measurements.imu
+        ws[kern.WS_QUAT : kern.WS_QUAT + 4] = imu.orientation
+        ws[kern.WS_GYRO : kern.WS_GYRO + 3] = imu.gyro
+        ws[kern.WS_FZ : kern.WS_DT + 1] = [
+            fz[0],
+            fz[1],
+            cop_x[0],
+            cop_y[0],
+            cop_x[1],
+            cop_y[1],
+            flags[0],
+            flags[1],
+            threshold,
+            max(measurements.t - prev.t, 0.0),
+        ]
+        q = np.asarray(measurements.q, dtype=float)
+        qdot = np.asarray(measurements.qdot, dtype=float)
+        nf, nj = len(STATE_FRAMES), len(q)
+        buf = np.empty(_STATE_HEAD + 12 * nf + 2 * nj)
+        kernel(ws, prev.__dict__["_values"], q, qdot, buf)
+        if n_anchored != len(loaded):
+            for s in loaded:
+                if s not in anchors:  # landed: anchored where it is now (its state frame)
+                    f = _FRAME_INDEX[s]
+                    p, r = _STATE_HEAD + 3 * f, _STATE_HEAD + 3 * nf + 9 * f
+                    anchors[s] = Pose(buf[p : p + 3].copy(), buf[r : r + 9].reshape(3, 3).copy())
+                    self._anchor(s)
+        self._state = _state_from_buffer(measurements.t, buf, nf, nj, loaded, forces)
+        return self._state
+
 
 #: Index of each sole in STATE_FRAMES (RawBaseKinematics.placements).
 _FRAME_INDEX: dict[str, int] = {s: STATE_FRAMES.index(s) for s in _SOLES}
 #: Index of each sole in _SOLES (RawBaseKinematics.motions, _sole_cops' lists).
 _SOLE_INDEX: dict[str, int] = {s: i for i, s in enumerate(_SOLES)}
+# the compiled update's layout: the soles are the first frames, in _SOLES order
+if [_FRAME_INDEX[s] for s in _SOLES] != list(range(len(_SOLES))) or kern.FRAMES != len(
+    STATE_FRAMES
+):  # pragma: no cover - a change of STATE_FRAMES must update observer_kernel
+    raise AssertionError("observer_kernel assumes STATE_FRAMES = (soles..., palms...)")
 
 
 def _rot9(rot: NDArray[np.float64]) -> Rot9:

@@ -376,6 +376,55 @@ class RobotModel:
         motions = [gfv(model, data, i, lwa).vector.tolist() for i in motion_ids]
         return RawBaseKinematics(com, data.vcom[0].tolist(), placements, motions)
 
+    def base_kinematics_into(
+        self,
+        joints: Vec,
+        joints_dot: Vec,
+        frame_ids: Sequence[int],
+        motion_ids: Sequence[int],
+        placements: NDArray[np.float64],
+        motions: NDArray[np.float64],
+        com: Vec,
+        com_velocity: Vec,
+    ) -> None:
+        """Write :meth:`base_kinematics_raw`'s quantities into arrays (the compiled observer).
+
+        The same pinocchio pass and the same values, written instead of
+        returned as lists.
+
+        Args:
+            joints: Joint angles, rad, ``joint_names`` order.
+            joints_dot: Joint velocities, rad/s.
+            frame_ids: Pinocchio ids of the frames to place (see :meth:`frame_id`).
+            motion_ids: Pinocchio ids of the frames whose velocities to return.
+            placements: (len(frame_ids), 4, 4): each frame's homogeneous matrix
+                in the base frame.
+            motions: (len(motion_ids), 6): each motion frame's velocity
+                relative to the base, base axes, linear then angular.
+            com: (3,): the CoM in the base frame, m.
+            com_velocity: (3,): its velocity due to the joints, m/s.
+        """
+        q = self._q0
+        v = self._v0
+        if self._q_slice is not None:
+            q[self._q_slice] = joints
+        else:
+            q[self.joint_q_index] = joints
+        if self._v_slice is not None:
+            v[self._v_slice] = joints_dot
+        else:
+            v[self.joint_v_index] = joints_dot
+        model, data = self.model, self.data
+        com[:] = pin.centerOfMass(model, data, q, v, False)
+        com_velocity[:] = data.vcom[0]
+        ufp = pin.updateFramePlacement
+        for k, i in enumerate(frame_ids):
+            placements[k] = ufp(model, data, i).homogeneous
+        gfv = pin.getFrameVelocity
+        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        for k, i in enumerate(motion_ids):
+            motions[k] = gfv(model, data, i, lwa).vector
+
     def frame_id(self, name: str) -> int:
         """Return the pinocchio id of a frame looked up at construction.
 

@@ -653,3 +653,46 @@ def test_is_finite_fast_path_sees_every_value_of_the_state(robot):
     for f in dataclasses.fields(state):
         assert getattr(copy, f.name) is getattr(state, f.name), f.name
     assert "_values" not in copy.__dict__
+
+
+def test_compiled_update_is_the_python_update_bit_for_bit(robot):
+    """The numba kernel's update gives the Python path's floats, through every contact case.
+
+    Resets, flights (propagation without anchors), landings (new anchors)
+    and a replaced anchor; states and anchors compared exactly.
+    """
+    from balance_sim.robot import observer_kernel
+
+    if observer_kernel.load() is None:
+        pytest.skip("numba is not installed: only the Python path exists")
+    fast = KinematicInertialObserver(robot)
+    plain = KinematicInertialObserver(robot, compiled=False)
+    assert fast._kernel is not None and plain._kernel is None
+    seq = random_measurements(400, 5)
+    stances, landings = set(), 0
+    for k, meas in enumerate(seq):
+        if k in (0, 250):
+            a, b = fast.reset(meas), plain.reset(meas)
+        else:
+            before = set(fast.anchors)
+            a, b = fast.update(meas), plain.update(meas)
+            landings += len(set(fast.anchors) - before)
+        if k == 120 and names.R_SOLE in fast.anchors:  # a replaced anchor takes effect
+            moved = Pose(fast.anchors[names.R_SOLE].position + 0.01, rot_z(0.05))
+            fast.anchors[names.R_SOLE] = plain.anchors[names.R_SOLE] = moved
+        assert a.t == b.t
+        for f in STATE_ARRAYS:
+            np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f"{k} {f}")
+        assert a.stance == b.stance and a.sole_forces == b.sole_forces
+        assert list(a.frames) == list(b.frames)
+        for n in a.frames:
+            np.testing.assert_array_equal(a.frames[n].position, b.frames[n].position)
+            np.testing.assert_array_equal(a.frames[n].rotation, b.frames[n].rotation)
+        assert set(fast.anchors) == set(plain.anchors)
+        for s in fast.anchors:
+            np.testing.assert_array_equal(fast.anchors[s].position, plain.anchors[s].position)
+            np.testing.assert_array_equal(fast.anchors[s].rotation, plain.anchors[s].rotation)
+        assert a.is_finite()
+        stances.add(a.stance)
+    assert stances == {(), (names.L_SOLE,), (names.R_SOLE,), (names.L_SOLE, names.R_SOLE)}
+    assert landings >= 2

@@ -210,3 +210,21 @@ def test_frame_id_of_a_missing_frame_is_a_model_error():
     assert robot.frame_id(names.R_SOLE) == robot.frame_ids[names.R_SOLE]
     with pytest.raises(ModelError, match=r"frame \(site\) 'l_palm' does not exist"):
         robot.frame_id(names.L_PALM)
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_base_kinematics_into_writes_the_raw_values(robot, mj, seed):
+    """The array-writing pass (the compiled observer's) gives base_kinematics_raw's floats."""
+    model, data = mj
+    random_state(model, data, np.random.default_rng(700 + seed))
+    joints, rates = data.qpos[7:].copy(), data.qvel[6:].copy()
+    frames = [robot.frame_id(n) for n in (names.R_SOLE, names.L_PALM, names.IMU_SITE)]
+    motions = [robot.frame_id(n) for n in (names.L_SOLE, names.R_PALM)]
+    raw = robot.base_kinematics_raw(joints, rates, frames, motions)
+    placements, mo = np.full((3, 4, 4), np.nan), np.full((2, 6), np.nan)
+    com, vcom = np.full(3, np.nan), np.full(3, np.nan)
+    robot.base_kinematics_into(joints, rates, frames, motions, placements, mo, com, vcom)
+    np.testing.assert_array_equal(placements, np.array(raw.placements))
+    np.testing.assert_array_equal(mo, np.array(raw.motions))
+    np.testing.assert_array_equal(com, raw.com)
+    np.testing.assert_array_equal(vcom, raw.com_velocity)
