@@ -108,14 +108,17 @@ def _min_jerk(s: float) -> float:
     return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
 
 
+_EYE3 = np.eye(3)
+
+
 def _rot_exp(w: Vec) -> NDArray[np.float64]:
     """Rodrigues' formula: the rotation of rotation vector w (rad)."""
     angle = float(np.linalg.norm(w))
     if angle < 1e-12:
         return np.eye(3)
-    k = w / angle
-    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + math.sin(angle) * kx + (1.0 - math.cos(angle)) * kx @ kx
+    x, y, z = (w / angle).tolist()
+    kx = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    return _EYE3 + math.sin(angle) * kx + (1.0 - math.cos(angle)) * kx @ kx
 
 
 @dataclass

@@ -344,3 +344,19 @@ def test_the_same_contacts_reuse_their_support_area_and_new_ones_recompute_it(st
     # back to the feet alone: recomputed (the memo held the palm's stance), the same area
     assert ctrl._com_and_split(state, 0.0, Telemetry()) is ControllerStatus.OK
     np.testing.assert_array_equal(ctrl._support, fresh.vertices)
+
+
+def test_rot_exp_is_the_rotation_of_the_rotation_vector():
+    from scipy.spatial.transform import Rotation
+
+    from balance_sim.control.controllers import _rot_exp
+
+    rng = np.random.default_rng(8)
+    for _ in range(200):
+        w = rng.normal(size=3) * 10 ** rng.uniform(-6, 0.4)
+        np.testing.assert_allclose(_rot_exp(w), Rotation.from_rotvec(w).as_matrix(), atol=1e-14)
+    np.testing.assert_array_equal(_rot_exp(np.zeros(3)), np.eye(3))
+    # the identity it adds to is not altered by a caller
+    r = _rot_exp(np.array([0.0, 0.0, 0.5]))
+    r[:] = 0.0
+    np.testing.assert_allclose(_rot_exp(np.array([0.0, 0.0, 1e-3]))[2], [0.0, 0.0, 1.0])
