@@ -293,6 +293,9 @@ class Plant:
         self._ctrl = d.ctrl
         self._qpos, self._qvel = d.qpos, d.qvel
         self._ones = np.ones(len(names.JOINTS))
+        self._targets_shape = (len(names.JOINTS),)
+        # the joints' actuators as a view of ctrl when they come first, in order
+        self._ctrl_joints = d.ctrl[: len(names.JOINTS)] if self._joints.contiguous else None
         self._contact_sites = {s: description.site_id(m, s) for s in _CONTACT_SITES}
         self._gyro = description.sensor_slice(m, names.IMU_GYRO)
         self._accel = description.sensor_slice(m, names.IMU_ACCEL)
@@ -390,7 +393,7 @@ class Plant:
             InputError: ``targets`` has the wrong shape (a programming error).
         """
         t = np.asarray(targets, dtype=np.float64)
-        if t.shape != (len(names.JOINTS),):
+        if t.shape != self._targets_shape:
             raise InputError(
                 f"joint targets must have shape ({len(names.JOINTS)},), got {t.shape}",
                 field="targets",
@@ -401,8 +404,9 @@ class Plant:
             bad = [names.JOINTS[i] for i in np.flatnonzero(~np.isfinite(t))]
             self._set_fault(Status.DIVERGED, "non-finite joint targets for " + ", ".join(bad))
             return
-        if self._joints.contiguous:
-            self._ctrl[: t.size] = t
+        ctrl = self._ctrl_joints
+        if ctrl is not None:
+            ctrl[...] = t
         else:
             self._ctrl[self._joints.actuator] = t
 
