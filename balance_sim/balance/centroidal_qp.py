@@ -617,6 +617,7 @@ class CentroidalQP:
         # Hessian of gamma = m g (x, y) (the CoM moment, N m) in the KKT form of
         # the active-set path: w_c (m g)^2 ||c - c_des||^2 = w_c ||gamma - m g c_des||^2
         self._hg = 2.0 * self.com_weight
+        self._h_inv = 1.0 / self._hg
         self._act: tuple[NDArray[np.intp], list[float], list[int]] | None = None
         # the CoM coordinates held at a bound by the active set: (x, y) as +1
         # (upper), -1 (lower) or 0 (free), and the bounds they sit on, m
@@ -634,6 +635,21 @@ class CentroidalQP:
         }
         self._ghd_stale = True
         self._mg = self.mass * self.gravity
+        self._hm = self._hg * self._mg  # gamma's Hessian times m g
+        self._s_hm = 1.0 / self._hm
+        # the CoM box widened by the certificate's tolerance, as floats (the box
+        # is fixed at construction)
+        bx = self.com_bounds
+        self._box_tol: tuple[float, float, float, float] | None = (
+            None
+            if bx is None
+            else (
+                float(bx[0, 0]) - _FAST_TOL,
+                float(bx[0, 1]) + _FAST_TOL,
+                float(bx[1, 0]) - _FAST_TOL,
+                float(bx[1, 1]) + _FAST_TOL,
+            )
+        )
         # The cost is scaled by (m g)^2 so that the wrench term is w_W ||dW||^2:
         # w_c (m g)^2 ||dc||^2 + w_W ||dW||^2.
         self._wc2 = 2.0 * self.com_weight * self._mg**2
@@ -665,6 +681,7 @@ class CentroidalQP:
         # as slacks (C z - l; u - C z) >= 0 and those below m_all their offsets,
         # so that one product gives the wrenches and the slacks.
         nw = 6 * len(contacts)
+        self._nw = nw
         n_mc = nw + 2 * n_in
         # The active-set path's arrays are views of one workspace, so that the
         # compiled kernel takes them as one argument (kkt_kernel.schur_solve_ws):
@@ -1589,6 +1606,8 @@ class CentroidalQP:
         o = self._ws_offsets
         self._lay = kkt_kernel.pack_layout(n, nw, MC.shape[0], 6 + k, o[:9], bidx)
         self._res_len = MC.shape[0] + n + 6 + k
+        self._i_z = MC.shape[0]  # where z and nu start in the kernel's output
+        self._i_nu = MC.shape[0] + n
         self._fast_refs = (
             G,
             HG,
@@ -1619,7 +1638,7 @@ class CentroidalQP:
             return None
         z, out, cx, cy = found
         # each contact's force and torque: views of consecutive rows of 3
-        rows = iter(out[: 6 * len(self._slots)].reshape(-1, 3))
+        rows = iter(out[: self._nw].reshape(-1, 3))
         wrenches = {}
         for name in self._names:
             w = _new(Wrench)
@@ -1686,12 +1705,11 @@ class CentroidalQP:
             HG[:n, :6] = self._hd_map
             np.matmul(self._G, self._hd_map, out=HG[n:, :6])
             self._ghd_stale = False
-        G, HG, w7, r, n, nw, MC, off, hs, hs_sign, lu2, bounds, sign = self._fast_refs
         mg = self._mg
         k0, k1, k2, k3, k4, k5 = self._ksum
         xd, yd = self._cd
         held_x, held_y, bound_x, bound_y = self._com_act
-        h_inv = 1.0 / self._hg
+        h_inv = self._h_inv
         # a CoM coordinate held at its bound: its moment row is an equality at
         # the bound (no 1/h term), otherwise at the desired CoM with 1/h
         h3, ya = (0.0, bound_y) if held_y else (h_inv, yd)
@@ -1718,11 +1736,12 @@ class CentroidalQP:
             )
             if not worst >= -_FAST_TOL:  # a slack below -tol, NaN, S not PD, rows missed,
                 return None  # or a multiplier of the wrong sign
-            n_mc = MC.shape[0]
             out = res
-            z = res[n_mc : n_mc + n]
-            nu3, nu4 = res.item(n_mc + n + 3), res.item(n_mc + n + 4)
+            i_z = self._i_z  # res = (out, z, nu)
+            z = res[i_z : i_z + self._n]
+            nu3, nu4 = res.item(self._i_nu + 3), res.item(self._i_nu + 4)
         else:
+            G, HG, w7, r, n, nw, MC, off, hs, hs_sign, lu2, bounds, sign = self._fast_refs
             r[:6] = (-k0, -k1, mg - k2, -k3 + mg * ya, -k4 - mg * xa, -k5)
             for j, i in bounds:
                 r[j] = lu2[i]
@@ -1753,8 +1772,8 @@ class CentroidalQP:
                 if m * sg > dual_tol:
                     return None
             nu3, nu4 = nu[3:5].tolist()
-        hm = self._hg * mg
-        s = 1.0 / hm
+        hm = self._hm
+        s = self._s_hm
         # the CoM that the moment rows' multipliers ask (gamma's stationarity)
         cx = xd + nu4 * s
         cy = yd - nu3 * s
@@ -1769,11 +1788,8 @@ class CentroidalQP:
                 if not held_y * (cy - bound_y) * hm >= -dual_tol:
                     return None
                 cy = bound_y
-        bx = self.com_bounds
-        if bx is not None and not (
-            bx[0, 0] - _FAST_TOL <= cx <= bx[0, 1] + _FAST_TOL
-            and bx[1, 0] - _FAST_TOL <= cy <= bx[1, 1] + _FAST_TOL
-        ):
+        box = self._box_tol
+        if box is not None and not (box[0] <= cx <= box[1] and box[2] <= cy <= box[3]):
             return None
         return z, out, cx, cy
 
