@@ -554,12 +554,13 @@ class CentroidalQP:
     the previous tick: it is then skipped. When only normal forces changed,
     proxsuite gets new vectors only (its matrices are not resent).
 
-    Costs measured here (``balance-sim bench``, 2 shared cores): a tick on
-    the active-set path about 16-18 us with the compiled kernel (build 6-9,
-    solve about 7, the result objects the rest; about 25-30 us with numpy
-    calls only), a warm proxsuite tick about 65-70 us, of which proxsuite
-    about 35-40 us; a change of the contacts' names or modes
-    reallocates the QP and solves cold (about 0.5 ms); an infeasible tick, a
+    Costs measured here (``balance-sim bench --core``, 2 shared cores): a
+    tick on the active-set path about 12-13 us with the compiled kernel
+    (build about 5, solve about 5, the result objects the rest; about 25-30
+    us with numpy calls only; 14-15 us on the closed loops' recorded ticks,
+    where the hand's frame turns every tick), a warm proxsuite tick about
+    65-70 us, of which proxsuite about 35-40 us; a change of the contacts'
+    names or modes reallocates the QP and solves cold (about 0.5 ms); an infeasible tick, a
     cold solve and an LP, about 2 ms.
 
     Args:

@@ -7,7 +7,10 @@ dozen calls on matrices of 7 x 17 or so, and each call costs about a
 microsecond of Python and dispatch overhead whatever its size: the overhead,
 not the arithmetic (about 5000 flops), sets the time. :func:`schur_solve`
 does the same arithmetic in plain loops compiled by numba: measured on the
-benchmark's stances, 3-5 us against 13-16 us for the numpy calls.
+benchmark's stances, 3-5 us against 13-16 us for the numpy calls. The QP
+calls it through :func:`schur_solve_ws`, whose arrays are views of one
+workspace (13 arguments to unbox instead of 18, and the right-hand sides
+written inside): 1.5 us a call, of which 0.4 us the call itself.
 
 numba is optional: :func:`load` returns None when it is not installed (or
 cannot compile), and the caller then uses its numpy path, which computes the
