@@ -323,6 +323,48 @@ class Plant:
         self._warning_view = memoryview(self._warnings)
         self.status = Status.OK
         self.fault: str | None = None
+        # read()'s operands in one tuple: one attribute lookup and a compact
+        # unpacking instead of some 35 lookups in this instance's large
+        # __dict__ (the loop calls read() with its caches cold: fewer places
+        # touched is what makes it cheaper there)
+        self._read_args = (
+            self._sd,
+            self._ft_mean,
+            self._imu_idx,
+            self._imu_split,
+            self._site_xmat,
+            self._rot_sites,
+            self._rot,
+            self._ft_idx,
+            self._ft,
+            self._rot_parent,
+            self._parent_out,
+            self._parent,
+            self._site_xpos_flat,
+            self._site_points_idx,
+            self._gathered_sites,
+            self._subtree_com_flat,
+            self._com_lever_idx,
+            self._gathered_com,
+            self._points,
+            self._contact_points,
+            self._lever,
+            self._parent_force,
+            self._force_cols,
+            self._arm_force,
+            self._arm,
+            self._product,
+            self._prod_halves,
+            self._moments,
+            self._minus,
+            self._moment_com,
+            self._rot_local,
+            self._s_names,
+            self._qpos_meas,
+            self._joints.qpos,
+            self._qvel_meas,
+            self._joints.dof,
+        )
         self.reset()
 
     def _sensor(self, name: str) -> _Sensor:
@@ -521,40 +563,76 @@ class Plant:
         wrenches of each frame are rows of one (4, 3) array, the IMU's readings
         slices of one array.
         """
-        sd = self._sd
-        imu_data = sd.take(self._imu_idx)
+        (
+            sd,
+            ft_mean,
+            imu_idx,
+            (quat, gyro, accel),
+            site_xmat,
+            rot_sites,
+            rot,
+            ft_idx,
+            ft,
+            rot_parent,
+            parent_out,
+            parent,
+            site_xpos_flat,
+            site_points_idx,
+            gathered_sites,
+            subtree_com_flat,
+            com_lever_idx,
+            gathered_com,
+            points,
+            contact_points,
+            lever,
+            parent_force,
+            force_cols,
+            arm_force,
+            arm,
+            product,
+            prod_halves,
+            moments,
+            minus,
+            moment_com,
+            rot_local,
+            s_names,
+            qpos_meas,
+            qpos_idx,
+            qvel_meas,
+            dof_idx,
+        ) = self._read_args
+        imu_data = sd.take(imu_idx)
         if self._ft_mean_valid:
-            sd = self._ft_mean  # the force/torque sensors' means over the tick
-        quat, gyro, accel = self._imu_split
+            sd = ft_mean  # the force/torque sensors' means over the tick
         imu = make_imu(imu_data[quat], imu_data[gyro], imu_data[accel])
         # All four sensors at once (see the module docstring for the equations),
         # every intermediate in a buffer of its own (views set up once): the
         # same operations on the same layouts as fresh arrays, fewer calls.
-        ns = len(self._s_names)
-        self._site_xmat.take(self._rot_sites, axis=0, out=self._rot, mode="clip")
-        sd.take(self._ft_idx, out=self._ft, mode="clip")
-        np.matmul(self._rot_parent, self._ft, out=self._parent_out)
-        parent = self._parent  # [force; torque] the parent exerts, world
-        # levers from the contact site, of the sensor site and of the link's
-        # CoM, and the arm they act on: the cross product's permuted columns
-        self._site_xpos_flat.take(self._site_points_idx, out=self._gathered_sites, mode="clip")
-        self._subtree_com_flat.take(self._com_lever_idx, out=self._gathered_com, mode="clip")
-        lever = np.subtract(self._points, self._contact_points, out=self._lever)
-        self._parent_force.take(self._force_cols, axis=1, out=self._arm_force, mode="clip")
-        np.multiply(lever, self._arm, out=self._product)
+        ns = len(s_names)
+        site_xmat.take(rot_sites, axis=0, out=rot, mode="clip")
+        sd.take(ft_idx, out=ft, mode="clip")
+        np.matmul(rot_parent, ft, out=parent_out)
+        # parent: [force; torque] the parent exerts, world; levers from the
+        # contact site, of the sensor site and of the link's CoM, and the arm
+        # they act on: the cross product's permuted columns
+        site_xpos_flat.take(site_points_idx, out=gathered_sites, mode="clip")
+        subtree_com_flat.take(com_lever_idx, out=gathered_com, mode="clip")
+        np.subtract(points, contact_points, out=lever)
+        parent_force.take(force_cols, axis=1, out=arm_force, mode="clip")
+        np.multiply(lever, arm, out=product)
         # force: -f_parent - weight; torque: -t_parent - lever x f_parent - lever x weight
-        np.subtract(*self._prod_halves, out=self._moments)
+        np.subtract(*prod_halves, out=moments)
         env = np.negative(parent)
-        np.subtract(env, self._minus, out=env)
+        np.subtract(env, minus, out=env)
         t_env = env[ns:]
-        np.subtract(t_env, self._moment_com, out=t_env)
-        local = np.matmul(self._rot_local, env[..., None])[..., 0]
+        np.subtract(t_env, moment_com, out=t_env)
+        local = np.matmul(rot_local, env[..., None])[..., 0]
         rows = list(env)
-        wrenches = make_wrenches(self._s_names, rows[:ns], rows[ns:])
+        wrenches = make_wrenches(s_names, rows[:ns], rows[ns:])
         rows = list(local)
-        local_w = make_wrenches(self._s_names, rows[:ns], rows[ns:])
-        q = self._qpos_meas.take(self._joints.qpos)
-        qdot = self._qvel_meas.take(self._joints.dof)
+        local_w = make_wrenches(s_names, rows[:ns], rows[ns:])
+        q = qpos_meas.take(qpos_idx)
+        qdot = qvel_meas.take(dof_idx)
         return make_measurements(self._t_meas, q, qdot, imu, wrenches, local_w)
 
     def truth_arrays(self) -> tuple[Vec3, NDArray[np.float64], NDArray[np.float64]]:
