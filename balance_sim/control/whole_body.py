@@ -34,13 +34,17 @@ its task objects, in preallocated arrays: the frames' errors in Python floats,
 their world Jacobians written by MuJoCo into one weighted matrix ``W`` (``H =
 W^T W`` is one product), the posture task as a diagonal, and the joint limits
 as daqp's simple bounds on ``dq``. The other solvers go through
-``mink.solve_ik`` with the same tasks.
+``mink.solve_ik`` with the same tasks. With numba installed, the frames'
+errors and the command's bounds run as compiled calls
+(:mod:`balance_sim.control.ik_kernel`; ~37 us a tick against ~55 us): the
+same operations, the same floats.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import daqp
@@ -49,6 +53,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from balance_sim.control import ik_kernel
 from balance_sim.control.config import ControllerConfig, task_gain
 from balance_sim.robot import description, names
 
@@ -276,6 +281,10 @@ class WholeBodyIK:
         config: The controller's configuration.
         dt: Control period, s.
         palm_site: Site of the working palm.
+        compiled: With the solver ``daqp``, run the task errors and the
+            command's bounds compiled by numba when it is installed (the
+            first IK built loads them, ~0.5 s of CPU, or compiles them, ~4 s,
+            once per installation); False: the Python path, same results.
     """
 
     def __init__(
@@ -284,6 +293,8 @@ class WholeBodyIK:
         config: ControllerConfig,
         dt: float,
         palm_site: str = names.R_PALM,
+        *,
+        compiled: bool = True,
     ):
         self.model = model
         self.config = config
@@ -355,9 +366,9 @@ class WholeBodyIK:
         self._qpos = np.zeros(model.nq)
         self._own_started = False
         self.q_cmd = description.half_sitting_targets(model).copy()
-        self._init_direct_qp(model)
+        self._init_direct_qp(model, compiled)
 
-    def _init_direct_qp(self, model: mujoco.MjModel) -> None:
+    def _init_direct_qp(self, model: mujoco.MjModel, compiled: bool = True) -> None:
         """Preallocate the QP of :meth:`_velocity_daqp` (mink's, without its objects).
 
         Rows of ``W``: the frame tasks (feet, waist, torso, palm; an axis
@@ -441,6 +452,16 @@ class WholeBodyIK:
         self._bl_lim = self._bl[lim_v] if isinstance(lim_v, slice) else None
         self._a0 = np.zeros((0, nv))
         self._sense = np.zeros(nv, dtype=np.intc)
+        # the compiled arithmetic (ik_kernel): the frames' kinds, ids and row groups,
+        # in the QP's order (feet, waist, torso, palm), and the joints' first dof
+        self._kernels = ik_kernel.load() if compiled else None
+        self._k_frames = np.array(
+            [[int(f.task.kind != "site"), f.task.id, f.lin, f.ang] for f in self._frames],
+            dtype=np.int64,
+        )
+        self._k_gains = np.array([f.gain for f in self._frames])
+        dof = self._dof_idx
+        self._dof_start = dof.start if isinstance(dof, slice) and dof.step in (None, 1) else None
 
     def _frame_error(
         self, fr: _Frame, out: list[float], rotation: NDArray[np.float64], cmd: FrameCommand | None
@@ -549,7 +570,27 @@ class WholeBodyIK:
         limited dofs. Same QP, so the same answer to round-off and daqp's
         tolerance; it costs a third of mink's assembly.
         """
-        m, d = self.model, self.data
+        x = self._solve_daqp(com_target, com_velocity, feet, waist_rotation, palm, torso_rotation)
+        if x is None:
+            return None
+        v: Vec = x / self.dt
+        return v
+
+    def _solve_daqp(
+        self,
+        com_target: Vec,
+        com_velocity: Vec,
+        feet: dict[str, FrameCommand],
+        waist_rotation: NDArray[np.float64],
+        palm: FrameCommand,
+        torso_rotation: NDArray[np.float64],
+    ) -> Vec | None:
+        """Return daqp's solution ``dq = v dt`` of :meth:`_velocity_daqp`'s QP, or None."""
+        kernels = self._kernels
+        if kernels is not None and self._errors_compiled(
+            kernels[0], com_target, com_velocity, feet, waist_rotation, palm, torso_rotation
+        ):
+            return self._solve_assembled()
         err: list[float] = []
         for fr, site in zip(self._f_feet, self.feet, strict=True):
             cmd = feet[site]
@@ -571,6 +612,52 @@ class WholeBodyIK:
         e = self._e
         e[:] = err
         np.multiply(e, self._k, out=e)
+        return self._solve_assembled()
+
+    def _errors_compiled(
+        self,
+        kernel: Callable[..., bool],
+        com_target: Vec,
+        com_velocity: Vec,
+        feet: dict[str, FrameCommand],
+        waist_rotation: NDArray[np.float64],
+        palm: FrameCommand,
+        torso_rotation: NDArray[np.float64],
+    ) -> bool:
+        """Write ``e`` with the compiled kernel; False near pi (then the Python path)."""
+        d = self.data
+        f0, f1 = (feet[s] for s in self.feet)
+        com = self.com_task
+        target = np.empty(3)
+        ok = kernel(
+            self._e,
+            self._k,
+            d.site_xpos,
+            d.site_xmat,
+            d.xpos,
+            d.xmat,
+            self._k_frames,
+            self._k_gains,
+            self.dt,
+            (f0.position, f0.rotation, f0.feed, f0.twist, f0.feedforward),
+            (f1.position, f1.rotation, f1.feed, f1.twist, f1.feedforward),
+            waist_rotation,
+            torso_rotation,
+            (palm.position, palm.rotation, palm.feed, palm.twist, palm.feedforward),
+            np.asarray(com_target, dtype=float),
+            np.asarray(com_velocity, dtype=float),
+            self.dt / com.gain,
+            self._com_view,
+            target,
+        )
+        if ok:
+            com.target_com = target
+        return bool(ok)
+
+    def _solve_assembled(self) -> Vec | None:
+        """Assemble the QP around ``e`` (already written) and solve it: dq, or None."""
+        m, d = self.model, self.data
+        e = self._e
         w = self._w
         for fn, jacp, jacr, i in self._jac_calls:
             fn(m, d, jacp, jacr, i)
@@ -602,8 +689,8 @@ class WholeBodyIK:
         x, _, exitflag, _ = daqp.solve(h, c, self._a0, self._bu, self._bl, self._sense)
         if exitflag <= 0:
             return None
-        v: Vec = x / self.dt
-        return v
+        dq: Vec = x
+        return dq
 
     def _set_task_commands(
         self,
@@ -700,9 +787,29 @@ class WholeBodyIK:
         torso = waist_rotation if torso_rotation is None else torso_rotation
         ik = self.config.ik
         if ik.solver == "daqp":
-            v_direct = self._velocity_daqp(
-                com_target, com_velocity, feet, waist_rotation, palm, torso
-            )
+            x = self._solve_daqp(com_target, com_velocity, feet, waist_rotation, palm, torso)
+            kernels, start = self._kernels, self._dof_start
+            if x is not None and ik.closed_loop and kernels is not None and start is not None:
+                # the bounds below, compiled (ik_kernel.bound_command): the same floats
+                q = np.empty(len(self.q_cmd))
+                if not kernels[1](
+                    x,
+                    start,
+                    dt,
+                    ik.max_joint_speed * dt,
+                    self.q_cmd,
+                    np.asarray(q_measured, dtype=float),
+                    ik.max_deflection,
+                    self._lo,
+                    self._hi,
+                    q,
+                ):
+                    return IkResult(
+                        self.q_cmd.copy(), False, (time.perf_counter() - t0) * 1e6, "non-finite IK"
+                    )
+                self.q_cmd = q
+                return IkResult(q.copy(), True, (time.perf_counter() - t0) * 1e6)
+            v_direct = None if x is None else x / self.dt
         else:
             self._set_task_commands(com_target, com_velocity, feet, waist_rotation, palm, torso)
             try:

@@ -226,3 +226,64 @@ def test_bounds_written_in_place_equal_the_indexed_writes(model):
         expected = com_target + com_velocity * (fast.dt / fast.com_task.gain)
         np.testing.assert_array_equal(fast.com_task.target_com, expected)
         assert np.all(fast._bu[:6] == 1e30) and np.all(fast._bl[:6] == -1e30)  # the free base
+
+
+@pytest.mark.parametrize("near_pi", [False, True])
+def test_compiled_ik_is_the_python_ik_bit_for_bit(model, near_pi):
+    """The numba kernels (task errors, command bounds) give the Python path's floats.
+
+    Random configurations and commands (fed axes, feed-forward); near pi the
+    kernel hands the errors back to the Python path. The deflection and the
+    joint-range bounds are made active.
+    """
+    from balance_sim.control import ik_kernel
+
+    if ik_kernel.load() is None:
+        pytest.skip("numba is not installed: only the Python path exists")
+    fast = WholeBodyIK(model, ControllerConfig(), 0.005)
+    plain = WholeBodyIK(model, ControllerConfig(), 0.005, compiled=False)
+    assert fast._kernels is not None and plain._kernels is None
+    rng = np.random.default_rng(21 if near_pi else 22)
+    clamped = 0
+    for _ in range(8 if near_pi else 25):
+        args = _random_case(fast, rng, near_pi)
+        plain.load(fast.data.qpos.copy())
+        plain.posture_task.set_target(fast.posture_task.target_q)
+        np.testing.assert_array_equal(fast._velocity_daqp(*args), plain._velocity_daqp(*args))
+        np.testing.assert_array_equal(fast._e, plain._e)
+        np.testing.assert_array_equal(fast.com_task.target_com, plain.com_task.target_com)
+        q_meas = fast.data.qpos[fast._qpos_idx] + rng.normal(0.0, 0.1, len(fast._lo))
+        q0 = q_meas + rng.normal(0.0, 0.2, len(fast._lo))  # some beyond the deflection
+        q0[:3] = fast._hi[:3] + 0.01  # some beyond the joint range
+        fast.reset(q0)
+        plain.reset(q0)
+        a, b = fast.step(q_meas, *args), plain.step(q_meas, *args)
+        assert a.ok and b.ok
+        np.testing.assert_array_equal(a.q_target, b.q_target)
+        np.testing.assert_array_equal(fast.q_cmd, plain.q_cmd)
+        assert np.all(a.q_target <= fast._hi) and np.all(a.q_target >= fast._lo)
+        defl = fast.config.ik.max_deflection
+        clamped += int(np.sum(np.isclose(np.abs(a.q_target - q_meas), defl, rtol=0, atol=1e-12)))
+    assert clamped > 0  # the deflection bound was active
+
+
+def test_compiled_bounds_refuse_a_non_finite_step():
+    from balance_sim.control import ik_kernel
+
+    kernels = ik_kernel.load()
+    if kernels is None:
+        pytest.skip("numba is not installed")
+    bound = kernels[1]
+    q = np.full(2, 7.0)
+    ok = bound(np.array([0.0, 0.1, np.nan]), 1, 0.005, 0.015, np.zeros(2), np.zeros(2), 0.15,
+               np.full(2, -1.0), np.full(2, 1.0), q)  # fmt: skip
+    assert not ok and np.all(q == 7.0)  # nothing written
+    # NaN encoders propagate as numpy's maximum/minimum do
+    ok = bound(np.array([0.0, 0.001, 0.002]), 1, 0.005, 0.015, np.zeros(2),
+               np.array([np.nan, 0.0]), 0.15, np.full(2, -1.0), np.full(2, 1.0), q)  # fmt: skip
+    assert ok
+    ref = np.minimum(np.maximum(np.array([0.001, 0.002]) / 0.005 * 0.005, -0.015), 0.015)
+    enc = np.array([np.nan, 0.0])
+    ref = np.minimum(np.maximum(ref, enc - 0.15), enc + 0.15)
+    ref = np.minimum(np.maximum(ref, -1.0), 1.0)
+    np.testing.assert_array_equal(q, ref)
