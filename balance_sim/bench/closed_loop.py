@@ -37,7 +37,11 @@ Figures (wall-clock, this machine; compare ratios across machines):
   paths) and ``bench_overhead_us_per_tick`` (the benchmark's own per-tick
   callback, left out of the bookkeeping): the four add up to the loop;
   ``physics_in_loop_vs_replay_ratio``: the in-loop step over the replay's;
-  ``in_loop_ticks``: how many ticks that split averages (``ticks - 1``);
+  ``in_loop_ticks``: how many ticks that split averages (``ticks - 1``).
+  Everything in the loop runs with caches that the other parts evicted:
+  ``Plant.read`` costs about 15 us in a microbenchmark and 33 us after a
+  4 MB sweep, as in the loop; MuJoCo's step some 10-15 % more than in the
+  replay, where only the physics runs;
 - ``realtime_factor``: simulated time over the loop's wall time;
 - ``*_cpu_s_per_sim_s`` and ``closed_loop_vs_physics_ratio_cpu``: the same
   with the process's CPU time (``time.process_time``) instead of the wall
