@@ -160,34 +160,6 @@ def _slip(position: NDArray[np.float64], start: NDArray[np.float64]) -> float:
     return math.sqrt(d.dot(d))
 
 
-class _SoleShift:
-    """The soles' horizontal displacements from their start, for :func:`_slip` of both at once.
-
-    ``np.matmul(*shift(site_pos))`` is the (2, 1, 1) array of each sole's
-    squared horizontal distance from its start: matmul's row-times-column of
-    each displacement is numpy's ``dot`` of it with itself (the same bits as
-    :func:`_slip`'s). The square root of the larger one is the larger slip:
-    the square root is correctly rounded, hence monotone.
-
-    Args:
-        rows: The soles' rows in the loop's site positions.
-        starts: Their initial world positions, m.
-    """
-
-    def __init__(self, rows: tuple[int, ...], starts: tuple[NDArray[np.float64], ...]):
-        self._rows: slice | list[int] = list(rows)
-        if list(rows) == list(range(rows[0], rows[0] + len(rows))):
-            self._rows = slice(rows[0], rows[0] + len(rows))  # a view, no gather
-        self._start = np.array([s[:2] for s in starts])
-        self._shift = np.empty((len(rows), 2))
-        self._operands = (self._shift[:, None, :], self._shift[:, :, None])
-
-    def __call__(self, site_pos: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
-        """Return the displacements as (row, column) operands of a batched matmul."""
-        np.subtract(site_pos[self._rows, :2], self._start, out=self._shift)
-        return self._operands
-
-
 def _cop(point: NDArray[np.float64], fz: float, torque: NDArray[np.float64]) -> tuple[float, float]:
     """Centre of pressure (x, y) on a horizontal sole, from a wrench about ``point``, m.
 
@@ -361,8 +333,7 @@ def _loop(
     ok = ControllerStatus.OK
     log_ticks = type(logger) is not RunLogger  # --no-log: no per-tick logging at all
     has_faults = bool(faults.faults)
-    tilt_deg, cop = _tilt_deg, _cop  # locals: one lookup less each
-    sole_shift = _SoleShift((i_rs, i_ls), (r_sole0, l_sole0))
+    tilt_deg, slip, cop = _tilt_deg, _slip, _cop  # locals: one lookup less each
     last_keys: tuple[tuple[str, ...], tuple[str, ...]] | None = None
     row_names: tuple[str, ...] = ()
     controller.reset(faults.filter(plant.read(), 0.0))
@@ -421,7 +392,7 @@ def _loop(
                 tel.com_estimate,
                 tel.com_target,
                 max(tilt_deg(site_rot[i_rs, 2, 2]), tilt_deg(site_rot[i_ls, 2, 2])),
-                math.sqrt(float(np.matmul(*sole_shift(site_pos)).max())),
+                max(slip(r_sole, r_sole0), slip(l_sole, l_sole0)),
                 tick_us,
                 tel.qp_time_us,
                 tel.ik_time_us,

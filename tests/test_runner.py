@@ -190,21 +190,3 @@ def test_a_run_without_faults_never_calls_the_injector_per_tick(loaded, monkeypa
     assert seen == [0.0]  # only the controller's reset reading
     np.testing.assert_array_equal(result.series["faults_active"], np.zeros(200))
     assert result.events == []
-
-
-@pytest.mark.parametrize("rows", [(0, 1), (2, 0)])
-def test_both_soles_slip_at_once_is_the_larger_plain_slip(rows):
-    from balance_sim.runner import _slip, _SoleShift
-
-    rng = np.random.default_rng(8)
-    starts = tuple(rng.normal(size=3) for _ in rows)
-    shift = _SoleShift(rows, starts)
-    for _ in range(500):
-        site_pos = rng.normal(size=(4, 3)) * rng.choice([1e-6, 1e-3, 1.0])
-        fast = math.sqrt(float(np.matmul(*shift(site_pos)).max()))
-        plain = max(
-            float(np.linalg.norm((site_pos[r] - s)[:2])) for r, s in zip(rows, starts, strict=True)
-        )
-        assert (
-            fast == plain == max(_slip(site_pos[r], s) for r, s in zip(rows, starts, strict=True))
-        )
