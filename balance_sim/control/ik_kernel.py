@@ -253,6 +253,45 @@ def bound_command(
     return True
 
 
+def scale_rows(w: Array, cost: Array) -> None:
+    """``w *= cost[:, None]`` (np.multiply by the rows' costs), in place."""
+    rows, cols = w.shape
+    for i in range(rows):
+        ci = cost[i]
+        for j in range(cols):
+            w[i, j] = w[i, j] * ci
+
+
+def finish_qp(
+    h: Array,
+    diag_add: Array,
+    c: Array,
+    post_k: Array,
+    post_err: Array,
+    bu: Array,
+    bl: Array,
+    upper: Array,
+    lower: Array,
+    qpos: Array,
+    start: int,
+    gain: float,
+) -> None:
+    """The element-wise rest of the QP's assembly (WholeBodyIK._solve_assembled).
+
+    ``H += diag(diag_add)``, ``c = post_k post_err - c``, and the limited
+    dofs' bounds ``bu = (upper - q) gain``, ``bl = (lower - q) gain`` with
+    ``q = qpos[start:]`` (the dofs in one run).
+    """
+    for i in range(len(diag_add)):
+        h[i, i] = h[i, i] + diag_add[i]
+    for i in range(len(c)):
+        c[i] = post_k[i] * post_err[i] - c[i]
+    for j in range(len(bu)):
+        q = qpos[start + j]
+        bu[j] = (upper[j] - q) * gain
+        bl[j] = (lower[j] - q) * gain
+
+
 def _maximum(a: float, b: float) -> float:
     """np.maximum of two floats (a NaN propagates)."""
     if a != a:
@@ -271,12 +310,14 @@ def _minimum(a: float, b: float) -> float:
     return a if a <= b else b
 
 
-_KERNELS: tuple[Callable[..., bool], Callable[..., bool]] | None = None
+#: (task_errors, bound_command, scale_rows, finish_qp), compiled.
+Kernels = tuple[Callable[..., bool], Callable[..., bool], Callable[..., None], Callable[..., None]]
+_KERNELS: Kernels | None = None
 _TRIED = False
 
 
-def load() -> tuple[Callable[..., bool], Callable[..., bool]] | None:
-    """Return (:func:`task_errors`, :func:`bound_command`) compiled, or None without numba."""
+def load() -> Kernels | None:
+    """Return the four kernels compiled (see :data:`Kernels`), or None without numba."""
     global _KERNELS, _TRIED, _rotation_vector, _frame_error, _maximum, _minimum
     if _TRIED:
         return _KERNELS
@@ -291,11 +332,13 @@ def load() -> tuple[Callable[..., bool], Callable[..., bool]] | None:
             _rotation_vector, _frame_error = jit(_rotation_vector), jit(_frame_error)
             _maximum, _minimum = jit(_maximum), jit(_minimum)
             errors, bound = jit(task_errors), jit(bound_command)
+            scale, finish = jit(scale_rows), jit(finish_qp)
         except RuntimeError:  # no writable cache location: compile per process
             jit = numba.njit(cache=False)
             _rotation_vector, _frame_error = jit(_rotation_vector), jit(_frame_error)
             _maximum, _minimum = jit(_maximum), jit(_minimum)
             errors, bound = jit(task_errors), jit(bound_command)
+            scale, finish = jit(scale_rows), jit(finish_qp)
         # compile (or load from the cache) now, on cases whose answers are known
         q = np.zeros(2)
         ok = bound(np.array([9.0, 1.0, -1.0]), 1, 0.5, 0.25, np.zeros(2), np.zeros(2), 1.0,
@@ -314,7 +357,20 @@ def load() -> tuple[Callable[..., bool], Callable[..., bool]] | None:
         expected[[2, 8, 20]] = 1.0  # the feet's and the palm's z errors
         if not (ok and np.array_equal(out, expected)):
             return None
-        _KERNELS = (errors, bound)
+        w = np.ones((2, 2))
+        scale(w, np.array([2.0, 3.0]))
+        h, c, bu, bl = np.eye(2), np.ones(2), np.zeros(1), np.zeros(1)
+        finish(h, np.full(2, 0.5), c, np.full(2, 2.0), np.full(2, 3.0), bu, bl, np.ones(1),
+               -np.ones(1), np.array([9.0, 0.5]), 1, 2.0)  # fmt: skip
+        if not (
+            np.array_equal(w, [[2.0, 2.0], [3.0, 3.0]])
+            and np.array_equal(h, [[1.5, 0.0], [0.0, 1.5]])
+            and np.array_equal(c, [5.0, 5.0])
+            and bu[0] == 1.0
+            and bl[0] == -3.0
+        ):
+            return None
+        _KERNELS = (errors, bound, scale, finish)
     except Exception:  # a broken numba install or a compile error: the Python path
         _KERNELS = None
     return _KERNELS

@@ -414,6 +414,7 @@ class WholeBodyIK:
         if not self._w.flags.c_contiguous:  # pragma: no cover - a row slice is contiguous
             raise AssertionError("W must be C-contiguous for MuJoCo's Jacobians")
         self._w_cost = np.array(cost)[:, None]
+        self._w_cost_rows = np.array(cost)
         # e = cost * gain * (error towards the target); c = -(e W)
         self._k = np.array(cost) * np.array(gain)
         self._e = np.zeros(r)
@@ -662,8 +663,36 @@ class WholeBodyIK:
         for fn, jacp, jacr, i in self._jac_calls:
             fn(m, d, jacp, jacr, i)
         mujoco.mj_jacSubtreeCom(m, d, self._com_jac, 1)
-        np.multiply(w, self._w_cost, out=w)
         h, c = self._h, self._c
+        kernels = self._kernels
+        bu, bl = self._bu_lim, self._bl_lim  # views of the bounds' limited dofs
+        lim_q = self._lim_q
+        if kernels is not None and bu is not None and bl is not None and isinstance(lim_q, slice):
+            # the element-wise steps below, compiled (the same floats)
+            kernels[2](w, self._w_cost_rows)
+            np.matmul(w.T, w, out=h)
+            np.matmul(e, w, out=c)
+            mujoco.mj_differentiatePos(m, self._post_err, 1.0, self.posture_task.target_q, d.qpos)
+            kernels[3](
+                h,
+                self._diag_add,
+                c,
+                self._post_k,
+                self._post_err,
+                bu,
+                bl,
+                self._lim_upper,
+                self._lim_lower,
+                d.qpos,
+                lim_q.start,
+                self._lim_gain,
+            )
+            x, _, exitflag, _ = daqp.solve(h, c, self._a0, self._bu, self._bl, self._sense)
+            if exitflag <= 0:
+                return None
+            dq_fast: Vec = x
+            return dq_fast
+        np.multiply(w, self._w_cost, out=w)
         np.matmul(w.T, w, out=h)
         np.add(self._h_diag, self._diag_add, out=self._h_diag)
         np.matmul(e, w, out=c)
@@ -672,7 +701,6 @@ class WholeBodyIK:
         np.subtract(self._tmp, c, out=c)
         q = d.qpos[self._lim_q]
         g = self._lim_gain
-        bu, bl = self._bu_lim, self._bl_lim  # views of the bounds' limited dofs
         if bu is not None and bl is not None:
             np.subtract(self._lim_upper, q, out=bu)
             np.multiply(bu, g, out=bu)

@@ -251,6 +251,8 @@ def test_compiled_ik_is_the_python_ik_bit_for_bit(model, near_pi):
         plain.posture_task.set_target(fast.posture_task.target_q)
         np.testing.assert_array_equal(fast._velocity_daqp(*args), plain._velocity_daqp(*args))
         np.testing.assert_array_equal(fast._e, plain._e)
+        for name in ("_w", "_h", "_c", "_bu", "_bl"):  # the assembled QP
+            np.testing.assert_array_equal(getattr(fast, name), getattr(plain, name), name)
         np.testing.assert_array_equal(fast.com_task.target_com, plain.com_task.target_com)
         q_meas = fast.data.qpos[fast._qpos_idx] + rng.normal(0.0, 0.1, len(fast._lo))
         q0 = q_meas + rng.normal(0.0, 0.2, len(fast._lo))  # some beyond the deflection
