@@ -36,7 +36,7 @@ W^T W`` is one product), the posture task as a diagonal, and the joint limits
 as daqp's simple bounds on ``dq``. The other solvers go through
 ``mink.solve_ik`` with the same tasks. With numba installed, the frames'
 errors and the command's bounds run as compiled calls
-(:mod:`balance_sim.control.ik_kernel`; ~37 us a tick against ~55 us): the
+(:mod:`balance_sim.control.ik_kernel`; ~33 us a tick against ~55 us): the
 same operations, the same floats.
 """
 

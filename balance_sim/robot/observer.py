@@ -19,7 +19,7 @@ Use :func:`make_observer` to build either from a scenario's setting::
     observer = make_observer(scenario.robot.observer, robot,
                              ground_truth=plant.ground_truth)  # GT kind only
     state = observer.reset(plant.read())      # robot standing: anchors the soles
-    state = observer.update(measurements)     # every tick (~23 us compiled, ~40 us not)
+    state = observer.update(measurements)     # every tick (~21 us compiled, ~40 us not)
     state.com, state.frames["r_palm"], state.qpos()  # qpos: mink's convention
 """
 
@@ -471,7 +471,7 @@ class KinematicInertialObserver:
     The arithmetic is on Python floats (3-vectors, 3x3 matrices as 9-tuples):
     numpy's per-call overhead made the update twice as slow (~0.1 ms against
     ~40 us). With numba installed, the update's arithmetic runs as one
-    compiled call (:mod:`balance_sim.robot.observer_kernel`, ~23 us in all):
+    compiled call (:mod:`balance_sim.robot.observer_kernel`, ~21 us in all):
     the same operations in the same order, the same floats (checked bit for
     bit against the Python path). ``tests/robot/test_observer.py`` checks
     both against a numpy reference of the same equations to 1e-12.
