@@ -456,6 +456,7 @@ class WholeBodyIK:
         # the compiled arithmetic (ik_kernel): the frames' kinds, ids and row groups,
         # in the QP's order (feet, waist, torso, palm), and the joints' first dof
         self._kernels = ik_kernel.load() if compiled else None
+        self._foot_sites = tuple(self.feet)
         self._k_frames = np.array(
             [[int(f.task.kind != "site"), f.task.id, f.lin, f.ang] for f in self._frames],
             dtype=np.int64,
@@ -627,7 +628,7 @@ class WholeBodyIK:
     ) -> bool:
         """Write ``e`` with the compiled kernel; False near pi (then the Python path)."""
         d = self.data
-        f0, f1 = (feet[s] for s in self.feet)
+        f0, f1 = feet[self._foot_sites[0]], feet[self._foot_sites[1]]
         com = self.com_task
         target = np.empty(3)
         ok = kernel(
