@@ -1521,8 +1521,15 @@ class CentroidalQP:
         if not self.active_set:
             return
         y = np.asarray(duals, dtype=float)
-        scale = max(1.0, float(np.max(np.abs(y)))) if y.size else 1.0
-        found = np.flatnonzero(np.abs(y) > _ACTIVE_DUAL * scale)
+        a = np.abs(y)
+        nc = self._n_cone
+        # each group's rows against its own largest multiplier: a CoM-bound
+        # row's (per metre of CoM) reaches 1e8 when an unreachable desired CoM
+        # presses on the bound, where the cone rows' (per N, N m) are 1-100
+        thr = np.empty_like(a)
+        thr[:nc] = _ACTIVE_DUAL * max(1.0, float(a[:nc].max())) if nc else 0.0
+        thr[nc:] = _ACTIVE_DUAL * max(1.0, float(a[nc:].max())) if a.size > nc else 0.0
+        found = np.flatnonzero(a > thr)
         held = [0, 0]
         bound = [0.0, 0.0]
         if found.size and found[-1] >= self._n_cone:
