@@ -39,6 +39,7 @@ A fault never gives a NaN target:
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -57,7 +58,16 @@ from balance_sim.control.finite import all_finite
 from balance_sim.control.foot_force import FootForceDifference
 from balance_sim.control.force_limit import ForceLimit
 from balance_sim.control.references import ForceReference
-from balance_sim.control.sensor_check import ConsistencyCheck, StuckDetector, feet_normal_force
+from balance_sim.control.sensor_check import (
+    GYRO_GAP_RAD_S,
+    WEIGHT_GAP_N,
+    ConsistencyCheck,
+    StuckDetector,
+    feet_normal_force,
+    gyro_gap,
+    kinematic_gyro,
+    weight_gap,
+)
 from balance_sim.control.sliding import FrictionEstimator
 from balance_sim.control.sliding import palm_contact as sliding_palm_contact
 from balance_sim.control.stance import stance_qpos
@@ -66,11 +76,11 @@ from balance_sim.control.whole_body import FrameCommand, WholeBodyIK, rotation_l
 from balance_sim.control.wipe_path import PathSample, WipePath
 from balance_sim.exceptions import AssumptionError, InputError
 from balance_sim.robot import description, names
-from balance_sim.robot.observer import GroundTruthSource, RobotState, make_observer
+from balance_sim.robot.observer import GroundTruthSource, RobotState, imu_in_base, make_observer
 from balance_sim.robot.pinocchio_model import RobotModel
 from balance_sim.robot.pose import rot_z, yaw_of
 from balance_sim.scenario import ContactSpec, Scenario
-from balance_sim.sim.measurements import Measurements, Wrench
+from balance_sim.sim.measurements import ImuReading, Measurements, Wrench
 
 Vec = NDArray[np.float64]
 
@@ -304,6 +314,18 @@ class PushWallController:
         # latched hand fault: (time s, force target frozen N, reason)
         self.stuck = StuckDetector()
         self.consistency = ConsistencyCheck(self.dt)
+        # the body's sensors (see balance_sim.control.sensor_check): the gyro
+        # against the stance soles, the feet against the weight, stuck feet;
+        # each latches a fault message (the gyro: replaced by the soles' rate;
+        # the feet: foot force difference control holds its offset)
+        self.gyro_check = ConsistencyCheck(self.dt, threshold=GYRO_GAP_RAD_S)
+        self.weight_check = ConsistencyCheck(self.dt, threshold=WEIGHT_GAP_N)
+        self.feet_stuck = {sensor: StuckDetector() for sensor in _FOOT_SENSOR.values()}
+        self._imu_in_base = imu_in_base(self.robot)
+        self._gyro_fault: str | None = None
+        self._feet_fault: str | None = None
+        self._gyro_gap = math.nan
+        self._weight_gap = math.nan
         self._hand_fault: tuple[float, float, str] | None = None
         self._f_applied = 0.0
         self._f_filtered = 0.0
@@ -360,6 +382,14 @@ class PushWallController:
         self.stuck.reset()
         self.consistency.reset()
         self._hand_fault = None
+        self.gyro_check.reset()
+        self.weight_check.reset()
+        for det in self.feet_stuck.values():
+            det.reset()
+        self._gyro_fault = None
+        self._feet_fault = None
+        self._gyro_gap = math.nan
+        self._weight_gap = math.nan
         self._f_applied = 0.0
         self._f_filtered = 0.0
         self._steady_value = 0.0
@@ -591,6 +621,98 @@ class PushWallController:
         self._bad_sensors = bad
         return not bad
 
+    def _without_gyro(self, measurements: Measurements) -> Measurements:
+        """Replace a faulty gyro's reading by the stance soles' rate (both soles loaded).
+
+        The soles' rate relative to the base comes from the joint rates (one
+        pinocchio pass, paid only under the fault); with a sole off the floor
+        there is nothing to replace the gyro with, and its reading stays.
+        """
+        threshold = self.scenario.force.contact_threshold
+        forces = [self._sole_force(measurements, s) for s in self.feet_specs]
+        if not all(f > threshold for f in forces):
+            return measurements
+        soles = tuple(self.feet_specs)
+        kin = self.robot.base_frame_kinematics(measurements.q, measurements.qdot, soles, soles)
+        rates = []
+        for s in soles:
+            wx, wy, wz = kin.frame_motions[s].angular.tolist()
+            rates.append((wx, wy, wz))
+        gyro_base = np.array(kinematic_gyro(rates))
+        imu = measurements.imu
+        gyro = self._imu_in_base.T @ gyro_base  # base axes -> the IMU's
+        return dataclasses.replace(
+            measurements, imu=ImuReading(imu.orientation, gyro, imu.accelerometer)
+        )
+
+    def _check_body_sensors(
+        self, measurements: Measurements, state: RobotState, tel: Telemetry
+    ) -> bool:
+        """Check the gyro against the stance soles and the feet against the weight.
+
+        See :mod:`balance_sim.control.sensor_check`. A fault is latched and
+        logged once; return whether the body's sensors are all trusted.
+        """
+        # the gyro: while both soles are in stance (flat on the floor)
+        rates_of = getattr(self.observer, "sole_rates", None)
+        if self._gyro_fault is None and rates_of is not None:
+            rates = rates_of()
+            both = len(rates) == 2 and all(s in state.stance for s in rates)
+            gyro = np.asarray(measurements.imu.gyro, dtype=float)
+            gap = math.nan
+            if both and all_finite(gyro):
+                gap = gyro_gap(self._imu_in_base @ gyro, list(rates.values()))
+            self._gyro_gap = gap
+            if self.gyro_check.update(gap, 0.0, math.isfinite(gap)):
+                self._gyro_fault = (
+                    f"IMU gyro inconsistent with the stance soles: it differs from their "
+                    f"rate by {self.gyro_check.gap:.3f} rad/s over {self.gyro_check.window:.1f} s "
+                    f"(allowed {GYRO_GAP_RAD_S} rad/s)"
+                )
+                tel.events.append(
+                    f"sensor fault: {self._gyro_fault}; the soles' rate replaces the gyro, "
+                    "balance kept"
+                )
+        # the feet: stuck readings, and the vertical forces against the weight
+        if self._feet_fault is None:
+            world = measurements.wrenches
+            threshold = self.scenario.force.contact_threshold
+            why = ""
+            for sensor, det in self.feet_stuck.items():
+                w = world.get(sensor)
+                if w is None:
+                    continue
+                loaded = all_finite(w.force) and float(w.force[2]) > threshold
+                if det.update((w.force, w.torque), loaded) and not why:
+                    why = f"{sensor} stuck: {det.ticks} identical readings while loaded"
+            hand = world.get(_HAND_SENSOR[self.palm_site])
+            vertical = [
+                float(world[sensor].force[2]) for sensor in _FOOT_SENSOR.values() if sensor in world
+            ]
+            if hand is not None:
+                vertical.append(float(hand.force[2]))
+            gap = weight_gap(vertical, self.mass, self.gravity)
+            active = (
+                len(vertical) == len(_FOOT_SENSOR) + 1
+                and math.isfinite(gap)
+                and self._hand_fault is None  # a faulty palm sensor would blame the feet
+            )
+            self._weight_gap = gap if active else math.nan
+            if self.weight_check.update(gap, 0.0, active) and not why:
+                why = (
+                    f"foot force sensors inconsistent with the robot's weight: the contacts "
+                    f"carry {self.weight_check.gap:+.1f} N more than m g = "
+                    f"{self.mass * self.gravity:.1f} N over {self.weight_check.window:.1f} s "
+                    f"(allowed {WEIGHT_GAP_N:.0f} N)"
+                )
+            if why:
+                self._feet_fault = why
+                tel.events.append(
+                    f"sensor fault: {why}; foot force difference control holds its offset, "
+                    "balance kept"
+                )
+        return self._gyro_fault is None and self._feet_fault is None
+
     def _check_hand(
         self,
         measurements: Measurements,
@@ -640,7 +762,12 @@ class PushWallController:
                 why = f"{name} reads non-finite values"
             elif self.stuck.update((wrench.force, wrench.torque), loaded):
                 why = f"{name} stuck: {self.stuck.ticks} identical readings while pressing"
-            elif self.consistency.update(f_n, f_feet, loaded and steady and math.isfinite(f_feet)):
+            elif self.consistency.update(
+                f_n,
+                f_feet,
+                # (faulty feet cannot judge the palm)
+                loaded and steady and math.isfinite(f_feet) and self._feet_fault is None,
+            ):
                 why = (
                     f"{name} inconsistent with the feet: it reads {f_n:.1f} N, the feet "
                     f"balance {f_feet:.1f} N (gap {self.consistency.gap:.1f} N over "
@@ -674,6 +801,8 @@ class PushWallController:
         """Compute the joint targets for the next control period."""
         t_start = time.perf_counter()
         tel = Telemetry()
+        if self._gyro_fault is not None:
+            measurements = self._without_gyro(measurements)
         try:
             state = self.observer.update(measurements)
         except (ValueError, ArithmeticError) as exc:  # a broken estimate
@@ -691,6 +820,7 @@ class PushWallController:
         f_r = self._sole_force(measurements, names.R_SOLE)
         hand_ok = all_finite(wrench.force, wrench.torque)
         sensors_ok = self._check_sensors(tel, wrench, f_l, f_r, hand_ok)
+        body_ok = self._check_body_sensors(measurements, state, tel)
         f_profile = self.reference.force(tr)
         wrench, f_n, f_profile = self._check_hand(
             measurements, state, wrench, tr, f_profile, tel, hand_ok
@@ -727,15 +857,23 @@ class PushWallController:
         f_des = self._f_applied  # the variant may lower an infeasible target
         if math.isfinite(f_n):  # the normal force reached, filtered over 0.5 s
             self._f_filtered += self.dt / (0.5 + self.dt) * (f_n - self._f_filtered)
-        if (not sensors_ok or self._hand_fault is not None) and status is ControllerStatus.OK:
+        if (
+            not sensors_ok or not body_ok or self._hand_fault is not None
+        ) and status is ControllerStatus.OK:
             status = ControllerStatus.SENSOR_FAULT
         prev_x, prev_y = self.com_smoother.value.tolist()
         com_x, com_y = self.com_smoother.update(self._com_raw).tolist()
         com_target = np.array([com_x, com_y, self._com0[2]])
         com_velocity = np.array([(com_x - prev_x) / self.dt, (com_y - prev_y) / self.dt, 0.0])
 
+        # a faulty foot sensor: the law holds its offset (it ignores NaN readings)
+        held = self._feet_fault is not None
         z_dot = self.foot_force.update(
-            f_l, f_r, self._feet_des[names.L_SOLE], self._feet_des[names.R_SOLE], self.dt
+            math.nan if held else f_l,
+            math.nan if held else f_r,
+            self._feet_des[names.L_SOLE],
+            self._feet_des[names.R_SOLE],
+            self.dt,
         )
         feet = self._feet_cmds
         for site, cmd in feet.items():
@@ -771,6 +909,10 @@ class PushWallController:
                 "hand_force_gap_N": self.consistency.gap,
                 "force_reached_N": self._f_filtered,
                 "hand_fault": float(self._hand_fault is not None),
+                "gyro_gap_rad_s": self._gyro_gap,
+                "weight_gap_N": self._weight_gap,
+                "gyro_fault": float(self._gyro_fault is not None),
+                "feet_fault": float(self._feet_fault is not None),
                 "tick_us": (time.perf_counter() - t_start) * 1e6,
             }
         )

@@ -23,6 +23,22 @@
   breaks the same balance while it lasts (its 0.2 s mean exceeds 5 N for
   about 0.35 s), and a push is a disturbance for balance to reject, not a
   sensor fault.
+
+The same windowed check, on other pairs that physics ties together:
+
+- the feet's weight (:func:`weight_gap`): the vertical forces of the floor on
+  both soles plus the wall's on the palm carry the robot's weight, ``f_l +
+  f_r + f_palm,z = m (g + z''_com)``, and the CoM barely moves vertically
+  (push_wall, wipe and the 40 N push, measured: the gap's 0.2 s mean stays
+  under 2.9 N). A foot sensor off by more than :data:`WEIGHT_GAP_N` (10 N,
+  2.6 % of HRP-4's 383 N) for 0.5 s is biased;
+- the gyro against the stance soles (:func:`gyro_gap`): a sole flat on the
+  floor does not turn, so the base turns at minus the sole's rate relative to
+  the base, which the joint rates give; the gyro must agree (measured: the
+  0.2 s mean of the gap stays under 0.0018 rad/s in push_wall and wipe). A
+  gap above :data:`GYRO_GAP_RAD_S` (0.01 rad/s; through the observer's lever
+  of about 0.8 m from the soles to the waist it would be a 8 mm/s velocity
+  error) for 0.5 s is a gyro fault.
 """
 
 from __future__ import annotations
@@ -150,3 +166,64 @@ def feet_normal_force(feet_forces: list[Vec], normal: Vec) -> float:
         fx += x
         fy += y
     return -(fx * nx + fy * ny) / norm
+
+
+#: Largest averaged gap between the vertical contact forces and the weight, N
+#: (see the module docstring).
+WEIGHT_GAP_N = 10.0
+
+#: Largest averaged gap between the gyro and the stance soles' rate, rad/s
+#: (see the module docstring).
+GYRO_GAP_RAD_S = 0.01
+
+
+def weight_gap(vertical_forces: list[float], mass: float, gravity: float) -> float:
+    """The vertical contact forces minus the robot's weight, N.
+
+    Args:
+        vertical_forces: World z force of each contact on the robot (the
+            soles, the palm), N.
+        mass: Robot mass, kg.
+        gravity: Gravity's magnitude, m/s^2.
+    """
+    return sum(vertical_forces) - mass * gravity
+
+
+def gyro_gap(
+    gyro_base: tuple[float, float, float] | Vec,
+    sole_rates: list[tuple[float, float, float]],
+) -> float:
+    """How far the gyro is from the rate the stance soles give the base, rad/s.
+
+    Args:
+        gyro_base: The gyro's reading in base axes, rad/s.
+        sole_rates: Each stance sole's angular velocity relative to the base,
+            base axes, rad/s (the base turns at minus it while the sole is
+            flat on the floor).
+
+    Returns:
+        The norm of ``gyro + mean(sole rates)``; NaN without a stance sole.
+    """
+    if not sole_rates:
+        return math.nan
+    n = len(sole_rates)
+    gx, gy, gz = (float(v) for v in gyro_base)
+    ex = gx + sum(r[0] for r in sole_rates) / n
+    ey = gy + sum(r[1] for r in sole_rates) / n
+    ez = gz + sum(r[2] for r in sole_rates) / n
+    return math.sqrt(ex * ex + ey * ey + ez * ez)
+
+
+def kinematic_gyro(sole_rates: list[tuple[float, float, float]]) -> tuple[float, float, float]:
+    """The base's angular velocity in base axes from the stance soles, rad/s.
+
+    What a gyro would read (in base axes) if the soles are flat on the floor:
+    minus their mean rate relative to the base. The controller feeds it to
+    the observer in place of a gyro found faulty.
+    """
+    n = len(sole_rates)
+    return (
+        -sum(r[0] for r in sole_rates) / n,
+        -sum(r[1] for r in sole_rates) / n,
+        -sum(r[2] for r in sole_rates) / n,
+    )

@@ -525,11 +525,26 @@ class KinematicInertialObserver:
         self._ws_motions = ws[kern.WS_M : kern.WS_M + 6 * len(_SOLES)].reshape(-1, 6)
         self._ws_com = ws[kern.WS_COM : kern.WS_COM + 3]
         self._ws_vcom = ws[kern.WS_VCOM : kern.WS_VCOM + 3]
+        self._last_motions: Sequence[Sequence[float]] | NDArray[np.float64] = ()
 
     @property
     def state(self) -> RobotState | None:
         """Return the last estimate (None before reset)."""
         return self._state
+
+    def sole_rates(self) -> dict[str, tuple[float, float, float]]:
+        """Return each sole's angular velocity relative to the base, base axes, rad/s.
+
+        From the joint rates of the last :meth:`reset` or :meth:`update` (its
+        pinocchio pass; empty before the first). A sole fixed on the floor
+        turns with the world, so the base turns at minus this rate: what a
+        gyro check compares the IMU with
+        (:func:`balance_sim.control.sensor_check.gyro_gap`).
+        """
+        return {
+            s: (float(m[3]), float(m[4]), float(m[5]))
+            for s, m in zip(_SOLES, self._last_motions, strict=False)
+        }
 
     def _kinematics(self, measurements: Measurements) -> RawBaseKinematics:
         ids = self._ids
@@ -579,6 +594,7 @@ class KinematicInertialObserver:
                 (the observer needs the robot standing to fix the world frame).
         """
         kin = self._kinematics(measurements)
+        self._last_motions = kin.motions
         fz, cop_x, cop_y = _sole_cops(measurements)
         forces = dict(zip(_SOLES, fz, strict=True))
         stance = [s for s, f in forces.items() if f > self.contact_threshold_N]
@@ -661,6 +677,7 @@ class KinematicInertialObserver:
         # and _omega, inlined (the same arithmetic in the same order: the same
         # floats): a Python call costs about as much as the arithmetic it wraps.
         kin = self._kinematics(measurements)
+        self._last_motions = kin.motions
         fz, cop_x, cop_y = _sole_cops(measurements)
         forces = dict(zip(_SOLES, fz, strict=True))
         threshold = self.contact_threshold_N
@@ -786,6 +803,7 @@ class KinematicInertialObserver:
             self._ws_com,
             self._ws_vcom,
         )
+        self._last_motions = self._ws_motions
         fz, cop_x, cop_y = _sole_cops(measurements)
         forces = dict(zip(_SOLES, fz, strict=True))
         threshold = self.contact_threshold_N

@@ -5,7 +5,10 @@
   standing;
 - a stuck or biased palm sensor: detected (status "sensor-fault", an event
   naming the sensor) within a stated time, the force target ramped down, the
-  robot standing.
+  robot standing;
+- a biased gyro, a stuck or biased foot sensor: detected within a stated time
+  (the gyro against the stance soles, the feet against the weight), the push
+  held, the robot standing.
 """
 
 import numpy as np
@@ -99,3 +102,61 @@ def test_a_biased_palm_sensor_is_detected_within_a_second():
     assert min(w for *_, w in ticks) > STANDING_WAIST_M
     # no false alarm before the fault: the nominal hold agrees with the feet
     assert all(status == "ok" for t, status, _, _ in ticks if t < t_fault)
+
+
+def _detected(result, ticks, label):
+    """(fault onset, first sensor-fault tick) of a run; no false alarm before the onset."""
+    t_fault = next(t for t, e in result.events if e.startswith("fault[0]"))
+    first = next(t for t, status, _, _ in ticks if status == "sensor-fault")
+    assert all(status == "ok" for t, status, _, _ in ticks if t < t_fault), label
+    assert result.status == "sensor-fault"
+    assert all(finite for _, _, finite, _ in ticks)
+    assert min(w for *_, w in ticks) > STANDING_WAIST_M
+    return t_fault, first
+
+
+def test_a_biased_gyro_is_detected_and_replaced_by_the_soles_rate():
+    fault = {"time": 7.5, "kind": "sensor-bias", "sensor": "imu", "gyro": [0.05, 0.0, 0.0]}
+    result, ticks = run("imu_bias", 9.0, fault=[fault])
+    t_fault, first = _detected(result, ticks, "gyro")
+    # the 0.2 s mean of the 0.05 rad/s gap crosses 0.01 rad/s within 0.04 s, then 0.5 s
+    assert 0.5 <= first - t_fault <= 0.6
+    assert any("IMU gyro inconsistent with the stance soles" in e for _, e in result.events)
+    s = result.series
+    after = s.t > first + 0.1
+    # the estimate runs on the soles' rate: the CoM estimate stays on the truth
+    err = np.linalg.norm(s["com_est"][after] - s["com_gt"][after], axis=1)
+    assert err.max() < 0.002
+    nominal = s["ctl/gyro_gap_rad_s"][(s.t > 0.5) & (s.t < t_fault)]
+    assert np.nanmax(nominal) < 0.005  # nominal: under 5 mrad/s, half the threshold
+
+
+def test_a_stuck_foot_sensor_is_detected_and_the_push_goes_on():
+    fault = {"time": 7.5, "kind": "sensor-stuck", "sensor": names.LEFT_FOOT_SENSOR}
+    result, ticks = run("foot_stuck", 9.0, fault=[fault])
+    t_fault, first = _detected(result, ticks, "stuck foot")
+    assert first - t_fault == pytest.approx(4 * DT, abs=1e-9)
+    assert any(f"{names.LEFT_FOOT_SENSOR} stuck" in e for _, e in result.events)
+    s = result.series
+    after = s.t > first
+    # foot force difference control holds its offset; the palm is not blamed
+    assert np.ptp(s["ctl/foot_offset_z"][after]) == 0.0
+    assert s["ctl/hand_fault"][-1] == 0.0
+    assert s["hand_force_measured"][-1] == pytest.approx(60.0, abs=2.0)
+
+
+def test_a_biased_foot_sensor_breaks_the_weight_balance():
+    fault = {
+        "time": 7.5,
+        "kind": "sensor-bias",
+        "sensor": names.LEFT_FOOT_SENSOR,
+        "force": [0.0, 0.0, 30.0],
+    }
+    result, ticks = run("foot_bias", 9.0, fault=[fault])
+    t_fault, first = _detected(result, ticks, "biased foot")
+    assert 0.5 <= first - t_fault <= 0.6
+    assert any("inconsistent with the robot's weight" in e for _, e in result.events)
+    s = result.series
+    nominal = np.abs(s["ctl/weight_gap_N"][(s.t > 0.5) & (s.t < t_fault)])
+    assert np.nanmax(nominal) < 3.0  # the weight balance holds to 3 N before the fault
+    assert s["hand_force_measured"][-1] == pytest.approx(60.0, abs=2.0)

@@ -117,3 +117,22 @@ def test_consistency_inactive_again_and_again_stays_reset_then_restarts_from_scr
         assert check.update(70.0, 60.0, active=True) == fresh.update(70.0, 60.0, active=True)
         assert check.gap == fresh.gap or (math.isnan(check.gap) and math.isnan(fresh.gap))
     assert check.update(70.0, 60.0, active=True)  # 10 N for longer than persist
+
+
+def test_gyro_gap_is_zero_when_the_base_turns_against_the_fixed_soles():
+    from balance_sim.control.sensor_check import gyro_gap, kinematic_gyro
+
+    rates = [(0.01, -0.02, 0.003), (0.011, -0.019, 0.002)]
+    gyro = kinematic_gyro(rates)  # the base turns at minus the soles' mean rate
+    assert gyro == pytest.approx((-0.0105, 0.0195, -0.0025), abs=1e-15)
+    assert gyro_gap(gyro, rates) == pytest.approx(0.0, abs=1e-15)
+    biased = (gyro[0] + 0.05, gyro[1], gyro[2])
+    assert gyro_gap(biased, rates) == pytest.approx(0.05, abs=1e-12)
+    assert math.isnan(gyro_gap(gyro, []))
+
+
+def test_weight_gap():
+    from balance_sim.control.sensor_check import weight_gap
+
+    assert weight_gap([200.0, 182.59, 0.0], 39.0, 9.81) == pytest.approx(0.0, abs=1e-9)
+    assert weight_gap([230.0, 182.59, -1.0], 39.0, 9.81) == pytest.approx(29.0, abs=1e-9)

@@ -696,3 +696,18 @@ def test_compiled_update_is_the_python_update_bit_for_bit(robot):
         stances.add(a.stance)
     assert stances == {(), (names.L_SOLE,), (names.R_SOLE,), (names.L_SOLE, names.R_SOLE)}
     assert landings >= 2
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_sole_rates_are_the_soles_angular_velocity_in_the_base(robot, compiled):
+    seq = random_measurements(30, seed=7)
+    obs = KinematicInertialObserver(robot, compiled=compiled)
+    assert obs.sole_rates() == {}
+    obs.reset(seq[0])
+    for meas in seq[1:]:
+        obs.update(meas)
+        kin = robot.base_frame_kinematics(meas.q, meas.qdot, SITES, (names.R_SOLE, names.L_SOLE))
+        rates = obs.sole_rates()
+        assert set(rates) == {names.R_SOLE, names.L_SOLE}
+        for s, w in rates.items():
+            np.testing.assert_allclose(w, kin.frame_motions[s].angular, rtol=0, atol=1e-12)
