@@ -1,5 +1,10 @@
 """Same scenario and seed: identical metrics and state trajectory, in-process or in workers."""
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -9,6 +14,8 @@ from balance_sim.runner import run_scenario
 from balance_sim.scenario import SCENARIO_DIR, load_scenario
 
 PUSH_WALL = SCENARIO_DIR / "push_wall.toml"
+FAULT_300N = SCENARIO_DIR / "faults" / "infeasible_300N.toml"
+REPO = Path(__file__).resolve().parents[1]
 #: Long enough to reach the wall (contact at ~2.5 s, ramp from 4 s): observer,
 #: QP with the hand, IK and admittance all run.
 SHORT = {"duration": 4.5}
@@ -74,3 +81,53 @@ def test_results_do_not_depend_on_the_number_of_jobs():
     assert one[0].metrics["state_sha256"] == here.metrics["state_sha256"]
     # and the hash tells the two controllers apart
     assert one[0].metrics["state_sha256"] != one[1].metrics["state_sha256"]
+
+
+#: One run in a fresh interpreter: argv = (scenario, duration, padding). The
+#: padding (numpy buffers allocated before anything else) shifts where the
+#: solvers' buffers land in memory, so that SIMD alignment, which moves
+#: proxsuite's last bits, differs between the two processes.
+_RUN_IN_A_PROCESS = """
+import sys
+import numpy as np
+pad = [np.empty(8 * j + 1) for j in range(int(sys.argv[3]))]
+from balance_sim.runner import run_scenario
+from balance_sim.scenario import load_scenario
+loaded = load_scenario(sys.argv[1], {"duration": float(sys.argv[2])})
+run = run_scenario(loaded, log=False, progress=False)
+print(run.metrics["state_sha256"], run.metrics["status"])
+"""
+
+
+def _hashes_in_separate_processes(scenario, duration, paddings):
+    env = {**os.environ, "PYTHONPATH": str(REPO), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-c", _RUN_IN_A_PROCESS, str(scenario), str(duration), str(k)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=env,
+            cwd=REPO,
+        )
+        for k in paddings
+    ]
+    outs = []
+    for p in procs:
+        out, err = p.communicate(timeout=300)
+        assert p.returncode == 0, err[-2000:]
+        outs.append(out.split()[-2:])
+    return outs
+
+
+def test_the_300n_fault_gives_one_state_hash_in_separate_processes():
+    # 5 s covers tick 943, where the CoM presses on its bound and a weakly
+    # active friction row used to make the QP's polish fail: proxsuite's raw,
+    # alignment-dependent answer then leaked into the trajectory, and these two
+    # processes gave different hashes (5d4147.., 951324..) in about half the
+    # runs of this test; alignment also varies with address randomisation,
+    # hence four processes.
+    runs = _hashes_in_separate_processes(FAULT_300N, 5.0, (0, 3, 4, 6))
+    assert [status for _, status in runs] == ["ok"] * 4
+    assert len(runs[0][0]) == 64
+    assert [h for h, _ in runs] == [runs[0][0]] * 4

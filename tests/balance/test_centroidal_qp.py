@@ -808,3 +808,59 @@ print(before, "scipy.optimize" in sys.modules, qp._kernel is kernel, sigs,
     rest = out[5]
     # the solves (active-set ones and an LP) added no signature and imported nothing
     assert rest.startswith(out[4] + " ['proxsuite', 'active-set', 'active-set'] infeasible []")
+
+
+def _tick_943_of_the_300n_fault() -> tuple[list[Contact], np.ndarray, np.ndarray]:
+    """The contacts, desired CoM and CoM bounds of tick 943 of faults/infeasible_300N.
+
+    The desired CoM lies 16 mm beyond the CoM box's x bound, so that bound's
+    multiplier is ~5e7, while a foot's friction row binds with a multiplier
+    of ~0.02 (4e-10 of the largest).
+    """
+    feet = [
+        Contact(name, np.array([6.938893903907228e-18, y, 0.0]), np.eye(3), 0.12, 0.069, 0.5)
+        for name, y in (("right_foot", -0.07844999999999999), ("left_foot", 0.07844999999999999))
+    ]
+    rot = np.array(
+        [
+            [-8.5235835259193579e-04, 1.3453051929192218e-04, -9.9999962769331974e-01],
+            [1.5575224141081950e-04, 9.9999997883923397e-01, 1.3439780975846281e-04],
+            [9.9999962461316838e-01, -1.5563762832750437e-04, -8.5237928798546393e-04],
+        ]
+    )
+    hand = Contact(
+        "right_hand",
+        np.array([0.5001486163301313, -0.19994217223450197, 1.1003153454248646]),
+        rot,
+        0.04,
+        0.03,
+        0.5,
+        mode=ContactMode.PRESCRIBED,
+        normal_force=71.3999999999909,
+    )
+    com_des = np.array([2.0526424482750003e-01, 4.2077075000090947e-06])
+    bounds = np.array([[-0.2108428846548328, 0.18915711534516721], [-0.2, 0.2]])
+    return [*feet, hand], com_des, bounds
+
+
+def test_the_answer_under_a_pressed_com_bound_does_not_depend_on_the_solvers_history():
+    # proxsuite's last bits depend on its warm start (and, across processes, on
+    # memory alignment); the returned answer must be the polished KKT point of
+    # the data, the same bits whatever came before. The weakly active friction
+    # row used to fall below the active-dual threshold scaled by the CoM
+    # bound's huge multiplier: the polish failed and the raw answer leaked.
+    contacts, com_des, bounds = _tick_943_of_the_300n_fault()
+    answers = []
+    for before in (None, [0.05, 0.0], [-0.3, 0.1], [0.0, -0.3]):
+        qp = CentroidalQP(MASS, gravity=G, com_height=0.7678273354285768, com_bounds=bounds)
+        if before is not None:
+            assert qp.solve_contacts(contacts, com_des + np.array(before)).ok
+        result = qp.solve_contacts(contacts, com_des)
+        assert result.ok and result.solver == "proxsuite"
+        assert qp._act is not None and qp._fast_point(1e-9) is not None  # certified
+        raw = qp._qp.results.x
+        assert np.abs(result._z - raw).max() <= 1e-9  # the QP's optimum
+        assert result.com[0] == pytest.approx(bounds[0, 1], abs=1e-12)  # held at the bound
+        answers.append(result._z)
+    for z in answers[1:]:
+        np.testing.assert_array_equal(z, answers[0])
