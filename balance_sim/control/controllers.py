@@ -42,7 +42,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -326,6 +326,12 @@ class PushWallController:
         self._feet_fault: str | None = None
         self._gyro_gap = math.nan
         self._weight_gap = math.nan
+        # the sensors whose world wrench the controller uses (soles, the palm)
+        self._world_sensors = (
+            *((site, _FOOT_SENSOR[site]) for site in (names.R_SOLE, names.L_SOLE)),
+            (self.palm_site, _HAND_SENSOR[self.palm_site]),
+        )
+        self._world: dict[str, Wrench] = {}
         self._hand_fault: tuple[float, float, str] | None = None
         self._f_applied = 0.0
         self._f_filtered = 0.0
@@ -373,7 +379,8 @@ class PushWallController:
             cmd = FrameCommand.hold(pos, rot)
             cmd.feed[2] = True
             self._feet_cmds[site] = cmd
-        total = sum(self._sole_force(measurements, s) for s in self.feet_specs)
+        world = self._world_wrenches(measurements, state)
+        total = sum(self._sole_force(world, s) for s in self.feet_specs)
         self._feet_des = {s: 0.5 * total for s in self.feet_specs}
         self._wrench_targets = {}
         self._foot_cache = {}
@@ -409,9 +416,32 @@ class PushWallController:
 
     # ---------------------------------------------------------------- helpers
     @staticmethod
-    def _sole_force(measurements: Measurements, site: str) -> float:
-        w = measurements.wrenches.get(_FOOT_SENSOR[site])
+    def _sole_force(world: Mapping[str, Wrench], site: str) -> float:
+        """Return the vertical force of the floor on a sole, N (0 without its sensor)."""
+        w = world.get(_FOOT_SENSOR[site])
         return float(w.force[2]) if w is not None else 0.0
+
+    def _world_wrenches(self, measurements: Measurements, state: RobotState) -> dict[str, Wrench]:
+        """Return the soles' and the palm's wrenches in world axes, as the controller sees them.
+
+        A sensor reports its wrench in its own frame (``wrenches_local``);
+        the controller turns it to world axes with the frame's *estimated*
+        orientation, as a real robot must (``Measurements.wrenches`` is the
+        simulator's own rotation, kept for the logs). A sensor without a local
+        reading falls back to the world one.
+        """
+        out: dict[str, Wrench] = {}
+        local, world = measurements.wrenches_local, measurements.wrenches
+        for site, sensor in self._world_sensors:
+            w = local.get(sensor)
+            frame = state.frames.get(site)
+            if w is None or frame is None:
+                if sensor in world:
+                    out[sensor] = world[sensor]
+                continue
+            rot = frame.rotation
+            out[sensor] = Wrench(rot @ w.force, rot @ w.torque)
+        return out
 
     def _palm_wrench(self, measurements: Measurements) -> Wrench:
         w = measurements.wrenches_local.get(_HAND_SENSOR[self.palm_site])
@@ -629,7 +659,8 @@ class PushWallController:
         there is nothing to replace the gyro with, and its reading stays.
         """
         threshold = self.scenario.force.contact_threshold
-        forces = [self._sole_force(measurements, s) for s in self.feet_specs]
+        local = measurements.wrenches_local  # (no estimate yet: the soles' own normal)
+        forces = [self._sole_force(local, s) for s in self.feet_specs]
         if not all(f > threshold for f in forces):
             return measurements
         soles = tuple(self.feet_specs)
@@ -646,7 +677,11 @@ class PushWallController:
         )
 
     def _check_body_sensors(
-        self, measurements: Measurements, state: RobotState, tel: Telemetry
+        self,
+        measurements: Measurements,
+        state: RobotState,
+        world: Mapping[str, Wrench],
+        tel: Telemetry,
     ) -> bool:
         """Check the gyro against the stance soles and the feet against the weight.
 
@@ -675,11 +710,10 @@ class PushWallController:
                 )
         # the feet: stuck readings, and the vertical forces against the weight
         if self._feet_fault is None:
-            world = measurements.wrenches
             threshold = self.scenario.force.contact_threshold
             why = ""
             for sensor, det in self.feet_stuck.items():
-                w = world.get(sensor)
+                w = measurements.wrenches_local.get(sensor)  # the sensor's raw reading
                 if w is None:
                     continue
                 loaded = all_finite(w.force) and float(w.force[2]) > threshold
@@ -745,7 +779,7 @@ class PushWallController:
         name = _HAND_SENSOR[self.palm_site]
         pressing = self.sm.state in (State.PUSH, State.SLIDE)
         finite = all_finite(wrench.force, wrench.torque) if hand_ok is None else hand_ok
-        world = measurements.wrenches
+        world = self._world
         feet = [world[n].force for n in self._feet_sensors if n in world]
         normal = state.frames[self.palm_site].rotation[:, 2]
         f_feet = feet_normal_force(feet, normal) if len(feet) == 2 else math.nan
@@ -816,11 +850,12 @@ class PushWallController:
         tr = t - self._t0
         wrench = self._palm_wrench(measurements)
         f_n = float(wrench.force[2])
-        f_l = self._sole_force(measurements, names.L_SOLE)
-        f_r = self._sole_force(measurements, names.R_SOLE)
+        self._world = world = self._world_wrenches(measurements, state)
+        f_l = self._sole_force(world, names.L_SOLE)
+        f_r = self._sole_force(world, names.R_SOLE)
         hand_ok = all_finite(wrench.force, wrench.torque)
         sensors_ok = self._check_sensors(tel, wrench, f_l, f_r, hand_ok)
-        body_ok = self._check_body_sensors(measurements, state, tel)
+        body_ok = self._check_body_sensors(measurements, state, world, tel)
         f_profile = self.reference.force(tr)
         wrench, f_n, f_profile = self._check_hand(
             measurements, state, wrench, tr, f_profile, tel, hand_ok
