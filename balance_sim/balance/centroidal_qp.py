@@ -82,6 +82,18 @@ desired CoM at a corner of a friction pyramid) an independent subset of the
 active rows is used. The solve itself is one compiled call when numba is
 installed (:mod:`balance_sim.balance.kkt_kernel`), numpy calls otherwise.
 
+Determinism. proxsuite's last bits (~1e-11) depend on where its buffers sit
+in memory (SIMD alignment), so its answer is never returned as it is: it is
+polished, i.e. replaced by the certified KKT point of the active set it found
+(rows whose dual exceeds 1e-9 of the largest dual of their group: cone rows
+and CoM-bound rows apart, since a CoM bound's multiplier reaches 1e8 when an
+unreachable desired CoM presses on it, where a weakly binding friction row's
+is 0.02). At a degenerate vertex, where proxsuite's multipliers are one of
+many and the subset taken from them may not certify, the active set of daqp
+(a dual active-set solver in plain C, cold-started: a function of the data
+only) is polished instead. Only when neither certifies is proxsuite's raw
+answer returned (not seen in the shipped scenarios).
+
 Infeasible problems. proxsuite answers an infeasible problem with a "closest"
 point; that answer is never returned as valid. When proxsuite does not report
 a solution whose residuals pass, an LP (scipy's HiGHS) decides whether the
@@ -102,6 +114,7 @@ from typing import Literal
 
 import numpy as np
 import proxsuite
+from daqp import solve as _daqp_solve
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg.lapack import dposv as _dposv
 
@@ -1454,6 +1467,12 @@ class CentroidalQP:
             # it found does not, and runs stay bit-identical.
             t2 = time.perf_counter()
             polished = self._fast_solve(contacts, build_us, t2)
+            if polished is None:
+                # proxsuite's active set does not certify (a degenerate vertex,
+                # where its multipliers are one of many and the independent
+                # subset taken from them has a multiplier of the wrong sign):
+                # take daqp's, a deterministic function of the data
+                polished = self._polish_with_daqp(problem, contacts, build_us, t2)
             if polished is not None:
                 spent = result.solve_time_us + t_fast * 1e6
                 return replace(
@@ -1466,6 +1485,41 @@ class CentroidalQP:
             # the failed active-set attempt counts as solve time
             result = replace(result, solve_time_us=result.solve_time_us + t_fast * 1e6)
         return result
+
+    def _polish_with_daqp(
+        self, problem: CentroidalProblem, contacts: Sequence[Contact], build_us: float, t2: float
+    ) -> CentroidalResult | None:
+        """Polish on daqp's active set; None (proxsuite's set kept) when it does not certify.
+
+        daqp is a dual active-set solver whose working set stays linearly
+        independent, with multipliers of the right signs at its solution: at a
+        degenerate vertex it gives the basis that proxsuite's multipliers do
+        not. It is plain C (no alignment-dependent SIMD), started cold here,
+        so its active set, and the KKT point solved on it by
+        :meth:`_fast_solve`, depend on the problem's data only. Measured:
+        ~3 solves in a 15 s run (the force limit's probe at the limit's vertex).
+        """
+        previous = (self._act, self._com_act)
+        ne = problem.A.shape[0]
+        sense = np.zeros(ne + problem.C.shape[0], dtype=np.int32)
+        sense[:ne] = 5  # daqp: equality rows
+        _, _, flag, info = _daqp_solve(
+            problem.P,
+            problem.q,
+            np.vstack([problem.A, problem.C]),
+            np.concatenate([problem.b, problem.u]),
+            np.concatenate([problem.b, problem.l]),
+            sense,
+        )
+        if flag != 1:  # 1: solved (2: solved, soft constraints violated; <0: failed)
+            return None
+        self._set_active(np.asarray(info["lam"], dtype=float)[ne:])
+        polished = None if self._act is None else self._fast_solve(contacts, build_us, t2)
+        if polished is None:
+            # proxsuite's set back (its matrices reassembled on the next use)
+            self._act, self._com_act = previous
+            self._kkt = None
+        return polished
 
     def feasible(self, contacts: Sequence[Contact], com_des: ArrayLike) -> bool:
         """Return whether the QP of these contacts has a solution (``solve_contacts(...).ok``).

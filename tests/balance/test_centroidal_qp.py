@@ -864,3 +864,70 @@ def test_the_answer_under_a_pressed_com_bound_does_not_depend_on_the_solvers_his
         answers.append(result._z)
     for z in answers[1:]:
         np.testing.assert_array_equal(z, answers[0])
+
+
+def test_at_a_degenerate_vertex_the_answer_is_certified_on_daqps_basis_whatever_the_history():
+    # The force limit's first probe on wipe_far_feet: a frictionless palm at
+    # 5 N, symmetric feet, many cone rows weakly active with equal duals.
+    # proxsuite's multipliers are one of many there; the independent subset
+    # taken from them had a multiplier of the wrong sign, so its raw answer,
+    # whose last bits follow its warm start, was returned.
+    def turn(e: float) -> np.ndarray:
+        return np.array([[1.0, e, 0.0], [-e, 1.0, 0.0], [0.0, 0.0, 1.0]])
+
+    feet = [
+        Contact(
+            "right_foot",
+            np.array([6.938893903907228e-18, -2.249999999301385e-01, -5.551115123125783e-17]),
+            turn(2.4847623958375373e-12),
+            0.09,
+            0.03900000000000001,
+            0.5,
+        ),
+        Contact(
+            "left_foot",
+            np.array([6.9388939039072284e-18, 2.2499999993013847e-01, -5.5511151231257827e-17]),
+            turn(-2.4847762736261654e-12),
+            0.09,
+            0.03900000000000001,
+            0.5,
+        ),
+    ]
+    rot = np.array(
+        [
+            [1.1596268926082254e-03, 4.9818605653151934e-03, -9.9998691807982065e-01],
+            [1.6615349373148798e-04, 9.9998757567574215e-01, 4.9820565199894676e-03],
+            [9.9999931382900809e-01, -1.7192864684579168e-04, 1.1587847314893491e-03],
+        ]
+    )
+    hand = Contact(
+        "right_hand",
+        np.array([0.5002091102037591, -0.40022525659023794, 1.0999118065239337]),
+        rot,
+        0.04,
+        0.03,
+        0.0,
+        mode=ContactMode.PRESCRIBED,
+        normal_force=5.0,
+    )
+    contacts = [*feet, hand]
+    com_des = np.array([6.9388939039072284e-18, -1.3877787807814457e-17])
+    bounds = np.array([[-0.21108104332185537, 0.18891895667814465], [-0.2, 0.2]])
+    answers = []
+    for before in (None, [-0.1, 0.1], [0.0, -0.1]):
+        qp = CentroidalQP(MASS, gravity=G, com_height=0.7588842672892879, com_bounds=bounds)
+        if before is not None:
+            assert qp.solve_contacts(contacts, com_des + np.array(before)).ok
+        result = qp.solve_contacts(contacts, com_des)
+        assert result.ok and result.solver == "proxsuite"
+        assert qp._act is not None and qp._fast_point(1e-9) is not None  # certified
+        p = qp._reduce()
+        ref = qpsolvers.solve_qp(
+            p.P, p.q, *p.one_sided(), p.A, p.b, solver="daqp"
+        )  # an independent solve
+        assert ref is not None
+        assert np.abs(result._z - ref).max() <= 1e-9
+        assert np.abs(result._z - qp._qp.results.x).max() <= 1e-9  # and proxsuite's
+        answers.append(result._z)
+    for z in answers[1:]:
+        np.testing.assert_array_equal(z, answers[0])
