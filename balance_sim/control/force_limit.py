@@ -60,6 +60,18 @@ from balance_sim.balance.contact import Contact, ContactMode
 #: a ramp from 1 N to 300 N into about 26 probes instead of one per tick).
 LOOKAHEAD = 1.25
 
+#: Ticks between two probes above a tracked limit (100: 0.5 s at 200 Hz). A
+#: limit found in a worse posture (the palm higher, the CoM box or the soles
+#: changed) rises back when the robot can balance more: every RECHECK_TICKS
+#: ticks at the limit, the probe tries ``LOOKAHEAD`` times the limit (or the
+#: target, if lower) and bisects up to it. One probe costs about 25 us.
+RECHECK_TICKS = 100
+
+#: Palm displacement, m, after which the forces verified are probed again:
+#: the limit scales as 1 / (palm height), so 1 cm at 1.1 m changes it by
+#: under 1 %, about the bisection's 1 N tolerance at 100 N.
+PALM_MOVE_TOL = 0.01
+
 
 def conservative_foot(c: Contact, cop_margin: float) -> Contact:
     """Return a sole contact shrunk by ``cop_margin`` (m) on every side."""
@@ -95,8 +107,11 @@ class ForceLimit:
         limit: The tracked limit, N; inf while no target was found infeasible.
         probes: Number of probe solves so far (for the telemetry).
         verified: Largest force the probe balanced on the current sole
-            contacts, N: a target below it is not probed again (a steady hold
-            costs nothing).
+            contacts and about the current palm position (within
+            :data:`PALM_MOVE_TOL`), N: a target below it is not probed again
+            (a steady hold costs nothing).
+        recheck_ticks: Ticks at the limit between two tries above it
+            (:data:`RECHECK_TICKS`; 0: the limit never rises).
     """
 
     probe: CentroidalQP
@@ -106,7 +121,10 @@ class ForceLimit:
     probes: int = 0
     verified: float = 0.0
     lookahead: float = LOOKAHEAD
+    recheck_ticks: int = RECHECK_TICKS
     _ahead_failed: float = math.inf
+    _at_limit: int = 0
+    _palm_ref: tuple[float, float, float] | None = None
     _feet_key: tuple[int, ...] = ()
     _feet: list[Contact] = dataclasses.field(default_factory=list)
 
@@ -115,6 +133,8 @@ class ForceLimit:
         self.limit = math.inf
         self.verified = 0.0
         self._ahead_failed = math.inf
+        self._at_limit = 0
+        self._palm_ref = None
 
     def feasible(self, feet: Sequence[Contact], palm: Contact, force: float) -> bool:
         """Tell whether the probe balances ``force`` (N) on the palm with these feet."""
@@ -135,6 +155,15 @@ class ForceLimit:
             self.verified = 0.0
             self._ahead_failed = math.inf
 
+    def _use_palm(self, palm: Contact) -> None:
+        """Forget the verified forces when the palm moved by more than PALM_MOVE_TOL."""
+        x, y, z = palm.position.tolist()
+        ref = self._palm_ref
+        if ref is None or max(abs(x - ref[0]), abs(y - ref[1]), abs(z - ref[2])) > PALM_MOVE_TOL:
+            self._palm_ref = (x, y, z)
+            self.verified = 0.0
+            self._ahead_failed = math.inf
+
     def update(self, feet: Sequence[Contact], palm: Contact, target: float) -> float:
         """Return the force to apply for ``target`` (N): the target, or the limit below it.
 
@@ -146,6 +175,7 @@ class ForceLimit:
         if target <= 0.0:
             return target
         self._use_feet(feet)
+        self._use_palm(palm)
         if target <= self.verified:  # already balanced by the probe on these feet
             return target
         if target < self.limit:
@@ -156,9 +186,24 @@ class ForceLimit:
             self.limit = self._bisect(feet, palm, 0.0, target)
             return self.limit
         if self.limit <= self.verified or self.feasible(feet, palm, self.limit):
-            return self.limit
+            self._at_limit += 1
+            if self.recheck_ticks > 0 and self._at_limit >= self.recheck_ticks:
+                self._at_limit = 0
+                self._rise(feet, palm, target)
+            return min(target, self.limit)
         self.limit = self._bisect(feet, palm, 0.0, self.limit)
         return self.limit
+
+    def _rise(self, feet: Sequence[Contact], palm: Contact, target: float) -> None:
+        """Raise a balanced limit towards ``target`` when more force balances now."""
+        hi = min(target, self.lookahead * self.limit) if self.limit > 0.0 else target
+        if hi <= self.limit:
+            return
+        if self.feasible(feet, palm, hi):
+            # the target itself balances: no longer limited (a higher one is probed anew)
+            self.limit = math.inf if hi >= target else hi
+            return
+        self.limit = max(self.limit, self._bisect(feet, palm, self.limit, hi))
 
     def _ahead(self, feet: Sequence[Contact], palm: Contact, target: float) -> bool:
         """Probe ``lookahead * target`` (N) when a lower force is verified; True if it balances."""

@@ -1,5 +1,6 @@
 """The largest palm force the robot balances: bisection on the probe QP, against statics."""
 
+import itertools
 import math
 
 import numpy as np
@@ -180,3 +181,54 @@ def test_probes_on_the_active_set_find_the_limit_proxsuite_finds(case, proxsuite
     # a third of the probes at least (two thirds and more where the active set
     # changes less often) were answered by the active-set point, not proxsuite
     assert len(slow_probes) <= 2 / 3 * fast.probes
+
+
+def _palm_at(height, force=10.0):
+    c = palm(force)
+    return Contact(
+        c.name,
+        np.array([0.5, -0.2, height]),
+        c.rotation,
+        c.half_length,
+        c.half_width,
+        c.friction,
+        mode=ContactMode.PRESCRIBED,
+        normal_force=force,
+    )
+
+
+def test_a_limit_rises_again_when_more_force_balances():
+    lim, soles = limiter(), feet()
+    high = lim.update(soles, _palm_at(H), 300.0)
+    statics = M * G * (X_MAX - (-0.12 + MARGIN)) / (H - 0.04)
+    assert statics - lim.tolerance <= high <= statics + 1e-6
+    # the palm 0.3 m lower: a shorter lever, more force balanced (statics again)
+    low_h = H - 0.3
+    fresh = limiter().update(feet(), _palm_at(low_h), 300.0)
+    assert fresh > high + 20.0
+    got = [lim.update(soles, _palm_at(low_h), 300.0) for _ in range(5 * lim.recheck_ticks)]
+    # one try above the limit every recheck_ticks ticks: up by at most 1.25x each
+    assert got[lim.recheck_ticks - 2] == high
+    assert got[lim.recheck_ticks - 1] > high
+    assert got[-1] == pytest.approx(fresh, abs=lim.tolerance)
+    assert all(b >= a for a, b in itertools.pairwise(got))  # it only rises
+    # back to the high palm: the tracked limit is infeasible there and drops again
+    assert lim.update(soles, _palm_at(H), 300.0) == pytest.approx(high, abs=lim.tolerance)
+
+
+def test_a_limit_gives_way_to_a_target_that_balances_again():
+    lim, soles = limiter(), feet()
+    high = lim.update(soles, _palm_at(H), 300.0)
+    # the target drops just above the limit, then the palm goes low: the
+    # target itself balances, the limiter lets it through unlimited
+    target = high + 5.0
+    got = [lim.update(soles, _palm_at(H - 0.3), target) for _ in range(lim.recheck_ticks)]
+    assert got[-1] == target and math.isinf(lim.limit)
+
+
+def test_recheck_off_keeps_the_limit():
+    lim, soles = limiter(), feet()
+    lim.recheck_ticks = 0
+    high = lim.update(soles, _palm_at(H), 300.0)
+    got = [lim.update(soles, _palm_at(H - 0.3), 300.0) for _ in range(300)]
+    assert set(got) == {high}
