@@ -1625,7 +1625,17 @@ class CentroidalQP:
             return None
         keep = []
         row = np.zeros(n + 2)
-        for i in sorted(active.tolist(), key=lambda i: -abs(float(duals[i]))):
+        # largest multiplier first, compared to 1e-6 of the largest, ties by
+        # row: mirrored rows (symmetric feet) have multipliers equal but for
+        # proxsuite's last, alignment-dependent bits, which must not decide
+        # the order
+        mags = np.abs(duals[active])
+        quantum = 1e-6 * max(float(mags.max()), 1e-300)
+        order = sorted(
+            zip(np.round(mags / quantum).tolist(), active.tolist(), strict=True),
+            key=lambda t: (-t[0], t[1]),
+        )
+        for _, i in order:
             row[:n] = self._C[i]
             cand = np.vstack([basis, row])
             if np.linalg.matrix_rank(cand) > basis.shape[0]:
