@@ -322,6 +322,7 @@ class PushWallController:
         self.weight_check = ConsistencyCheck(self.dt, threshold=WEIGHT_GAP_N)
         self.feet_stuck = {sensor: StuckDetector() for sensor in _FOOT_SENSOR.values()}
         self._imu_in_base = imu_in_base(self.robot)
+        self._imu_b9 = tuple(self._imu_in_base.ravel().tolist())
         self._gyro_fault: str | None = None
         self._feet_fault: str | None = None
         self._gyro_gap = math.nan
@@ -331,7 +332,7 @@ class PushWallController:
             *((site, _FOOT_SENSOR[site]) for site in (names.R_SOLE, names.L_SOLE)),
             (self.palm_site, _HAND_SENSOR[self.palm_site]),
         )
-        self._world: dict[str, Wrench] = {}
+        self._world: dict[str, Vec] = {}
         self._hand_fault: tuple[float, float, str] | None = None
         self._f_applied = 0.0
         self._f_filtered = 0.0
@@ -379,7 +380,7 @@ class PushWallController:
             cmd = FrameCommand.hold(pos, rot)
             cmd.feed[2] = True
             self._feet_cmds[site] = cmd
-        world = self._world_wrenches(measurements, state)
+        world = self._world_forces(measurements, state)
         total = sum(self._sole_force(world, s) for s in self.feet_specs)
         self._feet_des = {s: 0.5 * total for s in self.feet_specs}
         self._wrench_targets = {}
@@ -416,13 +417,13 @@ class PushWallController:
 
     # ---------------------------------------------------------------- helpers
     @staticmethod
-    def _sole_force(world: Mapping[str, Wrench], site: str) -> float:
+    def _sole_force(forces: Mapping[str, Vec], site: str) -> float:
         """Return the vertical force of the floor on a sole, N (0 without its sensor)."""
-        w = world.get(_FOOT_SENSOR[site])
-        return float(w.force[2]) if w is not None else 0.0
+        f = forces.get(_FOOT_SENSOR[site])
+        return float(f[2]) if f is not None else 0.0
 
-    def _world_wrenches(self, measurements: Measurements, state: RobotState) -> dict[str, Wrench]:
-        """Return the soles' and the palm's wrenches in world axes, as the controller sees them.
+    def _world_forces(self, measurements: Measurements, state: RobotState) -> dict[str, Vec]:
+        """Return the soles' and the palm's contact forces in world axes, N.
 
         A sensor reports its wrench in its own frame (``wrenches_local``);
         the controller turns it to world axes with the frame's *estimated*
@@ -430,17 +431,17 @@ class PushWallController:
         simulator's own rotation, kept for the logs). A sensor without a local
         reading falls back to the world one.
         """
-        out: dict[str, Wrench] = {}
+        out: dict[str, Vec] = {}
         local, world = measurements.wrenches_local, measurements.wrenches
+        frames = state.frames
         for site, sensor in self._world_sensors:
             w = local.get(sensor)
-            frame = state.frames.get(site)
+            frame = frames.get(site)
             if w is None or frame is None:
                 if sensor in world:
-                    out[sensor] = world[sensor]
+                    out[sensor] = world[sensor].force
                 continue
-            rot = frame.rotation
-            out[sensor] = Wrench(rot @ w.force, rot @ w.torque)
+            out[sensor] = frame.rotation @ w.force
         return out
 
     def _palm_wrench(self, measurements: Measurements) -> Wrench:
@@ -660,7 +661,8 @@ class PushWallController:
         """
         threshold = self.scenario.force.contact_threshold
         local = measurements.wrenches_local  # (no estimate yet: the soles' own normal)
-        forces = [self._sole_force(local, s) for s in self.feet_specs]
+        own = {n: w.force for n, w in local.items()}
+        forces = [self._sole_force(own, s) for s in self.feet_specs]
         if not all(f > threshold for f in forces):
             return measurements
         soles = tuple(self.feet_specs)
@@ -680,7 +682,7 @@ class PushWallController:
         self,
         measurements: Measurements,
         state: RobotState,
-        world: Mapping[str, Wrench],
+        world: Mapping[str, Vec],
         tel: Telemetry,
     ) -> bool:
         """Check the gyro against the stance soles and the feet against the weight.
@@ -693,10 +695,16 @@ class PushWallController:
         if self._gyro_fault is None and rates_of is not None:
             rates = rates_of()
             both = len(rates) == 2 and all(s in state.stance for s in rates)
-            gyro = np.asarray(measurements.imu.gyro, dtype=float)
             gap = math.nan
-            if both and all_finite(gyro):
-                gap = gyro_gap(self._imu_in_base @ gyro, list(rates.values()))
+            if both:
+                gx, gy, gz = np.asarray(measurements.imu.gyro, dtype=float).tolist()
+                r = self._imu_b9  # base-from-IMU, row-major
+                gyro_b = (
+                    r[0] * gx + r[1] * gy + r[2] * gz,
+                    r[3] * gx + r[4] * gy + r[5] * gz,
+                    r[6] * gx + r[7] * gy + r[8] * gz,
+                )
+                gap = gyro_gap(gyro_b, list(rates.values()))  # NaN for a NaN gyro
             self._gyro_gap = gap
             if self.gyro_check.update(gap, 0.0, math.isfinite(gap)):
                 self._gyro_fault = (
@@ -716,15 +724,13 @@ class PushWallController:
                 w = measurements.wrenches_local.get(sensor)  # the sensor's raw reading
                 if w is None:
                     continue
-                loaded = all_finite(w.force) and float(w.force[2]) > threshold
+                loaded = float(w.force[2]) > threshold  # (False for NaN)
                 if det.update((w.force, w.torque), loaded) and not why:
                     why = f"{sensor} stuck: {det.ticks} identical readings while loaded"
             hand = world.get(_HAND_SENSOR[self.palm_site])
-            vertical = [
-                float(world[sensor].force[2]) for sensor in _FOOT_SENSOR.values() if sensor in world
-            ]
+            vertical = [float(world[n][2]) for n in _FOOT_SENSOR.values() if n in world]
             if hand is not None:
-                vertical.append(float(hand.force[2]))
+                vertical.append(float(hand[2]))
             gap = weight_gap(vertical, self.mass, self.gravity)
             active = (
                 len(vertical) == len(_FOOT_SENSOR) + 1
@@ -780,7 +786,7 @@ class PushWallController:
         pressing = self.sm.state in (State.PUSH, State.SLIDE)
         finite = all_finite(wrench.force, wrench.torque) if hand_ok is None else hand_ok
         world = self._world
-        feet = [world[n].force for n in self._feet_sensors if n in world]
+        feet = [world[n] for n in self._feet_sensors if n in world]
         normal = state.frames[self.palm_site].rotation[:, 2]
         f_feet = feet_normal_force(feet, normal) if len(feet) == 2 else math.nan
         # the force target applied at the previous tick, steady for how long
@@ -850,7 +856,7 @@ class PushWallController:
         tr = t - self._t0
         wrench = self._palm_wrench(measurements)
         f_n = float(wrench.force[2])
-        self._world = world = self._world_wrenches(measurements, state)
+        self._world = world = self._world_forces(measurements, state)
         f_l = self._sole_force(world, names.L_SOLE)
         f_r = self._sole_force(world, names.R_SOLE)
         hand_ok = all_finite(wrench.force, wrench.torque)
