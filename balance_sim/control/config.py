@@ -144,6 +144,16 @@ class HandGains(_Strict):
         preload: Normal force kept between contact and the ramp, N: a palm
             that hovers at 0 N loses the wall and hits it again when the ramp
             starts.
+        preload_time: Time over which the preload enters after the touch
+            (min-jerk), s. A preload stepped in at the touch moves the
+            centroidal QP's CoM by h F / (m g) = 14 mm at once (5 N); the
+            CoM smoother's slew limit then asks the body for 0.2 m/s^2 from
+            rest, whose reaction pitches the trunk back on its servos (2 mrad)
+            and carries the palm, still in a 3 N contact, 0.8 mm off the wall;
+            it comes back at 17 mm/s: a 17 N impact (push_wall, measured).
+            0.5 s, the CoM filter's time constant: the CoM starts with zero
+            acceleration and the contact never opens (min 1.1 N, peak 4.8 N;
+            0.25 s still bounces: 9.6 N). 0: the old step.
         standoff: Distance of the pre-contact pose from the wall, m.
         reach_time: Time to move the palm from its posture to the
             pre-contact pose, s.
@@ -161,6 +171,7 @@ class HandGains(_Strict):
     contact_speed: float = Field(default=0.005, gt=0.0, le=0.5, allow_inf_nan=False)
     slowdown_distance: float = Field(default=0.015, ge=0.0, le=0.3, allow_inf_nan=False)
     preload: float = Field(default=5.0, ge=0.0, le=50.0, allow_inf_nan=False)
+    preload_time: float = Field(default=0.5, ge=0.0, le=5.0, allow_inf_nan=False)
     standoff: float = Field(default=0.04, ge=0.0, le=0.3, allow_inf_nan=False)
     reach_time: float = Field(default=1.5, ge=0.1, le=30.0, allow_inf_nan=False)
 

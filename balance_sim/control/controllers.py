@@ -890,8 +890,15 @@ class PushWallController:
         f_des = 0.0
         if self.sm.state in (State.PUSH, State.SLIDE):
             # keep the palm on the wall between contact and ramp (a palm that
-            # hovers at 0 N bounces back onto the wall when the ramp starts)
-            f_des = f_profile if tr >= self.reference.t_rest else max(f_profile, self._preload)
+            # hovers at 0 N bounces back onto the wall when the ramp starts);
+            # the preload enters along a min-jerk ramp from the touch: stepped
+            # in, it jumps the QP's CoM, and the body's reaction to the CoM's
+            # start pulls the palm off the wall (see HandGains.preload_time)
+            preload = self._preload
+            t_in = self.config.hand.preload_time
+            if t_in > 0.0:
+                preload *= _min_jerk((tr - self.sm.touched) / t_in)
+            f_des = f_profile if tr >= self.reference.t_rest else max(f_profile, preload)
 
         self._f_applied = f_des
         status = self._com_and_split(state, f_des, tel)

@@ -47,6 +47,9 @@ class HandStateMachine:
             threshold is asked, after which contact counts as lost, s.
         slide_start: Time sliding starts, s; None: never (push only).
         slide_end: Time sliding ends, s.
+        entered: Time the current state was entered, s.
+        touched: Time the palm first touched the wall (``approach -> push``),
+            s; NaN before.
     """
 
     reach_time: float
@@ -58,6 +61,7 @@ class HandStateMachine:
     slide_end: float = math.inf
     state: State = State.REACH
     entered: float = 0.0
+    touched: float = math.nan
     contact_lost: bool = False
     _low_since: float | None = field(default=None, repr=False)
 
@@ -65,6 +69,7 @@ class HandStateMachine:
         """Start in ``reach`` at time t."""
         self.state = State.REACH
         self.entered = t
+        self.touched = math.nan
         self.contact_lost = False
         self._low_since = None
 
@@ -87,6 +92,7 @@ class HandStateMachine:
             self._go(State.APPROACH, t, "pre-contact pose reached", events)
         elif self.state is State.APPROACH and f_normal >= self.contact_threshold:
             self._go(State.PUSH, t, f"contact detected, {f_normal:.1f} N", events)
+            self.touched = t
         elif self.state in (State.PUSH, State.SLIDE):
             if t >= self.t_rest:
                 self._go(State.RELEASE, t, "force profile back to 0", events)
