@@ -63,7 +63,7 @@ from balance_sim.control.sensor_check import (
     WEIGHT_GAP_N,
     ConsistencyCheck,
     StuckDetector,
-    feet_normal_force,
+    feet_normal_force_xy,
     gyro_gap,
     kinematic_gyro,
     weight_gap,
@@ -93,6 +93,8 @@ _FOOT_SENSOR = {names.R_SOLE: names.RIGHT_FOOT_SENSOR, names.L_SOLE: names.LEFT_
 #: (m, rad) since it was built: 0.1 mm moves the QP's CoM by less than 0.1 mm,
 #: far below the CoM tracking error, and the estimate's jitter is smaller.
 FOOT_MOVE_TOL = (1e-4, 1e-3)
+
+_L_SENSOR, _R_SENSOR = _FOOT_SENSOR[names.L_SOLE], _FOOT_SENSOR[names.R_SOLE]
 
 _HAND_SENSOR = {names.R_PALM: names.RIGHT_HAND_SENSOR, names.L_PALM: names.LEFT_HAND_SENSOR}
 #: Each state's name, for the telemetry (an enum's .value is a Python-level property).
@@ -333,6 +335,11 @@ class PushWallController:
             (self.palm_site, _HAND_SENSOR[self.palm_site]),
         )
         self._world: dict[str, Vec] = {}
+        # the same forces as plain floats (x, y, z), for the checks' arithmetic
+        self._world_xyz: dict[str, tuple[float, float, float]] = {}
+        self._contact_threshold = float(scenario.force.contact_threshold)
+        self._hand_sensor = _HAND_SENSOR[self.palm_site]
+        self._weight_sensors = (*_FOOT_SENSOR.values(), self._hand_sensor)
         self._hand_fault: tuple[float, float, str] | None = None
         self._f_applied = 0.0
         self._f_filtered = 0.0
@@ -429,9 +436,11 @@ class PushWallController:
         the controller turns it to world axes with the frame's *estimated*
         orientation, as a real robot must (``Measurements.wrenches`` is the
         simulator's own rotation, kept for the logs). A sensor without a local
-        reading falls back to the world one.
+        reading falls back to the world one. The same forces as plain floats
+        go to ``self._world_xyz``.
         """
         out: dict[str, Vec] = {}
+        xyz: dict[str, tuple[float, float, float]] = {}
         local, world = measurements.wrenches_local, measurements.wrenches
         frames = state.frames
         for site, sensor in self._world_sensors:
@@ -439,9 +448,14 @@ class PushWallController:
             frame = frames.get(site)
             if w is None or frame is None:
                 if sensor in world:
-                    out[sensor] = world[sensor].force
+                    f = out[sensor] = world[sensor].force
+                    x, y, z = np.asarray(f, dtype=float).tolist()
+                    xyz[sensor] = (x, y, z)
                 continue
-            out[sensor] = frame.rotation @ w.force
+            f = out[sensor] = frame.rotation @ w.force
+            x, y, z = f.tolist()
+            xyz[sensor] = (x, y, z)
+        self._world_xyz = xyz
         return out
 
     def _palm_wrench(self, measurements: Measurements) -> Wrench:
@@ -694,8 +708,13 @@ class PushWallController:
         rates_of = getattr(self.observer, "sole_rates", None)
         if self._gyro_fault is None and rates_of is not None:
             rates = rates_of()
-            both = len(rates) == 2 and all(s in state.stance for s in rates)
             gap = math.nan
+            if len(rates) == 2:
+                (s0, r0), (s1, r1) = rates.items()
+                stance = state.stance
+                both = s0 in stance and s1 in stance
+            else:
+                both = False
             if both:
                 gx, gy, gz = np.asarray(measurements.imu.gyro, dtype=float).tolist()
                 r = self._imu_b9  # base-from-IMU, row-major
@@ -704,7 +723,7 @@ class PushWallController:
                     r[3] * gx + r[4] * gy + r[5] * gz,
                     r[6] * gx + r[7] * gy + r[8] * gz,
                 )
-                gap = gyro_gap(gyro_b, list(rates.values()))  # NaN for a NaN gyro
+                gap = gyro_gap(gyro_b, [r0, r1])  # NaN for a NaN gyro
             self._gyro_gap = gap
             if self.gyro_check.update(gap, 0.0, math.isfinite(gap)):
                 self._gyro_fault = (
@@ -718,19 +737,19 @@ class PushWallController:
                 )
         # the feet: stuck readings, and the vertical forces against the weight
         if self._feet_fault is None:
-            threshold = self.scenario.force.contact_threshold
+            threshold = self._contact_threshold
+            local = measurements.wrenches_local
             why = ""
             for sensor, det in self.feet_stuck.items():
-                w = measurements.wrenches_local.get(sensor)  # the sensor's raw reading
+                w = local.get(sensor)  # the sensor's raw reading
                 if w is None:
                     continue
                 loaded = float(w.force[2]) > threshold  # (False for NaN)
                 if det.update((w.force, w.torque), loaded) and not why:
                     why = f"{sensor} stuck: {det.ticks} identical readings while loaded"
-            hand = world.get(_HAND_SENSOR[self.palm_site])
-            vertical = [float(world[n][2]) for n in _FOOT_SENSOR.values() if n in world]
-            if hand is not None:
-                vertical.append(float(hand[2]))
+            # (the feet's, then the palm's: world is the same forces as arrays)
+            xyz = self._world_xyz
+            vertical = [xyz[n][2] for n in self._weight_sensors if n in xyz]
             gap = weight_gap(vertical, self.mass, self.gravity)
             active = (
                 len(vertical) == len(_FOOT_SENSOR) + 1
@@ -785,10 +804,14 @@ class PushWallController:
         name = _HAND_SENSOR[self.palm_site]
         pressing = self.sm.state in (State.PUSH, State.SLIDE)
         finite = all_finite(wrench.force, wrench.torque) if hand_ok is None else hand_ok
-        world = self._world
-        feet = [world[n] for n in self._feet_sensors if n in world]
-        normal = state.frames[self.palm_site].rotation[:, 2]
-        f_feet = feet_normal_force(feet, normal) if len(feet) == 2 else math.nan
+        xyz = self._world_xyz
+        feet = [xyz[n][:2] for n in self._feet_sensors if n in xyz]
+        rot = state.frames[self.palm_site].rotation
+        f_feet = (
+            feet_normal_force_xy(tuple(feet), float(rot[0, 2]), float(rot[1, 2]))
+            if len(feet) == 2
+            else math.nan
+        )
         # the force target applied at the previous tick, steady for how long
         if abs(self._f_applied - self._steady_value) > STEADY_FORCE_TOL:
             self._steady_value = self._f_applied
@@ -857,8 +880,9 @@ class PushWallController:
         wrench = self._palm_wrench(measurements)
         f_n = float(wrench.force[2])
         self._world = world = self._world_forces(measurements, state)
-        f_l = self._sole_force(world, names.L_SOLE)
-        f_r = self._sole_force(world, names.R_SOLE)
+        xyz = self._world_xyz  # (as _sole_force)
+        f_l = xyz[_L_SENSOR][2] if _L_SENSOR in xyz else 0.0
+        f_r = xyz[_R_SENSOR][2] if _R_SENSOR in xyz else 0.0
         hand_ok = all_finite(wrench.force, wrench.torque)
         sensors_ok = self._check_sensors(tel, wrench, f_l, f_r, hand_ok)
         body_ok = self._check_body_sensors(measurements, state, world, tel)

@@ -53,6 +53,16 @@ from numpy.typing import NDArray
 Vec = NDArray[np.float64]
 
 
+_F64 = np.dtype(np.float64)
+
+
+def _raw(values: Vec) -> bytes:
+    """Return the float64 C-order bytes of ``values`` (a float64 array's own, without a copy)."""
+    if type(values) is np.ndarray and values.dtype is _F64:
+        return values.tobytes()
+    return np.asarray(values, dtype=np.float64).tobytes()
+
+
 @dataclass
 class StuckDetector:
     """Flags a reading that repeats bit for bit.
@@ -81,9 +91,9 @@ class StuckDetector:
         """
         # (tobytes gives the C-order bytes of any layout: those of a contiguous copy)
         if isinstance(reading, tuple):
-            raw = b"".join([np.asarray(r, dtype=np.float64).tobytes() for r in reading])
+            raw = b"".join([_raw(r) for r in reading])
         else:
-            raw = np.asarray(reading, dtype=np.float64).tobytes()
+            raw = _raw(reading)
         if loaded and raw == self._last:
             self.repeats += 1
         else:
@@ -168,6 +178,24 @@ def feet_normal_force(feet_forces: list[Vec], normal: Vec) -> float:
     return -(fx * nx + fy * ny) / norm
 
 
+def feet_normal_force_xy(feet_xy: tuple[tuple[float, float], ...], nx: float, ny: float) -> float:
+    """:func:`feet_normal_force` on plain floats (the same operations, the same result), N.
+
+    Args:
+        feet_xy: Each sole's ground reaction force (x, y), world, N.
+        nx: The palm normal's world x (into the robot).
+        ny: Its world y.
+    """
+    norm = math.sqrt(nx * nx + ny * ny)
+    if norm < 1e-6:
+        return math.nan
+    fx = fy = 0.0
+    for x, y in feet_xy:
+        fx += x
+        fy += y
+    return -(fx * nx + fy * ny) / norm
+
+
 #: Largest averaged gap between the vertical contact forces and the weight, N
 #: (see the module docstring).
 WEIGHT_GAP_N = 10.0
@@ -207,7 +235,13 @@ def gyro_gap(
     if not sole_rates:
         return math.nan
     n = len(sole_rates)
-    gx, gy, gz = (float(v) for v in gyro_base)
+    gx, gy, gz = float(gyro_base[0]), float(gyro_base[1]), float(gyro_base[2])
+    if n == 2:  # both soles (the usual case): sum()'s own additions, without its generators
+        (ax, ay, az), (bx, by, bz) = sole_rates
+        ex = gx + (0 + ax + bx) / 2
+        ey = gy + (0 + ay + by) / 2
+        ez = gz + (0 + az + bz) / 2
+        return math.sqrt(ex * ex + ey * ey + ez * ez)
     ex = gx + sum(r[0] for r in sole_rates) / n
     ey = gy + sum(r[1] for r in sole_rates) / n
     ez = gz + sum(r[2] for r in sole_rates) / n

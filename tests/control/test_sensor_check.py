@@ -5,7 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from balance_sim.control.sensor_check import ConsistencyCheck, StuckDetector, feet_normal_force
+from balance_sim.control.sensor_check import (
+    ConsistencyCheck,
+    StuckDetector,
+    feet_normal_force,
+    feet_normal_force_xy,
+    gyro_gap,
+)
 
 DT = 0.005
 
@@ -136,3 +142,32 @@ def test_weight_gap():
 
     assert weight_gap([200.0, 182.59, 0.0], 39.0, 9.81) == pytest.approx(0.0, abs=1e-9)
     assert weight_gap([230.0, 182.59, -1.0], 39.0, 9.81) == pytest.approx(29.0, abs=1e-9)
+
+
+def test_float_feet_estimate_is_bit_identical_to_the_array_one():
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        feet = [rng.normal(scale=30.0, size=3) for _ in range(2)]
+        normal = rng.normal(size=3)
+        expected = feet_normal_force(feet, normal)
+        got = feet_normal_force_xy(tuple((f[0], f[1]) for f in feet), normal[0], normal[1])
+        assert got == expected
+
+
+def test_two_sole_gyro_gap_matches_the_mean_formula():
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        gyro = rng.normal(size=3)
+        rates = [tuple(rng.normal(size=3).tolist()) for _ in range(2)]
+        mean = np.mean(np.array(rates), axis=0)
+        assert gyro_gap(gyro, rates) == pytest.approx(float(np.linalg.norm(gyro + mean)), 1e-14)
+    # a NaN gyro gives NaN
+    assert math.isnan(gyro_gap((math.nan, 0.0, 0.0), [(0.0, 0.0, 0.0), (0.1, 0.0, 0.0)]))
+
+
+def test_stuck_detector_compares_float32_and_views_as_float64():
+    det = StuckDetector(ticks=2)
+    base = np.arange(6.0)
+    assert not det.update((base[:3], base[3:]), loaded=True)
+    # the same values through a float32 array and a strided view: the same bytes
+    assert det.update((base[:3].astype(np.float32), base[::-1][::-1][3:]), loaded=True)
