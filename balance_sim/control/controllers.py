@@ -48,7 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from balance_sim.balance.centroidal_qp import CentroidalQP
+from balance_sim.balance.centroidal_qp import CentroidalQP, QPStatus
 from balance_sim.balance.contact import Contact, ContactMode
 from balance_sim.balance.support_area import SupportArea, support_area
 from balance_sim.control.admittance import SurfaceAdmittance
@@ -99,6 +99,8 @@ _L_SENSOR, _R_SENSOR = _FOOT_SENSOR[names.L_SOLE], _FOOT_SENSOR[names.R_SOLE]
 _HAND_SENSOR = {names.R_PALM: names.RIGHT_HAND_SENSOR, names.L_PALM: names.LEFT_HAND_SENSOR}
 #: Each state's name, for the telemetry (an enum's .value is a Python-level property).
 _PHASE_NAME = {state: state.value for state in State}
+#: Each QP status's name, for the telemetry (as _PHASE_NAME).
+_QP_STATUS_NAME = {status: status.value for status in QPStatus}
 #: The pressing palm's velocity-fed axes (vx, vy, vz, wx, wy, wz): all but the yaw.
 _FEED_BUT_YAW = np.array([True, True, True, True, True, False])
 
@@ -578,7 +580,6 @@ class PushWallController:
             self._palm_positional = True
             return FrameCommand.hold(pos, rot)
         _, rot = self._palm_ref
-        into_wall = -rot[:, 2]  # the palm's z is the normal into the robot
         if hand_ok is None:
             hand_ok = all_finite(wrench.force, wrench.torque)
         pressing = (
@@ -627,6 +628,7 @@ class PushWallController:
             speed = h.contact_speed  # light contact or off the wall: touch it again
         elif st is State.RELEASE:
             speed = -h.approach_speed  # back off
+        into_wall = -rot[:, 2]  # the palm's z is the normal into the robot
         pos = self._palm_ref[0] + into_wall * speed * self.dt
         self._palm_ref = (pos, rot)
         cmd = FrameCommand.hold(pos, rot)
@@ -1087,7 +1089,7 @@ class CentroidalQPController(PushWallController):
             self._csa_memo = (tuple(contacts), area, com_des.copy())
         self._support = area.vertices
         result = self.qp.solve_contacts(contacts, com_des)
-        telemetry.qp_status = result.status.value
+        telemetry.qp_status = _QP_STATUS_NAME[result.status]
         telemetry.qp_time_us = (time.perf_counter() - t0) * 1e6
         com_x, com_y = result.com.tolist()[:2]
         if not result.ok or not (math.isfinite(com_x) and math.isfinite(com_y)):

@@ -90,7 +90,13 @@ class StuckDetector:
             loaded: Whether the sensor is loaded (a stuck check applies).
         """
         # (tobytes gives the C-order bytes of any layout: those of a contiguous copy)
-        if isinstance(reading, tuple):
+        if type(reading) is tuple and len(reading) == 2:  # (force, torque): the usual call
+            a, b = reading
+            if type(a) is np.ndarray and type(b) is np.ndarray and a.dtype is b.dtype is _F64:
+                raw = a.tobytes() + b.tobytes()
+            else:
+                raw = _raw(a) + _raw(b)
+        elif isinstance(reading, tuple):
             raw = b"".join([_raw(r) for r in reading])
         else:
             raw = _raw(reading)
@@ -109,7 +115,8 @@ class ConsistencyCheck:
     Attributes:
         dt: Control period, s.
         threshold: Largest averaged gap, N.
-        window: Averaging window, s.
+        window: Averaging window, s (``window`` and ``dt`` are read at
+            construction and at :meth:`reset`: the window's tick count).
         persist: Time the averaged gap must stay above the threshold, s.
         gap: The averaged gap (sensor minus feet estimate), N.
     """
@@ -122,9 +129,15 @@ class ConsistencyCheck:
     _values: deque[float] = field(default_factory=deque, repr=False)
     _sum: float = 0.0
     _above: float = 0.0
+    _n: int = field(default=1, repr=False)
+
+    def __post_init__(self) -> None:
+        """Count the window's ticks."""
+        self._n = max(1, round(self.window / self.dt))
 
     def reset(self) -> None:
         """Forget the history."""
+        self._n = max(1, round(self.window / self.dt))
         self._values.clear()
         self._sum = 0.0
         self._above = 0.0
@@ -144,13 +157,14 @@ class ConsistencyCheck:
             else:  # already reset (the usual case off the wall): only the gap to clear
                 self.gap = math.nan
             return False
-        n = max(1, round(self.window / self.dt))
+        n = self._n
         value = f_sensor - f_feet
-        self._values.append(value)
+        values = self._values
+        values.append(value)
         self._sum += value
-        if len(self._values) > n:
-            self._sum -= self._values.popleft()
-        if len(self._values) < n:
+        if len(values) > n:
+            self._sum -= values.popleft()
+        if len(values) < n:
             return False
         self.gap = self._sum / n
         self._above = self._above + self.dt if abs(self.gap) > self.threshold else 0.0
