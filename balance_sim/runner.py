@@ -146,31 +146,37 @@ def _tilt_deg(cos_z: float) -> float:
     Args:
         cos_z: The z component of the site's z axis (its rotation's [2, 2]).
     """
-    return math.degrees(math.acos(max(-1.0, min(1.0, float(cos_z)))))
+    return math.degrees(math.acos(max(-1.0, min(1.0, cos_z))))
 
 
-def _slip(position: NDArray[np.float64], start: NDArray[np.float64]) -> float:
-    """Horizontal distance, m, of a site from its start.
+def _slips(xy: NDArray[np.float64], start: NDArray[np.float64]) -> float:
+    """The larger horizontal distance, m, of two sites from their starts.
 
-    ``np.linalg.norm`` of the difference's x, y, computed as norm does (the
-    dot product with itself, then the square root: the same bits) without
-    its dispatch.
-    """
-    d = (position - start)[:2]
-    return math.sqrt(d.dot(d))
-
-
-def _cop(point: NDArray[np.float64], fz: float, torque: NDArray[np.float64]) -> tuple[float, float]:
-    """Centre of pressure (x, y) on a horizontal sole, from a wrench about ``point``, m.
+    Each is ``np.linalg.norm`` of the difference's x, y, computed as norm does
+    (the dot product with itself, then the square root: the same bits)
+    without its dispatch. The dot product stays numpy's: it fuses the
+    multiply-add, so Python's ``dx * dx + dy * dy`` would differ in the last bit.
 
     Args:
-        point: The sole's centre, world, m.
+        xy: The sites' x, y, world, m, shape (2, 2), a row each (overwritten).
+        start: Their starts, the same layout.
+    """
+    np.subtract(xy, start, out=xy)
+    a, b = xy
+    return max(math.sqrt(a.dot(a)), math.sqrt(b.dot(b)))
+
+
+def _cop(x: float, y: float, fz: float, torque: NDArray[np.float64]) -> tuple[float, float]:
+    """Centre of pressure (x, y) on a horizontal sole, from a wrench about its centre, m.
+
+    Args:
+        x: The sole centre's x, world, m.
+        y: Its y, world, m.
         fz: The wrench's vertical force, N (``float(force[2])``).
-        torque: Its torque about ``point``, N m.
+        torque: Its torque about the sole's centre, N m.
     """
     if fz < 1.0:
         return _NO_COP
-    x, y = point[:2].tolist()
     tx, ty = torque[:2].tolist()
     return (x - ty / fz, y + tx / fz)
 
@@ -333,7 +339,10 @@ def _loop(
     ok = ControllerStatus.OK
     log_ticks = type(logger) is not RunLogger  # --no-log: no per-tick logging at all
     has_faults = bool(faults.faults)
-    tilt_deg, slip, cop = _tilt_deg, _slip, _cop  # locals: one lookup less each
+    tilt_deg, slips, cop = _tilt_deg, _slips, _cop  # locals: one lookup less each
+    # the soles' x, y: flat indices into the (4, 3) site positions, and their starts
+    sole_xy = np.array([[3 * i_rs, 3 * i_rs + 1], [3 * i_ls, 3 * i_ls + 1]], dtype=np.intp)
+    sole_xy0 = np.array([r_sole0[:2], l_sole0[:2]])
     last_keys: tuple[tuple[str, ...], tuple[str, ...]] | None = None
     row_names: tuple[str, ...] = ()
     controller.reset(faults.filter(plant.read(), 0.0))
@@ -346,7 +355,7 @@ def _loop(
         for k in range(n_ticks):
             meas = plant.read()
             # ground truth of the same instant as the measurements (before stepping)
-            com, site_pos, site_rot = plant.truth_arrays()
+            com, site_pos, cos_z = plant.loop_truth()
             gt = plant.ground_truth(with_contacts=False) if log_ticks else None
             # pushes and friction changes; the controller sees the faulty readings
             t = meas.t
@@ -378,7 +387,8 @@ def _loop(
             if phase and (not phases or phases[-1] != phase):
                 phases.append(phase)
                 phase_index.setdefault(phase, float(len(phases) - 1))
-            r_sole, l_sole = site_pos[i_rs], site_pos[i_ls]
+            xy = site_pos.take(sole_xy)
+            (r_x, r_y), (l_x, l_y) = xy.tolist()
             wrenches = meas.wrenches
             w_rf, w_lf = wrenches[rf_sensor], wrenches[lf_sensor]
             rf_fz, lf_fz = float(w_rf.force[2]), float(w_lf.force[2])
@@ -391,8 +401,8 @@ def _loop(
                 com,
                 tel.com_estimate,
                 tel.com_target,
-                max(tilt_deg(site_rot[i_rs, 2, 2]), tilt_deg(site_rot[i_ls, 2, 2])),
-                max(slip(r_sole, r_sole0), slip(l_sole, l_sole0)),
+                max(tilt_deg(cos_z[i_rs]), tilt_deg(cos_z[i_ls])),
+                slips(xy, sole_xy0),
                 tick_us,
                 tel.qp_time_us,
                 tel.ik_time_us,
@@ -400,9 +410,9 @@ def _loop(
                 site_pos[i_palm],
                 float(faults.count_active(t)) if has_faults else 0.0,
                 rf_fz,
-                cop(r_sole, rf_fz, w_rf.torque),
+                cop(r_x, r_y, rf_fz, w_rf.torque),
                 lf_fz,
-                cop(l_sole, lf_fz, w_lf.torque),
+                cop(l_x, l_y, lf_fz, w_lf.torque),
             ]
             targets = tel.wrench_targets
             row += [float(w.force[2]) for w in targets.values()]

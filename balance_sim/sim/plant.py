@@ -310,6 +310,8 @@ class Plant:
         )
         self._cs_names = tuple(self._contact_sites)
         self._cs_idx = np.array(list(self._contact_sites.values()), dtype=np.intp)
+        self._cs_zz = self._cs_idx * 9 + 8  # flat index of each site's xmat[2, 2]
+        self._site_xmat_flat = d.site_xmat.reshape(-1)  # a view (C-ordered)
         self._robot_geom = np.zeros(m.ngeom, dtype=bool)
         self._robot_geom[description.robot_geoms(m)] = True
         self.mass = description.robot_mass(m)
@@ -649,6 +651,23 @@ class Plant:
             self._subtree_com[self._base].copy(),
             self._site_xpos.take(self._cs_idx, axis=0),
             self._site_xmat.take(self._cs_idx, axis=0).reshape(-1, 3, 3),
+        )
+
+    def loop_truth(self) -> tuple[Vec3, NDArray[np.float64], list[float]]:
+        """Return what a loop records of the truth, in three calls instead of five.
+
+        The same values as :meth:`truth_arrays`, the rotations reduced to what
+        a sole's tilt needs.
+
+        Returns:
+            (CoM, world, m (3,), a fresh copy; the positions of
+            :data:`CONTACT_SITES`, world, m (4, 3), fresh; the z component of
+            each one's z axis, its rotation's [2, 2], as floats.)
+        """
+        return (
+            self._subtree_com[self._base].copy(),
+            self._site_xpos.take(self._cs_idx, axis=0),
+            self._site_xmat_flat.take(self._cs_zz).tolist(),
         )
 
     def ground_truth(self, with_contacts: bool = True) -> GroundTruth:

@@ -428,3 +428,18 @@ def test_huge_finite_targets_are_applied(plant):
             plant.apply(big)
         assert plant.status is Status.OK
         np.testing.assert_array_equal(plant.joint_targets, big)
+
+
+def test_loop_truth_is_truth_arrays_reduced_to_the_tilts_cosines(plant):
+    settle(plant, 0.05)
+    com, pos, cos_z = plant.loop_truth()
+    com_a, pos_a, rot_a = plant.truth_arrays()
+    assert com.tobytes() == com_a.tobytes() and pos.tobytes() == pos_a.tobytes()
+    assert all(type(c) is float for c in cos_z)
+    assert cos_z == [float(r[2, 2]) for r in rot_a]
+    # copies: stepping does not change what was returned
+    before = (com.copy(), pos.copy())
+    plant.step(5)
+    assert not np.array_equal(plant.data.subtree_com[1], before[0])
+    np.testing.assert_array_equal(com, before[0])
+    np.testing.assert_array_equal(pos, before[1])
