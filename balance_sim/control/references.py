@@ -6,7 +6,7 @@ Phases, from t = 0: ``approach`` (reach the wall; no force asked), ``ramp_up``
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import StrEnum
 
 from balance_sim.scenario import ForceProfile
@@ -31,26 +31,39 @@ class ForceReference:
     """
 
     profile: ForceProfile
+    #: (t_ramp, t_hold, t_down, t_rest), s: summed once (the profile is frozen),
+    #: in the order the properties define them (the same floats)
+    _times: tuple[float, float, float, float] = field(
+        init=False, repr=False, compare=False, default=(0.0, 0.0, 0.0, 0.0)
+    )
+
+    def __post_init__(self) -> None:
+        """Sum the phases' start times."""
+        p = self.profile
+        t_ramp = p.approach
+        t_hold = t_ramp + p.ramp_up
+        t_down = t_hold + p.hold
+        object.__setattr__(self, "_times", (t_ramp, t_hold, t_down, t_down + p.ramp_down))
 
     @property
     def t_ramp(self) -> float:
         """Start of the ramp up, s."""
-        return self.profile.approach
+        return self._times[0]
 
     @property
     def t_hold(self) -> float:
-        """Start of the hold, s."""
-        return self.t_ramp + self.profile.ramp_up
+        """Start of the hold, s (``t_ramp + ramp_up``)."""
+        return self._times[1]
 
     @property
     def t_down(self) -> float:
-        """Start of the ramp down, s."""
-        return self.t_hold + self.profile.hold
+        """Start of the ramp down, s (``t_hold + hold``)."""
+        return self._times[2]
 
     @property
     def t_rest(self) -> float:
-        """Start of the rest (force back to 0), s."""
-        return self.t_down + self.profile.ramp_down
+        """Start of the rest (force back to 0), s (``t_down + ramp_down``)."""
+        return self._times[3]
 
     def phase(self, t: float) -> Phase:
         """Return the phase at time t (s)."""
@@ -67,12 +80,13 @@ class ForceReference:
     def force(self, t: float) -> float:
         """Return the desired normal force at time t, N (>= 0)."""
         p = self.profile
-        if t < self.t_ramp:
+        t_ramp, t_hold, t_down, t_rest = self._times
+        if t < t_ramp:
             return 0.0
-        if t < self.t_hold:
-            return p.target * (t - self.t_ramp) / p.ramp_up
-        if t < self.t_down:
+        if t < t_hold:
+            return p.target * (t - t_ramp) / p.ramp_up
+        if t < t_down:
             return p.target
-        if t < self.t_rest:
-            return p.target * (1.0 - (t - self.t_down) / p.ramp_down)
+        if t < t_rest:
+            return p.target * (1.0 - (t - t_down) / p.ramp_down)
         return 0.0
