@@ -149,35 +149,37 @@ def _tilt_deg(cos_z: float) -> float:
     return math.degrees(math.acos(max(-1.0, min(1.0, cos_z))))
 
 
-def _slips(xy: NDArray[np.float64], start: NDArray[np.float64]) -> float:
-    """The larger horizontal distance, m, of two sites from their starts.
+def _slips(xy: NDArray[np.float64], start: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The larger horizontal distance, m, of the two soles from their starts, per tick.
 
     Each is ``np.linalg.norm`` of the difference's x, y, computed as norm does
     (the dot product with itself, then the square root: the same bits)
-    without its dispatch. The dot product stays numpy's: it fuses the
-    multiply-add, so Python's ``dx * dx + dy * dy`` would differ in the last bit.
+    without its dispatch, tick by tick after the loop (the loop only gathers
+    the x, y: a sixth of the cost with its caches cold).
 
     Args:
-        xy: The sites' x, y, world, m, shape (2, 2), a row each (overwritten).
-        start: Their starts, the same layout.
+        xy: The soles' x, y per tick, world, m, shape (n, 2, 2) (right, left).
+        start: Their starts, world, m, shape (2, 2).
     """
-    np.subtract(xy, start, out=xy)
-    a, b = xy
-    return max(math.sqrt(a.dot(a)), math.sqrt(b.dot(b)))
+    sqrt = math.sqrt
+    out = np.empty(len(xy))
+    for i, (right, left) in enumerate(xy - start):  # the same differences as row by row
+        out[i] = max(sqrt(right.dot(right)), sqrt(left.dot(left)))
+    return out
 
 
-def _cop(x: float, y: float, fz: float, torque: NDArray[np.float64]) -> tuple[float, float]:
+def _cop(x: float, y: float, fz: float, torque: list[float]) -> tuple[float, float]:
     """Centre of pressure (x, y) on a horizontal sole, from a wrench about its centre, m.
 
     Args:
         x: The sole centre's x, world, m.
         y: Its y, world, m.
         fz: The wrench's vertical force, N (``float(force[2])``).
-        torque: Its torque about the sole's centre, N m.
+        torque: Its torque about the sole's centre, N m, (x, y, z) as floats.
     """
     if fz < 1.0:
         return _NO_COP
-    tx, ty = torque[:2].tolist()
+    tx, ty = torque[0], torque[1]
     return (x - ty / fz, y + tx / fz)
 
 
@@ -331,7 +333,10 @@ def _loop(
     i_rs, i_ls, i_palm = (
         CONTACT_SITES.index(s) for s in (names.R_SOLE, names.L_SOLE, names.R_PALM)
     )
-    rf_sensor, lf_sensor = names.RIGHT_FOOT_SENSOR, names.LEFT_FOOT_SENSOR
+    # the feet's rows in Plant.read_rows' wrench array: forces, then torques
+    n_sensors = len(names.FORCE_SENSORS)
+    j_rf = names.FORCE_SENSORS.index(names.RIGHT_FOOT_SENSOR)
+    j_lf = names.FORCE_SENSORS.index(names.LEFT_FOOT_SENSOR)
     hand_sensor = names.RIGHT_HAND_SENSOR
     force_target = sc.force.target
     substeps = sc.substeps
@@ -339,10 +344,11 @@ def _loop(
     ok = ControllerStatus.OK
     log_ticks = type(logger) is not RunLogger  # --no-log: no per-tick logging at all
     has_faults = bool(faults.faults)
-    tilt_deg, slips, cop = _tilt_deg, _slips, _cop  # locals: one lookup less each
+    tilt_deg, cop = _tilt_deg, _cop  # locals: one lookup less each
     # the soles' x, y: flat indices into the (4, 3) site positions, and their starts
     sole_xy = np.array([[3 * i_rs, 3 * i_rs + 1], [3 * i_ls, 3 * i_ls + 1]], dtype=np.intp)
-    sole_xy0 = np.array([r_sole0[:2], l_sole0[:2]])
+    # the soles' x, y per tick: their slips are computed after the loop
+    soles_xy = np.empty((n_ticks, 2, 2))
     last_keys: tuple[tuple[str, ...], tuple[str, ...]] | None = None
     row_names: tuple[str, ...] = ()
     controller.reset(faults.filter(plant.read(), 0.0))
@@ -353,7 +359,7 @@ def _loop(
     with _progress(n_ticks, progress) as bar:
         task = bar.add_task(sc.name, total=n_ticks, simt=0.0) if bar is not None else None
         for k in range(n_ticks):
-            meas = plant.read()
+            meas, wrench_rows = plant.read_rows()
             # ground truth of the same instant as the measurements (before stepping)
             com, site_pos, cos_z = plant.loop_truth()
             gt = plant.ground_truth(with_contacts=False) if log_ticks else None
@@ -387,11 +393,13 @@ def _loop(
             if phase and (not phases or phases[-1] != phase):
                 phases.append(phase)
                 phase_index.setdefault(phase, float(len(phases) - 1))
-            xy = site_pos.take(sole_xy)
+            xy = soles_xy[k]
+            site_pos.take(sole_xy, out=xy)
             (r_x, r_y), (l_x, l_y) = xy.tolist()
-            wrenches = meas.wrenches
-            w_rf, w_lf = wrenches[rf_sensor], wrenches[lf_sensor]
-            rf_fz, lf_fz = float(w_rf.force[2]), float(w_lf.force[2])
+            # meas.wrenches' values as floats, read where the loop always read
+            # them (after the controller's step), in one call
+            ev = wrench_rows.tolist()
+            rf_fz, lf_fz = ev[j_rf][2], ev[j_lf][2]
             row: list[Any] = [
                 tel.hand_force_target,
                 tel.hand_force_measured
@@ -402,7 +410,7 @@ def _loop(
                 tel.com_estimate,
                 tel.com_target,
                 max(tilt_deg(cos_z[i_rs]), tilt_deg(cos_z[i_ls])),
-                slips(xy, sole_xy0),
+                math.nan,  # foot_slip_m: see below
                 tick_us,
                 tel.qp_time_us,
                 tel.ik_time_us,
@@ -410,9 +418,9 @@ def _loop(
                 site_pos[i_palm],
                 float(faults.count_active(t)) if has_faults else 0.0,
                 rf_fz,
-                cop(r_x, r_y, rf_fz, w_rf.torque),
+                cop(r_x, r_y, rf_fz, ev[n_sensors + j_rf]),
                 lf_fz,
-                cop(l_x, l_y, lf_fz, w_lf.torque),
+                cop(l_x, l_y, lf_fz, ev[n_sensors + j_lf]),
             ]
             targets = tel.wrench_targets
             row += [float(w.force[2]) for w in targets.values()]
@@ -435,6 +443,9 @@ def _loop(
                 events.append((plant.time, f"plant: {plant_status.value}: {plant.fault}"))
                 logger.log_event(f"plant {plant_status.value}: {plant.fault}", "ERROR")
                 break
+    if len(series):
+        start_xy = np.array([r_sole0[:2], l_sole0[:2]])
+        series.overwrite("foot_slip_m", _slips(soles_xy[: len(series)], start_xy))
     wall = time.perf_counter() - wall0
     if _lost_contact(series, sc.force.contact_threshold):
         status = _worst(status, "lost-contact")

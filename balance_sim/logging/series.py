@@ -131,6 +131,23 @@ class RunSeries:
         view.flags.writeable = False
         return view
 
+    def overwrite(self, name: str, values: ArrayLike) -> None:
+        """Replace every recorded value of a signal (a column computed after the rows).
+
+        Args:
+            name: A recorded signal.
+            values: Its new values, one per row, of the signal's shape.
+
+        Raises:
+            InputError: No signal of that name, or ``values`` of another shape
+                than (rows, *the signal's shape).
+        """
+        column = self[name]  # the message for an unknown name
+        new = np.asarray(values, dtype=np.float64)
+        if new.shape != column.shape:
+            raise InputError(f"series '{name}' holds {column.shape} values, got shape {new.shape}")
+        self._columns[name][: self._n] = new
+
     def get(
         self, name: str, default: NDArray[np.float64] | None = None
     ) -> NDArray[np.float64] | None:

@@ -565,6 +565,20 @@ class Plant:
         wrenches of each frame are rows of one (4, 3) array, the IMU's readings
         slices of one array.
         """
+        return self.read_rows()[0]
+
+    def read_rows(self) -> tuple[Measurements, NDArray[np.float64]]:
+        """Return :meth:`read`'s readings and the array their world wrenches view.
+
+        For a loop that records the wrenches: one ``tolist()`` of the array
+        gives every force and torque as floats.
+
+        Returns:
+            (The readings; the world wrenches, shape (2n, 3): rows [:n] the
+            forces, [n:] the torques, of the n sensors in
+            :data:`balance_sim.robot.names.FORCE_SENSORS` order. The readings'
+            ``wrenches`` hold its rows, not copies.)
+        """
         (
             sd,
             ft_mean,
@@ -635,7 +649,7 @@ class Plant:
         local_w = make_wrenches(s_names, rows[:ns], rows[ns:])
         q = qpos_meas.take(qpos_idx)
         qdot = qvel_meas.take(dof_idx)
-        return make_measurements(self._t_meas, q, qdot, imu, wrenches, local_w)
+        return make_measurements(self._t_meas, q, qdot, imu, wrenches, local_w), env
 
     def truth_arrays(self) -> tuple[Vec3, NDArray[np.float64], NDArray[np.float64]]:
         """Return the parts of :meth:`ground_truth` that a loop records, as bare arrays.

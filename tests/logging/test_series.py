@@ -146,3 +146,18 @@ def test_the_same_names_tuple_again_writes_the_same_rows_as_fresh_tuples():
     with pytest.raises(InputError, match=r"a row has 3 names but 2 values"):
         same.append_row(1.0, names_a, (1.0, np.zeros(3)))
     assert len(same) == 40
+
+
+def test_overwrite_replaces_a_column_and_checks_its_shape():
+    series, force, com = _filled(40)
+    series.overwrite("hand_force_measured", 2.0 * force)
+    np.testing.assert_array_equal(series["hand_force_measured"], 2.0 * force)
+    series.overwrite("com_gt", -com)
+    np.testing.assert_array_equal(series["com_gt"], -com)
+    np.testing.assert_array_equal(series["qp_us"][10:], 100.0 + np.arange(10, 40))  # untouched
+    msg = r"series 'com_gt' holds \(40, 3\) values, got shape \(40,\)"
+    with pytest.raises(InputError, match=msg):
+        series.overwrite("com_gt", force)
+    with pytest.raises(InputError, match="no series named 'nope'"):
+        series.overwrite("nope", force)
+    np.testing.assert_array_equal(series["com_gt"], -com)  # a refused overwrite changes nothing
