@@ -148,7 +148,7 @@ class ForceLimit:
         return ok
 
     def _use_feet(self, feet: Sequence[Contact]) -> None:
-        key = tuple(id(c) for c in feet)
+        key = tuple(map(id, feet))
         if key != self._feet_key:  # the same sole objects: the probe reuses their rows
             self._feet_key = key
             self._feet = [conservative_foot(c, self.cop_margin) for c in feet]
