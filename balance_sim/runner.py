@@ -344,11 +344,12 @@ def _loop(
     ok = ControllerStatus.OK
     log_ticks = type(logger) is not RunLogger  # --no-log: no per-tick logging at all
     has_faults = bool(faults.faults)
-    tilt_deg, cop = _tilt_deg, _cop  # locals: one lookup less each
-    # the soles' x, y: flat indices into the (4, 3) site positions, and their starts
-    sole_xy = np.array([[3 * i_rs, 3 * i_rs + 1], [3 * i_ls, 3 * i_ls + 1]], dtype=np.intp)
-    # the soles' x, y per tick: their slips are computed after the loop
-    soles_xy = np.empty((n_ticks, 2, 2))
+    cop = _cop  # a local: one lookup less each
+    # each tick's site positions and rotations' [2, 2] (fresh objects from
+    # loop_truth, kept as they are): the soles' slips and tilts are computed
+    # after the loop, where the caches are warm
+    site_log: list[NDArray[np.float64]] = []
+    cos_log: list[list[float]] = []
     last_keys: tuple[tuple[str, ...], tuple[str, ...]] | None = None
     row_names: tuple[str, ...] = ()
     controller.reset(faults.filter(plant.read(), 0.0))
@@ -393,9 +394,11 @@ def _loop(
             if phase and (not phases or phases[-1] != phase):
                 phases.append(phase)
                 phase_index.setdefault(phase, float(len(phases) - 1))
-            xy = soles_xy[k]
-            site_pos.take(sole_xy, out=xy)
-            (r_x, r_y), (l_x, l_y) = xy.tolist()
+            site_log.append(site_pos)
+            cos_log.append(cos_z)
+            pos = site_pos.tolist()
+            r_x, r_y = pos[i_rs][0], pos[i_rs][1]
+            l_x, l_y = pos[i_ls][0], pos[i_ls][1]
             # meas.wrenches' values as floats, read where the loop always read
             # them (after the controller's step), in one call
             ev = wrench_rows.tolist()
@@ -409,7 +412,7 @@ def _loop(
                 com,
                 tel.com_estimate,
                 tel.com_target,
-                max(tilt_deg(cos_z[i_rs]), tilt_deg(cos_z[i_ls])),
+                math.nan,  # foot_tilt_deg: see below
                 math.nan,  # foot_slip_m: see below
                 tick_us,
                 tel.qp_time_us,
@@ -445,7 +448,10 @@ def _loop(
                 break
     if len(series):
         start_xy = np.array([r_sole0[:2], l_sole0[:2]])
-        series.overwrite("foot_slip_m", _slips(soles_xy[: len(series)], start_xy))
+        soles_xy = np.array(site_log)[:, [i_rs, i_ls], :2]
+        series.overwrite("foot_slip_m", _slips(soles_xy, start_xy))
+        tilt = [max(_tilt_deg(c[i_rs]), _tilt_deg(c[i_ls])) for c in cos_log]
+        series.overwrite("foot_tilt_deg", tilt)
     wall = time.perf_counter() - wall0
     if _lost_contact(series, sc.force.contact_threshold):
         status = _worst(status, "lost-contact")
