@@ -70,6 +70,8 @@ _CONTACT_SITES = CONTACT_SITES
 
 
 _new = object.__new__
+#: One encoder (angle and velocity) per joint of :data:`balance_sim.robot.names.JOINTS`.
+N_JOINTS = len(names.JOINTS)
 
 
 class Status(enum.StrEnum):
@@ -316,8 +318,14 @@ class Plant:
         self._robot_geom[description.robot_geoms(m)] = True
         self.mass = description.robot_mass(m)
         # State snapshot that matches the derived quantities in data (see module doc).
-        self._qpos_meas = np.zeros(m.nq)
-        self._qvel_meas = np.zeros(m.nv)
+        # (one buffer, qpos then qvel: read() gathers the joints' angles and
+        # velocities in one take)
+        self._state_meas = np.zeros(m.nq + m.nv)
+        self._qpos_meas = self._state_meas[: m.nq]
+        self._qvel_meas = self._state_meas[m.nq :]
+        self._joint_state_idx = np.concatenate(
+            [self._joints.qpos, m.nq + np.asarray(self._joints.dof)]
+        ).astype(np.intp)
         self._t_meas = 0.0
         self._warnings = self.data.warning.number  # a live view, read every substep
         # The same counters as a memoryview: any() over it costs a seventh of
@@ -362,10 +370,8 @@ class Plant:
             self._moment_com,
             self._rot_local,
             self._s_names,
-            self._qpos_meas,
-            self._joints.qpos,
-            self._qvel_meas,
-            self._joints.dof,
+            self._state_meas,
+            self._joint_state_idx,
         )
         self.reset()
 
@@ -612,10 +618,8 @@ class Plant:
             moment_com,
             rot_local,
             s_names,
-            qpos_meas,
-            qpos_idx,
-            qvel_meas,
-            dof_idx,
+            state_meas,
+            joint_state_idx,
         ) = self._read_args
         imu_data = sd.take(imu_idx)
         if self._ft_mean_valid:
@@ -647,8 +651,8 @@ class Plant:
         wrenches = make_wrenches(s_names, rows[:ns], rows[ns:])
         rows = list(local)
         local_w = make_wrenches(s_names, rows[:ns], rows[ns:])
-        q = qpos_meas.take(qpos_idx)
-        qdot = qvel_meas.take(dof_idx)
+        joint_state = state_meas.take(joint_state_idx)  # [q; qdot]
+        q, qdot = joint_state[:N_JOINTS], joint_state[N_JOINTS:]
         return make_measurements(self._t_meas, q, qdot, imu, wrenches, local_w), env
 
     def truth_arrays(self) -> tuple[Vec3, NDArray[np.float64], NDArray[np.float64]]:
