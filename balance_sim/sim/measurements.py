@@ -116,6 +116,41 @@ def make_wrenches(
     return out
 
 
+def make_wrench_frames(
+    names: tuple[str, ...], world: NDArray[np.float64], local: NDArray[np.float64]
+) -> tuple[dict[str, Wrench], dict[str, Wrench]]:
+    """Return the ``wrenches`` and ``wrenches_local`` dictionaries of n sensors at once.
+
+    The same dictionaries as ``make_wrenches(names, rows[:n], rows[n:])`` with
+    ``rows = list(world)``, then ``list(local)``: each wrench holds rows of
+    the arrays (views, no copy).
+
+    Args:
+        names: The n sensors' names.
+        world: Their forces (rows [:n]) and torques (rows [n:]), shape (2n, 3).
+        local: The same in the sensors' frames.
+    """
+    n = len(names)
+    if len(world) != 2 * n or len(local) != 2 * n:
+        raise ValueError(f"{n} sensors need 2 x {n} rows, got {len(world)} and {len(local)}")
+    w_rows, l_rows = list(world), list(local)
+    out_w: dict[str, Wrench] = {}
+    out_l: dict[str, Wrench] = {}
+    new, cls = _new, Wrench
+    for i, name in enumerate(names):
+        w = new(cls)
+        d = w.__dict__
+        d["force"] = w_rows[i]
+        d["torque"] = w_rows[n + i]
+        out_w[name] = w
+        w = new(cls)
+        d = w.__dict__
+        d["force"] = l_rows[i]
+        d["torque"] = l_rows[n + i]
+        out_l[name] = w
+    return out_w, out_l
+
+
 def make_imu(orientation: NDArray[np.float64], gyro: Vec3, accelerometer: Vec3) -> ImuReading:
     """Return ``ImuReading(orientation, gyro, accelerometer)``, built the same way."""
     out = _new(ImuReading)

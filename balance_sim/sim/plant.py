@@ -50,7 +50,7 @@ from balance_sim.sim.measurements import (
     Measurements,
     make_imu,
     make_measurements,
-    make_wrenches,
+    make_wrench_frames,
 )
 from balance_sim.sim.scene import SceneConfig, build_model
 
@@ -294,7 +294,6 @@ class Plant:
         self._xquat = d.xquat
         self._ctrl = d.ctrl
         self._qpos, self._qvel = d.qpos, d.qvel
-        self._ones = np.ones(len(names.JOINTS))
         self._targets_shape = (len(names.JOINTS),)
         # the joints' actuators as a view of ctrl when they come first, in order
         self._ctrl_joints = d.ctrl[: len(names.JOINTS)] if self._joints.contiguous else None
@@ -449,8 +448,9 @@ class Plant:
                 field="targets",
             )
         # the sum is finite exactly when every target is (or it overflowed,
-        # past 1e307 rad: then the exact test decides)
-        if not math.isfinite(t.dot(self._ones)) and not np.all(np.isfinite(t)):
+        # past 1e307 rad: then the exact test decides); summed as floats: with
+        # the loop's caches cold, tolist and sum cost less than BLAS's dot
+        if not math.isfinite(sum(t.tolist())) and not np.all(np.isfinite(t)):
             bad = [names.JOINTS[i] for i in np.flatnonzero(~np.isfinite(t))]
             self._set_fault(Status.DIVERGED, "non-finite joint targets for " + ", ".join(bad))
             return
@@ -647,10 +647,7 @@ class Plant:
         t_env = env[ns:]
         np.subtract(t_env, moment_com, out=t_env)
         local = np.matmul(rot_local, env[..., None])[..., 0]
-        rows = list(env)
-        wrenches = make_wrenches(s_names, rows[:ns], rows[ns:])
-        rows = list(local)
-        local_w = make_wrenches(s_names, rows[:ns], rows[ns:])
+        wrenches, local_w = make_wrench_frames(s_names, env, local)
         joint_state = state_meas.take(joint_state_idx)  # [q; qdot]
         q, qdot = joint_state[:N_JOINTS], joint_state[N_JOINTS:]
         return make_measurements(self._t_meas, q, qdot, imu, wrenches, local_w), env

@@ -12,6 +12,7 @@ from balance_sim.sim.measurements import (
     make_imu,
     make_measurements,
     make_wrench,
+    make_wrench_frames,
     make_wrenches,
 )
 
@@ -48,3 +49,21 @@ def test_fast_builders_fill_every_field_as_the_constructors_do():
     assert all(vars(meas)[k] is vars(ref)[k] for k in ("q", "qdot", "imu", "wrenches"))
     with pytest.raises(dataclasses.FrozenInstanceError):
         meas.t = 1.0  # type: ignore[misc]
+
+
+def test_make_wrench_frames_is_make_wrenches_on_both_frames():
+    rng = np.random.default_rng(3)
+    names = ("right_foot", "left_foot", "right_hand", "left_hand")
+    world, local = rng.normal(size=(8, 3)), rng.normal(size=(8, 3))
+    got_w, got_l = make_wrench_frames(names, world, local)
+    for got, rows in ((got_w, world), (got_l, local)):
+        want = make_wrenches(names, list(rows[:4]), list(rows[4:]))
+        assert list(got) == list(names)
+        for i, n in enumerate(names):
+            assert type(got[n]) is Wrench
+            assert got[n].force.tobytes() == want[n].force.tobytes()
+            assert got[n].torque.tobytes() == want[n].torque.tobytes()
+            assert np.shares_memory(got[n].force, rows) and got[n].force.base is rows  # views
+            np.testing.assert_array_equal(got[n].torque, rows[4 + i])
+    with pytest.raises(ValueError, match="4 sensors need 2 x 4 rows, got 8 and 6"):
+        make_wrench_frames(names, world, local[:6])
