@@ -137,6 +137,21 @@ ROW_NAMES = (
     "lf_cop",
 )
 
+#: The shape of each of :data:`ROW_NAMES`' values.
+_VECTOR_SHAPES: dict[str, tuple[int, ...]] = {
+    "com_gt": (3,),
+    "com_est": (3,),
+    "com_target": (3,),
+    "palm_gt": (3,),
+    "rf_cop": (2,),
+    "lf_cop": (2,),
+}
+_ROW_SHAPES: dict[str, tuple[int, ...]] = {n: _VECTOR_SHAPES.get(n, ()) for n in ROW_NAMES}
+#: The vector columns that the loop keeps in lists and writes after its last tick.
+_AFTER_LOOP = ("com_gt", "palm_gt", "rf_cop", "lf_cop")
+#: The columns that every tick's row writes, in :data:`ROW_NAMES`' order.
+_TICK_NAMES = tuple(n for n in ROW_NAMES if n not in _AFTER_LOOP)
+
 _NO_COP = (math.nan, math.nan)
 
 
@@ -193,7 +208,7 @@ def _row_names(
     out = cache.get(key)
     if out is None:
         out = (
-            ROW_NAMES
+            _TICK_NAMES
             + tuple(f"target_fz/{n}" for n in targets)
             + tuple(f"ctl/{n}" for n in scalars)
         )
@@ -350,6 +365,13 @@ def _loop(
     # after the loop, where the caches are warm
     site_log: list[NDArray[np.float64]] = []
     cos_log: list[list[float]] = []
+    # the same for the CoM (a fresh copy each tick) and the CoPs (tuples):
+    # their columns are written after the loop, in their places of ROW_NAMES
+    com_log: list[NDArray[np.float64]] = []
+    rf_cop_log: list[tuple[float, float]] = []
+    lf_cop_log: list[tuple[float, float]] = []
+    if n_ticks > 0:
+        series.declare(_ROW_SHAPES)
     last_keys: tuple[tuple[str, ...], tuple[str, ...]] | None = None
     row_names: tuple[str, ...] = ()
     controller.reset(faults.filter(plant.read(), 0.0))
@@ -396,6 +418,7 @@ def _loop(
                 phase_index.setdefault(phase, float(len(phases) - 1))
             site_log.append(site_pos)
             cos_log.append(cos_z)
+            com_log.append(com)
             pos = site_pos.tolist()
             r_x, r_y = pos[i_rs][0], pos[i_rs][1]
             l_x, l_y = pos[i_ls][0], pos[i_ls][1]
@@ -409,7 +432,6 @@ def _loop(
                 if seen is meas  # under a sensor fault the metrics keep the true reading
                 else float(meas.wrenches_local[hand_sensor].force[2]),
                 tel.hand_force_measured,
-                com,
                 tel.com_estimate,
                 tel.com_target,
                 math.nan,  # foot_tilt_deg: see below
@@ -418,13 +440,12 @@ def _loop(
                 tel.qp_time_us,
                 tel.ik_time_us,
                 phase_index.get(phase, -1.0),
-                site_pos[i_palm],
                 float(faults.count_active(t)) if has_faults else 0.0,
                 rf_fz,
-                cop(r_x, r_y, rf_fz, ev[n_sensors + j_rf]),
                 lf_fz,
-                cop(l_x, l_y, lf_fz, ev[n_sensors + j_lf]),
             ]
+            rf_cop_log.append(cop(r_x, r_y, rf_fz, ev[n_sensors + j_rf]))
+            lf_cop_log.append(cop(l_x, l_y, lf_fz, ev[n_sensors + j_lf]))
             targets = tel.wrench_targets
             row += [float(w.force[2]) for w in targets.values()]
             scalars = tel.scalars
@@ -448,7 +469,12 @@ def _loop(
                 break
     if len(series):
         start_xy = np.array([r_sole0[:2], l_sole0[:2]])
-        soles_xy = np.array(site_log)[:, [i_rs, i_ls], :2]
+        sites = np.array(site_log)
+        series.overwrite("com_gt", np.array(com_log))
+        series.overwrite("palm_gt", sites[:, i_palm])
+        series.overwrite("rf_cop", np.array(rf_cop_log))
+        series.overwrite("lf_cop", np.array(lf_cop_log))
+        soles_xy = sites[:, [i_rs, i_ls], :2]
         series.overwrite("foot_slip_m", _slips(soles_xy, start_xy))
         tilt = [max(_tilt_deg(c[i_rs]), _tilt_deg(c[i_ls])) for c in cos_log]
         series.overwrite("foot_tilt_deg", tilt)

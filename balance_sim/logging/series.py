@@ -131,6 +131,29 @@ class RunSeries:
         view.flags.writeable = False
         return view
 
+    def declare(self, shapes: Mapping[str, tuple[int, ...]]) -> None:
+        """Create signals before their first value, in the mapping's order.
+
+        A declared signal reads NaN until written (:meth:`append_row`,
+        :meth:`overwrite`); the rows may then leave it out. Signals already
+        recorded keep their place.
+
+        Args:
+            shapes: Each signal's value shape (``()`` for a scalar).
+
+        Raises:
+            InputError: A recorded signal was declared with another shape.
+        """
+        for name, shape in shapes.items():
+            column = self._columns.get(name)
+            if column is None:
+                self._new_column(name, tuple(shape))
+            elif column.shape[1:] != tuple(shape):
+                raise InputError(
+                    f"series '{name}' holds values of shape {column.shape[1:]}, "
+                    f"declared {tuple(shape)}"
+                )
+
     def overwrite(self, name: str, values: ArrayLike) -> None:
         """Replace every recorded value of a signal (a column computed after the rows).
 

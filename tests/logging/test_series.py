@@ -161,3 +161,20 @@ def test_overwrite_replaces_a_column_and_checks_its_shape():
     with pytest.raises(InputError, match="no series named 'nope'"):
         series.overwrite("nope", force)
     np.testing.assert_array_equal(series["com_gt"], -com)  # a refused overwrite changes nothing
+
+
+def test_declared_signals_keep_their_order_and_read_nan_until_written():
+    series = RunSeries(capacity=4)
+    series.declare({"a": (), "v": (3,), "b": ()})
+    for i in range(6):  # past the capacity: the declared columns grow too
+        series.append_row(0.1 * i, ("a", "b", "c"), [float(i), -float(i), 2.0])
+    assert series.names == ["a", "v", "b", "c"]
+    assert np.isnan(series["v"]).all() and series["v"].shape == (6, 3)
+    np.testing.assert_array_equal(series["b"], -np.arange(6.0))
+    series.overwrite("v", np.ones((6, 3)))
+    np.testing.assert_array_equal(series["v"], np.ones((6, 3)))
+    series.declare({"a": ()})  # already there: kept
+    np.testing.assert_array_equal(series["a"], np.arange(6.0))
+    msg = r"series 'v' holds values of shape \(3,\), declared \(2,\)"
+    with pytest.raises(InputError, match=msg):
+        series.declare({"v": (2,)})
