@@ -114,8 +114,10 @@ def scene_config(scenario: Scenario) -> SceneConfig:
     )
 
 
-#: The series' columns that every tick writes, in the order they first appear
-#: (the controller's target_fz/* and ctl/* follow).
+#: The series' columns of every tick, in their order (the controller's
+#: target_fz/* and ctl/* follow). The loop writes most of them row by row;
+#: those it can compute from what it keeps (the soles' tilts and slips, the
+#: CoM, the palm, the CoPs) it writes after the last tick, the same values.
 ROW_NAMES = (
     "hand_force_target",
     "hand_force_measured",
