@@ -15,6 +15,7 @@ from balance_sim.scenario import SCENARIO_DIR, load_scenario
 
 PUSH_WALL = SCENARIO_DIR / "push_wall.toml"
 FAULT_300N = SCENARIO_DIR / "faults" / "infeasible_300N.toml"
+WIPE = SCENARIO_DIR / "wipe.toml"
 REPO = Path(__file__).resolve().parents[1]
 #: Long enough to reach the wall (contact at ~2.5 s, ramp from 4 s): observer,
 #: QP with the hand, IK and admittance all run.
@@ -130,4 +131,13 @@ def test_the_300n_fault_gives_one_state_hash_in_separate_processes():
     runs = _hashes_in_separate_processes(FAULT_300N, 5.0, (0, 3, 4, 6))
     assert [status for _, status in runs] == ["ok"] * 4
     assert len(runs[0][0]) == 64
+    assert [h for h, _ in runs] == [runs[0][0]] * 4
+
+
+def test_the_wipe_press_gives_one_state_hash_in_separate_processes():
+    # 3.5 s covers the first touch (2.92 s), where the preload's ramp starts
+    # from ~1e-5 N: a palm contact that weak in the centroidal QP made its
+    # polish fail, and 6 processes split 3 / 3 between two hashes
+    # (80af84.., 967a2a..) before MIN_PALM_QP_FORCE_N kept it out of the QP.
+    runs = _hashes_in_separate_processes(WIPE, 3.5, (0, 1, 2, 3))
     assert [h for h, _ in runs] == [runs[0][0]] * 4

@@ -102,6 +102,15 @@ _QP_STATUS_NAME = {status: status.value for status in QPStatus}
 #: The pressing palm's velocity-fed axes (vx, vy, vz, wx, wy, wz): all but the yaw.
 _FEED_BUT_YAW = np.array([True, True, True, True, True, False])
 
+#: Smallest palm force, N, that enters the centroidal QP as a contact. Below
+#: it (the first ticks of the preload's ramp) the palm moves the CoM target by
+#: h F / (m g) < 0.3 mm, and a prescribed contact pressing with ~1e-5 N has
+#: friction rows that all but meet at one point: the QP's polish on the
+#: active set could not certify them, proxsuite's raw answer went through and
+#: wipe's trajectory took one of two last-bit branches run to run (3 of 6
+#: runs each, measured; 6 of 6 identical with this floor).
+MIN_PALM_QP_FORCE_N = 0.1
+
 #: The palm-feet consistency check (balance_sim.control.sensor_check) runs once
 #: the force target has been steady (within STEADY_FORCE_TOL, N) for
 #: STEADY_TIME (s): while the CoM starts or stops moving, the body's m a is a
@@ -1063,7 +1072,7 @@ class CentroidalQPController(PushWallController):
                 # direction do not depend on the force): only the force checked
                 palm = palm.with_normal_force(f_use)
                 self._f_applied = f_use
-            if f_use > 0.0:
+            if f_use >= MIN_PALM_QP_FORCE_N:
                 contacts.append(palm)
         elif self._limited:
             self._log_limit(telemetry, f_des, f_des)
