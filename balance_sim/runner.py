@@ -449,7 +449,8 @@ def _loop(
             rf_cop_log.append(cop(r_x, r_y, rf_fz, ev[n_sensors + j_rf]))
             lf_cop_log.append(cop(l_x, l_y, lf_fz, ev[n_sensors + j_lf]))
             targets = tel.wrench_targets
-            row += [float(w.force[2]) for w in targets.values()]
+            for w in targets.values():  # item(2): float(force[2]) without the numpy scalar
+                row.append(w.force.item(2))
             scalars = tel.scalars
             row += scalars.values()
             # the same names as the last tick's (the usual case): the same tuple
