@@ -33,6 +33,8 @@ from collections.abc import Callable, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from balance_sim.jit import njit
+
 Array = NDArray[np.float64]
 
 
@@ -303,16 +305,10 @@ def load() -> Callable[..., float] | None:
         return _KERNEL
     _TRIED = True
     try:
-        import numba
-    except ImportError:
-        return None
-    try:
-        try:
-            _inner = numba.njit(cache=True)(schur_solve)
-            kernel = numba.njit(cache=True)(schur_solve_ws)
-        except RuntimeError:  # no writable cache location: compile per process
-            _inner = numba.njit(cache=False)(schur_solve)
-            kernel = numba.njit(cache=False)(schur_solve_ws)
+        jitted = njit(schur_solve, schur_solve_ws)
+        if jitted is None:
+            return None
+        _inner, kernel = jitted
         # compile (or load from the cache) now, on a problem whose answer is known:
         # G = H^-1 = I (7 x 7), t = 1, so S = I + L and nu = z = (1, 1, 1, 1/2, 1/2, 1, 1)
         n = 7

@@ -27,6 +27,8 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
+from balance_sim.jit import njit
+
 Array = NDArray[np.float64]
 
 #: Status codes of :func:`turn`.
@@ -205,14 +207,10 @@ def load() -> Callable[..., int] | None:
         return _KERNEL
     _TRIED = True
     try:
-        import numba
-    except ImportError:
-        return None
-    try:
-        try:
-            kernel = numba.njit(cache=True)(turn)
-        except RuntimeError:  # no writable cache location: compile per process
-            kernel = numba.njit(cache=False)(turn)
+        jitted = njit(turn)
+        if jitted is None:
+            return None
+        (kernel,) = jitted
         # compile (or load) now, on the unit square: x, y in [0, 1] as
         # x + s1 = 1, y + s2 = 1 (columns x, y, s1, s2), optimal for d = (1, 0)
         # on the basis (x, s2); the rows below the constraints are the reduced

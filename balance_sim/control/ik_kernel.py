@@ -23,6 +23,8 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
+from balance_sim.jit import njit
+
 Array = NDArray[np.float64]
 
 
@@ -323,22 +325,20 @@ def load() -> Kernels | None:
         return _KERNELS
     _TRIED = True
     try:
-        import numba
-    except ImportError:
-        return None
-    try:
-        try:
-            jit = numba.njit(cache=True)
-            _rotation_vector, _frame_error = jit(_rotation_vector), jit(_frame_error)
-            _maximum, _minimum = jit(_maximum), jit(_minimum)
-            errors, bound = jit(task_errors), jit(bound_command)
-            scale, finish = jit(scale_rows), jit(finish_qp)
-        except RuntimeError:  # no writable cache location: compile per process
-            jit = numba.njit(cache=False)
-            _rotation_vector, _frame_error = jit(_rotation_vector), jit(_frame_error)
-            _maximum, _minimum = jit(_maximum), jit(_minimum)
-            errors, bound = jit(task_errors), jit(bound_command)
-            scale, finish = jit(scale_rows), jit(finish_qp)
+        jitted = njit(
+            _rotation_vector,
+            _frame_error,
+            _maximum,
+            _minimum,
+            task_errors,
+            bound_command,
+            scale_rows,
+            finish_qp,
+        )
+        if jitted is None:
+            return None
+        _rotation_vector, _frame_error, _maximum, _minimum = jitted[:4]
+        errors, bound, scale, finish = jitted[4:]
         # compile (or load from the cache) now, on cases whose answers are known
         q = np.zeros(2)
         ok = bound(np.array([9.0, 1.0, -1.0]), 1, 0.5, 0.25, np.zeros(2), np.zeros(2), 1.0,

@@ -25,6 +25,8 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
+from balance_sim.jit import njit
+
 Array = NDArray[np.float64]
 
 #: Offsets in the input workspace: the four frames' placements in the base
@@ -274,16 +276,10 @@ def load() -> Callable[[Array, Array, Array, Array, Array], None] | None:
         return _KERNEL
     _TRIED = True
     try:
-        import numba
-    except ImportError:
-        return None
-    try:
-        try:
-            _quat = numba.njit(cache=True)(_quat)
-            kernel = numba.njit(cache=True)(update_values)
-        except RuntimeError:  # no writable cache location: compile per process
-            _quat = numba.njit(cache=False)(_quat)
-            kernel = numba.njit(cache=False)(update_values)
+        jitted = njit(_quat, update_values)
+        if jitted is None:
+            return None
+        _quat, kernel = jitted
         # compile (or load from the cache) now, on a case whose answer is known: the
         # base at rest at the identity, one anchored sole at the origin, all frames there
         ws = np.zeros(WS_SIZE)
