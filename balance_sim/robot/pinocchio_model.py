@@ -310,10 +310,7 @@ class RobotModel:
             frames: Frames whose poses to return; all of ``frame_ids`` if None.
             motions: Frames whose velocities to return; ``frames`` if None.
         """
-        q = self._q0
-        v = self._v0
-        q[self.joint_q_index] = joints
-        v[self.joint_v_index] = joints_dot
+        q, v = self._base_at_rest(joints, joints_dot)
         model, data = self.model, self.data
         pin.centerOfMass(model, data, q, v, False)  # also runs forwardKinematics(q, v)
         pin.updateFramePlacements(model, data)
@@ -357,16 +354,7 @@ class RobotModel:
             frame_ids: Pinocchio ids of the frames to place (see :meth:`frame_id`).
             motion_ids: Pinocchio ids of the frames whose velocities to return.
         """
-        q = self._q0
-        v = self._v0
-        if self._q_slice is not None:
-            q[self._q_slice] = joints
-        else:
-            q[self.joint_q_index] = joints
-        if self._v_slice is not None:
-            v[self._v_slice] = joints_dot
-        else:
-            v[self.joint_v_index] = joints_dot
+        q, v = self._base_at_rest(joints, joints_dot)
         model, data = self.model, self.data
         com = pin.centerOfMass(model, data, q, v, False).tolist()
         ufp = pin.updateFramePlacement
@@ -404,16 +392,7 @@ class RobotModel:
             com: (3,): the CoM in the base frame, m.
             com_velocity: (3,): its velocity due to the joints, m/s.
         """
-        q = self._q0
-        v = self._v0
-        if self._q_slice is not None:
-            q[self._q_slice] = joints
-        else:
-            q[self.joint_q_index] = joints
-        if self._v_slice is not None:
-            v[self._v_slice] = joints_dot
-        else:
-            v[self.joint_v_index] = joints_dot
+        q, v = self._base_at_rest(joints, joints_dot)
         model, data = self.model, self.data
         com[:] = pin.centerOfMass(model, data, q, v, False)
         com_velocity[:] = data.vcom[0]
@@ -424,6 +403,23 @@ class RobotModel:
         lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         for k, i in enumerate(motion_ids):
             motions[k] = gfv(model, data, i, lwa).vector
+
+    def _base_at_rest(self, joints: Vec, joints_dot: Vec) -> tuple[Vec, Vec]:
+        """Return (q, v) with the base at the identity, at rest, and these joints.
+
+        The model's own buffers, filled in place (a slice where the joints are
+        contiguous, cheaper than an index array; the same values).
+        """
+        q, v = self._q0, self._v0
+        if self._q_slice is not None:
+            q[self._q_slice] = joints
+        else:
+            q[self.joint_q_index] = joints
+        if self._v_slice is not None:
+            v[self._v_slice] = joints_dot
+        else:
+            v[self.joint_v_index] = joints_dot
+        return q, v
 
     def frame_id(self, name: str) -> int:
         """Return the pinocchio id of a frame looked up at construction.
