@@ -665,6 +665,22 @@ class KinematicInertialObserver:
             return {s: 1.0 / len(stance) for s in stance}
         return {s: w / total for s, w in raw.items()}
 
+    def _stance(self, fz: Sequence[float]) -> tuple[dict[str, float], list[str]]:
+        """Return the soles' normal forces and the loaded soles; unanchor the others.
+
+        A sole whose force fell to the contact threshold has lifted off: its
+        anchor (where it stood) is forgotten.
+        """
+        forces = dict(zip(_SOLES, fz, strict=True))
+        threshold = self.contact_threshold_N
+        loaded = [s for s, f in forces.items() if f > threshold]
+        anchors = self.anchors
+        if len(anchors) != len(loaded) or any(s not in loaded for s in anchors):
+            for s in [s for s in anchors if s not in loaded]:
+                del anchors[s]
+                self._anchor_floats.pop(s, None)
+        return forces, loaded
+
     def update(self, measurements: Measurements) -> RobotState:
         """Return the state estimated from this tick's measurements."""
         prev = self._state
@@ -679,15 +695,10 @@ class KinematicInertialObserver:
         kin = self._kinematics(measurements)
         self._last_motions = kin.motions
         fz, cop_x, cop_y = _sole_cops(measurements)
-        forces = dict(zip(_SOLES, fz, strict=True))
+        forces, loaded = self._stance(fz)
         threshold = self.contact_threshold_N
-        loaded = [s for s, f in forces.items() if f > threshold]
         anchors = self.anchors
         floats = self._anchor_floats
-        if len(anchors) != len(loaded) or any(s not in loaded for s in anchors):
-            for s in [s for s in anchors if s not in loaded]:
-                del anchors[s]  # lifted off: forget where it was
-                floats.pop(s, None)
         anchored = [s for s in loaded if s in anchors]
 
         w, x, y, z = np.asarray(measurements.imu.orientation, dtype=float).tolist()
@@ -805,15 +816,10 @@ class KinematicInertialObserver:
         )
         self._last_motions = self._ws_motions
         fz, cop_x, cop_y = _sole_cops(measurements)
-        forces = dict(zip(_SOLES, fz, strict=True))
+        forces, loaded = self._stance(fz)
         threshold = self.contact_threshold_N
-        loaded = [s for s, f in forces.items() if f > threshold]
         anchors = self.anchors
         floats = self._anchor_floats
-        if len(anchors) != len(loaded) or any(s not in loaded for s in anchors):
-            for s in [s for s in anchors if s not in loaded]:
-                del anchors[s]  # lifted off: forget where it was
-                floats.pop(s, None)
         flags = [0.0, 0.0]
         n_anchored = 0
         for s in loaded:
