@@ -64,7 +64,9 @@ from balance_sim.control.sensor_check import (
     ConsistencyCheck,
     StuckDetector,
     feet_normal_force_xy,
+    gyro_gap,
     kinematic_gyro,
+    weight_gap,
 )
 from balance_sim.control.sliding import FrictionEstimator
 from balance_sim.control.sliding import palm_contact as sliding_palm_contact
@@ -347,7 +349,6 @@ class PushWallController:
         # the same forces as plain floats (x, y, z), for the checks' arithmetic
         self._world_xyz: dict[str, tuple[float, float, float]] = {}
         self._contact_threshold = float(scenario.force.contact_threshold)
-        self._weight = self.mass * self.gravity  # (as weight_gap's m g)
         self._hand_sensor = _HAND_SENSOR[self.palm_site]
         self._weight_sensors = (*_FOOT_SENSOR.values(), self._hand_sensor)
         self._hand_fault: tuple[float, float, str] | None = None
@@ -728,12 +729,12 @@ class PushWallController:
             if both:
                 gx, gy, gz = np.asarray(measurements.imu.gyro, dtype=float).tolist()
                 r = self._imu_b9  # base-from-IMU, row-major
-                # gyro_gap(gyro in base axes, [r0, r1]) inlined: the same operations
-                # (sum()'s, from 0, then / 2), NaN for a NaN gyro
-                ex = r[0] * gx + r[1] * gy + r[2] * gz + (0 + r0[0] + r1[0]) / 2
-                ey = r[3] * gx + r[4] * gy + r[5] * gz + (0 + r0[1] + r1[1]) / 2
-                ez = r[6] * gx + r[7] * gy + r[8] * gz + (0 + r0[2] + r1[2]) / 2
-                gap = math.sqrt(ex * ex + ey * ey + ez * ez)
+                gyro_b = (
+                    r[0] * gx + r[1] * gy + r[2] * gz,
+                    r[3] * gx + r[4] * gy + r[5] * gz,
+                    r[6] * gx + r[7] * gy + r[8] * gz,
+                )
+                gap = gyro_gap(gyro_b, [r0, r1])  # NaN for a NaN gyro
             self._gyro_gap = gap
             if self.gyro_check.update(gap, 0.0, math.isfinite(gap)):
                 self._gyro_fault = (
@@ -760,7 +761,7 @@ class PushWallController:
             # (the feet's, then the palm's: world is the same forces as arrays)
             xyz = self._world_xyz
             vertical = [xyz[n][2] for n in self._weight_sensors if n in xyz]
-            gap = sum(vertical) - self._weight  # weight_gap(vertical, mass, gravity)
+            gap = weight_gap(vertical, self.mass, self.gravity)
             active = (
                 len(vertical) == len(_FOOT_SENSOR) + 1
                 and math.isfinite(gap)

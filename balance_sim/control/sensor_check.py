@@ -181,19 +181,15 @@ def feet_normal_force(feet_forces: list[Vec], normal: Vec) -> float:
     # plain floats: a handful of products, where numpy's dispatch on a list of
     # 3-vectors costs tens of microseconds a tick
     nx, ny = np.asarray(normal, dtype=float).tolist()[:2]
-    norm = math.sqrt(nx * nx + ny * ny)
-    if norm < 1e-6:
-        return math.nan
-    fx = fy = 0.0
+    feet_xy = []
     for f in feet_forces:
         x, y = np.asarray(f, dtype=float).tolist()[:2]
-        fx += x
-        fy += y
-    return -(fx * nx + fy * ny) / norm
+        feet_xy.append((x, y))
+    return feet_normal_force_xy(tuple(feet_xy), nx, ny)
 
 
 def feet_normal_force_xy(feet_xy: tuple[tuple[float, float], ...], nx: float, ny: float) -> float:
-    """:func:`feet_normal_force` on plain floats (the same operations, the same result), N.
+    """:func:`feet_normal_force` on plain floats (the controller's per-tick call), N.
 
     Args:
         feet_xy: Each sole's ground reaction force (x, y), world, N.
