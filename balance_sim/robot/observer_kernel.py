@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from balance_sim.jit import njit
+from balance_sim.robot.pose import rot9_to_quat
 
 Array = NDArray[np.float64]
 
@@ -190,7 +191,7 @@ def update_values(ws: Array, prev: Array, q: Array, qdot: Array, out: Array) -> 
     crz = r6 * cx + r7 * cy + r8 * cz
     dx, dy, dz = ws[WS_VCOM], ws[WS_VCOM + 1], ws[WS_VCOM + 2]
     out[0], out[1], out[2] = px, py, pz
-    _quat(r0, r1, r2, r3, r4, r5, r6, r7, r8, out)
+    out[3], out[4], out[5], out[6] = _rot9_to_quat((r0, r1, r2, r3, r4, r5, r6, r7, r8))
     out[7], out[8], out[9] = r0, r1, r2
     out[10], out[11], out[12] = r3, r4, r5
     out[13], out[14], out[15] = r6, r7, r8
@@ -226,43 +227,10 @@ def update_values(ws: Array, prev: Array, q: Array, qdot: Array, out: Array) -> 
         out[k + nj + j] = qdot[j]
 
 
-def _quat(
-    r00: float,
-    r01: float,
-    r02: float,
-    r10: float,
-    r11: float,
-    r12: float,
-    r20: float,
-    r21: float,
-    r22: float,
-    out: Array,
-) -> None:
-    """Write the unit quaternion (w, x, y, z), w >= 0, into ``out[3:7]`` (rot9_to_quat)."""
-    tr = r00 + r11 + r22
-    k, best = 0, tr
-    if r00 > best:
-        k, best = 1, r00
-    if r11 > best:
-        k, best = 2, r11
-    if r22 > best:
-        k = 3
-    if k == 0:
-        s = 2.0 * math.sqrt(1.0 + tr)
-        w, x, y, z = 0.25 * s, (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s
-    elif k == 1:
-        s = 2.0 * math.sqrt(1.0 + r00 - r11 - r22)
-        w, x, y, z = (r21 - r12) / s, 0.25 * s, (r01 + r10) / s, (r02 + r20) / s
-    elif k == 2:
-        s = 2.0 * math.sqrt(1.0 + r11 - r00 - r22)
-        w, x, y, z = (r02 - r20) / s, (r01 + r10) / s, 0.25 * s, (r12 + r21) / s
-    else:
-        s = 2.0 * math.sqrt(1.0 + r22 - r00 - r11)
-        w, x, y, z = (r10 - r01) / s, (r02 + r20) / s, (r12 + r21) / s, 0.25 * s
-    n = math.sqrt(w * w + x * x + y * y + z * z)
-    if w < 0.0:
-        n = -n
-    out[3], out[4], out[5], out[6] = w / n, x / n, y / n, z / n
+#: What :func:`update_values` calls for the base's quaternion: the pose module's
+#: own float function, or its compiled form once :func:`load` has compiled it
+#: (numba binds globals when it compiles).
+_rot9_to_quat = rot9_to_quat
 
 
 _KERNEL: Callable[[Array, Array, Array, Array, Array], None] | None = None
@@ -271,15 +239,15 @@ _TRIED = False
 
 def load() -> Callable[[Array, Array, Array, Array, Array], None] | None:
     """Return :func:`update_values` compiled by numba, or None (no numba, or it failed)."""
-    global _KERNEL, _TRIED, _quat
+    global _KERNEL, _TRIED, _rot9_to_quat
     if _TRIED:
         return _KERNEL
     _TRIED = True
     try:
-        jitted = njit(_quat, update_values)
+        jitted = njit(rot9_to_quat, update_values)
         if jitted is None:
             return None
-        _quat, kernel = jitted
+        _rot9_to_quat, kernel = jitted
         # compile (or load from the cache) now, on a case whose answer is known: the
         # base at rest at the identity, one anchored sole at the origin, all frames there
         ws = np.zeros(WS_SIZE)
