@@ -17,7 +17,7 @@ Baselines and tolerances live in one committed file,
 ``scenarios/baselines.toml``. A metric passes when
 ``|value - baseline| <= tol + rel * |baseline|`` (NaN matches NaN only); the
 run's status and whether it met its scenario's success criteria must match
-exactly. ``state_sha256`` (:func:`state_sha256`, a hash of the run's
+exactly. ``state_sha256`` (:func:`balance_sim.logging.series.state_sha256`, a hash of the run's
 ground-truth trajectory) is reported, not compared: it tells whether a run is
 bit-identical to its baseline, which only holds on the same machine and
 library builds.
@@ -25,7 +25,6 @@ library builds.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import multiprocessing
@@ -45,7 +44,7 @@ from balance_sim.scenario import SCENARIO_DIR, load_scenario
 from balance_sim.validation import load_toml, validate
 
 if TYPE_CHECKING:
-    from balance_sim.logging.series import RunSeries
+    pass
 
 #: The committed baselines file.
 BASELINES_FILE = SCENARIO_DIR / "baselines.toml"
@@ -57,24 +56,6 @@ STAND_DURATION_S = 10.0
 
 #: Wall-clock figures: measured, never compared (they depend on the machine's load).
 TIMING_METRICS = frozenset({"realtime_factor", "tick_us_median", "qp_us_median"})
-
-#: Ground-truth (and command) columns of the run's series that make up its state
-#: trajectory for :func:`state_sha256`; wall-clock columns (tick_us, qp_us,
-#: ik_us, ctl/tick_us) are left out.
-STATE_COLUMNS = (
-    "com_gt",
-    "palm_gt",
-    "hand_force_measured",
-    "hand_force_target",
-    "rf_fz",
-    "lf_fz",
-    "rf_cop",
-    "lf_cop",
-    "foot_tilt_deg",
-    "foot_slip_m",
-    "com_est",
-    "com_target",
-)
 
 #: Tolerances given to a metric the first time ``--update`` records it (the
 #: file's ``[defaults]`` overrides them). Absolute ``tol`` in the metric's unit
@@ -96,37 +77,6 @@ DEFAULT_TOLERANCES: dict[str, tuple[float, float]] = {
     "max_base_drift_m": (0.0005, 0.1),
     "com_height_m": (0.001, 0.0),
 }
-
-
-# ----------------------------------------------------------------- hashing
-def state_sha256(series: RunSeries) -> str:
-    """Return the SHA-256 of a run's state trajectory (hex).
-
-    The hash covers the tick times and the :data:`STATE_COLUMNS` that the
-    series holds, as little-endian float64 bytes, each preceded by its name:
-    two runs hash alike exactly when their trajectories are bit-identical.
-    """
-    h = hashlib.sha256()
-    h.update(b"t")
-    h.update(_canonical_bytes(series.t))
-    for name in STATE_COLUMNS:
-        if name in series:
-            h.update(name.encode())
-            h.update(_canonical_bytes(series[name]))
-    return h.hexdigest()
-
-
-def _canonical_bytes(x: Any) -> bytes:
-    """Little-endian float64 bytes with every NaN as the one canonical NaN.
-
-    A NaN's sign and payload bits are not part of its value and do vary from
-    run to run: numpy's SIMD loops pick which NaN operand propagates by the
-    arrays' memory alignment (seen on the wipe scenario: equal series, two
-    hashes).
-    """
-    a = np.array(x, dtype="<f8")
-    a[np.isnan(a)] = np.nan
-    return a.tobytes()
 
 
 # --------------------------------------------------------- baselines file

@@ -32,14 +32,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from balance_sim import __version__, metrics
-from balance_sim.control.base import Controller, ControllerStatus, ControlOutput
+from balance_sim.control.interface import Controller, ControllerStatus, ControlOutput
 from balance_sim.logging.rerun_log import RunLogger, open_logger
-from balance_sim.logging.series import RunSeries
-from balance_sim.regress import state_sha256
+from balance_sim.logging.series import RunSeries, state_sha256
 from balance_sim.robot import names
+from balance_sim.robot.measurements import Measurements
 from balance_sim.scenario import LoadedScenario, Scenario
 from balance_sim.sim.faults import FaultInjector
-from balance_sim.sim.measurements import Measurements
 from balance_sim.sim.plant import CONTACT_SITES, GroundTruth, Plant, Status
 from balance_sim.sim.scene import SceneConfig
 
@@ -432,7 +431,7 @@ def _loop(
                 tel.hand_force_target,
                 tel.hand_force_measured
                 if seen is meas  # under a sensor fault the metrics keep the true reading
-                else float(meas.wrenches_local[hand_sensor].force[2]),
+                else float(meas.wrenches[hand_sensor].force[2]),
                 tel.hand_force_measured,
                 tel.com_estimate,
                 tel.com_target,
@@ -460,7 +459,7 @@ def _loop(
                 last_keys, row_names = keys, _row_names(names_cache, *keys)
             series.append_row(t, row_names, row)
             if gt is not None:
-                _log_tick(logger, plant, meas, gt, out, site_of)
+                _log_tick(logger, plant, meas, wrench_rows, gt, out, site_of)
             if on_tick is not None:
                 on_tick(plant, meas, out)
             if bar is not None and task is not None and k % 20 == 0:
@@ -503,6 +502,7 @@ def _log_tick(
     logger: RunLogger,
     plant: Plant,
     meas: Measurements,
+    world_wrenches: NDArray[np.float64],
     gt: GroundTruth,
     out: ControlOutput,
     site_of: dict[str, str],
@@ -510,6 +510,7 @@ def _log_tick(
     if type(logger) is RunLogger:  # --no-log: skip the argument building too
         return
     tel = out.telemetry
+    world_force = dict(zip(names.FORCE_SENSORS, world_wrenches, strict=False))
     logger.set_time(meas.t)
     logger.log_bodies(plant.data)
     for sensor, site in (
@@ -517,7 +518,7 @@ def _log_tick(
         (names.LEFT_FOOT_SENSOR, names.L_SOLE),
         (names.RIGHT_HAND_SENSOR, names.R_PALM),
     ):
-        logger.log_wrench(site, gt.sites[site], meas.wrenches[sensor].force, "measured")
+        logger.log_wrench(site, gt.sites[site], world_force[sensor], "measured")
     for name, w in tel.wrench_targets.items():
         target_site = site_of.get(name)
         if target_site is not None:
@@ -532,8 +533,8 @@ def _log_tick(
             "com_x/ground_truth": float(gt.com[0]),
             "com_x/estimate": float(tel.com_estimate[0]),
             "com_x/target": float(tel.com_target[0]),
-            "feet_fz/left": float(meas.wrenches[names.LEFT_FOOT_SENSOR].force[2]),
-            "feet_fz/right": float(meas.wrenches[names.RIGHT_FOOT_SENSOR].force[2]),
+            "feet_fz/left": float(world_force[names.LEFT_FOOT_SENSOR][2]),
+            "feet_fz/right": float(world_force[names.RIGHT_FOOT_SENSOR][2]),
             "timing/qp_us": tel.qp_time_us,
         }
     )

@@ -11,7 +11,7 @@ Run: .venv/bin/python examples/balance_core.py
 
 import numpy as np
 
-from balance_sim.balance.centroidal_qp import CentroidalQP
+from balance_sim.balance.centroidal import CentroidalQP
 from balance_sim.balance.contact import Contact, ContactMode
 from balance_sim.balance.support_area import support_area
 

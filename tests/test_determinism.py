@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from balance_sim import regress
+from balance_sim.logging import series as series_mod
 from balance_sim.logging.series import RunSeries
 from balance_sim.runner import run_scenario
 from balance_sim.scenario import SCENARIO_DIR, load_scenario
@@ -36,13 +37,13 @@ def test_state_hash_sees_every_state_bit_and_ignores_timings():
             s.append(0.005 * k, {"com_gt": [com_x, 0.0, 0.8], "tick_us": tick_us})
         return s
 
-    base = regress.state_sha256(series(0.01, 900.0))
-    assert regress.state_sha256(series(0.01, 1200.0)) == base
-    assert regress.state_sha256(series(np.nextafter(0.01, 1.0), 900.0)) != base
+    base = series_mod.state_sha256(series(0.01, 900.0))
+    assert series_mod.state_sha256(series(0.01, 1200.0)) == base
+    assert series_mod.state_sha256(series(np.nextafter(0.01, 1.0), 900.0)) != base
     # a NaN is a NaN whatever its sign and payload bits
     negative_nan = -np.float64(np.nan)
     assert np.signbit(negative_nan)
-    assert regress.state_sha256(series(negative_nan, 900.0)) == regress.state_sha256(
+    assert series_mod.state_sha256(series(negative_nan, 900.0)) == series_mod.state_sha256(
         series(np.nan, 900.0)
     )
     assert len(base) == 64
@@ -55,8 +56,8 @@ def test_same_scenario_and_seed_give_identical_metrics_and_trajectory():
     assert first.metrics["status"] == "ok"
     assert _deterministic(first.metrics) == _deterministic(second.metrics)
     assert first.metrics["state_sha256"] == second.metrics["state_sha256"]
-    assert first.metrics["state_sha256"] == regress.state_sha256(first.series)
-    for name in regress.STATE_COLUMNS:
+    assert first.metrics["state_sha256"] == series_mod.state_sha256(first.series)
+    for name in series_mod.STATE_COLUMNS:
         np.testing.assert_array_equal(first.series[name], second.series[name])
     # what metrics.json records for a post-mortem
     versions = first.metrics["versions"]

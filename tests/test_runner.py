@@ -93,7 +93,7 @@ class Chatty(HoldPosture):
         self.outs = []
 
     def step(self, measurements, t):
-        from balance_sim.sim.measurements import Wrench
+        from balance_sim.balance.wrench import Wrench
 
         out = super().step(measurements, t)
         self.truths.append(self.truth())  # the tick's snapshot, as the runner's
@@ -160,11 +160,12 @@ def test_series_rows_are_the_plain_formulas_of_each_ticks_readings(loaded, monke
             ("rf", names.R_SOLE, names.RIGHT_FOOT_SENSOR),
             ("lf", names.L_SOLE, names.LEFT_FOOT_SENSOR),
         ):
-            w, p = meas.wrenches[sensor], gt.sites[site]
-            fz = float(w.force[2])
-            assert s[f"{side}_fz"][i] == fz
-            cop = np.array([p[0] - w.torque[1] / fz, p[1] + w.torque[0] / fz])
-            assert s[f"{side}_cop"][i].tobytes() == cop.tobytes()
+            local, p, rot = meas.wrenches[sensor], gt.sites[site], gt.site_rotations[site]
+            force, torque = rot @ local.force, rot @ local.torque  # world axes
+            fz = float(force[2])
+            assert s[f"{side}_fz"][i] == pytest.approx(fz, rel=1e-12)
+            cop = np.array([p[0] - torque[1] / fz, p[1] + torque[0] / fz])
+            np.testing.assert_allclose(s[f"{side}_cop"][i], cop, rtol=0, atol=1e-12)
 
 
 def test_a_run_without_faults_never_calls_the_injector_per_tick(loaded, monkeypatch):

@@ -1,6 +1,6 @@
 """The active-set path's linear algebra as one compiled call (numba), when numba is installed.
 
-:meth:`balance_sim.balance.centroidal_qp.CentroidalQP._fast_solve` solves,
+:meth:`balance_sim.balance.centroidal.CentroidalQP._fast_solve` solves,
 every control tick, the KKT system of the previous tick's active set through
 its Schur complement (see there for the equations). In numpy that is about a
 dozen calls on matrices of 7 x 17 or so, and each call costs about a
@@ -20,8 +20,8 @@ The compiled function is cached on disk next to this module (numba's
 ``cache=True``; set ``NUMBA_CACHE_DIR`` to move it), so the compilation
 (measured: 2-4 s) happens once per installation; afterwards a process pays
 about 0.4-0.6 s of CPU to import numba and load it, when the first
-:class:`~balance_sim.balance.centroidal_qp.CentroidalQP` is built (its
-``compiled`` option; :func:`~balance_sim.balance.centroidal_qp.warm_up`), so
+:class:`~balance_sim.balance.centroidal.CentroidalQP` is built (its
+``compiled`` option; :func:`~balance_sim.balance.centroidal.warm_up`), so
 that no control tick pays it.
 """
 

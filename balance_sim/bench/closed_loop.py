@@ -70,7 +70,7 @@ from typing import Any
 
 import numpy as np
 
-from balance_sim.control.base import Controller
+from balance_sim.control.interface import Controller
 from balance_sim.exceptions import InputError
 from balance_sim.scenario import LoadedScenario, Scenario, find_scenario, load_scenario
 

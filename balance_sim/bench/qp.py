@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from balance_sim.balance.centroidal_qp import CentroidalProblem, CentroidalQP
+from balance_sim.balance.centroidal import CentroidalProblem, CentroidalQP
 from balance_sim.balance.contact import Contact
 from balance_sim.balance.stance import Stance, load_stance
 from balance_sim.scenario import SCENARIO_DIR
@@ -189,7 +189,7 @@ def bench_stance(
 
 def bench_qp(n_ticks: int = 2000, seed: int = 0) -> dict[str, Any]:
     """Run the centroidal-QP benchmark; return its figures (see the module docstring)."""
-    from balance_sim.balance.centroidal_qp import desired_com
+    from balance_sim.balance.centroidal import desired_com
 
     stance_dir = SCENARIO_DIR / "stances"
     push = load_stance(stance_dir / "push_wall.toml")

@@ -19,7 +19,7 @@ import json
 import math
 import sys
 
-from balance_sim.balance.centroidal_qp import CentroidalQP, CentroidalResult, QPStatus
+from balance_sim.balance.centroidal import CentroidalQP, CentroidalResult, QPStatus
 from balance_sim.balance.stance import load_stance
 from balance_sim.exceptions import InputError
 

@@ -123,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
 def _qp_com(stance: Stance) -> np.ndarray | None:
     """The CoM that the centroidal QP chooses (x, y), or None."""
     try:
-        from balance_sim.balance.centroidal_qp import CentroidalQP, QPStatus
+        from balance_sim.balance.centroidal import CentroidalQP, QPStatus
     except ImportError:  # pragma: no cover - the QP is part of the package
         return None
     qp = CentroidalQP(

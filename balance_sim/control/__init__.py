@@ -3,7 +3,7 @@
 Entry point: :func:`balance_sim.control.factory.make_controller` builds the
 controller a scenario's ``[controller]`` table asks for (validated by
 :mod:`balance_sim.control.config`); both variants implement
-:class:`balance_sim.control.base.Controller`.
+:class:`balance_sim.control.interface.Controller`.
 
 Modules, one concept each:
 

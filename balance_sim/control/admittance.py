@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from balance_sim.sim.measurements import Wrench
+from balance_sim.balance.wrench import Wrench
 
 
 def admittance_speed(f_des: float, f_measured: float, gain: float, max_speed: float) -> float:

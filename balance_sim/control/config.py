@@ -244,7 +244,7 @@ class ControllerConfig(_Strict):
             CoM lags its target by a few centimetres while it moves (the
             filter's v * 0.5 s).
         qp_com_weight: CoM weight of the centroidal QP, m^-2 (see
-            balance_sim.balance.centroidal_qp). 1e4, the QP's own default: at
+            balance_sim.balance.centroidal). 1e4, the QP's own default: at
             1e5 the solvers failed on unreachable targets (the paper's
             centroid can lie outside the exact region).
         com: See :class:`ComGains`.

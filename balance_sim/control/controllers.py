@@ -48,15 +48,16 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from balance_sim.balance.centroidal_qp import CentroidalQP, QPStatus
+from balance_sim.balance.centroidal import CentroidalQP, QPStatus
 from balance_sim.balance.contact import Contact, ContactMode
 from balance_sim.balance.support_area import SupportArea, support_area
+from balance_sim.balance.wrench import Wrench
 from balance_sim.control.admittance import SurfaceAdmittance
-from balance_sim.control.base import ControllerStatus, ControlOutput, Telemetry
 from balance_sim.control.config import ControllerConfig
 from balance_sim.control.finite import all_finite
 from balance_sim.control.foot_force import FootForceDifference
 from balance_sim.control.force_limit import ForceLimit
+from balance_sim.control.interface import ControllerStatus, ControlOutput, Telemetry
 from balance_sim.control.references import ForceReference
 from balance_sim.control.sensor_check import (
     GYRO_GAP_RAD_S,
@@ -76,11 +77,12 @@ from balance_sim.control.whole_body import FrameCommand, WholeBodyIK, rotation_l
 from balance_sim.control.wipe_path import PathSample, WipePath
 from balance_sim.exceptions import AssumptionError, InputError
 from balance_sim.robot import description, names
-from balance_sim.robot.observer import GroundTruthSource, RobotState, imu_in_base, make_observer
+from balance_sim.robot.measurements import ImuReading, Measurements
+from balance_sim.robot.observer import GroundTruthSource, imu_in_base, make_observer
 from balance_sim.robot.pinocchio_model import RobotModel
 from balance_sim.robot.pose import rot_z, yaw_of
+from balance_sim.robot.state import RobotState
 from balance_sim.scenario import ContactSpec, Scenario
-from balance_sim.sim.measurements import ImuReading, Measurements, Wrench
 
 Vec = NDArray[np.float64]
 
@@ -443,25 +445,18 @@ class PushWallController:
     def _world_forces(self, measurements: Measurements, state: RobotState) -> dict[str, Vec]:
         """Return the soles' and the palm's contact forces in world axes, N.
 
-        A sensor reports its wrench in its own frame (``wrenches_local``);
-        the controller turns it to world axes with the frame's *estimated*
-        orientation, as a real robot must (``Measurements.wrenches`` is the
-        simulator's own rotation, kept for the logs). A sensor without a local
-        reading falls back to the world one. The same forces as plain floats
-        go to ``self._world_xyz``.
+        A sensor reports its wrench in its own frame; the controller turns it
+        to world axes with the frame's *estimated* orientation, as a real
+        robot must. The same forces as plain floats go to ``self._world_xyz``.
         """
         out: dict[str, Vec] = {}
         xyz: dict[str, tuple[float, float, float]] = {}
-        local, world = measurements.wrenches_local, measurements.wrenches
+        local = measurements.wrenches
         frames = state.frames
         for site, sensor in self._world_sensors:
             w = local.get(sensor)
             frame = frames.get(site)
             if w is None or frame is None:
-                if sensor in world:
-                    f = out[sensor] = world[sensor].force
-                    x, y, z = np.asarray(f, dtype=float).tolist()
-                    xyz[sensor] = (x, y, z)
                 continue
             f = out[sensor] = frame.rotation @ w.force
             x, y, z = f.tolist()
@@ -470,7 +465,7 @@ class PushWallController:
         return out
 
     def _palm_wrench(self, measurements: Measurements) -> Wrench:
-        w = measurements.wrenches_local.get(_HAND_SENSOR[self.palm_site])
+        w = measurements.wrenches.get(_HAND_SENSOR[self.palm_site])
         return w if w is not None else Wrench.zero()
 
     def foot_contacts(self, state: RobotState) -> list[Contact]:
@@ -685,7 +680,7 @@ class PushWallController:
         there is nothing to replace the gyro with, and its reading stays.
         """
         threshold = self.scenario.force.contact_threshold
-        local = measurements.wrenches_local  # (no estimate yet: the soles' own normal)
+        local = measurements.wrenches  # (no estimate yet: the soles' own normal)
         own = {n: w.force for n, w in local.items()}
         forces = [self._sole_force(own, s) for s in self.feet_specs]
         if not all(f > threshold for f in forces):
@@ -749,7 +744,7 @@ class PushWallController:
         # the feet: stuck readings, and the vertical forces against the weight
         if self._feet_fault is None:
             threshold = self._contact_threshold
-            local = measurements.wrenches_local
+            local = measurements.wrenches
             why = ""
             for sensor, det in self.feet_stuck.items():
                 w = local.get(sensor)  # the sensor's raw reading

@@ -5,13 +5,13 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-from balance_sim.control.base import Controller
 from balance_sim.control.config import controller_config
 from balance_sim.control.controllers import (
     CentroidalQPController,
     FixedComController,
     PushWallController,
 )
+from balance_sim.control.interface import Controller
 from balance_sim.robot.observer import GroundTruthSource
 from balance_sim.scenario import Scenario
 

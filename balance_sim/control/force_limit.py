@@ -9,7 +9,7 @@ that the limit is tracked: every tick the probe is solved at the limit
 (a feasible, warm-started solve), and a limit that turned infeasible (the
 palm or the feet moved) is bisected again below it.
 
-The probe is a separate :class:`~balance_sim.balance.centroidal_qp.CentroidalQP`
+The probe is a separate :class:`~balance_sim.balance.centroidal.CentroidalQP`
 on conservative contacts, so that the force it grants can be held by the real
 robot and not only by the QP's model of it:
 
@@ -20,7 +20,7 @@ robot and not only by the QP's model of it:
   on the wall carrying part of the weight);
 - the same reachable-CoM box as the controller's QP.
 
-Cost: a probe asks the probe QP's :meth:`~balance_sim.balance.centroidal_qp.CentroidalQP.feasible`:
+Cost: a probe asks the probe QP's :meth:`~balance_sim.balance.centroidal.CentroidalQP.feasible`:
 the KKT point of the previous probe's active set, when it satisfies every
 row, proves the force balanced (about 25 us, most probes); otherwise an LP
 (about 1-2 ms) and, when it is feasible, a warm proxsuite solve (about
@@ -53,7 +53,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from balance_sim.balance.centroidal_qp import CentroidalQP
+from balance_sim.balance.centroidal import CentroidalQP
 from balance_sim.balance.contact import Contact, ContactMode
 
 #: Factor of the look-ahead probe above a ramping target (chosen: 1.25 turns

@@ -12,6 +12,7 @@ after. The metrics and the PNG plots read these columns; ``to_npz`` /
 
 from __future__ import annotations
 
+import hashlib
 import json
 import operator
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -372,3 +373,52 @@ class RunSeries:
             series._new_column(name, column.shape[1:])[: len(t)] = column
         series._n = len(t)
         return series
+
+
+#: Ground-truth (and command) columns of the run's series that make up its state
+#: trajectory for :func:`state_sha256`; wall-clock columns (tick_us, qp_us,
+#: ik_us, ctl/tick_us) are left out.
+STATE_COLUMNS = (
+    "com_gt",
+    "palm_gt",
+    "hand_force_measured",
+    "hand_force_target",
+    "rf_fz",
+    "lf_fz",
+    "rf_cop",
+    "lf_cop",
+    "foot_tilt_deg",
+    "foot_slip_m",
+    "com_est",
+    "com_target",
+)
+
+
+def state_sha256(series: RunSeries) -> str:
+    """Return the SHA-256 of a run's state trajectory (hex).
+
+    The hash covers the tick times and the :data:`STATE_COLUMNS` that the
+    series holds, as little-endian float64 bytes, each preceded by its name:
+    two runs hash alike exactly when their trajectories are bit-identical.
+    """
+    h = hashlib.sha256()
+    h.update(b"t")
+    h.update(_canonical_bytes(series.t))
+    for name in STATE_COLUMNS:
+        if name in series:
+            h.update(name.encode())
+            h.update(_canonical_bytes(series[name]))
+    return h.hexdigest()
+
+
+def _canonical_bytes(x: Any) -> bytes:
+    """Little-endian float64 bytes with every NaN as the one canonical NaN.
+
+    A NaN's sign and payload bits are not part of its value and do vary from
+    run to run: numpy's SIMD loops pick which NaN operand propagates by the
+    arrays' memory alignment (seen on the wipe scenario: equal series, two
+    hashes).
+    """
+    a = np.array(x, dtype="<f8")
+    a[np.isnan(a)] = np.nan
+    return a.tobytes()

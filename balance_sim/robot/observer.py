@@ -1,7 +1,7 @@
 """State observers: what the controller believes the robot's state is.
 
 The controller never reads the simulator. An observer turns
-:class:`~balance_sim.sim.measurements.Measurements` (encoders, IMU, force
+:class:`~balance_sim.robot.measurements.Measurements` (encoders, IMU, force
 sensors) into a :class:`RobotState`, as on the real robot:
 
 - :class:`KinematicInertialObserver` (the default) follows mc_rtc's
@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 from balance_sim.exceptions import AssumptionError, InputError, ModelError
 from balance_sim.robot import names
 from balance_sim.robot import observer_kernel as kern
+from balance_sim.robot.measurements import Measurements
 from balance_sim.robot.pinocchio_model import RawBaseKinematics, RobotModel
 from balance_sim.robot.pose import (
     Pose,
@@ -48,7 +49,7 @@ from balance_sim.robot.pose import (
     rot_z9,
     yaw_of,
 )
-from balance_sim.sim.measurements import Measurements
+from balance_sim.robot.state import STATE_FRAMES, RobotState
 
 Vec3 = NDArray[np.float64]
 
@@ -58,8 +59,6 @@ SOLE_SENSORS: dict[str, str] = {
     names.L_SOLE: names.LEFT_FOOT_SENSOR,
 }
 
-#: Frames reported in :attr:`RobotState.frames`.
-STATE_FRAMES: tuple[str, ...] = (names.R_SOLE, names.L_SOLE, names.R_PALM, names.L_PALM)
 #: Frames whose velocity relative to the base the observer needs.
 _SOLES: tuple[str, ...] = tuple(SOLE_SENSORS)
 
@@ -70,114 +69,6 @@ _SOLES: tuple[str, ...] = tuple(SOLE_SENSORS)
 DEFAULT_CONTACT_THRESHOLD_N = 20.0
 
 OBSERVER_KINDS: tuple[str, ...] = ("kinematic-inertial", "ground-truth")
-
-
-@dataclass(frozen=True)
-class RobotState:
-    """The robot's state as an observer estimates it, world frame.
-
-    Attributes:
-        t: Time of the measurements, s.
-        base_position: Origin of the floating base (waist), m.
-        base_quat: Base orientation, unit quaternion (w, x, y, z).
-        base_rotation: Base orientation, world from base, 3x3.
-        base_linear_velocity: Velocity of the base origin, world axes, m/s.
-        base_angular_velocity: Angular velocity of the base, world axes, rad/s.
-        q: Joint angles, rad, :data:`~balance_sim.robot.names.JOINTS` order.
-        qdot: Joint velocities, rad/s, same order.
-        com: Centre of mass, m.
-        com_velocity: CoM velocity, m/s.
-        frames: World pose of each sole and palm site (``r_sole`` ...).
-        stance: Soles in contact (normal force above the threshold), sorted.
-        sole_forces: Normal force on each sole, N (positive: pressed).
-
-    The observers build every array of one state (base, joints, CoM, frames)
-    as views into one array (one allocation); they are fresh for each state.
-    """
-
-    t: float
-    base_position: Vec3
-    base_quat: NDArray[np.float64]
-    base_rotation: NDArray[np.float64]
-    base_linear_velocity: Vec3
-    base_angular_velocity: Vec3
-    q: NDArray[np.float64]
-    qdot: NDArray[np.float64]
-    com: Vec3
-    com_velocity: Vec3
-    frames: dict[str, Pose] = field(default_factory=dict)
-    stance: tuple[str, ...] = ()
-    sole_forces: dict[str, float] = field(default_factory=dict)
-
-    @property
-    def base(self) -> Pose:
-        """Return the base pose (world from base)."""
-        return Pose(self.base_position, self.base_rotation)
-
-    def qpos(self) -> NDArray[np.float64]:
-        """Return the configuration in MuJoCo's convention (mink's Configuration.q)."""
-        return np.concatenate([self.base_position, self.base_quat, self.q])
-
-    def qvel(self) -> NDArray[np.float64]:
-        """Return the velocity in MuJoCo's convention (base angular velocity in base axes)."""
-        return np.concatenate(
-            [
-                self.base_linear_velocity,
-                self.base_rotation.T @ self.base_angular_velocity,
-                self.qdot,
-            ]
-        )
-
-    def is_finite(self) -> bool:
-        """Return whether every array of the state (frames included) is free of NaN and inf.
-
-        Cheaper than :meth:`is_valid` (no orthonormality check): one
-        ``isfinite`` over all the values. For an observer's state, whose
-        arrays are all views of one array (see :func:`_compose_state`), that
-        array is checked directly, as long as every frame still is such a view
-        (a frame replaced in ``frames`` sends this to the general check).
-        """
-        values = self.__dict__.get("_values")
-        if isinstance(values, np.ndarray) and len(self.frames) == len(STATE_FRAMES):
-            views = True
-            for p in self.frames.values():
-                if p.position.base is not values or p.rotation.base is not values:
-                    views = False
-                    break
-            if views:
-                return bool(np.isfinite(values).all())
-        arrays = [
-            self.base_position,
-            self.base_quat,
-            self.base_rotation,
-            self.base_linear_velocity,
-            self.base_angular_velocity,
-            self.q,
-            self.qdot,
-            self.com,
-            self.com_velocity,
-        ]
-        for p in self.frames.values():
-            arrays += (p.position, p.rotation)
-        return bool(np.isfinite(np.concatenate([np.ravel(a) for a in arrays])).all())
-
-    def is_valid(self) -> bool:
-        """Return whether every value is finite and the rotation is a rotation."""
-        arrays = (
-            self.base_position,
-            self.base_quat,
-            self.base_linear_velocity,
-            self.base_angular_velocity,
-            self.q,
-            self.qdot,
-            self.com,
-            self.com_velocity,
-        )
-        return (
-            all(bool(np.all(np.isfinite(a))) for a in arrays)
-            and self.base.is_valid(1e-6)
-            and all(p.is_valid(1e-6) for p in self.frames.values())
-        )
 
 
 class Observer(Protocol):
@@ -216,16 +107,14 @@ def read_soles(measurements: Measurements) -> dict[str, SoleReading]:
     """Return each sole's normal force and CoP from the foot force sensors.
 
     From the contact wrench in the sole's site frame
-    (``Measurements.wrenches_local``; the site's z axis is the normal into the
+    (``Measurements.wrenches``; the site's z axis is the normal into the
     robot, the torque is about the site): normal force ``f_z`` and CoP
     ``(-tau_y / f_z, tau_x / f_z, 0)``. This is what the sensor itself gives,
-    without any orientation estimate. When the local wrench is absent, the
-    world wrench of ``Measurements.wrenches`` is used instead (good for a
-    sole that is flat on a level floor); a missing sensor reads zero.
+    without any orientation estimate; a missing sensor reads zero.
     """
     out: dict[str, SoleReading] = {}
     for sole, sensor in SOLE_SENSORS.items():
-        w = measurements.wrenches_local.get(sensor) or measurements.wrenches.get(sensor)
+        w = measurements.wrenches.get(sensor)
         if w is None:
             out[sole] = SoleReading(0.0, np.zeros(3))
             continue
@@ -261,9 +150,9 @@ def _sole_cops(measurements: Measurements) -> tuple[list[float], list[float], li
     :func:`read_soles` without the dataclasses and arrays (the observer's hot path).
     """
     fz_out, cx_out, cy_out = [], [], []
-    local, world = measurements.wrenches_local, measurements.wrenches
+    local = measurements.wrenches
     for sensor in SOLE_SENSORS.values():
-        w = local.get(sensor) or world.get(sensor)
+        w = local.get(sensor)
         if w is None:
             fz, cx, cy = 0.0, 0.0, 0.0
         else:

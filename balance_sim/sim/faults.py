@@ -48,9 +48,10 @@ import pydantic
 from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, model_validator
 
+from balance_sim.balance.wrench import Wrench
 from balance_sim.exceptions import InputError
 from balance_sim.robot import description, names
-from balance_sim.sim.measurements import ImuReading, Measurements, Wrench
+from balance_sim.robot.measurements import ImuReading, Measurements
 from balance_sim.sim.scene import FLOOR_GEOM, WALL_GEOM
 from balance_sim.validation import field_path
 
@@ -133,7 +134,7 @@ class SensorBiasFault(_Strict):
         sensor: A force sensor or "imu".
         duration: s; until the end of the run when absent.
         force: Force offset of a force sensor, N, in its contact site's frame
-            (the frame of ``Measurements.wrenches_local``).
+            (the frame of ``Measurements.wrenches``).
         torque: Torque offset of a force sensor, N m, same frame.
         gyro: Angular-velocity offset of the IMU, rad/s, IMU frame.
         accelerometer: Specific-force offset of the IMU, m/s^2, IMU frame.
@@ -369,7 +370,6 @@ class FaultInjector:
         self._ended: set[int] = set()
         self._stuck: dict[int, Any] = {}
         self._pushed: set[int] = set()
-        self._sensor_site = {s: description.site_id(m, c) for s, c in _contact_sites().items()}
         for i, f in enumerate(self.faults):
             if isinstance(f, MassErrorFault):
                 self._apply_mass_error(i, f, seed)
@@ -548,26 +548,17 @@ class FaultInjector:
                 )
                 imu = ImuReading(imu.orientation.copy(), gyro, acc)
             return dataclasses.replace(meas, imu=imu)
-        world = dict(meas.wrenches)
-        local = dict(meas.wrenches_local)
+        local = dict(meas.wrenches)
         s = f.sensor
         if f.kind == "sensor-nan":
-            world[s], local[s] = _nan_wrench(), _nan_wrench()
+            local[s] = _nan_wrench()
         elif f.kind == "sensor-stuck":
-            world[s], local[s] = self._stuck.setdefault(i, (world[s], local[s]))
+            local[s] = self._stuck.setdefault(i, local[s])
         else:
             df = np.asarray(f.force if f.force is not None else (0.0, 0.0, 0.0))
             dt = np.asarray(f.torque if f.torque is not None else (0.0, 0.0, 0.0))
-            r = self.plant.data.site_xmat[self._sensor_site[s]].reshape(3, 3)
             local[s] = _add(local[s], df, dt)
-            world[s] = _add(world[s], r @ df, r @ dt)
-        return dataclasses.replace(meas, wrenches=world, wrenches_local=local)
-
-
-def _contact_sites() -> dict[str, str]:
-    from balance_sim.sim.plant import SENSOR_CONTACT_SITE
-
-    return dict(SENSOR_CONTACT_SITE)
+        return dataclasses.replace(meas, wrenches=local)
 
 
 def describe(f: Any) -> str:

@@ -44,14 +44,10 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from balance_sim.balance.wrench import Wrench
 from balance_sim.exceptions import InputError
 from balance_sim.robot import description, names
-from balance_sim.sim.measurements import (
-    Measurements,
-    make_imu,
-    make_measurements,
-    make_wrench_frames,
-)
+from balance_sim.robot.measurements import ImuReading, Measurements
 from balance_sim.sim.scene import SceneConfig, build_model
 
 Vec3 = NDArray[np.float64]
@@ -568,8 +564,7 @@ class Plant:
         """Return the sensors' readings (what a controller may see).
 
         Every call returns fresh arrays (a controller may keep them): the
-        wrenches of each frame are rows of one (4, 3) array, the IMU's readings
-        slices of one array.
+        wrenches are rows of one array, the IMU's readings slices of one array.
         """
         return self.read_rows()[0]
 
@@ -580,10 +575,11 @@ class Plant:
         gives every force and torque as floats.
 
         Returns:
-            (The readings; the world wrenches, shape (2n, 3): rows [:n] the
+            (The readings, whose wrenches are in their sites' frames; the
+            same wrenches in world axes (the simulator's rotations: ground
+            truth, for the metrics and the log), shape (2n, 3): rows [:n] the
             forces, [n:] the torques, of the n sensors in
-            :data:`balance_sim.robot.names.FORCE_SENSORS` order. The readings'
-            ``wrenches`` hold its rows, not copies.)
+            :data:`balance_sim.robot.names.FORCE_SENSORS` order.)
         """
         (
             sd,
@@ -624,7 +620,7 @@ class Plant:
         imu_data = sd.take(imu_idx)
         if self._ft_mean_valid:
             sd = ft_mean  # the force/torque sensors' means over the tick
-        imu = make_imu(imu_data[quat], imu_data[gyro], imu_data[accel])
+        imu = ImuReading(imu_data[quat], imu_data[gyro], imu_data[accel])
         # All four sensors at once (see the module docstring for the equations),
         # every intermediate in a buffer of its own (views set up once): the
         # same operations on the same layouts as fresh arrays, fewer calls.
@@ -647,10 +643,10 @@ class Plant:
         t_env = env[ns:]
         np.subtract(t_env, moment_com, out=t_env)
         local = np.matmul(rot_local, env[..., None])[..., 0]
-        wrenches, local_w = make_wrench_frames(s_names, env, local)
+        wrenches = {name: Wrench(local[i], local[ns + i]) for i, name in enumerate(s_names)}
         joint_state = state_meas.take(joint_state_idx)  # [q; qdot]
         q, qdot = joint_state[:N_JOINTS], joint_state[N_JOINTS:]
-        return make_measurements(self._t_meas, q, qdot, imu, wrenches, local_w), env
+        return Measurements(self._t_meas, q, qdot, imu, wrenches), env
 
     def truth_arrays(self) -> tuple[Vec3, NDArray[np.float64], NDArray[np.float64]]:
         """Return the parts of :meth:`ground_truth` that a loop records, as bare arrays.

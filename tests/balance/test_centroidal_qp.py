@@ -17,7 +17,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
 
-from balance_sim.balance.centroidal_qp import (
+from balance_sim.balance.centroidal import (
     CentroidalQP,
     QPStatus,
     SolverError,
@@ -777,7 +777,7 @@ def test_construction_pays_the_one_off_costs_not_the_first_solves():
 import sys
 import numpy as np
 from balance_sim.balance import kkt_kernel
-from balance_sim.balance.centroidal_qp import CentroidalQP
+from balance_sim.balance.centroidal import CentroidalQP
 from balance_sim.balance.contact import Contact, ContactMode
 
 before = "scipy.optimize" in sys.modules, kkt_kernel._KERNEL is not None

@@ -3,8 +3,8 @@ import math
 import numpy as np
 import pytest
 
+from balance_sim.balance.wrench import Wrench
 from balance_sim.control.admittance import SurfaceAdmittance, admittance_speed
-from balance_sim.sim.measurements import Wrench
 
 
 def test_speed_is_gain_times_force_error_into_the_surface():

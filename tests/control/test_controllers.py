@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from balance_sim.control.base import ControllerStatus, Telemetry
 from balance_sim.control.factory import make_controller
+from balance_sim.control.interface import ControllerStatus, Telemetry
 from balance_sim.exceptions import InputError
 from balance_sim.robot import names
 from balance_sim.runner import run_scenario, scene_config
@@ -206,38 +206,6 @@ def test_same_inputs_same_commands():
     np.testing.assert_array_equal(outs[0], outs[1])
 
 
-def test_the_controller_sees_no_world_frame_wrench_from_the_simulator():
-    """The sensors' world wrenches carry the simulator's true orientation: unused.
-
-    The controller turns the local readings to world axes with its own
-    estimate; with the world wrenches replaced by NaN (the palm pressing
-    from about 2.7 s on), it commands the very same joints.
-    """
-    import dataclasses
-
-    from balance_sim.sim.measurements import Wrench
-
-    loaded = load_scenario(PUSH_WALL, SHORT)
-    plant = Plant(scene=scene_config(loaded.scenario))
-    ctrls = [
-        make_controller(loaded.scenario, loaded.source, ground_truth=lambda: plant.ground_truth())
-        for _ in range(2)
-    ]
-    nan = Wrench(np.full(3, np.nan), np.full(3, np.nan))
-    m = plant.read()
-    for c in ctrls:
-        c.reset(m)
-    for k in range(int(4.0 / 0.005)):
-        m = plant.read()
-        blind = dataclasses.replace(m, wrenches={n: nan for n in m.wrenches})
-        a, b = ctrls[0].step(m, m.t), ctrls[1].step(blind, m.t)
-        np.testing.assert_array_equal(a.q_target, b.q_target, err_msg=f"tick {k}")
-        assert a.status == b.status
-        plant.apply(a.q_target)
-        plant.step(loaded.scenario.substeps)
-    assert a.telemetry.hand_force_measured > 3.0  # the palm was pressing
-
-
 def test_factory_errors_name_the_file_and_the_field(tmp_path):
     loaded = load_scenario(PUSH_WALL, {"controller.hand.admittance_push": -1.0})
     with pytest.raises(InputError) as e:
@@ -263,10 +231,10 @@ def test_a_nan_hand_reading_releases_the_palm_and_balance_goes_on():
     for _ in range(int(5.0 / 0.005)):
         m = plant.read()
         if m.t >= 4.5:  # mid-ramp, pressing the wall
-            w = m.wrenches_local["RightHandForceSensor"]
+            w = m.wrenches["RightHandForceSensor"]
             nan = type(w)(np.full(3, np.nan), np.full(3, np.nan))
-            local = {**m.wrenches_local, "RightHandForceSensor": nan}
-            m = dataclasses.replace(m, wrenches_local=local)
+            local = {**m.wrenches, "RightHandForceSensor": nan}
+            m = dataclasses.replace(m, wrenches=local)
         out = ctrl.step(m, m.t)
         plant.apply(out.q_target)
         plant.step(loaded.scenario.substeps)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from balance_sim.balance.centroidal_qp import CentroidalQP
+from balance_sim.balance.centroidal import CentroidalQP
 from balance_sim.balance.contact import Contact, ContactMode
 from balance_sim.balance.support_area import support_area
 from balance_sim.control.controllers import WALL_PALM_ROTATION

@@ -8,8 +8,10 @@ import mujoco
 import numpy as np
 import pytest
 
+from balance_sim.balance.wrench import Wrench
 from balance_sim.exceptions import AssumptionError, InputError
 from balance_sim.robot import names
+from balance_sim.robot.measurements import ImuReading, Measurements
 from balance_sim.robot.observer import (
     GroundTruthObserver,
     KinematicInertialObserver,
@@ -25,7 +27,6 @@ from balance_sim.robot.pose import (
     with_yaw,
     yaw_of,
 )
-from balance_sim.sim.measurements import ImuReading, Measurements, Wrench
 from balance_sim.sim.plant import Plant
 
 #: Control period of the test loop: 2 physics steps of 2 ms (250 Hz).
@@ -235,8 +236,7 @@ class SyntheticWalk:
             q=self.joints(t),
             qdot=qdot,
             imu=ImuReading(matrix_to_quat_wxyz(imu_rot), gyro, np.array([0.0, 0.0, 9.81])),
-            wrenches=dict(local),
-            wrenches_local=local,
+            wrenches=local,
         )
 
 
@@ -301,7 +301,7 @@ def test_sole_tilting_about_its_toe_is_tracked_through_the_cop(robot):
         air = Wrench(np.zeros(3), np.zeros(3))
         local = {names.LEFT_FOOT_SENSOR: loaded, names.RIGHT_FOOT_SENSOR: air}
         imu = ImuReading(matrix_to_quat_wxyz(rot_z(0.1 * t) @ rot), gyro, np.zeros(3))
-        return Measurements(t, joints, np.zeros(len(joints)), imu, dict(local), local)
+        return Measurements(t, joints, np.zeros(len(joints)), imu, local)
 
     obs = KinematicInertialObserver(robot, origin=walk.left0.position)
     obs.reset(measurements(0.0))
@@ -324,7 +324,7 @@ def test_sole_tilting_about_its_toe_is_tracked_through_the_cop(robot):
 def test_reset_needs_a_loaded_sole(robot):
     walk = SyntheticWalk()
     meas = walk.measurements(0.0)
-    meas.wrenches_local[names.LEFT_FOOT_SENSOR] = Wrench(np.array([0.0, 0.0, 5.0]), np.zeros(3))
+    meas.wrenches[names.LEFT_FOOT_SENSOR] = Wrench(np.array([0.0, 0.0, 5.0]), np.zeros(3))
     with pytest.raises(AssumptionError, match="no sole's normal force exceeds"):
         KinematicInertialObserver(robot).reset(meas)
 
@@ -395,7 +395,7 @@ class ReferenceObserver:
             (names.R_SOLE, names.RIGHT_FOOT_SENSOR),
             (names.L_SOLE, names.LEFT_FOOT_SENSOR),
         ):
-            w = meas.wrenches_local.get(sensor) or meas.wrenches.get(sensor)
+            w = meas.wrenches.get(sensor)
             fz = 0.0 if w is None else float(w.force[2])
             cop = np.zeros(3)
             if w is not None and fz > 1.0:
@@ -519,16 +519,15 @@ def random_measurements(n, seed, dt=0.005):
         elif phase_k == 3:
             f_r, f_l = 0.5, 10.0  # flight: no sole loaded, light touches
         local = {names.RIGHT_FOOT_SENSOR: wrench(f_r), names.LEFT_FOOT_SENSOR: wrench(f_l)}
-        world = dict(local)
         if phase_k == 5:
-            del local[names.LEFT_FOOT_SENSOR]  # the world wrench only
+            del local[names.LEFT_FOOT_SENSOR]  # no sensor
         elif phase_k == 6:
-            del local[names.RIGHT_FOOT_SENSOR], world[names.RIGHT_FOOT_SENSOR]  # no sensor
+            del local[names.RIGHT_FOOT_SENSOR]  # no sensor
         elif phase_k == 7:
             f_r = 20.0 + 1e-9  # a load barely above the threshold: tiny weight
             local[names.RIGHT_FOOT_SENSOR] = wrench(f_r)
             local[names.LEFT_FOOT_SENSOR] = wrench(20.0 + 1e-9)
-        out.append(Measurements(t, q, qdot, imu, world, local))
+        out.append(Measurements(t, q, qdot, imu, local))
     return out
 
 

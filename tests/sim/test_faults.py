@@ -198,7 +198,7 @@ def test_nan_reaches_the_controller_at_its_first_tick_and_not_the_metrics(tmp_pa
     assert np.array_equal(bad, t >= 0.5 - 1e-9)
     assert 0.5 <= t[np.argmax(bad)] < 0.5 + DT
     for m in seen[-3:]:
-        assert np.all(np.isnan(m.wrenches_local[names.RIGHT_HAND_SENSOR].torque))
+        assert np.all(np.isnan(m.wrenches[names.RIGHT_HAND_SENSOR].torque))
         assert np.all(np.isfinite(m.wrenches[names.LEFT_HAND_SENSOR].force))
         assert np.all(np.isfinite(m.imu.gyro))
     # the runner's truth is untouched; the event is in the run's log
@@ -235,7 +235,7 @@ def test_stuck_sensor_keeps_its_value_at_the_start_of_the_fault(tmp_path):
     np.testing.assert_array_equal(seen[~window], true[~window])
 
 
-def test_bias_is_in_the_sensor_frame_and_rotated_to_world(tmp_path):
+def test_bias_is_in_the_sensor_frame(tmp_path):
     loaded = scenario(
         tmp_path,
         "[[fault]]\ntime = 0.0\nkind = 'sensor-bias'\nsensor = 'RightHandForceSensor'\n"
@@ -249,11 +249,11 @@ def test_bias_is_in_the_sensor_frame_and_rotated_to_world(tmp_path):
     seen = inj.filter(meas, 0.0)
     rh = names.RIGHT_HAND_SENSOR
     np.testing.assert_allclose(
-        seen.wrenches_local[rh].force - meas.wrenches_local[rh].force, [0, 0, 10.0], atol=1e-12
+        seen.wrenches[rh].force - meas.wrenches[rh].force, [0, 0, 10.0], atol=1e-12
     )
-    rot = plant.data.site_xmat[description.site_id(plant.model, names.R_PALM)].reshape(3, 3)
-    np.testing.assert_allclose(seen.wrenches[rh].force - meas.wrenches[rh].force, rot[:, 2] * 10)
-    np.testing.assert_allclose(seen.wrenches[rh].torque - meas.wrenches[rh].torque, rot[:, 0] / 2)
+    np.testing.assert_allclose(
+        seen.wrenches[rh].torque - meas.wrenches[rh].torque, [0.5, 0, 0], atol=1e-12
+    )
     np.testing.assert_allclose(seen.imu.gyro - meas.imu.gyro, [0.05, 0, 0], atol=1e-12)
     np.testing.assert_allclose(
         seen.imu.accelerometer - meas.imu.accelerometer, [0, 0, 1.0], atol=1e-12
@@ -496,7 +496,7 @@ def test_count_active_is_the_number_of_active_faults_and_filter_acts_only_inside
         counts.append((meas.t, inj.count_active(meas.t), len(inj.active(meas.t))))
         same.append(seen is meas)
         lf = names.LEFT_FOOT_SENSOR
-        delta = seen.wrenches_local[lf].force - meas.wrenches_local[lf].force
+        delta = seen.wrenches[lf].force - meas.wrenches[lf].force
         np.testing.assert_allclose(delta, [0, 0, 7.0] if seen is not meas else 0.0, atol=1e-9)
     t, fast, plain = (np.array(c) for c in zip(*counts, strict=True))
     np.testing.assert_array_equal(fast, plain)

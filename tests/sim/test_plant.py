@@ -6,6 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from balance_sim.balance.wrench import Wrench
 from balance_sim.exceptions import InputError
 from balance_sim.robot import description, names
 from balance_sim.sim.plant import Plant, Status
@@ -51,9 +52,17 @@ def test_readings_are_one_snapshot(plant):
     np.testing.assert_allclose(data.site_xpos, plant.data.site_xpos, atol=1e-12)
 
 
+def world_wrenches(plant):
+    """The sensors' wrenches in world axes (the simulator's rotations), by sensor."""
+    meas, rows = plant.read_rows()
+    n = len(names.FORCE_SENSORS)
+    world = {s: Wrench(rows[i], rows[n + i]) for i, s in enumerate(names.FORCE_SENSORS)}
+    return meas, world
+
+
 def test_standing_foot_wrenches_are_the_ground_reactions(plant):
     settle(plant, 1.0)
-    meas = plant.read()
+    meas, world = world_wrenches(plant)
     truth = plant.ground_truth()
     weight = plant.mass * 9.81
     total = np.zeros(3)
@@ -61,7 +70,7 @@ def test_standing_foot_wrenches_are_the_ground_reactions(plant):
         (names.RIGHT_FOOT_SENSOR, "r_sole_geom", names.R_SOLE),
         (names.LEFT_FOOT_SENSOR, "l_sole_geom", names.L_SOLE),
     ):
-        w = meas.wrenches[sensor]
+        w = world[sensor]
         contact = truth.contact_force(geom)
         # Environment on the robot, world frame: equals MuJoCo's contact force up to
         # the foot's own inertia (0.58 kg), which the quasi-static compensation neglects.
@@ -72,8 +81,8 @@ def test_standing_foot_wrenches_are_the_ground_reactions(plant):
         np.testing.assert_allclose(w.torque, tau, atol=0.01)
         # The local wrench is the same in the sole frame (z up: about flat).
         rot = truth.site_rotations[site]
-        np.testing.assert_allclose(meas.wrenches_local[sensor].force, rot.T @ w.force, atol=1e-9)
-        np.testing.assert_allclose(meas.wrenches_local[sensor].torque, rot.T @ w.torque, atol=1e-9)
+        np.testing.assert_allclose(meas.wrenches[sensor].force, rot.T @ w.force, atol=1e-9)
+        np.testing.assert_allclose(meas.wrenches[sensor].torque, rot.T @ w.torque, atol=1e-9)
         assert rot[2, 2] > math.cos(1e-3)
         total += w.force
     assert total[2] == pytest.approx(weight, rel=1e-3)
@@ -134,14 +143,14 @@ def test_palm_pressed_on_wall_reads_force_along_the_wall_normal():
     push = np.array([40.0, 0.0, 0.0])
     plant.push(push, body=names.TORSO_BODY)
     settle(plant, 1.5)
-    meas = plant.read()
+    meas, world = world_wrenches(plant)
     truth = plant.ground_truth()
-    w = meas.wrenches[names.RIGHT_HAND_SENSOR]
+    w = world[names.RIGHT_HAND_SENSOR]
     # Normal force along the wall normal, into the robot: -x for a wall at +x.
     assert w.force[0] < -20.0  # the floor's friction takes the rest of the push
     assert np.hypot(w.force[1], w.force[2]) < 0.15 * abs(w.force[0])
     # In the palm frame the normal force is along +z (z = normal into the robot).
-    local = meas.wrenches_local[names.RIGHT_HAND_SENSOR]
+    local = meas.wrenches[names.RIGHT_HAND_SENSOR]
     assert local.force[2] == pytest.approx(np.linalg.norm(local.force), rel=0.01)
     # Equal to MuJoCo's contact force on the pad, torque about the palm site.
     np.testing.assert_allclose(w.force, truth.contact_force("r_palm_geom"), atol=0.05)
@@ -152,7 +161,7 @@ def test_palm_pressed_on_wall_reads_force_along_the_wall_normal():
     np.testing.assert_allclose(w.torque, tau, atol=0.01)
     assert {k.world_geom for k in truth.contacts if k.robot_geom == "r_palm_geom"} == {"wall"}
     # Newton on the whole robot at rest: contact forces + push + weight = 0.
-    total = sum(x.force for x in meas.wrenches.values())
+    total = sum(x.force for x in world.values())
     np.testing.assert_allclose(total + push + plant.mass * plant.model.opt.gravity, 0.0, atol=0.1)
     assert np.linalg.norm(meas.wrenches[names.LEFT_HAND_SENSOR].force) < 0.05
 
@@ -250,7 +259,8 @@ def test_soles_do_not_creep_under_a_sustained_push(plant):
 # ------------------------------------------------ fast paths vs the plain code
 def _reference_read(plant: Plant):
     """read() as first written: one numpy expression per quantity, dataclass __init__s."""
-    from balance_sim.sim.measurements import ImuReading, Measurements, Wrench
+    from balance_sim.balance.wrench import Wrench
+    from balance_sim.robot.measurements import ImuReading, Measurements
 
     d, sd = plant.data, plant.data.sensordata
     imu = ImuReading(
@@ -276,8 +286,7 @@ def _reference_read(plant: Plant):
         q=plant._qpos_meas[plant._joints.qpos],
         qdot=plant._qvel_meas[plant._joints.dof],
         imu=imu,
-        wrenches={n: Wrench(f_env[k], t_env[k]) for k, n in enumerate(sensors)},
-        wrenches_local={n: Wrench(f_loc[k], t_loc[k]) for k, n in enumerate(sensors)},
+        wrenches={n: Wrench(f_loc[k], t_loc[k]) for k, n in enumerate(sensors)},
     )
 
 
@@ -287,7 +296,7 @@ def _assert_same_measurements(a, b):
         assert x.dtype == y.dtype and np.array_equal(x, y)
     for f in ("orientation", "gyro", "accelerometer"):
         assert np.array_equal(getattr(a.imu, f), getattr(b.imu, f)), f
-    for frame in ("wrenches", "wrenches_local"):
+    for frame in ("wrenches",):
         wa, wb = getattr(a, frame), getattr(b, frame)
         assert list(wa) == list(wb)
         for n in wa:
@@ -383,7 +392,8 @@ def test_read_returns_fresh_arrays_each_call(plant):
 def test_fast_built_readings_are_the_dataclasses_they_stand_for(plant):
     import dataclasses
 
-    from balance_sim.sim.measurements import Measurements, Wrench
+    from balance_sim.balance.wrench import Wrench
+    from balance_sim.robot.measurements import Measurements
 
     meas = plant.read()
     w = meas.wrenches[names.LEFT_FOOT_SENSOR]

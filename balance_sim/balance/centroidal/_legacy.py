@@ -120,9 +120,9 @@ from scipy.linalg.lapack import dposv as _dposv
 
 from balance_sim.balance import kkt_kernel, turn_kernel
 from balance_sim.balance.contact import Contact, ContactMode
+from balance_sim.balance.wrench import Wrench
 from balance_sim.balance.wrench_cone import cone_rows_local, cone_rows_world
 from balance_sim.exceptions import BalanceSimError, InputError
-from balance_sim.sim.measurements import Wrench
 
 Array = NDArray[np.float64]
 

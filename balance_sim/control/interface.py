@@ -1,6 +1,6 @@
 """The one interface every controller variant implements.
 
-A controller sees only :class:`~balance_sim.sim.measurements.Measurements`
+A controller sees only :class:`~balance_sim.robot.measurements.Measurements`
 (encoders, IMU, force sensors), as on a real HRP-4, and returns joint position
 targets for the robot's position servos. What it wants to show (targets, QP
 status, support area, state-machine events) goes in :class:`ControlOutput`'s
@@ -16,7 +16,8 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from balance_sim.sim.measurements import Measurements, Wrench
+from balance_sim.balance.wrench import Wrench
+from balance_sim.robot.measurements import Measurements
 
 
 class ControllerStatus(StrEnum):

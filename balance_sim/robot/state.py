@@ -1,0 +1,124 @@
+"""The robot's state as the controller believes it: what an observer returns."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from balance_sim.robot import names
+from balance_sim.robot.pose import Pose
+
+Vec3 = NDArray[np.float64]
+
+#: Frames reported in :attr:`RobotState.frames`.
+STATE_FRAMES: tuple[str, ...] = (names.R_SOLE, names.L_SOLE, names.R_PALM, names.L_PALM)
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """The robot's state as an observer estimates it, world frame.
+
+    Attributes:
+        t: Time of the measurements, s.
+        base_position: Origin of the floating base (waist), m.
+        base_quat: Base orientation, unit quaternion (w, x, y, z).
+        base_rotation: Base orientation, world from base, 3x3.
+        base_linear_velocity: Velocity of the base origin, world axes, m/s.
+        base_angular_velocity: Angular velocity of the base, world axes, rad/s.
+        q: Joint angles, rad, :data:`~balance_sim.robot.names.JOINTS` order.
+        qdot: Joint velocities, rad/s, same order.
+        com: Centre of mass, m.
+        com_velocity: CoM velocity, m/s.
+        frames: World pose of each sole and palm site (``r_sole`` ...).
+        stance: Soles in contact (normal force above the threshold), sorted.
+        sole_forces: Normal force on each sole, N (positive: pressed).
+
+    The observers build every array of one state (base, joints, CoM, frames)
+    as views into one array (one allocation); they are fresh for each state.
+    """
+
+    t: float
+    base_position: Vec3
+    base_quat: NDArray[np.float64]
+    base_rotation: NDArray[np.float64]
+    base_linear_velocity: Vec3
+    base_angular_velocity: Vec3
+    q: NDArray[np.float64]
+    qdot: NDArray[np.float64]
+    com: Vec3
+    com_velocity: Vec3
+    frames: dict[str, Pose] = field(default_factory=dict)
+    stance: tuple[str, ...] = ()
+    sole_forces: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def base(self) -> Pose:
+        """Return the base pose (world from base)."""
+        return Pose(self.base_position, self.base_rotation)
+
+    def qpos(self) -> NDArray[np.float64]:
+        """Return the configuration in MuJoCo's convention (mink's Configuration.q)."""
+        return np.concatenate([self.base_position, self.base_quat, self.q])
+
+    def qvel(self) -> NDArray[np.float64]:
+        """Return the velocity in MuJoCo's convention (base angular velocity in base axes)."""
+        return np.concatenate(
+            [
+                self.base_linear_velocity,
+                self.base_rotation.T @ self.base_angular_velocity,
+                self.qdot,
+            ]
+        )
+
+    def is_finite(self) -> bool:
+        """Return whether every array of the state (frames included) is free of NaN and inf.
+
+        Cheaper than :meth:`is_valid` (no orthonormality check): one
+        ``isfinite`` over all the values. For an observer's state, whose
+        arrays are all views of one array (see :func:`_compose_state`), that
+        array is checked directly, as long as every frame still is such a view
+        (a frame replaced in ``frames`` sends this to the general check).
+        """
+        values = self.__dict__.get("_values")
+        if isinstance(values, np.ndarray) and len(self.frames) == len(STATE_FRAMES):
+            views = True
+            for p in self.frames.values():
+                if p.position.base is not values or p.rotation.base is not values:
+                    views = False
+                    break
+            if views:
+                return bool(np.isfinite(values).all())
+        arrays = [
+            self.base_position,
+            self.base_quat,
+            self.base_rotation,
+            self.base_linear_velocity,
+            self.base_angular_velocity,
+            self.q,
+            self.qdot,
+            self.com,
+            self.com_velocity,
+        ]
+        for p in self.frames.values():
+            arrays += (p.position, p.rotation)
+        return bool(np.isfinite(np.concatenate([np.ravel(a) for a in arrays])).all())
+
+    def is_valid(self) -> bool:
+        """Return whether every value is finite and the rotation is a rotation."""
+        arrays = (
+            self.base_position,
+            self.base_quat,
+            self.base_linear_velocity,
+            self.base_angular_velocity,
+            self.q,
+            self.qdot,
+            self.com,
+            self.com_velocity,
+        )
+        return (
+            all(bool(np.all(np.isfinite(a))) for a in arrays)
+            and self.base.is_valid(1e-6)
+            and all(p.is_valid(1e-6) for p in self.frames.values())
+        )
