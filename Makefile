@@ -30,10 +30,11 @@ test: setup ## Run the test suite
 	$(BIN)/pytest -q
 
 .PHONY: lint
-lint: setup ## ruff check, ruff format --check, mypy
+lint: setup ## ruff check, ruff format --check, mypy, the layers' import contracts
 	$(BIN)/ruff check balance_sim tests examples
 	$(BIN)/ruff format --check balance_sim tests examples
 	$(BIN)/mypy
+	$(BIN)/lint-imports
 
 .PHONY: format
 format: setup ## Apply ruff's formatter and autofixes
