@@ -1,35 +1,33 @@
-"""The one way the package compiles its kernels with numba (when numba is installed).
+"""How the package compiles its numeric kernels: numba's ``njit``, cached on disk.
 
-The kernels (:mod:`balance_sim.balance.kkt_kernel`, ``turn_kernel``,
-:mod:`balance_sim.robot.observer_kernel`, :mod:`balance_sim.control.ik_kernel`)
-each keep a plain Python path with the same results; they compile through
-:func:`njit` and check the compiled code on a case whose answer is known before
-using it.
+A kernel is one Python function, decorated with :func:`kernel`; it runs
+compiled, or interpreted when ``NUMBA_DISABLE_JIT=1`` is set (the same
+source, e.g. for a test or a debugger). There is no hand-written twin.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, TypeVar, cast
+
+import numba
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def kernel(function: F) -> F:
+    """Return ``function`` compiled by numba (lazily, at its first call).
+
+    The machine code is cached beside the source (or in numba's user-wide
+    cache when the package's folder is read-only), so a process loads it
+    instead of compiling it.
+    """
+    try:
+        return cast(F, numba.njit(cache=True)(function))
+    except RuntimeError:  # no writable cache location at all: compile per process
+        return cast(F, numba.njit(cache=False)(function))
 
 
 def njit(*functions: Callable[..., Any]) -> list[Callable[..., Any]] | None:
-    """Return numba's ``njit`` of each function, or None when numba is not installed.
-
-    The compiled code is cached on disk (next to the source, in ``__pycache__``)
-    so that a process loads it instead of compiling it; without a writable
-    cache location each process compiles its own. Compilation is lazy (at the
-    first call), so a module may rebind a global that a later kernel calls
-    before calling it. Any other numba error is raised: the caller falls back
-    to its Python path.
-    """
-    try:
-        import numba
-    except ImportError:
-        return None
-    try:
-        jit = numba.njit(cache=True)
-        return [jit(f) for f in functions]
-    except RuntimeError:  # no writable cache location: compile per process
-        jit = numba.njit(cache=False)
-        return [jit(f) for f in functions]
+    """Return :func:`kernel` of each function (the old loaders' entry; goes with them)."""
+    return [kernel(f) for f in functions]
