@@ -14,15 +14,20 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from balance_sim.exceptions import InputError
 from balance_sim.sim.faults import Fault, check_fault_tables
 from balance_sim.validation import load_toml, validate
+
+if TYPE_CHECKING:
+    from balance_sim.control.interface import Controller
+    from balance_sim.robot.observer import GroundTruthSource
 
 #: Folder of the scenarios shipped with the project.
 SCENARIO_DIR = Path(__file__).resolve().parents[1] / "scenarios"
@@ -347,6 +352,21 @@ class LoadedScenario:
 
     scenario: Scenario
     source: Path
+
+
+def build_controller(
+    loaded: LoadedScenario, *, ground_truth: Callable[[], GroundTruthSource] | None = None
+) -> Controller:
+    """Return the controller a scenario asks for (the runner's default factory).
+
+    Args:
+        loaded: The validated scenario.
+        ground_truth: The plant's ground truth; used only by the
+            "ground-truth" observer (``robot.observer``).
+    """
+    from balance_sim.control.factory import make_controller
+
+    return make_controller(loaded.scenario, loaded.source, ground_truth=ground_truth)
 
 
 #: Deepest chain of ``extends`` (a file that extends a file that extends ...).
