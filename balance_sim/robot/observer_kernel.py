@@ -1,273 +1,408 @@
-"""The kinematic-inertial observer's per-tick arithmetic as one compiled call (numba).
+"""The observers' arithmetic: numba kernels on float64 scalars and small arrays.
 
-:meth:`balance_sim.robot.observer.KinematicInertialObserver.update` turns the
-base-frame kinematics, the IMU, the soles' forces and CoPs and the anchors into
-the state's values: about 400 floating-point operations, which on Python
-floats cost ~25 us of interpreter time. :func:`update_values` does the same
-operations, in the same order, in plain code compiled by numba (no
-``fastmath``: IEEE arithmetic as Python's, so the same floats; checked in
-tests/robot/test_observer.py against the Python path).
+One source: each function below is decorated with
+:func:`balance_sim.jit.kernel` and runs compiled, or interpreted with
+``NUMBA_DISABLE_JIT=1``. The equations are those of
+:mod:`balance_sim.robot.kinematic_inertial` (the estimator) and
+:mod:`balance_sim.robot.ground_truth_observer`; the Python classes gather the
+inputs, call a kernel and wrap its output in a
+:class:`~balance_sim.robot.state.RobotState` (:func:`state_from_values`).
 
-Inputs are packed in one array (one argument to unbox instead of a dozen),
-laid out by the ``WS_*`` offsets below; the output is the state's array in
-:func:`balance_sim.robot.observer._compose_state`'s layout.
+Conventions: a rotation is a row-major 9-tuple ``(r00, r01, r02, r10, ...,
+r22)``, a vector a 3-tuple; quaternions are (w, x, y, z). The kernels call
+only kernels of this module (numba's on-disk cache does not see a change in
+another file's function), and use no ``fastmath``: IEEE arithmetic in the
+order written.
 
-numba is optional: :func:`load` returns None when it is missing (or cannot
-compile), and the observer then runs its Python path. The compiled function
-is cached on disk next to this module (``cache=True``).
+Output: the ``values`` array of an estimate, :data:`VALUES_SIZE` floats:
+base position (3), quaternion (4, w >= 0), rotation (9, row-major), linear
+velocity (3), angular velocity (3, world axes), CoM (3), CoM velocity (3),
+then the :data:`~balance_sim.robot.state.STATE_FRAMES`' positions (3 each)
+and rotations (9 each), world frame, SI units.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Mapping
 
 import numpy as np
 from numpy.typing import NDArray
 
-from balance_sim.jit import njit
-from balance_sim.robot.pose import rot9_to_quat
+from balance_sim.jit import kernel
+from balance_sim.robot.pose import Pose
+from balance_sim.robot.state import STATE_FRAMES, RobotState
 
 Array = NDArray[np.float64]
+Rot9 = tuple[float, float, float, float, float, float, float, float, float]
+Vec3 = tuple[float, float, float]
 
-#: Offsets in the input workspace: the four frames' placements in the base
-#: (4 x 4 homogeneous each, STATE_FRAMES order; the soles first), the soles'
-#: velocities relative to the base (2 x 6: linear then angular, base axes),
-#: CoM and its velocity in the base, the IMU quaternion (w, x, y, z) and gyro,
-#: base-from-IMU and its transpose (row-major 9 each), the anchors (2 x 13:
-#: rotation 9, position 3, yaw), the soles' normal forces (2), CoPs (2 x 2:
-#: x, y in the sole frame), anchored flags (2: 1.0 or 0.0), the contact
-#: threshold and the time step since the previous state.
-WS_P, WS_M, WS_COM, WS_VCOM, WS_QUAT, WS_GYRO = 0, 64, 76, 79, 82, 86
-WS_IMU_B, WS_IMU_BT, WS_ANC, WS_FZ, WS_COP, WS_ANCHORED = 89, 98, 107, 133, 135, 139
-WS_THR, WS_DT = 141, 142
-WS_SIZE = 143
-#: Values before the frames in the state's array, and the number of frames.
-HEAD, FRAMES = 28, 4
+#: Number of values before the frames in an estimate's array.
+HEAD = 28
+#: Number of frames in an estimate's array.
+FRAMES = len(STATE_FRAMES)
+#: Length of an estimate's array.
+VALUES_SIZE = HEAD + 12 * FRAMES
 
 
-def update_values(ws: Array, prev: Array, q: Array, qdot: Array, out: Array) -> None:
-    """Write the state's values into ``out`` (see the module doc).
-
-    The equations of :class:`~balance_sim.robot.observer.KinematicInertialObserver`
-    (its update, with the anchored soles, or the propagation without any).
-
-    Args:
-        ws: The input workspace (``WS_*`` layout).
-        prev: The previous state's array (for the propagation without anchors).
-        q: Joint angles, rad.
-        qdot: Joint velocities, rad/s.
-        out: The new state's array, ``HEAD + 12 * FRAMES + 2 * len(q)`` long.
-    """
-    # the IMU's rotation (quat_to_rot9, normalised), then world-from-base
-    w, x, y, z = ws[WS_QUAT], ws[WS_QUAT + 1], ws[WS_QUAT + 2], ws[WS_QUAT + 3]
+@kernel
+def quat_to_rot9(w: float, x: float, y: float, z: float) -> Rot9:
+    """Return the rotation of the quaternion (w, x, y, z), normalised here."""
     n = math.sqrt(w * w + x * x + y * y + z * z)
-    w, x, y, z = w / n, x / n, y / n, z / n
-    q0 = 1 - 2 * (y * y + z * z)
-    q1 = 2 * (x * y - w * z)
-    q2 = 2 * (x * z + w * y)
-    q3 = 2 * (x * y + w * z)
-    q4 = 1 - 2 * (x * x + z * z)
-    q5 = 2 * (y * z - w * x)
-    q6 = 2 * (x * z - w * y)
-    q7 = 2 * (y * z + w * x)
-    q8 = 1 - 2 * (x * x + y * y)
-    b = WS_IMU_BT
-    t0, t1, t2 = ws[b], ws[b + 1], ws[b + 2]
-    t3, t4, t5 = ws[b + 3], ws[b + 4], ws[b + 5]
-    t6, t7, t8 = ws[b + 6], ws[b + 7], ws[b + 8]
-    i0 = q0 * t0 + q1 * t3 + q2 * t6
-    i1 = q0 * t1 + q1 * t4 + q2 * t7
-    i2 = q0 * t2 + q1 * t5 + q2 * t8
-    i3 = q3 * t0 + q4 * t3 + q5 * t6
-    i4 = q3 * t1 + q4 * t4 + q5 * t7
-    i5 = q3 * t2 + q4 * t5 + q5 * t8
-    i6 = q6 * t0 + q7 * t3 + q8 * t6
-    i7 = q6 * t1 + q7 * t4 + q8 * t7
-    i8 = q6 * t2 + q7 * t5 + q8 * t8
-    # the gyro's rate in base axes
-    b = WS_IMU_B
-    ga, gb, gc = ws[WS_GYRO], ws[WS_GYRO + 1], ws[WS_GYRO + 2]
-    gx = ws[b] * ga + ws[b + 1] * gb + ws[b + 2] * gc
-    gy = ws[b + 3] * ga + ws[b + 4] * gb + ws[b + 5] * gc
-    gz = ws[b + 6] * ga + ws[b + 7] * gb + ws[b + 8] * gc
+    a, b, c, d = w / n, x / n, y / n, z / n
+    return (
+        1 - 2 * (c * c + d * d),
+        2 * (b * c - a * d),
+        2 * (b * d + a * c),
+        2 * (b * c + a * d),
+        1 - 2 * (b * b + d * d),
+        2 * (c * d - a * b),
+        2 * (b * d - a * c),
+        2 * (c * d + a * b),
+        1 - 2 * (b * b + c * c),
+    )
 
-    w0 = w1 = 0.0
-    n_anchored = 0
-    for i in range(2):
-        if ws[WS_ANCHORED + i] != 0.0:
-            n_anchored += 1
-    if n_anchored > 0:
-        thr = ws[WS_THR]
-        raw0 = raw1 = 0.0
-        total = 0.0
-        if ws[WS_ANCHORED] != 0.0:
-            f = ws[WS_FZ] - thr
-            raw0 = f if f > 0.0 else 0.0
-            total += raw0
-        if ws[WS_ANCHORED + 1] != 0.0:
-            f = ws[WS_FZ + 1] - thr
-            raw1 = f if f > 0.0 else 0.0
-            total += raw1
-        if total <= 0.0:
-            w0 = w1 = 1.0 / n_anchored
-        else:
-            w0, w1 = raw0 / total, raw1 / total
-        sin = cos = 0.0
-        for i in range(2):
-            if ws[WS_ANCHORED + i] == 0.0:
-                continue
-            wt = w0 if i == 0 else w1
-            p = WS_P + 16 * i  # the sole's placement (frame i)
-            x0, x1, x2 = ws[p], ws[p + 4], ws[p + 8]  # its x axis, base
-            heading = math.atan2(i3 * x0 + i4 * x1 + i5 * x2, i0 * x0 + i1 * x1 + i2 * x2)
-            delta = ws[WS_ANC + 13 * i + 12] - heading
-            sin += wt * math.sin(delta)
-            cos += wt * math.cos(delta)
-        angle = math.atan2(sin, cos)
-    else:
-        dt = ws[WS_DT]
-        yaw = math.atan2(prev[10], prev[7]) + prev[21] * dt
-        angle = yaw - math.atan2(i3, i0)
-    c, s = math.cos(angle), math.sin(angle)
-    z0, z1, z2, z3, z4, z5, z6, z7, z8 = c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0
-    r0 = z0 * i0 + z1 * i3 + z2 * i6
-    r1 = z0 * i1 + z1 * i4 + z2 * i7
-    r2 = z0 * i2 + z1 * i5 + z2 * i8
-    r3 = z3 * i0 + z4 * i3 + z5 * i6
-    r4 = z3 * i1 + z4 * i4 + z5 * i7
-    r5 = z3 * i2 + z4 * i5 + z5 * i8
-    r6 = z6 * i0 + z7 * i3 + z8 * i6
-    r7 = z6 * i1 + z7 * i4 + z8 * i7
-    r8 = z6 * i2 + z7 * i5 + z8 * i8
-    ox = r0 * gx + r1 * gy + r2 * gz
-    oy = r3 * gx + r4 * gy + r5 * gz
-    oz = r6 * gx + r7 * gy + r8 * gz
-    if n_anchored > 0:
-        px = py = pz = vx = vy = vz = 0.0
-        for i in range(2):
-            if ws[WS_ANCHORED + i] == 0.0:
-                continue
-            wt = w0 if i == 0 else w1
-            cx, cy = ws[WS_COP + 2 * i], ws[WS_COP + 2 * i + 1]
-            p = WS_P + 16 * i
-            a0, a1, sx = ws[p], ws[p + 1], ws[p + 3]
-            a3, a4, sy = ws[p + 4], ws[p + 5], ws[p + 7]
-            a6, a7, sz = ws[p + 8], ws[p + 9], ws[p + 11]
-            m = WS_M + 6 * i
-            lx, ly, lz = ws[m], ws[m + 1], ws[m + 2]
-            wx, wy, wz = ws[m + 3], ws[m + 4], ws[m + 5]
-            arm_x = a0 * cx + a1 * cy  # sole centre -> CoP, base axes (the CoP's z is 0)
-            arm_y = a3 * cx + a4 * cy
-            arm_z = a6 * cx + a7 * cy
-            qx, qy, qz = sx + arm_x, sy + arm_y, sz + arm_z
-            dx = lx + (wy * arm_z - wz * arm_y)  # pdot_c = linear + angular x arm
-            dy = ly + (wz * arm_x - wx * arm_z)
-            dz = lz + (wx * arm_y - wy * arm_x)
-            rp0 = r0 * qx + r1 * qy + r2 * qz  # R p_c
-            rp1 = r3 * qx + r4 * qy + r5 * qz
-            rp2 = r6 * qx + r7 * qy + r8 * qz
-            vp0 = r0 * dx + r1 * dy + r2 * dz  # R pdot_c
-            vp1 = r3 * dx + r4 * dy + r5 * dz
-            vp2 = r6 * dx + r7 * dy + r8 * dz
-            k = WS_ANC + 13 * i  # anchor * c_i: world, where the CoP point stays
-            b0, b1, b3, b4, b6, b7 = ws[k], ws[k + 1], ws[k + 3], ws[k + 4], ws[k + 6], ws[k + 7]
-            ax, ay, az = ws[k + 9], ws[k + 10], ws[k + 11]
-            px += wt * ((b0 * cx + b1 * cy + ax) - rp0)
-            py += wt * ((b3 * cx + b4 * cy + ay) - rp1)
-            pz += wt * ((b6 * cx + b7 * cy + az) - rp2)
-            vx -= wt * ((oy * rp2 - oz * rp1) + vp0)
-            vy -= wt * ((oz * rp0 - ox * rp2) + vp1)
-            vz -= wt * ((ox * rp1 - oy * rp0) + vp2)
-    else:
-        dt = ws[WS_DT]
-        vx, vy, vz = prev[16], prev[17], prev[18]
-        px, py, pz = prev[0] + vx * dt, prev[1] + vy * dt, prev[2] + vz * dt
 
-    # the state (_compose_state's values, same order of operations)
-    cx, cy, cz = ws[WS_COM], ws[WS_COM + 1], ws[WS_COM + 2]
-    crx = r0 * cx + r1 * cy + r2 * cz
-    cry = r3 * cx + r4 * cy + r5 * cz
-    crz = r6 * cx + r7 * cy + r8 * cz
-    dx, dy, dz = ws[WS_VCOM], ws[WS_VCOM + 1], ws[WS_VCOM + 2]
+@kernel
+def rot9_to_quat(r: Rot9) -> tuple[float, float, float, float]:
+    """Return the unit quaternion (w, x, y, z), w >= 0, of a rotation.
+
+    Shepperd's method: divide by the largest of the four squared components
+    (ties: the first of trace, r00, r11, r22), accurate for every rotation.
+    """
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
+    tr = r00 + r11 + r22
+    k, best = 0, tr
+    if r00 > best:
+        k, best = 1, r00
+    if r11 > best:
+        k, best = 2, r11
+    if r22 > best:
+        k = 3
+    if k == 0:
+        s = 2.0 * math.sqrt(1.0 + tr)
+        w, x, y, z = 0.25 * s, (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s
+    elif k == 1:
+        s = 2.0 * math.sqrt(1.0 + r00 - r11 - r22)
+        w, x, y, z = (r21 - r12) / s, 0.25 * s, (r01 + r10) / s, (r02 + r20) / s
+    elif k == 2:
+        s = 2.0 * math.sqrt(1.0 + r11 - r00 - r22)
+        w, x, y, z = (r02 - r20) / s, (r01 + r10) / s, 0.25 * s, (r12 + r21) / s
+    else:
+        s = 2.0 * math.sqrt(1.0 + r22 - r00 - r11)
+        w, x, y, z = (r10 - r01) / s, (r02 + r20) / s, (r12 + r21) / s, 0.25 * s
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    if w < 0.0:
+        n = -n
+    return w / n, x / n, y / n, z / n
+
+
+@kernel
+def _mul(a: Rot9, b: Rot9) -> Rot9:
+    """Return the product a @ b."""
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = a
+    b0, b1, b2, b3, b4, b5, b6, b7, b8 = b
+    return (
+        a0 * b0 + a1 * b3 + a2 * b6,
+        a0 * b1 + a1 * b4 + a2 * b7,
+        a0 * b2 + a1 * b5 + a2 * b8,
+        a3 * b0 + a4 * b3 + a5 * b6,
+        a3 * b1 + a4 * b4 + a5 * b7,
+        a3 * b2 + a4 * b5 + a5 * b8,
+        a6 * b0 + a7 * b3 + a8 * b6,
+        a6 * b1 + a7 * b4 + a8 * b7,
+        a6 * b2 + a7 * b5 + a8 * b8,
+    )
+
+
+@kernel
+def _apply(a: Rot9, v: Vec3) -> Vec3:
+    """Return a @ v."""
+    x, y, z = v
+    return (
+        a[0] * x + a[1] * y + a[2] * z,
+        a[3] * x + a[4] * y + a[5] * z,
+        a[6] * x + a[7] * y + a[8] * z,
+    )
+
+
+@kernel
+def _rotation(m: Array) -> Rot9:
+    """Return the rotation block of a 3x3 or 4x4 matrix."""
+    return (m[0, 0], m[0, 1], m[0, 2], m[1, 0], m[1, 1], m[1, 2], m[2, 0], m[2, 1], m[2, 2])
+
+
+@kernel
+def _transpose(m: Array) -> Rot9:
+    """Return the transpose of the rotation block of a 3x3 or 4x4 matrix."""
+    return (m[0, 0], m[1, 0], m[2, 0], m[0, 1], m[1, 1], m[2, 1], m[0, 2], m[1, 2], m[2, 2])
+
+
+@kernel
+def _translation(m: Array) -> Vec3:
+    """Return the translation of a 4x4 homogeneous matrix."""
+    return (m[0, 3], m[1, 3], m[2, 3])
+
+
+@kernel
+def _compose(
+    out: Array,
+    rot: Rot9,
+    position: Vec3,
+    velocity: Vec3,
+    omega: Vec3,
+    placements: Array,
+    com: Array,
+    com_velocity: Array,
+) -> None:
+    """Write an estimate's values from the base's pose and twist and the base-frame kinematics.
+
+    With the base pose ``(p, R)`` and twist ``(v, w)``: CoM ``p + R c``, its
+    velocity ``v + w x (R c) + R cdot``; each frame ``(p + R t_f, R R_f)``.
+    """
+    r0, r1, r2, r3, r4, r5, r6, r7, r8 = rot
+    px, py, pz = position
+    vx, vy, vz = velocity
+    ox, oy, oz = omega
+    crx, cry, crz = _apply(rot, (com[0], com[1], com[2]))  # the CoM from the base, world axes
+    dx, dy, dz = com_velocity[0], com_velocity[1], com_velocity[2]
     out[0], out[1], out[2] = px, py, pz
-    out[3], out[4], out[5], out[6] = _rot9_to_quat((r0, r1, r2, r3, r4, r5, r6, r7, r8))
-    out[7], out[8], out[9] = r0, r1, r2
-    out[10], out[11], out[12] = r3, r4, r5
-    out[13], out[14], out[15] = r6, r7, r8
+    out[3], out[4], out[5], out[6] = rot9_to_quat(rot)
+    for k in range(9):
+        out[7 + k] = rot[k]
     out[16], out[17], out[18] = vx, vy, vz
     out[19], out[20], out[21] = ox, oy, oz
     out[22], out[23], out[24] = px + crx, py + cry, pz + crz
     out[25] = vx + (oy * crz - oz * cry) + (r0 * dx + r1 * dy + r2 * dz)
     out[26] = vy + (oz * crx - ox * crz) + (r3 * dx + r4 * dy + r5 * dz)
     out[27] = vz + (ox * cry - oy * crx) + (r6 * dx + r7 * dy + r8 * dz)
-    for f in range(FRAMES):
-        p = WS_P + 16 * f
-        a0, a1, a2, ax = ws[p], ws[p + 1], ws[p + 2], ws[p + 3]
-        a3, a4, a5, ay = ws[p + 4], ws[p + 5], ws[p + 6], ws[p + 7]
-        a6, a7, a8, az = ws[p + 8], ws[p + 9], ws[p + 10], ws[p + 11]
+    nf = placements.shape[0]
+    for f in range(nf):
+        h = placements[f]
+        x, y, z = _apply(rot, _translation(h))
         k = HEAD + 3 * f
-        out[k] = r0 * ax + r1 * ay + r2 * az + px
-        out[k + 1] = r3 * ax + r4 * ay + r5 * az + py
-        out[k + 2] = r6 * ax + r7 * ay + r8 * az + pz
-        k = HEAD + 3 * FRAMES + 9 * f
-        out[k] = r0 * a0 + r1 * a3 + r2 * a6
-        out[k + 1] = r0 * a1 + r1 * a4 + r2 * a7
-        out[k + 2] = r0 * a2 + r1 * a5 + r2 * a8
-        out[k + 3] = r3 * a0 + r4 * a3 + r5 * a6
-        out[k + 4] = r3 * a1 + r4 * a4 + r5 * a7
-        out[k + 5] = r3 * a2 + r4 * a5 + r5 * a8
-        out[k + 6] = r6 * a0 + r7 * a3 + r8 * a6
-        out[k + 7] = r6 * a1 + r7 * a4 + r8 * a7
-        out[k + 8] = r6 * a2 + r7 * a5 + r8 * a8
-    k = HEAD + 12 * FRAMES
-    nj = len(q)
-    for j in range(nj):
-        out[k + j] = q[j]
-        out[k + nj + j] = qdot[j]
+        out[k], out[k + 1], out[k + 2] = x + px, y + py, z + pz
+        frame = _mul(rot, _rotation(h))
+        k = HEAD + 3 * nf + 9 * f
+        for j in range(9):
+            out[k + j] = frame[j]
 
 
-#: What :func:`update_values` calls for the base's quaternion: the pose module's
-#: own float function, or its compiled form once :func:`load` has compiled it
-#: (numba binds globals when it compiles).
-_rot9_to_quat = rot9_to_quat
+@kernel
+def _cop_point(
+    placement: Array, motion: Array, cx: float, cy: float, rot: Rot9
+) -> tuple[Vec3, Vec3]:
+    """Return ``(R p_c, R pdot_c)`` of a sole's CoP ``(cx, cy, 0)`` (sole frame).
+
+    ``p_c`` is the CoP in the base frame, ``pdot_c`` its velocity relative
+    to the base (the sole's ``linear + angular x arm``, base axes).
+    """
+    a0, a1, a3, a4, a6, a7 = (
+        placement[0, 0],
+        placement[0, 1],
+        placement[1, 0],
+        placement[1, 1],
+        placement[2, 0],
+        placement[2, 1],
+    )
+    sx, sy, sz = _translation(placement)
+    lx, ly, lz, wx, wy, wz = motion[0], motion[1], motion[2], motion[3], motion[4], motion[5]
+    arm_x = a0 * cx + a1 * cy  # sole centre -> CoP, base axes
+    arm_y = a3 * cx + a4 * cy
+    arm_z = a6 * cx + a7 * cy
+    pdot = (
+        lx + (wy * arm_z - wz * arm_y),
+        ly + (wz * arm_x - wx * arm_z),
+        lz + (wx * arm_y - wy * arm_x),
+    )
+    return _apply(rot, (sx + arm_x, sy + arm_y, sz + arm_z)), _apply(rot, pdot)
 
 
-_KERNEL: Callable[[Array, Array, Array, Array, Array], None] | None = None
-_TRIED = False
+@kernel
+def _weights(forces: Array, active: NDArray[np.bool_], threshold: float) -> tuple[Array, int]:
+    """Return the active soles' weights ``(f_i - threshold)+ / sum``, and how many are active.
+
+    Equal weights when none carries more than the threshold.
+    """
+    n = forces.shape[0]
+    weights = np.zeros(n)
+    count = 0
+    total = 0.0
+    for i in range(n):
+        if active[i]:
+            count += 1
+            f = forces[i] - threshold
+            weights[i] = f if f > 0.0 else 0.0
+            total += weights[i]
+    for i in range(n):
+        if active[i]:
+            weights[i] = 1.0 / count if total <= 0.0 else weights[i] / total
+    return weights, count
 
 
-def load() -> Callable[[Array, Array, Array, Array, Array], None] | None:
-    """Return :func:`update_values` compiled by numba, or None (no numba, or it failed)."""
-    global _KERNEL, _TRIED, _rot9_to_quat
-    if _TRIED:
-        return _KERNEL
-    _TRIED = True
-    try:
-        jitted = njit(rot9_to_quat, update_values)
-        if jitted is None:
-            return None
-        _rot9_to_quat, kernel = jitted
-        # compile (or load from the cache) now, on a case whose answer is known: the
-        # base at rest at the identity, one anchored sole at the origin, all frames there
-        ws = np.zeros(WS_SIZE)
-        for f in range(FRAMES):
-            ws[WS_P + 16 * f : WS_P + 16 * f + 16] = np.eye(4).ravel()
-        ws[WS_QUAT] = 1.0
-        ws[WS_IMU_B : WS_IMU_B + 9] = ws[WS_IMU_BT : WS_IMU_BT + 9] = np.eye(3).ravel()
-        ws[WS_ANC : WS_ANC + 9] = np.eye(3).ravel()
-        ws[WS_FZ], ws[WS_ANCHORED], ws[WS_THR] = 100.0, 1.0, 20.0
-        out = np.full(HEAD + 12 * FRAMES + 2, np.nan)
-        kernel(ws, np.zeros(HEAD), np.ones(1), np.zeros(1), out)
-        expected = np.zeros_like(out)
-        expected[3] = 1.0  # the quaternion's w
-        expected[[7, 11, 15]] = 1.0  # the base rotation
-        for f in range(FRAMES):
-            expected[HEAD + 3 * FRAMES + 9 * f : HEAD + 3 * FRAMES + 9 * f + 9] = np.eye(3).ravel()
-        expected[-2] = 1.0  # q
-        if not np.array_equal(out, expected):
-            return None
-        _KERNEL = kernel
-    except Exception:  # a broken numba install or a compile error: the Python path
-        _KERNEL = None
-    return _KERNEL
+@kernel
+def kinematic_inertial(
+    placements: Array,
+    motions: Array,
+    com: Array,
+    com_velocity: Array,
+    imu_quat: Array,
+    gyro: Array,
+    imu_in_base: Array,
+    forces: Array,
+    cops: Array,
+    loaded: NDArray[np.bool_],
+    threshold: float,
+    anchors: Array,
+    anchored: NDArray[np.bool_],
+    reset: bool,
+    origin: Array,
+    prev: Array,
+    dt: float,
+    out: Array,
+) -> None:
+    """Write the kinematic-inertial estimate into ``out``; update the anchors in place.
+
+    The steps of :class:`~balance_sim.robot.kinematic_inertial.KinematicInertialObserver`.
+
+    Args:
+        placements: (F, 4, 4) the state frames in the base frame, soles first.
+        motions: (S, 6) the soles' velocities relative to the base, base axes.
+        com: (3,) the CoM in the base frame, m.
+        com_velocity: (3,) its velocity due to the joints, base axes, m/s.
+        imu_quat: (4,) the IMU's orientation (w, x, y, z), world from IMU.
+        gyro: (3,) the IMU's angular velocity, IMU axes, rad/s.
+        imu_in_base: (3, 3) base from IMU.
+        forces: (S,) the soles' normal forces, N.
+        cops: (S, 2) the soles' CoPs in their frames, m.
+        loaded: (S,) whether each sole's force exceeds ``threshold``.
+        threshold: The contact threshold, N.
+        anchors: (S, 4, 4) in/out: each anchored sole's world pose.
+        anchored: (S,) in/out: whether each sole has an anchor.
+        reset: Fix the world frame (the loaded soles' centres at ``origin``)
+            and anchor the loaded soles afresh.
+        origin: (3,) world position of the loaded soles' mean centre at reset, m.
+        prev: The previous estimate's values (read only without anchors).
+        dt: Time since the previous estimate, s.
+        out: The estimate's values (:data:`VALUES_SIZE`).
+    """
+    n = forces.shape[0]
+    for i in range(n):
+        if reset or not loaded[i]:  # a sole that lifted off forgets where it stood
+            anchored[i] = False
+    active = loaded if reset else anchored
+    weights, count = _weights(forces, active, threshold)
+    # 1. the orientation the IMU reports, world from base; the gyro in base axes
+    imu = _mul(
+        quat_to_rot9(imu_quat[0], imu_quat[1], imu_quat[2], imu_quat[3]), _transpose(imu_in_base)
+    )
+    gyro_base = _apply(_rotation(imu_in_base), (gyro[0], gyro[1], gyro[2]))
+    # 2. its yaw replaced: the IMU's at reset, the anchors' through the soles' headings,
+    # or the previous one integrated with the previous yaw rate
+    if reset:
+        rot = imu
+    else:
+        if count > 0:
+            sin = cos = 0.0
+            for i in range(n):
+                if active[i]:
+                    h = placements[i]
+                    x, y, _ = _apply(imu, (h[0, 0], h[1, 0], h[2, 0]))  # the sole's x axis
+                    delta = math.atan2(anchors[i, 1, 0], anchors[i, 0, 0]) - math.atan2(y, x)
+                    sin += weights[i] * math.sin(delta)
+                    cos += weights[i] * math.cos(delta)
+            angle = math.atan2(sin, cos)
+        else:
+            angle = math.atan2(prev[10], prev[7]) + prev[21] * dt - math.atan2(imu[3], imu[0])
+        c, s = math.cos(angle), math.sin(angle)
+        rot = _mul((c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0), imu)
+    omega = _apply(rot, gyro_base)
+    ox, oy, oz = omega
+    # 3.-4. position and velocity that keep the CoPs of the active soles still
+    px = py = pz = vx = vy = vz = 0.0
+    for i in range(n):
+        if active[i]:
+            wt = weights[i]
+            cx, cy = cops[i, 0], cops[i, 1]
+            rp, vp = _cop_point(placements[i], motions[i], cx, cy, rot)
+            if not reset:  # anchor * c_i: where the CoP stays, world
+                a = anchors[i]
+                px += wt * ((a[0, 0] * cx + a[0, 1] * cy + a[0, 3]) - rp[0])
+                py += wt * ((a[1, 0] * cx + a[1, 1] * cy + a[1, 3]) - rp[1])
+                pz += wt * ((a[2, 0] * cx + a[2, 1] * cy + a[2, 3]) - rp[2])
+            vx -= wt * ((oy * rp[2] - oz * rp[1]) + vp[0])
+            vy -= wt * ((oz * rp[0] - ox * rp[2]) + vp[1])
+            vz -= wt * ((ox * rp[1] - oy * rp[0]) + vp[2])
+    if reset:
+        mx = my = mz = 0.0
+        for i in range(n):
+            if active[i]:
+                x, y, z = _apply(rot, _translation(placements[i]))
+                mx, my, mz = mx + x, my + y, mz + z
+        px, py, pz = origin[0] - mx / count, origin[1] - my / count, origin[2] - mz / count
+    elif count == 0:  # no anchored sole: propagate with the last velocity
+        vx, vy, vz = prev[16], prev[17], prev[18]
+        px, py, pz = prev[0] + vx * dt, prev[1] + vy * dt, prev[2] + vz * dt
+    # 5. CoM and frames
+    _compose(out, rot, (px, py, pz), (vx, vy, vz), omega, placements, com, com_velocity)
+    # a loaded sole without an anchor (it landed, or at reset) is anchored where it is now
+    for i in range(n):
+        if loaded[i] and not anchored[i]:
+            k = HEAD + 3 * FRAMES + 9 * i
+            for r in range(3):
+                for j in range(3):
+                    anchors[i, r, j] = out[k + 3 * r + j]
+                anchors[i, r, 3] = out[HEAD + 3 * i + r]
+            anchored[i] = True
+
+
+@kernel
+def ground_truth(
+    base_quat: Array,
+    base_position: Array,
+    base_velocity: Array,
+    gyro: Array,
+    imu_in_base: Array,
+    placements: Array,
+    com: Array,
+    com_velocity: Array,
+    out: Array,
+) -> None:
+    """Write the state of a known base pose and velocity into ``out``.
+
+    The base's angular velocity is the gyro's, rotated to world axes with
+    the given orientation: ``w = R B g`` (``B`` base from IMU).
+    """
+    rot = quat_to_rot9(base_quat[0], base_quat[1], base_quat[2], base_quat[3])
+    omega = _apply(rot, _apply(_rotation(imu_in_base), (gyro[0], gyro[1], gyro[2])))
+    position = (base_position[0], base_position[1], base_position[2])
+    velocity = (base_velocity[0], base_velocity[1], base_velocity[2])
+    _compose(out, rot, position, velocity, omega, placements, com, com_velocity)
+
+
+def state_from_values(
+    t: float,
+    values: Array,
+    q: Array,
+    qdot: Array,
+    stance: tuple[str, ...],
+    sole_forces: Mapping[str, float],
+) -> RobotState:
+    """Return the :class:`RobotState` whose base, CoM and frames are views of ``values``."""
+    positions = values[HEAD : HEAD + 3 * FRAMES].reshape(FRAMES, 3)
+    rotations = values[HEAD + 3 * FRAMES : VALUES_SIZE].reshape(FRAMES, 3, 3)
+    return RobotState(
+        t=t,
+        base_position=values[0:3],
+        base_quat=values[3:7],
+        base_rotation=values[7:16].reshape(3, 3),
+        base_linear_velocity=values[16:19],
+        base_angular_velocity=values[19:22],
+        q=np.array(q, dtype=float),
+        qdot=np.array(qdot, dtype=float),
+        com=values[22:25],
+        com_velocity=values[25:28],
+        frames={n: Pose(positions[i], rotations[i]) for i, n in enumerate(STATE_FRAMES)},
+        stance=stance,
+        sole_forces=dict(sole_forces),
+    )

@@ -1,4 +1,9 @@
-"""The robot's state as the controller believes it: what an observer returns."""
+"""The robot's state as the controller believes it: what an observer returns.
+
+World frame, z up, SI units. The floating base is the waist body; its
+orientation is given both as a unit quaternion (w, x, y, z) and as the
+rotation matrix world-from-base; its angular velocity is in world axes.
+"""
 
 from __future__ import annotations
 
@@ -12,8 +17,10 @@ from balance_sim.robot.pose import Pose
 
 Vec3 = NDArray[np.float64]
 
-#: Frames reported in :attr:`RobotState.frames`.
-STATE_FRAMES: tuple[str, ...] = (names.R_SOLE, names.L_SOLE, names.R_PALM, names.L_PALM)
+#: The soles, in the order the observers list their per-sole values.
+SOLES: tuple[str, ...] = (names.R_SOLE, names.L_SOLE)
+#: Frames reported in :attr:`RobotState.frames`: the soles first, then the palms.
+STATE_FRAMES: tuple[str, ...] = (*SOLES, names.R_PALM, names.L_PALM)
 
 
 @dataclass(frozen=True)
@@ -23,7 +30,7 @@ class RobotState:
     Attributes:
         t: Time of the measurements, s.
         base_position: Origin of the floating base (waist), m.
-        base_quat: Base orientation, unit quaternion (w, x, y, z).
+        base_quat: Base orientation, unit quaternion (w, x, y, z), w >= 0.
         base_rotation: Base orientation, world from base, 3x3.
         base_linear_velocity: Velocity of the base origin, world axes, m/s.
         base_angular_velocity: Angular velocity of the base, world axes, rad/s.
@@ -31,12 +38,9 @@ class RobotState:
         qdot: Joint velocities, rad/s, same order.
         com: Centre of mass, m.
         com_velocity: CoM velocity, m/s.
-        frames: World pose of each sole and palm site (``r_sole`` ...).
+        frames: World pose of each sole and palm site (:data:`STATE_FRAMES`).
         stance: Soles in contact (normal force above the threshold), sorted.
         sole_forces: Normal force on each sole, N (positive: pressed).
-
-    The observers build every array of one state (base, joints, CoM, frames)
-    as views into one array (one allocation); they are fresh for each state.
     """
 
     t: float
@@ -73,24 +77,25 @@ class RobotState:
         )
 
     def is_finite(self) -> bool:
-        """Return whether every array of the state (frames included) is free of NaN and inf.
+        """Return whether every array of the state, frames included, is free of NaN and inf.
 
-        Cheaper than :meth:`is_valid` (no orthonormality check): one
-        ``isfinite`` over all the values. For an observer's state, whose
-        arrays are all views of one array (see :func:`_compose_state`), that
-        array is checked directly, as long as every frame still is such a view
-        (a frame replaced in ``frames`` sends this to the general check).
+        :meth:`is_valid` without the orthonormality checks.
         """
-        values = self.__dict__.get("_values")
-        if isinstance(values, np.ndarray) and len(self.frames) == len(STATE_FRAMES):
-            views = True
-            for p in self.frames.values():
-                if p.position.base is not values or p.rotation.base is not values:
-                    views = False
-                    break
-            if views:
-                return bool(np.isfinite(values).all())
-        arrays = [
+        arrays = list(self._arrays())
+        for p in self.frames.values():
+            arrays += (p.position, p.rotation)
+        return bool(np.isfinite(np.concatenate(arrays, axis=None)).all())
+
+    def is_valid(self) -> bool:
+        """Return whether every value is finite and every rotation is a rotation."""
+        return (
+            all(bool(np.all(np.isfinite(a))) for a in self._arrays())
+            and self.base.is_valid(1e-6)
+            and all(p.is_valid(1e-6) for p in self.frames.values())
+        )
+
+    def _arrays(self) -> tuple[NDArray[np.float64], ...]:
+        return (
             self.base_position,
             self.base_quat,
             self.base_rotation,
@@ -100,25 +105,4 @@ class RobotState:
             self.qdot,
             self.com,
             self.com_velocity,
-        ]
-        for p in self.frames.values():
-            arrays += (p.position, p.rotation)
-        return bool(np.isfinite(np.concatenate([np.ravel(a) for a in arrays])).all())
-
-    def is_valid(self) -> bool:
-        """Return whether every value is finite and the rotation is a rotation."""
-        arrays = (
-            self.base_position,
-            self.base_quat,
-            self.base_linear_velocity,
-            self.base_angular_velocity,
-            self.q,
-            self.qdot,
-            self.com,
-            self.com_velocity,
-        )
-        return (
-            all(bool(np.all(np.isfinite(a))) for a in arrays)
-            and self.base.is_valid(1e-6)
-            and all(p.is_valid(1e-6) for p in self.frames.values())
         )

@@ -7,6 +7,7 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from balance_sim.balance.wrench import Wrench
 from balance_sim.exceptions import AssumptionError, InputError
@@ -18,15 +19,7 @@ from balance_sim.robot.observer import (
     make_observer,
 )
 from balance_sim.robot.pinocchio_model import RobotModel
-from balance_sim.robot.pose import (
-    Pose,
-    matrix_to_quat_wxyz,
-    quat_wxyz_to_matrix,
-    rot_z,
-    rotation_angle,
-    with_yaw,
-    yaw_of,
-)
+from balance_sim.robot.pose import Pose, rot_z, yaw_of
 from balance_sim.sim.plant import Plant
 
 #: Control period of the test loop: 2 physics steps of 2 ms (250 Hz).
@@ -37,6 +30,19 @@ SITES = (names.R_SOLE, names.L_SOLE, names.R_PALM, names.L_PALM)
 @pytest.fixture(scope="module")
 def robot() -> RobotModel:
     return RobotModel()
+
+
+def quat_wxyz_to_matrix(quat):
+    return Rotation.from_quat(np.asarray(quat, dtype=float), scalar_first=True).as_matrix()
+
+
+def matrix_to_quat_wxyz(rot):
+    return Rotation.from_matrix(rot).as_quat(scalar_first=True, canonical=True)
+
+
+def rotation_angle(rot_a, rot_b):
+    """The angle, rad, of the rotation from one orientation to the other."""
+    return Rotation.from_matrix(rot_a.T @ rot_b).magnitude()
 
 
 def run_against_truth(robot, duration, push=None):
@@ -372,13 +378,13 @@ def test_is_finite_sees_a_nan_in_any_array_or_frame(robot):
     assert not dataclasses.replace(state, frames=frames).is_finite()
 
 
-# ------------------------------------------------- the float path against numpy
+# ------------------------------------------------------ against a numpy reference
 class ReferenceObserver:
     """The kinematic-inertial observer's equations written plainly with numpy and Pose.
 
-    The observer computes on Python floats for speed; this is the same
-    estimate (see KinematicInertialObserver's docstring) from the full
-    pinocchio pass, to check it to rounding error.
+    The same estimate (see balance_sim.robot.kinematic_inertial's docstring),
+    written independently of the observer's kernel, from the full pinocchio
+    pass, to check it to rounding error.
     """
 
     def __init__(self, robot, threshold=20.0):
@@ -472,7 +478,7 @@ class ReferenceObserver:
         else:
             dt = meas.t - prev["t"]
             yaw = yaw_of(prev["base_rotation"]) + prev["base_angular_velocity"][2] * dt
-            rot = with_yaw(rot_imu, yaw)
+            rot = rot_z(yaw - yaw_of(rot_imu)) @ rot_imu  # the IMU's tilt, this yaw
             position = prev["base_position"] + prev["base_linear_velocity"] * dt
         for s in loaded:
             self.anchors.setdefault(s, Pose(position, rot) @ kin.frames[s])
@@ -603,110 +609,26 @@ def test_ground_truth_observer_equals_the_numpy_reference(robot):
         assert_same_state(obs.update(meas), expected)
 
 
-def test_a_replaced_anchor_is_used(robot):
-    """The observer caches its anchors as floats; replacing one in ``anchors`` takes effect."""
-    seq = random_measurements(3, 0)
-    obs, ref = KinematicInertialObserver(robot), ReferenceObserver(robot)
-    obs.reset(seq[0])
-    ref.reset(seq[0])
-    moved = Pose(obs.anchors[names.R_SOLE].position + np.array([0.01, -0.02, 0.0]), rot_z(0.1))
-    obs.anchors[names.R_SOLE] = moved
-    ref.anchors[names.R_SOLE] = moved
-    state, expected = obs.update(seq[1]), ref.update(seq[1])
-    assert_same_state(state, expected)
-    plain = KinematicInertialObserver(robot)
-    plain.reset(seq[0])
-    # the replacement moved the estimate
-    assert np.linalg.norm(state.base_position - plain.update(seq[1]).base_position) > 1e-3
-
-
-def test_is_finite_fast_path_sees_every_value_of_the_state(robot):
-    """An observer's state is checked through its one array: every field's values are in it."""
-    import dataclasses
-
-    state = KinematicInertialObserver(robot).reset(Plant().read())
-    values = state.__dict__["_values"]
-    arrays = [getattr(state, f) for f in STATE_ARRAYS] + [
-        a for p in state.frames.values() for a in (p.position, p.rotation)
-    ]
-    assert all(a.base is values for a in arrays)
-    # the array holds exactly the fields' values, no more
-    assert sum(a.size for a in arrays) == values.size
-    assert state.is_finite()
-    for a in arrays:  # a NaN written in place into any field is seen
-        old = a.flat[0]
-        a.flat[0] = np.nan
-        assert not state.is_finite()
-        a.flat[0] = old
-    assert state.is_finite()
-    # a frame replaced by arrays of its own goes to the general check
-    frames = dict(state.frames)
-    p = frames[names.R_PALM]
-    frames[names.R_PALM] = Pose(p.position.copy(), np.full((3, 3), np.inf))
-    replaced = dataclasses.replace(state, frames=frames)
-    assert not replaced.is_finite()
-    state.frames[names.R_PALM] = Pose(p.position.copy(), np.full((3, 3), np.nan))
-    assert not state.is_finite()
-    # the fast-built state has the dataclass's fields, as its own __init__ sets them
-    copy = dataclasses.replace(state)
-    for f in dataclasses.fields(state):
-        assert getattr(copy, f.name) is getattr(state, f.name), f.name
-    assert "_values" not in copy.__dict__
-
-
-def test_compiled_update_is_the_python_update_bit_for_bit(robot):
-    """The numba kernel's update gives the Python path's floats, through every contact case.
-
-    Resets, flights (propagation without anchors), landings (new anchors)
-    and a replaced anchor; states and anchors compared exactly.
-    """
-    from balance_sim.robot import observer_kernel
-
-    if observer_kernel.load() is None:
-        pytest.skip("numba is not installed: only the Python path exists")
-    fast = KinematicInertialObserver(robot)
-    plain = KinematicInertialObserver(robot, compiled=False)
-    assert fast._kernel is not None and plain._kernel is None
-    seq = random_measurements(400, 5)
-    stances, landings = set(), 0
-    for k, meas in enumerate(seq):
-        if k in (0, 250):
-            a, b = fast.reset(meas), plain.reset(meas)
-        else:
-            before = set(fast.anchors)
-            a, b = fast.update(meas), plain.update(meas)
-            landings += len(set(fast.anchors) - before)
-        if k == 120 and names.R_SOLE in fast.anchors:  # a replaced anchor takes effect
-            moved = Pose(fast.anchors[names.R_SOLE].position + 0.01, rot_z(0.05))
-            fast.anchors[names.R_SOLE] = plain.anchors[names.R_SOLE] = moved
-        assert a.t == b.t
-        for f in STATE_ARRAYS:
-            np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f"{k} {f}")
-        assert a.stance == b.stance and a.sole_forces == b.sole_forces
-        assert list(a.frames) == list(b.frames)
-        for n in a.frames:
-            np.testing.assert_array_equal(a.frames[n].position, b.frames[n].position)
-            np.testing.assert_array_equal(a.frames[n].rotation, b.frames[n].rotation)
-        assert set(fast.anchors) == set(plain.anchors)
-        for s in fast.anchors:
-            np.testing.assert_array_equal(fast.anchors[s].position, plain.anchors[s].position)
-            np.testing.assert_array_equal(fast.anchors[s].rotation, plain.anchors[s].rotation)
-        assert a.is_finite()
-        stances.add(a.stance)
-    assert stances == {(), (names.L_SOLE,), (names.R_SOLE,), (names.L_SOLE, names.R_SOLE)}
-    assert landings >= 2
-
-
-@pytest.mark.parametrize("compiled", [True, False])
-def test_sole_rates_are_the_soles_angular_velocity_in_the_base(robot, compiled):
+@pytest.mark.parametrize("kind", ["kinematic-inertial", "ground-truth"])
+def test_sole_rates_are_the_soles_angular_velocity_in_the_base(robot, kind):
+    """Against MuJoCo's site Jacobians with the base at the identity, at rest."""
+    model = mujoco.MjModel.from_xml_path(str(names.ROBOT_XML))
+    data = mujoco.MjData(model)
+    jp, jr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
     seq = random_measurements(30, seed=7)
-    obs = KinematicInertialObserver(robot, compiled=compiled)
+    truth = Plant().ground_truth()
+    obs = make_observer(kind, robot, ground_truth=lambda: truth)
     assert obs.sole_rates() == {}
     obs.reset(seq[0])
     for meas in seq[1:]:
         obs.update(meas)
-        kin = robot.base_frame_kinematics(meas.q, meas.qdot, SITES, (names.R_SOLE, names.L_SOLE))
+        data.qpos[:7] = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+        data.qpos[7:] = meas.q
+        qvel = np.concatenate([np.zeros(6), meas.qdot])
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)  # the Jacobians' motion axes
         rates = obs.sole_rates()
         assert set(rates) == {names.R_SOLE, names.L_SOLE}
         for s, w in rates.items():
-            np.testing.assert_allclose(w, kin.frame_motions[s].angular, rtol=0, atol=1e-12)
+            mujoco.mj_jacSite(model, data, jp, jr, model.site(s).id)
+            np.testing.assert_allclose(w, jr @ qvel, rtol=0, atol=1e-12)
