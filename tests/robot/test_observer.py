@@ -181,7 +181,7 @@ class SyntheticWalk:
             [1.0 if i % 2 else -1.0 for i in range(len(names.JOINTS))]
         )
 
-    def _site_in_base(self, joints, site):
+    def site_in_base(self, joints, site):
         d = self.data
         d.qpos[:3] = 0.0
         d.qpos[3:7] = (1.0, 0.0, 0.0, 0.0)
@@ -193,11 +193,11 @@ class SyntheticWalk:
     def base(self, t):
         j = self.joints(t)
         if t < 1.2:
-            return self.left0 @ self._site_in_base(j, names.L_SOLE).inverse()
+            return self.left0 @ self.site_in_base(j, names.L_SOLE).inverse()
         if self.right_landing is None:
             b = self.base(1.0)
-            self.right_landing = b @ self._site_in_base(self.joints(1.0), names.R_SOLE)
-        return self.right_landing @ self._site_in_base(j, names.R_SOLE).inverse()
+            self.right_landing = b @ self.site_in_base(self.joints(1.0), names.R_SOLE)
+        return self.right_landing @ self.site_in_base(j, names.R_SOLE).inverse()
 
     def truth(self, t):
         """Return (base pose, CoM, site poses) from MuJoCo."""
@@ -285,7 +285,7 @@ def test_sole_tilting_about_its_toe_is_tracked_through_the_cop(robot):
     """
     walk = SyntheticWalk()
     joints = walk.q0.copy()
-    left_in_base = walk._site_in_base(joints, names.L_SOLE)
+    left_in_base = walk.site_in_base(joints, names.L_SOLE)
     toe = np.array([0.12, 0.0, 0.0])  # the sole's front edge, sole frame
 
     def left(t):
