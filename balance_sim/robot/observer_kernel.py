@@ -197,14 +197,7 @@ def _cop_point(
     ``p_c`` is the CoP in the base frame, ``pdot_c`` its velocity relative
     to the base (the sole's ``linear + angular x arm``, base axes).
     """
-    a0, a1, a3, a4, a6, a7 = (
-        placement[0, 0],
-        placement[0, 1],
-        placement[1, 0],
-        placement[1, 1],
-        placement[2, 0],
-        placement[2, 1],
-    )
+    a0, a1, _, a3, a4, _, a6, a7, _ = _rotation(placement)
     sx, sy, sz = _translation(placement)
     lx, ly, lz, wx, wy, wz = motion[0], motion[1], motion[2], motion[3], motion[4], motion[5]
     arm_x = a0 * cx + a1 * cy  # sole centre -> CoP, base axes
@@ -265,25 +258,26 @@ def kinematic_inertial(
 
     The steps of :class:`~balance_sim.robot.kinematic_inertial.KinematicInertialObserver`.
 
+    World frame, SI units; S soles, F state frames (the soles first).
+
     Args:
-        placements: (F, 4, 4) the state frames in the base frame, soles first.
+        placements: (F, 4, 4) the state frames in the base frame.
         motions: (S, 6) the soles' velocities relative to the base, base axes.
-        com: (3,) the CoM in the base frame, m.
-        com_velocity: (3,) its velocity due to the joints, base axes, m/s.
+        com: (3,) the CoM in the base frame.
+        com_velocity: (3,) its velocity due to the joints, base axes.
         imu_quat: (4,) the IMU's orientation (w, x, y, z), world from IMU.
-        gyro: (3,) the IMU's angular velocity, IMU axes, rad/s.
+        gyro: (3,) the IMU's angular velocity, IMU axes.
         imu_in_base: (3, 3) base from IMU.
-        forces: (S,) the soles' normal forces, N.
-        cops: (S, 2) the soles' CoPs in their frames, m.
+        forces: (S,) the soles' normal forces.
+        cops: (S, 2) the soles' CoPs in their frames.
         loaded: (S,) whether each sole's force exceeds ``threshold``.
-        threshold: The contact threshold, N.
-        anchors: (S, 4, 4) in/out: each anchored sole's world pose.
-        anchored: (S,) in/out: whether each sole has an anchor.
-        reset: Fix the world frame (the loaded soles' centres at ``origin``)
-            and anchor the loaded soles afresh.
-        origin: (3,) world position of the loaded soles' mean centre at reset, m.
+        threshold: The contact threshold.
+        anchors: (S, 4, 4) in and out: each anchored sole's world pose.
+        anchored: (S,) in and out: whether each sole has an anchor.
+        reset: Fix the world frame and anchor the loaded soles afresh.
+        origin: (3,) where reset puts the loaded soles' mean centre.
         prev: The previous estimate's values (read only without anchors).
-        dt: Time since the previous estimate, s.
+        dt: Time since the previous estimate.
         out: The estimate's values (:data:`VALUES_SIZE`).
     """
     n = forces.shape[0]
