@@ -21,8 +21,9 @@ measurements (:class:`~balance_sim.robot.measurements.Measurements`):
    sole is fixed, a sole tilting about an edge has its CoP on that edge).
    Each anchored sole gives ``p_i = anchor_i * c_i - R p_ci`` (``p_ci`` the
    CoP in the base frame); ``p = sum w_i p_i`` with ``w_i = (f_i -
-   threshold)+ / sum``: the fixed point slides between the feet with the
-   load, and a foot's weight goes continuously to zero as it unloads.
+   threshold) / sum`` over the anchored soles (all loaded: ``f_i >
+   threshold``): the fixed point slides between the feet with the load, and
+   a foot's weight goes continuously to zero as it unloads.
 4. Velocity, from the gyro and the kinematics (no finite difference, no
    lag): the CoP does not move, ``0 = v + w x (R p_ci) + R pdot_ci``, so ``v
    = -sum w_i (w x (R p_ci) + R pdot_ci)``, ``w = R B g`` the gyro ``g`` in

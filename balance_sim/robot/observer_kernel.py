@@ -213,9 +213,9 @@ def _cop_point(
 
 @kernel
 def _weights(forces: Array, active: NDArray[np.bool_], threshold: float) -> tuple[Array, int]:
-    """Return the active soles' weights ``(f_i - threshold)+ / sum``, and how many are active.
+    """Return the active soles' weights ``(f_i - threshold) / sum``, and how many are active.
 
-    Equal weights when none carries more than the threshold.
+    Every active sole is loaded (``f_i > threshold``): the sum is positive.
     """
     n = forces.shape[0]
     weights = np.zeros(n)
@@ -224,12 +224,11 @@ def _weights(forces: Array, active: NDArray[np.bool_], threshold: float) -> tupl
     for i in range(n):
         if active[i]:
             count += 1
-            f = forces[i] - threshold
-            weights[i] = f if f > 0.0 else 0.0
+            weights[i] = forces[i] - threshold
             total += weights[i]
     for i in range(n):
         if active[i]:
-            weights[i] = 1.0 / count if total <= 0.0 else weights[i] / total
+            weights[i] = weights[i] / total
     return weights, count
 
 

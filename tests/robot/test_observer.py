@@ -410,10 +410,9 @@ class ReferenceObserver:
         return out
 
     def weights(self, stance, soles):
-        raw = {s: max(soles[s][0] - self.threshold, 0.0) for s in stance}
+        raw = {s: soles[s][0] - self.threshold for s in stance}
+        assert all(w > 0.0 for w in raw.values())  # the stance soles are loaded
         total = sum(raw.values())
-        if total <= 0.0:
-            return {s: 1.0 / len(stance) for s in stance}
         return {s: w / total for s, w in raw.items()}
 
     def velocity(self, kin, rot, omega, weights, soles):
