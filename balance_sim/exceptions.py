@@ -59,14 +59,27 @@ class AssumptionError(InputError):
     """
 
 
-class InfeasibleError(BalanceSimError):
-    """A problem has no solution (e.g. a stance without static equilibrium).
+class SolverError(BalanceSimError):
+    """A QP solver failed, or its answer does not pass its own check.
+
+    A backend's own exceptions are re-raised as this one, so callers never
+    see a solver's error types. The payload is kept for a post-mortem.
 
     Attributes:
-        payload: Whatever the raiser had at hand for a post-mortem (a problem,
-            a solver result).
+        problem: The problem being solved, when there is one.
+        result: The result the failure was found in, when there is one.
     """
 
-    def __init__(self, message: str, payload: object = None):
-        self.payload = payload
+    def __init__(self, message: str, problem: object = None, result: object = None):
+        self.problem = problem
+        self.result = result
         super().__init__(message)
+
+
+class InfeasibleError(SolverError):
+    """The problem has no solution (e.g. a stance without static equilibrium).
+
+    Raised by a result's ``check()`` when an LP has shown that the
+    constraints have no solution at all; ``problem`` and ``result`` as for
+    :class:`SolverError`.
+    """

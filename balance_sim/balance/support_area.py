@@ -95,6 +95,7 @@ from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -578,3 +579,38 @@ def _exact(
         f"+-{CLIP_HALF_SIZE} m about the contacts' mean; give com_bounds to choose the box"
     )
     return res.vertices if res.status == "ok" else np.zeros((0, 2)), [note], True
+
+
+ComTarget = Literal["centroid", "chebyshev"]
+
+
+def desired_com(
+    contacts: Sequence[Contact],
+    mass: float,
+    gravity: float = 9.81,
+    *,
+    target: ComTarget = "centroid",
+    com_bounds: ArrayLike | None = None,
+) -> NDArray[np.float64] | None:
+    """Return a desired CoM (x, y), m, from the CoM support area, or None if it is empty.
+
+    ``centroid`` is the paper's choice: the centroid of its construction
+    when the stance meets that construction's assumptions, else of the exact
+    region. ``chebyshev`` is the centre of the largest disc inside the exact
+    region (the follow-up paper's largest margin).
+
+    Raises:
+        InputError: an unknown target.
+    """
+    if target not in ("centroid", "chebyshev"):
+        raise InputError(
+            f"com_target must be 'centroid' or 'chebyshev'; got {target!r}", field="com_target"
+        )
+    if target == "centroid":
+        try:
+            area = support_area(contacts, mass, gravity, "paper", com_bounds)
+        except AssumptionError:
+            area = support_area(contacts, mass, gravity, "exact", com_bounds)
+        return None if area.is_empty else area.centroid()
+    area = support_area(contacts, mass, gravity, "exact", com_bounds)
+    return None if area.is_empty else area.chebyshev_center()

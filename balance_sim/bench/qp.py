@@ -44,6 +44,7 @@ import numpy as np
 from balance_sim.balance.centroidal import CentroidalProblem, CentroidalQP
 from balance_sim.balance.contact import Contact
 from balance_sim.balance.stance import Stance, load_stance
+from balance_sim.balance.support_area import desired_com
 from balance_sim.scenario import SCENARIO_DIR
 
 #: Other solvers, through qpsolvers (a dev dependency).
@@ -96,23 +97,16 @@ def _median_us(samples: Sequence[float]) -> float:
     return float(np.median(np.asarray(samples)) * 1e6)
 
 
-def _time_alternative(
-    solver: str, problems: Sequence[CentroidalProblem], reference: Sequence[np.ndarray]
-) -> tuple[float, float]:
-    """Return (median solve time, us; max |x - ours|) of one qpsolvers backend."""
+def _solve_alternative(solver: str, problem: CentroidalProblem) -> tuple[float, np.ndarray | None]:
+    """Return (solve time, s; x) of one qpsolvers backend on a problem (G, h formed untimed)."""
     import qpsolvers
 
-    times = []
-    worst = 0.0
-    for problem, ours in zip(problems, reference, strict=True):
-        G, h = problem.one_sided()
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            t0 = time.perf_counter()
-            x = qpsolvers.solve_qp(problem.P, problem.q, G, h, problem.A, problem.b, solver=solver)
-            times.append(time.perf_counter() - t0)
-        worst = max(worst, math.inf if x is None else float(np.max(np.abs(x - ours))))
-    return _median_us(times), worst
+    G, h = problem.one_sided()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        t0 = time.perf_counter()
+        x = qpsolvers.solve_qp(problem.P, problem.q, G, h, problem.A, problem.b, solver=solver)
+        return time.perf_counter() - t0, x
 
 
 def bench_stance(
@@ -123,14 +117,26 @@ def bench_stance(
     alternatives_every: int = 4,
     solvers: Sequence[str] = ALTERNATIVES,
 ) -> dict[str, Any]:
-    """Run the loop on ``ticks`` and time the alternatives on every k-th tick's matrices."""
+    """Run the loop on ``ticks``; time the alternatives on every k-th tick, in alternation.
+
+    Each tick runs our QP, then (every ``alternatives_every`` ticks) each
+    alternative on the problem our QP built, then the proxsuite-only QP:
+    every figure sees the same load on a shared machine. osqp runs on a
+    quarter of those ticks (it takes milliseconds).
+    """
     qp = CentroidalQP(stance.mass, gravity=stance.gravity, com_height=stance.com_height)
-    qp.solve_contacts(ticks[0], com_des)  # the first (cold) solve is not a tick of the loop
+    # the same loop with every tick through proxsuite (the active-set path off)
+    ref_qp = CentroidalQP(
+        stance.mass, gravity=stance.gravity, com_height=stance.com_height, active_set=False
+    )
+    for warm in (qp, ref_qp):  # the first (cold) solve is not a tick of the loop
+        warm.solve_contacts(ticks[0], com_des)
     totals, builds, solves, iterations = [], [], [], []
+    ref_totals, ref_builds, ref_solves = [], [], []
+    alt_times: dict[str, list[float]] = {s: [] for s in solvers}
+    agreement = dict.fromkeys(solvers, 0.0)
     paths: dict[str, int] = {}
-    problems: list[CentroidalProblem] = []
-    reference: list[np.ndarray] = []
-    failures = 0
+    failures, variables, rows = 0, 0, 0
     for i, contacts in enumerate(ticks):
         t0 = time.perf_counter()
         result = qp.solve_contacts(contacts, com_des)
@@ -142,36 +148,29 @@ def bench_stance(
         if not result.ok:
             failures += 1
         elif i % alternatives_every == 0:
-            # the same tick's reduced problem (same contacts: nothing is rebuilt)
-            problems.append(qp.build(contacts, com_des).copy())
-            assert result._z is not None
-            reference.append(result._z.copy())
-    ours = _median_us(totals)
-    # the same loop with every tick through proxsuite (the active-set path off)
-    ref_qp = CentroidalQP(
-        stance.mass, gravity=stance.gravity, com_height=stance.com_height, active_set=False
-    )
-    ref_qp.solve_contacts(ticks[0], com_des)
-    ref_totals, ref_builds, ref_solves = [], [], []
-    for contacts in ticks:
+            assert result.problem is not None and result.solution is not None
+            variables, rows = result.problem.n, result.problem.C.shape[0]
+            for solver in solvers:
+                if solver == "osqp" and i % (4 * alternatives_every):
+                    continue
+                dt, x = _solve_alternative(solver, result.problem)
+                alt_times[solver].append(dt)
+                diff = math.inf if x is None else float(np.max(np.abs(x - result.solution.x)))
+                agreement[solver] = max(agreement[solver], diff)
         t0 = time.perf_counter()
-        result = ref_qp.solve_contacts(contacts, com_des)
+        ref = ref_qp.solve_contacts(contacts, com_des)
         ref_totals.append(time.perf_counter() - t0)
-        ref_builds.append(result.build_time_us * 1e-6)
-        ref_solves.append(result.solve_time_us * 1e-6)
-    alt: dict[str, float] = {}
-    agreement: dict[str, float] = {}
-    for solver in solvers:
-        subset = problems if solver != "osqp" else problems[: max(1, len(problems) // 4)]
-        refs = reference[: len(subset)]
-        alt[solver], agreement[solver] = _time_alternative(solver, subset, refs)
+        ref_builds.append(ref.build_time_us * 1e-6)
+        ref_solves.append(ref.solve_time_us * 1e-6)
+    ours = _median_us(totals)
+    alt = {s: _median_us(t) for s, t in alt_times.items() if t}
     best = min(alt, key=lambda s: alt[s]) if alt else None
     return {
         "stance": name,
         "ticks": len(ticks),
         "failures": failures,
-        "variables": problems[0].n if problems else 0,
-        "inequality_rows": int(problems[0].C.shape[0]) if problems else 0,
+        "variables": variables,
+        "inequality_rows": rows,
         "ours_build_solve_us": ours,
         "ours_build_us": _median_us(builds),
         "ours_solve_us": _median_us(solves),
@@ -189,8 +188,6 @@ def bench_stance(
 
 def bench_qp(n_ticks: int = 2000, seed: int = 0) -> dict[str, Any]:
     """Run the centroidal-QP benchmark; return its figures (see the module docstring)."""
-    from balance_sim.balance.centroidal import desired_com
-
     stance_dir = SCENARIO_DIR / "stances"
     push = load_stance(stance_dir / "push_wall.toml")
     wipe = load_stance(stance_dir / "wipe.toml")

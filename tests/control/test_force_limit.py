@@ -6,7 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from balance_sim.balance.centroidal._legacy import CentroidalQP, _lp_feasible
+from balance_sim.balance.centroidal import CentroidalQP
+from balance_sim.balance.centroidal import lp_feasible as _lp_feasible
 from balance_sim.balance.contact import Contact, ContactMode
 from balance_sim.control.controllers import WALL_PALM_ROTATION
 from balance_sim.control.force_limit import ForceLimit, conservative_foot, frictionless_palm
