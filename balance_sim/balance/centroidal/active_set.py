@@ -39,9 +39,12 @@ from balance_sim.balance.centroidal.backends.solution import Solution
 from balance_sim.balance.centroidal.problem import CentroidalProblem
 from balance_sim.balance.kkt_kernel import solve_kkt
 
-#: A row holds when it is within this of its bounds, N or N m (well under
-#: the result's :data:`~balance_sim.balance.centroidal.result.RESIDUAL_TOL`).
-FEASIBILITY_TOL = 1e-9
+#: A row holds when it is within this of its bounds, N or N m: 100 times
+#: under the result's :data:`~balance_sim.balance.centroidal.result.RESIDUAL_TOL`,
+#: and above what rounding leaves on the solved rows of an ill-conditioned
+#: system (1.2e-9 N at an unreachable desired CoM,
+#: tests/balance/centroidal/test_qp.py::test_rows_active_at_an_unreachable_target_...).
+FEASIBILITY_TOL = 1e-8
 #: An active multiplier may have the wrong sign by this much, N.
 DUAL_TOL = 1e-9
 #: Largest stationarity residual accepted, relative to the largest entry of

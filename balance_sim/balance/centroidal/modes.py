@@ -152,6 +152,6 @@ def normal_force_violation(contact: Contact) -> str | None:
     if N < contact.min_normal_force or (hi is not None and N > hi):
         return (
             f"contact '{contact.name}': normal_force {N:g} N is outside its bounds "
-            f"[{contact.min_normal_force:g}, {hi if hi is not None else 'inf'}] N"
+            f"[{contact.min_normal_force:g}, {'inf' if hi is None else format(hi, 'g')}] N"
         )
     return None

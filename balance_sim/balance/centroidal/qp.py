@@ -6,9 +6,9 @@ it on the previous tick's active set when that set's KKT point is
 certified (:mod:`~balance_sim.balance.centroidal.active_set`). Otherwise
 proxsuite solves it, warm-started from the previous tick's point, and its
 answer is polished. When proxsuite reports no solution, an LP decides
-whether one exists: if not the status is ``infeasible``, else proxsuite is
-retried cold and, failing that, the status is ``failed``. An infeasible
-problem gets a status, never an exception. See docs/centroidal-qp.md.
+whether one exists: if not the status is ``infeasible``, else daqp solves
+it and, failing that, the status is ``failed``. An infeasible problem gets
+a status, never an exception. See docs/centroidal-qp.md.
 """
 
 from __future__ import annotations
@@ -165,17 +165,19 @@ class CentroidalQP:
         if not _accept(raw):
             if not lp_feasible(problem):
                 return self._failure(problem, QPStatus.INFEASIBLE, NO_EQUILIBRIUM, t0)
-            raw = backends.solve(problem, "proxsuite", strict_infeasibility=True)
-            iterations += raw.iterations
+            # feasible, but proxsuite stopped without a solution (it can call a
+            # problem with a nearly flat feasible set infeasible): daqp, cold
+            raw = backends.solve(problem, "daqp")
             if not _accept(raw):
-                message = f"proxsuite stopped with {raw.message}"
-                return self._failure(problem, QPStatus.FAILED, message, t0)
+                message = f"proxsuite and daqp found no solution ({raw.message})"
+                return self._failure(problem, QPStatus.FAILED, message, t0, solver="daqp")
         polished = polish(raw)
         point, self._active = (raw, None) if polished is None else polished
         if not self.active_set:
             self._active = None
         self._point = point
-        return self._solved(point, "proxsuite", polished is not None, iterations, build_time_us, t0)
+        solver = raw.solver
+        return self._solved(point, solver, polished is not None, iterations, build_time_us, t0)
 
     def feasible(self, contacts: Sequence[Contact], com_des: ArrayLike) -> bool:
         """Return whether the QP of these contacts has a solution (``solve_contacts(...).ok``).

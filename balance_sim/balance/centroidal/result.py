@@ -37,8 +37,8 @@ class QPStatus(StrEnum):
             prescribed normal force is outside its bounds, or the CoM
             support area behind the default desired CoM is empty): the
             stance has no static equilibrium with these modes and forces.
-        FAILED: The constraints have a solution but the solver did not find
-            one, even from a cold start.
+        FAILED: The constraints have a solution but neither proxsuite nor
+            daqp found one.
     """
 
     SOLVED = "solved"
@@ -134,8 +134,9 @@ class CentroidalResult:
         solution: The point returned, with its multipliers (None unless solved).
         message: Why the status is not ``solved`` (empty otherwise).
         solver: Which path answered: ``"active-set"`` (the previous tick's
-            active set, certified) or ``"proxsuite"`` (the solver of record);
-            empty when no solver ran.
+            active set, certified), ``"proxsuite"`` (the solver of record) or
+            ``"daqp"`` (when proxsuite found no solution of a feasible
+            problem); empty when no solver ran.
         polished: Whether the point is the certified KKT point of an active
             set (always on the active-set path; after proxsuite, unless
             neither its active set nor daqp's certified).

@@ -45,22 +45,36 @@ class Solution:
         return max(eq, ineq)
 
     def dual_residual(self) -> float:
-        """Return max |P x + q + A'y + C'z|."""
+        """Return max |P x + q + A'y + C'z| and of the multipliers on bounds that are infinite."""
         p = self.problem
         r = p.P @ self.x + p.q + p.A.T @ self.y + p.C.T @ self.z
-        return float(np.max(np.abs(r)))
+        wrong_side = np.where(np.isinf(p.u), np.maximum(self.z, 0.0), 0.0) - np.where(
+            np.isinf(p.l), np.minimum(self.z, 0.0), 0.0
+        )
+        return float(max(np.max(np.abs(r)), np.max(wrong_side, initial=0.0)))
 
     def duality_gap(self) -> float:
-        """Return |x'Px + q'x + b'y + u'max(z, 0) + l'min(z, 0)| (0 at an optimum)."""
+        """Return |x'Px + q'x + b'y + u'max(z, 0) + l'min(z, 0)| over the finite bounds."""
         p = self.problem
-        up, lo = np.maximum(self.z, 0.0), np.minimum(self.z, 0.0)
-        # an infinite bound carries a zero multiplier at a solution
+        up = np.where(np.isfinite(p.u), np.maximum(self.z, 0.0), 0.0)
+        lo = np.where(np.isfinite(p.l), np.minimum(self.z, 0.0), 0.0)
         bound = np.where(up > 0.0, p.u, 0.0) @ up + np.where(lo < 0.0, p.l, 0.0) @ lo
         return float(abs(self.x @ p.P @ self.x + p.q @ self.x + p.b @ self.y + bound))
 
     def is_optimal(self, eps: float) -> bool:
-        """Return whether primal and dual residuals and the duality gap are all within ``eps``."""
+        """Return whether the point is a solution and optimal, to ``eps``.
+
+        The primal residual is compared with ``eps`` itself (the rows are in
+        N or N m); the dual residual with ``eps`` times max(1, max |q|) and the
+        duality gap with ``eps`` times max(1, |x'Px| + |q'x|), the scales of
+        the terms they are the sums of (the CoM term makes q reach 1e6 here).
+        """
+        p = self.problem
+        q_scale = max(1.0, float(np.max(np.abs(p.q))))
+        f_scale = max(1.0, abs(float(self.x @ p.P @ self.x)) + abs(float(p.q @ self.x)))
         return (
             self.found
-            and max(self.primal_residual(), self.dual_residual(), self.duality_gap()) <= eps
+            and self.primal_residual() <= eps
+            and self.dual_residual() <= eps * q_scale
+            and self.duality_gap() <= eps * f_scale
         )
