@@ -1,42 +1,24 @@
 """Exact 2-D projection of a standard-form polytope by a parametric simplex.
 
 Given P = {x >= 0 : A x = b} and a linear map L: R^n -> R^2, the polygon L(P)
-is traced by rotating the objective direction d(theta) = (cos theta, sin theta)
+is traced by turning the objective direction d(theta) = (cos theta, sin theta)
 once around the circle and following the optimal basis of
 
     max d(theta) . L x   subject to   A x = b, x >= 0.
 
-A basis stays optimal over an interval of theta; at the end of the interval
-one reduced cost (a cos theta + b sin theta for that column) turns positive
-and a single pivot moves to the next basis. Every basis optimal over an
-interval of positive length gives a vertex of L(P), so one turn of the
-circle visits them all in counter-clockwise order, with one pivot per
-breakpoint: the polygon is exact to rounding, with no inner/outer
-refinement (Bretl and Lall's iterative projection queries each edge twice
-and solves a fresh LP each time). Where L(P) has an edge, several pivots
-happen at one angle (the optimal face is walked from one end to the other
-with Dantzig's rule on d'(theta), Bland's rule after a long run, which
-cannot cycle).
+A basis stays optimal over an interval of theta; at its end one reduced
+cost turns positive and one pivot moves to the next basis. Every basis
+optimal over an interval of positive length gives a vertex of L(P), so one
+turn visits them all, counter-clockwise, exactly to rounding (Bretl and
+Lall's iterative projection, :func:`project_by_support_lps`, solves an LP
+per direction instead). Where L(P) has an edge, several pivots happen at
+one angle. The turn is one compiled function,
+:func:`balance_sim.balance.turn_kernel.turn`.
 
-The start: DAQP (C, ~8 us) solves the LP for theta = 0 through its dual and
-its multipliers give a basis (:func:`_crash`); phase 1 with artificial
+The start: daqp solves the LP for theta = 0 through its dual and its
+multipliers give a basis (:func:`_crash`); phase 1 with artificial
 variables is the fallback, and the one that decides infeasibility and drops
-redundant rows.
-
-Cost. The problems are tiny (4 to 10 equality rows, a few dozen columns):
-the whole tableau is dense and each pivot is one BLAS rank-1 update (dger);
-what a pivot costs is the calls around it, so :func:`_turn` keeps them few:
-the two objective rows turn with the direction (one BLAS plane rotation per
-vertex), so one arctan2 and one argmin find the entering column; the ratio
-test runs in plain Python over the m rows; ~5 us per pivot here. The crash
-builds the whole starting tableau in one LU solve. Two feet and a hand take
-~25 pivots on the stance files (symmetric) and ~35 on a generic stance
-(more vertices). With numba installed the turn runs as one compiled call
-(:mod:`balance_sim.balance.turn_kernel`: the same steps in plain loops; the
-exact CSA of the moved push-wall stance 270 -> 110 us); the numpy path is
-kept for ``compiled=False`` and without numba.
-:func:`project_by_support_lps` (HiGHS, one LP per direction) is the slow
-fallback for numerical trouble.
+redundant rows. docs/csa.md has the construction and where it is used.
 """
 
 from __future__ import annotations
@@ -48,7 +30,6 @@ import numpy as np
 from daqp import solve as _daqp_solve
 from numpy.typing import NDArray
 from scipy.linalg.blas import dger as _dger
-from scipy.linalg.blas import drot as _drot
 from scipy.linalg.lapack import dgesv as _dgesv
 
 from balance_sim.balance import turn_kernel
@@ -58,9 +39,7 @@ from balance_sim.balance.polygon import convex_hull
 _TOL = 1e-9
 #: Phase-1 residual above which the system A x = b, x >= 0 counts as infeasible.
 _FEAS_TOL = 1e-8
-_TWO_PI = 2.0 * math.pi
 _INF = np.full(4096, 1e30)  # DAQP's "no upper bound"
-_HALF_PI = 0.5 * math.pi
 #: A basis optimal over a turn shorter than this (rad) is not recorded as a vertex.
 _ANGLE_TOL = 1e-10
 #: Vertices closer than this (L1, m) are one: no edge is shorter, so every edge
@@ -95,9 +74,6 @@ class _Tableau:
     their RHS entries hold minus the current point's coordinates along d and
     d'. Basic columns have exactly zero in both rows (a pivot writes exact
     zeros there), which keeps them out of every test below.
-
-    The problems are tiny, so the cost is the number of numpy calls, not
-    arithmetic: the ratio test runs in plain Python over the m rows.
     """
 
     def __init__(self, T: NDArray[np.float64], basis: list[int]):
@@ -212,8 +188,8 @@ def _crash(
     """Return a tableau, objective rows included, on a basis for theta = 0, or None.
 
     The LP max L_x x (A x = b, x >= 0) is solved through its dual,
-    min b.y s.t. A^T y >= L_x (m variables), by DAQP (a dual active-set
-    solver in C, ~10 us here); its multipliers are a primal solution x. The
+    min b.y s.t. A^T y >= L_x (m variables), by daqp (a dual active-set
+    solver); its multipliers are a primal solution x. The
     basis is the support of x, completed with the columns farthest from the
     span of the others; it is used only if it is nonsingular and primal
     feasible. Optimality is not trusted: the caller's simplex finishes the
@@ -270,8 +246,6 @@ def project_standard_form(
     b: NDArray[np.float64],
     L: NDArray[np.float64],
     max_pivots: int = 5000,
-    *,
-    compiled: bool = True,
 ) -> Projection2D:
     """Return the polygon L({x >= 0 : A x = b}), exactly, by a parametric simplex.
 
@@ -281,10 +255,6 @@ def project_standard_form(
         L: (2, n) projection.
         max_pivots: Safety cap; exceeding it raises RuntimeError (numerical
             trouble; the caller may fall back to another method).
-        compiled: Run the turn as one numba-compiled call
-            (:mod:`balance_sim.balance.turn_kernel`) when numba is installed;
-            False (or no numba): the numpy path, the same pivots and vertices
-            to rounding.
 
     Returns:
         The polygon, or the status "infeasible" or "unbounded".
@@ -307,166 +277,40 @@ def project_standard_form(
     # optimal for d = (1, 0); ties along d' = (0, 1) are the turn's first pivots
     if T[m, :-1].max() > _TOL and tab.optimize(m, max_pivots, False) == "unbounded":
         return Projection2D("unbounded", np.zeros((0, 2)), tab.pivots, np.array([1.0, 0.0]))
-    return _turn(tab, L, max_pivots, compiled)
+    return _turn(tab, L, max_pivots)
 
 
-def _turn(
-    tab: _Tableau, L: NDArray[np.float64], max_pivots: int, compiled: bool = True
-) -> Projection2D:
+def _turn(tab: _Tableau, L: NDArray[np.float64], max_pivots: int) -> Projection2D:
     """Turn the direction once around the circle from an optimal basis for theta = 0.
 
-    The two objective rows are kept negated and in the frame that turns with
-    the direction: row m holds N_j = -(reduced cost of d(theta) . L), row
-    m + 1 holds S_j = -(reduced cost of d'(theta) . L), and their RHS entries
-    the current point's coordinates along d and d'. When the direction turns
-    by phi the two rows turn with it (one BLAS plane rotation, drot, per
-    vertex, not per pivot). With rho_j >= 0 and beta_j = atan2(S_j, N_j) in
-    (-pi, pi], so that (N_j, S_j) = rho_j (cos beta_j, sin beta_j), column
-    j's reduced cost at theta + phi is -rho_j cos(phi - beta_j): it turns
-    positive when phi passes beta_j + pi/2. Optimality (reduced costs <= 0,
-    N_j >= 0) keeps every nonbasic beta_j in [-pi/2, pi/2] up to rounding,
-    so the first column to enter is the one of smallest beta_j, and one
-    arctan2 over the row pair finds it with no wrap-around (the cut of
-    arctan2, N < 0 = S, lies where no optimal reduced cost can be; a column
-    rounded to a slightly positive reduced cost and rising, beta_j < -pi/2,
-    enters at once). Basic columns are kept
-    out by an infinite penalty, not by their (rounded) zero reduced costs.
-    The vertices' points are L_B x_B, formed from the basis (exact, not
-    through the turned rows).
+    One compiled call, :func:`~balance_sim.balance.turn_kernel.turn`.
 
-    Per pivot: one arctan2, one penalty add, one argmin, the entering column
-    read once, the ratio test in plain Python over the m rows and one BLAS
-    rank-1 update (dger) of the whole tableau.
+    Raises:
+        RuntimeError: more than ``max_pivots`` pivots (numerical trouble).
     """
-    T = tab.T = np.asfortranarray(tab.T)  # the flat view below needs Fortran order
-    m = tab.m
-    kernel = turn_kernel.load() if compiled else None
-    if kernel is not None:
-        # the same steps in one compiled call (balance_sim.balance.turn_kernel)
-        basis_arr = np.array(tab.basis, dtype=np.int64)
-        out = np.empty((max_pivots + 2, 2))
-        info = np.zeros(4)
-        status = kernel(
-            T,
-            m,
-            basis_arr,
-            np.ascontiguousarray(L[0]),
-            np.ascontiguousarray(L[1]),
-            tab.pivots,
-            max_pivots,
-            _TOL,
-            _ANGLE_TOL,
-            _SAME_POINT,
-            out,
-            info,
-        )
-        tab.basis = basis_arr.tolist()
-        tab.pivots = int(info[1])
-        if status == turn_kernel.TOO_MANY_PIVOTS:
-            raise RuntimeError("parametric simplex did not terminate")
-        if status == turn_kernel.UNBOUNDED:
-            return Projection2D("unbounded", np.zeros((0, 2)), tab.pivots, info[2:4].copy())
-        return Projection2D("ok", out[: int(info[0])].copy(), tab.pivots)
-    n = T.shape[1] - 1
-    rows = T[m : m + 2]  # the turning objective rows, a view
-    np.negative(rows, out=rows)
-    nrow, srow = T[m, :-1], T[m + 1, :-1]  # views
-    flat = T.reshape(-1, order="F")  # a view: T is Fortran-ordered
-    basis = tab.basis
-    pen = np.zeros(n)
-    pen[basis] = math.inf
-    beta = np.empty(n)
-    cand = np.empty(n, dtype=bool)
-    key = np.empty(n)
-    rhs = T[:m, -1]
-    points: list[list[float]] = []
-    last = [math.inf, math.inf]
-    theta = 0.0
-    end = _TWO_PI - 1e-9
-    lim = _ANGLE_TOL - _HALF_PI  # beta below this: enters at theta itself
-    degenerate = 0
-    pivots = tab.pivots
-    lx, ly = L[0].tolist(), L[1].tolist()
-    # local names: the loop runs a few dozen times and is all call overhead
-    inf, tol, angle_tol, half_pi = math.inf, _TOL, _ANGLE_TOL, _HALF_PI
-    cos, sin, arctan2, dger, drot = math.cos, math.sin, np.arctan2, _dger, _drot
-    argmin, beta_at, n_at, s_at = beta.argmin, beta.item, nrow.item, srow.item
-    t_rows, t_cols = list(T), list(T.T)  # views of the rows and columns
-    while True:
-        rh = rhs.tolist()
-        arctan2(srow, nrow, out=beta)
-        beta += pen
-        k = int(argmin())
-        b_k = beta_at(k)
-        while b_k != inf and abs(n_at(k)) + abs(s_at(k)) <= tol:
-            # zero reduced costs in every direction (an internal force or a
-            # duplicate of a basic column): it never enters
-            beta[k] = inf
-            k = int(argmin())
-            b_k = beta_at(k)
-        phi = b_k + half_pi
-        if phi > angle_tol:
-            # no column enters at theta: the point is a vertex, optimal on
-            # [theta, theta + phi]
-            px = py = 0.0
-            for i in range(m):
-                j, x = basis[i], rh[i]
-                px += lx[j] * x
-                py += ly[j] * x
-            if abs(px - last[0]) + abs(py - last[1]) > _SAME_POINT:
-                last = [px, py]
-                points.append(last)
-            if not theta + phi < end:
-                break
-            theta += phi
-            # turn the two rows in place: one BLAS plane rotation on strided views
-            drot(flat, flat, cos(phi), sin(phi), n + 1, m, m + 2, m + 1, m + 2, 1, 1)
-            degenerate = 0
-        else:
-            # several pivots at one angle (walking an edge of the polygon):
-            # the steepest rising column (most negative S); after a long run,
-            # Bland's rule (smallest index), which cannot cycle
-            # (every column with beta <= lim has S = rho sin(beta) < 0; the
-            # most negative S is at most S_k < -_TOL, so no column of zero
-            # reduced costs is picked)
-            degenerate += 1
-            if degenerate > 20:
-                k = int(np.flatnonzero((beta <= lim) & (srow < -tol))[0])
-            else:
-                # S where beta <= lim, 0 elsewhere: the argmin is a candidate
-                np.less_equal(beta, lim, out=cand)
-                np.multiply(srow, cand, out=key)
-                k = int(key.argmin())
-        # ratio test (plain Python over the m rows)
-        col = t_cols[k].copy()
-        cl = col.tolist()
-        row, best = -1, inf
-        bland = degenerate > 20
-        for i in range(m):
-            a = cl[i]
-            if a > tol:
-                t = (rh[i] if rh[i] > 0.0 else 0.0) / a
-                if t < best or (bland and t == best and basis[i] < basis[row]):
-                    row, best = i, t
-        if row < 0:
-            tab.pivots = pivots
-            ray = np.array([cos(theta), sin(theta)])
-            return Projection2D("unbounded", np.zeros((0, 2)), pivots, ray)
-        # pivot: T -= (col - e_row) T[row] / a, one rank-1 update
-        a = cl[row]
-        col[row] = a - 1.0
-        dger(-1.0 / a, col, t_rows[row], 1, 1, T, 1, 1, 1)
-        pen[basis[row]] = 0.0
-        pen[k] = inf
-        basis[row] = k
-        pivots += 1
-        if pivots > max_pivots:
-            raise RuntimeError("parametric simplex did not terminate")
-    tab.pivots = pivots
-    if len(points) > 1 and abs(points[0][0] - last[0]) + abs(points[0][1] - last[1]) <= _SAME_POINT:
-        points.pop()
-    # consecutive repeats are gone; the turn visits the vertices in CCW order
-    return Projection2D("ok", np.array(points), pivots)
+    basis = np.array(tab.basis, dtype=np.int64)
+    points = np.empty((max_pivots + 2, 2))
+    info = np.zeros(4)
+    status = turn_kernel.turn(
+        np.asfortranarray(tab.T),
+        tab.m,
+        basis,
+        np.ascontiguousarray(L[0]),
+        np.ascontiguousarray(L[1]),
+        tab.pivots,
+        max_pivots,
+        _TOL,
+        _ANGLE_TOL,
+        _SAME_POINT,
+        points,
+        info,
+    )
+    pivots = int(info[1])
+    if status == turn_kernel.TOO_MANY_PIVOTS:
+        raise RuntimeError("parametric simplex did not terminate")
+    if status == turn_kernel.UNBOUNDED:
+        return Projection2D("unbounded", np.zeros((0, 2)), pivots, info[2:4].copy())
+    return Projection2D("ok", points[: int(info[0])].copy(), pivots)
 
 
 def project_by_support_lps(

@@ -1,33 +1,25 @@
-"""The parametric simplex's turn (``projection._turn``) as one compiled call.
+"""One turn of the parametric simplex of the exact CoM support area, compiled.
 
-:func:`~balance_sim.balance.projection._turn` follows the optimal basis
-once around the circle of directions; each pivot there is a dozen numpy and
-BLAS calls on a tableau of about 12 x 60, and their overhead (about 5 us a
-pivot), not the arithmetic, sets its time. :func:`turn` does the same steps
-in plain loops compiled by numba: the same entering column (smallest
-breakpoint angle; Dantzig's rule on the slope row, then Bland's, along an
-edge), the same ratio test and the same rank-1 update, so the same vertices
-up to rounding. The rank-1 update and the plane rotation are summed in
-another order than BLAS's and math.atan2 is libm's, so where two columns tie
-exactly (symmetric stances) the pivot path may differ; the polygon does
-not: measured on 480 projections of the shipped stances, moved, the same
-vertex counts and vertices within 5e-15 m. The exact CSA of the moved
-push-wall stance: 270 -> 110 us.
-
-numba is optional: :func:`load` returns None without it (or when it cannot
-compile), and the caller keeps its numpy path. The compiled function is
-cached on disk next to this module (numba's ``cache=True``).
+:func:`turn` follows the optimal basis of max d(theta) . L x (A x = b,
+x >= 0) once around the circle of directions, from a basis optimal for
+theta = 0 (the method of :mod:`balance_sim.balance.projection`, which
+explains it): each vertex of L(P) is recorded when no column enters at the
+current angle; a column enters at its breakpoint angle, the smallest over
+the nonbasic columns; along an edge (several pivots at one angle) the
+steepest rising column enters (Dantzig's rule on the slope row, then
+Bland's, which cannot cycle); the ratio test and a rank-1 update of the
+dense tableau do the pivot. It runs compiled by numba
+(:func:`balance_sim.jit.kernel`), or interpreted with ``NUMBA_DISABLE_JIT=1``.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
 
-from balance_sim.jit import njit
+from balance_sim.jit import kernel
 
 Array = NDArray[np.float64]
 
@@ -35,6 +27,7 @@ Array = NDArray[np.float64]
 OK, UNBOUNDED, TOO_MANY_PIVOTS = 0, 1, 2
 
 
+@kernel
 def turn(
     T: Array,
     m: int,
@@ -51,9 +44,19 @@ def turn(
 ) -> int:
     """Turn the direction once around from an optimal basis for theta = 0; return a status.
 
-    The steps of :func:`~balance_sim.balance.projection._turn` (see there),
-    on the same tableau ``T`` ((m + 2, n + 1): constraint rows, then the
-    value and slope rows, RHS last), updated in place.
+    ``T`` ((m + 2, n + 1): constraint rows, then the value and slope rows,
+    RHS last) is updated in place. The two objective rows are negated, then
+    kept in the frame that turns with the direction: row m holds N_j = -(the
+    reduced cost of d(theta) . L), row m + 1 S_j = -(that of d'(theta) . L),
+    and their RHS the current point's coordinates along d and d'. With
+    (N_j, S_j) = rho_j (cos beta_j, sin beta_j), column j's reduced cost at
+    theta + phi is -rho_j cos(phi - beta_j): it turns positive when phi
+    passes beta_j + pi/2. Optimality keeps every nonbasic beta_j in
+    [-pi/2, pi/2] up to rounding, so the first column to enter is the one of
+    smallest beta_j (basic columns are kept out by an infinite penalty), and
+    a column whose beta_j is below -pi/2 + ``angle_tol`` enters at once. When
+    the direction turns by phi the two rows turn with it (a plane rotation).
+    The vertices are L_B x_B, formed from the basis.
 
     Args:
         T: The tableau, its objective rows not yet negated.
@@ -194,46 +197,3 @@ def turn(
     info[0] = count
     info[1] = pivots
     return status
-
-
-_KERNEL: Callable[..., int] | None = None
-_TRIED = False
-
-
-def load() -> Callable[..., int] | None:
-    """Return :func:`turn` compiled by numba, or None without numba."""
-    global _KERNEL, _TRIED
-    if _TRIED:
-        return _KERNEL
-    _TRIED = True
-    try:
-        jitted = njit(turn)
-        if jitted is None:
-            return None
-        (kernel,) = jitted
-        # compile (or load) now, on the unit square: x, y in [0, 1] as
-        # x + s1 = 1, y + s2 = 1 (columns x, y, s1, s2), optimal for d = (1, 0)
-        # on the basis (x, s2); the rows below the constraints are the reduced
-        # costs of L_x and L_y and minus the point's coordinates. The turn
-        # first walks the edge x = 1 (a tie at theta = 0), then visits the 4
-        # corners CCW from (1, 1).
-        T = np.array(
-            [
-                [1.0, 0.0, 1.0, 0.0, 1.0],
-                [0.0, 1.0, 0.0, 1.0, 1.0],
-                [0.0, 0.0, -1.0, 0.0, -1.0],
-                [0.0, 1.0, 0.0, 0.0, 0.0],
-            ]
-        )
-        basis = np.array([0, 3], dtype=np.int64)
-        points = np.zeros((20, 2))
-        info = np.zeros(4)
-        L = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
-        status = kernel(T, 2, basis, L[0], L[1], 0, 18, 1e-9, 1e-10, 1e-9, points, info)
-        expected = np.array([[1.0, 1.0], [0.0, 1.0], [0.0, 0.0], [1.0, 0.0]])
-        if status != OK or int(info[0]) != 4 or not np.allclose(points[:4], expected):
-            return None
-        _KERNEL = kernel
-    except Exception:  # a broken numba install or a compile error: the numpy path
-        _KERNEL = None
-    return _KERNEL

@@ -1,19 +1,33 @@
-"""The compiled turn of the parametric simplex against the numpy one."""
+"""The parametric simplex's turn: the unit square, HiGHS's support values, its source run plain."""
 
+from __future__ import annotations
+
+import json
 import math
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.optimize import linprog
 
-from balance_sim.balance import projection, support_area, turn_kernel
+from balance_sim.balance import projection, turn_kernel
 from balance_sim.balance.stance import load_stance
+from balance_sim.balance.support_area import build_equilibrium_lp
 from balance_sim.scenario import SCENARIO_DIR
 
+REPO = Path(__file__).resolve().parents[2]
 L_SQUARE = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
 
 
-def _square_tableau():
-    """0 <= x, y <= 1 with slacks (x, y, s1, s2), optimal for d = (1, 0) on basis (x, s2)."""
+def test_the_turn_traces_the_unit_square_from_a_tie():
+    """0 <= x, y <= 1 with slacks (x, y, s1, s2), optimal for d = (1, 0) on basis (x, s2).
+
+    The basis is optimal along the whole edge x = 1: the turn first walks it
+    (a tie at theta = 0), then visits the corners counter-clockwise.
+    """
     T = np.array(
         [
             [1.0, 0.0, 1.0, 0.0, 1.0],
@@ -22,12 +36,7 @@ def _square_tableau():
             [0.0, 1.0, 0.0, 0.0, 0.0],  # reduced costs of L_y; -y
         ]
     )
-    return T, np.array([0, 3], dtype=np.int64)
-
-
-def test_the_python_turn_traces_the_unit_square():
-    """The uncompiled function: the corners, CCW, the edge x = 1 walked first."""
-    T, basis = _square_tableau()
+    basis = np.array([0, 3], dtype=np.int64)
     points, info = np.zeros((20, 2)), np.zeros(4)
     status = turn_kernel.turn(
         T, 2, basis, L_SQUARE[0], L_SQUARE[1], 0, 18, 1e-9, 1e-10, 1e-9, points, info
@@ -35,25 +44,12 @@ def test_the_python_turn_traces_the_unit_square():
     assert status == turn_kernel.OK
     assert int(info[0]) == 4
     np.testing.assert_array_equal(points[:4], [[1, 1], [0, 1], [0, 0], [1, 0]])
-    # and the numpy turn on the same tableau
-    T, basis = _square_tableau()
-    tab = projection._Tableau(T, basis.tolist())
-    ref = projection._turn(tab, L_SQUARE, 18, compiled=False)
-    np.testing.assert_array_equal(ref.vertices, points[:4])
-    assert ref.pivots == int(info[1])
 
 
-def _equilibrium_problems():
-    """The exact CSA's projection problems of the shipped stances, moved a little."""
+def _stance_problems():
+    """The exact CSA's LPs of the shipped stances, moved a little."""
     rng = np.random.default_rng(5)
-    problems = []
-    spy_calls = []
-    orig = projection.project_standard_form
-
-    def spy(A, b, L, max_pivots=5000, compiled=True):
-        spy_calls.append((A.copy(), b.copy(), L.copy()))
-        return orig(A, b, L, max_pivots, compiled=compiled)
-
+    out = []
     for name in ("push_wall", "wipe", "wipe_far_feet"):
         stance = load_stance(SCENARIO_DIR / "stances" / f"{name}.toml")
         for shift in (0.0, 1e-3, 3e-2):
@@ -61,61 +57,50 @@ def _equilibrium_problems():
                 c.with_changes(position=c.position + np.append(rng.uniform(-shift, shift, 2), 0))
                 for c in stance.contacts
             ]
-            spy_calls.clear()
-            support_area.project_standard_form = spy
-            try:
-                support_area.support_area(
-                    contacts, stance.mass, stance.gravity, method="exact", closed_form=False
-                )
-            finally:
-                support_area.project_standard_form = orig
-            problems.extend(spy_calls)
-    return problems
+            lp = build_equilibrium_lp(contacts, stance.mass * stance.gravity, None)
+            assert lp is not None
+            out.append(lp)
+    return out
 
 
-def test_the_compiled_turn_gives_the_numpy_polygons():
-    pytest.importorskip("numba")
-    assert turn_kernel.load() is not None
-    problems = _equilibrium_problems()
-    assert len(problems) >= 9
-    rng = np.random.default_rng(1)
-    # and random polytopes, some with duplicated columns (ties)
-    for k in range(20):
-        m, n = int(rng.integers(3, 8)), int(rng.integers(12, 50))
-        problems.append(_random_polytope(rng, m, n, duplicate=bool(k % 2)))
-    for A, b, L in problems:
-        fast = projection.project_standard_form(A, b, L, compiled=True)
-        slow = projection.project_standard_form(A, b, L, compiled=False)
-        assert fast.status == slow.status == "ok"
-        assert fast.vertices.shape == slow.vertices.shape
-        np.testing.assert_allclose(fast.vertices, slow.vertices, rtol=0, atol=1e-12)
+def test_the_stances_polygons_have_the_support_values_of_highs():
+    for A, b, L in _stance_problems():
+        res = projection.project_standard_form(A, b, L)
+        assert res.status == "ok" and len(res.vertices) >= 4
+        for th in np.linspace(0.0, 2 * math.pi, 24, endpoint=False) + 0.013:
+            d = np.array([math.cos(th), math.sin(th)])
+            lp = linprog(-(d @ L), A_eq=A, b_eq=b, bounds=[(0, None)] * A.shape[1])
+            assert lp.status == 0
+            assert abs((res.vertices @ d).max() + lp.fun) <= 1e-9
 
 
-def test_the_compiled_turn_reports_unbounded_and_runaway_turns():
-    pytest.importorskip("numba")
+def test_unbounded_and_runaway_turns_are_reported():
     A = np.array([[1.0, 1.0, 0.0]])
     L = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
-    rays = []
-    for compiled in (True, False):
-        res = projection.project_standard_form(A, np.array([1.0]), L, compiled=compiled)
-        assert res.status == "unbounded"
-        assert res.ray is not None and math.isclose(float(np.linalg.norm(res.ray)), 1.0)
-        rays.append(res.ray)
-    np.testing.assert_allclose(rays[0], rays[1], atol=1e-15)
-    A, b, L = _random_polytope(np.random.default_rng(3), 5, 30)
-    for compiled in (True, False):
-        with pytest.raises(RuntimeError, match="parametric simplex did not terminate"):
-            projection.project_standard_form(A, b, L, max_pivots=2, compiled=compiled)
+    res = projection.project_standard_form(A, np.array([1.0]), L)
+    assert res.status == "unbounded"
+    assert res.ray is not None and math.isclose(float(np.linalg.norm(res.ray)), 1.0)
+    A, b, L = _stance_problems()[0]
+    with pytest.raises(RuntimeError, match=r"^parametric simplex did not terminate$"):
+        projection.project_standard_form(A, b, L, max_pivots=2)
 
 
-def _random_polytope(rng, m, n, duplicate=False):
-    """A bounded {x >= 0 : A x = b} (sum x = 1) with a feasible point; L random."""
-    A = rng.normal(size=(m, n))
-    A[-1] = 1.0
-    L = rng.normal(size=(2, n))
-    if duplicate:
-        A[:, 1] = A[:, 0]  # a duplicated column: ties in the turn
-        L[:, 1] = L[:, 0]
-    x0 = rng.exponential(size=n) * (rng.random(n) < 0.6)
-    x0[0] += 0.1
-    return A, A @ (x0 / x0.sum()), L
+def test_the_same_source_interpreted_gives_the_same_polygons():
+    """NUMBA_DISABLE_JIT=1 runs turn() as plain Python: the same vertices."""
+    here = [projection.project_standard_form(*p).vertices.tolist() for p in _stance_problems()]
+    script = f"""
+import json, sys
+sys.path.insert(0, {str(Path(__file__).parent)!r})
+from test_turn_kernel import _stance_problems
+from balance_sim.balance import projection
+print(json.dumps([projection.project_standard_form(*p).vertices.tolist()
+                  for p in _stance_problems()]))
+"""
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1", "PYTHONPATH": str(REPO)}
+    out = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, env=env, check=True
+    )
+    there = json.loads(out.stdout)
+    assert [len(v) for v in there] == [len(v) for v in here]
+    for a, b in zip(here, there, strict=True):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
