@@ -34,10 +34,9 @@ def _orthonormal(rot: NDArray[np.float64]) -> bool:
     """Tell whether ``rot^T rot`` is the identity: ``np.allclose(rot.T @ rot, I, atol=1e-6)``.
 
     The same test (``|g - i| <= atol + rtol |i|`` per entry of the Gram
-    matrix g, rtol = 1e-5, NaN rejected) on Python floats: a Contact is
-    built every tick, and allclose's array machinery (then ``rot.T @ rot``
-    and a loop over its nine entries) cost more than the rest of the
-    validation. g is symmetric, so its six distinct entries are tested.
+    matrix g, rtol = 1e-5, NaN rejected) on Python floats, on the six
+    distinct entries of the symmetric g (tests/balance/test_contact.py
+    checks it against numpy's allclose).
     """
     (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = rot.tolist()
     diag = 1e-6 + 1e-5  # atol + rtol * 1

@@ -7,22 +7,12 @@ set, N = 1 a point and N = 2 a segment.
 
 from __future__ import annotations
 
-import itertools
 import math
-from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 Points = NDArray[np.float64]
-
-
-def _cross(o: Points, a: Points, b: Points) -> float:
-    return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
-
-
-#: The grid (m) convex_hull snaps its input to (np.round to 12 decimals).
-_GRID = 1e-12
 
 
 def convex_hull(points: ArrayLike, tol: float = 1e-12) -> Points:
@@ -33,8 +23,7 @@ def convex_hull(points: ArrayLike, tol: float = 1e-12) -> Points:
 
     The points are snapped to a 1e-12 m grid first (points on one vertical
     line must sort by y, not by the rounding noise of their x), then sorted,
-    deduplicated and chained as Python floats: for the few points of a stance
-    (8 sole corners) that is several times faster than array operations.
+    deduplicated and chained.
 
     Args:
         points: (N, 2) points.
@@ -85,127 +74,6 @@ def _chain(seq: list[list[float]], tol: float) -> list[list[float]]:
                 break
         out.append(p)
     return out
-
-
-class ScaledHull:
-    """The convex hull of the images ``shift + scale * P`` of fixed points P.
-
-    For scale > 0 the hull of an image is the image of the hull, so it can be
-    found once for P and reused for every shift and scale: the paper's CSA is
-    ``A + S_c * conv(sole corners)`` with the corners fixed over a run and
-    only A and S_c changing with the hand's force. :meth:`image` returns the
-    very array :func:`convex_hull` returns for the image (bit for bit): the
-    same vertices, in the same order, snapped to the same grid.
-
-    That holds when every decision of the monotone chain on P is far from
-    its threshold compared to the grid: distinct sorted coordinates differ by
-    more than ``gap``, and each turn's cross product is either exactly zero
-    on an axis-parallel line (three equal x or y stay equal under the map)
-    or larger than ``turn`` in magnitude. ``gap`` and ``turn`` bound, 10
-    times over, what snapping to the 1e-12 m grid and the map's rounding
-    (< 1e-12 m per coordinate for coordinates below MAX_COORD) can do to the
-    decisions of the image's chain when scale >= MIN_SCALE. Otherwise (near
-    ties or nearly collinear points, a tiny or huge image) :meth:`image`
-    computes :func:`convex_hull` of the image.
-
-    Attributes:
-        points: (N, 2) the fixed points (a read-only copy), m.
-        index: Indices into ``points`` of the hull's vertices in the order of
-            :func:`convex_hull`, or None when the hull is not reused.
-    """
-
-    #: Smallest scale for which the hull of P is reused.
-    MIN_SCALE = 0.1
-    #: Largest coordinate (m) of an image for which the hull of P is reused.
-    MAX_COORD = 1e3
-
-    def __init__(self, points: ArrayLike, tol: float = 1e-12) -> None:
-        """Find the hull of ``points`` ((N, 2), m) and whether images can reuse it."""
-        pts = np.array(points, dtype=float).reshape(-1, 2)
-        pts.flags.writeable = False
-        self.points = pts
-        self.tol = float(tol)
-        self.index = _robust_hull_index(pts, self.tol)
-        if self.index is None:
-            self._vertices = pts[:0]
-            self._reach = math.inf
-        else:
-            self._vertices = pts[self.index]
-            self._reach = float(np.max(np.abs(pts))) if len(pts) else 0.0
-
-    def image(self, shift: Sequence[float] | Points, scale: float) -> Points:
-        """Return ``convex_hull(shift + scale * points)`` (shift (2,) m, scale >= 0)."""
-        s = float(scale)
-        sx, sy = shift
-        sx, sy = float(sx), float(sy)
-        # (the negated test is also True for NaN)
-        if not (
-            s >= self.MIN_SCALE
-            and abs(sx) + s * self._reach <= self.MAX_COORD
-            and abs(sy) + s * self._reach <= self.MAX_COORD
-        ):
-            return convex_hull(np.array([sx, sy]) + s * self.points, self.tol)
-        # the same operations as convex_hull's np.round(shift + scale * points, 12)
-        out = s * self._vertices
-        out += (sx, sy)
-        return np.round(out, 12, out=out)
-
-
-def _robust_hull_index(pts: Points, tol: float) -> list[int] | None:
-    """Return the hull's vertex indices if every chain decision is robust (ScaledHull)."""
-    n = len(pts)
-    if n < 3 or not np.all(np.isfinite(pts)):
-        return None
-    # what the map and the grid can move a coordinate by: half the grid plus the
-    # rounding of shift + scale * x below MAX_COORD (1.2e-13), rounded up
-    delta = _GRID
-    safety, s_min = 10.0, ScaledHull.MIN_SCALE
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    diam = float(np.hypot(*(hi - lo)))
-    # a sorted coordinate gap g becomes >= s g - 2 delta: must stay above tol
-    gap = safety * (2.0 * delta + tol) / s_min
-    # a cross product cr becomes s^2 cr + e, |e| <= 4 sqrt(2) delta s diam, and is
-    # compared with tol * (s span + 2 delta), span <= diam
-    turn = safety * ((6.0 * delta + tol) * diam / s_min + 2.0 * tol * delta / s_min**2)
-    order = np.lexsort((pts[:, 1], pts[:, 0])).tolist()
-    rows = pts.tolist()
-    kept = [order[0]]
-    for i, j in itertools.pairwise(order):
-        dx = rows[j][0] - rows[i][0]
-        dy = rows[j][1] - rows[i][1]
-        if dx == 0.0 and dy == 0.0:
-            continue  # an exact duplicate: dropped from the image too
-        if not (dx > gap or (dx == 0.0 and dy > gap)):
-            return None
-        kept.append(j)
-    if len(kept) < 3:
-        return None
-
-    def chain(seq: list[int]) -> list[int] | None:
-        out: list[int] = []
-        for k in seq:
-            px, py = rows[k]
-            while len(out) >= 2:
-                ox, oy = rows[out[-2]]
-                ax, ay = rows[out[-1]]
-                if (ox == ax == px) or (oy == ay == py):
-                    out.pop()  # exactly collinear along an axis: so is the image
-                    continue
-                cr = (ax - ox) * (py - oy) - (ay - oy) * (px - ox)
-                if abs(cr) <= turn:
-                    return None
-                if cr < 0.0:
-                    out.pop()
-                else:
-                    break
-            out.append(k)
-        return out
-
-    lower = chain(kept)
-    upper = chain(kept[::-1])
-    if lower is None or upper is None or len(lower) + len(upper) - 2 < 3:
-        return None
-    return lower[:-1] + upper[:-1]
 
 
 def _shoelace(rows: list[list[float]]) -> float:

@@ -1,97 +1,31 @@
-"""The CoM support area (CSA): where the CoM may be for static equilibrium.
+"""The CoM support area (CSA): where the CoM (x, y, world, m) may be for static equilibrium.
 
-Two methods, both returning a :class:`SupportArea`:
+Two methods, both returning a :class:`SupportArea` (docs/csa.md derives
+them and lists where they differ):
 
-``paper`` (Samadi et al., Sec. II). With the fixed contacts flat feet on one
-floor and every other contact's force known and applied at its contact point,
-Newton-Euler gives m g p_G^xy = sum_i (f_i^z p_i^xy - p_i^z f_i^xy), hence
+- ``paper`` (Samadi et al., Sec. II): with the fixed contacts flat feet on
+  one floor at height h and every other contact's force known (a prescribed
+  contact's normal force along its normal, a sliding one's plus kinetic
+  friction, :meth:`Contact.sliding_force`), c in A + S_c conv(sole corners),
+  A = sum (f^z p^xy - (p^z - h) f^xy) / (m g), S_c = 1 - sum f^z / (m g),
+  over the known contacts, scaled about the world origin. Outside those
+  assumptions it raises :class:`AssumptionError`.
+- ``exact``: the projection onto the CoM plane of the static-equilibrium
+  polytope, each wrench written as nonnegative corner forces on the edges of
+  square friction pyramids (:func:`build_equilibrium_lp`), traced by the
+  parametric simplex of :mod:`balance_sim.balance.projection`; the hull of
+  the soles for flat feet alone (its closed form).
 
-    p_G^xy in A + S_c * conv(foot corners),
-    A   = sum over known contacts of (f^z p^xy - (p^z - h) f^xy) / (m g),
-    S_c = 1 - sum over known contacts of f^z / (m g),
-
-scaled about the world origin, with h the floor height (the paper takes
-h = 0; subtracting h is the same formula in a frame whose origin is on the
-floor, exact because the horizontal forces sum to zero). A prescribed contact
-contributes its normal force only (normal_force * normal), a sliding one its
-normal force plus kinetic friction (:meth:`Contact.sliding_force`). Outside
-those assumptions :func:`support_area` raises :class:`AssumptionError`.
-
-``exact``. The projection onto the CoM (x, y) plane of the static-equilibrium
-polytope {(c, w_1..w_n)}: Newton-Euler with the CoM at c, each fixed contact's
-wrench in its cone with its normal-force bounds, a prescribed contact's normal
-force fixed and its tangential force and torques free in its cone, a sliding
-contact's force fixed (normal force plus kinetic friction) with its CoP free
-in the patch and the torque about the normal tied to the CoP,
-tau_z = mu (s_x tau_x + s_y tau_y) in the contact frame. Each wrench is
-written as nonnegative corner forces on the edges of square friction
-pyramids (the cone's generators, :func:`corner_force_span`; for a sliding
-contact the one force direction e_z - mu s at each corner), which leaves an
-LP with only 4 equality rows (force, yaw moment) plus one per force-prescribed
-contact or active bound; the polygon is traced exactly by a parametric
-simplex (:mod:`balance_sim.balance.projection`). For stances whose only
-contacts are fixed flat feet on one floor with no binding normal-force bound,
-the exact region is the convex hull of the sole corners (vertical corner
-forces realise any point of the hull; the tilting moments of horizontal
-forces at one height cancel because those forces sum to zero), and that
-closed form is used.
-
-Why the two differ (tests/balance/test_support_area.py shows each case):
-
-- The paper's region ignores the feet's friction: a large horizontal hand
-  force must be taken by the feet, and with little friction the exact region
-  shrinks or vanishes while the paper's only shifts.
-- It ignores the yaw moment: the feet must also balance the moment about the
-  vertical of every known horizontal force (a sliding hand's friction, a wall
-  push off the feet's centre line); near a vertex of the paper's region all
-  the weight sits on one sole corner, which cannot produce a yaw moment, so
-  the exact region loses a sliver there (thinner with more foot friction).
-- It applies each known force at its contact point: the exact region lets a
-  hand's CoP move in its pad, and moving the point of a horizontal force up
-  or down shifts the CoM by (height change) * F / (m g) (a few mm for the
-  wiping pad), so there the exact region reaches beyond the paper's.
-- It takes a prescribed contact's force as purely normal: the exact region
-  lets the tangential force use the contact's friction, so it can reach
-  farther than the paper's.
-- It needs coplanar flat feet: non-coplanar or tilted fixed contacts (a hand
-  held on a wall) make it refuse, while the exact projection handles them.
-
-Both methods agree (to rounding) for flat coplanar feet with ample friction
-when every other force is known, acts at a point and has no horizontal
-component (no yaw moment to balance). They also ignore (paper) or honour
-(exact) the contacts' normal-force bounds.
-
-Regions without bound. Internal forces (palms squeezing two walls) can make
-every CoM statically feasible: without ``com_bounds`` the region is then
-clipped to +-CLIP_HALF_SIZE m about the contacts' mean, ``clipped`` is set
-and a note says so. No static equilibrium gives an empty region
-(``is_empty``, vertices of shape (0, 2)).
-
-Speed (``balance-sim bench``, fresh Contact objects at every call): two
-feet and a hand take ~0.21 ms on the stance files and ~0.27-0.30 ms on
-generic (moved) copies of them, 11-16 times less than pypoman's Bretl
-projection on the same stances, which is also less accurate (its output
-merges vertices closer than 1 cm: up to 6 mm off); two feet alone take
-~0.04 ms (closed form). Of the 0.21 ms, ~0.15 ms is the turn (~25 pivots at
-~5 us, all call overhead on tiny arrays), ~0.02 ms building the LP (the
-contacts' local generators are cached per shape: only the pose is new) and
-~0.02 ms the DAQP start. Nothing is cached per Contact object: a new object
-with the same values costs the same.
-
-The paper's method costs ~12 us per call in the controller's loop (~45 us
-before): its feet checks and the hull of the sole corners depend only on the
-feet's poses and sizes, which stay put during a run, so they are kept for
-the last few sole geometries (keyed on the exact bytes of the feet's
-positions and rotations) and each call only maps the kept hull vertices by
-A + S_c x (:class:`polygon.ScaledHull`, which returns the very array the
-hull of the mapped corners would be, bit for bit).
+An unbounded region (internal forces) is clipped to the CoM box or to
++-CLIP_HALF_SIZE m about the contacts' mean (``clipped``); no equilibrium
+gives an empty region (``is_empty``). :func:`desired_com` picks the CoM the
+centroidal QP aims at.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -286,59 +220,55 @@ def known_force(contact: Contact) -> NDArray[np.float64]:
     return float(contact.normal_force) * contact.normal
 
 
-#: Sole geometry -> its checked floor height and sole-corner hull, most recent last.
-_FEET_CACHE: OrderedDict[tuple[object, ...], tuple[float, polygon.ScaledHull]] = OrderedDict()
-#: Stances whose feet the cache remembers (a run has one, or a few if a foot moves).
-_FEET_CACHE_SIZE = 8
+def _paper_feet(feet: Sequence[Contact]) -> tuple[float, NDArray[np.float64]]:
+    """Check the feet against the paper's assumptions; return the floor height and sole hull.
 
-
-def _feet_key(feet: Sequence[Contact]) -> tuple[object, ...]:
-    """Return what the feet's checks and corners depend on, exactly (array bytes)."""
-    return tuple(
-        (c.position.tobytes(), c.rotation.tobytes(), c.half_length, c.half_width) for c in feet
-    )
-
-
-def _paper_feet(feet: Sequence[Contact]) -> tuple[float, polygon.ScaledHull]:
-    """Check the feet against the paper's assumptions; return floor height and corner hull.
-
-    The result depends only on the feet's poses and sizes, so it is kept for
-    the last few sole geometries (keyed on the exact bytes of position and
-    rotation): in a run the feet stay put and only the hand's force changes.
+    A function of the feet's names, poses and sizes (:func:`_sole_hull`),
+    which stay put over a run while the hand's force changes.
 
     Raises:
         AssumptionError: a fixed contact is not a flat foot, or the feet are
-            not at one height (never cached: raised again every call).
+            not at one height.
     """
-    key = _feet_key(feet)
-    hit = _FEET_CACHE.get(key)
-    if hit is not None:
-        _FEET_CACHE.move_to_end(key)
-        return hit
-    for c in feet:
-        if c.normal[2] < _FLAT_COS:
+    return _sole_hull(
+        tuple(
+            (c.name, c.position.tobytes(), c.rotation.tobytes(), c.half_length, c.half_width)
+            for c in feet
+        )
+    )
+
+
+@lru_cache(maxsize=8)
+def _sole_hull(soles: tuple[tuple[str, bytes, bytes, float, float], ...]) -> tuple[float, NDArray]:
+    """Return the floor height and the hull of the sole corners of (name, p, R, X, Y) feet."""
+    feet = [
+        (name, np.frombuffer(p), np.frombuffer(R).reshape(3, 3), X, Y) for name, p, R, X, Y in soles
+    ]
+    for name, _, R, _, _ in feet:
+        if R[2, 2] < _FLAT_COS:
             raise AssumptionError(
-                f"contact '{c.name}' is fixed but not a flat foot on the floor (normal "
-                f"{np.round(c.normal, 4).tolist()}, not [0, 0, 1]): the paper's CSA needs "
+                f"contact '{name}' is fixed but not a flat foot on the floor (normal "
+                f"{np.round(R[:, 2], 4).tolist()}, not [0, 0, 1]): the paper's CSA needs "
                 "every fixed contact to be a flat foot on one common floor height; use "
                 "--method exact",
-                field=f"{c.name}.normal",
+                field=f"{name}.normal",
             )
-    h = float(feet[0].position[2])
-    for c in feet[1:]:
-        if abs(float(c.position[2]) - h) > _HEIGHT_TOL:
+    first, h = feet[0][0], float(feet[0][1][2])
+    for name, p, _, _, _ in feet[1:]:
+        if abs(float(p[2]) - h) > _HEIGHT_TOL:
             raise AssumptionError(
-                f"contact '{c.name}' is a flat foot at height {c.position[2]:.4f} m but "
-                f"'{feet[0].name}' is at {h:.4f} m: the paper's CSA needs every fixed "
-                "contact on one common floor height; use --method exact",
-                field=f"{c.name}.position",
+                f"contact '{name}' is a flat foot at height {p[2]:.4f} m but '{first}' is at "
+                f"{h:.4f} m: the paper's CSA needs every fixed contact on one common floor "
+                "height; use --method exact",
+                field=f"{name}.position",
             )
-    corners = np.vstack([c.corners()[:, :2] for c in feet])
-    value = (h, polygon.ScaledHull(corners))
-    _FEET_CACHE[key] = value
-    if len(_FEET_CACHE) > _FEET_CACHE_SIZE:
-        _FEET_CACHE.popitem(last=False)
-    return value
+    corners = [
+        (p + np.array([[X, Y, 0.0], [-X, Y, 0.0], [-X, -Y, 0.0], [X, -Y, 0.0]]) @ R.T)[:, :2]
+        for _, p, R, X, Y in feet
+    ]
+    hull = polygon.convex_hull(np.vstack(corners))
+    hull.flags.writeable = False
+    return h, hull
 
 
 def _paper(contacts: Sequence[Contact], mg: float) -> NDArray[np.float64]:
@@ -350,10 +280,8 @@ def _paper(contacts: Sequence[Contact], mg: float) -> NDArray[np.float64]:
             field="contact",
         )
     h, hull = _paper_feet(feet)
-    # A and S_c as Python floats: the same IEEE operations, in the same order, as
-    # shift += f_z p_xy - (p_z - h) f_xy on arrays (so the same bits), faster
-    shift_x = shift_y = 0.0
-    fz_known = 0.0
+    # A and S_c: the known forces' moments about the floor's origin and their share of the weight
+    shift_x = shift_y = fz_known = 0.0
     for c in contacts:
         if c.mode is ContactMode.FIXED:
             continue
@@ -364,10 +292,14 @@ def _paper(contacts: Sequence[Contact], mg: float) -> NDArray[np.float64]:
         shift_y += fz * py - dz * fy
         fz_known += fz
     S = 1.0 - fz_known / mg
-    if S < -1e-12:
-        # the known forces lift more than the weight: the feet would have to pull
+    if S < -1e-12:  # the known forces lift more than the weight (1e-12: their rounding)
         return np.zeros((0, 2))
-    return hull.image((shift_x / mg, shift_y / mg), max(S, 0.0))
+    if S <= 0.0:  # the feet carry nothing: one CoM
+        return np.array([[shift_x / mg, shift_y / mg]])
+    # the hull of the scaled and shifted corners is the scaled and shifted hull (S > 0)
+    out = S * hull
+    out += (shift_x / mg, shift_y / mg)
+    return out
 
 
 def _flat_feet_only(contacts: Sequence[Contact], mg: float) -> bool:

@@ -67,7 +67,7 @@ PYPOMAN_REPEATS = 21
 FRESH_SHIFT = 1e-3
 
 
-def _fresh_stances(
+def fresh_stances(
     contacts: Sequence[Contact], count: int, seed: int, shift: float
 ) -> Callable[[], list[Contact]]:
     """Return a function giving, at each call, the next of ``count`` newly built stances.
@@ -178,7 +178,8 @@ def equilibrium_hrep(
     )
 
 
-def _stances() -> dict[str, tuple[list[Contact], float, float]]:
+def stances() -> dict[str, tuple[list[Contact], float, float]]:
+    """Return the benchmark's stances by name: (contacts, mass, gravity)."""
     stance_dir = SCENARIO_DIR / "stances"
     push = load_stance(stance_dir / "push_wall.toml")
     wipe = load_stance(stance_dir / "wipe.toml")
@@ -199,7 +200,7 @@ def _entry(
     project_polytope: Callable[..., list[NDArray]] | None,
 ) -> dict[str, Any]:
     """Return one stance's figures; ``shift`` > 0 times moved copies of the stance."""
-    fresh = _fresh_stances(contacts, EXACT_REPEATS + 16 * PYPOMAN_REPEATS, seed, shift)
+    fresh = fresh_stances(contacts, EXACT_REPEATS + 16 * PYPOMAN_REPEATS, seed, shift)
     first = fresh()  # the stance the vertex counts and the comparison are taken on
     area = support_area(first, mass, gravity, method="exact")
     same = lambda: first  # noqa: E731
@@ -245,7 +246,7 @@ def bench_csa() -> dict[str, Any]:
     except ImportError:
         project_polytope = None
     out: dict[str, Any] = {}
-    for index, (name, (contacts, mass, gravity)) in enumerate(_stances().items()):
+    for index, (name, (contacts, mass, gravity)) in enumerate(stances().items()):
         out[name] = _entry(contacts, mass, gravity, 0.0, index, project_polytope)
         out[f"{name}_moved"] = _entry(
             contacts, mass, gravity, FRESH_SHIFT, 100 + index, project_polytope

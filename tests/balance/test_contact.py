@@ -151,19 +151,27 @@ def test_with_changes_validates_again():
         c.with_changes(friction=-1.0)
 
 
-def test_the_rotation_check_is_numpys_allclose_of_rt_r_and_the_identity():
-    from balance_sim.balance.contact import _orthonormal
-
+def test_a_rotation_is_accepted_when_numpys_allclose_of_rt_r_and_the_identity_holds():
     rng = np.random.default_rng(5)
     for scale in (0.0, 1e-8, 3e-7, 1e-6, 3e-6, 1e-5, 1e-3):
         for _ in range(50):
             q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
             rot = q + scale * rng.normal(size=(3, 3))
             expected = bool(np.allclose(rot.T @ rot, np.eye(3), atol=1e-6))
-            assert _orthonormal(rot) == expected
+            try:
+                Contact("c", np.zeros(3), rot, 0.1, 0.1, 0.5)
+                accepted = True
+            except InputError as exc:
+                assert (
+                    str(exc)
+                    == "'c.rotation': the rotation of contact 'c' must be a 3x3 rotation matrix"
+                )
+                accepted = False
+            assert accepted is expected
     bad = np.eye(3)
     bad[0, 1] = np.nan
-    assert not _orthonormal(bad)
+    with pytest.raises(InputError, match="must be a 3x3 rotation matrix"):
+        Contact("c", np.zeros(3), bad, 0.1, 0.1, 0.5)
 
 
 _CONTACT_FIELDS = (

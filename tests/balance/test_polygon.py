@@ -1,4 +1,4 @@
-"""Convex polygons: hull, area and centroid against independent references; ScaledHull."""
+"""Convex polygons: hull, area and centroid against independent references."""
 
 import math
 
@@ -67,50 +67,3 @@ def test_centroid_of_degenerate_polygons_is_the_vertex_mean():
     np.testing.assert_allclose(polygon.centroid([[0, 0], [1, 1], [2, 2 + 1e-17]]), [1, 1])
     with pytest.raises(ValueError, match="the empty polygon has no centroid"):
         polygon.centroid(np.zeros((0, 2)))
-
-
-def test_scaled_hull_is_the_hull_of_the_image_bit_for_bit():
-    rng = np.random.default_rng(1)
-    reused = 0
-    for trial in range(300):
-        if trial % 3 == 0:
-            pts = two_soles()  # axis-parallel collinear corners: exact, reused
-        elif trial % 3 == 1:
-            pts = two_soles(yaw=rng.uniform(-0.3, 0.3), dx=rng.uniform(-0.1, 0.1))
-        else:
-            pts = rng.normal(size=(int(rng.integers(3, 12)), 2)) * 0.2
-        hull = polygon.ScaledHull(pts)
-        reused += hull.index is not None
-        for _ in range(5):
-            shift = rng.normal(size=2) * 0.2
-            scale = float(rng.choice([0.0, 0.05, rng.uniform(0.1, 3.0), 1.0]))
-            expected = polygon.convex_hull(shift + scale * pts)
-            got = hull.image(shift, scale)
-            assert got.shape == expected.shape
-            np.testing.assert_array_equal(got, expected)
-    assert reused >= 250
-
-
-def test_scaled_hull_falls_back_on_near_ties_and_tiny_images():
-    # a corner 1e-13 m off its neighbour's x: its order after the 1e-12 m snapping
-    # depends on the map, so the hull is computed for each image
-    pts = two_soles()
-    pts[1, 0] += 1e-13
-    hull = polygon.ScaledHull(pts)
-    assert hull.index is None
-    rng = np.random.default_rng(2)
-    for _ in range(50):
-        shift, scale = rng.normal(size=2), float(rng.uniform(0.1, 2.0))
-        np.testing.assert_array_equal(
-            hull.image(shift, scale), polygon.convex_hull(shift + scale * pts)
-        )
-    # nearly collinear corners (a sole yawed by 1e-12 rad) are not reused either
-    assert polygon.ScaledHull(two_soles(yaw=1e-12)).index is None
-    # a reused hull still gives the point for scale 0 and a huge shift's hull
-    good = polygon.ScaledHull(two_soles())
-    assert good.index is not None
-    np.testing.assert_array_equal(good.image((0.3, -0.2), 0.0), [[0.3, -0.2]])
-    far = (2e3, 0.0)
-    np.testing.assert_array_equal(
-        good.image(far, 1.0), polygon.convex_hull(np.array(far) + two_soles())
-    )

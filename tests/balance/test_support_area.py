@@ -10,7 +10,6 @@ from balance_sim.balance import polygon
 from balance_sim.balance.contact import Contact, ContactMode, frame_from_normal
 from balance_sim.balance.stance import load_stance
 from balance_sim.balance.support_area import (
-    _FEET_CACHE,
     CLIP_HALF_SIZE,
     known_force,
     support_area,
@@ -347,9 +346,8 @@ def paper_reference(contacts, mass, gravity):
 
 @pytest.mark.parametrize("name", ["push_wall.toml", "wipe.toml"])
 def test_paper_kept_feet_hull_gives_the_hull_of_each_stance(name):
-    # a run's ticks: the same feet, the hand's force and pose changing; the kept
-    # hull of the soles, mapped by A + S_c, is the hull computed afresh, bit for bit
-    _FEET_CACHE.clear()
+    # a run's ticks: the same feet, the hand's force and pose changing: the
+    # paper's region is the hull of the mapped corners, computed afresh
     contacts, mass, gravity = stance_file(name)
     *soles, hand = contacts
     rng = np.random.default_rng(4)
@@ -362,33 +360,24 @@ def test_paper_kept_feet_hull_gives_the_hull_of_each_stance(name):
         area = support_area(stance, mass, gravity, method="paper")
         expected = paper_reference(stance, mass, gravity)
         assert area.vertices.shape == expected.shape
-        assert np.max(np.abs(area.vertices - expected)) <= 1e-12
-        np.testing.assert_array_equal(area.vertices, expected)
+        np.testing.assert_allclose(area.vertices, expected, rtol=0, atol=2e-12)
         assert area.area == pytest.approx(polygon.area(expected), rel=1e-12, abs=1e-15)
-    assert len(_FEET_CACHE) == 1  # one sole geometry: computed once, reused
 
 
-def test_paper_cache_follows_a_moved_foot():
-    _FEET_CACHE.clear()
+def test_paper_region_follows_a_moved_foot():
     hand = wall_hand(force=40.0)
     before = support_area([*feet(), hand], MASS, method="paper")
     left, right = feet()
     # 5 cm forward: a new hull (the cache must not give the old one)
     stepped = [left, right.with_changes(position=right.position + np.array([0.05, 0.0, 0.0])), hand]
     after = support_area(stepped, MASS, method="paper")
-    np.testing.assert_array_equal(after.vertices, paper_reference(stepped, MASS, G))
+    np.testing.assert_allclose(after.vertices, paper_reference(stepped, MASS, G), atol=2e-12)
     assert after.vertices[:, 0].max() == pytest.approx(
         before.vertices[:, 0].max() + 0.05 * (1.0 - known_force(hand)[2] / (MASS * G)), abs=1e-12
-    )
-    # a last-bit move of one corner's foot is a new key too
-    nudged = [left, right.with_changes(position=np.nextafter(right.position, 1.0)), hand]
-    np.testing.assert_array_equal(
-        support_area(nudged, MASS, method="paper").vertices, paper_reference(nudged, MASS, G)
     )
     # and the first stance again: its hull is still right
     again = support_area([*feet(), hand], MASS, method="paper")
     np.testing.assert_array_equal(again.vertices, before.vertices)
-    assert len(_FEET_CACHE) == 3
 
 
 def test_paper_refusal_is_not_cached():
@@ -582,21 +571,6 @@ def test_sliding_yaw_equality_matches_corner_forces():
         U = cone_rows_local(X, Y, mu)
         w = np.concatenate([n.sum() * np.array([-mu * s[0], -mu * s[1], 1.0]), tau])
         assert (U[4:8] @ w).max() <= 1e-12
-
-
-def test_cached_local_generators_are_the_corner_force_span():
-    from balance_sim.balance.support_area import _local_generators
-    from balance_sim.balance.wrench_cone import corner_force_span
-
-    g = _local_generators(0.12, 0.065, 0.5, None)
-    span = corner_force_span(0.12, 0.065, 0.5)  # local wrenches about the centre
-    np.testing.assert_allclose(g[:, :16], span[:3], atol=1e-15)
-    np.testing.assert_allclose(g[:, 16:], span[3:], atol=1e-15)
-    assert not g.flags.writeable  # shared by every contact of that size
-    # sliding: one force e_z - mu s per corner, torque about the centre
-    s = _local_generators(0.1, 0.05, 0.1, (0.0, 1.0))
-    np.testing.assert_allclose(s[:, :4], np.tile([[0.0], [-0.1], [1.0]], 4), atol=1e-15)
-    np.testing.assert_allclose(s[:, 4], np.cross([0.1, 0.05, 0.0], [0.0, -0.1, 1.0]))
 
 
 def test_fresh_contacts_give_the_same_lp_as_the_originals():

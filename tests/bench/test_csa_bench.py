@@ -3,12 +3,12 @@
 import numpy as np
 
 from balance_sim.balance.support_area import support_area
-from balance_sim.bench.csa import FRESH_SHIFT, _fresh_stances, _stances
+from balance_sim.bench.csa import FRESH_SHIFT, fresh_stances, stances
 
 
 def test_fresh_stances_are_new_objects_with_the_same_values():
-    contacts, mass, gravity = _stances()["push_wall"]
-    nxt = _fresh_stances(contacts, 3, seed=0, shift=0.0)
+    contacts, mass, gravity = stances()["push_wall"]
+    nxt = fresh_stances(contacts, 3, seed=0, shift=0.0)
     a, b = nxt(), nxt()
     for x, y, c in zip(a, b, contacts, strict=True):
         assert x is not y and x is not c
@@ -21,8 +21,8 @@ def test_fresh_stances_are_new_objects_with_the_same_values():
 
 
 def test_moved_stances_stay_within_the_shift_and_on_their_planes():
-    contacts, mass, gravity = _stances()["feet"]
-    nxt = _fresh_stances(contacts, 20, seed=1, shift=FRESH_SHIFT)
+    contacts, mass, gravity = stances()["feet"]
+    nxt = fresh_stances(contacts, 20, seed=1, shift=FRESH_SHIFT)
     moves = []
     for _ in range(20):
         for x, c in zip(nxt(), contacts, strict=True):
