@@ -8,8 +8,7 @@ Conventions (see ../shared/paper/READING-NOTES.md):
   Hand on a wall in front of the robot (wall at +x): normal (-1, 0, 0).
 - A contact wrench is what the environment exerts on the robot: force first,
   then torque, world coordinates, torque about the contact point (the centre
-  of the rectangle). :func:`wrench_to_origin` moves it to the world origin for
-  the Newton-Euler sum.
+  of the rectangle).
 """
 
 from __future__ import annotations
@@ -373,13 +372,3 @@ class Contact:
         }
         fields.update(changes)
         return Contact(**fields)  # type: ignore[arg-type]
-
-
-def wrench_to_origin(position: ArrayLike) -> NDArray[np.float64]:
-    """Return the 6x6 map from a wrench about ``position`` to the wrench about the origin.
-
-    [f; tau_O] = [[I, 0], [[p]x, I]] [f; tau_p].
-    """
-    out = np.eye(6)
-    out[3:, :3] = skew(position)
-    return out

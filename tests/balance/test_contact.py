@@ -10,7 +10,6 @@ from balance_sim.balance.contact import (
     ContactMode,
     frame_from_normal,
     skew,
-    wrench_to_origin,
 )
 from balance_sim.exceptions import InputError
 
@@ -67,14 +66,6 @@ def test_local_and_world_wrench_maps_are_inverse_rotations():
     np.testing.assert_allclose(c.world_to_local() @ W, w, atol=1e-12)
     np.testing.assert_allclose(W[:3], c.rotation @ w[:3])
     np.testing.assert_allclose(W[3:], c.rotation @ w[3:])
-
-
-def test_wrench_to_origin_adds_the_moment_of_the_force():
-    p = np.array([0.45, -0.2, 1.0])
-    f, tau = np.array([-60.0, 1.0, 2.0]), np.array([0.1, 0.2, 0.3])
-    out = wrench_to_origin(p) @ np.concatenate([f, tau])
-    np.testing.assert_allclose(out[:3], f)
-    np.testing.assert_allclose(out[3:], np.cross(p, f) + tau)
 
 
 def test_sliding_force_is_on_the_cone_edge_against_the_motion():

@@ -86,11 +86,6 @@ def block_key(contact: Contact) -> tuple[ContactMode, float, float, float, float
     )
 
 
-def mode_block(contact: Contact) -> ModeBlock:
-    """Return the contact's block."""
-    return block(*block_key(contact))
-
-
 @lru_cache(maxsize=64)
 def block(
     mode: ContactMode, X: float, Y: float, mu: float, f_min: float, f_max: float | None

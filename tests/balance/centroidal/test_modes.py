@@ -9,12 +9,17 @@ import pytest
 from qp_reference import hand
 
 from balance_sim.balance.centroidal.modes import (
-    mode_block,
+    block,
+    block_key,
     normal_force_violation,
     tick_parameters,
 )
 from balance_sim.balance.contact import ContactMode
 from balance_sim.balance.wrench_cone import corner_force_span
+
+
+def mode_block(contact):
+    return block(*block_key(contact))
 
 
 def test_a_fixed_block_is_the_cone_of_corner_forces_with_its_force_bounds():
