@@ -14,21 +14,24 @@ with the stance changing slightly every tick:
   that only the normal force changes (the vectors of the QP, not its
   matrices).
 
-The feet are the same Contact objects every tick (they do not move), which
-is how a controller calls :class:`CentroidalQP`.
+The feet are the same Contact objects every tick (they do not move); the
+palm is a new one. Every tick's problem is built from scratch.
 
 For each stance the median time of ``CentroidalQP.solve_contacts`` (build and
-solve, warm-started, one object kept alive: the call a controller makes) is
-compared with the solve time alone of daqp, quadprog and osqp through
-qpsolvers, on copies of the very matrices our build produced at the same
-ticks (the reduced problem, built outside the timed call).
+solve, one object kept alive: the call a controller makes, from the
+contacts to the certified solution point; the result's CoM and wrench
+objects are read off that point when first asked for, as the alternatives'
+figures stop at their solution vector) is compared with the solve time alone
+of daqp, quadprog and osqp through qpsolvers, on the very problem our build
+produced at the same tick (its one-sided rows formed outside the timed
+call), timed in alternation with ours on the same ticks.
 ``ratio_vs_best_alternative`` = our build+solve / the fastest alternative's
-solve; ``qp_ratio_vs_best_alternative`` is the largest of the stances'
-ratios (the worst case). ``ours_paths`` gives the fraction of ticks that
-each path of :class:`CentroidalQP` answered (``active-set``: one KKT solve on
-the previous tick's active set, certified; ``proxsuite``: the solver of
-record), and ``proxsuite_only_*`` the same loop with the active-set path off
-(every tick through proxsuite), in the same run.
+solve; ``qp_ratio_vs_best_alternative`` is the largest of the push-wall and
+wipe ratios (the worst case). ``ours_paths`` gives the fraction of ticks
+that each path of :class:`CentroidalQP` answered (``active-set``: the
+previous tick's active set, certified; ``proxsuite``: the solver of record),
+and ``proxsuite_only_*`` the same loop with the active-set path off (every
+tick through proxsuite, polished), in the same run.
 """
 
 from __future__ import annotations
