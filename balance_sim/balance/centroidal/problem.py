@@ -56,22 +56,22 @@ class CentroidalSettings:
 
     def __post_init__(self) -> None:
         for label in ("mass", "gravity", "com_weight", "wrench_weight"):
-            value = getattr(self, label)
-            if not isinstance(value, int | float) or not math.isfinite(value) or value <= 0.0:
-                raise InputError(f"{label} must be a finite number > 0; got {value!r}", field=label)
-            object.__setattr__(self, label, float(value))
-        if not isinstance(self.com_height, int | float) or not math.isfinite(self.com_height):
-            raise InputError(
-                f"com_height must be a finite number, m; got {self.com_height!r}",
-                field="com_height",
-            )
-        object.__setattr__(self, "com_height", float(self.com_height))
+            value = _number(self, label)
+            if not value > 0.0:
+                raise InputError(
+                    f"{label} must be a finite number > 0; got {getattr(self, label)!r}",
+                    field=label,
+                )
+        _number(self, "com_height")
         if self.com_bounds is not None:
-            bx = np.array(self.com_bounds, dtype=float)
+            try:
+                bx = np.array(self.com_bounds, dtype=float)
+            except (TypeError, ValueError):
+                bx = np.zeros(0)
             if bx.shape != (2, 2) or not np.all(np.isfinite(bx)) or np.any(bx[:, 0] > bx[:, 1]):
                 raise InputError(
                     "com_bounds must be [[xmin, xmax], [ymin, ymax]] with finite numbers and "
-                    f"min <= max, m; got {bx.tolist()}",
+                    f"min <= max, m; got {self.com_bounds!r}",
                     field="com_bounds",
                 )
             bx.flags.writeable = False
@@ -167,6 +167,20 @@ class CentroidalProblem:
         G = np.vstack([self.C[upper], -self.C[lower]])
         h = np.concatenate([self.u[upper], -self.l[lower]])
         return G, h
+
+
+def _number(settings: CentroidalSettings, label: str) -> float:
+    """Set ``label`` to its value as a float and return it; raise InputError unless finite."""
+    value = getattr(settings, label)
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        number = math.nan
+    if not math.isfinite(number):
+        unit = ", m" if label == "com_height" else " > 0"
+        raise InputError(f"{label} must be a finite number{unit}; got {value!r}", field=label)
+    object.__setattr__(settings, label, number)
+    return number
 
 
 def check_contacts(contacts: Sequence[Contact]) -> None:

@@ -79,9 +79,13 @@ class CentroidalQP:
         wrench_weight: float = 1.0,
         active_set: bool = True,
     ):
-        bounds = None if com_bounds is None else np.asarray(com_bounds, dtype=float)
         self.settings = CentroidalSettings(
-            mass, gravity, com_height, bounds, com_weight, wrench_weight
+            mass,
+            gravity,
+            com_height,
+            com_bounds,  # type: ignore[arg-type]
+            com_weight,
+            wrench_weight,
         )
         self.active_set = bool(active_set)
         # the last solved tick's point and active set
