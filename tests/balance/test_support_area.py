@@ -574,7 +574,7 @@ def test_sliding_yaw_equality_matches_corner_forces():
 
 
 def test_fresh_contacts_give_the_same_lp_as_the_originals():
-    from balance_sim.balance.support_area import build_equilibrium_lp
+    from balance_sim.balance.equilibrium_lp import build_equilibrium_lp
 
     for name in ("push_wall.toml", "wipe.toml"):
         stance = load_stance(STANCES / name)

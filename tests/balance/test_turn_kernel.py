@@ -14,8 +14,8 @@ import pytest
 from scipy.optimize import linprog
 
 from balance_sim.balance import projection, turn_kernel
+from balance_sim.balance.equilibrium_lp import build_equilibrium_lp
 from balance_sim.balance.stance import load_stance
-from balance_sim.balance.support_area import build_equilibrium_lp
 from balance_sim.scenario import SCENARIO_DIR
 
 REPO = Path(__file__).resolve().parents[2]
