@@ -8,8 +8,7 @@ Conventions (see ../shared/paper/READING-NOTES.md):
   Hand on a wall in front of the robot (wall at +x): normal (-1, 0, 0).
 - A contact wrench is what the environment exerts on the robot: force first,
   then torque, world coordinates, torque about the contact point (the centre
-  of the rectangle). :func:`wrench_to_origin` moves it to the world origin for
-  the Newton-Euler sum.
+  of the rectangle).
 """
 
 from __future__ import annotations
@@ -34,10 +33,9 @@ def _orthonormal(rot: NDArray[np.float64]) -> bool:
     """Tell whether ``rot^T rot`` is the identity: ``np.allclose(rot.T @ rot, I, atol=1e-6)``.
 
     The same test (``|g - i| <= atol + rtol |i|`` per entry of the Gram
-    matrix g, rtol = 1e-5, NaN rejected) on Python floats: a Contact is
-    built every tick, and allclose's array machinery (then ``rot.T @ rot``
-    and a loop over its nine entries) cost more than the rest of the
-    validation. g is symmetric, so its six distinct entries are tested.
+    matrix g, rtol = 1e-5, NaN rejected) on Python floats, on the six
+    distinct entries of the symmetric g (tests/balance/test_contact.py
+    checks it against numpy's allclose).
     """
     (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = rot.tolist()
     diag = 1e-6 + 1e-5  # atol + rtol * 1
@@ -374,13 +372,3 @@ class Contact:
         }
         fields.update(changes)
         return Contact(**fields)  # type: ignore[arg-type]
-
-
-def wrench_to_origin(position: ArrayLike) -> NDArray[np.float64]:
-    """Return the 6x6 map from a wrench about ``position`` to the wrench about the origin.
-
-    [f; tau_O] = [[I, 0], [[p]x, I]] [f; tau_p].
-    """
-    out = np.eye(6)
-    out[3:, :3] = skew(position)
-    return out

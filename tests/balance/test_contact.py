@@ -10,7 +10,6 @@ from balance_sim.balance.contact import (
     ContactMode,
     frame_from_normal,
     skew,
-    wrench_to_origin,
 )
 from balance_sim.exceptions import InputError
 
@@ -67,14 +66,6 @@ def test_local_and_world_wrench_maps_are_inverse_rotations():
     np.testing.assert_allclose(c.world_to_local() @ W, w, atol=1e-12)
     np.testing.assert_allclose(W[:3], c.rotation @ w[:3])
     np.testing.assert_allclose(W[3:], c.rotation @ w[3:])
-
-
-def test_wrench_to_origin_adds_the_moment_of_the_force():
-    p = np.array([0.45, -0.2, 1.0])
-    f, tau = np.array([-60.0, 1.0, 2.0]), np.array([0.1, 0.2, 0.3])
-    out = wrench_to_origin(p) @ np.concatenate([f, tau])
-    np.testing.assert_allclose(out[:3], f)
-    np.testing.assert_allclose(out[3:], np.cross(p, f) + tau)
 
 
 def test_sliding_force_is_on_the_cone_edge_against_the_motion():
@@ -151,19 +142,27 @@ def test_with_changes_validates_again():
         c.with_changes(friction=-1.0)
 
 
-def test_the_rotation_check_is_numpys_allclose_of_rt_r_and_the_identity():
-    from balance_sim.balance.contact import _orthonormal
-
+def test_a_rotation_is_accepted_when_numpys_allclose_of_rt_r_and_the_identity_holds():
     rng = np.random.default_rng(5)
     for scale in (0.0, 1e-8, 3e-7, 1e-6, 3e-6, 1e-5, 1e-3):
         for _ in range(50):
             q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
             rot = q + scale * rng.normal(size=(3, 3))
             expected = bool(np.allclose(rot.T @ rot, np.eye(3), atol=1e-6))
-            assert _orthonormal(rot) == expected
+            try:
+                Contact("c", np.zeros(3), rot, 0.1, 0.1, 0.5)
+                accepted = True
+            except InputError as exc:
+                assert (
+                    str(exc)
+                    == "'c.rotation': the rotation of contact 'c' must be a 3x3 rotation matrix"
+                )
+                accepted = False
+            assert accepted is expected
     bad = np.eye(3)
     bad[0, 1] = np.nan
-    assert not _orthonormal(bad)
+    with pytest.raises(InputError, match="must be a 3x3 rotation matrix"):
+        Contact("c", np.zeros(3), bad, 0.1, 0.1, 0.5)
 
 
 _CONTACT_FIELDS = (
