@@ -291,20 +291,20 @@ def run_scenario(
         The run's result; its status says whether the robot stayed balanced.
     """
     sc = loaded.scenario
-    if controller_factory is None:
-        from balance_sim.control.factory import make_controller
-
-        controller_factory = make_controller
-    kind = str(sc.controller.get("kind", "centroidal-qp"))
+    kind = sc.controller.kind
     plant = Plant(scene=scene_config(sc), force_average=sc.robot.force_sensor_filter != "none")
     if sc.stance.feet_width is not None:  # start with the feet apart
         from balance_sim.control.stance import stance_qpos
 
         plant.reset(stance_qpos(plant.model, sc.stance.feet_width))
     faults = FaultInjector.from_scenario(sc, plant, loaded.source)  # mass errors: now
-    controller = controller_factory(
-        sc, loaded.source, ground_truth=lambda: plant.ground_truth(with_contacts=False)
-    )
+    truth = lambda: plant.ground_truth(with_contacts=False)  # noqa: E731
+    if controller_factory is None:
+        from balance_sim.scenario import build_controller
+
+        controller = build_controller(loaded, ground_truth=truth)
+    else:
+        controller = controller_factory(sc, loaded.source, ground_truth=truth)
     if progress is None:
         progress = sys.stderr.isatty()
 
@@ -644,7 +644,7 @@ def _metrics(
 def _wipe_path(sc: Scenario) -> Any:
     from balance_sim.control.wipe_path import WipePath
 
-    return WipePath.from_scenario(sc)
+    return WipePath.for_hold(sc.wipe, sc.force, (sc.scene.palm_lateral, sc.scene.palm_height))
 
 
 def _wipe_metrics(s: RunSeries) -> dict[str, Any]:

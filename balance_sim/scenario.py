@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +20,8 @@ from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from balance_sim.control.config import ControllerConfig
+from balance_sim.control.spec import ContactSpec, ControllerSpec, ForceProfile, WallSpec, WipeSpec
 from balance_sim.exceptions import InputError
 from balance_sim.sim.faults import Fault, check_fault_tables
 from balance_sim.validation import load_toml, validate
@@ -87,65 +88,6 @@ class SceneSpec(_Strict):
     wall_timeconst: Annotated[float, Field(ge=0.002, le=1.0, allow_inf_nan=False)] = 0.01
 
 
-class ContactSpec(_Strict):
-    """A contact of the scenario, on a robot site.
-
-    Attributes:
-        name: Unique contact name.
-        site: Robot site that carries the contact frame (r_sole, l_sole,
-            r_palm, l_palm).
-        half_length: X, m, along the contact's length direction.
-        half_width: Y, m.
-        friction: The friction coefficient the controller assumes.
-        mode: fixed | prescribed | sliding during the contact's active phase.
-        min_normal_force: Lower bound on the normal force, N.
-        max_normal_force: Upper bound on the normal force, N; unbounded when absent.
-    """
-
-    name: Annotated[str, Field(min_length=1)]
-    site: Literal["r_sole", "l_sole", "r_palm", "l_palm"]
-    half_length: NonNegative
-    half_width: NonNegative
-    friction: NonNegative
-    mode: Literal["fixed", "prescribed", "sliding"] = "fixed"
-    min_normal_force: NonNegative = 0.0
-    max_normal_force: Positive | None = None
-
-
-class ForceProfile(_Strict):
-    """The hand's normal-force reference, a trapezoid after an approach.
-
-    Phases: ``approach`` (reach the wall and detect contact), ``ramp_up`` from
-    0 to ``target``, ``hold``, ``ramp_down`` to 0, ``rest`` (release and stand).
-
-    Attributes:
-        target: Peak normal force, N.
-        approach: s.
-        ramp_up: s.
-        hold: s.
-        ramp_down: s.
-        rest: s.
-        contact_threshold: Normal force that counts as contact detected, N.
-        tolerance: The hold counts as reached when its mean normal force is
-            within this of ``target``, N; otherwise the run's status is
-            "force-not-reached" (the fixed-CoM baseline's failure).
-    """
-
-    target: NonNegative = 60.0
-    approach: Positive = 3.0
-    ramp_up: Positive = 3.0
-    hold: Positive = 5.0
-    ramp_down: Positive = 3.0
-    rest: Positive = 2.0
-    contact_threshold: Positive = 3.0
-    tolerance: Positive = 2.0
-
-    @property
-    def total(self) -> float:
-        """Sum of the phases, s."""
-        return self.approach + self.ramp_up + self.hold + self.ramp_down + self.rest
-
-
 class StanceSpec(_Strict):
     """How the robot stands at the start.
 
@@ -159,91 +101,6 @@ class StanceSpec(_Strict):
     """
 
     feet_width: Annotated[float, Field(ge=0.14, le=0.6, allow_inf_nan=False)] | None = None
-
-
-class WipeSpec(_Strict):
-    """The ``[wipe]`` table: the palm slides along the wall during the force hold.
-
-    The palm presses at (``scene.palm_lateral``, ``scene.palm_height``) on the
-    wall; ``start`` seconds into the hold it starts to slide along the path
-    and stops at its end, still pressing; the hold then goes on until the
-    ramp down. Every motion starts and ends at rest: the speed rises to
-    ``speed`` over ``accel_time`` (a quarter sine) and falls the same way.
-
-    Attributes:
-        pattern: "strokes": horizontal back-and-forth strokes along the wall
-            (the first one towards +y), each ``stroke_length`` long; "circle":
-            ``turns`` turns of a circle of ``radius`` whose centre is
-            ``radius`` above the press point, starting there towards +y.
-        start: Time from the start of the hold to the start of sliding, s.
-        speed: Cruise speed along the path, m/s.
-        accel_time: Time from rest to ``speed`` (and back), s.
-        stroke_length: m (strokes).
-        strokes: Number of strokes (strokes).
-        radius: m (circle).
-        turns: Number of turns (circle).
-        friction_source: Kinetic friction coefficient the centroidal QP uses
-            for the sliding palm: "configured" (the palm contact's
-            ``friction``) or "estimated" (the online estimate from the
-            measured tangential / normal force ratio; both are logged).
-        estimate_time: Time constant of the online friction estimate, s.
-        min_speed: Planned speed below which the palm counts as sticking
-            (at a stroke's reversal): its contact is prescribed (friction
-            free in the cone) instead of sliding, m/s.
-        preview: The centroidal QP takes the sliding direction from the
-            path this far ahead, s. The friction flips when a stroke
-            reverses, but the CoM follows its target with a lag (the
-            reference filter's ``controller.com.filter_time`` and the CoM
-            loop); meanwhile the soles' CoPs carry the moment. Previewing by
-            about half that lag splits the mismatch before and after the
-            reversal.
-    """
-
-    pattern: Literal["strokes", "circle"] = "strokes"
-    start: NonNegative = 1.0
-    speed: Annotated[float, Field(gt=0.0, le=0.5, allow_inf_nan=False)] = 0.1
-    accel_time: Annotated[float, Field(gt=0.0, le=5.0, allow_inf_nan=False)] = 0.5
-    stroke_length: Annotated[float, Field(gt=0.0, le=0.6, allow_inf_nan=False)] = 0.3
-    strokes: Annotated[int, Field(ge=1, le=1000)] = 4
-    radius: Annotated[float, Field(gt=0.0, le=0.3, allow_inf_nan=False)] = 0.1
-    turns: Annotated[float, Field(gt=0.0, le=100.0, allow_inf_nan=False)] = 1.0
-    friction_source: Literal["configured", "estimated"] = "configured"
-    estimate_time: Positive = 0.5
-    min_speed: Positive = 0.01
-    preview: Annotated[float, Field(ge=0.0, le=5.0, allow_inf_nan=False)] = 0.0
-
-    @property
-    def segment_length(self) -> float:
-        """Length of one motion from rest to rest, m (a stroke, or the whole circle)."""
-        if self.pattern == "strokes":
-            return self.stroke_length
-        return 2.0 * math.pi * self.radius * self.turns
-
-    @property
-    def segments(self) -> int:
-        """Number of motions from rest to rest."""
-        return self.strokes if self.pattern == "strokes" else 1
-
-    @property
-    def segment_time(self) -> float:
-        """Duration of one motion, s: L / v + 2 T_a (1 - 2 / pi)."""
-        return self.segment_length / self.speed + 2.0 * self.accel_time * (1.0 - 2.0 / math.pi)
-
-    @property
-    def duration(self) -> float:
-        """Sliding time, s."""
-        return self.segments * self.segment_time
-
-    @model_validator(mode="after")
-    def _reaches_speed(self) -> WipeSpec:
-        need = 4.0 * self.accel_time * self.speed / math.pi
-        if self.segment_length < need:
-            raise ValueError(
-                f"a {self.pattern} motion of {self.segment_length:.3g} m is too short to reach "
-                f"speed {self.speed} m/s and stop again within accel_time {self.accel_time} s: "
-                f"it needs >= 4 accel_time speed / pi = {need:.3g} m"
-            )
-        return self
 
 
 class Bound(_Strict):
@@ -265,15 +122,16 @@ class Scenario(_Strict):
         timestep: Physics timestep, s; must divide the control period.
         robot: See :class:`RobotSpec`.
         scene: See :class:`SceneSpec`.
-        contact: The contacts, see :class:`ContactSpec`.
-        force: See :class:`ForceProfile`.
-        controller: Controller settings and gains: a table whose fields the
-            controller validates (see :mod:`balance_sim.control.config`).
+        contact: The contacts, see :class:`~balance_sim.control.spec.ContactSpec`.
+        force: See :class:`~balance_sim.control.spec.ForceProfile`.
+        controller: Controller settings and gains, see
+            :class:`~balance_sim.control.config.ControllerConfig`.
         success: Success criteria: metric name -> allowed range.
         fault: Faults injected on purpose (``[[fault]]`` tables), see
             :mod:`balance_sim.sim.faults`.
         stance: See :class:`StanceSpec`.
-        wipe: See :class:`WipeSpec`; absent: the palm only pushes.
+        wipe: See :class:`~balance_sim.control.spec.WipeSpec`; absent: the palm
+            only pushes.
     """
 
     name: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")]
@@ -286,7 +144,7 @@ class Scenario(_Strict):
     scene: SceneSpec = SceneSpec()
     contact: Annotated[list[ContactSpec], Field(min_length=1)]
     force: ForceProfile = ForceProfile()
-    controller: dict[str, Any] = Field(default_factory=dict)
+    controller: ControllerConfig = ControllerConfig()
     success: dict[str, Bound] = Field(default_factory=dict)
     fault: list[Fault] = Field(default_factory=list)
     stance: StanceSpec = StanceSpec()
@@ -363,10 +221,35 @@ def build_controller(
         loaded: The validated scenario.
         ground_truth: The plant's ground truth; used only by the
             "ground-truth" observer (``robot.observer``).
+
+    Raises:
+        InputError: the scenario lacks a contact the controller needs (field
+            ``contact``).
     """
     from balance_sim.control.factory import make_controller
 
-    return make_controller(loaded.scenario, loaded.source, ground_truth=ground_truth)
+    return make_controller(controller_spec(loaded), ground_truth=ground_truth)
+
+
+def controller_spec(loaded: LoadedScenario) -> ControllerSpec:
+    """Return the controller's specification composed from a validated scenario.
+
+    Raises:
+        InputError: the scenario lacks a contact the controller needs (field
+            ``contact``).
+    """
+    sc = loaded.scenario
+    return ControllerSpec(
+        contacts=tuple(sc.contact),
+        force=sc.force,
+        wall=WallSpec(sc.scene.wall_distance, sc.scene.palm_height, sc.scene.palm_lateral),
+        config=sc.controller,
+        control_period=sc.control_period,
+        observer=sc.robot.observer,
+        wipe=sc.wipe,
+        feet_width=sc.stance.feet_width,
+        source=str(loaded.source),
+    )
 
 
 #: Deepest chain of ``extends`` (a file that extends a file that extends ...).

@@ -3,10 +3,9 @@
 import numpy as np
 import pytest
 
-from balance_sim.control.factory import make_controller
 from balance_sim.control.stance import stance_qpos
 from balance_sim.runner import run_scenario, scene_config
-from balance_sim.scenario import SCENARIO_DIR, load_scenario
+from balance_sim.scenario import SCENARIO_DIR, build_controller, load_scenario
 from balance_sim.sim.plant import Plant
 
 
@@ -16,7 +15,7 @@ def _csa_width(name):
     plant = Plant(scene=scene_config(sc))
     if sc.stance.feet_width is not None:
         plant.reset(stance_qpos(plant.model, sc.stance.feet_width))
-    ctl = make_controller(sc, loaded.source)
+    ctl = build_controller(loaded)
     ctl.reset(plant.read())
     out = ctl.step(plant.read(), 0.0)
     area = out.telemetry.support_area

@@ -141,10 +141,10 @@ def _wrap_step(plant: Any, samples: list[float]) -> None:
 
 
 def _factory(wrap: Callable[[Controller], None]) -> Any:
-    from balance_sim.control.factory import make_controller
+    from balance_sim.scenario import build_controller
 
     def factory(scenario: Scenario, source: Path, *, ground_truth: Any) -> Controller:
-        controller = make_controller(scenario, source, ground_truth=ground_truth)
+        controller = build_controller(LoadedScenario(scenario, source), ground_truth=ground_truth)
         wrap(controller)
         return controller
 

@@ -127,7 +127,7 @@ def execute(path: Path, overrides: dict[str, Any], args: argparse.Namespace) -> 
 
     loaded = load_scenario(path, overrides)
     sc = loaded.scenario
-    kind = str(sc.controller.get("kind", "centroidal-qp"))
+    kind = sc.controller.kind
     out = args.out if args.out is not None else Path("runs") / f"{sc.name}-{kind}"
     on_tick = _viewer_hook() if args.viewer else None
     result = run_scenario(loaded, out_dir=out, log=not args.no_log, on_tick=on_tick)

@@ -6,25 +6,25 @@ stabilizer it says so; the others are our choices, with the reason next to
 them. The IK is first order (mink): a task "stiffness" K (1/s) becomes the
 mink task gain ``min(1, K * dt)``, i.e. the task's error decays as exp(-K t).
 
-Validate a scenario's table with :func:`controller_config`, which names the
-file and the field on error (``controller.hand.admittance_push``).
+The scenario file's ``[controller]`` table is a :class:`ControllerConfig`,
+validated when the file is loaded (errors name the file and the field,
+``controller.hand.admittance_push``).
 """
 
 from __future__ import annotations
 
-from pathlib import Path
-from typing import Any, Literal
+from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from balance_sim.validation import validate
 
+class StrictModel(BaseModel):
+    """A table of a file a user writes: unknown fields refused, frozen once validated."""
 
-class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
-class ComGains(_Strict):
+class ComGains(StrictModel):
     """CoM task and the smoothing of its reference.
 
     Attributes:
@@ -54,7 +54,7 @@ class ComGains(_Strict):
     filter_time: float = Field(default=0.5, ge=0.0, le=2.0, allow_inf_nan=False)
 
 
-class PostureGains(_Strict):
+class PostureGains(StrictModel):
     """Posture task towards half-sitting.
 
     Attributes:
@@ -76,7 +76,7 @@ class PostureGains(_Strict):
     stiffness: float = Field(default=0.3, ge=0.0, le=200.0, allow_inf_nan=False)
 
 
-class FeetGains(_Strict):
+class FeetGains(StrictModel):
     """Both sole tasks (fixed contacts).
 
     Attributes:
@@ -92,7 +92,7 @@ class FeetGains(_Strict):
     stiffness: float = Field(default=20.0, gt=0.0, le=200.0, allow_inf_nan=False)
 
 
-class WaistGains(_Strict):
+class WaistGains(StrictModel):
     """Waist (floating base) and torso orientation tasks: keep them upright.
 
     Attributes:
@@ -111,7 +111,7 @@ class WaistGains(_Strict):
     stiffness: float = Field(default=2.0, ge=0.0, le=200.0, allow_inf_nan=False)
 
 
-class HandGains(_Strict):
+class HandGains(StrictModel):
     """Right palm: reach, admittance along the wall normal, compliance in the wall plane.
 
     Attributes:
@@ -176,7 +176,7 @@ class HandGains(_Strict):
     reach_time: float = Field(default=1.5, ge=0.1, le=30.0, allow_inf_nan=False)
 
 
-class FootForceGains(_Strict):
+class FootForceGains(StrictModel):
     """Foot force difference control (Kajita et al., IROS 2010).
 
     Attributes:
@@ -195,7 +195,7 @@ class FootForceGains(_Strict):
     max_speed: float = Field(default=0.02, gt=0.0, le=0.2, allow_inf_nan=False)
 
 
-class IkSettings(_Strict):
+class IkSettings(StrictModel):
     """Differential IK (mink) settings.
 
     Attributes:
@@ -217,7 +217,7 @@ class IkSettings(_Strict):
     closed_loop: bool = True
 
 
-class ControllerConfig(_Strict):
+class ControllerConfig(StrictModel):
     """The ``[controller]`` table.
 
     Attributes:
@@ -269,27 +269,6 @@ class ControllerConfig(_Strict):
     hand: HandGains = HandGains()
     foot_force: FootForceGains = FootForceGains()
     ik: IkSettings = IkSettings()
-
-
-class _Wrapper(_Strict):
-    controller: ControllerConfig = ControllerConfig()
-
-
-def controller_config(table: dict[str, Any], source: str | Path) -> ControllerConfig:
-    """Validate a scenario's ``controller`` table.
-
-    Args:
-        table: The table as parsed (``scenario.controller``).
-        source: The scenario file, for the message.
-
-    Returns:
-        The validated configuration.
-
-    Raises:
-        InputError: naming the file and the field (``controller.feet.stiffness``)
-            and what is allowed.
-    """
-    return validate(_Wrapper, {"controller": dict(table)}, source).controller
 
 
 def task_gain(stiffness: float, dt: float) -> float:

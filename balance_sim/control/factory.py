@@ -1,44 +1,41 @@
-"""Build the controller a scenario asks for."""
+"""Build the controller a specification asks for (``config.kind``)."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from pathlib import Path
 
-from balance_sim.control.config import controller_config
-from balance_sim.control.controllers import (
-    CentroidalQPController,
-    FixedComController,
-    PushWallController,
-)
+import numpy as np
+
+from balance_sim.control.com_strategy import CentroidalQPStrategy, ComStrategy, FixedComStrategy
+from balance_sim.control.config import ControllerConfig
+from balance_sim.control.controller import PushWallController
 from balance_sim.control.interface import Controller
+from balance_sim.control.spec import ControllerSpec
+from balance_sim.robot import description, names
 from balance_sim.robot.observer import GroundTruthSource
-from balance_sim.scenario import Scenario
 
-#: Controller kinds and their classes.
-CONTROLLERS: dict[str, type[PushWallController]] = {
-    "centroidal-qp": CentroidalQPController,
-    "fixed-com": FixedComController,
+#: Controller kinds and their CoM strategies, built from (mass kg, gravity m/s^2, config).
+STRATEGIES: dict[str, Callable[[float, float, ControllerConfig], ComStrategy]] = {
+    "centroidal-qp": CentroidalQPStrategy,
+    "fixed-com": lambda mass, gravity, config: FixedComStrategy(),
 }
 
 
 def make_controller(
-    scenario: Scenario,
-    source: Path,
-    *,
-    ground_truth: Callable[[], GroundTruthSource] | None = None,
+    spec: ControllerSpec, *, ground_truth: Callable[[], GroundTruthSource] | None = None
 ) -> Controller:
-    """Validate the scenario's ``[controller]`` table and build that controller.
+    """Return the push-wall controller with the CoM strategy of ``spec.config.kind``.
 
     Args:
-        scenario: The validated scenario.
-        source: Its file, for error messages.
+        spec: What the controller is built from.
         ground_truth: The plant's ground truth (``plant.ground_truth``); needed
-            only when ``robot.observer = "ground-truth"``.
+            only by the "ground-truth" observer.
 
     Raises:
-        InputError: a bad controller field (named with the file), or a
-            scenario that lacks a contact the controller needs.
+        InputError: a ``feet_width`` the legs cannot reach.
     """
-    config = controller_config(scenario.controller, source)
-    return CONTROLLERS[config.kind](scenario, config, ground_truth=ground_truth)
+    model = description.load_model(names.ROBOT_XML)
+    mass = description.robot_mass(model)
+    gravity = float(np.linalg.norm(model.opt.gravity))
+    strategy = STRATEGIES[spec.config.kind](mass, gravity, spec.config)
+    return PushWallController(spec, strategy, model, ground_truth=ground_truth)

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import StrEnum
 
-from balance_sim.scenario import ForceProfile
+from balance_sim.control.spec import ForceProfile
 
 
 class Phase(StrEnum):
@@ -24,10 +24,10 @@ class Phase(StrEnum):
 
 @dataclass(frozen=True)
 class ForceReference:
-    """f_des(t) of a :class:`~balance_sim.scenario.ForceProfile`.
+    """f_des(t) of a :class:`~balance_sim.control.spec.ForceProfile`.
 
     Attributes:
-        profile: The scenario's profile (target N, phase durations s).
+        profile: The profile (target N, phase durations s).
     """
 
     profile: ForceProfile

@@ -1,9 +1,9 @@
 """The wiping path: where the palm slides on the wall, and how fast.
 
 The path lives in the wall plane, in world coordinates (y, z): the wall's
-normal is x. It starts at the press point (``scene.palm_lateral``,
-``scene.palm_height``) at the time sliding starts and is made of motions from
-rest to rest (a stroke, or the whole circle). Along each motion of length L
+normal is x. It starts at the press point (the scenario's
+``scene.palm_lateral``, ``scene.palm_height``) at the time sliding starts and
+is made of motions from rest to rest (a stroke, or the whole circle). Along each motion of length L
 the speed follows a quarter sine up to the cruise speed v in T_a, stays there,
 and falls back the same way (no jump of velocity, so no jump of the friction
 force's magnitude other than the one at the onset of sliding):
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from balance_sim.scenario import Scenario, WipeSpec
+from balance_sim.control.spec import ForceProfile, WipeSpec
 
 Vec = NDArray[np.float64]
 
@@ -70,7 +70,7 @@ class WipePath:
     """The wiping path of a scenario (see the module docstring).
 
     Attributes:
-        spec: The scenario's ``[wipe]`` table.
+        spec: The ``[wipe]`` table.
         origin: The press point, (y, z) world, m.
         t_start: Time sliding starts, s (the controller's clock).
     """
@@ -80,19 +80,18 @@ class WipePath:
     t_start: float
 
     @classmethod
-    def from_scenario(cls, scenario: Scenario) -> WipePath | None:
-        """Return a scenario's path (None without ``[wipe]``).
+    def for_hold(
+        cls, wipe: WipeSpec | None, force: ForceProfile, press_point: tuple[float, float]
+    ) -> WipePath | None:
+        """Return the path of a wipe during a force profile's hold (None without a wipe).
 
-        It starts at the press point (``scene.palm_lateral``, ``scene.palm_height``)
-        ``wipe.start`` seconds after the force hold begins (time from the start
-        of the run).
+        It starts at the press point ((y, z) world, m) ``wipe.start`` seconds
+        after the hold begins (time from the start of the run).
         """
-        wipe = scenario.wipe
         if wipe is None:
             return None
-        f = scenario.force
-        origin = np.array([scenario.scene.palm_lateral, scenario.scene.palm_height])
-        return cls(wipe, origin, f.approach + f.ramp_up + wipe.start)
+        origin = np.array([float(press_point[0]), float(press_point[1])])
+        return cls(wipe, origin, force.approach + force.ramp_up + wipe.start)
 
     def points_3d(self, wall_x: float, n: int = 400) -> Vec:
         """Return the path's points in the world, (n, 3) m, on the wall face at x = wall_x."""

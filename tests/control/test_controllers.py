@@ -1,4 +1,4 @@
-"""The push-wall controllers in closed loop (shortened pushes) and their fault handling."""
+"""The push-wall controller in closed loop (shortened pushes), its CoM strategies and faults."""
 
 import dataclasses
 import math
@@ -6,12 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from balance_sim.control.factory import make_controller
+from balance_sim.balance.contact import Contact, ContactMode
+from balance_sim.balance.support_area import support_area
 from balance_sim.control.interface import ControllerStatus, Telemetry
 from balance_sim.exceptions import InputError
-from balance_sim.robot import names
 from balance_sim.runner import run_scenario, scene_config
-from balance_sim.scenario import SCENARIO_DIR, load_scenario
+from balance_sim.scenario import SCENARIO_DIR, build_controller, load_scenario
 from balance_sim.sim.plant import Plant
 
 PUSH_WALL = SCENARIO_DIR / "push_wall.toml"
@@ -113,11 +113,16 @@ def test_fixed_com_fails_the_way_statics_predicts(fixed_run):
 def standing():
     loaded = load_scenario(PUSH_WALL)
     plant = Plant(scene=scene_config(loaded.scenario))
-    ctrl = make_controller(
-        loaded.scenario, loaded.source, ground_truth=lambda: plant.ground_truth(False)
-    )
+    ctrl = build_controller(loaded, ground_truth=lambda: plant.ground_truth(False))
     ctrl.reset(plant.read())
     return loaded, plant, ctrl
+
+
+def _plan(ctrl, state, force):
+    """The CoM strategy's plan for a hand force (N), with its telemetry."""
+    tel = Telemetry()
+    palm = lambda f: ctrl.hand.contact(state, f)  # noqa: E731
+    return ctrl.strategy.plan(state, ctrl.contacts, palm, force, tel), tel
 
 
 def test_a_nan_reading_holds_the_last_command(standing):
@@ -134,42 +139,45 @@ def test_a_nan_reading_holds_the_last_command(standing):
 
 def test_an_infeasible_target_falls_back_to_the_largest_force_balanced(standing):
     _, plant, ctrl = standing
-    meas = plant.read()
-    state = ctrl.observer.update(meas)
-    tel = Telemetry()
-    ctrl._f_applied = 40.0
-    assert ctrl._com_and_split(state, 40.0, tel) is ControllerStatus.OK
-    assert ctrl._f_applied == 40.0
+    state = ctrl.observer.update(plant.read())
+    plan, _ = _plan(ctrl, state, 40.0)
+    assert plan.status is ControllerStatus.OK and plan.hand_force == 40.0
     # 10 kN on the palm: no friction of the feet can balance it
-    tel = Telemetry()
-    ctrl._f_applied = 1e4
-    assert ctrl._com_and_split(state, 1e4, tel) is ControllerStatus.INFEASIBLE
-    limit = ctrl._f_applied
+    plan, tel = _plan(ctrl, state, 1e4)
+    assert plan.status is ControllerStatus.INFEASIBLE
+    limit = plan.hand_force
     # the largest force the probe balances, to the bisection's 1 N
-    feet = ctrl.foot_contacts(state)
-    palm = ctrl.palm_contact(state, limit)
+    limiter = ctrl.strategy.limiter
+    feet = ctrl.contacts.feet(state)
+    palm = ctrl.hand.contact(state, limit)
     assert 0.0 < limit < 1e4
-    assert ctrl.limiter.feasible(feet, palm, limit)
-    assert not ctrl.limiter.feasible(feet, palm, limit + ctrl.limiter.tolerance)
+    assert limiter.feasible(feet, palm, limit)
+    assert not limiter.feasible(feet, palm, limit + limiter.tolerance)
     assert tel.qp_status == "solved" and tel.scalars["force_limit_N"] == limit
-    assert np.all(ctrl._com_raw <= ctrl.com_bounds[:, 1] + 1e-9)
+    # the QP balanced the limit: the wall pushes the palm back with it, the CoM in its box
+    normal = palm.rotation[:, 2]  # into the robot
+    assert plan.wrenches["right_hand"].force @ normal == pytest.approx(limit)
+    bounds = ctrl.strategy.com_bounds
+    assert np.all(plan.com >= bounds[:, 0] - 1e-9) and np.all(plan.com <= bounds[:, 1] + 1e-9)
     assert any("falling back to the largest force balanced" in e for e in tel.events)
 
 
 def test_an_infeasible_qp_holds_the_com_target(standing, monkeypatch):
     _, plant, ctrl = standing
-    meas = plant.read()
-    state = ctrl.observer.update(meas)
-    tel = Telemetry()
-    assert ctrl._com_and_split(state, 40.0, tel) is ControllerStatus.OK
-    held = ctrl._com_raw.copy()
+    state = ctrl.observer.update(plant.read())
+    held, _ = _plan(ctrl, state, 40.0)
+    assert held.status is ControllerStatus.OK
     # without the fallback (a limiter that grants every target) the QP is infeasible
-    monkeypatch.setattr(ctrl.limiter, "update", lambda feet, palm, target: target)
-    tel = Telemetry()
-    assert ctrl._com_and_split(state, 1e4, tel) is ControllerStatus.INFEASIBLE
+    monkeypatch.setattr(ctrl.strategy.limiter, "update", lambda feet, palm, target: target)
+    plan, tel = _plan(ctrl, state, 1e4)
+    assert plan.status is ControllerStatus.INFEASIBLE
     assert tel.qp_status == "infeasible"
-    np.testing.assert_array_equal(ctrl._com_raw, held)
-    assert any("held" in e for e in tel.events)
+    np.testing.assert_array_equal(plan.com, held.com)
+    assert plan.sole_forces == held.sole_forces
+    # (10 kN empties the paper's CoM support area before the QP is asked)
+    assert tel.events == ["CoM support area empty; CoM target and feet split held"]
+    # logged once: the next infeasible tick adds no event
+    assert _plan(ctrl, state, 1e4)[1].events == []
 
 
 def test_the_fault_is_logged_once_and_the_controller_recovers(standing):
@@ -191,9 +199,7 @@ def test_same_inputs_same_commands():
     for _ in range(2):
         loaded = load_scenario(PUSH_WALL)
         plant = Plant(scene=scene_config(loaded.scenario))
-        ctrl = make_controller(
-            loaded.scenario, loaded.source, ground_truth=lambda p=plant: p.ground_truth(False)
-        )
+        ctrl = build_controller(loaded, ground_truth=lambda p=plant: p.ground_truth(False))
         ctrl.reset(plant.read())
         qs = []
         for _ in range(100):
@@ -206,26 +212,24 @@ def test_same_inputs_same_commands():
     np.testing.assert_array_equal(outs[0], outs[1])
 
 
-def test_factory_errors_name_the_file_and_the_field(tmp_path):
-    loaded = load_scenario(PUSH_WALL, {"controller.hand.admittance_push": -1.0})
+def test_errors_name_the_file_and_the_field(tmp_path):
     with pytest.raises(InputError) as e:
-        make_controller(loaded.scenario, loaded.source)
+        load_scenario(PUSH_WALL, {"controller.hand.admittance_push": -1.0})
     assert str(e.value).startswith(f"{PUSH_WALL}: field 'controller.hand.admittance_push'")
     text = PUSH_WALL.read_text()
     no_palm = text[: text.index("# Palm:")] + text[text.index("[force]") :]
     p = tmp_path / "no_palm.toml"
     p.write_text(no_palm)
-    loaded = load_scenario(p)
-    with pytest.raises(InputError, match=r"'contact'.*no contact on site 'r_palm'"):
-        make_controller(loaded.scenario, loaded.source)
+    loaded = load_scenario(p)  # a valid file: only this controller needs the palm
+    with pytest.raises(InputError, match=r"'contact'.*no contact on site 'r_palm'") as e:
+        build_controller(loaded)
+    assert str(e.value).startswith(str(p))
 
 
 def test_a_nan_hand_reading_releases_the_palm_and_balance_goes_on():
     loaded = load_scenario(PUSH_WALL, {**SHORT, "force.target": 40.0, "force.ramp_up": 2.0})
     plant = Plant(scene=scene_config(loaded.scenario))
-    ctrl = make_controller(
-        loaded.scenario, loaded.source, ground_truth=lambda: plant.ground_truth(False)
-    )
+    ctrl = build_controller(loaded, ground_truth=lambda: plant.ground_truth(False))
     ctrl.reset(plant.read())
     events, statuses, palm_x = [], [], []
     for _ in range(int(5.0 / 0.005)):
@@ -253,40 +257,12 @@ def test_a_nan_hand_reading_releases_the_palm_and_balance_goes_on():
     assert any(e.startswith("sensor fault: RightHandForceSensor reads non-finite") for e in events)
 
 
-def test_com_smoother_slew_limits_then_filters():
-    from balance_sim.control.controllers import ComSmoother
-
-    dt, speed, tau = 0.005, 0.1, 0.05
-    sm = ComSmoother(speed, tau, dt, np.zeros(2), np.zeros(2))
-    sm.reset(np.array([0.01, -0.02]))
-    target = np.array([0.11, 0.08])  # 0.1 m away along (1, 1)/sqrt(2)
-    slewed, value = np.array([0.01, -0.02]), np.array([0.01, -0.02])
-    a = dt / (tau + dt)
-    for _ in range(600):  # 0.14 m at 0.1 m/s: 1.4 s, then the filter settles
-        step = target - slewed
-        norm = np.linalg.norm(step)
-        if norm > speed * dt:
-            step = step * (speed * dt / norm)
-        slewed = slewed + step
-        value = value + a * (slewed - value)
-        out = sm.update(target)
-        np.testing.assert_allclose(out, value, rtol=0, atol=1e-15)
-        # the slew limit: never faster than max_speed
-        assert np.linalg.norm(sm.slewed - (slewed - step)) <= speed * dt * (1 + 1e-12)
-    np.testing.assert_allclose(sm.value, target, atol=1e-9)  # settled
-
-
-def test_the_palm_contact_is_the_freshly_validated_one_and_the_feet_hold_their_anchors(
-    standing,
-):
-    from balance_sim.balance.contact import Contact, ContactMode
-
+def test_the_palm_contact_is_a_freshly_validated_one_at_the_observed_palm(standing):
     _, plant, ctrl = standing
-    meas = plant.read()
-    state = ctrl.observer.update(meas)
-    spec = ctrl.palm_spec
-    frame = state.frames[ctrl.palm_site]
-    palm = ctrl.palm_contact(state, 35.0)
+    state = ctrl.observer.update(plant.read())
+    spec = ctrl.hand.contact_spec
+    frame = state.frames[ctrl.hand.site]
+    palm = ctrl.hand.contact(state, 35.0)
     fresh = Contact(
         name=spec.name,
         position=np.array(frame.position),
@@ -304,62 +280,45 @@ def test_the_palm_contact_is_the_freshly_validated_one_and_the_feet_hold_their_a
     assert palm.sliding_direction is None and palm.max_normal_force is None
     # its own copies of the frame: the observer may reuse its arrays
     assert palm.position is not frame.position and palm.rotation is not frame.rotation
-    # the sole commands are built once; each tick sets only their vertical velocity
-    cmds = {site: cmd for site, cmd in ctrl._feet_cmds.items()}
-    for k in range(3):
-        ctrl.step(plant.read(), meas.t + 0.005 * (k + 1))
-        z_dot = ctrl.foot_force.z_dot
-        assert z_dot != 0.0
-        for site, (pos, rot) in ctrl._anchors.items():
-            cmd = ctrl._feet_cmds[site]
-            assert cmd is cmds[site]
-            np.testing.assert_array_equal(cmd.position, pos)
-            np.testing.assert_array_equal(cmd.rotation, rot)
-            np.testing.assert_array_equal(cmd.feed, [False, False, True, False, False, False])
-            sign = -1.0 if site == names.L_SOLE else 1.0
-            np.testing.assert_array_equal(cmd.twist, [0.0, 0.0, sign * z_dot, 0.0, 0.0, 0.0])
-            np.testing.assert_array_equal(cmd.feedforward, 0.0)
 
 
-def test_the_same_contacts_reuse_their_support_area_and_new_ones_recompute_it(standing):
-    from balance_sim.balance.support_area import support_area
-
+def test_the_support_area_is_the_one_of_the_contacts_in_use(standing):
     _, plant, ctrl = standing
     state = ctrl.observer.update(plant.read())
-    feet = ctrl.foot_contacts(state)
-    fresh = support_area(feet, ctrl.mass, ctrl.gravity, method=ctrl.config.csa_method)
-    assert ctrl._com_and_split(state, 0.0, Telemetry()) is ControllerStatus.OK
-    first_com = ctrl._com_raw.copy()
-    # the feet alone, the same objects: the area is the memo's, equal to a fresh one
-    assert ctrl._com_and_split(state, 0.0, Telemetry()) is ControllerStatus.OK
-    assert ctrl._csa_memo[0] == tuple(feet)
-    np.testing.assert_array_equal(ctrl._support, fresh.vertices)
-    np.testing.assert_array_equal(ctrl._com_raw, first_com)
-    # the palm pressing: new contacts, a new area (the palm's force moves it)
-    assert ctrl._com_and_split(state, 40.0, Telemetry()) is ControllerStatus.OK
-    palm = ctrl.palm_contact(state, 40.0)
-    pushed = support_area([*feet, palm], ctrl.mass, ctrl.gravity, method=ctrl.config.csa_method)
-    np.testing.assert_allclose(ctrl._support, pushed.vertices, atol=1e-12)
+    feet = ctrl.contacts.feet(state)
+    method = ctrl.config.csa_method
+    fresh = support_area(feet, ctrl.mass, ctrl.gravity, method=method)
+    first, _ = _plan(ctrl, state, 0.0)
+    np.testing.assert_array_equal(first.support, fresh.vertices)
+    # the same stance again: the same area and CoM target
+    again, _ = _plan(ctrl, state, 0.0)
+    np.testing.assert_array_equal(again.support, fresh.vertices)
+    np.testing.assert_array_equal(again.com, first.com)
+    # the palm pressing: the area of the feet and the palm (the palm's force moves it)
+    pushed_plan, _ = _plan(ctrl, state, 40.0)
+    palm = ctrl.hand.contact(state, 40.0)
+    pushed = support_area([*feet, palm], ctrl.mass, ctrl.gravity, method=method)
+    np.testing.assert_allclose(pushed_plan.support, pushed.vertices, atol=1e-12)
     assert not np.allclose(pushed.centroid(), fresh.centroid(), atol=1e-3)
-    # back to the feet alone: recomputed (the memo held the palm's stance), the same area
-    assert ctrl._com_and_split(state, 0.0, Telemetry()) is ControllerStatus.OK
-    np.testing.assert_array_equal(ctrl._support, fresh.vertices)
+    # back to the feet alone: the feet's area again
+    back, _ = _plan(ctrl, state, 0.0)
+    np.testing.assert_array_equal(back.support, fresh.vertices)
 
 
-def test_rot_exp_is_the_rotation_of_the_rotation_vector():
-    from scipy.spatial.transform import Rotation
-
-    from balance_sim.control.controllers import _rot_exp
-
-    rng = np.random.default_rng(8)
-    for _ in range(200):
-        w = rng.normal(size=3) * 10 ** rng.uniform(-6, 0.4)
-        np.testing.assert_allclose(_rot_exp(w), Rotation.from_rotvec(w).as_matrix(), atol=1e-14)
-    np.testing.assert_array_equal(_rot_exp(np.zeros(3)), np.eye(3))
-    # the identity it adds to is not altered by a caller
-    r = _rot_exp(np.array([0.0, 0.0, 0.5]))
-    r[:] = 0.0
-    np.testing.assert_allclose(_rot_exp(np.array([0.0, 0.0, 1e-3]))[2], [0.0, 0.0, 1.0])
+def test_the_fixed_com_baseline_holds_the_com_and_splits_the_load_evenly():
+    loaded = load_scenario(PUSH_WALL, {"controller.kind": "fixed-com"})
+    plant = Plant(scene=scene_config(loaded.scenario))
+    ctrl = build_controller(loaded)
+    meas = plant.read()
+    ctrl.reset(meas)
+    state = ctrl.observer.update(meas)
+    plan, tel = _plan(ctrl, state, 30.0)
+    np.testing.assert_allclose(plan.com, np.array(state.com)[:2], atol=1e-12)
+    total = state.sole_forces["r_sole"] + state.sole_forces["l_sole"]
+    assert total > 100.0  # standing on both soles
+    assert plan.sole_forces == {"r_sole": 0.5 * total, "l_sole": 0.5 * total}
+    assert plan.hand_force == 30.0 and plan.status is ControllerStatus.OK
+    assert plan.support is None and plan.wrenches == {} and tel.qp_status == ""
 
 
 def test_the_first_touch_neither_bounces_nor_hits_the_wall():

@@ -8,8 +8,8 @@ import pytest
 
 from balance_sim.balance.centroidal._legacy import CentroidalQP, _lp_feasible
 from balance_sim.balance.contact import Contact, ContactMode
-from balance_sim.control.controllers import WALL_PALM_ROTATION
 from balance_sim.control.force_limit import ForceLimit, conservative_foot, frictionless_palm
+from balance_sim.control.hand import WALL_PALM_ROTATION
 
 M, G = 39.0, 9.81
 H = 1.1  # palm height above the soles, m

@@ -5,9 +5,10 @@ import math
 import numpy as np
 import pytest
 
+from balance_sim.control.spec import WipeSpec
 from balance_sim.control.wipe_path import WipePath
 from balance_sim.exceptions import InputError
-from balance_sim.scenario import SCENARIO_DIR, WipeSpec, load_scenario
+from balance_sim.scenario import SCENARIO_DIR, load_scenario
 
 ORIGIN = np.array([-0.3, 1.1])
 

@@ -6,10 +6,10 @@ import pytest
 from balance_sim.balance.centroidal import CentroidalQP
 from balance_sim.balance.contact import Contact, ContactMode
 from balance_sim.balance.support_area import support_area
-from balance_sim.control.controllers import WALL_PALM_ROTATION
+from balance_sim.control.hand import WALL_PALM_ROTATION
 from balance_sim.control.sliding import FrictionEstimator, palm_contact
+from balance_sim.control.spec import WipeSpec
 from balance_sim.control.wipe_path import WipePath
-from balance_sim.scenario import WipeSpec
 
 MASS = 39.0
 MU = 0.3
@@ -99,10 +99,12 @@ def test_friction_estimator_converges_to_the_measured_ratio():
 
 @pytest.mark.parametrize(("source", "expected"), [("configured", 0.3), ("estimated", 0.27)])
 def test_the_qp_friction_is_a_scenario_setting(source, expected):
-    from balance_sim.control.factory import make_controller
-    from balance_sim.scenario import SCENARIO_DIR, load_scenario
+    from balance_sim.control.contact_set import ContactSet
+    from balance_sim.control.hand import Hand
+    from balance_sim.scenario import SCENARIO_DIR, controller_spec, load_scenario
 
     loaded = load_scenario(SCENARIO_DIR / "wipe.toml", {"wipe.friction_source": source})
-    ctl = make_controller(loaded.scenario, loaded.source)
-    ctl.friction.value = 0.27  # what the online estimate would have reached
-    assert ctl.qp_friction == pytest.approx(expected)
+    spec = controller_spec(loaded)
+    hand = Hand(spec, "r_palm", ContactSet({}, {"r_palm": spec.contact_on("r_palm")}))
+    hand.friction.value = 0.27  # what the online estimate would have reached
+    assert hand.qp_friction == pytest.approx(expected)

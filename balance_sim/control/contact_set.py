@@ -1,0 +1,137 @@
+"""The balance layer's contacts, built each tick from the observed robot.
+
+- The soles are fixed contacts on the floor: their position (x, y) and
+  heading come from the observed sole frames, their height is the floor's
+  (the soles' mean height at reset) and their normal is vertical, so that
+  the estimate's micrometres and tenths of a degree do not take the stance
+  out of the paper's CSA assumptions (flat feet at one height). A sole that
+  moved less than :data:`FOOT_MOVE_TOL` since its contact was built keeps
+  that very Contact object (the CSA and the QP see the same stance).
+- A hand is prescribed at the observed palm frame (its normal force given,
+  its friction free in the cone), or sliding against a planned velocity
+  (:func:`balance_sim.control.sliding.palm_contact`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from balance_sim.balance.contact import Contact, ContactMode
+from balance_sim.control.sliding import palm_contact
+from balance_sim.control.spec import ContactSpec
+from balance_sim.robot.pose import rot_z, yaw_of
+from balance_sim.robot.state import RobotState
+
+Vec = NDArray[np.float64]
+
+#: A sole contact is rebuilt when the observed sole moved by more than this
+#: (m, rad) since it was built: 0.1 mm moves the QP's CoM by less than 0.1 mm,
+#: below the CoM tracking error of the closed loop.
+FOOT_MOVE_TOL = (1e-4, 1e-3)
+
+
+@dataclass(frozen=True)
+class Slide:
+    """How a sliding hand moves on its surface this tick.
+
+    Attributes:
+        velocity: Planned velocity of the palm relative to the surface, world, m/s.
+        friction: Kinetic friction coefficient the QP uses.
+        min_speed: Tangential speed below which the palm sticks (prescribed), m/s.
+    """
+
+    velocity: Vec
+    friction: float
+    min_speed: float
+
+
+class ContactSet:
+    """The soles' and the hands' contacts at the observed frames.
+
+    Args:
+        feet: The sole contacts' specifications, by site.
+        hands: The hand contacts' specifications, by site.
+    """
+
+    def __init__(self, feet: Mapping[str, ContactSpec], hands: Mapping[str, ContactSpec]):
+        self.feet_specs = dict(feet)
+        self.hand_specs = dict(hands)
+        self.floor_z = 0.0
+        self._cache: dict[str, tuple[float, float, float, Contact]] = {}
+        # each hand's contact, validated once; a tick moves it to the observed palm
+        self._templates = {
+            site: Contact(
+                name=spec.name,
+                position=np.zeros(3),
+                rotation=np.eye(3),
+                half_length=spec.half_length,
+                half_width=spec.half_width,
+                friction=spec.friction,
+                mode=ContactMode.PRESCRIBED,
+                normal_force=0.0,
+            )
+            for site, spec in self.hand_specs.items()
+        }
+
+    def reset(self, state: RobotState) -> None:
+        """Set the floor's height: the soles' mean height in ``state``, m."""
+        heights = [np.array(state.frames[s].position) for s in self.feet_specs]
+        self.floor_z = float(np.mean(heights, axis=0)[2])
+        self._cache = {}
+
+    def feet(self, state: RobotState) -> list[Contact]:
+        """Return the fixed sole contacts at the observed sole frames, on the floor."""
+        out = []
+        tol_p, tol_r = FOOT_MOVE_TOL
+        for site, spec in self.feet_specs.items():
+            frame = state.frames[site]
+            x, y, _ = frame.position.tolist()
+            yaw = yaw_of(frame.rotation)
+            cached = self._cache.get(site)
+            if cached is not None:
+                c_x, c_y, c_yaw, contact = cached
+                if abs(x - c_x) < tol_p and abs(y - c_y) < tol_p and abs(yaw - c_yaw) < tol_r:
+                    out.append(contact)
+                    continue
+            contact = Contact(
+                name=spec.name,
+                position=np.array([x, y, self.floor_z]),
+                rotation=rot_z(yaw),
+                half_length=spec.half_length,
+                half_width=spec.half_width,
+                friction=spec.friction,
+                mode=ContactMode.FIXED,
+                min_normal_force=spec.min_normal_force,
+                max_normal_force=spec.max_normal_force,
+            )
+            self._cache[site] = (x, y, yaw, contact)
+            out.append(contact)
+        return out
+
+    def hand(
+        self, site: str, state: RobotState, normal_force: float, slide: Slide | None = None
+    ) -> Contact:
+        """Return a hand's contact at its observed palm frame, pressing with ``normal_force`` (N).
+
+        Prescribed without ``slide``; with it, sliding against
+        ``slide.velocity`` (prescribed below ``slide.min_speed``).
+        """
+        frame = state.frames[site]
+        if slide is None:
+            return self._templates[site].moved(frame.position, frame.rotation, float(normal_force))
+        spec = self.hand_specs[site]
+        return palm_contact(
+            spec.name,
+            np.array(frame.position),
+            np.array(frame.rotation),
+            spec.half_length,
+            spec.half_width,
+            slide.friction,
+            normal_force,
+            slide.velocity,
+            slide.min_speed,
+        )

@@ -1,0 +1,251 @@
+"""The push-wall controller: its parts composed into one tick.
+
+Every tick (``dt`` = the control period):
+
+1. the observer turns the measurements into a robot state (with the soles'
+   rate in place of a gyro found faulty);
+2. the sensor monitor checks the readings (:mod:`balance_sim.control.sensor_monitor`);
+3. the hand advances its state machine and gives its normal-force target
+   (:mod:`balance_sim.control.hand`);
+4. the CoM strategy gives the CoM target and the soles' vertical split for
+   that force (:mod:`balance_sim.control.com_strategy`: the centroidal QP, or
+   the fixed-CoM baseline), possibly lowering an infeasible force;
+5. the CoM target is smoothed (:class:`~balance_sim.control.filters.ComSmoother`);
+   foot force difference control turns the split into the soles' vertical
+   velocities (:mod:`balance_sim.control.foot_force`); the hand gives the
+   palm's command;
+6. the whole-body IK, run on the observed robot, integrates the joint
+   command (:mod:`balance_sim.control.whole_body`).
+
+A fault never gives a NaN target: a rejected state estimate or an IK
+failure holds the last command (status ``sensor-fault``); an infeasible CoM
+plan holds the last one (status ``infeasible``); a sensor at fault gives
+status ``sensor-fault`` while balance goes on.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+
+import mujoco
+import numpy as np
+
+from balance_sim.control.com_strategy import ComStrategy
+from balance_sim.control.contact_set import ContactSet
+from balance_sim.control.filters import ComSmoother
+from balance_sim.control.foot_force import FootForceDifference
+from balance_sim.control.hand import Hand
+from balance_sim.control.interface import ControllerStatus, ControlOutput, Telemetry
+from balance_sim.control.sensor_monitor import SensorMonitor
+from balance_sim.control.spec import ControllerSpec
+from balance_sim.control.stance import stance_qpos
+from balance_sim.control.tasks.local_frame import FrameCommand
+from balance_sim.control.whole_body import WholeBodyIK
+from balance_sim.robot import description, names
+from balance_sim.robot.measurements import Measurements
+from balance_sim.robot.observer import GroundTruthSource, make_observer
+from balance_sim.robot.pinocchio_model import RobotModel
+from balance_sim.robot.pose import rot_z, yaw_of
+
+#: Time constant of the reached normal force's filter (telemetry ``force_reached_N``), s.
+FORCE_REACHED_TIME = 0.5
+
+
+class PushWallController:
+    """The soles on the floor, one palm on the wall, the CoM placed by a strategy.
+
+    Args:
+        spec: What the controller is built from.
+        strategy: Where the CoM goes (see :mod:`balance_sim.control.com_strategy`).
+        model: The robot's MjModel (the robot alone).
+        ground_truth: The plant's ground truth, for the "ground-truth"
+            observer only.
+
+    Raises:
+        InputError: a ``feet_width`` the legs cannot reach.
+    """
+
+    def __init__(
+        self,
+        spec: ControllerSpec,
+        strategy: ComStrategy,
+        model: mujoco.MjModel,
+        *,
+        ground_truth: Callable[[], GroundTruthSource] | None = None,
+    ):
+        self.spec = spec
+        self.config = spec.config
+        self.dt = spec.control_period
+        self.model = model
+        self.mass = description.robot_mass(model)
+        self.gravity = float(np.linalg.norm(model.opt.gravity))
+        self.robot = RobotModel(names.ROBOT_XML)
+        self.observer = make_observer(spec.observer, self.robot, ground_truth=ground_truth)
+        self.strategy = strategy
+        palm_site = names.R_PALM
+        feet = {s: spec.contact_on(s) for s in (names.R_SOLE, names.L_SOLE)}
+        self.contacts = ContactSet(feet, {palm_site: spec.contact_on(palm_site)})
+        self.hand = Hand(spec, palm_site, self.contacts)
+        self.monitor = SensorMonitor(
+            self.robot, palm_site, self.dt, self.mass, self.gravity, spec.force.contact_threshold
+        )
+        self.ik = WholeBodyIK(model, self.config, self.dt, palm_site)
+        # the initial joint command and the posture target: half-sitting, or
+        # half-sitting with the feet apart (the plant starts there too)
+        self._initial_q = description.half_sitting_targets(model)
+        if spec.feet_width is not None:
+            qpos = stance_qpos(model, spec.feet_width)
+            self._initial_q = qpos[description.joint_index(model).qpos]
+            self.ik.posture_task.set_target(qpos)
+        ff = self.config.foot_force
+        self.foot_force = FootForceDifference(
+            ff.admittance, ff.damping, ff.max_offset, ff.max_speed
+        )
+        com = self.config.com
+        self.com_smoother = ComSmoother(com.max_speed, com.filter_time, self.dt)
+        self._last_q = self._initial_q.copy()
+        self._t0 = 0.0
+        self._com_z = 0.0
+        self._feet_cmds: dict[str, FrameCommand] = {}
+        self._waist_rot = np.eye(3)
+        self._torso_rot = np.eye(3)
+        self._applied = 0.0
+        self._f_reached = 0.0
+        self._holding = False
+
+    def reset(self, measurements: Measurements) -> None:
+        """Initialise from the first measurements (the robot standing still)."""
+        state = self.observer.reset(measurements)
+        self._t0 = float(measurements.t)
+        com0 = np.array(state.com, dtype=float)
+        self._com_z = com0[2]
+        self.com_smoother.reset(com0[:2])
+        # the soles hold their poses; foot force difference control sets
+        # their vertical velocity each tick
+        self._feet_cmds = {}
+        for site in self.contacts.feet_specs:
+            frame = state.frames[site]
+            cmd = FrameCommand.hold(np.array(frame.position), np.array(frame.rotation))
+            cmd.feed[2] = True
+            self._feet_cmds[site] = cmd
+        self._waist_rot = rot_z(yaw_of(state.base_rotation))
+        # the torso keeps its lean relative to the waist (half-sitting's CHEST_P)
+        self.ik.load(state.qpos())
+        torso_rot = self.ik.frame_pose(self.ik.torso)[1]
+        self._torso_rot = self._waist_rot @ (state.base_rotation.T @ torso_rot)
+        self.hand.reset(state)
+        self.contacts.reset(state)
+        self.monitor.reset()
+        world = self.monitor.world_forces(measurements, state)
+        total = sum(self._sole_fz(world, s) for s in self.contacts.feet_specs)
+        self._applied = 0.0
+        self._f_reached = 0.0
+        self._holding = False
+        self.foot_force.reset()
+        # the servos start at the initial stance (the plant's reset sets ctrl so)
+        self._last_q = self._initial_q.copy()
+        self.ik.reset(self._last_q)
+        self.strategy.reset(state, {s: 0.5 * total for s in self.contacts.feet_specs})
+
+    @staticmethod
+    def _sole_fz(world: dict[str, np.ndarray], site: str) -> float:
+        f = world.get(names.RIGHT_FOOT_SENSOR if site == names.R_SOLE else names.LEFT_FOOT_SENSOR)
+        return float(f[2]) if f is not None else 0.0
+
+    def _hold(self, tel: Telemetry, why: str) -> ControlOutput:
+        """Hold the last command; log the fault when it starts."""
+        if not self._holding:
+            tel.events.append(f"{why}; joint command held")
+            self._holding = True
+        return ControlOutput(self._last_q.copy(), ControllerStatus.SENSOR_FAULT, tel)
+
+    def step(self, measurements: Measurements, t: float) -> ControlOutput:
+        """Compute the joint targets for the next control period."""
+        t_start = time.perf_counter()
+        tel = Telemetry()
+        measurements = self.monitor.substitute_gyro(measurements)
+        try:
+            state = self.observer.update(measurements)
+        except (ValueError, ArithmeticError) as exc:  # a broken estimate
+            return self._hold(tel, f"observer failed ({exc})")
+        if not state.is_finite():
+            return self._hold(tel, "state estimate not finite")
+        if self._holding:
+            tel.events.append("state estimate valid again")
+            self._holding = False
+        tr = t - self._t0
+        rates_of = getattr(self.observer, "sole_rates", None)
+        hand = self.hand
+        verdict = self.monitor.check(
+            measurements, state, rates_of() if rates_of else None, tr, hand.state, self._applied
+        )
+        tel.events.extend(verdict.events)
+        f_des = hand.update(tr, verdict, tel.events)
+        plan = self.strategy.plan(
+            state, self.contacts, lambda f: hand.contact(state, f), f_des, tel
+        )
+        self._applied = f_des = plan.hand_force
+        status = plan.status
+        f_n = verdict.palm_force
+        if math.isfinite(f_n):
+            self._f_reached += self.dt / (FORCE_REACHED_TIME + self.dt) * (f_n - self._f_reached)
+        if not verdict.trusted and status is ControllerStatus.OK:
+            status = ControllerStatus.SENSOR_FAULT
+        prev_x, prev_y = self.com_smoother.value.tolist()
+        com_x, com_y = self.com_smoother.update(plan.com).tolist()
+        com_target = np.array([com_x, com_y, self._com_z])
+        com_velocity = np.array([(com_x - prev_x) / self.dt, (com_y - prev_y) / self.dt, 0.0])
+        f_l, f_r = verdict.sole_fz[names.L_SOLE], verdict.sole_fz[names.R_SOLE]
+        held = not verdict.feet_trusted  # a faulty foot sensor: the law holds its offset
+        des_l, des_r = plan.sole_forces[names.L_SOLE], plan.sole_forces[names.R_SOLE]
+        z_dot = self.foot_force.update(
+            math.nan if held else f_l, math.nan if held else f_r, des_l, des_r, self.dt
+        )
+        for site, cmd in self._feet_cmds.items():
+            cmd.twist[2] = -z_dot if site == names.L_SOLE else z_dot
+        palm_cmd = hand.command(state, tr, f_des, verdict)
+        self.ik.load(state.qpos())
+        res = self.ik.step(
+            state.q,
+            com_target,
+            com_velocity,
+            self._feet_cmds,
+            self._waist_rot,
+            palm_cmd,
+            self._torso_rot,
+        )
+        if res.ok:
+            self._last_q = res.q_target
+        else:
+            tel.events.append(f"IK failed ({res.message}); command held")
+            status = ControllerStatus.SENSOR_FAULT
+        tel.phase = hand.state.value
+        tel.com_target = com_target
+        tel.com_estimate = np.array(state.com)
+        tel.hand_force_target = f_des
+        tel.hand_force_measured = f_n
+        tel.wrench_targets = dict(plan.wrenches)
+        tel.support_area = plan.support
+        tel.ik_time_us = res.time_us
+        tel.scalars.update(
+            {
+                "com_raw_x": float(plan.com[0]),
+                "com_raw_y": float(plan.com[1]),
+                "foot_offset_z": self.foot_force.z,
+                "left_sole_fz_target": des_l,
+                "right_sole_fz_target": des_r,
+                "left_sole_fz": f_l,
+                "right_sole_fz": f_r,
+                "force_reached_N": self._f_reached,
+                **verdict.scalars,
+                "tick_us": (time.perf_counter() - t_start) * 1e6,
+            }
+        )
+        if hand.path is not None:
+            tel.scalars.update(hand.scalars(tr, verdict))
+            area = plan.support
+            width = float(np.ptp(area[:, 1])) if area is not None and len(area) else math.nan
+            tel.scalars["csa_width_y"] = width
+        return ControlOutput(self._last_q.copy(), status, tel)

@@ -1,0 +1,416 @@
+"""The controller's sensor checks, once per tick: what it may trust, what latched.
+
+The checks (the detectors and the physics behind their thresholds are in
+:mod:`balance_sim.control.sensor_check`):
+
+- every force reading finite: a NaN palm reading holds the palm where it is,
+  a NaN sole reading stops foot force difference control (its law ignores
+  it); logged when it starts and ends;
+- the gyro against the stance soles' rate (both soles in stance): a fault
+  latches, and from the next tick on the soles' rate replaces the gyro
+  (:meth:`SensorMonitor.substitute_gyro`);
+- the foot sensors: stuck (bit-identical while loaded), or their vertical
+  forces with the palm's inconsistent with the weight: a fault latches and
+  foot force difference control holds its offset;
+- the palm sensor while the hand reaches or presses: non-finite, stuck, or
+  inconsistent with the feet's horizontal forces once the hand's force
+  target has been steady: a :class:`HandFault` latches; from then on the
+  palm's law runs on the normal force the feet balance, and the hand ramps
+  its target to 0 from the force it applied (:meth:`HandFault.force_at`).
+
+Forces are turned to world axes with the *estimated* orientation of their
+frame, as on a real robot.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from balance_sim.balance.wrench import Wrench
+from balance_sim.control.finite import all_finite
+from balance_sim.control.sensor_check import (
+    GYRO_GAP_RAD_S,
+    WEIGHT_GAP_N,
+    ConsistencyCheck,
+    StuckDetector,
+    feet_normal_force_xy,
+    gyro_gap,
+    kinematic_gyro,
+    weight_gap,
+)
+from balance_sim.control.state_machine import State
+from balance_sim.robot import names
+from balance_sim.robot.measurements import ImuReading, Measurements
+from balance_sim.robot.observer import imu_in_base
+from balance_sim.robot.pinocchio_model import RobotModel
+from balance_sim.robot.state import RobotState
+
+Vec = NDArray[np.float64]
+
+#: The force/torque sensor of each contact site.
+SENSOR_OF_SITE = {
+    names.R_SOLE: names.RIGHT_FOOT_SENSOR,
+    names.L_SOLE: names.LEFT_FOOT_SENSOR,
+    names.R_PALM: names.RIGHT_HAND_SENSOR,
+    names.L_PALM: names.LEFT_HAND_SENSOR,
+}
+
+#: The palm-feet consistency check runs once the hand's force target has been
+#: steady (within STEADY_FORCE_TOL, N) for STEADY_TIME (s): while the CoM
+#: starts or stops moving, the body's m a is a true gap between the palm's and
+#: the feet's horizontal forces, not a sensor's error.
+STEADY_FORCE_TOL = 0.5
+STEADY_TIME = 1.0
+
+_FEET = (names.R_SOLE, names.L_SOLE)
+
+
+@dataclass(frozen=True)
+class HandFault:
+    """A latched palm-sensor fault.
+
+    Attributes:
+        time: When it latched, s (the controller's clock).
+        frozen: The hand force applied then, N (0 unless pressing).
+        reason: What the check saw.
+    """
+
+    time: float
+    frozen: float
+    reason: str
+
+    def force_at(self, t: float, rate: float) -> float:
+        """Return the safe force target at ``t`` (s): ``frozen`` ramped to 0 at ``rate`` (N/s)."""
+        return max(0.0, self.frozen - rate * (t - self.time))
+
+
+@dataclass
+class SensorVerdict:
+    """The sensor checks' answer at one tick.
+
+    Attributes:
+        palm_wrench: The palm wrench its law uses (contact frame, torque about
+            the contact point): the reading, or under a hand fault the normal
+            force the feet balance.
+        palm_ok: The palm's law may run on ``palm_wrench`` (it is finite).
+        readings_finite: Every force reading of this tick is finite.
+        sole_fz: World vertical force of the floor on each sole, by site, N.
+        feet_trusted: The foot sensors are not at fault (foot force control runs).
+        trusted: No sensor is at fault.
+        hand_fault: The latched palm fault, if any.
+        events: Messages of this tick (faults latched, readings lost or back).
+        scalars: The checks' figures for the telemetry.
+    """
+
+    palm_wrench: Wrench
+    palm_ok: bool
+    readings_finite: bool
+    sole_fz: dict[str, float]
+    feet_trusted: bool
+    trusted: bool
+    hand_fault: HandFault | None
+    events: list[str] = field(default_factory=list)
+    scalars: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def palm_force(self) -> float:
+        """The normal force of ``palm_wrench``, N."""
+        return float(self.palm_wrench.force[2])
+
+
+class SensorMonitor:
+    """Runs the checks and holds what latched (see the module docstring).
+
+    Args:
+        robot: The controller's robot model (the soles' rates for the gyro).
+        palm_site: The working palm's site.
+        dt: Control period, s.
+        mass: Robot mass, kg.
+        gravity: Gravity's magnitude, m/s^2.
+        contact_threshold: Normal force above which a sensor counts as loaded, N.
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        palm_site: str,
+        dt: float,
+        mass: float,
+        gravity: float,
+        contact_threshold: float,
+    ):
+        self.robot = robot
+        self.palm_site = palm_site
+        self.palm_sensor = SENSOR_OF_SITE[palm_site]
+        self.mass = mass
+        self.gravity = gravity
+        self.contact_threshold = float(contact_threshold)
+        self._imu_in_base = imu_in_base(robot)
+        self._imu_b9 = tuple(self._imu_in_base.ravel().tolist())
+        self.stuck = StuckDetector()
+        self.consistency = ConsistencyCheck(dt)
+        self.gyro_check = ConsistencyCheck(dt, threshold=GYRO_GAP_RAD_S)
+        self.weight_check = ConsistencyCheck(dt, threshold=WEIGHT_GAP_N)
+        self.feet_stuck = {SENSOR_OF_SITE[s]: StuckDetector() for s in _FEET}
+        self._frames = (*((s, SENSOR_OF_SITE[s]) for s in _FEET), (palm_site, self.palm_sensor))
+        self._weight_sensors = (*self.feet_stuck, self.palm_sensor)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every reading and fault."""
+        self.stuck.reset()
+        self.consistency.reset()
+        self.gyro_check.reset()
+        self.weight_check.reset()
+        for det in self.feet_stuck.values():
+            det.reset()
+        self.gyro_fault: str | None = None
+        self.feet_fault: str | None = None
+        self.hand_fault: HandFault | None = None
+        self._bad: set[str] = set()
+        self._gyro_gap = math.nan
+        self._weight_gap = math.nan
+        self._steady_value = 0.0
+        self._steady_since = 0.0
+
+    def world_forces(self, measurements: Measurements, state: RobotState) -> dict[str, Vec]:
+        """Return the soles' and the palm's forces in world axes, by sensor, N."""
+        out: dict[str, Vec] = {}
+        for site, sensor in self._frames:
+            w = measurements.wrenches.get(sensor)
+            frame = state.frames.get(site)
+            if w is not None and frame is not None:
+                out[sensor] = frame.rotation @ w.force
+        return out
+
+    def substitute_gyro(self, measurements: Measurements) -> Measurements:
+        """Replace a faulty gyro's reading by the stance soles' rate (both soles loaded).
+
+        Without a gyro fault, or with a sole off the floor (nothing to replace
+        the gyro with), the measurements are returned as they are.
+        """
+        if self.gyro_fault is None:
+            return measurements
+        loads = []
+        for s in _FEET:
+            w = measurements.wrenches.get(SENSOR_OF_SITE[s])
+            loads.append(float(w.force[2]) if w is not None else 0.0)
+        if not all(f > self.contact_threshold for f in loads):
+            return measurements
+        kin = self.robot.base_frame_kinematics(measurements.q, measurements.qdot, _FEET, _FEET)
+        rates = []
+        for s in _FEET:
+            wx, wy, wz = kin.frame_motions[s].angular.tolist()
+            rates.append((wx, wy, wz))
+        gyro = self._imu_in_base.T @ np.array(kinematic_gyro(rates))  # base axes -> the IMU's
+        imu = measurements.imu
+        return dataclasses.replace(
+            measurements, imu=ImuReading(imu.orientation, gyro, imu.accelerometer)
+        )
+
+    def check(
+        self,
+        measurements: Measurements,
+        state: RobotState,
+        sole_rates: Mapping[str, tuple[float, float, float]] | None,
+        t: float,
+        hand_phase: State,
+        hand_force: float,
+    ) -> SensorVerdict:
+        """Run this tick's checks.
+
+        Args:
+            measurements: This tick's readings.
+            state: The estimate from them.
+            sole_rates: The observer's soles' rates relative to the base
+                (None: the observer has none, no gyro check).
+            t: Time, s (the controller's clock).
+            hand_phase: The hand's state-machine state before this tick.
+            hand_force: The hand force applied at the previous tick, N.
+        """
+        events: list[str] = []
+        raw = measurements.wrenches.get(self.palm_sensor)
+        wrench = raw if raw is not None else Wrench.zero()
+        world = self.world_forces(measurements, state)
+        xyz: dict[str, tuple[float, float, float]] = {}
+        for n, f in world.items():
+            x, y, z = f.tolist()
+            xyz[n] = (x, y, z)
+        sole_fz = {s: xyz[SENSOR_OF_SITE[s]][2] if SENSOR_OF_SITE[s] in xyz else 0.0 for s in _FEET}
+        palm_finite = all_finite(wrench.force, wrench.torque)
+        finite = self._check_finite(palm_finite, sole_fz, events)
+        self._check_gyro(measurements, state, sole_rates, events)
+        self._check_feet(measurements, xyz, events)
+        f_feet = self._check_palm(
+            state, wrench, xyz, t, hand_phase, hand_force, palm_finite, events
+        )
+        fault = self.hand_fault
+        if fault is not None:
+            est = f_feet if math.isfinite(f_feet) else 0.0
+            wrench = Wrench(np.array([0.0, 0.0, est]), np.zeros(3))
+        return SensorVerdict(
+            palm_wrench=wrench,
+            palm_ok=palm_finite or fault is not None,
+            readings_finite=finite,
+            sole_fz=sole_fz,
+            feet_trusted=self.feet_fault is None,
+            trusted=(
+                finite and self.gyro_fault is None and self.feet_fault is None and fault is None
+            ),
+            hand_fault=fault,
+            events=events,
+            scalars={
+                "hand_force_gap_N": self.consistency.gap,
+                "hand_fault": float(fault is not None),
+                "gyro_gap_rad_s": self._gyro_gap,
+                "weight_gap_N": self._weight_gap,
+                "gyro_fault": float(self.gyro_fault is not None),
+                "feet_fault": float(self.feet_fault is not None),
+            },
+        )
+
+    def _check_finite(self, palm: bool, sole_fz: Mapping[str, float], events: list[str]) -> bool:
+        """Log the readings that turn non-finite (or finite again); return all finite."""
+        bad = set() if palm else {self.palm_sensor}
+        for site in (names.L_SOLE, names.R_SOLE):
+            if not math.isfinite(sole_fz[site]):
+                bad.add(SENSOR_OF_SITE[site])
+        for name in sorted(bad - self._bad):
+            events.append(f"{name} reads non-finite values: its law holds")
+        for name in sorted(self._bad - bad):
+            events.append(f"{name} reads finite values again")
+        self._bad = bad
+        return not bad
+
+    def _check_gyro(
+        self,
+        measurements: Measurements,
+        state: RobotState,
+        sole_rates: Mapping[str, tuple[float, float, float]] | None,
+        events: list[str],
+    ) -> None:
+        """The gyro against the stance soles' rate (both soles in stance)."""
+        if self.gyro_fault is not None or sole_rates is None:
+            return
+        gap = math.nan
+        if len(sole_rates) == 2 and all(s in state.stance for s in sole_rates):
+            gx, gy, gz = np.asarray(measurements.imu.gyro, dtype=float).tolist()
+            r = self._imu_b9  # base-from-IMU, row-major
+            gyro_b = (
+                r[0] * gx + r[1] * gy + r[2] * gz,
+                r[3] * gx + r[4] * gy + r[5] * gz,
+                r[6] * gx + r[7] * gy + r[8] * gz,
+            )
+            gap = gyro_gap(gyro_b, list(sole_rates.values()))  # NaN for a NaN gyro
+        self._gyro_gap = gap
+        if self.gyro_check.update(gap, 0.0, math.isfinite(gap)):
+            self.gyro_fault = (
+                f"IMU gyro inconsistent with the stance soles: it differs from their "
+                f"rate by {self.gyro_check.gap:.3f} rad/s over {self.gyro_check.window:.1f} s "
+                f"(allowed {GYRO_GAP_RAD_S} rad/s)"
+            )
+            events.append(
+                f"sensor fault: {self.gyro_fault}; the soles' rate replaces the gyro, balance kept"
+            )
+
+    def _check_feet(
+        self,
+        measurements: Measurements,
+        xyz: Mapping[str, tuple[float, float, float]],
+        events: list[str],
+    ) -> None:
+        """The foot sensors: stuck readings, and the vertical forces against the weight."""
+        if self.feet_fault is not None:
+            return
+        why = ""
+        for sensor, det in self.feet_stuck.items():
+            w = measurements.wrenches.get(sensor)  # the sensor's raw reading
+            if w is None:
+                continue
+            loaded = float(w.force[2]) > self.contact_threshold  # (False for NaN)
+            if det.update((w.force, w.torque), loaded) and not why:
+                why = f"{sensor} stuck: {det.ticks} identical readings while loaded"
+        vertical = [xyz[n][2] for n in self._weight_sensors if n in xyz]
+        gap = weight_gap(vertical, self.mass, self.gravity)
+        active = (
+            len(vertical) == len(self._weight_sensors)
+            and math.isfinite(gap)
+            and self.hand_fault is None  # a faulty palm sensor would blame the feet
+        )
+        self._weight_gap = gap if active else math.nan
+        if self.weight_check.update(gap, 0.0, active) and not why:
+            why = (
+                f"foot force sensors inconsistent with the robot's weight: the contacts "
+                f"carry {self.weight_check.gap:+.1f} N more than m g = "
+                f"{self.mass * self.gravity:.1f} N over {self.weight_check.window:.1f} s "
+                f"(allowed {WEIGHT_GAP_N:.0f} N)"
+            )
+        if why:
+            self.feet_fault = why
+            events.append(
+                f"sensor fault: {why}; foot force difference control holds its offset, balance kept"
+            )
+
+    def _check_palm(
+        self,
+        state: RobotState,
+        wrench: Wrench,
+        xyz: Mapping[str, tuple[float, float, float]],
+        t: float,
+        phase: State,
+        applied: float,
+        finite: bool,
+        events: list[str],
+    ) -> float:
+        """The palm sensor: non-finite, stuck, inconsistent with the feet; latch a HandFault.
+
+        Returns:
+            The palm's normal force that the feet's horizontal forces balance, N.
+        """
+        feet = [(xyz[n][0], xyz[n][1]) for n in self.feet_stuck if n in xyz]
+        rot = state.frames[self.palm_site].rotation
+        f_feet = (
+            feet_normal_force_xy(tuple(feet), float(rot[0, 2]), float(rot[1, 2]))
+            if len(feet) == 2
+            else math.nan
+        )
+        if abs(applied - self._steady_value) > STEADY_FORCE_TOL:
+            self._steady_value = applied
+            self._steady_since = t
+        steady = t - self._steady_since >= STEADY_TIME
+        if self.hand_fault is not None:
+            return f_feet
+        name = self.palm_sensor
+        pressing = phase in (State.PUSH, State.SLIDE)
+        f_n = float(wrench.force[2])
+        loaded = pressing and finite and f_n >= self.contact_threshold
+        why = ""
+        if not finite:
+            why = f"{name} reads non-finite values"
+        elif self.stuck.update((wrench.force, wrench.torque), loaded):
+            why = f"{name} stuck: {self.stuck.ticks} identical readings while pressing"
+        elif self.consistency.update(
+            f_n,
+            f_feet,
+            # (faulty feet cannot judge the palm)
+            loaded and steady and math.isfinite(f_feet) and self.feet_fault is None,
+        ):
+            why = (
+                f"{name} inconsistent with the feet: it reads {f_n:.1f} N, the feet "
+                f"balance {f_feet:.1f} N (gap {self.consistency.gap:.1f} N over "
+                f"{self.consistency.window:.1f} s)"
+            )
+        if why and phase in (State.APPROACH, State.PUSH, State.SLIDE):
+            frozen = applied if pressing else 0.0
+            self.hand_fault = HandFault(t, frozen, why)
+            events.append(
+                f"sensor fault: {why}; force target frozen at {frozen:.1f} N and ramped "
+                "to 0, palm released, balance kept"
+            )
+        return f_feet

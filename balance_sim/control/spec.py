@@ -1,0 +1,251 @@
+"""The controller's own inputs: its contacts, force profile, wiping path, wall and gains.
+
+A :class:`ControllerSpec` is everything a push-wall controller is built from;
+:func:`balance_sim.scenario.build_controller` composes it from a validated
+scenario file (the controller never reads the file). The tables a user writes
+(:class:`ContactSpec`, :class:`ForceProfile`, :class:`WipeSpec`) are defined
+here, the lowest layer that reads them, and the scenario file uses them as its
+field types, so they are validated when the file is loaded.
+
+Units: SI (m, s, N). World frame: z up; the wall's face is the plane
+x = ``wall.distance`` in front of the soles' midpoint, its normal into the
+robot -x.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Annotated, Literal
+
+from pydantic import Field, model_validator
+
+from balance_sim.control.config import ControllerConfig, StrictModel
+from balance_sim.exceptions import InputError
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+Positive = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
+
+#: Robot sites a contact may be on.
+Site = Literal["r_sole", "l_sole", "r_palm", "l_palm"]
+
+
+class ContactSpec(StrictModel):
+    """A contact the controller may use, on a robot site.
+
+    Its position and frame come from the observed robot at run time.
+
+    Attributes:
+        name: Unique contact name.
+        site: Robot site that carries the contact frame (r_sole, l_sole,
+            r_palm, l_palm).
+        half_length: X, m, along the contact's length direction.
+        half_width: Y, m.
+        friction: The friction coefficient the controller assumes.
+        mode: fixed | prescribed | sliding during the contact's active phase.
+        min_normal_force: Lower bound on the normal force, N.
+        max_normal_force: Upper bound on the normal force, N; unbounded when absent.
+    """
+
+    name: Annotated[str, Field(min_length=1)]
+    site: Site
+    half_length: NonNegative
+    half_width: NonNegative
+    friction: NonNegative
+    mode: Literal["fixed", "prescribed", "sliding"] = "fixed"
+    min_normal_force: NonNegative = 0.0
+    max_normal_force: Positive | None = None
+
+
+class ForceProfile(StrictModel):
+    """The hand's normal-force reference, a trapezoid after an approach.
+
+    Phases: ``approach`` (reach the wall and detect contact), ``ramp_up`` from
+    0 to ``target``, ``hold``, ``ramp_down`` to 0, ``rest`` (release and stand).
+
+    Attributes:
+        target: Peak normal force, N.
+        approach: s.
+        ramp_up: s.
+        hold: s.
+        ramp_down: s.
+        rest: s.
+        contact_threshold: Normal force that counts as contact detected, N.
+        tolerance: The hold counts as reached when its mean normal force is
+            within this of ``target``, N; otherwise the run's status is
+            "force-not-reached" (the fixed-CoM baseline's failure).
+    """
+
+    target: NonNegative = 60.0
+    approach: Positive = 3.0
+    ramp_up: Positive = 3.0
+    hold: Positive = 5.0
+    ramp_down: Positive = 3.0
+    rest: Positive = 2.0
+    contact_threshold: Positive = 3.0
+    tolerance: Positive = 2.0
+
+    @property
+    def total(self) -> float:
+        """Sum of the phases, s."""
+        return self.approach + self.ramp_up + self.hold + self.ramp_down + self.rest
+
+
+class WipeSpec(StrictModel):
+    """The ``[wipe]`` table: the palm slides along the wall during the force hold.
+
+    The palm presses on the wall at the press point (the scenario's
+    ``scene.palm_lateral`` and ``scene.palm_height``, :class:`WallSpec`);
+    ``start`` seconds into the hold it starts to slide along the path and
+    stops at its end, still pressing; the hold then goes on until the ramp
+    down. Every motion starts and ends at rest: the speed rises to
+    ``speed`` over ``accel_time`` (a quarter sine) and falls the same way.
+
+    Attributes:
+        pattern: "strokes": horizontal back-and-forth strokes along the wall
+            (the first one towards +y), each ``stroke_length`` long; "circle":
+            ``turns`` turns of a circle of ``radius`` whose centre is
+            ``radius`` above the press point, starting there towards +y.
+        start: Time from the start of the hold to the start of sliding, s.
+        speed: Cruise speed along the path, m/s.
+        accel_time: Time from rest to ``speed`` (and back), s.
+        stroke_length: m (strokes).
+        strokes: Number of strokes (strokes).
+        radius: m (circle).
+        turns: Number of turns (circle).
+        friction_source: Kinetic friction coefficient the centroidal QP uses
+            for the sliding palm: "configured" (the palm contact's
+            ``friction``) or "estimated" (the online estimate from the
+            measured tangential / normal force ratio; both are logged).
+        estimate_time: Time constant of the online friction estimate, s.
+        min_speed: Planned speed below which the palm counts as sticking
+            (at a stroke's reversal): its contact is prescribed (friction
+            free in the cone) instead of sliding, m/s.
+        preview: The centroidal QP's sliding direction (and whether the
+            palm slides or sticks) is the path's planned velocity this far
+            ahead, s; the palm's own command follows the path at the tick's
+            time. The friction flips when a stroke reverses, but the CoM
+            follows its target with a lag (``controller.com.filter_time``
+            and the CoM loop), during which the soles' CoPs carry the moment;
+            a preview shifts the flip of the CoM target earlier.
+    """
+
+    pattern: Literal["strokes", "circle"] = "strokes"
+    start: NonNegative = 1.0
+    speed: Annotated[float, Field(gt=0.0, le=0.5, allow_inf_nan=False)] = 0.1
+    accel_time: Annotated[float, Field(gt=0.0, le=5.0, allow_inf_nan=False)] = 0.5
+    stroke_length: Annotated[float, Field(gt=0.0, le=0.6, allow_inf_nan=False)] = 0.3
+    strokes: Annotated[int, Field(ge=1, le=1000)] = 4
+    radius: Annotated[float, Field(gt=0.0, le=0.3, allow_inf_nan=False)] = 0.1
+    turns: Annotated[float, Field(gt=0.0, le=100.0, allow_inf_nan=False)] = 1.0
+    friction_source: Literal["configured", "estimated"] = "configured"
+    estimate_time: Positive = 0.5
+    min_speed: Positive = 0.01
+    preview: Annotated[float, Field(ge=0.0, le=5.0, allow_inf_nan=False)] = 0.0
+
+    @property
+    def segment_length(self) -> float:
+        """Length of one motion from rest to rest, m (a stroke, or the whole circle)."""
+        if self.pattern == "strokes":
+            return self.stroke_length
+        return 2.0 * math.pi * self.radius * self.turns
+
+    @property
+    def segments(self) -> int:
+        """Number of motions from rest to rest."""
+        return self.strokes if self.pattern == "strokes" else 1
+
+    @property
+    def segment_time(self) -> float:
+        """Duration of one motion, s: L / v + 2 T_a (1 - 2 / pi)."""
+        return self.segment_length / self.speed + 2.0 * self.accel_time * (1.0 - 2.0 / math.pi)
+
+    @property
+    def duration(self) -> float:
+        """Sliding time, s."""
+        return self.segments * self.segment_time
+
+    @model_validator(mode="after")
+    def _reaches_speed(self) -> WipeSpec:
+        need = 4.0 * self.accel_time * self.speed / math.pi
+        if self.segment_length < need:
+            raise ValueError(
+                f"a {self.pattern} motion of {self.segment_length:.3g} m is too short to reach "
+                f"speed {self.speed} m/s and stop again within accel_time {self.accel_time} s: "
+                f"it needs >= 4 accel_time speed / pi = {need:.3g} m"
+            )
+        return self
+
+
+@dataclass(frozen=True)
+class WallSpec:
+    """Where the wall is and where the palm presses on it.
+
+    Attributes:
+        distance: Distance along +x from the midpoint of the soles to the
+            wall's face, m.
+        palm_height: Height of the press point above the soles, m.
+        palm_lateral: Lateral (y) position of the press point, m.
+    """
+
+    distance: float
+    palm_height: float
+    palm_lateral: float
+
+
+#: The sites the push-wall controller needs a contact on: the soles, the right palm.
+REQUIRED_SITES = ("r_sole", "l_sole", "r_palm")
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """Everything a push-wall controller is built from.
+
+    Attributes:
+        contacts: The contacts it may use; one on each of :data:`REQUIRED_SITES`.
+        force: The palm's normal-force profile.
+        wall: The wall and the press point.
+        config: The gains and settings (the ``[controller]`` table).
+        control_period: s.
+        observer: State estimator kind (see
+            :func:`balance_sim.robot.observer.make_observer`).
+        wipe: The wiping path; None: the palm only pushes.
+        feet_width: Initial distance between the soles' centres, m; None: the
+            half-sitting keyframe's (see :func:`balance_sim.control.stance.stance_qpos`).
+        source: The file the spec comes from, named in error messages.
+
+    Raises:
+        InputError: a required site without a contact (field ``contact``).
+    """
+
+    contacts: tuple[ContactSpec, ...]
+    force: ForceProfile
+    wall: WallSpec
+    config: ControllerConfig
+    control_period: float
+    observer: str = "kinematic-inertial"
+    wipe: WipeSpec | None = None
+    feet_width: float | None = None
+    source: str | None = None
+
+    def __post_init__(self) -> None:
+        """Check that every required site has a contact."""
+        for site in REQUIRED_SITES:
+            self.contact_on(site)
+
+    def contact_on(self, site: str) -> ContactSpec:
+        """Return the contact on ``site``.
+
+        Raises:
+            InputError: no contact on that site (field ``contact``).
+        """
+        for c in self.contacts:
+            if c.site == site:
+                return c
+        raise InputError(
+            f"no contact on site '{site}'; the push-wall controller needs contacts on "
+            + ", ".join(REQUIRED_SITES),
+            field="contact",
+            source=self.source,
+        )
