@@ -32,20 +32,19 @@ class ComGains(StrictModel):
             (cost 1/rad scale) and yields only to the feet.
         stiffness: First-order rate of the CoM task, 1/s. The IK runs on the
             observed robot (see whole_body), so this is the rate of the
-            integral loop that moves the real CoM onto the target. 6 /s:
-            about the authors' second-order stiffness 60 (sqrt(60) = 7.7 /s)
-            and well below the body's servo bandwidth (tens of rad/s).
+            integral loop that moves the real CoM onto the target. 2.5 /s:
+            the error decays with a 0.4 s time constant, slower than the
+            authors' second-order stiffness 60 (sqrt(60) = 7.7 /s) and well
+            below the body's servo bandwidth (tens of rad/s).
         max_speed: Slew-rate limit of the CoM reference, m/s. A ramp of 60 N
             over 3 s asks for about 0.06 m/s; 0.1 leaves margin, and a target
             that jumps (an infeasible tick, a switch of mode) is spread over
             time instead of making the robot hop.
         filter_time: Time constant of the first-order filter after the slew
             limit, s. 0.5: the IK cannot foresee how the real body lags a
-            CoM that starts moving, and that mismatch drags the palm off
-            the wall and back (70 N impacts after contact with 0.1 s, 20 N
-            with 0.3 s, none with 0.5 s, measured); the price is a lag of
-            v * 0.5 s during a ramp (3 cm at 60 N / 3 s), harmless for the
-            CoP.
+            CoM that starts moving, and that mismatch drags the palm off the
+            wall and back after contact; the price is a lag of v * 0.5 s
+            during a ramp (3 cm at 60 N over 3 s).
     """
 
     weight: float = Field(default=100.0, gt=0.0, le=1e5, allow_inf_nan=False)
@@ -63,12 +62,12 @@ class PostureGains(StrictModel):
         free_arm_weight: mink cost of the free arm's joints, 1/rad. 30: with
             the regulariser's cost the IK swings the free arm forward to move
             the CoM (cheap), until the free palm touches the wall and takes
-            part of the push (seen at 45 N).
+            part of the push.
         stiffness: 1/s. 0.3: the posture can never be met while the other
             tasks hold, and on the observed robot every task is an integral
             loop, so the posture's pull becomes a steady drift that the other
-            loops balance with a steady error (1.5 N of force bias at 60 N with
-            1 /s, 0.3-0.6 N with 0.3 /s, measured).
+            loops balance with a steady error: a force bias that grows with
+            this rate.
     """
 
     weight: float = Field(default=1.0, ge=0.0, le=1e4, allow_inf_nan=False)
@@ -101,8 +100,8 @@ class WaistGains(StrictModel):
             (bending would pull the hand off the wall).
         torso_weight: mink cost of the torso, 1/rad, towards its half-sitting
             lean. Without it the chest leans back to its joint limit and yaws
-            until the free palm touches the wall (seen at 55 N); 10 biases the
-            force by 1 N (an unmet task's pull, see PostureGains); 3.
+            until the free palm touches the wall; a larger weight biases the
+            force more (an unmet task's pull, see PostureGains); 3.
         stiffness: 1/s.
     """
 
@@ -118,7 +117,7 @@ class HandGains(StrictModel):
         position_weight: mink cost, 1/m. 300: the tasks that cannot be met
             (posture, torso) pull on every other task with a steady error;
             on the admittance axis that error is a steady velocity, i.e. a
-            force bias (1.2 N at 60 N with 50, 0.1-0.2 N with 300, measured).
+            force bias, which a larger weight makes smaller.
         orientation_weight: mink cost, 1/rad.
         stiffness: Rate of the palm's position-controlled axes, 1/s (below
             the body's 11 rad/s pitching mode on the ankle servos).
@@ -137,23 +136,20 @@ class HandGains(StrictModel):
             the pre-contact pose, m/s.
         contact_speed: Speed at which the palm touches the wall, m/s. The
             wall's contact is stiff (10 ms time constant): the impact force
-            grows with the speed (about 80 N at 0.05 m/s, measured), so the
-            palm slows down near the expected wall.
+            grows with the speed, so the palm slows down near the expected
+            wall.
         slowdown_distance: Distance from the expected wall face below which
             the approach slows from approach_speed to contact_speed, m.
         preload: Normal force kept between contact and the ramp, N: a palm
             that hovers at 0 N loses the wall and hits it again when the ramp
             starts.
         preload_time: Time over which the preload enters after the touch
-            (min-jerk), s. A preload stepped in at the touch moves the
-            centroidal QP's CoM by h F / (m g) = 14 mm at once (5 N); the
-            CoM smoother's slew limit then asks the body for 0.2 m/s^2 from
-            rest, whose reaction pitches the trunk back on its servos (2 mrad)
-            and carries the palm, still in a 3 N contact, 0.8 mm off the wall;
-            it comes back at 17 mm/s: a 17 N impact (push_wall, measured).
-            0.5 s, the CoM filter's time constant: the CoM starts with zero
-            acceleration and the contact never opens (min 1.1 N, peak 4.8 N;
-            0.25 s still bounces: 9.6 N). 0: the old step.
+            (min-jerk), s; 0: stepped in at the touch. A preload stepped in
+            moves the centroidal QP's CoM by h F / (m g) = 14 mm at once (5 N
+            at 1.1 m), and the body's reaction to the CoM's start can carry
+            the palm off the wall. 0.5 s, the CoM filter's time constant: the
+            CoM starts with zero acceleration, and in push_wall the contact
+            stays closed without an impact (tests/control/test_controllers.py).
         standoff: Distance of the pre-contact pose from the wall, m.
         reach_time: Time to move the palm from its posture to the
             pre-contact pose, s.
@@ -228,15 +224,12 @@ class ControllerConfig(StrictModel):
         csa_method: CoM support area: "paper" (shifted, scaled feet hull) or
             "exact" (projection of the equilibrium polytope).
         com_reach: Half side of the reachable-CoM box of the centroidal QP
-            (``com_bounds``), centred on the initial CoM, m. 0.2: measured
-            with the whole-body IK (its tasks and joint limits, the palm held
-            on the wall at 0.5 m, 1.1 m high, the soles fixed), the CoM
-            follows a target moved forward exactly up to 0.2 m, where the
-            right elbow reaches its limit (the arm straight); beyond it the
-            IK trades the CoM's height (5 mm lower at 0.26 m) and then more
-            joints hit their limits (hip, chest, shoulder at 0.28 m). The
-            other directions use the same half side: the soles' support
-            (0.12 m behind, 0.17 m sideways) binds there first.
+            (``com_bounds``), centred on the initial CoM, m. 0.2: with the
+            palm on the wall at 0.5 m and 1.1 m high, the whole-body IK
+            follows a CoM target moved forward up to about there, where the
+            right arm is straight. The other directions use the same half
+            side: the soles' support (0.12 m behind, 0.17 m sideways) binds
+            there first.
         cop_margin: Margin of the feet's CoP to the soles' edges when the
             controller looks for the largest hand force it can balance, m
             (see balance_sim.control.force_limit). 0.03: an eighth of the
@@ -244,9 +237,7 @@ class ControllerConfig(StrictModel):
             CoM lags its target by a few centimetres while it moves (the
             filter's v * 0.5 s).
         qp_com_weight: CoM weight of the centroidal QP, m^-2 (see
-            balance_sim.balance.centroidal). 1e4, the QP's own default: at
-            1e5 the solvers failed on unreachable targets (the paper's
-            centroid can lie outside the exact region).
+            balance_sim.balance.centroidal). 1e4, the QP's own default.
         com: See :class:`ComGains`.
         posture: See :class:`PostureGains`.
         feet: See :class:`FeetGains`.

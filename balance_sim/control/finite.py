@@ -1,10 +1,7 @@
-"""A cheap finiteness check for the controller's small arrays.
+"""Finiteness of the controller's small arrays: every value, as Python floats.
 
-``np.all(np.isfinite(a))`` on a 3-vector costs a few microseconds of numpy
-dispatch (a temporary array, then the reduction's Python wrapper); the tick
-makes dozens of such checks. Reading the values as Python floats and testing
-each with :func:`math.isfinite` gives the same answer for every input (NaN
-and +-inf are rejected, everything else accepted) at a fraction of the cost.
+:func:`all_finite` rejects NaN and +-inf and accepts everything else, as
+``np.isfinite(a).all()`` does for each array.
 """
 
 from __future__ import annotations

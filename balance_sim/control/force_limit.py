@@ -20,21 +20,15 @@ robot and not only by the QP's model of it:
   on the wall carrying part of the weight);
 - the same reachable-CoM box as the controller's QP.
 
-Cost: a probe asks the probe QP's :meth:`~balance_sim.balance.centroidal.CentroidalQP.feasible`:
-the KKT point of the previous probe's active set, when it satisfies every
-row, proves the force balanced (about 25 us, most probes); otherwise an LP
-(about 1-2 ms) and, when it is feasible, a warm proxsuite solve (about
-1 ms) that gives the next probes their active set. Measured on push-wall's
-recorded ticks: 12 probes, median 25 us, ForceLimit.update 4.6 us a tick
-on average (100 us before); the 300 N fault: 41 probes, median 25 us, at
-most 6 ms. A target at or below the largest force already balanced on
-the same soles is not probed (a steady hold costs nothing).
+A probe is the probe QP's
+:meth:`~balance_sim.balance.centroidal.CentroidalQP.feasible`. A target at
+or below the largest force already balanced on the same soles is not probed
+(a steady hold asks nothing).
 
 A ramping target would otherwise be probed every tick (it always exceeds
-the force verified at the previous tick): 400 probes over a 2 s ramp, and
-a probe that proxsuite solves cold costs tens of milliseconds. So, once a
-force has been verified on the current soles, a target above it is probed
-``lookahead`` times higher (``LOOKAHEAD``): if that force balances, every
+the force verified at the previous tick). So, once a force has been
+verified on the current soles, a target above it is probed ``lookahead``
+times higher (``LOOKAHEAD``): if that force balances, every
 target up to it is granted without a probe, so a ramp costs a logarithmic
 number of probes. The set of prescribed palm forces that the probe
 balances is an interval (the probe's constraints are linear in the force,
@@ -56,15 +50,15 @@ import numpy as np
 from balance_sim.balance.centroidal import CentroidalQP
 from balance_sim.balance.contact import Contact, ContactMode
 
-#: Factor of the look-ahead probe above a ramping target (chosen: 1.25 turns
-#: a ramp from 1 N to 300 N into about 26 probes instead of one per tick).
+#: Factor of the look-ahead probe above a ramping target: a ramp from 1 N to
+#: 300 N costs about log(300) / log(1.25) = 26 probes instead of one per tick.
 LOOKAHEAD = 1.25
 
 #: Ticks between two probes above a tracked limit (100: 0.5 s at 200 Hz). A
 #: limit found in a worse posture (the palm higher, the CoM box or the soles
 #: changed) rises back when the robot can balance more: every RECHECK_TICKS
 #: ticks at the limit, the probe tries ``LOOKAHEAD`` times the limit (or the
-#: target, if lower) and bisects up to it. One probe costs about 25 us.
+#: target, if lower) and bisects up to it.
 RECHECK_TICKS = 100
 
 #: Palm displacement, m, after which the forces verified are probed again:

@@ -3,42 +3,39 @@
 - :class:`StuckDetector`: a six-axis reading that stays bit-identical for
   ``ticks`` consecutive control ticks while it is loaded is stuck. A real
   strain-gauge sensor's noise (and MuJoCo's contact forces, which change at
-  every physics step) never repeat all six 64-bit values even twice in a row;
-  ``ticks`` = 5 (25 ms at 200 Hz) leaves margin for a quantised sensor that
-  repeats a value now and then, and is far below the time the body needs to
-  react to a wrong force.
+  every physics step) does not repeat all six 64-bit values; ``ticks`` = 5
+  (25 ms at 200 Hz) leaves margin for a quantised sensor that repeats a
+  value now and then, and is short against the time the body needs to react
+  to a wrong force.
 - :class:`ConsistencyCheck`: the palm's normal force against the feet's
   horizontal forces. In statics the feet's horizontal ground reaction balances
   the wall's force on the palm (the only other horizontal force, with no
   push, is the body's inertia m a), so the hand's normal force estimated from
   the feet, ``f_feet = -(F_left + F_right) . n`` (n the palm normal into the
-  robot, horizontal part), must match the palm sensor's. The gap, averaged
-  over ``window`` (0.2 s, which averages the body's sway and the sensors'
-  noise), must stay under ``threshold`` (5 N): in the nominal 60 N hold the
-  averaged gap is under 1.5 N one second after the ramp (the controller
-  checks only a steady target: during a ramp the feet lag), and a 5 N error
-  at 1.1 m moves the balancing CoM by only h dF / (m g) = 1.4 cm, a tenth of
-  the sole's half length. It must stay above the threshold for ``persist``
-  (0.5 s) to count: an external push (issue 7's 40 N for 0.2 s on the torso)
-  breaks the same balance while it lasts (its 0.2 s mean exceeds 5 N for
-  about 0.35 s), and a push is a disturbance for balance to reject, not a
-  sensor fault.
+  robot, horizontal part, :func:`feet_normal_force`), must match the palm
+  sensor's. The gap, averaged over ``window`` (0.2 s, which averages the
+  body's sway and the sensors' noise), must stay under ``threshold`` (5 N; a
+  5 N error at 1.1 m moves the balancing CoM by h dF / (m g) = 1.4 cm, a
+  tenth of the sole's half length) for ``persist`` (0.5 s): a short external
+  push breaks the same balance while it lasts, and is a disturbance for
+  balance to reject, not a sensor fault (the regression case faults/push
+  ends without a sensor fault).
 
 The same windowed check, on other pairs that physics ties together:
 
 - the feet's weight (:func:`weight_gap`): the vertical forces of the floor on
   both soles plus the wall's on the palm carry the robot's weight, ``f_l +
-  f_r + f_palm,z = m (g + z''_com)``, and the CoM barely moves vertically
-  (push_wall, wipe and the 40 N push, measured: the gap's 0.2 s mean stays
-  under 2.9 N). A foot sensor off by more than :data:`WEIGHT_GAP_N` (10 N,
-  2.6 % of HRP-4's 383 N) for 0.5 s is biased;
+  f_r + f_palm,z = m (g + z''_com)``, and the CoM barely moves vertically.
+  A foot sensor off by more than :data:`WEIGHT_GAP_N` (10 N, 2.6 % of
+  HRP-4's 383 N) for 0.5 s is biased (in push_wall the averaged gap stays
+  under 3 N: tests/control/test_fault_handling.py);
 - the gyro against the stance soles (:func:`gyro_gap`): a sole flat on the
   floor does not turn, so the base turns at minus the sole's rate relative to
-  the base, which the joint rates give; the gyro must agree (measured: the
-  0.2 s mean of the gap stays under 0.0018 rad/s in push_wall and wipe). A
-  gap above :data:`GYRO_GAP_RAD_S` (0.01 rad/s; through the observer's lever
-  of about 0.8 m from the soles to the waist it would be a 8 mm/s velocity
-  error) for 0.5 s is a gyro fault.
+  the base, which the joint rates give; the gyro must agree. A gap above
+  :data:`GYRO_GAP_RAD_S` (0.01 rad/s; through the lever of about 0.8 m from
+  the soles to the waist it would be an 8 mm/s velocity error) for 0.5 s is
+  a gyro fault (in push_wall the averaged gap stays under 0.005 rad/s:
+  tests/control/test_fault_handling.py).
 """
 
 from __future__ import annotations
@@ -51,16 +48,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 Vec = NDArray[np.float64]
-
-
-_F64 = np.dtype(np.float64)
-
-
-def _raw(values: Vec) -> bytes:
-    """Return the float64 C-order bytes of ``values`` (a float64 array's own, without a copy)."""
-    if type(values) is np.ndarray and values.dtype is _F64:
-        return values.tobytes()
-    return np.asarray(values, dtype=np.float64).tobytes()
 
 
 @dataclass
@@ -89,17 +76,8 @@ class StuckDetector:
                 compared bit for bit.
             loaded: Whether the sensor is loaded (a stuck check applies).
         """
-        # (tobytes gives the C-order bytes of any layout: those of a contiguous copy)
-        if type(reading) is tuple and len(reading) == 2:  # (force, torque): the usual call
-            a, b = reading
-            if type(a) is np.ndarray and type(b) is np.ndarray and a.dtype is b.dtype is _F64:
-                raw = a.tobytes() + b.tobytes()
-            else:
-                raw = _raw(a) + _raw(b)
-        elif isinstance(reading, tuple):
-            raw = b"".join([_raw(r) for r in reading])
-        else:
-            raw = _raw(reading)
+        parts = reading if isinstance(reading, tuple) else (reading,)
+        raw = b"".join(np.asarray(r, dtype=np.float64).tobytes() for r in parts)
         if loaded and raw == self._last:
             self.repeats += 1
         else:
@@ -171,25 +149,11 @@ class ConsistencyCheck:
         return self._above >= self.persist - 1e-9
 
 
-def feet_normal_force(feet_forces: list[Vec], normal: Vec) -> float:
+def feet_normal_force(feet_xy: tuple[tuple[float, float], ...], nx: float, ny: float) -> float:
     """The palm's normal force that balances the feet's horizontal forces, N.
 
-    Args:
-        feet_forces: Ground reaction force on each sole, world, N.
-        normal: Palm normal into the robot, world.
-    """
-    # plain floats: a handful of products, where numpy's dispatch on a list of
-    # 3-vectors costs tens of microseconds a tick
-    nx, ny = np.asarray(normal, dtype=float).tolist()[:2]
-    feet_xy = []
-    for f in feet_forces:
-        x, y = np.asarray(f, dtype=float).tolist()[:2]
-        feet_xy.append((x, y))
-    return feet_normal_force_xy(tuple(feet_xy), nx, ny)
-
-
-def feet_normal_force_xy(feet_xy: tuple[tuple[float, float], ...], nx: float, ny: float) -> float:
-    """:func:`feet_normal_force` on plain floats (the controller's per-tick call), N.
+    ``-(sum of the feet's (x, y) forces) . n / |n|`` with n the palm normal's
+    horizontal part; NaN for a horizontal palm (|n| < 1e-6).
 
     Args:
         feet_xy: Each sole's ground reaction force (x, y), world, N.
@@ -245,16 +209,9 @@ def gyro_gap(
     if not sole_rates:
         return math.nan
     n = len(sole_rates)
-    gx, gy, gz = float(gyro_base[0]), float(gyro_base[1]), float(gyro_base[2])
-    if n == 2:  # both soles (the usual case): sum()'s own additions, without its generators
-        (ax, ay, az), (bx, by, bz) = sole_rates
-        ex = gx + (0 + ax + bx) / 2
-        ey = gy + (0 + ay + by) / 2
-        ez = gz + (0 + az + bz) / 2
-        return math.sqrt(ex * ex + ey * ey + ez * ez)
-    ex = gx + sum(r[0] for r in sole_rates) / n
-    ey = gy + sum(r[1] for r in sole_rates) / n
-    ez = gz + sum(r[2] for r in sole_rates) / n
+    ex = float(gyro_base[0]) + sum(r[0] for r in sole_rates) / n
+    ey = float(gyro_base[1]) + sum(r[1] for r in sole_rates) / n
+    ez = float(gyro_base[2]) + sum(r[2] for r in sole_rates) / n
     return math.sqrt(ex * ex + ey * ey + ez * ez)
 
 

@@ -12,11 +12,10 @@ The checks (the detectors and the physics behind their thresholds are in
 - the foot sensors: stuck (bit-identical while loaded), or their vertical
   forces with the palm's inconsistent with the weight: a fault latches and
   foot force difference control holds its offset;
-- the palm sensor while the hand reaches or presses: non-finite, stuck, or
-  inconsistent with the feet's horizontal forces once the hand's force
-  target has been steady: a :class:`HandFault` latches; from then on the
-  palm's law runs on the normal force the feet balance, and the hand ramps
-  its target to 0 from the force it applied (:meth:`HandFault.force_at`).
+- the palm sensor while the hand reaches or presses
+  (:mod:`balance_sim.control.hand_sensor`): a fault latches; from then on
+  the palm's law runs on the normal force the feet balance, and the hand
+  ramps its target to 0.
 
 Forces are turned to world axes with the *estimated* orientation of their
 frame, as on a real robot.
@@ -34,12 +33,13 @@ from numpy.typing import NDArray
 
 from balance_sim.balance.wrench import Wrench
 from balance_sim.control.finite import all_finite
+from balance_sim.control.hand_sensor import HandFault, HandSensorCheck
 from balance_sim.control.sensor_check import (
     GYRO_GAP_RAD_S,
     WEIGHT_GAP_N,
     ConsistencyCheck,
     StuckDetector,
-    feet_normal_force_xy,
+    feet_normal_force,
     gyro_gap,
     kinematic_gyro,
     weight_gap,
@@ -61,33 +61,7 @@ SENSOR_OF_SITE = {
     names.L_PALM: names.LEFT_HAND_SENSOR,
 }
 
-#: The palm-feet consistency check runs once the hand's force target has been
-#: steady (within STEADY_FORCE_TOL, N) for STEADY_TIME (s): while the CoM
-#: starts or stops moving, the body's m a is a true gap between the palm's and
-#: the feet's horizontal forces, not a sensor's error.
-STEADY_FORCE_TOL = 0.5
-STEADY_TIME = 1.0
-
 _FEET = (names.R_SOLE, names.L_SOLE)
-
-
-@dataclass(frozen=True)
-class HandFault:
-    """A latched palm-sensor fault.
-
-    Attributes:
-        time: When it latched, s (the controller's clock).
-        frozen: The hand force applied then, N (0 unless pressing).
-        reason: What the check saw.
-    """
-
-    time: float
-    frozen: float
-    reason: str
-
-    def force_at(self, t: float, rate: float) -> float:
-        """Return the safe force target at ``t`` (s): ``frozen`` ramped to 0 at ``rate`` (N/s)."""
-        return max(0.0, self.frozen - rate * (t - self.time))
 
 
 @dataclass
@@ -153,8 +127,7 @@ class SensorMonitor:
         self.contact_threshold = float(contact_threshold)
         self._imu_in_base = imu_in_base(robot)
         self._imu_b9 = tuple(self._imu_in_base.ravel().tolist())
-        self.stuck = StuckDetector()
-        self.consistency = ConsistencyCheck(dt)
+        self.hand = HandSensorCheck(self.palm_sensor, dt, contact_threshold)
         self.gyro_check = ConsistencyCheck(dt, threshold=GYRO_GAP_RAD_S)
         self.weight_check = ConsistencyCheck(dt, threshold=WEIGHT_GAP_N)
         self.feet_stuck = {SENSOR_OF_SITE[s]: StuckDetector() for s in _FEET}
@@ -164,20 +137,16 @@ class SensorMonitor:
 
     def reset(self) -> None:
         """Forget every reading and fault."""
-        self.stuck.reset()
-        self.consistency.reset()
+        self.hand.reset()
         self.gyro_check.reset()
         self.weight_check.reset()
         for det in self.feet_stuck.values():
             det.reset()
         self.gyro_fault: str | None = None
         self.feet_fault: str | None = None
-        self.hand_fault: HandFault | None = None
         self._bad: set[str] = set()
         self._gyro_gap = math.nan
         self._weight_gap = math.nan
-        self._steady_value = 0.0
-        self._steady_since = 0.0
 
     def world_forces(self, measurements: Measurements, state: RobotState) -> dict[str, Vec]:
         """Return the soles' and the palm's forces in world axes, by sensor, N."""
@@ -247,10 +216,11 @@ class SensorMonitor:
         finite = self._check_finite(palm_finite, sole_fz, events)
         self._check_gyro(measurements, state, sole_rates, events)
         self._check_feet(measurements, xyz, events)
-        f_feet = self._check_palm(
-            state, wrench, xyz, t, hand_phase, hand_force, palm_finite, events
+        f_feet = self._feet_normal_force(state, xyz)
+        feet_ok = self.feet_fault is None
+        fault = self.hand.update(
+            wrench, palm_finite, f_feet, feet_ok, t, hand_phase, hand_force, events
         )
-        fault = self.hand_fault
         if fault is not None:
             est = f_feet if math.isfinite(f_feet) else 0.0
             wrench = Wrench(np.array([0.0, 0.0, est]), np.zeros(3))
@@ -266,7 +236,7 @@ class SensorMonitor:
             hand_fault=fault,
             events=events,
             scalars={
-                "hand_force_gap_N": self.consistency.gap,
+                "hand_force_gap_N": self.hand.consistency.gap,
                 "hand_fault": float(fault is not None),
                 "gyro_gap_rad_s": self._gyro_gap,
                 "weight_gap_N": self._weight_gap,
@@ -341,7 +311,7 @@ class SensorMonitor:
         active = (
             len(vertical) == len(self._weight_sensors)
             and math.isfinite(gap)
-            and self.hand_fault is None  # a faulty palm sensor would blame the feet
+            and self.hand.fault is None  # a faulty palm sensor would blame the feet
         )
         self._weight_gap = gap if active else math.nan
         if self.weight_check.update(gap, 0.0, active) and not why:
@@ -357,60 +327,12 @@ class SensorMonitor:
                 f"sensor fault: {why}; foot force difference control holds its offset, balance kept"
             )
 
-    def _check_palm(
-        self,
-        state: RobotState,
-        wrench: Wrench,
-        xyz: Mapping[str, tuple[float, float, float]],
-        t: float,
-        phase: State,
-        applied: float,
-        finite: bool,
-        events: list[str],
+    def _feet_normal_force(
+        self, state: RobotState, xyz: Mapping[str, tuple[float, float, float]]
     ) -> float:
-        """The palm sensor: non-finite, stuck, inconsistent with the feet; latch a HandFault.
-
-        Returns:
-            The palm's normal force that the feet's horizontal forces balance, N.
-        """
+        """Return the palm's normal force that the feet's horizontal forces balance, N."""
         feet = [(xyz[n][0], xyz[n][1]) for n in self.feet_stuck if n in xyz]
+        if len(feet) != 2:
+            return math.nan
         rot = state.frames[self.palm_site].rotation
-        f_feet = (
-            feet_normal_force_xy(tuple(feet), float(rot[0, 2]), float(rot[1, 2]))
-            if len(feet) == 2
-            else math.nan
-        )
-        if abs(applied - self._steady_value) > STEADY_FORCE_TOL:
-            self._steady_value = applied
-            self._steady_since = t
-        steady = t - self._steady_since >= STEADY_TIME
-        if self.hand_fault is not None:
-            return f_feet
-        name = self.palm_sensor
-        pressing = phase in (State.PUSH, State.SLIDE)
-        f_n = float(wrench.force[2])
-        loaded = pressing and finite and f_n >= self.contact_threshold
-        why = ""
-        if not finite:
-            why = f"{name} reads non-finite values"
-        elif self.stuck.update((wrench.force, wrench.torque), loaded):
-            why = f"{name} stuck: {self.stuck.ticks} identical readings while pressing"
-        elif self.consistency.update(
-            f_n,
-            f_feet,
-            # (faulty feet cannot judge the palm)
-            loaded and steady and math.isfinite(f_feet) and self.feet_fault is None,
-        ):
-            why = (
-                f"{name} inconsistent with the feet: it reads {f_n:.1f} N, the feet "
-                f"balance {f_feet:.1f} N (gap {self.consistency.gap:.1f} N over "
-                f"{self.consistency.window:.1f} s)"
-            )
-        if why and phase in (State.APPROACH, State.PUSH, State.SLIDE):
-            frozen = applied if pressing else 0.0
-            self.hand_fault = HandFault(t, frozen, why)
-            events.append(
-                f"sensor fault: {why}; force target frozen at {frozen:.1f} N and ramped "
-                "to 0, palm released, balance kept"
-            )
-        return f_feet
+        return feet_normal_force(tuple(feet), float(rot[0, 2]), float(rot[1, 2]))

@@ -4,11 +4,10 @@ While the palm wipes the wall, its contact is ``sliding`` (Sec. III-B of the
 paper): the wall's force on the palm is fixed, ``f = N n - mu N s``, with n
 the wall's normal into the robot, N the commanded normal force and s the unit
 sliding velocity of the palm relative to the wall. Here s is the *planned*
-velocity of the wiping path (what the palm is commanded to do this tick), so
-the friction in the centroidal QP opposes the motion and flips sign when a
-stroke reverses (the authors' implementation took absolute values and lost
-that sign). The direction changes along the path, so the palm contact is
-rebuilt every tick; the QP rebuilds a contact's rows whenever it changes.
+velocity of the wiping path, ``wipe.preview`` seconds ahead of the tick
+(:class:`~balance_sim.control.spec.WipeSpec`), so the friction in the
+centroidal QP opposes the motion and flips sign when a stroke reverses. The
+direction changes along the path, so the palm contact is rebuilt every tick.
 
 Below ``min_speed`` (the reversal of a stroke) the palm sticks: its contact
 is then prescribed (normal force fixed, friction free inside the cone).

@@ -118,8 +118,3 @@ class HandStateMachine:
         elif self.state is State.RELEASE and since >= self.release_time:
             self._go(State.REST, t, "palm backed off", events)
         return events
-
-    @property
-    def in_contact_phase(self) -> bool:
-        """True while the palm is meant to press (``push`` or ``slide``)."""
-        return self.state in (State.PUSH, State.SLIDE)

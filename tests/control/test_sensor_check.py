@@ -8,10 +8,15 @@ import pytest
 from balance_sim.control.sensor_check import (
     ConsistencyCheck,
     StuckDetector,
-    feet_normal_force,
-    feet_normal_force_xy,
     gyro_gap,
 )
+from balance_sim.control.sensor_check import feet_normal_force as _feet_normal_force
+
+
+def feet_normal_force(feet, normal):
+    """The estimate from 3-vectors (world forces, the palm normal)."""
+    return _feet_normal_force(tuple((f[0], f[1]) for f in feet), normal[0], normal[1])
+
 
 DT = 0.005
 
@@ -142,16 +147,6 @@ def test_weight_gap():
 
     assert weight_gap([200.0, 182.59, 0.0], 39.0, 9.81) == pytest.approx(0.0, abs=1e-9)
     assert weight_gap([230.0, 182.59, -1.0], 39.0, 9.81) == pytest.approx(29.0, abs=1e-9)
-
-
-def test_float_feet_estimate_is_bit_identical_to_the_array_one():
-    rng = np.random.default_rng(3)
-    for _ in range(200):
-        feet = [rng.normal(scale=30.0, size=3) for _ in range(2)]
-        normal = rng.normal(size=3)
-        expected = feet_normal_force(feet, normal)
-        got = feet_normal_force_xy(tuple((f[0], f[1]) for f in feet), normal[0], normal[1])
-        assert got == expected
 
 
 def test_two_sole_gyro_gap_matches_the_mean_formula():

@@ -22,3 +22,57 @@ def test_transitions_are_events():
     ]
     assert sm.state is State.REST
     assert log[1] == "approach -> push (contact detected, 10.0 N)"
+
+
+def _machine(**kwargs):
+    sm = HandStateMachine(reach_time=1.0, contact_threshold=3.0, release_time=0.5, t_rest=9.0)
+    for k, v in kwargs.items():
+        setattr(sm, k, v)
+    sm.reset(0.0)
+    sm.update(1.0, 0.0, 0.0)  # reach -> approach
+    assert sm.state is State.APPROACH
+    return sm
+
+
+def test_a_force_exactly_at_the_threshold_is_contact():
+    sm = _machine()
+    assert sm.update(1.5, 3.0 - 1e-12, 0.0) == [] and sm.state is State.APPROACH
+    assert sm.update(1.505, 3.0, 0.0) == ["approach -> push (contact detected, 3.0 N)"]
+    assert sm.state is State.PUSH and sm.touched == 1.505 and sm.entered == 1.505
+
+
+def test_the_slide_window_is_half_open():
+    sm = _machine(slide_start=4.0, slide_end=6.0)
+    sm.update(2.0, 10.0, 10.0)  # approach -> push
+    assert sm.update(3.995, 10.0, 10.0) == [] and sm.state is State.PUSH
+    assert sm.update(4.0, 10.0, 10.0) == ["push -> slide (sliding starts)"]
+    assert sm.update(5.995, 10.0, 10.0) == [] and sm.state is State.SLIDE
+    assert sm.update(6.0, 10.0, 10.0) == ["slide -> push (sliding ends)"]
+    assert sm.update(6.005, 10.0, 10.0) == [] and sm.state is State.PUSH  # not again
+
+
+def test_contact_is_lost_after_lost_after_below_half_the_threshold():
+    sm = _machine()
+    sm.update(2.0, 10.0, 10.0)
+    # 1.5 N is half the threshold: not low; just below it, for lost_after = 0.2 s
+    assert sm.update(2.1, 1.5, 10.0) == []
+    assert sm.update(2.2, 1.49, 10.0) == []
+    assert sm.update(2.39, 1.49, 10.0) == [] and not sm.contact_lost
+    assert sm.update(2.41, 1.49, 10.0) == ["contact lost (1.5 N)"] and sm.contact_lost
+    assert sm.update(2.5, 1.0, 10.0) == []  # reported once
+    # regained only at the threshold itself
+    assert sm.update(2.6, 2.9, 10.0) == []
+    assert sm.update(2.7, 3.0, 10.0) == ["contact regained (3.0 N)"]
+    # a low force while none is asked is no loss
+    assert sm.update(2.8, 0.0, 3.0) == [] and sm.update(3.5, 0.0, 3.0) == []
+    assert not sm.contact_lost and sm.state is State.PUSH
+
+
+def test_release_starts_at_t_rest_and_lasts_release_time():
+    sm = _machine(slide_start=2.5, slide_end=20.0)
+    sm.update(2.0, 10.0, 10.0)
+    sm.update(2.5, 10.0, 10.0)
+    assert sm.state is State.SLIDE
+    assert sm.update(9.0, 10.0, 0.0) == ["slide -> release (force profile back to 0)"]
+    assert sm.update(9.495, 0.0, 0.0) == [] and sm.state is State.RELEASE
+    assert sm.update(9.5, 0.0, 0.0) == ["release -> rest (palm backed off)"]

@@ -1,6 +1,14 @@
-"""A frame task whose error is set axis by axis each tick: position-controlled or velocity-fed.
+"""A frame task whose axes are, each tick, position-controlled or velocity-fed.
 
-See :class:`FrameCommand` and :class:`LocalFrameTask`.
+The error of :class:`LocalFrameTask` is the twist, in the frame's local axes
+(linear first), from the frame to its reference, as mink's FrameTask near its
+target: ``e = (R^T (p_ref - p), log(R^T R_ref))``; its Jacobian is minus the
+frame's body Jacobian, so that mink's first-order law ``J dq = -gain e``
+moves the frame by ``gain e`` per tick. A reference moving at velocity ``u``
+(local axes) adds ``u dt / gain`` to the error (the feed-forward), so that
+it is tracked without the lag ``u / K``. A *velocity-fed* axis has the error
+``u dt / gain`` alone: the IK moves it at ``u`` whatever its position (an
+admittance axis, whose position target would be inside the wall).
 """
 
 from __future__ import annotations
@@ -30,9 +38,7 @@ class FrameCommand:
             velocity-fed instead of position-controlled.
         twist: (6,) velocity of the fed axes, frame's local axes, m/s and rad/s.
         feedforward: (6,) velocity of the reference along the position-
-            controlled axes, local axes, m/s and rad/s: added to the position
-            error as ``feedforward * dt / gain`` so that a moving reference is
-            tracked without the lag v / K.
+            controlled axes, local axes, m/s and rad/s.
     """
 
     position: Vec
@@ -48,12 +54,7 @@ class FrameCommand:
 
 
 class LocalFrameTask(mink.Task):
-    """A frame task whose error is set per tick, axis by axis (see :class:`FrameCommand`).
-
-    The error is the local twist towards the reference (linear first), as in
-    mink's FrameTask near its target; the Jacobian is minus the frame's body
-    Jacobian. Fed axes get ``twist * dt / gain``, so that the IK moves them at
-    that velocity.
+    """A site's or a body's pose, commanded axis by axis (see the module docstring).
 
     Args:
         model: The robot's MjModel.
@@ -62,6 +63,9 @@ class LocalFrameTask(mink.Task):
         position_cost: mink cost of the linear axes, 1/m.
         orientation_cost: mink cost of the angular axes, 1/rad.
         gain: mink task gain in (0, 1].
+
+    Raises:
+        ModelError: no such frame.
     """
 
     k = 6
@@ -79,48 +83,40 @@ class LocalFrameTask(mink.Task):
         super().__init__(cost=cost, gain=gain)
         self.kind = kind
         self.name = name
-        if kind == "site":
-            self.id = description.site_id(model, name)
-        else:
-            self.id = description.body_id(model, name)
-        self._jw = np.zeros((6, model.nv))
-        self._jac = np.zeros((6, model.nv))
-        self._err = np.zeros(6)
+        self.id = (
+            description.site_id(model, name) if kind == "site" else description.body_id(model, name)
+        )
+        self.command = FrameCommand.hold(np.zeros(3), np.eye(3))
+        self.dt = 1.0
+
+    def set_command(self, command: FrameCommand, dt: float) -> None:
+        """Set this tick's command; ``dt`` (s) scales its velocities into the error."""
+        self.command = command
+        self.dt = float(dt)
 
     def pose(self, data: mujoco.MjData) -> tuple[Vec, NDArray[np.float64]]:
-        """Return the frame's (position, rotation) in ``data``."""
+        """Return the frame's (position, rotation) in ``data`` (views)."""
         if self.kind == "site":
             return data.site_xpos[self.id], data.site_xmat[self.id].reshape(3, 3)
         return data.xpos[self.id], data.xmat[self.id].reshape(3, 3)
 
-    def set_command(
-        self, model: mujoco.MjModel, data: mujoco.MjData, cmd: FrameCommand, dt: float
-    ) -> None:
-        """Refresh the error and the Jacobian at the configuration in ``data``."""
-        p, rot = self.pose(data)
-        err = self._err
-        err[:3] = rot.T @ (cmd.position - p)
-        err[3:] = rotation_log(rot.T @ cmd.rotation)
-        # any() on the lists: a tenth of numpy's any() on 6 elements
-        if any(cmd.feedforward.tolist()):
-            err += cmd.feedforward * dt / self.gain
-        feed = cmd.feed
-        if True in feed.tolist():
-            err[feed] = cmd.twist[feed] * dt / self.gain
-        # the IK solves J dq = -gain * e: with e the twist towards the reference,
-        # J = -(body Jacobian)
-        if self.kind == "site":
-            mujoco.mj_jacSite(model, data, self._jw[:3], self._jw[3:], self.id)
-        else:
-            mujoco.mj_jacBody(model, data, self._jw[:3], self._jw[3:], self.id)
-        np.matmul(rot.T, self._jw[:3], out=self._jac[:3])
-        np.matmul(rot.T, self._jw[3:], out=self._jac[3:])
-        np.negative(self._jac, out=self._jac)
-
     def compute_error(self, configuration: mink.Configuration) -> Vec:
-        """Return the error set by :meth:`set_command`."""
-        return self._err
+        """Return the local twist towards the command's reference, with its velocities."""
+        p, rot = self.pose(configuration.data)
+        cmd = self.command
+        err = np.concatenate([rot.T @ (cmd.position - p), rotation_log(rot.T @ cmd.rotation)])
+        scale = self.dt / self.gain
+        err += cmd.feedforward * scale
+        err[cmd.feed] = cmd.twist[cmd.feed] * scale
+        return err
 
     def compute_jacobian(self, configuration: mink.Configuration) -> NDArray[np.float64]:
-        """Return the Jacobian set by :meth:`set_command`."""
-        return self._jac
+        """Return minus the frame's body Jacobian (local axes, linear first)."""
+        model, data = configuration.model, configuration.data
+        jac = np.zeros((6, model.nv))
+        if self.kind == "site":
+            mujoco.mj_jacSite(model, data, jac[:3], jac[3:], self.id)
+        else:
+            mujoco.mj_jacBody(model, data, jac[:3], jac[3:], self.id)
+        rot_t = self.pose(data)[1].T
+        return -np.vstack([rot_t @ jac[:3], rot_t @ jac[3:]])

@@ -1,0 +1,89 @@
+import mink
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from balance_sim.control.tasks.local_frame import FrameCommand, LocalFrameTask
+from balance_sim.robot import description, names
+
+
+@pytest.fixture(scope="module")
+def model():
+    return description.load_model(names.ROBOT_XML)
+
+
+def test_local_frame_task_agrees_with_minks_frame_task(model):
+    """Same error (to first order) and same Jacobian at the target as mink's FrameTask."""
+    conf = mink.Configuration(model)
+    conf.update(description.half_sitting_qpos(model))
+    ours = LocalFrameTask(model, "site", names.R_PALM, 1.0, 1.0, gain=0.5)
+    ref = mink.FrameTask(names.R_PALM, "site", position_cost=1.0, orientation_cost=1.0)
+    p, r = (np.array(a) for a in ours.pose(conf.data))
+    # at the target: zero error, identical Jacobians (mink's error is minus ours)
+    ours.set_command(FrameCommand.hold(p, r), 0.005)
+    ref.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(r), p))
+    np.testing.assert_allclose(ours.compute_error(conf), 0.0, atol=1e-12)
+    np.testing.assert_allclose(ours.compute_jacobian(conf), ref.compute_jacobian(conf), atol=1e-10)
+    # a small offset: the same twist to first order (1 mm, 10 mrad)
+    dp = np.array([1e-3, -5e-4, 2e-4])
+    dr = Rotation.from_rotvec([0.01, 0.0, -0.005]).as_matrix()
+    ours.set_command(FrameCommand.hold(p + dp, r @ dr), 0.005)
+    ref.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(r @ dr), p + dp))
+    np.testing.assert_allclose(ours.compute_error(conf), ref.compute_error(conf), atol=5e-6)
+
+
+def test_the_jacobian_is_the_derivative_of_the_error_at_the_reference(model):
+    """Finite differences of the error along random tangent directions, on the reference.
+
+    (Away from it the Jacobian is the first-order one, as mink's FrameTask near its target.)
+    """
+    rng = np.random.default_rng(4)
+    q0 = description.half_sitting_qpos(model)
+    conf = mink.Configuration(model, q0)
+    for kind, name in (("site", names.R_PALM), ("body", names.TORSO_BODY)):
+        task = LocalFrameTask(model, kind, name, 1.0, 1.0, gain=1.0)
+        p, r = (np.array(a) for a in task.pose(conf.data))
+        task.set_command(FrameCommand.hold(p, r), 0.005)
+        conf.update(q0)
+        jac, e0 = task.compute_jacobian(conf), task.compute_error(conf)
+        for _ in range(3):
+            v = rng.normal(size=model.nv)
+            eps = 1e-7
+            q = q0.copy()
+            conf.integrate_inplace(v, eps)
+            e1 = task.compute_error(conf)
+            conf.update(q)
+            np.testing.assert_allclose((e1 - e0) / eps, jac @ v, rtol=1e-4, atol=1e-5)
+
+
+def test_a_fed_axis_moves_at_the_fed_velocity(model):
+    """With only the palm task, one IK step moves a fed axis by twist * dt."""
+    conf = mink.Configuration(model)
+    conf.update(description.half_sitting_qpos(model))
+    task = LocalFrameTask(model, "site", names.R_PALM, 10.0, 10.0, gain=0.2)
+    p, r = (np.array(a) for a in task.pose(conf.data))
+    cmd = FrameCommand.hold(p, r)
+    cmd.feed[2] = True
+    cmd.twist[2] = -0.05  # 5 cm/s along the palm's -z
+    dt = 0.005
+    task.set_command(cmd, dt)
+    v = mink.solve_ik(conf, [task], dt, "daqp", damping=1e-9)
+    conf.integrate_inplace(v, dt)
+    p1, _ = task.pose(conf.data)
+    np.testing.assert_allclose(r.T @ (p1 - p), [0.0, 0.0, -0.05 * dt], atol=2e-6)
+
+
+def test_a_moving_reference_is_tracked_without_lag(model):
+    """A reference moving at u, its velocity fed forward: the frame moves by u dt."""
+    conf = mink.Configuration(model)
+    conf.update(description.half_sitting_qpos(model))
+    task = LocalFrameTask(model, "site", names.R_PALM, 10.0, 10.0, gain=0.2)
+    p, r = (np.array(a) for a in task.pose(conf.data))
+    cmd = FrameCommand.hold(p, r)  # on the reference now, which moves at 2 cm/s along local y
+    cmd.feedforward[1] = 0.02
+    dt = 0.005
+    task.set_command(cmd, dt)
+    v = mink.solve_ik(conf, [task], dt, "daqp", damping=1e-9)
+    conf.integrate_inplace(v, dt)
+    p1, _ = task.pose(conf.data)
+    np.testing.assert_allclose(r.T @ (p1 - p), [0.0, 0.02 * dt, 0.0], atol=2e-6)
