@@ -110,8 +110,6 @@ class SurfaceAdmittance:
         f_tangent_des: NDArray[np.float64] | None,
     ) -> tuple[float, float, float, float, float]:
         """Return (vx, vy, vz, wx, wy) of the law; all 0 when one of them is not finite."""
-        # plain floats: numpy's dispatch on 2- and 3-vectors (zeros, clip, an
-        # isfinite check) cost more than the arithmetic; the same IEEE results
         fx, fy, fz = np.asarray(wrench_local.force, dtype=float).tolist()
         tx, ty, _ = np.asarray(wrench_local.torque, dtype=float).tolist()
         if f_tangent_des is not None:

@@ -36,7 +36,7 @@ class ControllerStatus(StrEnum):
     SENSOR_FAULT = "sensor-fault"
 
 
-#: The default CoM target and estimate (unknown): copied, a tenth of np.full's cost.
+#: The default CoM target and estimate: unknown.
 _NAN3 = np.full(3, np.nan)
 
 

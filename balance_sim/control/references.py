@@ -7,19 +7,8 @@ Phases, from t = 0: ``approach`` (reach the wall; no force asked), ``ramp_up``
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import StrEnum
 
 from balance_sim.control.spec import ForceProfile
-
-
-class Phase(StrEnum):
-    """Phase of the force profile."""
-
-    APPROACH = "approach"
-    RAMP_UP = "ramp_up"
-    HOLD = "hold"
-    RAMP_DOWN = "ramp_down"
-    REST = "rest"
 
 
 @dataclass(frozen=True)
@@ -28,14 +17,11 @@ class ForceReference:
 
     Attributes:
         profile: The profile (target N, phase durations s).
+        starts: Start of the ramp up, the hold, the ramp down and the rest, s.
     """
 
     profile: ForceProfile
-    #: (t_ramp, t_hold, t_down, t_rest), s: summed once (the profile is frozen),
-    #: in the order the properties define them (the same floats)
-    _times: tuple[float, float, float, float] = field(
-        init=False, repr=False, compare=False, default=(0.0, 0.0, 0.0, 0.0)
-    )
+    starts: tuple[float, float, float, float] = field(init=False, compare=False)
 
     def __post_init__(self) -> None:
         """Sum the phases' start times."""
@@ -43,44 +29,17 @@ class ForceReference:
         t_ramp = p.approach
         t_hold = t_ramp + p.ramp_up
         t_down = t_hold + p.hold
-        object.__setattr__(self, "_times", (t_ramp, t_hold, t_down, t_down + p.ramp_down))
-
-    @property
-    def t_ramp(self) -> float:
-        """Start of the ramp up, s."""
-        return self._times[0]
-
-    @property
-    def t_hold(self) -> float:
-        """Start of the hold, s (``t_ramp + ramp_up``)."""
-        return self._times[1]
-
-    @property
-    def t_down(self) -> float:
-        """Start of the ramp down, s (``t_hold + hold``)."""
-        return self._times[2]
+        object.__setattr__(self, "starts", (t_ramp, t_hold, t_down, t_down + p.ramp_down))
 
     @property
     def t_rest(self) -> float:
-        """Start of the rest (force back to 0), s (``t_down + ramp_down``)."""
-        return self._times[3]
-
-    def phase(self, t: float) -> Phase:
-        """Return the phase at time t (s)."""
-        if t < self.t_ramp:
-            return Phase.APPROACH
-        if t < self.t_hold:
-            return Phase.RAMP_UP
-        if t < self.t_down:
-            return Phase.HOLD
-        if t < self.t_rest:
-            return Phase.RAMP_DOWN
-        return Phase.REST
+        """Start of the rest (force back to 0 for good), s."""
+        return self.starts[3]
 
     def force(self, t: float) -> float:
         """Return the desired normal force at time t, N (>= 0)."""
         p = self.profile
-        t_ramp, t_hold, t_down, t_rest = self._times
+        t_ramp, t_hold, t_down, t_rest = self.starts
         if t < t_ramp:
             return 0.0
         if t < t_hold:

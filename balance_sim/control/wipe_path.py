@@ -43,11 +43,6 @@ class PathSample:
     velocity: Vec
     sliding: bool
 
-    @property
-    def speed(self) -> float:
-        """Planned speed, m/s."""
-        return float(np.hypot(self.velocity[0], self.velocity[1]))
-
 
 def _profile(tau: float, length: float, speed: float, accel_time: float) -> tuple[float, float]:
     """Return (s, s_dot) of one rest-to-rest motion at time tau (m, m/s)."""

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from balance_sim.balance.centroidal._legacy import CentroidalQP, _lp_feasible
+from balance_sim.balance.centroidal import CentroidalQP
 from balance_sim.balance.contact import Contact, ContactMode
 from balance_sim.control.force_limit import ForceLimit, conservative_foot, frictionless_palm
 from balance_sim.control.hand import WALL_PALM_ROTATION
@@ -123,64 +123,35 @@ def _stance(case):
     return soles, hand, reach
 
 
-def _lp_probe(qp):
-    """The verdict of the LP alone (HiGHS) on the probe's problem."""
-
-    def feasible(contacts, com_des):
-        problem = qp.build(contacts, com_des)
-        return problem.infeasible_reason is None and _lp_feasible(problem)
-
-    return feasible
-
-
-def _proxsuite_probe(qp):
-    """The verdict of solve_contacts (proxsuite, then the LP when it has no answer)."""
-    return lambda contacts, com_des: qp.solve_contacts(contacts, com_des).ok
-
-
 @pytest.mark.parametrize(
-    ("case", "proxsuite_too"),
+    "case",
     [
-        ((0.1, 0.0, 1.1, -0.2, 0.2), True),  # the unit tests' stance: the reachable CoM binds
-        ((0.0785, 0.0, 1.1, -0.2, 0.2), True),  # push_wall's feet
-        # turned soles, a lower palm, less reach; here a warm proxsuite takes
-        # tens of seconds to call a force just past the limit infeasible
-        ((0.1, 0.2, 0.9, 0.1, 0.15), False),
-        ((0.12, -0.1, 1.3, -0.3, 5.0), True),  # the feet's friction binds
+        (0.1, 0.0, 1.1, -0.2, 0.2),  # the unit tests' stance: the reachable CoM binds
+        (0.0785, 0.0, 1.1, -0.2, 0.2),  # push_wall's feet
+        (0.1, 0.2, 0.9, 0.1, 0.15),  # turned soles, a lower palm, less reach
+        (0.12, -0.1, 1.3, -0.3, 5.0),  # the feet's friction binds
     ],
 )
-def test_probes_on_the_active_set_find_the_limit_proxsuite_finds(case, proxsuite_too):
-    """A ramp to 300 N: the same limits as probes that ask the LP, or proxsuite, every time."""
+def test_a_ramp_finds_the_limit_a_fresh_probe_confirms(case):
+    """A ramp to 300 N: the limit found balances, one tolerance more does not.
+
+    Checked by a fresh probe QP that never saw the ramp (no warm start, no
+    active set from earlier probes), and the same limit as a limiter asked
+    for 300 N at once.
+    """
     soles, hand, reach = _stance(case)
     bounds = [[-reach, reach], [-reach, reach]]
 
-    def make(probe=None):
-        lim = ForceLimit(CentroidalQP(M, gravity=G, com_bounds=bounds), cop_margin=MARGIN)
-        if probe is not None:
-            lim.probe.feasible = probe(lim.probe)  # type: ignore[method-assign]
-        return lim
+    def make():
+        return ForceLimit(CentroidalQP(M, gravity=G, com_bounds=bounds), cop_margin=MARGIN)
 
-    fast = make()
-    refs = [make(_lp_probe)] + ([make(_proxsuite_probe)] if proxsuite_too else [])
-    slow_probes = []
-    solve = fast.probe.solve_contacts
-
-    def counted(contacts, com_des=None, **kwargs):
-        slow_probes.append(contacts[-1].normal_force)
-        return solve(contacts, com_des, **kwargs)
-
-    fast.probe.solve_contacts = counted  # type: ignore[method-assign]
-    for f in np.linspace(1.0, 300.0, 200):
-        got = fast.update(soles, hand, f)
-        for ref in refs:
-            assert abs(got - ref.update(soles, hand, f)) <= 0.1
-    assert 10.0 < fast.limit < 300.0
-    for ref in refs:
-        assert abs(fast.limit - ref.limit) <= 0.1
-        assert fast.probes == ref.probes  # the same bisection
-    # a third of the probes at least (two thirds and more where the active set
-    # changes less often) were answered by the active-set point, not proxsuite
-    assert len(slow_probes) <= 2 / 3 * fast.probes
+    lim = make()
+    got = [lim.update(soles, hand, f) for f in np.linspace(1.0, 300.0, 200)]
+    assert 10.0 < lim.limit < 300.0 and got[-1] == lim.limit
+    fresh = make()
+    assert fresh.feasible(soles, hand, lim.limit)
+    assert not make().feasible(soles, hand, lim.limit + lim.tolerance)
+    assert abs(make().update(soles, hand, 300.0) - lim.limit) <= lim.tolerance
 
 
 def _palm_at(height, force=10.0):
