@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
@@ -224,7 +224,8 @@ class CentroidalQPStrategy:
         self._plan = ComPlan(
             np.array([com_x, com_y]), sole_forces, dict(result.wrenches), area.vertices
         )
-        return replace(self._plan, hand_force=applied, status=status)
+        plan = self._plan
+        return ComPlan(plan.com, plan.sole_forces, plan.wrenches, plan.support, applied, status)
 
     def _hold(self, telemetry: Telemetry, t0: float, applied: float, message: str) -> ComPlan:
         """Report a CSA without an answer, then hold the last plan."""
@@ -237,7 +238,15 @@ class CentroidalQPStrategy:
         if self._last_ok:
             telemetry.events.append(f"{message}; CoM target and feet split held")
         self._last_ok = False
-        return replace(self._plan, hand_force=applied, status=ControllerStatus.INFEASIBLE)
+        plan = self._plan
+        return ComPlan(
+            plan.com,
+            plan.sole_forces,
+            plan.wrenches,
+            plan.support,
+            applied,
+            ControllerStatus.INFEASIBLE,
+        )
 
     def _log_limit(self, telemetry: Telemetry, f_des: float, f_use: float) -> None:
         """Log when the fallback to the force limit starts and ends; report the limit."""

@@ -7,12 +7,16 @@ space, ``dq = v dt``:
 
 with ``H = W^T W + damping I`` and ``c = -(e W)``, where ``W`` stacks each
 task's ``cost * J`` and ``e`` its ``cost * (-gain * error)`` (mink's
-``Task.compute_qp_residual``). mink's ``ConfigurationLimit``, ``G dq <= h``
-with ``G = [P; -P]`` selecting the limited joints, is the same constraint
-as the box ``gain (q_min - q) <= dq <= gain (q_max - q)`` on those dofs
-(the free base unbounded): :func:`build_ik` writes it so, which lets daqp
-treat it as simple bounds. :func:`solve_ik` solves the problem with daqp
-(the solver of record) or, by name, any solver qpsolvers knows.
+``Task.compute_qp_residual``; no task has Levenberg-Marquardt damping).
+The posture task's Jacobian is the identity on the joints' dofs (zero on
+the free base's), so its rows add ``diag(cost^2)`` to H and ``cost^2 gain
+error`` to c: :class:`IkBuilder` adds them so, and stacks the frame tasks'
+and the CoM task's rows. mink's ``ConfigurationLimit``, ``G dq <= h`` with
+``G = [P; -P]`` selecting the limited joints, is the same constraint as the
+box ``gain (q_min - q) <= dq <= gain (q_max - q)`` on those dofs (the free
+base unbounded), which daqp takes as simple bounds. :func:`solve_ik` solves
+the problem with daqp (the solver of record) or, by name, any solver
+qpsolvers knows.
 """
 
 from __future__ import annotations
@@ -26,6 +30,9 @@ import mujoco
 import numpy as np
 import qpsolvers
 from numpy.typing import NDArray
+
+from balance_sim.control.tasks.local_frame import LocalFrameTask
+from balance_sim.jit import kernel
 
 Vec = NDArray[np.float64]
 
@@ -51,56 +58,118 @@ class IkProblem:
         return float(0.5 * dq @ self.H @ dq + self.c @ dq)
 
 
-class JointBox:
-    """The joint-limit box of a ``mink.ConfigurationLimit``, read from its public fields.
+class IkBuilder:
+    """Builds the IK problem of fixed tasks at any configuration.
+
+    The tasks' costs, gains and the limit are read here, once.
 
     Args:
         model: The robot's MjModel.
-        limit: The configuration limit (its ``indices``, ``lower``, ``upper``, ``gain``).
+        frames: The frame tasks, their commands set before each :meth:`build`.
+        com: The CoM task.
+        posture: The posture task.
+        limit: The joint limits (its public ``indices``, ``lower``,
+            ``upper``, ``gain``).
+        damping: Levenberg-Marquardt damping on every dof.
 
     Raises:
-        ValueError: a limited ball joint (its limit is not a box).
+        ValueError: a task with ``lm_damping``, or a limited ball joint (its
+            limit is not a box).
     """
 
-    def __init__(self, model: mujoco.MjModel, limit: mink.ConfigurationLimit):
-        ball = (model.jnt_type == mujoco.mjtJoint.mjJNT_BALL) & (model.jnt_limited != 0)
-        if np.any(ball):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        frames: Sequence[LocalFrameTask],
+        com: mink.ComTask,
+        posture: mink.PostureTask,
+        limit: mink.ConfigurationLimit,
+        damping: float,
+    ):
+        if any(t.lm_damping != 0.0 for t in (*frames, com, posture)):
+            raise ValueError("the IK problem assumes lm_damping = 0 for every task")
+        if np.any((model.jnt_type == mujoco.mjtJoint.mjJNT_BALL) & (model.jnt_limited != 0)):
             raise ValueError("the IK's joint box does not handle limited ball joints")
-        self.dofs = np.asarray(limit.indices, dtype=np.intp)
-        self.qpos = np.asarray(model.jnt_qposadr[model.dof_jntid[self.dofs]], dtype=np.intp)
-        self.q_min = np.asarray(limit.lower)[self.qpos].copy()
-        self.q_max = np.asarray(limit.upper)[self.qpos].copy()
-        self.gain = float(limit.gain)
-        self.nv = model.nv
+        self.model = model
+        self.frames = list(frames)
+        self.com = com
+        self.posture = posture
+        rows = 6 * len(self.frames) + 3
+        cost = np.concatenate([*(t.cost for t in self.frames), com.cost])
+        gain = np.repeat([*(t.gain for t in self.frames), com.gain], [6] * len(self.frames) + [3])
+        self._w = np.zeros((rows, model.nv))
+        self._e = np.zeros(rows)
+        #: each frame task's rows of W and e (views)
+        self._rows = [
+            (
+                t,
+                self._w[6 * i : 6 * i + 3],
+                self._w[6 * i + 3 : 6 * i + 6],
+                self._e[6 * i : 6 * i + 6],
+            )
+            for i, t in enumerate(self.frames)
+        ]
+        self._cost = cost[:, None]
+        self._k = cost * gain
+        # the posture's rows: its cost on the dofs its (diagonal) Jacobian keeps
+        post = posture.cost * np.diag(posture.compute_jacobian(mink.Configuration(model)))
+        self._post_k = post * post * posture.gain
+        self._diag = post * post + damping
+        self._dofs = np.asarray(limit.indices, dtype=np.int64)
+        self._qadr = np.asarray(model.jnt_qposadr[model.dof_jntid[self._dofs]], dtype=np.int64)
+        self._q_min = np.asarray(limit.lower)[self._qadr].copy()
+        self._q_max = np.asarray(limit.upper)[self._qadr].copy()
+        self._limit_gain = float(limit.gain)
 
-    def bounds(self, qpos: Vec) -> tuple[Vec, Vec]:
-        """Return (lower, upper) of dq at the configuration ``qpos``."""
-        lower, upper = np.full(self.nv, -np.inf), np.full(self.nv, np.inf)
-        q = qpos[self.qpos]
-        lower[self.dofs] = self.gain * (self.q_min - q)
-        upper[self.dofs] = self.gain * (self.q_max - q)
-        return lower, upper
+    def build(self, configuration: mink.Configuration) -> IkProblem:
+        """Return the problem at ``configuration`` (kinematics up to date)."""
+        model, data = self.model, configuration.data
+        w, e = self._w, self._e
+        for task, linear, angular, e_rows in self._rows:
+            task.jacobian_into(model, data, linear, angular)
+            task.error_into(data, e_rows)
+        mujoco.mj_jacSubtreeCom(model, data, w[-3:], 1)
+        e[-3:] = self.com.compute_error(configuration)
+        w *= self._cost
+        e *= self._k
+        H = w.T @ w
+        H.ravel()[:: model.nv + 1] += self._diag
+        c = e @ w
+        c += self._post_k * self.posture.compute_error(configuration)
+        lower, upper = joint_box(
+            data.qpos, self._qadr, self._q_min, self._q_max, self._limit_gain, self._dofs, model.nv
+        )
+        return IkProblem(H, c, lower, upper)
 
 
-def build_ik(
-    configuration: mink.Configuration,
-    tasks: Sequence[mink.Task],
-    box: JointBox,
-    dt: float,
-    damping: float,
-) -> IkProblem:
-    """Return the IK problem of ``tasks`` at ``configuration`` (see the module docstring).
+@kernel
+def joint_box(
+    qpos: Vec,
+    qadr: NDArray[np.int64],
+    q_min: Vec,
+    q_max: Vec,
+    gain: float,
+    dofs: NDArray[np.int64],
+    nv: int,
+) -> tuple[Vec, Vec]:
+    """Return (lower, upper) of dq: ``gain (q_min - q) <= dq <= gain (q_max - q)`` on ``dofs``.
 
     Args:
-        configuration: The robot's configuration (kinematics up to date).
-        tasks: The tasks, their targets set.
-        box: The joint limits.
-        dt: Period, s.
-        damping: Levenberg-Marquardt damping on every dof.
+        qpos: The configuration.
+        qadr: Each limited dof's qpos address.
+        q_min: Their lower limits.
+        q_max: Their upper limits.
+        gain: mink's ConfigurationLimit gain.
+        dofs: The limited dofs.
+        nv: Number of dofs (the others are unbounded).
     """
-    objective = mink.build_ik(configuration, tasks, dt, damping, limits=[])
-    lower, upper = box.bounds(configuration.q)
-    return IkProblem(objective.P, objective.q, lower, upper)
+    lower = np.full(nv, -np.inf)
+    upper = np.full(nv, np.inf)
+    for i in range(len(dofs)):
+        q = qpos[qadr[i]]
+        lower[dofs[i]] = gain * (q_min[i] - q)
+        upper[dofs[i]] = gain * (q_max[i] - q)
+    return lower, upper
 
 
 def solve_ik(problem: IkProblem, solver: str = "daqp") -> Vec | None:

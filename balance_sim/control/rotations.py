@@ -2,8 +2,9 @@
 
 A rotation vector is axis * angle (rad), the angle in [0, pi]. The frame
 tasks' orientation errors (:mod:`balance_sim.control.tasks.local_frame`) are
-:func:`rotation_log` of the rotation from the frame to its reference; the
-palm's reach interpolates its orientation with :func:`rotation_exp`.
+:func:`rotation_log` of the rotation from the frame to its reference (a
+numba kernel, so that the task's compiled error can call it); the palm's
+reach interpolates its orientation with :func:`rotation_exp`.
 """
 
 from __future__ import annotations
@@ -13,11 +14,14 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from balance_sim.jit import kernel
+
 Vec = NDArray[np.float64]
 
 _EYE3 = np.eye(3)
 
 
+@kernel
 def rotation_log(rot: NDArray[np.float64]) -> Vec:
     """Return the rotation vector (axis * angle, rad) of a rotation matrix.
 
@@ -26,20 +30,24 @@ def rotation_log(rot: NDArray[np.float64]) -> Vec:
     part, ``a a^T = ((R + R^T) / 2 - cos I) / (1 - cos)``, its sign from
     ``R - R^T``.
     """
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rot.tolist()
-    w0, w1, w2 = r21 - r12, r02 - r20, r10 - r01
-    cos = max(-1.0, min(1.0, 0.5 * (r00 + r11 + r22 - 1.0)))
+    w0 = rot[2, 1] - rot[1, 2]
+    w1 = rot[0, 2] - rot[2, 0]
+    w2 = rot[1, 0] - rot[0, 1]
+    cos = max(-1.0, min(1.0, 0.5 * (rot[0, 0] + rot[1, 1] + rot[2, 2] - 1.0)))
     angle = math.acos(cos)
+    out = np.empty(3)
     if angle < 1e-6:
-        return np.array([0.5 * w0, 0.5 * w1, 0.5 * w2])
+        out[0], out[1], out[2] = 0.5 * w0, 0.5 * w1, 0.5 * w2
+        return out
     if math.pi - angle >= 1e-3:
         scale = angle / (2.0 * math.sin(angle))
-        return np.array([scale * w0, scale * w1, scale * w2])
+        out[0], out[1], out[2] = scale * w0, scale * w1, scale * w2
+        return out
     aat = (0.5 * (rot + rot.T) - cos * np.eye(3)) / (1.0 - cos)
     k = int(np.argmax(np.diag(aat)))
     axis = aat[:, k] / math.sqrt(max(aat[k, k], 1e-300))
-    axis /= np.linalg.norm(axis)
-    if float(axis @ np.array([w0, w1, w2])) < 0.0:
+    axis = axis / np.linalg.norm(axis)
+    if axis[0] * w0 + axis[1] * w1 + axis[2] * w2 < 0.0:
         axis = -axis
     return angle * axis
 

@@ -27,6 +27,7 @@ holds for the soles' vertical velocities of foot force difference control.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -36,8 +37,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from balance_sim.control.config import ControllerConfig, task_gain
-from balance_sim.control.ik import IkProblem, JointBox, build_ik, solve_ik
+from balance_sim.control.finite import all_finite
+from balance_sim.control.ik import IkBuilder, IkProblem, solve_ik
 from balance_sim.control.tasks.local_frame import FrameCommand, LocalFrameTask
+from balance_sim.jit import kernel
 from balance_sim.robot import description, names
 
 Vec = NDArray[np.float64]
@@ -115,17 +118,17 @@ class WholeBodyIK:
             c.hand.orientation_weight,
             task_gain(c.hand.stiffness, dt),
         )
-        self.tasks: list[mink.Task] = [
-            *self.feet.values(),
-            self.com_task,
-            self.waist,
-            self.torso,
-            self.palm,
-            self.posture_task,
-        ]
-        self.box = JointBox(model, mink.ConfigurationLimit(model))
+        frames = [*self.feet.values(), self.waist, self.torso, self.palm]
+        self.tasks: list[mink.Task] = [*frames, self.com_task, self.posture_task]
+        self._holds = {
+            t.name: FrameCommand.hold(np.zeros(3), np.eye(3)) for t in (self.waist, self.torso)
+        }
+        self.limit = mink.ConfigurationLimit(model)
+        self.builder = IkBuilder(
+            model, frames, self.com_task, self.posture_task, self.limit, c.ik.damping
+        )
         self._qpos_idx = np.asarray(jidx.qpos)
-        self._dof_idx = np.asarray(jidx.dof)
+        self._dof_idx = np.asarray(jidx.dof, dtype=np.int64)
         jnt = model.dof_jntid[self._dof_idx]
         self._lo, self._hi = model.jnt_range[jnt, 0].copy(), model.jnt_range[jnt, 1].copy()
         self._qpos = np.zeros(model.nq)
@@ -180,14 +183,17 @@ class WholeBodyIK:
             torso_rotation: Target orientation of the torso (the waist's if None).
         """
         dt, d = self.dt, self.data
-        self.com_task.set_target(com_target + com_velocity * (dt / self.com_task.gain))
+        self.com_task.target_com = com_target + com_velocity * (dt / self.com_task.gain)
         for site, task in self.feet.items():
             task.set_command(feet[site], dt)
         torso = waist_rotation if torso_rotation is None else torso_rotation
         for task, rot in ((self.waist, waist_rotation), (self.torso, torso)):
-            task.set_command(FrameCommand.hold(d.xpos[task.id], rot), dt)
+            hold = self._holds[task.name]  # its position is free (cost 0)
+            hold.position[:] = d.xpos[task.id]
+            hold.rotation[:] = rot
+            task.set_command(hold, dt)
         self.palm.set_command(palm, dt)
-        return build_ik(self.configuration, self.tasks, self.box, dt, self.config.ik.damping)
+        return self.builder.build(self.configuration)
 
     def step(
         self,
@@ -217,20 +223,54 @@ class WholeBodyIK:
         ik = self.config.ik
         problem = self.build(com_target, com_velocity, feet, waist_rotation, palm, torso_rotation)
         x = solve_ik(problem, ik.solver)
-        if x is None or not np.isfinite(x).all():
-            message = f"{ik.solver} found no solution" if x is None else "non-finite IK"
+        if x is None:
+            message = f"{ik.solver} found no solution"
             return IkResult(self.q_cmd.copy(), False, (time.perf_counter() - t0) * 1e6, message)
         step_max = ik.max_joint_speed * self.dt
-        dq = np.clip(x[self._dof_idx], -step_max, step_max)
+        q = np.empty(len(self.q_cmd))
         if ik.closed_loop:
-            q = self.q_cmd + dq
-            q = np.clip(q, q_measured - ik.max_deflection, q_measured + ik.max_deflection)
+            ok = bound_command(
+                x, self._dof_idx, step_max, self.q_cmd, q_measured, ik.max_deflection,
+                self._lo, self._hi, q,
+            )  # fmt: skip
         else:  # the IK's own configuration, base included, is the command
-            x[self._dof_idx] = dq
-            mujoco.mj_integratePos(self.model, self._qpos, x, 1.0)
-            q = self._qpos[self._qpos_idx]
-        q = np.clip(q, self._lo, self._hi)
-        if not ik.closed_loop:
-            self._qpos[self._qpos_idx] = q
+            ok = all_finite(x)
+            if ok:
+                x[self._dof_idx] = np.minimum(np.maximum(x[self._dof_idx], -step_max), step_max)
+                mujoco.mj_integratePos(self.model, self._qpos, x, 1.0)
+                q = np.minimum(np.maximum(self._qpos[self._qpos_idx], self._lo), self._hi)
+                self._qpos[self._qpos_idx] = q
+        if not ok:
+            return IkResult(
+                self.q_cmd.copy(), False, (time.perf_counter() - t0) * 1e6, "non-finite IK"
+            )
         self.q_cmd = q
         return IkResult(q.copy(), True, (time.perf_counter() - t0) * 1e6)
+
+
+@kernel
+def bound_command(
+    dq: Vec,
+    dofs: NDArray[np.int64],
+    step_max: float,
+    q_cmd: Vec,
+    q_measured: Vec,
+    deflection: float,
+    lo: Vec,
+    hi: Vec,
+    out: Vec,
+) -> bool:
+    """Write the closed loop's new joint command into ``out``; False if ``dq`` is not finite.
+
+    ``q = q_cmd + clip(dq[dofs], +-step_max)``, clipped to ``deflection`` about
+    the encoders, then to the joint range ``[lo, hi]`` (the range wins).
+    ``out`` is not written when a ``dq`` is not finite.
+    """
+    for j in range(len(dofs)):
+        if not math.isfinite(dq[dofs[j]]):
+            return False
+    for j in range(len(dofs)):
+        step = min(max(dq[dofs[j]], -step_max), step_max)
+        q = min(max(q_cmd[j] + step, q_measured[j] - deflection), q_measured[j] + deflection)
+        out[j] = min(max(q, lo[j]), hi[j])
+    return True

@@ -13,23 +13,27 @@ def model():
 
 
 def test_local_frame_task_agrees_with_minks_frame_task(model):
-    """Same error (to first order) and same Jacobian at the target as mink's FrameTask."""
+    """mink's FrameTask in world axes: the same Jacobian at the target, error to first order."""
     conf = mink.Configuration(model)
     conf.update(description.half_sitting_qpos(model))
     ours = LocalFrameTask(model, "site", names.R_PALM, 1.0, 1.0, gain=0.5)
     ref = mink.FrameTask(names.R_PALM, "site", position_cost=1.0, orientation_cost=1.0)
     p, r = (np.array(a) for a in ours.pose(conf.data))
-    # at the target: zero error, identical Jacobians (mink's error is minus ours)
+    # blockdiag(R, R): mink's local axes -> world axes; mink's error is the twist
+    # towards the target (J = minus the body Jacobian), ours its opposite
+    world = -np.kron(np.eye(2), r)
     ours.set_command(FrameCommand.hold(p, r), 0.005)
     ref.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(r), p))
     np.testing.assert_allclose(ours.compute_error(conf), 0.0, atol=1e-12)
-    np.testing.assert_allclose(ours.compute_jacobian(conf), ref.compute_jacobian(conf), atol=1e-10)
-    # a small offset: the same twist to first order (1 mm, 10 mrad)
+    np.testing.assert_allclose(
+        ours.compute_jacobian(conf), world @ ref.compute_jacobian(conf), atol=1e-10
+    )
+    # a small offset: the same error to first order (1 mm, 10 mrad)
     dp = np.array([1e-3, -5e-4, 2e-4])
     dr = Rotation.from_rotvec([0.01, 0.0, -0.005]).as_matrix()
     ours.set_command(FrameCommand.hold(p + dp, r @ dr), 0.005)
     ref.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(r @ dr), p + dp))
-    np.testing.assert_allclose(ours.compute_error(conf), ref.compute_error(conf), atol=5e-6)
+    np.testing.assert_allclose(ours.compute_error(conf), world @ ref.compute_error(conf), atol=5e-6)
 
 
 def test_the_jacobian_is_the_derivative_of_the_error_at_the_reference(model):

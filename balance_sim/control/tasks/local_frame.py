@@ -1,14 +1,16 @@
 """A frame task whose axes are, each tick, position-controlled or velocity-fed.
 
-The error of :class:`LocalFrameTask` is the twist, in the frame's local axes
-(linear first), from the frame to its reference, as mink's FrameTask near its
-target: ``e = (R^T (p_ref - p), log(R^T R_ref))``; its Jacobian is minus the
-frame's body Jacobian, so that mink's first-order law ``J dq = -gain e``
-moves the frame by ``gain e`` per tick. A reference moving at velocity ``u``
-(local axes) adds ``u dt / gain`` to the error (the feed-forward), so that
-it is tracked without the lag ``u / K``. A *velocity-fed* axis has the error
-``u dt / gain`` alone: the IK moves it at ``u`` whatever its position (an
-admittance axis, whose position target would be inside the wall).
+The command's axes are the frame's local ones (linear first): the *local
+twist* from the frame to its reference is ``t = (R^T (p_ref - p), log(R^T
+R_ref))``. A reference moving at velocity ``u`` (local axes) adds ``u dt /
+gain`` to it (the feed-forward), so that it is tracked without the lag ``u
+/ K``; a *velocity-fed* axis has ``u dt / gain`` alone, so that the IK
+moves it at ``u`` whatever its position (an admittance axis, whose position
+target would be inside the wall). :class:`LocalFrameTask`'s error is minus
+that twist in world axes, ``e = -blockdiag(R, R) t``, and its Jacobian the
+frame's world Jacobian (MuJoCo's ``mj_jacSite``/``mj_jacBody``): mink's
+first-order law ``J dq = -gain e`` then moves the frame by ``gain`` times
+the twist per tick (to first order, as mink's FrameTask near its target).
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from balance_sim.control.rotations import rotation_log
+from balance_sim.jit import kernel
 from balance_sim.robot import description
 
 Vec = NDArray[np.float64]
@@ -88,6 +91,7 @@ class LocalFrameTask(mink.Task):
         )
         self.command = FrameCommand.hold(np.zeros(3), np.eye(3))
         self.dt = 1.0
+        self._views: tuple[mujoco.MjData, Vec, NDArray[np.float64]] | None = None
 
     def set_command(self, command: FrameCommand, dt: float) -> None:
         """Set this tick's command; ``dt`` (s) scales its velocities into the error."""
@@ -95,28 +99,80 @@ class LocalFrameTask(mink.Task):
         self.dt = float(dt)
 
     def pose(self, data: mujoco.MjData) -> tuple[Vec, NDArray[np.float64]]:
-        """Return the frame's (position, rotation) in ``data`` (views)."""
-        if self.kind == "site":
-            return data.site_xpos[self.id], data.site_xmat[self.id].reshape(3, 3)
-        return data.xpos[self.id], data.xmat[self.id].reshape(3, 3)
+        """Return the frame's (position, rotation) in ``data`` (views into it)."""
+        views = self._views
+        if views is None or views[0] is not data:
+            if self.kind == "site":
+                p, r = data.site_xpos[self.id], data.site_xmat[self.id].reshape(3, 3)
+            else:
+                p, r = data.xpos[self.id], data.xmat[self.id].reshape(3, 3)
+            views = self._views = (data, p, r)
+        return views[1], views[2]
 
     def compute_error(self, configuration: mink.Configuration) -> Vec:
-        """Return the local twist towards the command's reference, with its velocities."""
-        p, rot = self.pose(configuration.data)
-        cmd = self.command
-        err = np.concatenate([rot.T @ (cmd.position - p), rotation_log(rot.T @ cmd.rotation)])
-        scale = self.dt / self.gain
-        err += cmd.feedforward * scale
-        err[cmd.feed] = cmd.twist[cmd.feed] * scale
-        return err
+        """Return minus the command's local twist (with its velocities), world axes."""
+        out = np.empty(6)
+        self.error_into(configuration.data, out)
+        return out
 
     def compute_jacobian(self, configuration: mink.Configuration) -> NDArray[np.float64]:
-        """Return minus the frame's body Jacobian (local axes, linear first)."""
-        model, data = configuration.model, configuration.data
-        jac = np.zeros((6, model.nv))
+        """Return the frame's world Jacobian (linear rows first)."""
+        out = np.empty((6, configuration.model.nv))
+        self.jacobian_into(configuration.model, configuration.data, out[:3], out[3:])
+        return out
+
+    def error_into(self, data: mujoco.MjData, out: Vec) -> None:
+        """Write :meth:`compute_error` at the configuration in ``data`` into ``out`` (6,)."""
+        p, rot = self.pose(data)
+        cmd = self.command
+        command_error(
+            p, rot, cmd.position, cmd.rotation, cmd.feed, cmd.twist, cmd.feedforward,
+            self.dt / self.gain, out,
+        )  # fmt: skip
+
+    def jacobian_into(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        linear: NDArray[np.float64],
+        angular: NDArray[np.float64],
+    ) -> None:
+        """Write :meth:`compute_jacobian`'s linear and angular rows (3, nv) each, C-contiguous."""
         if self.kind == "site":
-            mujoco.mj_jacSite(model, data, jac[:3], jac[3:], self.id)
+            mujoco.mj_jacSite(model, data, linear, angular, self.id)
         else:
-            mujoco.mj_jacBody(model, data, jac[:3], jac[3:], self.id)
-        rot_t = self.pose(data)[1].T
-        return -np.vstack([rot_t @ jac[:3], rot_t @ jac[3:]])
+            mujoco.mj_jacBody(model, data, linear, angular, self.id)
+
+
+@kernel
+def command_error(
+    p: Vec,
+    rot: NDArray[np.float64],
+    p_ref: Vec,
+    rot_ref: NDArray[np.float64],
+    feed: NDArray[np.bool_],
+    twist: Vec,
+    feedforward: Vec,
+    scale: float,
+    out: Vec,
+) -> None:
+    """Write a frame task's error into ``out`` (6,): see the module docstring.
+
+    Args:
+        p: The frame's position, world, m.
+        rot: Its rotation, world from frame.
+        p_ref: The reference position, world, m.
+        rot_ref: The reference rotation.
+        feed: (6,) the velocity-fed local axes.
+        twist: (6,) their velocity, local axes.
+        feedforward: (6,) the reference's velocity, local axes.
+        scale: ``dt / gain``, s.
+        out: (6,) receives ``-blockdiag(R, R) t``.
+    """
+    t = np.empty(6)
+    t[:3] = rot.T @ (p_ref - p)
+    t[3:] = rotation_log(rot.T @ rot_ref)
+    for i in range(6):
+        t[i] = twist[i] * scale if feed[i] else t[i] + feedforward[i] * scale
+    out[:3] = -(rot @ t[:3])
+    out[3:] = -(rot @ t[3:])
