@@ -16,10 +16,12 @@ Modules, one concept each:
 - ``hand``: one hand's state machine, force target and palm command.
 - ``state_machine``, ``references``, ``admittance``, ``wipe_path``,
   ``sliding``: the hand's parts.
-- ``sensor_monitor``, ``sensor_check``: the sensor checks and their detectors.
+- ``sensor_monitor``, ``hand_sensor``, ``sensor_check``: the sensor checks,
+  the palm's, and their detectors.
 - ``foot_force``: Kajita's foot force difference control.
 - ``filters``: the CoM target's smoothing, the min-jerk ramp.
-- ``whole_body``, ``tasks``: the mink IK closed on the observed robot.
+- ``whole_body``, ``ik``, ``tasks``: the mink IK closed on the observed robot,
+  its QP (built apart from its solve), the frame task.
 - ``stance``: initial configurations with the feet apart.
 - ``rotations``, ``finite``: small helpers.
 - ``factory``: make_controller.

@@ -91,3 +91,48 @@ def test_a_moving_reference_is_tracked_without_lag(model):
     conf.integrate_inplace(v, dt)
     p1, _ = task.pose(conf.data)
     np.testing.assert_allclose(r.T @ (p1 - p), [0.0, 0.02 * dt, 0.0], atol=2e-6)
+
+
+_KERNEL_CASE = """
+import json, sys
+import numpy as np
+from scipy.spatial.transform import Rotation
+from balance_sim.control.tasks.local_frame import command_error
+rng = np.random.default_rng(5)
+out = []
+for k in range(20):
+    rot = Rotation.from_rotvec(rng.normal(size=3)).as_matrix()
+    # the last cases near pi: the rotation log's other branch
+    angle = np.pi - 1e-4 if k >= 15 else 0.3
+    ref = rot @ Rotation.from_rotvec(rng.normal(size=3) * 0 + [angle, 0.0, 0.0]).as_matrix()
+    feed = rng.random(6) < 0.3
+    e = np.empty(6)
+    command_error(rng.normal(size=3), rot, rng.normal(size=3), ref, feed,
+                  rng.normal(size=6), rng.normal(size=6), 0.01, e)
+    out.append(e.tolist())
+json.dump(out, sys.stdout)
+"""
+
+
+def test_the_compiled_error_is_the_interpreted_one():
+    """command_error compiled and under NUMBA_DISABLE_JIT=1: one source, the same floats."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    def run(disable):
+        env = {**os.environ, "NUMBA_DISABLE_JIT": "1" if disable else "0"}
+        res = subprocess.run(
+            [sys.executable, "-c", _KERNEL_CASE],
+            env=env,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        return np.array(json.loads(res.stdout))
+
+    compiled, interpreted = run(False), run(True)
+    assert np.all(np.isfinite(compiled)) and np.abs(compiled).max() > 0.1
+    # numba may contract a multiply-add: round-off
+    np.testing.assert_allclose(compiled, interpreted, rtol=1e-12, atol=1e-12)
