@@ -195,8 +195,9 @@ class IkSettings(StrictModel):
     """Differential IK (mink) settings.
 
     Attributes:
-        solver: QP backend of mink ("daqp": fastest and accurate here).
-        damping: Levenberg-Marquardt damping of mink, added to every DoF.
+        solver: The IK's QP solver: "daqp" (the solver of record, the joint
+            limits as simple bounds), or another solver through qpsolvers.
+        damping: Levenberg-Marquardt damping, added to every DoF.
         max_joint_speed: Limit of the command's joint rates, rad/s.
         max_deflection: Limit of |command - encoder| per joint, rad; bounds
             the windup of the integral loop when the robot cannot follow

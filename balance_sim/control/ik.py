@@ -126,8 +126,7 @@ class IkBuilder:
         model, data = self.model, configuration.data
         w, e = self._w, self._e
         for task, linear, angular, e_rows in self._rows:
-            task.jacobian_into(model, data, linear, angular)
-            task.error_into(data, e_rows)
+            task.rows_into(model, data, linear, angular, e_rows)
         mujoco.mj_jacSubtreeCom(model, data, w[-3:], 1)
         e[-3:] = self.com.compute_error(configuration)
         w *= self._cost

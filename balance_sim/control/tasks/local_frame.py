@@ -91,12 +91,14 @@ class LocalFrameTask(mink.Task):
         )
         self.command = FrameCommand.hold(np.zeros(3), np.eye(3))
         self.dt = 1.0
+        self._scale = 1.0 / gain
         self._views: tuple[mujoco.MjData, Vec, NDArray[np.float64]] | None = None
 
     def set_command(self, command: FrameCommand, dt: float) -> None:
         """Set this tick's command; ``dt`` (s) scales its velocities into the error."""
         self.command = command
         self.dt = float(dt)
+        self._scale = self.dt / self.gain
 
     def pose(self, data: mujoco.MjData) -> tuple[Vec, NDArray[np.float64]]:
         """Return the frame's (position, rotation) in ``data`` (views into it)."""
@@ -111,37 +113,36 @@ class LocalFrameTask(mink.Task):
 
     def compute_error(self, configuration: mink.Configuration) -> Vec:
         """Return minus the command's local twist (with its velocities), world axes."""
+        model, data = configuration.model, configuration.data
         out = np.empty(6)
-        self.error_into(configuration.data, out)
+        self.rows_into(model, data, np.empty((3, model.nv)), np.empty((3, model.nv)), out)
         return out
 
     def compute_jacobian(self, configuration: mink.Configuration) -> NDArray[np.float64]:
         """Return the frame's world Jacobian (linear rows first)."""
         out = np.empty((6, configuration.model.nv))
-        self.jacobian_into(configuration.model, configuration.data, out[:3], out[3:])
+        self.rows_into(configuration.model, configuration.data, out[:3], out[3:], np.empty(6))
         return out
 
-    def error_into(self, data: mujoco.MjData, out: Vec) -> None:
-        """Write :meth:`compute_error` at the configuration in ``data`` into ``out`` (6,)."""
-        p, rot = self.pose(data)
-        cmd = self.command
-        command_error(
-            p, rot, cmd.position, cmd.rotation, cmd.feed, cmd.twist, cmd.feedforward,
-            self.dt / self.gain, out,
-        )  # fmt: skip
-
-    def jacobian_into(
+    def rows_into(
         self,
         model: mujoco.MjModel,
         data: mujoco.MjData,
         linear: NDArray[np.float64],
         angular: NDArray[np.float64],
+        error: Vec,
     ) -> None:
-        """Write :meth:`compute_jacobian`'s linear and angular rows (3, nv) each, C-contiguous."""
+        """Write the Jacobian rows (linear, angular: (3, nv), C-contiguous) and the error (6,)."""
         if self.kind == "site":
             mujoco.mj_jacSite(model, data, linear, angular, self.id)
         else:
             mujoco.mj_jacBody(model, data, linear, angular, self.id)
+        p, rot = self.pose(data)
+        cmd = self.command
+        command_error(
+            p, rot, cmd.position, cmd.rotation, cmd.feed, cmd.twist, cmd.feedforward,
+            self._scale, error,
+        )  # fmt: skip
 
 
 @kernel
