@@ -164,7 +164,7 @@ def load_baselines(path: str | Path = BASELINES_FILE) -> Baselines:
     if not p.exists():
         return Baselines()
     baselines = validate(Baselines, load_toml(p), p)
-    from balance_sim.runner import STATUSES
+    from balance_sim.metrics import STATUSES
 
     for name, case in baselines.cases.items():
         if case.status not in STATUSES:

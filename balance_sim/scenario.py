@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from balance_sim.exceptions import InputError
-from balance_sim.sim.faults import Fault, check_fault_tables
+from balance_sim.sim.fault_tables import Fault, check_fault_tables
 from balance_sim.validation import load_toml, validate
 
 if TYPE_CHECKING:
@@ -271,7 +271,7 @@ class Scenario(_Strict):
             controller validates (see :mod:`balance_sim.control.config`).
         success: Success criteria: metric name -> allowed range.
         fault: Faults injected on purpose (``[[fault]]`` tables), see
-            :mod:`balance_sim.sim.faults`.
+            :mod:`balance_sim.sim.fault_tables`.
         stance: See :class:`StanceSpec`.
         wipe: See :class:`WipeSpec`; absent: the palm only pushes.
     """

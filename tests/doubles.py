@@ -78,5 +78,5 @@ class HoldPosture:
 class HoldFactory:
     """Builds a :class:`HoldPosture`; a module-level class, so spawned workers can pickle it."""
 
-    def __call__(self, scenario, source, ground_truth=None):
+    def __call__(self, loaded, ground_truth=None):
         return HoldPosture()

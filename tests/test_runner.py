@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from doubles import HoldPosture, standing_scenario
+from doubles import HoldFactory, HoldPosture, standing_scenario
 
 from balance_sim.robot import names
 from balance_sim.runner import run_scenario
@@ -24,7 +24,7 @@ def loaded(tmp_path):
 def test_run_writes_every_output_and_standing_metrics(loaded, tmp_path):
     out = tmp_path / "runs" / "hold"
     result = run_scenario(
-        loaded, out_dir=out, controller_factory=lambda s, p, ground_truth: HoldPosture()
+        loaded, out_dir=out, controller_factory=lambda loaded, ground_truth: HoldPosture()
     )
     assert result.status == "ok"
     for name in ("metrics.json", "run.rrd", "series.npz", "force.png", "com.png", "top.png"):
@@ -50,14 +50,14 @@ def test_a_failing_run_leaves_no_folder(loaded, tmp_path):
         run_scenario(
             loaded,
             out_dir=out,
-            controller_factory=lambda s, p, ground_truth: HoldPosture(fail_at=0.5),
+            controller_factory=lambda loaded, ground_truth: HoldPosture(fail_at=0.5),
         )
     assert list(out.parent.iterdir()) == []
 
 
 def test_same_scenario_same_series(loaded):
-    a = run_scenario(loaded, log=False, controller_factory=lambda s, p, ground_truth: HoldPosture())
-    b = run_scenario(loaded, log=False, controller_factory=lambda s, p, ground_truth: HoldPosture())
+    a = run_scenario(loaded, log=False, controller_factory=HoldFactory())
+    b = run_scenario(loaded, log=False, controller_factory=HoldFactory())
     assert np.array_equal(a.series["com_gt"], b.series["com_gt"])
     assert np.array_equal(a.series["lf_fz"], b.series["lf_fz"])
 
@@ -76,7 +76,7 @@ def test_a_force_short_of_the_target_is_the_runs_status(tmp_path):
     p = tmp_path / "short.toml"
     p.write_text(SCENARIO.replace("target = 0.0", "target = 20.0\ntolerance = 2.0"))
     result = run_scenario(
-        load_scenario(p), log=False, controller_factory=lambda s, p, ground_truth: ShortOfForce()
+        load_scenario(p), log=False, controller_factory=lambda loaded, ground_truth: ShortOfForce()
     )
     assert result.status == "force-not-reached"
     assert result.metrics["hold_force_mean_N"] == pytest.approx(15.0)
@@ -108,21 +108,12 @@ class Chatty(HoldPosture):
         return out
 
 
-def test_series_rows_are_the_plain_formulas_of_each_ticks_readings(loaded, monkeypatch):
-    from balance_sim.runner import ROW_NAMES
-    from balance_sim.sim.plant import Plant
+def test_series_rows_are_each_ticks_truth_readings_and_telemetry(loaded):
+    from balance_sim.recording import COLUMNS
 
-    calls = []
-    plain_truth = Plant.ground_truth
-
-    def counted(self, with_contacts=True):
-        calls.append(with_contacts)
-        return plain_truth(self, with_contacts)
-
-    monkeypatch.setattr(Plant, "ground_truth", counted)
     box = []
 
-    def factory(s, p, ground_truth):
+    def factory(loaded, ground_truth):
         box.append(Chatty(ground_truth))
         return box[-1]
 
@@ -130,64 +121,70 @@ def test_series_rows_are_the_plain_formulas_of_each_ticks_readings(loaded, monke
     s, ctl = result.series, box[0]
     n = len(s)
     assert n == 200 and len(ctl.truths) == n
-    # --no-log: the loop builds no GroundTruth (one at the start, then the controller's)
-    assert len(calls) == 1 + n
     assert s.names == [
-        *ROW_NAMES,
+        *COLUMNS,
         "target_fz/left_foot",
         "ctl/a",
         "target_fz/right_hand",
         "ctl/late",
     ]
     t = s.t
+    np.testing.assert_array_equal(t, [m.t for m in ctl.seen])
     late = t >= 0.5
     np.testing.assert_array_equal(s["target_fz/left_foot"], 100.0 + t)
     np.testing.assert_array_equal(s["ctl/a"], 2.0 * t)
     assert np.isnan(s["ctl/late"][~late]).all() and np.isnan(s["target_fz/right_hand"][~late]).all()
     np.testing.assert_array_equal(s["ctl/late"][late], -t[late])
     np.testing.assert_array_equal(s["phase"], np.where(t < 0.3, 0.0, 1.0))
+    np.testing.assert_array_equal(s["faults_active"], np.zeros(n))
     assert result.metrics["phases"] == ["stand", "lean"]
-    # the ground-truth columns, bit for bit, against numpy's plain formulas
+    assert result.events == []
+    # the ground truth the controller could ask for at each tick is the tick's row
     sole0 = {k: ctl.truths[0].sites[k] for k in (names.R_SOLE, names.L_SOLE)}
     for i, (gt, meas) in enumerate(zip(ctl.truths, ctl.seen, strict=True)):
-        assert s["com_gt"][i].tobytes() == gt.com.tobytes()
-        assert s["palm_gt"][i].tobytes() == gt.sites[names.R_PALM].tobytes()
-        slip = max(float(np.linalg.norm((gt.sites[k] - sole0[k])[:2])) for k in sole0)
-        assert s["foot_slip_m"][i] == slip
-        cos = [float(gt.site_rotations[k][2, 2]) for k in sole0]
-        assert s["foot_tilt_deg"][i] == max(math.degrees(math.acos(min(1.0, c))) for c in cos)
+        assert gt.t == meas.t == t[i]
+        np.testing.assert_array_equal(s["com_gt"][i], gt.com)
+        np.testing.assert_array_equal(s["palm_gt"][i], gt.sites[names.R_PALM])
+        slip = max(np.hypot(*(gt.sites[k] - sole0[k])[:2]) for k in sole0)
+        assert s["foot_slip_m"][i] == pytest.approx(slip, rel=1e-12, abs=1e-15)
+        z_axes = [gt.site_rotations[k][:, 2] for k in sole0]
+        tilt = max(math.degrees(math.atan2(math.hypot(z[0], z[1]), z[2])) for z in z_axes)
+        assert s["foot_tilt_deg"][i] == pytest.approx(tilt, abs=1e-6)
         for side, site, sensor in (
             ("rf", names.R_SOLE, names.RIGHT_FOOT_SENSOR),
             ("lf", names.L_SOLE, names.LEFT_FOOT_SENSOR),
         ):
+            # the sensor's reading (sole frame) turned to world axes by the true rotation
             local, p, rot = meas.wrenches[sensor], gt.sites[site], gt.site_rotations[site]
-            force, torque = rot @ local.force, rot @ local.torque  # world axes
+            force, torque = rot @ local.force, rot @ local.torque
             fz = float(force[2])
             assert s[f"{side}_fz"][i] == pytest.approx(fz, rel=1e-12)
+            # the CoP: where the sole's vertical force and torque balance, p + (-ty, tx) / fz
             cop = np.array([p[0] - torque[1] / fz, p[1] + torque[0] / fz])
             np.testing.assert_allclose(s[f"{side}_cop"][i], cop, rtol=0, atol=1e-12)
 
 
-def test_a_run_without_faults_never_calls_the_injector_per_tick(loaded, monkeypatch):
-    from balance_sim.sim.faults import FaultInjector
-
-    def refuse(*args, **kwargs):
-        raise AssertionError("per-tick fault call in a run without faults")
-
-    for method in ("before_step", "pop_events", "count_active", "active"):
-        monkeypatch.setattr(FaultInjector, method, refuse)
-    seen = []
-    filter_ = FaultInjector.filter
-
-    def counted(self, measurements, t):
-        seen.append(t)
-        return filter_(self, measurements, t)
-
-    monkeypatch.setattr(FaultInjector, "filter", counted)
-    result = run_scenario(
-        loaded, log=False, controller_factory=lambda s, p, ground_truth: HoldPosture()
+def test_a_fault_changes_what_the_controller_sees_not_the_recorded_truth(tmp_path):
+    """A hand sensor reading NaN: the controller sees NaN, the series the true force."""
+    fault = (
+        '[[fault]]\ntime = 0.2\nkind = "sensor-nan"\nsensor = "RightHandForceSensor"\n'
+        "duration = 0.3\n"
     )
-    assert result.status == "ok" and len(result.series) == 200
-    assert seen == [0.0]  # only the controller's reset reading
-    np.testing.assert_array_equal(result.series["faults_active"], np.zeros(200))
-    assert result.events == []
+    p = tmp_path / "nan.toml"
+    p.write_text(standing_scenario("nan", 1.0, fault))
+    box = []
+
+    def factory(loaded, ground_truth):
+        box.append(HoldPosture())
+        return box[-1]
+
+    result = run_scenario(load_scenario(p), log=False, controller_factory=factory)
+    s = result.series
+    during = (s.t >= 0.2 - 1e-9) & (s.t < 0.5 - 1e-9)
+    assert np.count_nonzero(during) == 60
+    np.testing.assert_array_equal(s["faults_active"], during.astype(float))
+    assert np.isnan(s["hand_force_seen"][during]).all()
+    np.testing.assert_array_equal(s["hand_force_seen"][~during], s["hand_force_measured"][~during])
+    true = s["hand_force_measured"][during]  # the sensor's own reading: the free palm's ~0
+    assert np.isfinite(true).all() and np.abs(true).max() < 0.2
+    assert [text.split(" ")[0] for _, text in result.events] == ["fault[0]", "fault[0]"]

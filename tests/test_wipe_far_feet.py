@@ -3,20 +3,14 @@
 import numpy as np
 import pytest
 
-from balance_sim.control.factory import make_controller
-from balance_sim.control.stance import stance_qpos
-from balance_sim.runner import run_scenario, scene_config
-from balance_sim.scenario import SCENARIO_DIR, load_scenario
-from balance_sim.sim.plant import Plant
+from balance_sim.runner import build_plant, run_scenario
+from balance_sim.scenario import SCENARIO_DIR, build_controller, load_scenario
 
 
 def _csa_width(name):
     loaded = load_scenario(SCENARIO_DIR / f"{name}.toml")
-    sc = loaded.scenario
-    plant = Plant(scene=scene_config(sc))
-    if sc.stance.feet_width is not None:
-        plant.reset(stance_qpos(plant.model, sc.stance.feet_width))
-    ctl = make_controller(sc, loaded.source)
+    plant = build_plant(loaded.scenario)
+    ctl = build_controller(loaded)
     ctl.reset(plant.read())
     out = ctl.step(plant.read(), 0.0)
     area = out.telemetry.support_area

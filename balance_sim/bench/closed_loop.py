@@ -72,7 +72,7 @@ import numpy as np
 
 from balance_sim.control.interface import Controller
 from balance_sim.exceptions import InputError
-from balance_sim.scenario import LoadedScenario, Scenario, find_scenario, load_scenario
+from balance_sim.scenario import LoadedScenario, build_controller, find_scenario, load_scenario
 
 #: The benchmark's scenario: the paper's first experiment.
 SCENARIO = "push_wall"
@@ -141,10 +141,8 @@ def _wrap_step(plant: Any, samples: list[float]) -> None:
 
 
 def _factory(wrap: Callable[[Controller], None]) -> Any:
-    from balance_sim.control.factory import make_controller
-
-    def factory(scenario: Scenario, source: Path, *, ground_truth: Any) -> Controller:
-        controller = make_controller(scenario, source, ground_truth=ground_truth)
+    def factory(loaded: LoadedScenario, *, ground_truth: Any) -> Controller:
+        controller = build_controller(loaded, ground_truth=ground_truth)
         wrap(controller)
         return controller
 

@@ -130,7 +130,7 @@ def _check_out(out: Path) -> None:
 
 def write_outputs(out: Path, report: regress.Report) -> None:
     """Write regress.json, regress.md and cases/<case>.json (staged, then moved in place)."""
-    from balance_sim.runner import staged_output
+    from balance_sim.outputs import staged_output
 
     with staged_output(out) as stage:
         assert stage is not None

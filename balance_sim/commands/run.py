@@ -123,11 +123,11 @@ def common_overrides(args: argparse.Namespace) -> dict[str, Any]:
 
 def execute(path: Path, overrides: dict[str, Any], args: argparse.Namespace) -> int:
     """Load, run, write the outputs and print the summary; return the exit code."""
-    from balance_sim.runner import run_scenario
+    from balance_sim.runner import controller_kind, run_scenario
 
     loaded = load_scenario(path, overrides)
     sc = loaded.scenario
-    kind = str(sc.controller.get("kind", "centroidal-qp"))
+    kind = controller_kind(sc)
     out = args.out if args.out is not None else Path("runs") / f"{sc.name}-{kind}"
     on_tick = _viewer_hook() if args.viewer else None
     result = run_scenario(loaded, out_dir=out, log=not args.no_log, on_tick=on_tick)

@@ -439,7 +439,7 @@ def write_plot(path: Path, spec: SweepSpec, result: SweepResult) -> None:
 
 def write_outputs(out: Path, spec: SweepSpec, result: SweepResult) -> None:
     """Write sweep.json, sweep.md and sweep.png into ``out`` (all or nothing)."""
-    from balance_sim.runner import staged_output
+    from balance_sim.outputs import staged_output
 
     with staged_output(out) as stage:
         assert stage is not None

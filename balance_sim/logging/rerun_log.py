@@ -246,9 +246,15 @@ class RunLogger:
 
     :class:`RerunLogger` implements every method. Positions are in metres in
     the world frame, forces in newtons, times in seconds.
+
+    Attributes:
+        path: The file written, or None.
+        enabled: Whether anything is written (a caller may skip building
+            what it would log).
     """
 
     path: Path | None = None
+    enabled: bool = False
 
     def set_time(self, t: float) -> None:
         """Set the simulation time, s, of what is logged next."""
@@ -314,6 +320,7 @@ class RerunLogger(RunLogger):
     """Writes a run to an .rrd file, see the module's docstring.
 
     Attributes:
+        enabled: True.
         path: The .rrd file.
         shapes: The geoms logged, one per entity.
         force_scale: Arrow length per force, m/N.
@@ -364,6 +371,7 @@ class RerunLogger(RunLogger):
             )
         path.parent.mkdir(parents=True, exist_ok=True)
         self.path = path
+        self.enabled = True
         self.force_scale = float(force_scale)
         self.floor_z = float(floor_z)
         self._flush_every = int(flush_every)

@@ -26,7 +26,7 @@ def scenario(tmp_path, faults, base=BASE):
 
 
 def hold_factory(box):
-    def make(sc, path, ground_truth):
+    def make(loaded, ground_truth):
         box.append(HoldPosture())
         return box[-1]
 
@@ -469,7 +469,7 @@ def test_nan_on_the_hand_sensor_is_detected_within_one_tick_and_the_robot_stands
     assert result.status == "sensor-fault"
 
 
-# ------------------------------------------------------------ per-tick fast paths
+# ------------------------------------------------------------- per tick
 def test_without_faults_the_injector_passes_readings_through_untouched():
     plant = make_plant()
     inj = FaultInjector((), plant)
@@ -477,11 +477,11 @@ def test_without_faults_the_injector_passes_readings_through_untouched():
     meas = plant.read()
     inj.before_step(plant, 0.0)
     assert inj.filter(meas, 0.0) is meas  # the same object: the runner relies on it
-    assert inj.pop_events() == [] and inj.active(0.0) == [] and inj.count_active(0.0) == 0
+    assert inj.pop_events() == [] and inj.active(0.0) == []
     np.testing.assert_array_equal(plant.data.xfrc_applied, before)
 
 
-def test_count_active_is_the_number_of_active_faults_and_filter_acts_only_inside(tmp_path):
+def test_active_lists_the_active_faults_and_filter_acts_only_inside(tmp_path):
     loaded = scenario(
         tmp_path,
         "[[fault]]\ntime = 0.1\nkind = 'push'\nforce = [5.0, 0, 0]\nduration = 0.2\n"
@@ -493,14 +493,13 @@ def test_count_active_is_the_number_of_active_faults_and_filter_acts_only_inside
     inj = FaultInjector.from_scenario(loaded.scenario, plant, loaded.source)
     counts, same = [], []
     for meas, seen in run_plant(plant, inj, 0.5):
-        counts.append((meas.t, inj.count_active(meas.t), len(inj.active(meas.t))))
+        counts.append((meas.t, len(inj.active(meas.t))))
         same.append(seen is meas)
         lf = names.LEFT_FOOT_SENSOR
         delta = seen.wrenches[lf].force - meas.wrenches[lf].force
         np.testing.assert_allclose(delta, [0, 0, 7.0] if seen is not meas else 0.0, atol=1e-9)
-    t, fast, plain = (np.array(c) for c in zip(*counts, strict=True))
-    np.testing.assert_array_equal(fast, plain)
+    t, active = (np.array(c) for c in zip(*counts, strict=True))
     # mass error always; the push over [0.1, 0.3); the bias over [0.2, 0.4)
     expected = 1 + ((t >= 0.1 - 1e-9) & (t < 0.3 - 1e-9)) + ((t >= 0.2 - 1e-9) & (t < 0.4 - 1e-9))
-    np.testing.assert_array_equal(fast, expected)
+    np.testing.assert_array_equal(active, expected)
     np.testing.assert_array_equal(same, ~((t >= 0.2 - 1e-9) & (t < 0.4 - 1e-9)))

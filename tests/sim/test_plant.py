@@ -6,7 +6,6 @@ import mujoco
 import numpy as np
 import pytest
 
-from balance_sim.balance.wrench import Wrench
 from balance_sim.exceptions import InputError
 from balance_sim.robot import description, names
 from balance_sim.sim.plant import Plant, Status
@@ -38,26 +37,33 @@ def test_reset_reads_half_sitting(plant):
 
 
 def test_readings_are_one_snapshot(plant):
+    targets = plant.joint_targets
+    targets[J.index("R_SHOULDER_P")] -= 0.5  # the arm moves: every step changes the state
+    plant.apply(targets)
     plant.step(3)
     meas = plant.read()
     truth = plant.ground_truth()
     assert meas.t == pytest.approx(plant.time - plant.timestep)
     assert truth.t == meas.t
-    # The joint angles belong to the same instant as the body positions.
+    assert np.linalg.norm(meas.qdot) > 0.1
+    # The encoders and the true base pose of that instant give its sites.
     data = mujoco.MjData(plant.model)
-    data.qpos[:] = plant.data.qpos
+    data.qpos[:3], data.qpos[3:7] = truth.base_position, truth.base_quat
     data.qpos[7:] = meas.q
-    data.qpos[:7] = plant._qpos_meas[:7]
     mujoco.mj_kinematics(plant.model, data)
-    np.testing.assert_allclose(data.site_xpos, plant.data.site_xpos, atol=1e-12)
+    for site, position in truth.sites.items():
+        sid = description.site_id(plant.model, site)
+        np.testing.assert_allclose(data.site_xpos[sid], position, atol=1e-12)
+        rotation = data.site_xmat[sid].reshape(3, 3)
+        np.testing.assert_allclose(rotation, truth.site_rotations[site], atol=1e-12)
+    # ... while MuJoCo's state has moved on by one step
+    mujoco.mj_kinematics(plant.model, plant.data)
+    assert np.linalg.norm(plant.data.site_xpos - data.site_xpos) > 1e-7
 
 
 def world_wrenches(plant):
-    """The sensors' wrenches in world axes (the simulator's rotations), by sensor."""
-    meas, rows = plant.read_rows()
-    n = len(names.FORCE_SENSORS)
-    world = {s: Wrench(rows[i], rows[n + i]) for i, s in enumerate(names.FORCE_SENSORS)}
-    return meas, world
+    """The readings, and the sensors' wrenches in world axes (ground truth), by sensor."""
+    return plant.read(), plant.ground_truth(with_contacts=False).wrenches
 
 
 def test_standing_foot_wrenches_are_the_ground_reactions(plant):
@@ -93,9 +99,6 @@ def test_standing_foot_wrenches_are_the_ground_reactions(plant):
     )
     # The accelerometer reads +g upwards when still.
     assert np.linalg.norm(meas.imu.accelerometer) == pytest.approx(9.81, rel=1e-3)
-    # The gyro reads the waist's angular velocity in the waist frame (the free
-    # joint's angular velocity is in the body frame).
-    np.testing.assert_allclose(meas.imu.gyro, plant._qvel_meas[3:6], atol=1e-12)
     assert np.linalg.norm(meas.imu.gyro) < 0.01
 
 
@@ -256,65 +259,60 @@ def test_soles_do_not_creep_under_a_sustained_push(plant):
     assert fx == pytest.approx(-35.0, abs=0.5)
 
 
-# ------------------------------------------------ fast paths vs the plain code
-def _reference_read(plant: Plant):
-    """read() as first written: one numpy expression per quantity, dataclass __init__s."""
-    from balance_sim.balance.wrench import Wrench
-    from balance_sim.robot.measurements import ImuReading, Measurements
-
-    d, sd = plant.data, plant.data.sensordata
-    imu = ImuReading(
-        np.array(sd[plant._quat]), np.array(sd[plant._gyro]), np.array(sd[plant._accel])
-    )
-    if plant._ft_mean_valid:  # the force/torque sensors' means over the last step
-        sd = plant._ft_mean
-    r_s = d.site_xmat[plant._s_site].reshape(-1, 3, 3)
-    r_c = d.site_xmat[plant._c_site].reshape(-1, 3, 3)
-    f_parent = np.matmul(r_s, sd[plant._s_force][..., None])[..., 0]
-    t_parent = np.matmul(r_s, sd[plant._s_torque][..., None])[..., 0]
-    c = d.site_xpos[plant._c_site]
-    lever_sensor = d.site_xpos[plant._s_site] - c
-    lever_com = d.subtree_com[plant._s_link] - c
-    f_env = -f_parent - plant._s_weight
-    t_env = -t_parent - np.cross(lever_sensor, f_parent) - np.cross(lever_com, plant._s_weight)
-    r_ct = r_c.transpose(0, 2, 1)
-    f_loc = np.matmul(r_ct, f_env[..., None])[..., 0]
-    t_loc = np.matmul(r_ct, t_env[..., None])[..., 0]
-    sensors = names.FORCE_SENSORS
-    return Measurements(
-        t=plant._t_meas,
-        q=plant._qpos_meas[plant._joints.qpos],
-        qdot=plant._qvel_meas[plant._joints.dof],
-        imu=imu,
-        wrenches={n: Wrench(f_loc[k], t_loc[k]) for k, n in enumerate(sensors)},
-    )
-
-
-def _assert_same_measurements(a, b):
-    assert a.t == b.t
-    for x, y in ((a.q, b.q), (a.qdot, b.qdot)):
-        assert x.dtype == y.dtype and np.array_equal(x, y)
-    for f in ("orientation", "gyro", "accelerometer"):
-        assert np.array_equal(getattr(a.imu, f), getattr(b.imu, f)), f
-    for frame in ("wrenches",):
-        wa, wb = getattr(a, frame), getattr(b, frame)
-        assert list(wa) == list(wb)
-        for n in wa:
-            # bit for bit: the controller's trajectory depends on every bit
-            assert wa[n].force.tobytes() == wb[n].force.tobytes(), (frame, n)
-            assert wa[n].torque.tobytes() == wb[n].torque.tobytes(), (frame, n)
-
-
-def test_read_is_bit_identical_to_the_plain_computation():
-    plant = Plant(scene=SceneConfig(wall_distance=0.45))
-    rng = np.random.default_rng(3)
+def test_imu_reads_the_waists_motion():
+    """Swaying on the hips: the gyro is the waist's rotation rate, the accelerometer
+    the IMU site's acceleration minus gravity, both in the waist's frame."""
+    plant = Plant(scene=SceneConfig(wall_distance=None, timestep=0.001))
+    m = plant.model
+    imu = description.site_id(m, names.IMU_SITE)
+    assert m.site_bodyid[imu] == description.body_id(m, names.BASE_BODY)
+    offset = m.site_pos[imu]  # in the waist's frame (the IMU is aligned with the waist)
     q0 = plant.joint_targets
-    for k in range(60):  # standing, swaying under pushes and moving joints
-        if k % 20 == 5:
-            plant.push(rng.normal(0.0, 30.0, 3), body=names.TORSO_BODY)
-        plant.apply(q0 + rng.normal(0.0, 0.02, q0.size))
-        assert plant.step(5) is Status.OK, plant.fault
-        _assert_same_measurements(plant.read(), _reference_read(plant))
+    hips = [J.index("R_HIP_P"), J.index("L_HIP_P")]
+    quats, sites, gyro, accel = [], [], [], []
+    for k in range(1400):  # 1.4 s at 1 kHz, one step per reading
+        q = q0.copy()
+        q[hips] += 0.08 * math.sin(2 * math.pi * 1.5 * k * 0.001)
+        plant.apply(q)
+        assert plant.step(1) is Status.OK, plant.fault
+        meas, truth = plant.read(), plant.ground_truth(with_contacts=False)
+        np.testing.assert_array_equal(meas.imu.orientation, truth.base_quat)
+        rot = _rotation(truth.base_quat)
+        quats.append(rot)
+        sites.append(truth.base_position + rot @ offset)
+        gyro.append(meas.imu.gyro)
+        accel.append(rot @ meas.imu.accelerometer)  # world axes
+    h = 0.001
+    rates, mid = [], []
+    for k in range(200, len(quats) - 1):  # the rotation between two readings over their time
+        rates.append(_rotation_vector(quats[k].T @ quats[k + 1]) / h)
+        mid.append(0.5 * (gyro[k] + gyro[k + 1]))
+    assert np.max(np.abs(mid)) > 0.3  # rad/s: it did sway
+    np.testing.assert_allclose(rates, mid, atol=0.02)
+    # over 50 ms windows: the mean specific force is the velocity change plus g
+    p = np.array(sites)
+    v = (p[1:] - p[:-1]) / h  # between readings k and k + 1
+    gravity = np.array([0.0, 0.0, 9.81])
+    window = 50
+    moved = 0.0
+    for k0 in range(200, len(p) - window - 1, window):
+        dv = (v[k0 + window] - v[k0]) / (window * h)
+        mean_f = np.mean(accel[k0 + 1 : k0 + window + 1], axis=0)
+        np.testing.assert_allclose(mean_f, dv + gravity, atol=0.1)
+        moved = max(moved, float(np.max(np.abs(dv))))
+    assert moved > 1.0  # m/s^2: more than the tolerance
+
+
+def _rotation(wxyz):
+    data = np.zeros(9)
+    mujoco.mju_quat2Mat(data, np.asarray(wxyz, dtype=np.float64))
+    return data.reshape(3, 3)
+
+
+def _rotation_vector(rot):
+    angle = math.acos(max(-1.0, min(1.0, (np.trace(rot) - 1.0) / 2.0)))
+    axis = np.array([rot[2, 1] - rot[1, 2], rot[0, 2] - rot[2, 0], rot[1, 0] - rot[0, 1]])
+    return axis * (0.5 if angle < 1e-9 else angle / (2.0 * math.sin(angle)))
 
 
 def test_force_sensors_read_their_mean_over_the_tick():
@@ -331,16 +329,23 @@ def test_force_sensors_read_their_mean_over_the_tick():
         samples = []
         for _ in range(5):  # the same physics, one substep at a time
             assert inst.step(1) is Status.OK
-            samples.append(np.array(inst.data.sensordata))
+            samples.append(inst.read().wrenches)
         np.testing.assert_array_equal(avg.data.qpos, inst.data.qpos)  # physics unchanged
-        span = avg._ft_span
-        np.testing.assert_allclose(
-            avg._ft_mean[span], np.mean(samples, axis=0)[span], rtol=1e-13, atol=1e-12
-        )
-    # with one substep per call the mean is the sample
-    one = Plant(scene=scene)
-    one.step(1)
-    np.testing.assert_array_equal(one._ft_mean[one._ft_span], one.data.sensordata[one._ft_span])
+        mean = avg.read().wrenches
+        for sensor in names.FORCE_SENSORS:
+            # each sample is rotated by its own substep's pose, the mean by the last one's
+            f = np.mean([w[sensor].force for w in samples], axis=0)
+            tau = np.mean([w[sensor].torque for w in samples], axis=0)
+            np.testing.assert_allclose(mean[sensor].force, f, atol=0.05)
+            np.testing.assert_allclose(mean[sensor].torque, tau, atol=0.005)
+    # with one substep per call the mean is the sample, bit for bit
+    one, sample = Plant(scene=scene), Plant(scene=scene, force_average=False)
+    for p in (one, sample):
+        p.step(1)
+    for sensor in names.FORCE_SENSORS:
+        a, b = one.read().wrenches[sensor], sample.read().wrenches[sensor]
+        assert a.force.tobytes() == b.force.tobytes()
+        assert a.torque.tobytes() == b.torque.tobytes()
 
 
 def test_the_tick_mean_removes_the_control_rate_aliasing():
@@ -377,79 +382,26 @@ def test_the_tick_mean_removes_the_control_rate_aliasing():
     assert err["mean"] < 0.5 * err["sample"], err
 
 
-def test_read_returns_fresh_arrays_each_call(plant):
+def test_readings_and_truth_are_fresh_arrays_each_call(plant):
     settle(plant, 0.05)
-    a = plant.read()
+    a, truth = plant.read(), plant.ground_truth()
     keep = a.wrenches[names.RIGHT_FOOT_SENSOR].force.copy()
+    kept = {k: v.copy() for k, v in truth.sites.items()}
     plant.step(5)
     b = plant.read()
     # what a controller kept from the previous tick is not overwritten
     np.testing.assert_array_equal(a.wrenches[names.RIGHT_FOOT_SENSOR].force, keep)
     assert not np.shares_memory(a.wrenches[names.RIGHT_FOOT_SENSOR].force, b.q)
     assert not np.array_equal(b.wrenches[names.RIGHT_FOOT_SENSOR].force, keep)
-
-
-def test_fast_built_readings_are_the_dataclasses_they_stand_for(plant):
-    import dataclasses
-
-    from balance_sim.balance.wrench import Wrench
-    from balance_sim.robot.measurements import Measurements
-
-    meas = plant.read()
-    w = meas.wrenches[names.LEFT_FOOT_SENSOR]
-    assert type(w) is Wrench and type(meas) is Measurements
-    assert dataclasses.asdict(w).keys() == {"force", "torque"}
-    with pytest.raises(dataclasses.FrozenInstanceError):
-        w.force = np.zeros(3)  # type: ignore[misc]
-    with pytest.raises(dataclasses.FrozenInstanceError):
-        meas.t = 1.0  # type: ignore[misc]
-    np.testing.assert_array_equal(w.as_vector(), np.concatenate([w.force, w.torque]))
-    copy = dataclasses.replace(meas, t=2.0)  # what the fault injector does
-    assert copy.t == 2.0 and copy.wrenches is meas.wrenches
-
-
-def test_truth_arrays_are_the_ground_truths_values(plant):
-    from balance_sim.sim.plant import CONTACT_SITES
-
-    settle(plant, 0.05)
-    com, pos, rot = plant.truth_arrays()
-    truth = plant.ground_truth(with_contacts=False)
-    assert truth.contacts == ()
-    assert com.tobytes() == truth.com.tobytes()
-    for i, site in enumerate(CONTACT_SITES):
-        assert pos[i].tobytes() == truth.sites[site].tobytes()
-        assert rot[i].tobytes() == truth.site_rotations[site].tobytes()
-        sid = description.site_id(plant.model, site)
-        np.testing.assert_array_equal(truth.sites[site], plant.data.site_xpos[sid])
-        np.testing.assert_array_equal(
-            truth.site_rotations[site], plant.data.site_xmat[sid].reshape(3, 3)
-        )
-    np.testing.assert_array_equal(truth.com, plant.data.subtree_com[1])
-    # copies: stepping does not change what was returned
-    before = pos.copy()
-    plant.step(5)
-    np.testing.assert_array_equal(pos, before)
+    later = plant.ground_truth()
+    for site, position in kept.items():
+        np.testing.assert_array_equal(truth.sites[site], position)
+        assert not np.array_equal(later.sites[site], position)
 
 
 def test_huge_finite_targets_are_applied(plant):
-    for value in (1e200, 1.7e308):  # the second one's sum overflows to inf
+    for value in (1e200, 1.7e308):
         big = np.full(len(J), value)
-        with np.errstate(over="ignore"):
-            plant.apply(big)
+        plant.apply(big)
         assert plant.status is Status.OK
         np.testing.assert_array_equal(plant.joint_targets, big)
-
-
-def test_loop_truth_is_truth_arrays_reduced_to_the_tilts_cosines(plant):
-    settle(plant, 0.05)
-    com, pos, cos_z = plant.loop_truth()
-    com_a, pos_a, rot_a = plant.truth_arrays()
-    assert com.tobytes() == com_a.tobytes() and pos.tobytes() == pos_a.tobytes()
-    assert all(type(c) is float for c in cos_z)
-    assert cos_z == [float(r[2, 2]) for r in rot_a]
-    # copies: stepping does not change what was returned
-    before = (com.copy(), pos.copy())
-    plant.step(5)
-    assert not np.array_equal(plant.data.subtree_com[1], before[0])
-    np.testing.assert_array_equal(com, before[0])
-    np.testing.assert_array_equal(pos, before[1])

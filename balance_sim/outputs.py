@@ -1,0 +1,172 @@
+"""What a run produces: its :class:`RunResult` and the files of its output folder.
+
+A run's folder holds ``metrics.json`` (strict JSON: NaN and infinities as
+null), ``series.npz`` (the recorded columns, exact), ``run.rrd`` (written by
+the runner's logger) and the PNG plots: ``force.png``, ``com.png``,
+``top.png``, and for a wiping scenario ``com_y.png`` and ``path.png``. Every
+command writes its folder through :func:`staged_output`: a temporary folder
+beside the destination that replaces it only when the block succeeds, so a
+run that fails or is interrupted leaves no half-written folder.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import shutil
+import tempfile
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from balance_sim.logging.series import RunSeries
+from balance_sim.scenario import Scenario
+
+
+@dataclass
+class RunResult:
+    """What a run produced.
+
+    Attributes:
+        scenario: Scenario name.
+        controller: Controller kind.
+        status: One of :data:`balance_sim.metrics.STATUSES`.
+        metrics: The content of metrics.json.
+        series: The recorded per-tick series.
+        out_dir: Where the outputs were written, or None.
+        failed_criteria: Success criteria that failed: name -> reason.
+        events: (t, text) of the run's events.
+        soles: Initial world position of each sole site, m.
+        support_areas: CoM support areas worth drawing: "CSA at rest" and
+            "CSA at peak force", vertices (k, 2), m.
+        wipe_path: The planned palm path in the wall plane (y, z), (k, 2), m,
+            for a wiping scenario; None otherwise.
+    """
+
+    scenario: str
+    controller: str
+    status: str
+    metrics: dict[str, Any]
+    series: RunSeries
+    out_dir: Path | None = None
+    failed_criteria: dict[str, str] = field(default_factory=dict)
+    events: list[tuple[float, str]] = field(default_factory=list)
+    soles: dict[str, NDArray[np.float64]] = field(default_factory=dict)
+    support_areas: dict[str, NDArray[np.float64]] = field(default_factory=dict)
+    wipe_path: NDArray[np.float64] | None = None
+
+
+def json_ready(value: Any) -> Any:
+    """Return a strict-JSON-ready copy: numpy values to Python, NaN and infinities to None."""
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, np.ndarray):
+        return json_ready(value.tolist())
+    if isinstance(value, Mapping):
+        return {str(k): json_ready(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_ready(v) for v in value]
+    return value
+
+
+def write_text_atomic(path: Path, text: str) -> Path:
+    """Write a file through a temporary one renamed into place (never half-written)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+    return path
+
+
+def write_json(path: Path, value: Any, indent: int = 2) -> Path:
+    """Write ``value`` as strict JSON (see :func:`json_ready`), atomically."""
+    return write_text_atomic(path, json.dumps(json_ready(value), indent=indent) + "\n")
+
+
+@contextlib.contextmanager
+def staged_output(out_dir: Path | None) -> Iterator[Path | None]:
+    """Yield a temporary folder that replaces ``out_dir`` only if the block succeeds.
+
+    Yields None (and writes nothing) when ``out_dir`` is None.
+    """
+    if out_dir is None:
+        yield None
+        return
+    out_dir = Path(out_dir)
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
+    try:
+        yield tmp
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    if out_dir.exists():
+        shutil.rmtree(out_dir)
+    tmp.replace(out_dir)
+
+
+def write_run_outputs(stage: Path, scenario: Scenario, result: RunResult) -> None:
+    """Write metrics.json, series.npz and the plots of a run into ``stage``."""
+    write_json(stage / "metrics.json", result.metrics)
+    result.series.to_npz(stage / "series.npz")
+    write_plots(stage, scenario, result)
+
+
+def write_plots(stage: Path, scenario: Scenario, result: RunResult) -> None:
+    """Write a run's PNG plots (see the module docstring) into ``stage``."""
+    from balance_sim.logging import plots
+
+    s, sc = result.series, scenario
+    phase_names = result.metrics.get("phases", [])
+    labels = [phase_names[int(i)] if i >= 0 else "" for i in s["phase"]]
+    phases = plots.phases_from_labels(s.t, labels)
+    common = {"scenario": sc.name, "controller": result.controller}
+    measured = s["hand_force_measured"]
+    plots.plot_force(
+        stage / "force.png", s.t, s["hand_force_target"], measured, phases=phases, **common
+    )
+    axes = ("x", "y") if result.wipe_path is not None else ("x",)
+    for i, axis in enumerate(axes):  # sideways friction moves the CoM in y: its own plot
+        plots.plot_com(
+            stage / ("com.png" if axis == "x" else f"com_{axis}.png"),
+            s.t,
+            measured=s["com_est"][:, i],
+            ground_truth=s["com_gt"][:, i],
+            target=s["com_target"][:, i],
+            force=measured,
+            phases=phases,
+            axis=axis,
+            **common,
+        )
+    feet = [
+        plots.rectangle(result.soles[c.site][:2], [1.0, 0.0], 2 * c.half_length, 2 * c.half_width)
+        for c in sc.contact
+        if c.site in result.soles
+    ]
+    plots.plot_top(
+        stage / "top.png",
+        feet=feet,
+        support_areas=result.support_areas or None,
+        com=s["com_gt"][:, :2],
+        cops={"left sole": s["lf_cop"], "right sole": s["rf_cop"]},
+        **common,
+    )
+    if result.wipe_path is not None:
+        # the hand's trace while it presses on the wall (not the reach)
+        pressing = np.asarray(measured) >= sc.force.contact_threshold
+        plots.plot_path(
+            stage / "path.png",
+            result.wipe_path,
+            np.asarray(s["palm_gt"])[pressing, 1:],
+            scenario=sc.name,
+            controller=result.controller,
+        )

@@ -1,0 +1,186 @@
+"""What one control tick records: the run's series, from the readings, the telemetry and the truth.
+
+The columns of every tick, in their order (world frame, SI units):
+
+- ``hand_force_target``, N: the controller's normal-force target at the hand;
+- ``hand_force_measured``, N: the hand's measured normal force as the
+  controller reports it, or the true sensor's while a sensor fault changes
+  what the controller sees;
+- ``hand_force_seen``, N: the hand's normal force as the controller saw it;
+- ``com_gt``, ``com_est``, ``com_target``, m (3,): the CoM from ground truth,
+  from the controller's observer, and the controller's target;
+- ``foot_tilt_deg``: the larger of the two soles' angles from horizontal;
+- ``foot_slip_m``: the larger of the two soles' horizontal distances from
+  their positions at the start of the run;
+- ``tick_us``, ``qp_us``, ``ik_us``: wall-clock times of the controller's
+  step, of its centroidal QP and of its IK, us (never part of the state hash);
+- ``phase``: index of the controller's phase in the order the phases
+  appeared (-1 before the first);
+- ``palm_gt``, m (3,): the right palm site;
+- ``faults_active``: how many injected faults are active;
+- ``rf_fz``, ``lf_fz``, N: vertical force of the right / left sole's wrench
+  (its force sensor, world axes);
+- ``rf_cop``, ``lf_cop``, m (2,): the centre of pressure (x, y) of that
+  wrench on its sole, NaN while the sole carries less than
+  :data:`COP_MIN_FZ_N`;
+
+then ``target_fz/<contact>`` (N: the vertical force of each wrench target of
+the controller's centroidal QP) and ``ctl/<name>`` (the controller's other
+telemetry scalars) as the controller reports them.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from balance_sim.balance.wrench import Wrench
+from balance_sim.control.interface import ControlOutput
+from balance_sim.logging.series import RunSeries
+from balance_sim.robot import names
+from balance_sim.robot.measurements import Measurements
+from balance_sim.sim.truth import GroundTruth
+
+#: The columns every tick writes, in their order (the controller's follow).
+COLUMNS = (
+    "hand_force_target",
+    "hand_force_measured",
+    "hand_force_seen",
+    "com_gt",
+    "com_est",
+    "com_target",
+    "foot_tilt_deg",
+    "foot_slip_m",
+    "tick_us",
+    "qp_us",
+    "ik_us",
+    "phase",
+    "palm_gt",
+    "faults_active",
+    "rf_fz",
+    "rf_cop",
+    "lf_fz",
+    "lf_cop",
+)
+
+#: Below this vertical force a sole's centre of pressure is undefined, N.
+COP_MIN_FZ_N = 1.0
+
+#: The two soles: series prefix, site, force sensor.
+_SOLES = (
+    ("rf", names.R_SOLE, names.RIGHT_FOOT_SENSOR),
+    ("lf", names.L_SOLE, names.LEFT_FOOT_SENSOR),
+)
+
+
+def tilt_deg(rotation: NDArray[np.float64]) -> float:
+    """Return the angle, deg, between a frame's z axis and the world's vertical."""
+    return math.degrees(math.acos(max(-1.0, min(1.0, float(rotation[2, 2])))))
+
+
+def cop(position: NDArray[np.float64], wrench: Wrench) -> tuple[float, float]:
+    """Return the centre of pressure (x, y), m, of a wrench on a horizontal sole.
+
+    Args:
+        position: The sole's centre, world, m.
+        wrench: The wrench on the sole, world axes, torque about its centre.
+    """
+    fz = float(wrench.force[2])
+    if fz < COP_MIN_FZ_N:
+        return (math.nan, math.nan)
+    tx, ty = float(wrench.torque[0]), float(wrench.torque[1])
+    return (float(position[0]) - ty / fz, float(position[1]) + tx / fz)
+
+
+class TickRecorder:
+    """Records a run tick by tick: its series, its phases, its support areas.
+
+    Args:
+        capacity: Ticks expected (the series grows past it).
+        meta: Strings saved with the series (scenario, controller).
+        start: The ground truth at the start of the run (the soles' start).
+        peak_force: The force profile's peak, N: the support area seen while
+            the hand's target is at it is kept as "CSA at peak force".
+
+    Attributes:
+        series: The recorded columns.
+        phases: The controller's phases in the order they came, a phase
+            listed again when it comes back.
+        support_areas: "CSA at rest" (the first support area the controller
+            reported) and "CSA at peak force" (the last one at the peak),
+            vertices (k, 2), m.
+        soles: Each sole site's position at the start, world, m.
+    """
+
+    def __init__(self, capacity: int, meta: dict[str, str], start: GroundTruth, peak_force: float):
+        self.series = RunSeries(capacity=max(1, capacity), meta=meta)
+        self.phases: list[str] = []
+        self.support_areas: dict[str, NDArray[np.float64]] = {}
+        self._phase_index: dict[str, float] = {}
+        self.soles = {site: start.sites[site] for _, site, _ in _SOLES}
+        self._peak_force = peak_force
+
+    def record(
+        self,
+        measured: Measurements,
+        seen: Measurements,
+        out: ControlOutput,
+        truth: GroundTruth,
+        faults_active: int,
+        tick_us: float,
+    ) -> None:
+        """Add one tick's row.
+
+        Args:
+            measured: The plant's readings of the tick.
+            seen: What the controller saw (``measured`` unless a sensor fault).
+            out: The controller's output of the tick.
+            truth: The ground truth of the tick (the same instant as the readings).
+            faults_active: How many faults are active.
+            tick_us: Wall-clock time of the controller's step, us.
+        """
+        tel = out.telemetry
+        self._note_phase(tel.phase)
+        area = tel.support_area
+        if area is not None and len(area):
+            self.support_areas.setdefault("CSA at rest", np.array(area))
+            if tel.hand_force_target >= self._peak_force > 0:
+                self.support_areas["CSA at peak force"] = np.array(area)
+        hand = tel.hand_force_measured
+        if seen is not measured:
+            hand = float(measured.wrenches[names.RIGHT_HAND_SENSOR].force[2])
+        row: dict[str, Any] = {
+            "hand_force_target": tel.hand_force_target,
+            "hand_force_measured": hand,
+            "hand_force_seen": tel.hand_force_measured,
+            "com_gt": truth.com,
+            "com_est": tel.com_estimate,
+            "com_target": tel.com_target,
+            "foot_tilt_deg": max(tilt_deg(truth.site_rotations[s]) for _, s, _ in _SOLES),
+            "foot_slip_m": max(
+                float(np.linalg.norm(truth.sites[s][:2] - self.soles[s][:2])) for _, s, _ in _SOLES
+            ),
+            "tick_us": tick_us,
+            "qp_us": tel.qp_time_us,
+            "ik_us": tel.ik_time_us,
+            "phase": self._phase_index.get(tel.phase, -1.0),
+            "palm_gt": truth.sites[names.R_PALM],
+            "faults_active": float(faults_active),
+        }
+        for prefix, site, sensor in _SOLES:
+            wrench = truth.wrenches[sensor]
+            row[f"{prefix}_fz"] = float(wrench.force[2])
+            row[f"{prefix}_cop"] = cop(truth.sites[site], wrench)
+        for contact, w in tel.wrench_targets.items():
+            row[f"target_fz/{contact}"] = float(w.force[2])
+        for name, value in tel.scalars.items():
+            row[f"ctl/{name}"] = value
+        self.series.append(measured.t, row)
+
+    def _note_phase(self, phase: str) -> None:
+        if phase and (not self.phases or self.phases[-1] != phase):
+            self.phases.append(phase)
+            self._phase_index.setdefault(phase, float(len(self.phases) - 1))

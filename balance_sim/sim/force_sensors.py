@@ -1,0 +1,129 @@
+"""Force/torque sensors in the project's convention: the environment's wrench at a contact.
+
+MuJoCo's ``force`` and ``torque`` sensors report, in the sensor site's frame,
+the force f_s and the torque t_s about the sensor site s that the parent body
+exerts on the sensor's body (the foot, the palm). The project's convention
+(DESIGN.md) is the wrench that the environment exerts on the robot at the
+contact site c (sole centre, palm), torque about c. With R_s the sensor site's
+rotation (site to world), m_l g the weight of the link below the sensor (its
+subtree, centre of mass l), quasi-statics (the link's own inertia neglected,
+as a real robot's gravity compensation does), in world axes:
+
+    f = -R_s f_s - m_l g
+    t = -R_s t_s - (s - c) x (R_s f_s) - (l - c) x (m_l g)
+
+and in the contact site's frame (R_c its rotation) R_c^T f, R_c^T t, which is
+what :class:`~balance_sim.robot.measurements.Measurements` carries.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from balance_sim.robot import description, names
+
+#: The contact site of each force sensor.
+SENSOR_CONTACT_SITE: dict[str, str] = {
+    names.RIGHT_FOOT_SENSOR: names.R_SOLE,
+    names.LEFT_FOOT_SENSOR: names.L_SOLE,
+    names.RIGHT_HAND_SENSOR: names.R_PALM,
+    names.LEFT_HAND_SENSOR: names.L_PALM,
+}
+
+
+@dataclass(frozen=True)
+class ForceSensors:
+    """Where the force/torque sensors of :data:`~balance_sim.robot.names.FORCE_SENSORS` are.
+
+    Every array has one row per sensor, in that order.
+
+    Attributes:
+        names: The sensors' names.
+        force_torque: Indices in ``data.sensordata`` of each sensor's force
+            (x, y, z) at [0] and torque at [1], (2, n, 3).
+        sensor_site: The site each sensor measures at, (n,).
+        contact_site: The contact site its wrench is expressed at, (n,).
+        link: The body that carries the sensor site, (n,).
+        link_weight: m_l g of that body's subtree, world, N, (n, 3).
+    """
+
+    names: tuple[str, ...]
+    force_torque: NDArray[np.intp]
+    sensor_site: NDArray[np.intp]
+    contact_site: NDArray[np.intp]
+    link: NDArray[np.intp]
+    link_weight: NDArray[np.float64]
+
+    @classmethod
+    def of(cls, model: mujoco.MjModel) -> ForceSensors:
+        """Look the sensors up in a model.
+
+        Raises:
+            ModelError: A sensor or a contact site is missing.
+        """
+        force, torque, sensor_site, contact_site, link, weight = [], [], [], [], [], []
+        gravity = np.array(model.opt.gravity, dtype=np.float64)
+        for name in names.FORCE_SENSORS:
+            f = description.sensor_slice(model, f"{name}_force")
+            t = description.sensor_slice(model, f"{name}_torque")
+            site = int(model.sensor_objid[description.element_id(model, "sensor", f"{name}_force")])
+            body = int(model.site_bodyid[site])
+            force.append(np.arange(f.start, f.stop))
+            torque.append(np.arange(t.start, t.stop))
+            sensor_site.append(site)
+            contact_site.append(description.site_id(model, SENSOR_CONTACT_SITE[name]))
+            link.append(body)
+            weight.append(float(model.body_subtreemass[body]) * gravity)
+        return cls(
+            names=names.FORCE_SENSORS,
+            force_torque=np.array([force, torque], dtype=np.intp),
+            sensor_site=np.array(sensor_site, dtype=np.intp),
+            contact_site=np.array(contact_site, dtype=np.intp),
+            link=np.array(link, dtype=np.intp),
+            link_weight=np.array(weight),
+        )
+
+    def world_wrenches(
+        self, data: mujoco.MjData, sensordata: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """Return the environment's wrenches at the contact sites, world axes (see the module).
+
+        Args:
+            data: The state whose site poses and link CoMs are used.
+            sensordata: The sensors' values (``data.sensordata`` or a mean of it).
+
+        Returns:
+            Shape (2, n, 3): [0] the forces, N; [1] the torques about the
+            contact sites, N m; one row per sensor.
+        """
+        r_s = data.site_xmat.take(self.sensor_site, axis=0).reshape(-1, 3, 3)
+        parent = np.matmul(r_s, sensordata.take(self.force_torque)[..., None])[..., 0]
+        f_parent, t_parent = parent
+        c = data.site_xpos.take(self.contact_site, axis=0)
+        lever_sensor = data.site_xpos.take(self.sensor_site, axis=0) - c
+        lever_com = data.subtree_com.take(self.link, axis=0) - c
+        force = -f_parent - self.link_weight
+        torque = -t_parent - _cross(lever_sensor, f_parent) - _cross(lever_com, self.link_weight)
+        return np.stack([force, torque])
+
+    def in_contact_frames(
+        self, data: mujoco.MjData, world: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """Return world vectors (..., n, 3), a row per sensor, in their contact sites' frames."""
+        r_c = data.site_xmat.take(self.contact_site, axis=0).reshape(-1, 3, 3)
+        return np.matmul(r_c.transpose(0, 2, 1), world[..., None])[..., 0]
+
+
+#: (a x b)_i = a_(i+1) b_(i+2) - a_(i+2) b_(i+1), indices mod 3: the columns i + 1 and i + 2.
+_NEXT, _AFTER_NEXT = np.array([1, 2, 0]), np.array([2, 0, 1])
+
+
+def _cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Return the row-wise cross products a x b of two (n, 3) arrays (``np.cross``'s formula)."""
+    return a.take(_NEXT, axis=1) * b.take(_AFTER_NEXT, axis=1) - a.take(
+        _AFTER_NEXT, axis=1
+    ) * b.take(_NEXT, axis=1)
