@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from balance_sim.exceptions import InputError
 from balance_sim.logging.series import RunSeries
 from balance_sim.scenario import Scenario
 
@@ -90,6 +91,22 @@ def write_text_atomic(path: Path, text: str) -> Path:
 def write_json(path: Path, value: Any, indent: int = 2) -> Path:
     """Write ``value`` as strict JSON (see :func:`json_ready`), atomically."""
     return write_text_atomic(path, json.dumps(json_ready(value), indent=indent) + "\n")
+
+
+def check_out_dir(out: Path, flag: str = "--out") -> None:
+    """Raise InputError unless ``out`` is, or can become, a folder this process may write into.
+
+    Args:
+        out: The output folder.
+        flag: The command-line flag that named it, for the message.
+    """
+    if out.exists() and not out.is_dir():
+        raise InputError("exists and is not a folder", field=flag, source=str(out))
+    probe = out
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
+        raise InputError(f"cannot write into '{probe}'", field=flag, source=str(out))
 
 
 @contextlib.contextmanager

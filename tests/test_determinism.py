@@ -11,6 +11,7 @@ import pytest
 from balance_sim import regress
 from balance_sim.logging import series as series_mod
 from balance_sim.logging.series import RunSeries
+from balance_sim.outputs import json_ready
 from balance_sim.runner import run_scenario
 from balance_sim.scenario import SCENARIO_DIR, load_scenario
 
@@ -27,7 +28,7 @@ SHORTER = {"duration": 2.0}
 
 def _deterministic(metrics):
     """The metrics without the wall-clock figures, NaN as None (NaN != NaN)."""
-    return regress.json_ready({k: v for k, v in metrics.items() if k not in regress.TIMING_METRICS})
+    return json_ready({k: v for k, v in metrics.items() if k not in regress.TIMING_METRICS})
 
 
 def test_state_hash_sees_every_state_bit_and_ignores_timings():

@@ -20,12 +20,13 @@ import argparse
 import json
 import os
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
 from balance_sim import regress
+from balance_sim.commands import EXIT_FAILED, EXIT_OK
 from balance_sim.exceptions import InputError
+from balance_sim.outputs import check_out_dir, staged_output
 
 NAME = "regress"
 HELP = (
@@ -66,7 +67,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _progress(total: int) -> Any:
+def _progress() -> Any:
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
@@ -118,20 +119,8 @@ def print_table(report: regress.Report) -> None:
         )
 
 
-def _check_out(out: Path) -> None:
-    if out.exists() and not out.is_dir():
-        raise InputError("exists and is not a folder", field="--out", source=str(out))
-    probe = out
-    while not probe.exists():
-        probe = probe.parent
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise InputError(f"cannot write into '{probe}'", field="--out", source=str(out))
-
-
 def write_outputs(out: Path, report: regress.Report) -> None:
     """Write regress.json, regress.md and cases/<case>.json (staged, then moved in place)."""
-    from balance_sim.outputs import staged_output
-
     with staged_output(out) as stage:
         assert stage is not None
         (stage / "regress.json").write_text(json.dumps(report.to_json(), indent=1) + "\n")
@@ -143,59 +132,27 @@ def write_outputs(out: Path, report: regress.Report) -> None:
             (cases / f"{name}.json").write_text(json.dumps(o.metrics, indent=2) + "\n")
 
 
-def run_suite(
-    only: list[str] | None,
-    jobs: int,
-    baselines_path: Path,
-    *,
-    update: bool = False,
-    progress: bool = False,
-) -> regress.Report:
-    """Discover, run and compare the cases; rewrite the baselines when ``update``.
-
-    Raises:
-        InputError: bad baselines file, scenario file, ``--only`` or ``--jobs``.
-    """
-    if jobs < 1:
-        raise InputError(f"must be at least 1, got {jobs}", field="--jobs")
-    baselines = regress.load_baselines(baselines_path)
-    every = regress.discover_cases(baselines, source=baselines_path)
-    cases = regress.select_cases(every, only)
-    stale = [] if only else regress.stale_cases(baselines, every)
-    expected = {name: b.wall_s for name, b in baselines.cases.items()}
-    t0 = time.perf_counter()
-    if progress and cases:
-        with _progress(len(cases)) as bar:
-            task = bar.add_task("regress", total=len(cases), last="")
-            outcomes = regress.run_cases(
-                cases, jobs, lambda o: bar.update(task, advance=1, last=o.case), expected
-            )
-    else:
-        outcomes = regress.run_cases(cases, jobs, expected_s=expected)
-    wall = time.perf_counter() - t0
-    rows = regress.compare(cases, outcomes, baselines, stale)
-    report = regress.Report(rows, outcomes, min(jobs, max(1, len(cases))), wall)
-    if update:
-        new = regress.updated_baselines(baselines, outcomes, drop=stale)
-        regress.write_baselines(new, baselines_path)
-        report.updated = True
-    return report
-
-
 def run(args: argparse.Namespace) -> int:
     """Run ``balance-sim regress``; return 0, 1 (regression) or 2 (bad input)."""
-    _check_out(args.out)
-    report = run_suite(
-        args.only,
-        args.jobs,
-        args.baselines,
-        update=args.update,
-        progress=sys.stderr.isatty(),
-    )
+    check_out_dir(args.out)
+    if args.jobs < 1:
+        raise InputError(f"must be at least 1, got {args.jobs}", field="--jobs")
+    if sys.stderr.isatty():
+        with _progress() as bar:
+            task = bar.add_task("regress", total=None, last="")
+            report = regress.run_suite(
+                args.only,
+                args.jobs,
+                args.baselines,
+                update=args.update,
+                on_done=lambda o, n: bar.update(task, total=n, advance=1, last=o.case),
+            )
+    else:
+        report = regress.run_suite(args.only, args.jobs, args.baselines, update=args.update)
     print_table(report)
     write_outputs(args.out, report)
     print(f"outputs: {args.out}/ (regress.json, regress.md, cases/)")
     if args.update:
         print(f"baselines rewritten: {args.baselines}")
-        return 1 if any(o.error for o in report.outcomes) else 0
-    return 0 if report.passed else 1
+        return EXIT_FAILED if any(o.error for o in report.outcomes) else EXIT_OK
+    return EXIT_OK if report.passed else EXIT_FAILED

@@ -1,173 +1,23 @@
-"""``balance-sim stand``: hold half-sitting under position control.
+"""``balance-sim stand``: hold half-sitting under position control (:mod:`balance_sim.stand`).
 
-The robot starts in the half-sitting keyframe and its servos hold the
-half-sitting angles; nothing else acts on it. The command writes
-``DIR/metrics.json``; it is the smoke test of the model, the contact settings
-and the sensor pipeline (the soles' measured vertical forces must add up to
-the robot's weight).
+Writes ``DIR/metrics.json`` (the fields of :class:`~balance_sim.stand.StandMetrics`)
+into the folder, keeping its other files; exit 1 when the robot fell or the
+simulation diverged.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import os
-import shutil
 import sys
-import tempfile
-import time
-from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
 
-import numpy as np
-
-from balance_sim.exceptions import InputError
-from balance_sim.robot import description, names
-from balance_sim.sim.plant import Plant, Status
-from balance_sim.sim.scene import SceneConfig, build_model
+from balance_sim.commands import EXIT_FAILED, EXIT_OK
+from balance_sim.outputs import check_out_dir, write_json
+from balance_sim.stand import MAX_DURATION_S, MIN_DURATION_S, StandMetrics, simulate_stand
 
 NAME = "stand"
 HELP = "Hold half-sitting under position control and write DIR/metrics.json."
-
-#: Control rate of the hold loop, Hz (the targets are re-sent and the sensors
-#: read at this rate, as a controller would).
-CONTROL_RATE_HZ = 250.0
-#: Settling time, s, after which drift and slip are measured.
-SETTLE_S = 0.5
-#: Window, s, at the end of the run over which the foot force sum is averaged.
-FORCE_WINDOW_S = 1.0
-MIN_DURATION_S = 1.0
-MAX_DURATION_S = 3600.0
-
-
-@dataclass(frozen=True)
-class StandMetrics:
-    """Results of a stand run (the fields of metrics.json).
-
-    Attributes:
-        status: "ok", "fell" or "diverged".
-        fault: What ended the run early, or None.
-        duration_s: Simulated time, s.
-        mass_kg: Robot mass, kg.
-        height_m: Standing height of the model (straight posture), m.
-        weight_N: Robot weight m g, N.
-        foot_force_sum_N: Sum of the two soles' measured vertical contact
-            forces, mean over the last second, N.
-        foot_force_error: (foot_force_sum_N - weight_N) / weight_N.
-        max_base_drift_m: Largest displacement of the waist after settling, m.
-        max_foot_slip_m: Largest displacement of either sole centre after
-            settling, m.
-        waist_height_m: Waist height above the floor at the end, m.
-        com_height_m: CoM height above the floor at the end, m.
-        realtime_factor: Simulated time over wall-clock time of the loop.
-        timestep_s: Physics time step, s.
-        control_rate_hz: Rate of the hold loop, Hz.
-        mujoco_warnings: MuJoCo's warning counters (all zero in a good run).
-    """
-
-    status: str
-    fault: str | None
-    duration_s: float
-    mass_kg: float
-    height_m: float
-    weight_N: float
-    foot_force_sum_N: float
-    foot_force_error: float
-    max_base_drift_m: float
-    max_foot_slip_m: float
-    waist_height_m: float
-    com_height_m: float
-    realtime_factor: float
-    timestep_s: float
-    control_rate_hz: float
-    mujoco_warnings: dict[str, int] = field(default_factory=dict)
-
-    def to_json(self) -> dict[str, Any]:
-        """Return the metrics as a JSON-ready dict (NaN becomes null)."""
-        out = asdict(self)
-        for k, v in out.items():
-            if isinstance(v, float) and not math.isfinite(v):
-                out[k] = None
-        return out
-
-
-def simulate_stand(duration: float, scene: SceneConfig | None = None) -> StandMetrics:
-    """Hold half-sitting for ``duration`` seconds and measure the run.
-
-    Args:
-        duration: Simulated time, s (at least 1 s: the force sum is averaged
-            over the last second, drift and slip are measured after 0.5 s).
-        scene: Scene settings; the defaults if None.
-
-    Returns:
-        The metrics of the run.
-    """
-    if not (math.isfinite(duration) and MIN_DURATION_S <= duration <= MAX_DURATION_S):
-        raise InputError(
-            f"must be a number of seconds in [{MIN_DURATION_S:g}, {MAX_DURATION_S:g}], "
-            f"got {duration!r}",
-            field="--duration",
-        )
-    model = build_model(scene)
-    plant = Plant(model)
-    targets = description.half_sitting_targets(model)
-    substeps = max(1, round(1.0 / (CONTROL_RATE_HZ * plant.timestep)))
-    tick = substeps * plant.timestep
-    n_ticks = round(duration / tick)
-    settle_tick = round(SETTLE_S / tick)
-    window = max(1, round(FORCE_WINDOW_S / tick))
-    sole_sites = (names.R_SOLE, names.L_SOLE)
-
-    force_sum = np.full(n_ticks, np.nan)
-    base_ref = np.zeros(3)
-    sole_ref = np.zeros((2, 3))
-    drift = 0.0
-    slip = 0.0
-    start = time.perf_counter()
-    for k in range(n_ticks):
-        plant.apply(targets)
-        if plant.step(substeps) is not Status.OK:
-            break
-        meas = plant.read()
-        force_sum[k] = (
-            meas.wrenches[names.RIGHT_FOOT_SENSOR].force[2]
-            + meas.wrenches[names.LEFT_FOOT_SENSOR].force[2]
-        )
-        truth = plant.ground_truth(with_contacts=False)
-        soles = np.array([truth.sites[s] for s in sole_sites])
-        if k == settle_tick:
-            base_ref = truth.base_position.copy()
-            sole_ref = soles
-        elif k > settle_tick:
-            drift = max(drift, float(np.linalg.norm(truth.base_position - base_ref)))
-            slip = max(slip, float(np.max(np.linalg.norm(soles - sole_ref, axis=1))))
-    wall = time.perf_counter() - start
-
-    truth = plant.ground_truth(with_contacts=False)
-    mass = plant.mass
-    weight = mass * float(np.linalg.norm(model.opt.gravity))
-    last = force_sum[max(0, n_ticks - window) :]
-    mean_force = float(np.mean(last)) if plant.status is Status.OK else float("nan")
-    return StandMetrics(
-        status=plant.status.value,
-        fault=plant.fault,
-        duration_s=float(plant.time),
-        mass_kg=mass,
-        height_m=description.standing_height(model),
-        weight_N=weight,
-        foot_force_sum_N=mean_force,
-        foot_force_error=(mean_force - weight) / weight,
-        max_base_drift_m=drift if plant.status is Status.OK else float("nan"),
-        max_foot_slip_m=slip if plant.status is Status.OK else float("nan"),
-        waist_height_m=float(truth.base_position[2]),
-        com_height_m=float(truth.com[2]),
-        realtime_factor=float(plant.time / wall) if wall > 0 else float("nan"),
-        timestep_s=plant.timestep,
-        control_rate_hz=1.0 / tick,
-        mujoco_warnings=plant.warning_counts(),
-    )
 
 
 def _duration(text: str) -> float:
@@ -200,45 +50,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _check_out(out: Path) -> None:
-    """Raise InputError unless ``out`` can become a folder we may write into."""
-    if out.exists() and not out.is_dir():
-        raise InputError("exists and is not a folder", field="--out", source=str(out))
-    probe = out
-    while not probe.exists():
-        probe = probe.parent
-    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
-        raise InputError(f"cannot write into '{probe}'", field="--out", source=str(out))
-
-
 def write_metrics(metrics: StandMetrics, out: Path) -> Path:
-    """Write ``out/metrics.json`` without ever leaving a half-written file.
-
-    The file is written in a temporary folder next to ``out`` and moved into
-    place at the end (a rename, atomic on one file system).
-
-    Returns:
-        The path of metrics.json.
-    """
-    _check_out(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
-    try:
-        (tmp / "metrics.json").write_text(json.dumps(metrics.to_json(), indent=2) + "\n")
-        if out.is_dir():
-            os.replace(tmp / "metrics.json", out / "metrics.json")
-        else:
-            os.replace(tmp, out)
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
-    return out / "metrics.json"
+    """Write ``out/metrics.json`` (renamed into place: never half-written); return its path."""
+    check_out_dir(out)
+    return write_json(out / "metrics.json", metrics.to_json())
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the command; 0 if the robot stood, 1 if it fell or diverged."""
     out: Path = args.out
-    _check_out(out)
+    check_out_dir(out)
     metrics = simulate_stand(float(args.duration))
     path = write_metrics(metrics, out)
     print(
@@ -248,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
         f"foot slip {metrics.max_foot_slip_m * 1e3:.4f} mm; "
         f"{metrics.realtime_factor:.1f}x real time -> {path}"
     )
-    if metrics.status != Status.OK.value:
+    if metrics.status != "ok":
         print(f"stand: {metrics.fault}", file=sys.stderr)
-        return 1
-    return 0
+        return EXIT_FAILED
+    return EXIT_OK

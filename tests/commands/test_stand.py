@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from balance_sim.cli import main
-from balance_sim.commands.stand import simulate_stand
+from balance_sim.stand import simulate_stand
 
 REQUIRED = {
     "status",

@@ -1,4 +1,4 @@
-"""balance-sim sweep: cases, parallel runs, outputs, summary; a posture-holding double."""
+"""The sweep: cases, parallel runs, outputs, summary; a posture-holding double."""
 
 import json
 from concurrent.futures.process import BrokenProcessPool
@@ -7,9 +7,7 @@ import numpy as np
 import pytest
 from doubles import HoldFactory, standing_scenario
 
-from balance_sim.cli import main
-from balance_sim.commands import sweep
-from balance_sim.exceptions import InputError
+from balance_sim import sweep
 
 SCENARIO = standing_scenario("sweepme", 1.2)
 
@@ -51,24 +49,6 @@ def test_a_case_becomes_overrides_and_faults(base):
         sweep.SweepSpec(base, {}, seed=7), {"mass_error": 0.1, "mass_seed": 3.0}
     )
     assert other.scenario.fault[0].seed == 3
-
-
-@pytest.mark.parametrize(
-    ("text", "sampled", "message"),
-    [
-        ("shove=1,2", False, "NAME is one of: push"),
-        ("push", False, "expected NAME=V1,V2"),
-        ("push=1,a", False, "'a' is not a number"),
-        ("floor_friction=-0.1", False, "allowed [0, 5]"),
-        ("push=0:100", False, "needs --samples N"),
-        ("push=100:0", True, "reversed"),
-        ("force=nan", False, "out of range"),
-    ],
-)
-def test_bad_param_names_the_flag(text, sampled, message):
-    with pytest.raises(InputError) as info:
-        sweep.parse_param(text, sampled)
-    assert "--param" in str(info.value) and message in str(info.value)
 
 
 def test_sweep_runs_writes_and_summarises(base, tmp_path):
@@ -113,27 +93,6 @@ def test_lowest_friction_holding_60N_from_the_rows():
 
     rows = [row(0.1, False), row(0.2, True), row(0.5, True), row(0.05, True, target=40.0)]
     assert sweep.summarise(rows)["lowest_friction_holding_60N"] == {"floor_friction": 0.2}
-
-
-def test_cli_refuses_a_case_the_scenario_refuses(base, tmp_path, capsys):
-    out = tmp_path / "sw"
-    code = main(
-        [
-            "sweep",
-            "push-wall",
-            "--scenario",
-            str(base),
-            "--param",
-            "push=10",
-            "--push-time",
-            "5.0",
-            "--out",
-            str(out),
-        ]
-    )
-    err = capsys.readouterr().err
-    assert code == 2 and "fault[0].time" in err and "Traceback" not in err
-    assert not out.exists()
 
 
 def test_feet_sliding_away_is_not_balanced_even_when_the_run_is_ok(base):

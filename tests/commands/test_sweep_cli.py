@@ -1,0 +1,54 @@
+"""``balance-sim sweep``: the flags, and bad input as one paragraph with exit 2."""
+
+import pytest
+from doubles import standing_scenario
+
+from balance_sim.cli import main
+from balance_sim.commands.sweep import parse_param
+from balance_sim.exceptions import InputError
+
+
+@pytest.fixture
+def base(tmp_path):
+    p = tmp_path / "sweepme.toml"
+    p.write_text(standing_scenario("sweepme", 1.2))
+    return p
+
+
+@pytest.mark.parametrize(
+    ("text", "sampled", "message"),
+    [
+        ("shove=1,2", False, "NAME is one of: push"),
+        ("push", False, "expected NAME=V1,V2"),
+        ("push=1,a", False, "'a' is not a number"),
+        ("floor_friction=-0.1", False, "allowed [0, 5]"),
+        ("push=0:100", False, "needs --samples N"),
+        ("push=100:0", True, "reversed"),
+        ("force=nan", False, "out of range"),
+    ],
+)
+def test_bad_param_names_the_flag(text, sampled, message):
+    with pytest.raises(InputError) as info:
+        parse_param(text, sampled)
+    assert "--param" in str(info.value) and message in str(info.value)
+
+
+def test_cli_refuses_a_case_the_scenario_refuses(base, tmp_path, capsys):
+    out = tmp_path / "sw"
+    code = main(
+        [
+            "sweep",
+            "push-wall",
+            "--scenario",
+            str(base),
+            "--param",
+            "push=10",
+            "--push-time",
+            "5.0",
+            "--out",
+            str(out),
+        ]
+    )
+    err = capsys.readouterr().err
+    assert code == 2 and "fault[0].time" in err and "Traceback" not in err
+    assert not out.exists()
