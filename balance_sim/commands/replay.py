@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import stat
 import subprocess
 import sys
 from pathlib import Path
@@ -42,11 +43,12 @@ def check_recording(path: Path) -> Path:
     """Return ``path`` if it is a readable .rrd recording.
 
     Raises:
-        InputError: Missing, a folder, not ending in .rrd, unreadable, or not
-            starting with the .rrd magic bytes; the message names the path.
+        InputError: Missing, a folder, not ending in .rrd, not a regular file
+            (a FIFO would block the viewer), unreadable, or not starting with
+            the .rrd magic bytes; the message names the path.
     """
     where = str(path)
-    if not path.exists():
+    if not path.exists() and not path.is_symlink():
         raise InputError("no such file; give the .rrd file a run wrote (run.rrd)", source=where)
     if path.is_dir():
         raise InputError("is a folder; give the .rrd file inside it (run.rrd)", source=where)
@@ -56,6 +58,8 @@ def check_recording(path: Path) -> Path:
             source=where,
         )
     try:
+        if not stat.S_ISREG(path.stat().st_mode):
+            raise InputError("is not a regular file (a pipe, a device, ...)", source=where)
         with path.open("rb") as stream:
             head = stream.read(len(RRD_MAGIC))
     except OSError as exc:

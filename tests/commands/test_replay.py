@@ -63,13 +63,21 @@ def test_folder_wrong_suffix_and_garbage_exit_2(tmp_path, capsys, viewer_calls):
     assert viewer_calls == []
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root reads files whatever their mode")
-def test_unreadable_file_exits_2(recording, capsys, viewer_calls):
-    recording.chmod(0)
-    try:
-        _bad_input(capsys, ["replay", str(recording)], str(recording), "cannot be read")
-    finally:
-        recording.chmod(0o644)
+def test_unreadable_file_exits_2(tmp_path, capsys, viewer_calls):
+    # a symbolic link to itself: nobody can read it, root included
+    loop = tmp_path / "loop.rrd"
+    loop.symlink_to(loop.name)
+    _bad_input(
+        capsys, ["replay", str(loop)], str(loop), "cannot be read (Too many levels of symbolic"
+    )
+    assert viewer_calls == []
+
+
+def test_a_pipe_is_refused_without_blocking(tmp_path, capsys, viewer_calls):
+    fifo = tmp_path / "pipe.rrd"
+    os.mkfifo(fifo)  # opening it for reading would wait for a writer
+    _bad_input(capsys, ["replay", str(fifo)], str(fifo), "is not a regular file")
+    assert viewer_calls == []
 
 
 def test_valid_recording_opens_the_viewer_on_it(recording, monkeypatch, capsys, viewer_calls):
