@@ -1,9 +1,9 @@
 """The ``balance-sim`` command line.
 
-Exit codes: 0 success; 1 a run or check that completed but failed its
-criteria (where a command says so); 2 bad input (one paragraph on stderr, no
-traceback); 3 a problem without solution (e.g. a stance with no static
-equilibrium).
+Exit codes (:mod:`balance_sim.commands`): 0 success; 1 a run or check that
+completed but failed its criteria (where a command says so); 2 bad input (one
+paragraph on stderr, no traceback); 3 a problem without solution (e.g. a
+stance with no static equilibrium).
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ from types import ModuleType
 from typing import NoReturn
 
 from balance_sim import __version__
+from balance_sim.commands import EXIT_BAD_INPUT, EXIT_FAILED
 from balance_sim.exceptions import BalanceSimError, InputError
 
 #: Subcommand modules under balance_sim.commands, in the order ``--help`` lists them.
@@ -32,11 +33,6 @@ COMMANDS: tuple[str, ...] = (
     "regress",
     "wipe",
 )
-
-EXIT_OK = 0
-EXIT_FAILED = 1
-EXIT_BAD_INPUT = 2
-EXIT_INFEASIBLE = 3
 
 
 class _Parser(argparse.ArgumentParser):

@@ -83,8 +83,3 @@ def validate(model: type[M], data: dict[str, Any], source: str | Path) -> M:
         parts = [f"field '{field_path(e['loc'])}': {_describe(e)}" for e in errors]
         head = f"{source}: " if len(parts) == 1 else f"{source}: {len(parts)} problems: "
         raise InputError(head + "; ".join(parts)) from None
-
-
-def check_fields(error_field: str, source: str | Path, message: str) -> InputError:
-    """Return an InputError for a cross-field check done after validation."""
-    return InputError(message, field=error_field, source=str(source))

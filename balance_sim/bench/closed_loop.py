@@ -35,13 +35,12 @@ Figures (wall-clock, this machine; compare ratios across machines):
   ``runner_bookkeeping_us_per_tick`` (the rest: reading the sensors, ground
   truth, faults, the series row, the log's and progress bar's disabled
   paths) and ``bench_overhead_us_per_tick`` (the benchmark's own per-tick
-  callback, left out of the bookkeeping): the four add up to the loop;
-  ``physics_in_loop_vs_replay_ratio``: the in-loop step over the replay's;
-  ``in_loop_ticks``: how many ticks that split averages (``ticks - 1``).
-  Everything in the loop runs with caches that the other parts evicted:
-  ``Plant.read`` costs about 15 us in a microbenchmark and 33 us after a
-  4 MB sweep, as in the loop; MuJoCo's step some 10-15 % more than in the
-  replay, where only the physics runs;
+  callback, left out of the bookkeeping): the bookkeeping is what remains
+  of the loop once the three others are taken out;
+  ``physics_in_loop_vs_replay_ratio``: the in-loop step over the replay's
+  (above 1 when the other parts of the tick evict the physics' data from
+  the caches); ``in_loop_ticks``: how many ticks that split averages
+  (``ticks - 1``);
 - ``realtime_factor``: simulated time over the loop's wall time;
 - ``*_cpu_s_per_sim_s`` and ``closed_loop_vs_physics_ratio_cpu``: the same
   with the process's CPU time (``time.process_time``) instead of the wall
@@ -77,7 +76,7 @@ from balance_sim.scenario import LoadedScenario, build_controller, find_scenario
 #: The benchmark's scenario: the paper's first experiment.
 SCENARIO = "push_wall"
 
-#: The issue's targets: figure -> (comparison, bound); and the moonshot.
+#: The benchmark's targets: figure -> (comparison, bound); and the moonshot.
 TARGETS: dict[str, tuple[str, float]] = {
     "closed_loop_vs_physics_ratio": ("<=", 3.0),
     "qp_ratio_vs_best_alternative": ("<=", 1.0),
@@ -159,12 +158,10 @@ def replay_physics(loaded: LoadedScenario, targets: np.ndarray) -> tuple[float, 
     Returns:
         (wall time per simulated second, final qpos, CPU time per simulated second).
     """
-    from balance_sim.runner import scene_config
-    from balance_sim.sim.plant import Plant
+    from balance_sim.runner import build_plant
 
-    sc = loaded.scenario
-    plant = Plant(scene=scene_config(sc), force_average=sc.robot.force_sensor_filter != "none")
-    n = sc.substeps
+    plant = build_plant(loaded.scenario)
+    n = loaded.scenario.substeps
     t0, c0 = time.perf_counter(), time.process_time()
     for q in targets:
         plant.apply(q)

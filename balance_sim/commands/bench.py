@@ -5,7 +5,7 @@ Without ``--core``: everything, in one run: the closed loop
 and the physics alone per simulated second and their ratio, the real-time
 factor, and the loop's tick split into the physics, the controller and the
 runner's bookkeeping as timed in the loop) and then the balance core, with
-the issue's targets and whether they are met. ``--core``: only the balance core: the centroidal QP's
+the targets and whether they are met. ``--core``: only the balance core: the centroidal QP's
 build+solve per tick against daqp, quadprog and osqp on the same matrices
 (:mod:`balance_sim.bench.qp`), and the exact CoM support area against
 pypoman when :mod:`balance_sim.bench.csa` is present. ``--profile`` adds a
@@ -23,7 +23,9 @@ import math
 import sys
 from typing import Any
 
+from balance_sim.commands import EXIT_OK
 from balance_sim.exceptions import InputError
+from balance_sim.outputs import json_ready
 
 NAME = "bench"
 HELP = (
@@ -178,7 +180,7 @@ def _print_everything(figures: dict[str, Any]) -> None:
         if key not in ("scenario", "controller", "sim_s"):
             t.add_row(key, _fmt(value))
     console.print(t)
-    t = Table(title="targets (issue 6)")
+    t = Table(title="targets")
     for col in ("figure", "value", "bound", "met"):
         t.add_column(col)
     for name, entry in figures["targets"].items():
@@ -202,16 +204,6 @@ def _print_everything(figures: dict[str, Any]) -> None:
         console.print(t)
 
 
-def _json_safe(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_json_safe(v) for v in value]
-    return value
-
-
 def run(args: argparse.Namespace) -> int:
     """Run the benchmarks and print their figures; return 0."""
     if args.ticks < 10:
@@ -223,15 +215,15 @@ def run(args: argparse.Namespace) -> int:
     if not args.core:
         everything = _everything(args)
         if args.json:
-            json.dump(_json_safe(everything), sys.stdout, indent=1)
+            json.dump(json_ready(everything), sys.stdout, indent=1)
             sys.stdout.write("\n")
         else:
             _print_everything(everything)
-        return 0
+        return EXIT_OK
     figures = _core(args)
     if args.json:
-        json.dump(figures, sys.stdout, indent=1)
+        json.dump(json_ready(figures), sys.stdout, indent=1)
         sys.stdout.write("\n")
     else:
         _print_table(figures)
-    return 0
+    return EXIT_OK

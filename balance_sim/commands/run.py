@@ -14,7 +14,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from balance_sim.commands import EXIT_FAILED, EXIT_OK
 from balance_sim.exceptions import InputError
+from balance_sim.outputs import check_out_dir
 from balance_sim.scenario import find_scenario, load_scenario
 
 NAME = "run"
@@ -129,12 +131,13 @@ def execute(path: Path, overrides: dict[str, Any], args: argparse.Namespace) -> 
     sc = loaded.scenario
     kind = controller_kind(sc)
     out = args.out if args.out is not None else Path("runs") / f"{sc.name}-{kind}"
+    check_out_dir(out)
     on_tick = _viewer_hook() if args.viewer else None
     result = run_scenario(loaded, out_dir=out, log=not args.no_log, on_tick=on_tick)
     print_summary(result.metrics, out, result.failed_criteria)
     if args.check and result.failed_criteria:
-        return 1
-    return 0
+        return EXIT_FAILED
+    return EXIT_OK
 
 
 def print_summary(metrics: dict[str, Any], out: Path, failed: dict[str, str]) -> None:

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import gc
-import json
 import math
 import os
 import resource
@@ -27,7 +26,9 @@ from typing import Any
 
 import numpy as np
 
+from balance_sim.commands import EXIT_FAILED, EXIT_OK
 from balance_sim.exceptions import InputError
+from balance_sim.outputs import write_json
 from balance_sim.scenario import LoadedScenario, find_scenario, load_scenario
 
 NAME = "soak"
@@ -36,7 +37,7 @@ HELP = (
     "warm-up vs end) and tick-time drift."
 )
 
-#: Acceptance of issue 7: memory growth after warm-up below this fraction.
+#: A soak passes when the memory grows by less than this fraction after the warm-up.
 MAX_GROWTH = 0.05
 
 
@@ -146,10 +147,7 @@ def run(args: argparse.Namespace) -> int:
     result = run_soak(loaded, args.minutes, warmup_cycles=args.warmup)
     report = {**asdict(result), "passed": result.passed, "max_growth": MAX_GROWTH}
     if args.json is not None:
-        tmp = args.json.with_name(f".{args.json.name}.tmp")
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        tmp.write_text(json.dumps(report, indent=2) + "\n")
-        tmp.replace(args.json)
+        write_json(args.json, report)
     ref = result.rss_mb[result.warmup_cycles - 1]
     print(
         f"soak: {result.cycles} cycles of {loaded.scenario.name}, "
@@ -166,4 +164,4 @@ def run(args: argparse.Namespace) -> int:
         f"warm-up -> {result.tick_us_median[-1]:.0f} us in the last cycle: drift "
         f"{result.tick_drift:+.1%}"
     )
-    return 0 if result.passed else 1
+    return EXIT_OK if result.passed else EXIT_FAILED

@@ -15,12 +15,11 @@ logs:
 - now and then: the support-area polygon (when it changes), a wall path, and
   text events.
 
-Cost: one ``rr.log`` call costs about 40-70 us here, which at 200 Hz with ~40
-entities would exceed the budget many times over. So per-tick data are
-copied into preallocated numpy buffers (a few microseconds) and sent as
-columns (``send_columns``) when a buffer fills or at :meth:`close`; only rare
-items (events, support-area changes, the trace every few ticks) use
-``rr.log``.
+Per-tick data are copied into numpy buffers and sent as columns
+(``send_columns``) when a buffer fills or at :meth:`RerunLogger.close`: one
+``rr.log`` call per entity and tick would cost more than the controller's
+tick. Only rare items (events, support-area changes, a piece of the hand's
+trace every few ticks) use ``rr.log``.
 
 :class:`RunLogger` has the same methods and does nothing: the runner holds one
 or the other (``--no-log``), see :func:`open_logger`.
@@ -281,9 +280,6 @@ class RunLogger:
         target: ArrayLike | None = None,
     ) -> None:
         """Log CoM positions, m, and their projections on the floor."""
-
-    def log_point(self, name: str, position: ArrayLike) -> None:
-        """Log a named point (a CoP, a contact point...) at ``world/points/<name>``."""
 
     def log_scalar(self, name: str, value: float | ArrayLike) -> None:
         """Log a scalar (or a small vector) at ``plots/<name>``.
@@ -563,16 +559,6 @@ class RerunLogger(RunLogger):
             row_floor[:2] = row[:2]
             row_floor[2] = self.floor_z
             self._commit(floor)
-
-    def log_point(self, name: str, position: ArrayLike) -> None:
-        """Log a named point at ``world/points/<name>``."""
-        entity = f"{WORLD}/points/{name}"
-        track = self._tracks.get(entity)
-        if track is None:
-            track = self._track(entity, "point", 3)
-            self._rec.log(entity, rr.Points3D.from_fields(radii=[0.01], labels=[name]), static=True)
-        self._row(track)[:] = position
-        self._commit(track)
 
     def log_scalar(self, name: str, value: float | ArrayLike) -> None:
         """Log a scalar or small vector at ``plots/<name>``."""

@@ -91,12 +91,6 @@ class RunSeries:
         view.flags.writeable = False
         return view
 
-    def get(
-        self, name: str, default: NDArray[np.float64] | None = None
-    ) -> NDArray[np.float64] | None:
-        """Return a signal's column, or ``default`` when it was never recorded."""
-        return self[name] if name in self._columns else default
-
     def append(self, t: float, values: Mapping[str, float | ArrayLike]) -> None:
         """Add one row.
 

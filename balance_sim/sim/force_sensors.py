@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 from balance_sim.robot import description, names
 
 #: The contact site of each force sensor.
-SENSOR_CONTACT_SITE: dict[str, str] = {
+_CONTACT_SITE: dict[str, str] = {
     names.RIGHT_FOOT_SENSOR: names.R_SOLE,
     names.LEFT_FOOT_SENSOR: names.L_SOLE,
     names.RIGHT_HAND_SENSOR: names.R_PALM,
@@ -75,7 +75,7 @@ class ForceSensors:
             force.append(np.arange(f.start, f.stop))
             torque.append(np.arange(t.start, t.stop))
             sensor_site.append(site)
-            contact_site.append(description.site_id(model, SENSOR_CONTACT_SITE[name]))
+            contact_site.append(description.site_id(model, _CONTACT_SITE[name]))
             link.append(body)
             weight.append(float(model.body_subtreemass[body]) * gravity)
         return cls(

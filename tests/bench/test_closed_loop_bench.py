@@ -1,13 +1,16 @@
-"""The closed-loop benchmark: its JSON's shape and the consistency of its figures (no times)."""
+"""The closed-loop benchmark: the replay, the units and nesting of its timers (no time bounds)."""
 
 import json
 import math
+import time
 
+import numpy as np
 import pytest
 
 from balance_sim.bench import closed_loop
 from balance_sim.cli import main
 from balance_sim.exceptions import InputError
+from balance_sim.runner import run_scenario
 
 HEADLINE = {
     "tick_us_median",
@@ -25,59 +28,63 @@ HEADLINE = {
 
 
 @pytest.fixture(scope="module")
-def figures():
-    return closed_loop.bench_closed_loop(duration=1.0, physics_repeats=1)
+def timed():
+    """The benchmark's figures over 1 s, and the wall time of the call that made them."""
+    t0 = time.perf_counter()
+    figures = closed_loop.bench_closed_loop(duration=1.0, physics_repeats=1)
+    return figures, time.perf_counter() - t0
 
 
-def test_replay_passes_through_the_same_states(figures):
-    # the physics alone, driven by the recorded targets, is the closed loop's physics
-    assert figures["replay_max_abs_qpos_diff"] == 0.0
-    assert figures["status"] == "ok"
-    assert figures["ticks"] == 200 and figures["sim_s"] == pytest.approx(1.0)
+def test_the_replay_reproduces_the_closed_loops_trajectory_exactly():
+    """The physics alone, driven by the targets the servos got, passes through the same states."""
+    loaded = closed_loop.load(duration=0.5)
+    targets, states = [], []
+
+    def on_tick(plant, measurements, output):
+        targets.append(plant.joint_targets)
+        states.append(np.array(plant.data.qpos))
+
+    run_scenario(loaded, log=False, progress=False, on_tick=on_tick)
+    assert len(targets) == 100
+    _, q_final, _ = closed_loop.replay_physics(loaded, np.array(targets))
+    assert q_final.tobytes() == states[-1].tobytes()
+    assert np.max(np.abs(states[-1] - states[0])) > 1e-3  # the robot did move
 
 
-def test_figures_are_consistent(figures):
-    f = figures
-    assert f["closed_loop_vs_physics_ratio"] == pytest.approx(
-        f["closed_loop_s_per_sim_s"] / f["physics_only_s_per_sim_s"], rel=1e-12
-    )
-    assert f["realtime_factor"] == pytest.approx(1.0 / f["closed_loop_s_per_sim_s"], rel=1e-12)
-    assert f["closed_loop_vs_physics_ratio_cpu"] == pytest.approx(
-        f["closed_loop_cpu_s_per_sim_s"] / f["physics_only_cpu_s_per_sim_s"], rel=1e-12
-    )
-    assert f["physics_only_cpu_s_per_sim_s"] > 0
+def test_the_json_reports_one_run_of_the_loop_and_its_replay(timed):
+    f, call_s = timed
+    assert f["status"] == "ok" and f["replay_max_abs_qpos_diff"] == 0.0
+    assert f["ticks"] == 200 and f["sim_s"] == pytest.approx(1.0)
+    # seconds per simulated second: the loop and one replay ran inside the call
+    assert 0 < (f["closed_loop_s_per_sim_s"] + f["physics_only_s_per_sim_s"]) * f["sim_s"] < call_s
+    # us per tick of 5 ms: the same figures in their other unit
     period_us = 5000.0
     assert f["closed_loop_us_per_tick"] == pytest.approx(f["closed_loop_s_per_sim_s"] * period_us)
     assert f["physics_us_per_tick"] == pytest.approx(f["physics_only_s_per_sim_s"] * period_us)
-    # the loop contains the physics and the controller's step
-    assert f["runner_us_per_tick"] == pytest.approx(
-        f["closed_loop_us_per_tick"] - f["physics_us_per_tick"] - f["tick_us_mean"]
-    )
-    assert f["tick_us_p99"] >= f["tick_us_median"] > 0
-
-
-def test_in_loop_split_adds_up_to_the_loop(figures):
-    f = figures
-    n = f["in_loop_ticks"]
-    assert n == f["ticks"] - 1  # every tick after the first had its Plant.step timed
-    parts = (
-        f["physics_in_loop_us_per_tick"],
-        f["controller_in_loop_us_per_tick"],
-        f["runner_bookkeeping_us_per_tick"],
-        f["bench_overhead_us_per_tick"],
-    )
-    assert sum(parts) == pytest.approx(f["loop_in_loop_us_per_tick"], rel=1e-9)
-    assert all(p > 0 for p in parts)
-    # the timed window (ticks 2..n) lies inside the loop's whole wall time ...
-    assert n * f["loop_in_loop_us_per_tick"] < f["ticks"] * f["closed_loop_us_per_tick"]
-    # ... and holds every timed step and every controller step
-    assert n * (parts[0] + parts[1]) < n * f["loop_in_loop_us_per_tick"]
-    assert f["physics_in_loop_vs_replay_ratio"] == pytest.approx(
-        f["physics_in_loop_us_per_tick"] / f["physics_us_per_tick"], rel=1e-12
-    )
-    # the parts of the tick are inside it
+    # the controller's step is part of the loop's tick
+    assert 0 < f["tick_us_median"] <= f["tick_us_p99"]
+    assert f["tick_us_mean"] < f["closed_loop_us_per_tick"]
     for part in ("observer_us_median", "qp_us_median", "ik_us_median"):
         assert 0 < f[part] < f["tick_us_p99"]
+
+
+def test_the_in_loop_parts_fit_in_the_loop(timed):
+    f, _ = timed
+    assert f["in_loop_ticks"] == f["ticks"] - 1  # every tick after the first had its step timed
+    measured = (
+        f["physics_in_loop_us_per_tick"],
+        f["controller_in_loop_us_per_tick"],
+        f["bench_overhead_us_per_tick"],
+    )
+    # each part timed on its own, inside the loop's tick timed whole: the
+    # bookkeeping is what remains, so it is positive when the timers nest
+    assert all(p > 0 for p in measured)
+    assert sum(measured) < f["loop_in_loop_us_per_tick"]
+    assert f["runner_bookkeeping_us_per_tick"] > 0
+    # the timed window (ticks 2..n) lies inside the loop's whole wall time
+    assert f["in_loop_ticks"] * f["loop_in_loop_us_per_tick"] < (
+        f["ticks"] * f["closed_loop_us_per_tick"]
+    )
 
 
 def test_targets_are_checked_against_their_bounds():

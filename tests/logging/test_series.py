@@ -28,7 +28,6 @@ def test_columns_grow_and_keep_every_row():
     qp = series["qp_us"]
     assert np.isnan(qp[:10]).all()
     np.testing.assert_array_equal(qp[10:], 100.0 + np.arange(10, 700))
-    assert series.get("nothing") is None
     with pytest.raises(ValueError, match="read-only"):
         series["com_gt"][0, 0] = 1.0
 
