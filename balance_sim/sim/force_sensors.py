@@ -102,13 +102,14 @@ class ForceSensors:
         """
         r_s = data.site_xmat.take(self.sensor_site, axis=0).reshape(-1, 3, 3)
         parent = np.matmul(r_s, sensordata.take(self.force_torque)[..., None])[..., 0]
-        f_parent, t_parent = parent
         c = data.site_xpos.take(self.contact_site, axis=0)
         lever_sensor = data.site_xpos.take(self.sensor_site, axis=0) - c
         lever_com = data.subtree_com.take(self.link, axis=0) - c
-        force = -f_parent - self.link_weight
-        torque = -t_parent - _cross(lever_sensor, f_parent) - _cross(lever_com, self.link_weight)
-        return np.stack([force, torque])
+        wrench = -parent
+        wrench[0] -= self.link_weight
+        wrench[1] -= _cross(lever_sensor, parent[0])
+        wrench[1] -= _cross(lever_com, self.link_weight)
+        return wrench
 
     def in_contact_frames(
         self, data: mujoco.MjData, world: NDArray[np.float64]

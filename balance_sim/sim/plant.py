@@ -72,6 +72,10 @@ class FallCriteria:
 class Plant:
     """MuJoCo simulation of the robot in its scene.
 
+    :meth:`read` and :meth:`ground_truth` describe the snapshot that the last
+    :meth:`reset` or :meth:`step` took; between them, change ``data`` through
+    the plant's own methods (pushes), not with MuJoCo's functions.
+
     Args:
         model: A compiled scene (see :func:`balance_sim.sim.scene.build_model`);
             built from ``scene`` if None.
@@ -167,6 +171,7 @@ class Plant:
         self._qpos = self.data.qpos.copy()
         self._qvel = self.data.qvel.copy()
         self._t = float(self.data.time)
+        self._wrenches: NDArray[np.float64] | None = None  # computed when first read
 
     def apply(self, targets: NDArray[np.float64]) -> None:
         """Set the joint position targets.
@@ -206,16 +211,18 @@ class Plant:
         if self.status is not Status.OK:
             return self.status
         m, d = self.model, self.data
-        total = np.zeros(m.nsensordata)
+        self._wrenches = None  # the state moves on
+        total = np.zeros(m.nsensordata) if self.force_average else None
         for k in range(n):
             if k == n - 1:
                 self._snapshot()
             mujoco.mj_step(m, d)
-            total += d.sensordata  # this substep's sensors (of its start state)
+            if total is not None:
+                total += d.sensordata  # this substep's sensors (of its start state)
             if self._warnings.any():
                 self._set_fault(Status.DIVERGED, self._warning_text())
                 return self.status
-        if self.force_average and n > 0:
+        if total is not None and n > 0:
             self._sensor_mean = total * (1.0 / n)
         self._check_fall()
         return self.status
@@ -287,9 +294,17 @@ class Plant:
         self.data.xfrc_applied[:] = 0.0
 
     # -------------------------------------------------------------- reading
-    def _force_sensor_values(self) -> NDArray[np.float64]:
-        """The force/torque sensors' values: the tick mean, or the snapshot's sample."""
-        return self._sensor_mean if self._sensor_mean is not None else self.data.sensordata
+    def _world_wrenches(self) -> NDArray[np.float64]:
+        """The force sensors' wrenches at the snapshot, world axes, (2, n, 3): forces, torques.
+
+        From the tick mean of the force/torque sensors, or their sample at the
+        snapshot; computed once per snapshot, for :meth:`read` and
+        :meth:`ground_truth` alike.
+        """
+        if self._wrenches is None:
+            values = self._sensor_mean if self._sensor_mean is not None else self.data.sensordata
+            self._wrenches = self._sensors.world_wrenches(self.data, values)
+        return self._wrenches
 
     def read(self) -> Measurements:
         """Return the sensors' readings at the snapshot (what a controller may see).
@@ -298,8 +313,7 @@ class Plant:
         """
         sd = self.data.sensordata
         quat, gyro, accel = (np.array(sd[s]) for s in self._imu)
-        world = self._sensors.world_wrenches(self.data, self._force_sensor_values())
-        force, torque = self._sensors.in_contact_frames(self.data, world)
+        force, torque = self._sensors.in_contact_frames(self.data, self._world_wrenches())
         wrenches = {name: Wrench(force[i], torque[i]) for i, name in enumerate(self._sensors.names)}
         return Measurements(
             t=self._t,
@@ -316,7 +330,7 @@ class Plant:
             with_contacts: Also list every robot-world contact.
         """
         d, base = self.data, self._base
-        force, torque = self._sensors.world_wrenches(d, self._force_sensor_values())
+        force, torque = self._world_wrenches().copy()
         sites, rotations = (
             d.site_xpos.take(self._sites, axis=0),
             d.site_xmat.take(self._sites, axis=0),
