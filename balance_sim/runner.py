@@ -26,7 +26,8 @@ import numpy as np
 
 from balance_sim import metrics
 from balance_sim.control.interface import Controller, ControllerStatus, ControlOutput
-from balance_sim.logging.rerun_log import RunLogger, open_logger
+from balance_sim.logging.rerun_log import open_logger
+from balance_sim.logging.run_logger import RunLogger
 from balance_sim.outputs import RunResult, staged_output, write_run_outputs
 from balance_sim.recording import TickRecorder
 from balance_sim.robot import names

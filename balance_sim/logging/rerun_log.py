@@ -4,11 +4,10 @@
 one, so that several runs in one process do not mix) saved to a file. It
 logs:
 
-- the static scene of a MuJoCo model: every visible geom (boxes, spheres,
-  ellipsoids, capsules, cylinders, meshes, planes as thin boxes) with its
-  model colour, under ``world/scene`` for bodies welded to the world (floor,
-  wall) and ``world/robot/<body>/<geom>`` for the robot, the geoms being
-  static children of their body;
+- the static scene of a MuJoCo model (:mod:`balance_sim.logging.scene_geoms`):
+  every visible geom under ``world/scene`` for bodies welded to the world
+  (floor, wall) and ``world/robot/<body>/<geom>`` for the robot, the geoms
+  being static children of their body;
 - per tick: each moving body's world pose, the contact wrenches (measured
   and target) as arrows at their points, CoM points and their floor
   projections, named scalars under ``plots/<group>/<name>``, the hand's trace;
@@ -21,14 +20,13 @@ Per-tick data are copied into numpy buffers and sent as columns
 tick. Only rare items (events, support-area changes, a piece of the hand's
 trace every few ticks) use ``rr.log``.
 
-:class:`RunLogger` has the same methods and does nothing: the runner holds one
-or the other (``--no-log``), see :func:`open_logger`.
+It implements :class:`~balance_sim.logging.run_logger.RunLogger`, the
+interface that does nothing (a run with ``--no-log``), see :func:`open_logger`.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
@@ -45,17 +43,20 @@ from balance_sim.logging.blueprint import (
     WORLD,
     default_blueprint,
 )
-
-Color = tuple[int, int, int, int]
+from balance_sim.logging.run_logger import RunLogger
+from balance_sim.logging.scene_geoms import (
+    DEFAULT_GEOM_GROUPS,
+    Color,
+    GeomShape,
+    body_entity,
+    geom_shapes,
+    moving_bodies,
+    primitive,
+    rerun_quaternion,
+)
 
 #: Default arrow scale, m per N: the feet's ~190 N each draw 0.38 m, a 60 N push 0.12 m.
 DEFAULT_FORCE_SCALE = 0.002
-#: MuJoCo's viewer shows geom groups 0-2 by default; 3+ usually hold collision-only geoms.
-DEFAULT_GEOM_GROUPS = (0, 1, 2)
-#: Half-extent, m, drawn for a plane whose size is 0 (infinite in MuJoCo).
-INFINITE_PLANE_HALF_SIZE = 5.0
-#: Thickness, m, of the box that stands for a plane (its top face is the plane).
-PLANE_THICKNESS = 0.002
 #: Ticks buffered per entity before its columns are sent.
 DEFAULT_FLUSH_EVERY = 256
 
@@ -68,151 +69,11 @@ COLORS: dict[str, Color] = {
     "path": (200, 40, 200, 255),
     "trace": (255, 220, 0, 255),
 }
-_DEFAULT_COLOR: Color = (150, 150, 150, 255)
-_MJ_DEFAULT_RGBA = np.array([0.5, 0.5, 0.5, 1.0], dtype=np.float32)
-
-
-def _quaternion(wxyz: NDArray[np.float64]) -> rr.Quaternion:
-    """Return a MuJoCo quaternion (w, x, y, z) as rerun's (x, y, z, w)."""
-    w, x, y, z = (float(c) for c in wxyz)
-    return rr.Quaternion(xyzw=[x, y, z, w])
-
-
-def _rgba255(rgba: NDArray[np.float32]) -> Color:
-    r, g, b, a = (round(255 * float(c)) for c in np.clip(rgba, 0.0, 1.0))
-    return (r, g, b, a)
 
 
 def _durations(times: NDArray[np.float64]) -> NDArray[np.timedelta64]:
     """Return times, s, as integer nanoseconds (rounded: 1.025 s is 1025000000 ns, not ...999)."""
     return np.round(times * 1e9).astype(np.int64).astype("timedelta64[ns]")
-
-
-def _name(model: mujoco.MjModel, obj: mujoco.mjtObj, index: int, prefix: str) -> str:
-    name = mujoco.mj_id2name(model, obj, index)
-    return rr.escape_entity_path_part(name) if name else f"{prefix}{index}"
-
-
-@dataclass(frozen=True)
-class GeomShape:
-    """One geom as the logger draws it.
-
-    Attributes:
-        geom_id: MuJoCo geom index.
-        body_id: MuJoCo body index.
-        entity: Entity path of the geom.
-        kind: "box", "sphere", "ellipsoid", "capsule", "cylinder", "plane" or "mesh".
-        size: MuJoCo's ``geom_size`` row, m.
-        pos: Geom position in its body frame, m.
-        quat: Geom orientation in its body frame, (w, x, y, z).
-        rgba: Colour, 0-255.
-    """
-
-    geom_id: int
-    body_id: int
-    entity: str
-    kind: str
-    size: NDArray[np.float64]
-    pos: NDArray[np.float64]
-    quat: NDArray[np.float64]
-    rgba: Color
-
-
-_KINDS = {
-    int(mujoco.mjtGeom.mjGEOM_BOX): "box",
-    int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere",
-    int(mujoco.mjtGeom.mjGEOM_ELLIPSOID): "ellipsoid",
-    int(mujoco.mjtGeom.mjGEOM_CAPSULE): "capsule",
-    int(mujoco.mjtGeom.mjGEOM_CYLINDER): "cylinder",
-    int(mujoco.mjtGeom.mjGEOM_PLANE): "plane",
-    int(mujoco.mjtGeom.mjGEOM_MESH): "mesh",
-}
-
-
-def moving_bodies(model: mujoco.MjModel) -> list[int]:
-    """Return the bodies whose pose can change: not welded to the world, or mocap."""
-    return [
-        b for b in range(1, model.nbody) if model.body_weldid[b] != 0 or model.body_mocapid[b] >= 0
-    ]
-
-
-def body_entity(model: mujoco.MjModel, body_id: int) -> str:
-    """Return the entity path of a body's frame (moving bodies under robot/, others scene/)."""
-    root = "robot" if body_id in set(moving_bodies(model)) else "scene"
-    return f"{WORLD}/{root}/{_name(model, mujoco.mjtObj.mjOBJ_BODY, body_id, 'body')}"
-
-
-def geom_shapes(
-    model: mujoco.MjModel, groups: Sequence[int] = DEFAULT_GEOM_GROUPS
-) -> list[GeomShape]:
-    """Return the geoms the logger draws: those of the given groups and a drawable type.
-
-    Height fields and SDFs are not drawn. A geom with a material and MuJoCo's
-    default rgba takes the material's colour, as in MuJoCo's viewer.
-    """
-    moving = set(moving_bodies(model))
-    shapes = []
-    for g in range(model.ngeom):
-        kind = _KINDS.get(int(model.geom_type[g]))
-        if kind is None or int(model.geom_group[g]) not in groups:
-            continue
-        body = int(model.geom_bodyid[g])
-        rgba = np.asarray(model.geom_rgba[g], dtype=np.float32)
-        matid = int(model.geom_matid[g])
-        if matid >= 0 and np.array_equal(rgba, _MJ_DEFAULT_RGBA):
-            rgba = np.asarray(model.mat_rgba[matid], dtype=np.float32)
-        root = "robot" if body in moving else "scene"
-        body_name = _name(model, mujoco.mjtObj.mjOBJ_BODY, body, "body")
-        entity = f"{WORLD}/{root}/{body_name}/{_name(model, mujoco.mjtObj.mjOBJ_GEOM, g, 'geom')}"
-        shapes.append(
-            GeomShape(
-                geom_id=g,
-                body_id=body,
-                entity=entity,
-                kind=kind,
-                size=np.array(model.geom_size[g], dtype=np.float64),
-                pos=np.array(model.geom_pos[g], dtype=np.float64),
-                quat=np.array(model.geom_quat[g], dtype=np.float64),
-                rgba=_rgba255(rgba),
-            )
-        )
-    return shapes
-
-
-def _primitive(model: mujoco.MjModel, shape: GeomShape) -> rr.AsComponents:
-    """Return the rerun archetype of a geom, in the geom's own frame."""
-    s, color = shape.size, [shape.rgba]
-    solid = rr.components.FillMode.Solid
-    if shape.kind == "box":
-        return rr.Boxes3D(half_sizes=[s], colors=color, fill_mode=solid)
-    if shape.kind == "plane":
-        hx = s[0] if s[0] > 0 else INFINITE_PLANE_HALF_SIZE
-        hy = s[1] if s[1] > 0 else INFINITE_PLANE_HALF_SIZE
-        return rr.Boxes3D(
-            half_sizes=[[hx, hy, PLANE_THICKNESS / 2]],
-            centers=[[0.0, 0.0, -PLANE_THICKNESS / 2]],
-            colors=color,
-            fill_mode=solid,
-        )
-    if shape.kind == "sphere":
-        return rr.Ellipsoids3D(half_sizes=[[s[0]] * 3], colors=color, fill_mode=solid)
-    if shape.kind == "ellipsoid":
-        return rr.Ellipsoids3D(half_sizes=[s], colors=color, fill_mode=solid)
-    if shape.kind == "capsule":
-        # rerun's capsule runs from (0,0,0) to (0,0,length); MuJoCo's is centred.
-        return rr.Capsules3D(
-            lengths=[2 * s[1]], radii=[s[0]], translations=[[0.0, 0.0, -s[1]]], colors=color
-        )
-    if shape.kind == "cylinder":
-        return rr.Cylinders3D(lengths=[2 * s[1]], radii=[s[0]], colors=color, fill_mode=solid)
-    mesh = int(model.geom_dataid[shape.geom_id])
-    v0, nv = int(model.mesh_vertadr[mesh]), int(model.mesh_vertnum[mesh])
-    f0, nf = int(model.mesh_faceadr[mesh]), int(model.mesh_facenum[mesh])
-    return rr.Mesh3D(
-        vertex_positions=model.mesh_vert[v0 : v0 + nv],
-        triangle_indices=model.mesh_face[f0 : f0 + nf],
-        albedo_factor=shape.rgba,
-    )
 
 
 class _Track:
@@ -238,78 +99,6 @@ class _Track:
         width = d.shape[1]
         cols = rr.Scalars.columns(scalars=d.reshape(-1))
         return cols.partition(np.full(self.n, width)) if width > 1 else cols
-
-
-class RunLogger:
-    """The logging interface, doing nothing (a run with ``--no-log``).
-
-    :class:`RerunLogger` implements every method. Positions are in metres in
-    the world frame, forces in newtons, times in seconds.
-
-    Attributes:
-        path: The file written, or None.
-        enabled: Whether anything is written (a caller may skip building
-            what it would log).
-    """
-
-    path: Path | None = None
-    enabled: bool = False
-
-    def set_time(self, t: float) -> None:
-        """Set the simulation time, s, of what is logged next."""
-
-    def log_bodies(self, data: mujoco.MjData) -> None:
-        """Log the world pose of every moving body (``data.xpos``, ``data.xquat``)."""
-
-    def log_wrench(
-        self, contact: str, point: ArrayLike, force: ArrayLike, kind: str = "measured"
-    ) -> None:
-        """Log a contact force as an arrow at its point.
-
-        Args:
-            contact: Contact name ("left_sole", "palm"...).
-            point: Application point, m, world frame.
-            force: Force that the environment exerts on the robot, N, world frame.
-            kind: "measured" or "target".
-        """
-
-    def log_com(
-        self,
-        measured: ArrayLike | None = None,
-        ground_truth: ArrayLike | None = None,
-        target: ArrayLike | None = None,
-    ) -> None:
-        """Log CoM positions, m, and their projections on the floor."""
-
-    def log_scalar(self, name: str, value: float | ArrayLike) -> None:
-        """Log a scalar (or a small vector) at ``plots/<name>``.
-
-        A name "group/series" puts the series in the group's panel ("force/target").
-        """
-
-    def log_scalars(self, values: Mapping[str, float | ArrayLike]) -> None:
-        """Log several scalars, see :meth:`log_scalar`."""
-
-    def log_support_area(self, vertices: ArrayLike, name: str = "csa") -> None:
-        """Log a floor polygon (vertices (k, 2) x, y in m) when it differs from the last one."""
-
-    def log_wall_path(self, points: ArrayLike) -> None:
-        """Log a planned hand path on the wall, (k, 3) m, once."""
-
-    def log_hand(self, position: ArrayLike) -> None:
-        """Add the hand's position, m, to its trace."""
-
-    def log_event(self, text: str, level: str = "INFO") -> None:
-        """Log a text event (state transition "INFO", fault "WARN"/"ERROR")."""
-
-    def close(self) -> None:
-        """Write everything still buffered and close the file."""
-
-    def __enter__(self) -> RunLogger:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
 
 class RerunLogger(RunLogger):
@@ -416,14 +205,16 @@ class RerunLogger(RunLogger):
                 continue
             rec.log(
                 body_entity(model, b),
-                rr.Transform3D(translation=data.xpos[b], quaternion=_quaternion(data.xquat[b])),
+                rr.Transform3D(
+                    translation=data.xpos[b], quaternion=rerun_quaternion(data.xquat[b])
+                ),
                 static=True,
             )
         for shape in self.shapes:
             rec.log(
                 shape.entity,
-                rr.Transform3D(translation=shape.pos, quaternion=_quaternion(shape.quat)),
-                _primitive(model, shape),
+                rr.Transform3D(translation=shape.pos, quaternion=rerun_quaternion(shape.quat)),
+                primitive(model, shape),
                 static=True,
             )
         cap = self._flush_every

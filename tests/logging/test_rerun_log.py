@@ -10,14 +10,13 @@ from rerun.chunk import RrdReader
 
 from balance_sim.exceptions import InputError
 from balance_sim.logging.blueprint import PLOT_GROUPS, ordered_groups
-from balance_sim.logging.rerun_log import (
+from balance_sim.logging.rerun_log import RerunLogger, open_logger
+from balance_sim.logging.run_logger import RunLogger
+from balance_sim.logging.scene_geoms import (
     INFINITE_PLANE_HALF_SIZE,
     PLANE_THICKNESS,
-    RerunLogger,
-    RunLogger,
     geom_shapes,
     moving_bodies,
-    open_logger,
 )
 
 # A small robot: a free-floating torso with a hinged arm, every drawable geom
