@@ -1,0 +1,52 @@
+"""A run's figures: push-wall and wiping figures from arrays, metrics.json from a series.
+
+- :mod:`~balance_sim.metrics.push`: the push-wall figures and the statics' predictions;
+- :mod:`~balance_sim.metrics.wipe`: the wiping figures;
+- :mod:`~balance_sim.metrics.run`: a run's metrics.json, status and success criteria.
+"""
+
+from balance_sim.metrics.push import (
+    FLAT_TILT_DEG,
+    SUSTAIN_S,
+    PushFigures,
+    baseline_limit,
+    force_tracking,
+    hold_mask,
+    max_sustained,
+    pearson,
+    predicted_com_shift,
+    push_figures,
+)
+from balance_sim.metrics.run import (
+    LOST_CONTACT_S,
+    STATUSES,
+    check_success,
+    library_versions,
+    lost_contact,
+    run_metrics,
+    worst,
+)
+from balance_sim.metrics.wipe import WIPE_SETTLE_S, WipeFigures, wipe_figures
+
+__all__ = [
+    "FLAT_TILT_DEG",
+    "LOST_CONTACT_S",
+    "STATUSES",
+    "SUSTAIN_S",
+    "WIPE_SETTLE_S",
+    "PushFigures",
+    "WipeFigures",
+    "baseline_limit",
+    "check_success",
+    "force_tracking",
+    "hold_mask",
+    "library_versions",
+    "lost_contact",
+    "max_sustained",
+    "pearson",
+    "predicted_com_shift",
+    "push_figures",
+    "run_metrics",
+    "wipe_figures",
+    "worst",
+]

@@ -1,0 +1,239 @@
+"""A run's metrics.json figures and final status, from its recorded series.
+
+The runner records one row per control tick (the columns of
+:mod:`balance_sim.recording`); :func:`run_metrics` turns them into the figures
+of ``metrics.json`` (:mod:`~balance_sim.metrics.push`,
+:mod:`~balance_sim.metrics.wipe`) and the run's final status;
+:func:`check_success` checks a scenario's success criteria against them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from balance_sim.logging.series import RunSeries, state_sha256
+from balance_sim.metrics.push import (
+    SUSTAIN_S,
+    baseline_limit,
+    predicted_com_shift,
+    push_figures,
+)
+from balance_sim.metrics.wipe import wipe_figures
+
+if TYPE_CHECKING:
+    from balance_sim.scenario import Scenario
+
+FloatArray = NDArray[np.float64]
+
+#: Run statuses, worst first: the run's status is the worst that happened.
+STATUSES = (
+    "diverged",
+    "fell",
+    "infeasible",
+    "lost-contact",
+    "force-not-reached",
+    "sensor-fault",
+    "ok",
+)
+
+#: The hand counts as having lost the wall when, with a target above twice the
+#: contact threshold, the measured force stays under the threshold this long, s.
+LOST_CONTACT_S = 0.5
+
+
+def check_success(
+    metrics: dict[str, object], bounds: dict[str, tuple[float | None, float | None]]
+) -> dict[str, str]:
+    """Return the failed criteria: name -> human-readable reason (empty when all pass).
+
+    A criterion on a missing or NaN metric fails.
+    """
+    failed: dict[str, str] = {}
+    for name, (lo, hi) in bounds.items():
+        value = metrics.get(name)
+        if not isinstance(value, int | float) or not np.isfinite(value):
+            failed[name] = f"{name} is {value!r}"
+            continue
+        if lo is not None and value < lo:
+            failed[name] = f"{name} = {value:.4g} < {lo:.4g}"
+        elif hi is not None and value > hi:
+            failed[name] = f"{name} = {value:.4g} > {hi:.4g}"
+    return failed
+
+
+def worst(a: str, b: str) -> str:
+    """Return the worse of two :data:`STATUSES`."""
+    return a if STATUSES.index(a) <= STATUSES.index(b) else b
+
+
+def lost_contact(series: RunSeries, threshold: float) -> bool:
+    """Return whether the hand lost the wall (see :data:`LOST_CONTACT_S`).
+
+    Args:
+        series: The run's series.
+        threshold: The force that counts as contact, N.
+    """
+    if len(series) < 2:
+        return False
+    target = np.asarray(series["hand_force_target"])
+    measured = np.asarray(series["hand_force_measured"])
+    lost = (target > 2 * threshold) & (measured < threshold)
+    need = max(1, round(LOST_CONTACT_S / _tick(series)))
+    run = 0
+    for flag in lost:
+        run = run + 1 if flag else 0
+        if run >= need:
+            return True
+    return False
+
+
+def _tick(series: RunSeries) -> float:
+    return float(np.median(np.diff(series.t)))
+
+
+def run_metrics(
+    scenario: Scenario,
+    controller: str,
+    series: RunSeries,
+    *,
+    status: str,
+    duration: float,
+    wall_s: float,
+    phases: list[str],
+    mass: float,
+    gravity: float,
+    soles: dict[str, FloatArray],
+) -> dict[str, Any]:
+    """Return a run's figures and final status: metrics.json without success and events.
+
+    The final status is the loop's, made worse by "lost-contact" (see
+    :func:`lost_contact`) and by "force-not-reached" (the hold's mean force
+    further than the force profile's tolerance from its target).
+
+    Args:
+        scenario: The scenario run.
+        controller: The controller kind.
+        series: The run's series.
+        status: The worst status of the loop (controller and plant).
+        duration: Simulated time, s.
+        wall_s: Wall-clock time of the loop, s.
+        phases: The controller's phases in the order they came.
+        mass: The robot's mass, kg.
+        gravity: The magnitude of gravity, m/s^2.
+        soles: Each sole site's position at the start, world, m.
+    """
+    s, sc = series, scenario
+    feet = [c for c in sc.contact if c.site in soles]
+    # d: initial CoM to the heel edge (the soles start flat, x forward)
+    heel = min(float(soles[c.site][0]) - c.half_length for c in feet) if feet else math.nan
+    d = float(s["com_gt"][0, 0] - heel)
+    peak = sc.force.target
+    fig = push_figures(
+        s.t,
+        s["hand_force_target"],
+        s["hand_force_measured"],
+        s["com_gt"],
+        s["com_est"],
+        s["foot_tilt_deg"],
+        s["foot_slip_m"],
+        s["tick_us"],
+        s["qp_us"],
+        peak=peak,
+    )
+    # h: the palm's height above the soles while it pushes (ground truth), or
+    # the scenario's design value when the hand never pushed
+    h = sc.scene.palm_height
+    pushing = np.asarray(s["hand_force_target"]) > 0
+    if np.any(pushing):
+        sole_z = min(float(soles[c.site][2]) for c in feet) if feet else 0.0
+        h = float(np.mean(s["palm_gt"][pushing, 2])) - sole_z
+    predicted_shift = predicted_com_shift(mass, gravity, peak, h)
+    if lost_contact(s, sc.force.contact_threshold):
+        status = worst(status, "lost-contact")
+    out: dict[str, Any] = {
+        "scenario": sc.name,
+        "controller": controller,
+        "status": status,
+        "duration_s": duration,
+        "target_force_N": peak,
+        "hand_height_m": h,
+        "predicted_baseline_limit_N": baseline_limit(mass, gravity, d, h),
+        "predicted_com_shift_m": predicted_shift,
+        **dataclasses.asdict(fig),
+        "com_shift_ratio": fig.com_shift_at_target_m / predicted_shift
+        if predicted_shift > 0
+        else float("nan"),
+        "realtime_factor": duration / wall_s if wall_s > 0 else math.nan,
+        "mass_kg": mass,
+        "heel_distance_m": d,
+        "phases": phases,
+        "seed": sc.seed,
+        "scenario_sha256": sc.digest(),
+        "state_sha256": state_sha256(s),
+        "versions": library_versions(),
+    }
+    if sc.wipe is not None:
+        out.update(_wipe_metrics(s))
+    if "ctl/force_limit_N" in s:  # an infeasible target: the force the controller fell back to
+        limit = np.asarray(s["ctl/force_limit_N"], dtype=float)
+        capped = np.isfinite(limit)
+        out["force_limit_N"] = float(np.min(limit[capped])) if np.any(capped) else math.nan
+        # the largest measured normal force held over SUSTAIN_S while the limit applied
+        n = max(1, round(SUSTAIN_S / _tick(s))) if len(s) > 1 else 1
+        held = np.convolve(np.asarray(s["hand_force_measured"]), np.ones(n) / n, mode="same")
+        out["force_reached_N"] = float(np.max(held[capped])) if np.any(capped) else math.nan
+    held_mean = fig.hold_force_mean_N
+    if math.isfinite(held_mean) and abs(held_mean - peak) > sc.force.tolerance:
+        out["status"] = worst(out["status"], "force-not-reached")
+    return out
+
+
+def library_versions() -> dict[str, str]:
+    """Return the versions of balance-sim and of the libraries a run's figures depend on."""
+    import mink
+    import mujoco
+    import pinocchio
+    import proxsuite
+
+    from balance_sim import __version__
+
+    return {
+        "balance_sim": __version__,
+        "mujoco": mujoco.__version__,
+        "mink": getattr(mink, "__version__", "unknown"),
+        "proxsuite": getattr(proxsuite, "__version__", "unknown"),
+        "pinocchio": pinocchio.__version__,
+        "numpy": np.__version__,
+    }
+
+
+def _wipe_metrics(s: RunSeries) -> dict[str, Any]:
+    """Return the wiping figures (:func:`wipe_figures`) of a run's series."""
+    n = len(s)
+
+    def col(name: str) -> FloatArray:
+        return np.asarray(s[name]) if name in s else np.full(n, np.nan)
+
+    fig = wipe_figures(
+        s.t,
+        s["hand_force_target"],
+        s["hand_force_measured"],
+        col("ctl/wipe_active"),
+        col("ctl/wipe_sliding"),
+        np.column_stack([col("ctl/path_y"), col("ctl/path_z")]),
+        np.asarray(s["palm_gt"])[:, 1:],
+        np.column_stack([col("ctl/hand_ft_x"), col("ctl/hand_ft_y")]),
+        col("ctl/friction_qp"),
+        col("ctl/friction_estimate"),
+        np.asarray(s["com_gt"])[:, 1],
+    )
+    out = dataclasses.asdict(fig)
+    # the CoM support area's extent in y when sliding starts (wider with the feet apart)
+    active = np.flatnonzero(np.nan_to_num(col("ctl/wipe_active")) > 0.5)
+    out["csa_width_y_m"] = float(col("ctl/csa_width_y")[active[0]]) if len(active) else math.nan
+    return out
