@@ -80,3 +80,22 @@ class HoldFactory:
 
     def __call__(self, loaded, ground_truth=None):
         return HoldPosture()
+
+
+def square_in_a_worker(x):
+    """A batch job: (x squared, the worker's BLAS thread setting, its process id).
+
+    Jobs with a smaller x sleep longer, so that they finish out of order.
+    """
+    import os
+    import time
+
+    time.sleep(0.05 * (3 - x) if x < 3 else 0.0)
+    return x * x, os.environ.get("OPENBLAS_NUM_THREADS"), os.getpid()
+
+
+def fail_on_two(x):
+    """A batch job that raises for x == 2."""
+    if x == 2:
+        raise ValueError("two")
+    return x

@@ -2,7 +2,7 @@
 
 Runs the suite of :mod:`balance_sim.regress` (every scenario file of
 scenarios/ and scenarios/faults/, each variant of the baselines file, and
-the stand command) over ``--jobs`` processes, prints the table (case,
+the stand experiment) over ``--jobs`` processes, prints the table (case,
 metric, baseline, value, tolerance, pass/fail) and writes ``DIR/regress.json``,
 ``DIR/regress.md`` and each case's ``DIR/cases/<case>.json`` (its metrics).
 

@@ -46,7 +46,7 @@ DEFAULT_TOLERANCES: dict[str, tuple[float, float]] = {
     "max_foot_tilt_deg": (0.05, 0.1),
     "max_foot_slip_m": (0.0005, 0.1),
     "observer_com_error_max_m": (0.001, 0.1),
-    # the stand command's figures
+    # the stand experiment's figures
     "foot_force_error": (0.002, 0.0),
     "max_base_drift_m": (0.0005, 0.1),
     "com_height_m": (0.001, 0.0),

@@ -39,7 +39,7 @@ class Case:
 
     Attributes:
         name: ``scenario``, ``scenario:variant`` or ``stand``.
-        path: The scenario file; None for the stand command.
+        path: The scenario file; None for the stand experiment.
         overrides: Scenario overrides (the variant's, plus the caller's).
     """
 
