@@ -32,12 +32,12 @@ telemetry scalars) as the controller reports them.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from balance_sim.balance.wrench import Wrench
 from balance_sim.control.interface import ControlOutput
 from balance_sim.logging.series import RunSeries
 from balance_sim.robot import names
@@ -76,23 +76,30 @@ _SOLES = (
 )
 
 
-def tilt_deg(rotation: NDArray[np.float64]) -> float:
-    """Return the angle, deg, between a frame's z axis and the world's vertical."""
-    return math.degrees(math.acos(max(-1.0, min(1.0, float(rotation[2, 2])))))
+def tilt_deg(cos_z: float) -> float:
+    """Return the angle, deg, of a frame's z axis from the vertical, from its z component."""
+    return math.degrees(math.acos(max(-1.0, min(1.0, cos_z))))
 
 
-def cop(position: NDArray[np.float64], wrench: Wrench) -> tuple[float, float]:
+def horizontal_distance(a: Sequence[float], b: Sequence[float]) -> float:
+    """Return the distance, m, between two points (x, y, ...) projected on the floor."""
+    dx, dy = a[0] - b[0], a[1] - b[1]
+    return math.sqrt(dx * dx + dy * dy)
+
+
+def cop(x: float, y: float, fz: float, tx: float, ty: float) -> tuple[float, float]:
     """Return the centre of pressure (x, y), m, of a wrench on a horizontal sole.
 
     Args:
-        position: The sole's centre, world, m.
-        wrench: The wrench on the sole, world axes, torque about its centre.
+        x: The sole centre's x, world, m.
+        y: Its y, world, m.
+        fz: The wrench's vertical force, N.
+        tx: Its torque about the sole's centre, x, N m.
+        ty: The same, y, N m.
     """
-    fz = float(wrench.force[2])
     if fz < COP_MIN_FZ_N:
         return (math.nan, math.nan)
-    tx, ty = float(wrench.torque[0]), float(wrench.torque[1])
-    return (float(position[0]) - ty / fz, float(position[1]) + tx / fz)
+    return (x - ty / fz, y + tx / fz)
 
 
 class TickRecorder:
@@ -119,9 +126,15 @@ class TickRecorder:
         self.series = RunSeries(capacity=max(1, capacity), meta=meta)
         self.phases: list[str] = []
         self.support_areas: dict[str, NDArray[np.float64]] = {}
-        self._phase_index: dict[str, float] = {}
         self.soles = {site: start.sites[site] for _, site, _ in _SOLES}
+        self._phase_index: dict[str, float] = {}
         self._peak_force = peak_force
+        site = {name: i for i, name in enumerate(start.site_names)}
+        sensor = {name: i for i, name in enumerate(start.sensor_names)}
+        # rows of the truth's arrays: (prefix, site, sensor) of each sole, the palm
+        self._soles = [(prefix, site[s], sensor[f]) for prefix, s, f in _SOLES]
+        self._palm = site[names.R_PALM]
+        self._start = start.site_positions.tolist()
 
     def record(
         self,
@@ -146,12 +159,17 @@ class TickRecorder:
         self._note_phase(tel.phase)
         area = tel.support_area
         if area is not None and len(area):
-            self.support_areas.setdefault("CSA at rest", np.array(area))
+            if "CSA at rest" not in self.support_areas:
+                self.support_areas["CSA at rest"] = np.array(area)
             if tel.hand_force_target >= self._peak_force > 0:
                 self.support_areas["CSA at peak force"] = np.array(area)
         hand = tel.hand_force_measured
         if seen is not measured:
             hand = float(measured.wrenches[names.RIGHT_HAND_SENSOR].force[2])
+        positions = truth.site_positions.tolist()
+        cos_z = truth.site_matrices[:, 2, 2].tolist()
+        forces, torques = truth.sensor_wrenches.tolist()
+        start, soles = self._start, self._soles
         row: dict[str, Any] = {
             "hand_force_target": tel.hand_force_target,
             "hand_force_measured": hand,
@@ -159,21 +177,19 @@ class TickRecorder:
             "com_gt": truth.com,
             "com_est": tel.com_estimate,
             "com_target": tel.com_target,
-            "foot_tilt_deg": max(tilt_deg(truth.site_rotations[s]) for _, s, _ in _SOLES),
-            "foot_slip_m": max(
-                float(np.linalg.norm(truth.sites[s][:2] - self.soles[s][:2])) for _, s, _ in _SOLES
-            ),
+            "foot_tilt_deg": max([tilt_deg(cos_z[i]) for _, i, _ in soles]),
+            "foot_slip_m": max([horizontal_distance(positions[i], start[i]) for _, i, _ in soles]),
             "tick_us": tick_us,
             "qp_us": tel.qp_time_us,
             "ik_us": tel.ik_time_us,
             "phase": self._phase_index.get(tel.phase, -1.0),
-            "palm_gt": truth.sites[names.R_PALM],
+            "palm_gt": truth.site_positions[self._palm],
             "faults_active": float(faults_active),
         }
-        for prefix, site, sensor in _SOLES:
-            wrench = truth.wrenches[sensor]
-            row[f"{prefix}_fz"] = float(wrench.force[2])
-            row[f"{prefix}_cop"] = cop(truth.sites[site], wrench)
+        for prefix, i, j in soles:
+            (x, y, _), fz, (tx, ty, _) = positions[i], forces[j][2], torques[j]
+            row[f"{prefix}_fz"] = fz
+            row[f"{prefix}_cop"] = cop(x, y, fz, tx, ty)
         for contact, w in tel.wrench_targets.items():
             row[f"target_fz/{contact}"] = float(w.force[2])
         for name, value in tel.scalars.items():

@@ -152,18 +152,23 @@ def _run_loop(
             measured = plant.read()
             truth = plant.ground_truth(with_contacts=False)  # the readings' instant
             t = measured.t
-            faults.before_step(plant, t)
-            seen = faults.filter(measured, t)
+            seen = measured
+            if faults.faults:  # pushes and friction on the plant; the faulty readings
+                faults.before_step(plant, t)
+                seen = faults.filter(measured, t)
             tic = time.perf_counter()
             out = controller.step(seen, t)
             tick_us = 1e6 * (time.perf_counter() - tic)
             if out.status is not ControllerStatus.OK:
                 status = metrics.worst(status, out.status.value)
             events += [(t, text) for text in out.telemetry.events]
-            for t_fault, text in faults.pop_events():
-                events.append((t_fault, text))
-                logger.log_event(text, "WARN")
-            recorder.record(measured, seen, out, truth, len(faults.active(t)), tick_us)
+            active = 0
+            if faults.faults:
+                active = len(faults.active(t))
+                for t_fault, text in faults.pop_events():
+                    events.append((t_fault, text))
+                    logger.log_event(text, "WARN")
+            recorder.record(measured, seen, out, truth, active, tick_us)
             if logger.enabled:
                 _log_tick(logger, plant, truth, out, contact_sites)
             plant.apply(out.q_target)

@@ -1,11 +1,13 @@
 """A run's time series, recorded once per control tick.
 
 :class:`RunSeries` holds one numpy column per named signal (a scalar or a
-small vector per tick), next to the tick times. The columns are preallocated
-and doubled when full. A signal that starts late, or that a row leaves out,
-reads NaN at those rows. The metrics and the PNG plots read these columns;
-``to_npz`` / ``from_npz`` keep them beside the run's other outputs, bit for
-bit; :func:`state_sha256` hashes the state trajectory they hold.
+vector of fixed length per tick), next to the tick times. A signal that
+starts late, or that a row leaves out, reads NaN at those rows. Rows are
+checked when appended and kept as they came; they are written into the
+columns :data:`BLOCK` at a time, and before any column is read. The metrics
+and the PNG plots read these columns; ``to_npz`` / ``from_npz`` keep them
+beside the run's other outputs, bit for bit; :func:`state_sha256` hashes the
+state trajectory they hold.
 """
 
 from __future__ import annotations
@@ -25,14 +27,18 @@ from balance_sim.exceptions import InputError
 TIME_KEY = "t"
 #: Name under which :attr:`RunSeries.meta` is stored (a JSON string) in the .npz file.
 META_KEY = "__meta__"
+#: Rows kept before they are written into the columns.
+BLOCK = 256
+#: A signal not recorded yet (RunSeries.append).
+_UNSEEN: Any = object()
 
 
 class RunSeries:
     """Named columns of per-tick values, with their times.
 
     Every :meth:`append` adds one row: a time and a value for some of the
-    signals. A signal's shape (``()`` for a scalar, ``(3,)`` for a point...)
-    is fixed by its first value.
+    signals. A signal's length (a scalar, or a vector such as a point's 3
+    coordinates) is fixed by its first value.
 
     Args:
         capacity: Rows preallocated; the columns double when full.
@@ -46,48 +52,50 @@ class RunSeries:
         if capacity < 1:
             raise InputError(f"capacity must be a positive number of rows, got {capacity}")
         self._capacity = int(capacity)
-        self._n = 0
+        self._n = 0  # rows written into the columns
         self._t = np.empty(self._capacity)
         self._columns: dict[str, NDArray[np.float64]] = {}
+        self._widths: dict[str, int | None] = {}  # None: a scalar signal
+        self._rows: list[tuple[float, Mapping[str, Any]]] = []  # appended, not written yet
         self.meta: dict[str, str] = dict(meta or {})
 
     def __len__(self) -> int:
         """Return the number of rows."""
-        return self._n
+        return self._n + len(self._rows)
 
     def __contains__(self, name: object) -> bool:
         """Return whether a signal of that name has been recorded."""
-        return name in self._columns
+        return name in self._widths
 
     def __iter__(self) -> Iterator[str]:
         """Iterate over the signal names, in the order they first appeared."""
-        return iter(self._columns)
+        return iter(list(self._widths))
 
     @property
     def names(self) -> list[str]:
         """The signal names, in the order they first appeared."""
-        return list(self._columns)
+        return list(self._widths)
 
     @property
     def t(self) -> NDArray[np.float64]:
         """The tick times, s, shape (n,) (a read-only view)."""
+        self._write_rows()
         view = self._t[: self._n]
         view.flags.writeable = False
         return view
 
     def __getitem__(self, name: str) -> NDArray[np.float64]:
-        """Return a signal's column, shape (n, *shape) (a read-only view).
+        """Return a signal's column, shape (n,) or (n, length) (a read-only view).
 
         Raises:
             InputError: No signal of that name; the message lists the recorded ones.
         """
-        try:
-            column = self._columns[name]
-        except KeyError:
+        if name not in self._widths:
             raise InputError(
-                f"no series named '{name}'; recorded: {', '.join(self._columns) or '(none)'}"
-            ) from None
-        view = column[: self._n]
+                f"no series named '{name}'; recorded: {', '.join(self._widths) or '(none)'}"
+            )
+        self._write_rows()
+        view = self._columns[name][: self._n]
         view.flags.writeable = False
         return view
 
@@ -96,48 +104,62 @@ class RunSeries:
 
         Args:
             t: Time of the row, s.
-            values: Signal name -> value (a float, or an array whose shape
-                matches the signal's first value).
+            values: Signal name -> value: a number, or a vector (an array, a
+                tuple) whose length matches the signal's first value.
 
         Raises:
-            InputError: A value's shape differs from the signal's.
+            InputError: A value's shape differs from the signal's (nothing is
+                added), or a name is reserved in the .npz file.
         """
-        if self._n == self._capacity:
+        widths = self._widths
+        new: dict[str, int | None] = {}
+        for name, value in values.items():
+            known = widths.get(name, _UNSEEN)
+            if known is None and isinstance(value, float):
+                continue  # a number for a scalar signal: the usual case
+            width = _width(name, value)
+            if known is _UNSEEN:
+                if name in (TIME_KEY, META_KEY):
+                    raise InputError(f"series name '{name}' is reserved in the .npz file")
+                known = new.setdefault(name, width)
+            if known != width:
+                raise InputError(
+                    f"series '{name}' holds values of shape {_shape(known)}, "
+                    f"got shape {_shape(width)}"
+                )
+        widths.update(new)
+        self._rows.append((t, values))
+        if len(self._rows) == BLOCK:
+            self._write_rows()
+
+    def _write_rows(self) -> None:
+        """Write the rows kept so far into the columns (NaN where a row has no value)."""
+        rows = self._rows
+        if not rows:
+            return
+        n0, n1 = self._n, self._n + len(rows)
+        while n1 > self._capacity:
             self._grow()
-        n = self._n
-        try:
-            for name, value in values.items():
-                self._write(n, name, value)
-        except InputError:
-            for column in self._columns.values():  # a refused row leaves nothing behind
-                column[n] = np.nan
-            raise
-        self._t[n] = t
-        self._n = n + 1
-
-    def _write(self, row: int, name: str, value: float | ArrayLike) -> None:
-        column = self._columns.get(name)
-        if column is None:
-            column = self._new_column(name, np.shape(value))
-        elif column.ndim > 1 and np.shape(value) != column.shape[1:]:
-            raise self._shape_error(name, column, value)
-        try:
-            column[row] = value
-        except (ValueError, TypeError):
-            raise self._shape_error(name, column, value) from None
-
-    @staticmethod
-    def _shape_error(name: str, column: NDArray[np.float64], value: Any) -> InputError:
-        return InputError(
-            f"series '{name}' holds values of shape {column.shape[1:]}, got shape {np.shape(value)}"
-        )
-
-    def _new_column(self, name: str, shape: tuple[int, ...]) -> NDArray[np.float64]:
-        if name in (TIME_KEY, META_KEY):
-            raise InputError(f"series name '{name}' is reserved in the .npz file")
-        column = np.full((self._capacity, *shape), np.nan)
-        self._columns[name] = column
-        return column
+        self._t[n0:n1] = [t for t, _ in rows]
+        for name, width in self._widths.items():
+            column = self._columns.get(name)
+            if column is None:
+                column = np.full(
+                    (self._capacity,) if width is None else (self._capacity, width), np.nan
+                )
+                self._columns[name] = column
+            missing = np.nan if width is None else np.full(width, np.nan)
+            try:
+                column[n0:n1] = [values.get(name, missing) for _, values in rows]
+            except (ValueError, TypeError):
+                self._rows = []
+                raise InputError(
+                    f"series '{name}' holds numbers or vectors of shape {_shape(width)}; "
+                    f"a row between t = {rows[0][0]} and {rows[-1][0]} s has another value "
+                    "(the rows since the last write are dropped)"
+                ) from None
+        self._n = n1
+        self._rows = []
 
     def _grow(self) -> None:
         capacity = 2 * self._capacity
@@ -159,7 +181,7 @@ class RunSeries:
         """
         path = Path(path)
         arrays: dict[str, NDArray[np.generic]] = {TIME_KEY: np.array(self.t)}
-        for name in self._columns:
+        for name in self._widths:
             arrays[name] = np.array(self[name])
         arrays[META_KEY] = np.array(json.dumps(self.meta, sort_keys=True))
         with path.open("wb") as stream:
@@ -191,12 +213,16 @@ class RunSeries:
         series = cls(capacity=max(1, len(t)), meta=meta)
         series._t[: len(t)] = t
         for name, column in arrays.items():
-            if column.shape[:1] != t.shape:
+            if column.shape[:1] != t.shape or column.ndim > 2:
                 raise InputError(
-                    f"series '{name}' has {column.shape[0]} rows but '{TIME_KEY}' has {len(t)}",
+                    f"series '{name}' has shape {column.shape}, not ({len(t)},) or "
+                    f"({len(t)}, length) as '{TIME_KEY}' has {len(t)} rows",
                     source=str(path),
                 )
-            series._new_column(name, column.shape[1:])[: len(t)] = column
+            width = column.shape[1] if column.ndim == 2 else None
+            series._widths[name] = width
+            series._columns[name] = np.full((series._capacity, *column.shape[1:]), np.nan)
+            series._columns[name][: len(t)] = column
         series._n = len(t)
         return series
 
@@ -248,3 +274,20 @@ def _canonical_bytes(x: Any) -> bytes:
     a = np.array(x, dtype="<f8")
     a[np.isnan(a)] = np.nan
     return a.tobytes()
+
+
+def _width(name: str, value: Any) -> int | None:
+    """Return a value's length as a series' row: None for a number (see RunSeries.append)."""
+    if isinstance(value, float):  # numpy's float64 too
+        return None
+    if isinstance(value, tuple | list):  # a vector of numbers (checked when written)
+        return len(value)
+    shape = value.shape if isinstance(value, np.ndarray) else np.shape(value)
+    if len(shape) > 1:
+        raise InputError(f"series '{name}' takes numbers or vectors, got shape {shape}")
+    return shape[0] if shape else None
+
+
+def _shape(width: int | None) -> tuple[int, ...]:
+    """Return the shape of one row's value of a signal of that width."""
+    return () if width is None else (width,)

@@ -44,6 +44,8 @@ Vec3 = NDArray[np.float64]
 
 #: The contact sites whose poses :meth:`Plant.ground_truth` reports.
 CONTACT_SITES = (names.R_SOLE, names.L_SOLE, names.R_PALM, names.L_PALM)
+#: The free joint's linear velocity in ``qvel`` (world frame).
+_LINEAR = np.arange(3)
 
 
 class Status(enum.StrEnum):
@@ -118,9 +120,16 @@ class Plant:
         self._joints = description.joint_index(m)
         self._key = description.element_id(m, "keyframe", names.HALF_SITTING_KEY)
         self._sensors = ForceSensors.of(m)
-        self._imu = tuple(
+        quat, gyro, accel = (
             description.sensor_slice(m, n)
             for n in (names.IMU_QUAT, names.IMU_GYRO, names.IMU_ACCEL)
+        )
+        self._imu_index = np.r_[quat, gyro, accel]  # where the IMU's readings are in sensordata
+        n_quat, n_gyro = quat.stop - quat.start, gyro.stop - gyro.start
+        self._imu_parts = (
+            slice(0, n_quat),
+            slice(n_quat, n_quat + n_gyro),
+            slice(n_quat + n_gyro, None),
         )
         self._sites = np.array([description.site_id(m, s) for s in CONTACT_SITES], dtype=np.intp)
         self._is_robot_geom = np.zeros(m.ngeom, dtype=bool)
@@ -201,9 +210,9 @@ class Plant:
     def step(self, n: int = 1) -> Status:
         """Advance the physics by ``n`` time steps (none once a fault happened).
 
-        After every substep ``data.warning`` is read: any MuJoCo warning (bad
-        acceleration, full contact buffer, ...) ends the run as ``diverged``.
-        After the ``n`` substeps the fall criteria are checked.
+        After the ``n`` substeps ``data.warning`` is read: any MuJoCo warning
+        (bad acceleration, full contact buffer, ...) ends the run as
+        ``diverged``; otherwise the fall criteria are checked.
 
         Returns:
             The status after stepping.
@@ -212,16 +221,17 @@ class Plant:
             return self.status
         m, d = self.model, self.data
         self._wrenches = None  # the state moves on
+        sensordata = d.sensordata  # a view: MuJoCo updates it in place
         total = np.zeros(m.nsensordata) if self.force_average else None
         for k in range(n):
             if k == n - 1:
                 self._snapshot()
             mujoco.mj_step(m, d)
             if total is not None:
-                total += d.sensordata  # this substep's sensors (of its start state)
-            if self._warnings.any():
-                self._set_fault(Status.DIVERGED, self._warning_text())
-                return self.status
+                total += sensordata  # this substep's sensors (of its start state)
+        if self._warnings.any():
+            self._set_fault(Status.DIVERGED, self._warning_text())
+            return self.status
         if total is not None and n > 0:
             self._sensor_mean = total * (1.0 / n)
         self._check_fall()
@@ -311,8 +321,8 @@ class Plant:
 
         Every call returns fresh arrays (a controller may keep them).
         """
-        sd = self.data.sensordata
-        quat, gyro, accel = (np.array(sd[s]) for s in self._imu)
+        imu = self.data.sensordata.take(self._imu_index)
+        quat, gyro, accel = (imu[part] for part in self._imu_parts)
         force, torque = self._sensors.in_contact_frames(self.data, self._world_wrenches())
         wrenches = {name: Wrench(force[i], torque[i]) for i, name in enumerate(self._sensors.names)}
         return Measurements(
@@ -324,27 +334,22 @@ class Plant:
         )
 
     def ground_truth(self, with_contacts: bool = True) -> GroundTruth:
-        """Return the simulator's truth at the snapshot of :meth:`read`.
+        """Return the simulator's truth at the snapshot of :meth:`read` (fresh arrays).
 
         Args:
             with_contacts: Also list every robot-world contact.
         """
         d, base = self.data, self._base
-        force, torque = self._world_wrenches().copy()
-        sites, rotations = (
-            d.site_xpos.take(self._sites, axis=0),
-            d.site_xmat.take(self._sites, axis=0),
-        )
         return GroundTruth(
             t=self._t,
-            base_position=d.xpos[base].copy(),
-            base_quat=d.xquat[base].copy(),
-            base_linear_velocity=self._qvel[0:3].copy(),
-            com=d.subtree_com[base].copy(),
-            sites=dict(zip(CONTACT_SITES, sites, strict=True)),
-            site_rotations=dict(zip(CONTACT_SITES, rotations.reshape(-1, 3, 3), strict=True)),
-            wrenches={
-                name: Wrench(force[i], torque[i]) for i, name in enumerate(self._sensors.names)
-            },
+            base_position=d.xpos.take(base, axis=0),
+            base_quat=d.xquat.take(base, axis=0),
+            base_linear_velocity=self._qvel.take(_LINEAR),
+            com=d.subtree_com.take(base, axis=0),
+            site_names=CONTACT_SITES,
+            site_positions=d.site_xpos.take(self._sites, axis=0),
+            site_matrices=d.site_xmat.take(self._sites, axis=0).reshape(-1, 3, 3),
+            sensor_names=self._sensors.names,
+            sensor_wrenches=self._world_wrenches().copy(),
             contacts=robot_contacts(self.model, d, self._is_robot_geom) if with_contacts else (),
         )

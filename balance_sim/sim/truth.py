@@ -7,6 +7,7 @@ exerts on the robot (DESIGN.md).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import mujoco
 import numpy as np
@@ -42,17 +43,23 @@ class Contact:
 class GroundTruth:
     """The simulator's truth at time ``t``: for metrics and logs only.
 
+    The per-site and per-sensor values are arrays, one row per name (what a
+    loop records); :attr:`sites`, :attr:`site_rotations` and :attr:`wrenches`
+    give them by name.
+
     Attributes:
         t: Simulation time, s.
         base_position: Waist position, world, m.
         base_quat: Waist orientation (w, x, y, z).
         base_linear_velocity: Waist linear velocity, world, m/s.
         com: Centre of mass of the robot, world, m.
-        sites: Position of each contact site (sole, palm), world, m.
-        site_rotations: Rotation matrix (site to world) of each contact site.
-        wrenches: Each force sensor's reading in world axes, by sensor name:
-            the environment's wrench at the sensor's contact site, torque
-            about that site (what the measurements hold in the site's frame,
+        site_names: The contact sites (soles, palms), in the order of the rows below.
+        site_positions: Their positions, world, m, (k, 3).
+        site_matrices: Their rotation matrices (site to world), (k, 3, 3).
+        sensor_names: The force sensors, in the order of the rows below.
+        sensor_wrenches: Each force sensor's reading in world axes, (2, n, 3):
+            [0] the forces, N, [1] the torques about the sensor's contact
+            site, N m (what the measurements hold in the site's frame,
             rotated by the simulator's true rotation).
         contacts: Every robot-world contact (empty unless asked for).
     """
@@ -62,10 +69,28 @@ class GroundTruth:
     base_quat: NDArray[np.float64]
     base_linear_velocity: Vec3
     com: Vec3
-    sites: dict[str, Vec3] = field(default_factory=dict)
-    site_rotations: dict[str, NDArray[np.float64]] = field(default_factory=dict)
-    wrenches: dict[str, Wrench] = field(default_factory=dict)
+    site_names: tuple[str, ...] = ()
+    site_positions: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))
+    site_matrices: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3, 3)))
+    sensor_names: tuple[str, ...] = ()
+    sensor_wrenches: NDArray[np.float64] = field(default_factory=lambda: np.zeros((2, 0, 3)))
     contacts: tuple[Contact, ...] = ()
+
+    @cached_property
+    def sites(self) -> dict[str, Vec3]:
+        """Each contact site's position, world, m, by name."""
+        return dict(zip(self.site_names, self.site_positions, strict=True))
+
+    @cached_property
+    def site_rotations(self) -> dict[str, NDArray[np.float64]]:
+        """Each contact site's rotation matrix (site to world), by name."""
+        return dict(zip(self.site_names, self.site_matrices, strict=True))
+
+    @cached_property
+    def wrenches(self) -> dict[str, Wrench]:
+        """Each force sensor's reading in world axes (see :attr:`sensor_wrenches`), by name."""
+        forces, torques = self.sensor_wrenches
+        return {n: Wrench(forces[i], torques[i]) for i, n in enumerate(self.sensor_names)}
 
     def contact_force(self, robot_geom: str) -> Vec3:
         """Return the total force, N, world, that the world exerts on one robot geom."""

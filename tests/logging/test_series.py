@@ -84,3 +84,18 @@ def test_a_row_may_leave_signals_out_and_vectors_keep_their_shape():
     series.append(0.3, {"v": np.zeros(3)})
     assert len(series) == 4  # a refused row is not counted ...
     assert np.isnan(series["a"][3])  # ... and leaves no value behind
+
+
+def test_rows_are_written_in_blocks_and_a_bad_tuple_is_named_when_written():
+    from balance_sim.logging.series import BLOCK
+
+    series = RunSeries(capacity=4)
+    for i in range(BLOCK + 3):  # a block written, three rows kept
+        series.append(0.01 * i, {"x": float(i), "cop": (float(i), -float(i))})
+    assert len(series) == BLOCK + 3
+    np.testing.assert_array_equal(series["x"], np.arange(BLOCK + 3.0))
+    np.testing.assert_array_equal(series["cop"][:, 1], -np.arange(BLOCK + 3.0))
+    series.append(9.0, {"cop": (1.0, (2.0, 3.0))})  # two numbers, the second not a number
+    with pytest.raises(InputError, match=r"series 'cop' holds numbers or vectors of shape \(2,\)"):
+        series["x"]
+    assert len(series) == BLOCK + 3  # the rows since the last write are dropped
