@@ -200,9 +200,8 @@ class Plant:
                 f"joint targets must have shape ({len(names.JOINTS)},), got {t.shape}",
                 field="targets",
             )
-        finite = np.isfinite(t)
-        if not finite.all():
-            bad = ", ".join(names.JOINTS[i] for i in np.flatnonzero(~finite))
+        if not all(map(math.isfinite, t.tolist())):
+            bad = ", ".join(names.JOINTS[i] for i in np.flatnonzero(~np.isfinite(t)))
             self._set_fault(Status.DIVERGED, f"non-finite joint targets for {bad}")
             return
         self.data.ctrl[self._joints.actuator] = t
@@ -229,7 +228,7 @@ class Plant:
             mujoco.mj_step(m, d)
             if total is not None:
                 total += sensordata  # this substep's sensors (of its start state)
-        if self._warnings.any():
+        if any(self._warnings.tolist()):
             self._set_fault(Status.DIVERGED, self._warning_text())
             return self.status
         if total is not None and n > 0:
