@@ -23,7 +23,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from balance_sim.control.config import ControllerConfig
 from balance_sim.control.spec import ContactSpec, ControllerSpec, ForceProfile, WallSpec, WipeSpec
 from balance_sim.exceptions import InputError
-from balance_sim.sim.faults import Fault, check_fault_tables
+from balance_sim.sim.fault_tables import Fault, check_fault_tables
 from balance_sim.validation import load_toml, validate
 
 if TYPE_CHECKING:
@@ -128,7 +128,7 @@ class Scenario(_Strict):
             :class:`~balance_sim.control.config.ControllerConfig`.
         success: Success criteria: metric name -> allowed range.
         fault: Faults injected on purpose (``[[fault]]`` tables), see
-            :mod:`balance_sim.sim.faults`.
+            :mod:`balance_sim.sim.fault_tables`.
         stance: See :class:`StanceSpec`.
         wipe: See :class:`~balance_sim.control.spec.WipeSpec`; absent: the palm
             only pushes.
