@@ -8,6 +8,7 @@ robot module, pymanoid). The order below is the order of the joints in
 
 from __future__ import annotations
 
+from importlib.resources import files
 from pathlib import Path
 from typing import Final
 
@@ -67,6 +68,6 @@ IMU_QUAT: Final = "imu_quat"
 #: Keyframe of the half-sitting posture, standing on the floor.
 HALF_SITTING_KEY: Final = "half_sitting"
 
-MODEL_DIR: Final[Path] = Path(__file__).resolve().parents[2] / "models" / "hrp4_mjcf"
+MODEL_DIR: Final[Path] = Path(str(files("balance_sim"))) / "models" / "hrp4_mjcf"
 ROBOT_XML: Final[Path] = MODEL_DIR / "hrp4.xml"
 SCENE_XML: Final[Path] = MODEL_DIR / "scene.xml"

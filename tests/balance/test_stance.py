@@ -9,8 +9,9 @@ from doubles import STANCE_FOOT, STANCE_SLIDING_HAND
 from balance_sim.balance.contact import ContactMode
 from balance_sim.balance.stance import ContactSpec, load_stance
 from balance_sim.exceptions import InputError
+from balance_sim.scenario import SCENARIO_DIR
 
-STANCES = Path(__file__).resolve().parents[2] / "scenarios" / "stances"
+STANCES = SCENARIO_DIR / "stances"
 
 HEAD = "mass = 39.0\n"
 FOOT = STANCE_FOOT

@@ -107,7 +107,7 @@ def test_targets_are_checked_against_their_bounds():
 
 def test_a_scenario_with_faults_is_refused():
     with pytest.raises(InputError, match=r"replays a scenario without faults; this one has 1"):
-        closed_loop.load("scenarios/faults/push.toml")
+        closed_loop.load("faults/push")
 
 
 def test_profile_accounts_for_the_tick():

@@ -5,15 +5,15 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from balance_sim.bench.qp import bench_qp
 from balance_sim.cli import main
+from balance_sim.scenario import SCENARIO_DIR
 
-STANCES = Path(__file__).resolve().parents[2] / "scenarios" / "stances"
+STANCES = SCENARIO_DIR / "stances"
 MG = 39.0 * 9.81
 
 

@@ -18,6 +18,7 @@ from balance_sim.logging.scene_geoms import (
     geom_shapes,
     moving_bodies,
 )
+from balance_sim.robot import names
 
 # A small robot: a free-floating torso with a hinged arm, every drawable geom
 # type, one collision-only geom (group 3, not drawn), a material colour, and a
@@ -278,12 +279,8 @@ def test_blueprint_follows_the_groups_logged(tmp_path):
     assert "plots/qp" not in views.values()
 
 
-HRP4_SCENE = Path(__file__).resolve().parents[2] / "models" / "hrp4_mjcf" / "scene.xml"
-
-
-@pytest.mark.skipif(not HRP4_SCENE.exists(), reason="the HRP-4 model has not landed yet")
 def test_hrp4_scene_is_logged_geom_for_geom(tmp_path):
-    model = mujoco.MjModel.from_xml_path(str(HRP4_SCENE))
+    model = mujoco.MjModel.from_xml_path(str(names.SCENE_XML))
     path = tmp_path / "hrp4.rrd"
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)

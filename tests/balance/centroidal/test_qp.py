@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,8 +17,9 @@ from balance_sim.balance.stance import load_stance
 from balance_sim.balance.support_area import support_area
 from balance_sim.balance.wrench_cone import cone_rows_world
 from balance_sim.exceptions import InfeasibleError, InputError, SolverError
+from balance_sim.scenario import SCENARIO_DIR
 
-STANCES = Path(__file__).resolve().parents[3] / "scenarios" / "stances"
+STANCES = SCENARIO_DIR / "stances"
 
 
 def _assert_matches_reference(result, contacts, com_des, com_bounds=None, tol=1e-7):
