@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from balance_sim.exceptions import InputError
-from balance_sim.robot import description, names
+from balance_sim.robot import mjcf, names
 from balance_sim.sim.plant import Plant, Status
 from balance_sim.sim.scene import SceneConfig, build_model
 
@@ -101,7 +101,7 @@ def simulate_stand(duration: float, scene: SceneConfig | None = None) -> StandMe
         )
     model = build_model(scene)
     plant = Plant(model)
-    targets = description.half_sitting_targets(model)
+    targets = mjcf.half_sitting_targets(model)
     substeps = max(1, round(1.0 / (CONTROL_RATE_HZ * plant.timestep)))
     tick = substeps * plant.timestep
     n_ticks = round(duration / tick)
@@ -144,7 +144,7 @@ def simulate_stand(duration: float, scene: SceneConfig | None = None) -> StandMe
         fault=plant.fault,
         duration_s=float(plant.time),
         mass_kg=mass,
-        height_m=description.standing_height(model),
+        height_m=mjcf.standing_height(model),
         weight_N=weight,
         foot_force_sum_N=mean_force,
         foot_force_error=(mean_force - weight) / weight,

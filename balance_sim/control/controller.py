@@ -43,7 +43,7 @@ from balance_sim.control.spec import ControllerSpec
 from balance_sim.control.stance import stance_qpos
 from balance_sim.control.tasks.local_frame import FrameCommand
 from balance_sim.control.whole_body import WholeBodyIK
-from balance_sim.robot import description, names
+from balance_sim.robot import mjcf, names
 from balance_sim.robot.measurements import Measurements
 from balance_sim.robot.observer import GroundTruthSource, make_observer
 from balance_sim.robot.pinocchio_model import RobotModel
@@ -79,7 +79,7 @@ class PushWallController:
         self.config = spec.config
         self.dt = spec.control_period
         self.model = model
-        self.mass = description.robot_mass(model)
+        self.mass = mjcf.robot_mass(model)
         self.gravity = float(np.linalg.norm(model.opt.gravity))
         self.robot = RobotModel(names.ROBOT_XML)
         self.observer = make_observer(spec.observer, self.robot, ground_truth=ground_truth)
@@ -94,10 +94,10 @@ class PushWallController:
         self.ik = WholeBodyIK(model, self.config, self.dt, palm_site)
         # the initial joint command and the posture target: half-sitting, or
         # half-sitting with the feet apart (the plant starts there too)
-        self._initial_q = description.half_sitting_targets(model)
+        self._initial_q = mjcf.half_sitting_targets(model)
         if spec.feet_width is not None:
             qpos = stance_qpos(model, spec.feet_width)
-            self._initial_q = qpos[description.joint_index(model).qpos]
+            self._initial_q = qpos[mjcf.joint_index(model).qpos]
             self.ik.posture_task.set_target(qpos)
         ff = self.config.foot_force
         self.foot_force = FootForceDifference(

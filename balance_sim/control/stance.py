@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from balance_sim.exceptions import InputError
-from balance_sim.robot import description, names
+from balance_sim.robot import mjcf, names
 
 #: Residual of the soles' placement that counts as converged, m.
 STANCE_TOL = 1e-6
@@ -38,12 +38,12 @@ def stance_qpos(
         InputError: the IK cannot place the soles within 1 micrometre (out of
             the legs' reach, field ``stance.feet_width``).
     """
-    q0 = description.half_sitting_qpos(model)
+    q0 = mjcf.half_sitting_qpos(model)
     conf = mink.Configuration(model, q0)
     d = conf.data
     sole_tasks = {}
     for site, side in ((names.R_SOLE, -1.0), (names.L_SOLE, 1.0)):
-        sid = description.site_id(model, site)
+        sid = mjcf.site_id(model, site)
         p = np.array(d.site_xpos[sid])
         p[1] = side * 0.5 * feet_width
         rot = np.array(d.site_xmat[sid]).reshape(3, 3)
@@ -51,7 +51,7 @@ def stance_qpos(
         task.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(rot), p))
         sole_tasks[site] = task
     base = names.BASE_BODY
-    bid = description.body_id(model, base)
+    bid = mjcf.body_id(model, base)
     waist = mink.FrameTask(base, "body", position_cost=[10.0, 10.0, 0.0], orientation_cost=100.0)
     waist.set_target(
         mink.SE3.from_rotation_and_translation(

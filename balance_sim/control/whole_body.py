@@ -41,7 +41,7 @@ from balance_sim.control.finite import all_finite
 from balance_sim.control.ik import IkBuilder, IkProblem, solve_ik
 from balance_sim.control.tasks.local_frame import FrameCommand, LocalFrameTask
 from balance_sim.jit import kernel
-from balance_sim.robot import description, names
+from balance_sim.robot import mjcf, names
 
 Vec = NDArray[np.float64]
 
@@ -89,7 +89,7 @@ class WholeBodyIK:
         c = config
         self.com_task = mink.ComTask(cost=c.com.weight, gain=task_gain(c.com.stiffness, dt))
         posture_cost = np.full(model.nv, c.posture.weight)
-        jidx = description.joint_index(model)
+        jidx = mjcf.joint_index(model)
         free_arm = names.LEFT_ARM if palm_site == names.R_PALM else names.RIGHT_ARM
         for j in free_arm:
             posture_cost[jidx.dof[names.JOINTS.index(j)]] = c.posture.free_arm_weight
@@ -97,7 +97,7 @@ class WholeBodyIK:
         self.posture_task = mink.PostureTask(
             model, cost=posture_cost, gain=max(1e-6, task_gain(c.posture.stiffness, dt))
         )
-        self.posture_task.set_target(description.half_sitting_qpos(model))
+        self.posture_task.set_target(mjcf.half_sitting_qpos(model))
         feet_gain = task_gain(c.feet.stiffness, dt)
         self.feet = {
             s: LocalFrameTask(
@@ -133,7 +133,7 @@ class WholeBodyIK:
         self._lo, self._hi = model.jnt_range[jnt, 0].copy(), model.jnt_range[jnt, 1].copy()
         self._qpos = np.zeros(model.nq)
         self._own_started = False
-        self.q_cmd = description.half_sitting_targets(model).copy()
+        self.q_cmd = mjcf.half_sitting_targets(model).copy()
 
     def reset(self, q_cmd: Vec) -> None:
         """Set the joint command (the targets the servos have at the start), rad."""

@@ -1,212 +1,95 @@
-"""Load the HRP-4-class MJCF model and look up its elements by name.
+"""A robot description: everything the testbed needs to know about one humanoid.
 
-Every lookup that can miss raises :class:`~balance_sim.exceptions.ModelError`
-listing the names that do exist, so a typo in a scenario or a model that lacks
-a site fails with a message that says what to write instead.
+A :class:`RobotDescription` maps the testbed's *logical* names to a model's own
+names, so that nothing outside the description names a model's joint, body,
+site or sensor:
+
+- contact sites ``r_sole``, ``l_sole``, ``r_palm``, ``l_palm``: each site
+  frame is the paper's contact frame (z the contact normal into the robot,
+  x the pad's length direction; sole x forward), on the pad's contact face;
+- one six-axis force/torque sensor per contact site (MuJoCo sensors
+  ``PREFIX_force`` and ``PREFIX_torque``, measured at a site of the sensor's
+  own, in that site's frame);
+- the IMU (a site with gyro, accelerometer and frame-orientation sensors);
+- the floating base body and the torso body;
+- the actuated joints in ``qpos[7:]`` / ``ctrl`` order, and each palm's arm;
+- the standing keyframe: feet flat on the floor (z = 0), the midpoint of the
+  sole sites at the world origin, x forward.
+
+The scene (robot, floor, wall and the simulation options) comes from
+:attr:`RobotDescription.scene_spec`; the robot alone, for the controller's
+pinocchio model, from :attr:`RobotDescription.robot_mjcf`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Final
 
 import mujoco
-import numpy as np
-from numpy.typing import NDArray
 
-from balance_sim.exceptions import InputError, ModelError
-from balance_sim.robot import names
-
-_KINDS: dict[str, mujoco.mjtObj] = {
-    "body": mujoco.mjtObj.mjOBJ_BODY,
-    "joint": mujoco.mjtObj.mjOBJ_JOINT,
-    "geom": mujoco.mjtObj.mjOBJ_GEOM,
-    "site": mujoco.mjtObj.mjOBJ_SITE,
-    "sensor": mujoco.mjtObj.mjOBJ_SENSOR,
-    "actuator": mujoco.mjtObj.mjOBJ_ACTUATOR,
-    "keyframe": mujoco.mjtObj.mjOBJ_KEY,
-}
-_COUNTS: dict[str, str] = {
-    "body": "nbody",
-    "joint": "njnt",
-    "geom": "ngeom",
-    "site": "nsite",
-    "sensor": "nsensor",
-    "actuator": "nu",
-    "keyframe": "nkey",
-}
-
-
-def load_model(path: Path | str = names.ROBOT_XML) -> mujoco.MjModel:
-    """Load an MJCF file.
-
-    Args:
-        path: The MJCF file; by default the robot alone (``hrp4.xml``). Use
-            :data:`balance_sim.robot.names.SCENE_XML` for robot + floor + wall, or
-            :func:`balance_sim.sim.scene.build_model` for a configured scene.
-
-    Returns:
-        The compiled model.
-
-    Raises:
-        InputError: The file does not exist or MuJoCo cannot compile it.
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise InputError("the model file does not exist", source=str(path))
-    try:
-        return mujoco.MjModel.from_xml_path(str(path))
-    except ValueError as exc:
-        raise InputError(f"MuJoCo cannot load the model: {exc}", source=str(path)) from exc
-
-
-def available_names(model: mujoco.MjModel, kind: str) -> list[str]:
-    """Return the names of every element of one kind ("body", "site", ...)."""
-    obj = _KINDS[kind]
-    count = int(getattr(model, _COUNTS[kind]))
-    found = (mujoco.mj_id2name(model, obj, i) for i in range(count))
-    return [n for n in found if n]
-
-
-def element_id(model: mujoco.MjModel, kind: str, name: str) -> int:
-    """Return the id of a named element.
-
-    Args:
-        model: The model.
-        kind: One of "body", "joint", "geom", "site", "sensor", "actuator",
-            "keyframe".
-        name: The element's name.
-
-    Raises:
-        ModelError: No element of that kind has that name (the message lists
-            the available names).
-    """
-    if kind not in _KINDS:
-        raise ModelError("element kind", kind, _KINDS)
-    i = mujoco.mj_name2id(model, _KINDS[kind], name)
-    if i < 0:
-        raise ModelError(kind, name, available_names(model, kind))
-    return int(i)
-
-
-def body_id(model: mujoco.MjModel, name: str) -> int:
-    """Return the id of a body (ModelError if absent)."""
-    return element_id(model, "body", name)
-
-
-def site_id(model: mujoco.MjModel, name: str) -> int:
-    """Return the id of a site (ModelError if absent)."""
-    return element_id(model, "site", name)
-
-
-def geom_id(model: mujoco.MjModel, name: str) -> int:
-    """Return the id of a geom (ModelError if absent)."""
-    return element_id(model, "geom", name)
-
-
-def sensor_slice(model: mujoco.MjModel, name: str) -> slice:
-    """Return where a sensor's values sit in ``data.sensordata``."""
-    i = element_id(model, "sensor", name)
-    adr = int(model.sensor_adr[i])
-    return slice(adr, adr + int(model.sensor_dim[i]))
+#: The logical contact sites a description maps; feet first, then palms.
+SOLES: Final[tuple[str, str]] = ("r_sole", "l_sole")
+PALMS: Final[tuple[str, str]] = ("r_palm", "l_palm")
+CONTACT_SITES: Final[tuple[str, ...]] = SOLES + PALMS
 
 
 @dataclass(frozen=True)
-class JointIndex:
-    """Where the robot's actuated joints sit in the MuJoCo arrays.
+class ImuNames:
+    """The IMU's site and its MuJoCo sensors (gyro, accelerometer, frame quaternion)."""
 
-    All arrays follow :data:`balance_sim.robot.names.JOINTS` order.
+    site: str
+    gyro: str
+    accel: str
+    quat: str
+
+
+@dataclass(frozen=True)
+class RobotDescription:
+    """One humanoid, as the plant, the controller and the observer see it.
 
     Attributes:
-        qpos: Indices into ``data.qpos``.
-        dof: Indices into ``data.qvel`` / ``data.qacc``.
-        actuator: Indices into ``data.ctrl``.
-        contiguous: True when ``qpos[7:]``, ``qvel[6:]`` and ``ctrl`` hold the
-            joints in order, so that slices can replace fancy indexing.
+        name: The name a scenario's ``[robot] model`` and ``--robot`` use.
+        joints: Actuated joints, in ``qpos[7:]`` and ``ctrl`` order.
+        base_body: The floating base body (carries the free joint and the IMU).
+        torso_body: The torso body (kept upright by the IK).
+        sites: Logical contact site -> the model's site name.
+        force_sensors: Logical contact site -> force/torque sensor prefix.
+        arms: Logical palm site -> the joints of that arm, shoulder to wrist.
+        imu: The IMU's names.
+        standing_key: Keyframe of the standing posture.
+        scene_spec: Returns a fresh MjSpec of the scene: the robot as body 1,
+            a world plane geom ``floor`` and a world box geom ``wall`` (see
+            :mod:`balance_sim.sim.scene`), and the simulation options.
+        robot_mjcf: Returns the path of an MJCF file of the robot alone (no
+            floor), as the controller's pinocchio model reads it; its
+            kinematics and inertias equal the scene's robot.
+        credit: Where the model comes from and its licence.
     """
 
-    qpos: NDArray[np.intp]
-    dof: NDArray[np.intp]
-    actuator: NDArray[np.intp]
-    contiguous: bool
+    name: str
+    joints: tuple[str, ...]
+    base_body: str
+    torso_body: str
+    sites: Mapping[str, str]
+    force_sensors: Mapping[str, str]
+    arms: Mapping[str, tuple[str, ...]]
+    imu: ImuNames
+    standing_key: str
+    scene_spec: Callable[[], mujoco.MjSpec] = field(repr=False)
+    robot_mjcf: Callable[[], Path] = field(repr=False)
+    credit: str = ""
 
+    def __post_init__(self) -> None:
+        for table in ("sites", "force_sensors"):
+            missing = set(CONTACT_SITES) - set(getattr(self, table))
+            if missing:
+                raise ValueError(f"{self.name}: {table} lacks {sorted(missing)}")
+        if set(self.arms) != set(PALMS):
+            raise ValueError(f"{self.name}: arms must map exactly {list(PALMS)}")
 
-def joint_index(model: mujoco.MjModel) -> JointIndex:
-    """Map :data:`~balance_sim.robot.names.JOINTS` to qpos, qvel and ctrl indices.
-
-    Raises:
-        ModelError: A joint or its actuator is missing.
-    """
-    jids = [element_id(model, "joint", n) for n in names.JOINTS]
-    qpos = np.array([model.jnt_qposadr[j] for j in jids], dtype=np.intp)
-    dof = np.array([model.jnt_dofadr[j] for j in jids], dtype=np.intp)
-    act = np.empty(len(jids), dtype=np.intp)
-    for k, (j, jname) in enumerate(zip(jids, names.JOINTS, strict=True)):
-        matches = np.flatnonzero(
-            (model.actuator_trntype == mujoco.mjtTrn.mjTRN_JOINT)
-            & (model.actuator_trnid[:, 0] == j)
-        )
-        if matches.size != 1:
-            raise ModelError("actuator of joint", jname, available_names(model, "actuator"))
-        act[k] = matches[0]
-    n = len(jids)
-    contiguous = (
-        bool(np.array_equal(qpos, np.arange(7, 7 + n)))
-        and bool(np.array_equal(dof, np.arange(6, 6 + n)))
-        and bool(np.array_equal(act, np.arange(n)))
-    )
-    return JointIndex(qpos, dof, act, contiguous)
-
-
-def half_sitting_qpos(model: mujoco.MjModel) -> NDArray[np.float64]:
-    """Return a copy of the half-sitting keyframe's qpos (base on the floor)."""
-    k = element_id(model, "keyframe", names.HALF_SITTING_KEY)
-    return np.array(model.key_qpos[k], dtype=np.float64)
-
-
-def half_sitting_targets(model: mujoco.MjModel) -> NDArray[np.float64]:
-    """Return the half-sitting joint angles, rad, in JOINTS order."""
-    return half_sitting_qpos(model)[joint_index(model).qpos]
-
-
-def robot_mass(model: mujoco.MjModel) -> float:
-    """Return the robot's total mass, kg (the subtree of the base body)."""
-    return float(model.body_subtreemass[body_id(model, names.BASE_BODY)])
-
-
-def robot_geoms(model: mujoco.MjModel) -> NDArray[np.intp]:
-    """Return the ids of the geoms that belong to the robot (not to the world)."""
-    base = body_id(model, names.BASE_BODY)
-    bodies = [b for b in range(model.nbody) if _is_in_subtree(model, b, base)]
-    return np.flatnonzero(np.isin(model.geom_bodyid, bodies)).astype(np.intp)
-
-
-def _is_in_subtree(model: mujoco.MjModel, body: int, root: int) -> bool:
-    while body > 0:
-        if body == root:
-            return True
-        body = int(model.body_parentid[body])
-    return root == 0
-
-
-def standing_height(model: mujoco.MjModel) -> float:
-    """Return the robot's height, m, standing straight (every joint at 0).
-
-    The height is the distance from the lowest to the highest point of the
-    robot's geoms (their bounding boxes), i.e. from the soles to the top of the
-    head.
-    """
-    data = mujoco.MjData(model)
-    data.qpos[:] = model.qpos0
-    mujoco.mj_kinematics(model, data)
-    tops = []
-    bottoms = []
-    for g in robot_geoms(model):
-        center = model.geom_aabb[g, :3]
-        half = model.geom_aabb[g, 3:]
-        rot = data.geom_xmat[g].reshape(3, 3)
-        z = data.geom_xpos[g, 2] + rot[2] @ center
-        extent = np.abs(rot[2]) @ half
-        tops.append(z + extent)
-        bottoms.append(z - extent)
-    return float(max(tops) - min(bottoms))
+    def site(self, logical: str) -> str:
+        """Return the model's site name for a logical contact site."""
+        return self.sites[logical]

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from balance_sim.balance.wrench import Wrench
 from balance_sim.exceptions import InputError
-from balance_sim.robot import description, names
+from balance_sim.robot import mjcf, names
 from balance_sim.robot.measurements import ImuReading, Measurements
 from balance_sim.sim.fault_tables import (
     IMU,
@@ -111,8 +111,8 @@ class FaultInjector:
                 for body in f.add_mass:
                     self._body(body, f"fault[{i}].add_mass.{body}")
         self._geom = {
-            "wall": description.geom_id(m, WALL_GEOM) if WALL_GEOM in self._geoms() else -1,
-            "floor": description.geom_id(m, FLOOR_GEOM),
+            "wall": mjcf.geom_id(m, WALL_GEOM) if WALL_GEOM in self._geoms() else -1,
+            "floor": mjcf.geom_id(m, FLOOR_GEOM),
         }
         # what filter() looks at: the sensor faults, in their order
         self._sensor_faults = tuple(
@@ -142,7 +142,7 @@ class FaultInjector:
     # ------------------------------------------------------------ lookups
     def _robot_bodies(self) -> dict[str, int]:
         m = self.plant.model
-        base = description.body_id(m, names.BASE_BODY)
+        base = mjcf.body_id(m, names.BASE_BODY)
         out = {}
         for b in range(m.nbody):
             # robot bodies: the base's subtree
@@ -156,7 +156,7 @@ class FaultInjector:
         return out
 
     def _geoms(self) -> list[str]:
-        return description.available_names(self.plant.model, "geom")
+        return mjcf.available_names(self.plant.model, "geom")
 
     def _body(self, name: str, field: str) -> int:
         if name not in self._bodies:

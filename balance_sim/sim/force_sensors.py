@@ -24,7 +24,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from balance_sim.robot import description, names
+from balance_sim.robot import mjcf, names
 
 #: The contact site of each force sensor.
 _CONTACT_SITE: dict[str, str] = {
@@ -68,14 +68,14 @@ class ForceSensors:
         force, torque, sensor_site, contact_site, link, weight = [], [], [], [], [], []
         gravity = np.array(model.opt.gravity, dtype=np.float64)
         for name in names.FORCE_SENSORS:
-            f = description.sensor_slice(model, f"{name}_force")
-            t = description.sensor_slice(model, f"{name}_torque")
-            site = int(model.sensor_objid[description.element_id(model, "sensor", f"{name}_force")])
+            f = mjcf.sensor_slice(model, f"{name}_force")
+            t = mjcf.sensor_slice(model, f"{name}_torque")
+            site = int(model.sensor_objid[mjcf.element_id(model, "sensor", f"{name}_force")])
             body = int(model.site_bodyid[site])
             force.append(np.arange(f.start, f.stop))
             torque.append(np.arange(t.start, t.stop))
             sensor_site.append(site)
-            contact_site.append(description.site_id(model, _CONTACT_SITE[name]))
+            contact_site.append(mjcf.site_id(model, _CONTACT_SITE[name]))
             link.append(body)
             weight.append(float(model.body_subtreemass[body]) * gravity)
         return cls(

@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 
 from balance_sim.balance.wrench import Wrench
 from balance_sim.exceptions import InputError
-from balance_sim.robot import description, names
+from balance_sim.robot import mjcf, names
 from balance_sim.robot.measurements import ImuReading, Measurements
 from balance_sim.sim.force_sensors import ForceSensors
 from balance_sim.sim.scene import SceneConfig, build_model
@@ -114,15 +114,14 @@ class Plant:
         self.fall = fall or FallCriteria()
         self.force_average = bool(force_average)
         m = self.model
-        self._base = description.body_id(m, names.BASE_BODY)
+        self._base = mjcf.body_id(m, names.BASE_BODY)
         if m.jnt_type[m.body_jntadr[self._base]] != mujoco.mjtJoint.mjJNT_FREE:
             raise InputError("the base body must carry a free joint", field=names.BASE_BODY)
-        self._joints = description.joint_index(m)
-        self._key = description.element_id(m, "keyframe", names.HALF_SITTING_KEY)
+        self._joints = mjcf.joint_index(m)
+        self._key = mjcf.element_id(m, "keyframe", names.HALF_SITTING_KEY)
         self._sensors = ForceSensors.of(m)
         quat, gyro, accel = (
-            description.sensor_slice(m, n)
-            for n in (names.IMU_QUAT, names.IMU_GYRO, names.IMU_ACCEL)
+            mjcf.sensor_slice(m, n) for n in (names.IMU_QUAT, names.IMU_GYRO, names.IMU_ACCEL)
         )
         self._imu_index = np.r_[quat, gyro, accel]  # where the IMU's readings are in sensordata
         n_quat, n_gyro = quat.stop - quat.start, gyro.stop - gyro.start
@@ -131,10 +130,10 @@ class Plant:
             slice(n_quat, n_quat + n_gyro),
             slice(n_quat + n_gyro, None),
         )
-        self._sites = np.array([description.site_id(m, s) for s in CONTACT_SITES], dtype=np.intp)
+        self._sites = np.array([mjcf.site_id(m, s) for s in CONTACT_SITES], dtype=np.intp)
         self._is_robot_geom = np.zeros(m.ngeom, dtype=bool)
-        self._is_robot_geom[description.robot_geoms(m)] = True
-        self.mass = description.robot_mass(m)
+        self._is_robot_geom[mjcf.robot_geoms(m)] = True
+        self.mass = mjcf.robot_mass(m)
         self._warnings = self.data.warning.number  # MuJoCo's counters, a live view
         self.reset()
 
@@ -291,7 +290,7 @@ class Plant:
         tau = np.zeros(3) if torque is None else np.asarray(torque, dtype=np.float64)
         if f.shape != (3,) or tau.shape != (3,) or not np.isfinite(np.r_[f, tau]).all():
             raise InputError("push force and torque must be 3 finite numbers each", field="push")
-        b = description.body_id(self.model, body)
+        b = mjcf.body_id(self.model, body)
         if point is not None:
             # Moving the force from the point to the CoM adds (point - com) x f.
             tau = tau + np.cross(np.asarray(point, dtype=np.float64) - self.data.xipos[b], f)

@@ -14,7 +14,7 @@
 import numpy as np
 import pytest
 
-from balance_sim.robot import description, names
+from balance_sim.robot import mjcf, names
 from balance_sim.runner import run_scenario
 from balance_sim.scenario import SCENARIO_DIR, load_scenario
 
@@ -31,7 +31,7 @@ def run(stem, duration, **overrides):
     ticks = []
 
     def record(plant, meas, out):
-        waist = float(plant.data.xpos[description.body_id(plant.model, names.BASE_BODY), 2])
+        waist = float(plant.data.xpos[mjcf.body_id(plant.model, names.BASE_BODY), 2])
         ticks.append((meas.t, out.status.value, bool(np.all(np.isfinite(out.q_target))), waist))
 
     result = run_scenario(loaded, log=False, progress=False, on_tick=record)

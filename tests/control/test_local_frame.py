@@ -4,18 +4,18 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from balance_sim.control.tasks.local_frame import FrameCommand, LocalFrameTask
-from balance_sim.robot import description, names
+from balance_sim.robot import mjcf, names
 
 
 @pytest.fixture(scope="module")
 def model():
-    return description.load_model(names.ROBOT_XML)
+    return mjcf.load_model(names.ROBOT_XML)
 
 
 def test_local_frame_task_agrees_with_minks_frame_task(model):
     """mink's FrameTask in world axes: the same Jacobian at the target, error to first order."""
     conf = mink.Configuration(model)
-    conf.update(description.half_sitting_qpos(model))
+    conf.update(mjcf.half_sitting_qpos(model))
     ours = LocalFrameTask(model, "site", names.R_PALM, 1.0, 1.0, gain=0.5)
     ref = mink.FrameTask(names.R_PALM, "site", position_cost=1.0, orientation_cost=1.0)
     p, r = (np.array(a) for a in ours.pose(conf.data))
@@ -42,7 +42,7 @@ def test_the_jacobian_is_the_derivative_of_the_error_at_the_reference(model):
     (Away from it the Jacobian is the first-order one, as mink's FrameTask near its target.)
     """
     rng = np.random.default_rng(4)
-    q0 = description.half_sitting_qpos(model)
+    q0 = mjcf.half_sitting_qpos(model)
     conf = mink.Configuration(model, q0)
     for kind, name in (("site", names.R_PALM), ("body", names.TORSO_BODY)):
         task = LocalFrameTask(model, kind, name, 1.0, 1.0, gain=1.0)
@@ -63,7 +63,7 @@ def test_the_jacobian_is_the_derivative_of_the_error_at_the_reference(model):
 def test_a_fed_axis_moves_at_the_fed_velocity(model):
     """With only the palm task, one IK step moves a fed axis by twist * dt."""
     conf = mink.Configuration(model)
-    conf.update(description.half_sitting_qpos(model))
+    conf.update(mjcf.half_sitting_qpos(model))
     task = LocalFrameTask(model, "site", names.R_PALM, 10.0, 10.0, gain=0.2)
     p, r = (np.array(a) for a in task.pose(conf.data))
     cmd = FrameCommand.hold(p, r)
@@ -80,7 +80,7 @@ def test_a_fed_axis_moves_at_the_fed_velocity(model):
 def test_a_moving_reference_is_tracked_without_lag(model):
     """A reference moving at u, its velocity fed forward: the frame moves by u dt."""
     conf = mink.Configuration(model)
-    conf.update(description.half_sitting_qpos(model))
+    conf.update(mjcf.half_sitting_qpos(model))
     task = LocalFrameTask(model, "site", names.R_PALM, 10.0, 10.0, gain=0.2)
     p, r = (np.array(a) for a in task.pose(conf.data))
     cmd = FrameCommand.hold(p, r)  # on the reference now, which moves at 2 cm/s along local y

@@ -5,19 +5,19 @@ import pytest
 
 from balance_sim.control.stance import stance_qpos
 from balance_sim.exceptions import InputError
-from balance_sim.robot import description, names
+from balance_sim.robot import mjcf, names
 
 
 @pytest.fixture(scope="module")
 def model():
-    return description.load_model(names.ROBOT_XML)
+    return mjcf.load_model(names.ROBOT_XML)
 
 
 def test_soles_are_flat_on_the_floor_and_apart(model):
     d = mujoco.MjData(model)
-    d.qpos[:] = description.half_sitting_qpos(model)
+    d.qpos[:] = mjcf.half_sitting_qpos(model)
     mujoco.mj_forward(model, d)
-    ids = [description.site_id(model, s) for s in (names.R_SOLE, names.L_SOLE)]
+    ids = [mjcf.site_id(model, s) for s in (names.R_SOLE, names.L_SOLE)]
     z0 = [float(d.site_xpos[i][2]) for i in ids]
     d.qpos[:] = stance_qpos(model, 0.45)
     mujoco.mj_forward(model, d)
@@ -27,7 +27,7 @@ def test_soles_are_flat_on_the_floor_and_apart(model):
         assert d.site_xpos[i][2] == pytest.approx(z, abs=1e-6)
         assert d.site_xmat[i].reshape(3, 3)[2, 2] == pytest.approx(1.0, abs=1e-9)
     # the waist stays centred and upright
-    base = description.body_id(model, names.BASE_BODY)
+    base = mjcf.body_id(model, names.BASE_BODY)
     assert d.xpos[base][1] == pytest.approx(0.0, abs=1e-6)
     assert d.xmat[base].reshape(3, 3)[2, 2] == pytest.approx(1.0, abs=1e-6)
 

@@ -7,16 +7,16 @@ from balance_sim.control.config import ControllerConfig
 from balance_sim.control.ik import solve_ik
 from balance_sim.control.tasks.local_frame import FrameCommand
 from balance_sim.control.whole_body import WholeBodyIK
-from balance_sim.robot import description, names
+from balance_sim.robot import mjcf, names
 
 
 @pytest.fixture(scope="module")
 def model():
-    return description.load_model(names.ROBOT_XML)
+    return mjcf.load_model(names.ROBOT_XML)
 
 
 def _limits(model):
-    jidx = description.joint_index(model)
+    jidx = mjcf.joint_index(model)
     jnt = model.dof_jntid[np.asarray(jidx.dof)]
     return np.asarray(jidx.qpos), model.jnt_range[jnt, 0], model.jnt_range[jnt, 1]
 
@@ -25,7 +25,7 @@ def _random_case(ik, rng, near_pi=False):
     """A random configuration (some joints next to a limit) and random commands."""
     model = ik.model
     qidx, lo, hi = _limits(model)
-    qpos = description.half_sitting_qpos(model)
+    qpos = mjcf.half_sitting_qpos(model)
     qpos[:3] = rng.normal(0.0, 0.3, 3)
     qpos[3:7] = Rotation.from_rotvec(rng.normal(0.0, 0.3, 3)).as_quat(scalar_first=True)
     q = rng.uniform(lo + 0.02 * (hi - lo), hi - 0.02 * (hi - lo))
@@ -34,7 +34,7 @@ def _random_case(ik, rng, near_pi=False):
         q[j] = hi[j] - 1e-4 if rng.random() < 0.5 else lo[j] + 1e-4
     qpos[qidx] = q
     ik.load(qpos)
-    posture = description.half_sitting_qpos(model)
+    posture = mjcf.half_sitting_qpos(model)
     posture[qidx] += rng.normal(0.0, 0.1, len(q))
     ik.posture_task.set_target(posture)
 
@@ -161,8 +161,8 @@ def test_the_command_stays_within_its_bounds(model):
 
 def test_a_standing_robot_on_target_is_held_still(model):
     ik = WholeBodyIK(model, ControllerConfig(), 0.005)
-    ik.load(description.half_sitting_qpos(model))
-    q0 = description.half_sitting_targets(model)
+    ik.load(mjcf.half_sitting_qpos(model))
+    q0 = mjcf.half_sitting_targets(model)
     ik.reset(q0)
     feet = {s: FrameCommand.hold(*ik.frame_pose(ik.feet[s])) for s in ik.feet}
     palm = FrameCommand.hold(*ik.frame_pose(ik.palm))
@@ -175,7 +175,7 @@ def test_a_standing_robot_on_target_is_held_still(model):
 def test_the_com_target_velocity_is_fed_forward(model):
     """On target, a CoM reference moving at v moves the IK's CoM by about v dt in one tick."""
     ik = WholeBodyIK(model, ControllerConfig(), 0.005)
-    qpos = description.half_sitting_qpos(model)
+    qpos = mjcf.half_sitting_qpos(model)
     ik.load(qpos)
     feet = {s: FrameCommand.hold(*ik.frame_pose(ik.feet[s])) for s in ik.feet}
     palm = FrameCommand.hold(*ik.frame_pose(ik.palm))

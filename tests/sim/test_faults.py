@@ -5,7 +5,7 @@ import pytest
 from doubles import HoldPosture, standing_scenario
 
 from balance_sim.exceptions import InputError
-from balance_sim.robot import description, names
+from balance_sim.robot import mjcf, names
 from balance_sim.runner import run_scenario
 from balance_sim.scenario import SCENARIO_DIR, load_scenario
 from balance_sim.sim.faults import FaultInjector
@@ -150,7 +150,7 @@ def test_push_is_balanced_by_the_feet_while_it_lasts(tmp_path):
     )
     plant = make_plant()
     inj = FaultInjector.from_scenario(loaded.scenario, plant, loaded.source)
-    torso = description.body_id(plant.model, names.TORSO_BODY)
+    torso = mjcf.body_id(plant.model, names.TORSO_BODY)
     ticks = run_plant(plant, inj, 2.5)
     t = np.array([m.t for m, _ in ticks])
     fx = np.array([feet_force(m)[0] for m, _ in ticks])
@@ -176,7 +176,7 @@ def test_push_at_a_point_adds_the_moment(tmp_path):
     inj = FaultInjector.from_scenario(loaded.scenario, plant, loaded.source)
     inj.before_step(plant, 0.0)
     d = plant.data
-    b = description.body_id(plant.model, names.TORSO_BODY)
+    b = mjcf.body_id(plant.model, names.TORSO_BODY)
     p = d.xpos[b] + d.xmat[b].reshape(3, 3) @ np.array([0.1, 0.0, 0.2])
     np.testing.assert_allclose(d.xfrc_applied[b, :3], [0.0, 10.0, 0.0])
     np.testing.assert_allclose(d.xfrc_applied[b, 3:], np.cross(p - d.xipos[b], [0.0, 10.0, 0.0]))
@@ -284,7 +284,7 @@ def test_slippery_floor_lets_a_push_slide_the_feet(tmp_path):
         )
         plant = Plant(scene=SceneConfig(wall_distance=None, timestep=0.001))
         inj = FaultInjector.from_scenario(loaded.scenario, plant, loaded.source)
-        sole = description.site_id(plant.model, names.R_SOLE)
+        sole = mjcf.site_id(plant.model, names.R_SOLE)
         x0 = plant.data.site_xpos[sole].copy()
         run_plant(plant, inj, 0.5)
         return float(np.linalg.norm((plant.data.site_xpos[sole] - x0)[:2])), inj, plant
@@ -295,7 +295,7 @@ def test_slippery_floor_lets_a_push_slide_the_feet(tmp_path):
     )
     # 40 N against 0.05 x 39 kg x g = 19 N of friction: the feet slide
     assert dry < 1e-3 and wet > 0.01
-    floor = description.geom_id(plant.model, "floor")
+    floor = mjcf.geom_id(plant.model, "floor")
     assert plant.model.geom_friction[floor, 0] == 0.05
     assert any("friction of the floor: 1 -> 0.05" in e for _, e in inj.events)
 
@@ -333,14 +333,14 @@ def test_mass_error_is_seeded_bounded_and_changes_the_weight_on_the_feet(tmp_pat
     assert not np.array_equal(other.model.body_mass, plant.model.body_mass)
     assert plant.mass == pytest.approx(float(np.sum(plant.model.body_mass[robot])))
     # the controller's model (loaded from the file) keeps the nominal mass
-    nominal_mass = description.robot_mass(description.load_model(names.ROBOT_XML))
+    nominal_mass = mjcf.robot_mass(mjcf.load_model(names.ROBOT_XML))
     assert nominal_mass == pytest.approx(float(np.sum(nominal[robot])), rel=1e-9)
     assert "robot mass" in inj.events[0][1]
 
 
 def test_extra_torso_mass_is_carried_by_the_feet(tmp_path):
     plant, nominal, _, inj = masses(tmp_path, "add_mass = { torso = 1.0 }\n")
-    torso = description.body_id(plant.model, names.TORSO_BODY)
+    torso = mjcf.body_id(plant.model, names.TORSO_BODY)
     assert plant.model.body_mass[torso] == pytest.approx(nominal[torso] + 1.0)
     assert plant.model.body_subtreemass[1] == pytest.approx(plant.mass)  # mj_setConst ran
     ticks = run_plant(plant, inj, 1.0)
@@ -456,7 +456,7 @@ def test_nan_on_the_hand_sensor_is_detected_within_one_tick_and_the_robot_stands
     ticks = []
 
     def record(plant, meas, out):
-        waist = float(plant.data.xpos[description.body_id(plant.model, names.BASE_BODY), 2])
+        waist = float(plant.data.xpos[mjcf.body_id(plant.model, names.BASE_BODY), 2])
         ticks.append((meas.t, out.status.value, bool(np.all(np.isfinite(out.q_target))), waist))
 
     result = run_scenario(loaded, log=False, progress=False, on_tick=record)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from balance_sim.exceptions import InputError
-from balance_sim.robot import description, names
+from balance_sim.robot import mjcf, names
 from balance_sim.sim.plant import Plant, Status
 from balance_sim.sim.scene import SceneConfig, build_model
 
@@ -27,11 +27,11 @@ def plant() -> Plant:
 def test_reset_reads_half_sitting(plant):
     meas = plant.read()
     assert meas.t == 0.0
-    np.testing.assert_array_equal(meas.q, description.half_sitting_targets(plant.model))
+    np.testing.assert_array_equal(meas.q, mjcf.half_sitting_targets(plant.model))
     np.testing.assert_array_equal(meas.qdot, np.zeros(len(J)))
     np.testing.assert_array_equal(plant.joint_targets, meas.q)
     truth = plant.ground_truth()
-    np.testing.assert_allclose(truth.base_position, description.half_sitting_qpos(plant.model)[:3])
+    np.testing.assert_allclose(truth.base_position, mjcf.half_sitting_qpos(plant.model)[:3])
     # The IMU is aligned with the waist.
     np.testing.assert_allclose(meas.imu.orientation, truth.base_quat, atol=1e-12)
 
@@ -52,7 +52,7 @@ def test_readings_are_one_snapshot(plant):
     data.qpos[7:] = meas.q
     mujoco.mj_kinematics(plant.model, data)
     for site, position in truth.sites.items():
-        sid = description.site_id(plant.model, site)
+        sid = mjcf.site_id(plant.model, site)
         np.testing.assert_allclose(data.site_xpos[sid], position, atol=1e-12)
         rotation = data.site_xmat[sid].reshape(3, 3)
         np.testing.assert_allclose(rotation, truth.site_rotations[site], atol=1e-12)
@@ -104,7 +104,7 @@ def test_standing_foot_wrenches_are_the_ground_reactions(plant):
 
 def arm_forward_qpos(model: mujoco.MjModel) -> np.ndarray:
     """Half-sitting with the right arm straight forward, the palm pad facing +x."""
-    q = description.half_sitting_qpos(model)
+    q = mjcf.half_sitting_qpos(model)
     # The torso leans by CHEST_P (8 deg): lift the arm by as much more.
     chest = q[7 + J.index("CHEST_P")]
     q[7 + J.index("R_SHOULDER_P")] = -math.pi / 2 - chest
@@ -229,7 +229,7 @@ def test_a_hard_push_is_a_fall(plant):
 
 def test_same_inputs_same_trajectory():
     a, b = Plant(), Plant()
-    targets = description.half_sitting_targets(a.model)
+    targets = mjcf.half_sitting_targets(a.model)
     targets[J.index("R_SHOULDER_P")] -= 0.3
     for p in (a, b):
         p.apply(targets)
@@ -264,8 +264,8 @@ def test_imu_reads_the_waists_motion():
     the IMU site's acceleration minus gravity, both in the waist's frame."""
     plant = Plant(scene=SceneConfig(wall_distance=None, timestep=0.001))
     m = plant.model
-    imu = description.site_id(m, names.IMU_SITE)
-    assert m.site_bodyid[imu] == description.body_id(m, names.BASE_BODY)
+    imu = mjcf.site_id(m, names.IMU_SITE)
+    assert m.site_bodyid[imu] == mjcf.body_id(m, names.BASE_BODY)
     offset = m.site_pos[imu]  # in the waist's frame (the IMU is aligned with the waist)
     q0 = plant.joint_targets
     hips = [J.index("R_HIP_P"), J.index("L_HIP_P")]

@@ -5,12 +5,12 @@ import numpy as np
 import pytest
 
 from balance_sim.exceptions import InputError
-from balance_sim.robot import description, names
+from balance_sim.robot import mjcf, names
 from balance_sim.sim.scene import SceneConfig, build_model
 
 
 def wall_face_x(model: mujoco.MjModel) -> float:
-    g = description.geom_id(model, "wall")
+    g = mjcf.geom_id(model, "wall")
     return float(model.geom_pos[g, 0] - model.geom_size[g, 0])
 
 
@@ -18,7 +18,7 @@ def wall_face_x(model: mujoco.MjModel) -> float:
 def test_wall_face_is_where_the_config_says(distance):
     model = build_model(SceneConfig(wall_distance=distance))
     assert wall_face_x(model) == pytest.approx(distance, abs=1e-12)
-    g = description.geom_id(model, "wall")
+    g = mjcf.geom_id(model, "wall")
     # Vertical wall facing the robot: axis-aligned box, reaching the floor.
     np.testing.assert_allclose(model.geom_quat[g], [1, 0, 0, 0])
     assert model.geom_pos[g, 2] - model.geom_size[g, 2] == pytest.approx(0.0)
@@ -34,7 +34,7 @@ def test_no_wall():
 def test_frictions_and_stiffness_reach_the_contacts():
     cfg = SceneConfig(floor_friction=0.7, wall_friction=0.25, floor_timeconst=0.006)
     model = build_model(cfg)
-    assert model.geom_friction[description.geom_id(model, "wall"), 0] == 0.25
+    assert model.geom_friction[mjcf.geom_id(model, "wall"), 0] == 0.25
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, 0)
     mujoco.mj_forward(model, data)
@@ -54,7 +54,7 @@ def test_options_that_keep_the_soles_still():
     assert model.opt.impratio == pytest.approx(100.0)
     assert model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_AUTORESET
     # The floor is stiffer than MuJoCo's default contact (0.02 s).
-    assert model.geom_solref[description.geom_id(model, "floor"), 0] == pytest.approx(0.005)
+    assert model.geom_solref[mjcf.geom_id(model, "floor"), 0] == pytest.approx(0.005)
 
 
 @pytest.mark.parametrize(

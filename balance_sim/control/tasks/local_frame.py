@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 
 from balance_sim.control.rotations import rotation_log
 from balance_sim.jit import kernel
-from balance_sim.robot import description
+from balance_sim.robot import mjcf
 
 Vec = NDArray[np.float64]
 
@@ -86,9 +86,7 @@ class LocalFrameTask(mink.Task):
         super().__init__(cost=cost, gain=gain)
         self.kind = kind
         self.name = name
-        self.id = (
-            description.site_id(model, name) if kind == "site" else description.body_id(model, name)
-        )
+        self.id = mjcf.site_id(model, name) if kind == "site" else mjcf.body_id(model, name)
         self.command = FrameCommand.hold(np.zeros(3), np.eye(3))
         self.dt = 1.0
         self._scale = 1.0 / gain
