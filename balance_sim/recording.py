@@ -40,7 +40,7 @@ from numpy.typing import NDArray
 
 from balance_sim.control.interface import ControlOutput
 from balance_sim.logging.series import RunSeries
-from balance_sim.robot import names
+from balance_sim.robot.description import SOLES
 from balance_sim.robot.measurements import Measurements
 from balance_sim.sim.truth import GroundTruth
 
@@ -69,11 +69,8 @@ COLUMNS = (
 #: Below this vertical force a sole's centre of pressure is undefined, N.
 COP_MIN_FZ_N = 1.0
 
-#: The two soles: series prefix, site, force sensor.
-_SOLES = (
-    ("rf", names.R_SOLE, names.RIGHT_FOOT_SENSOR),
-    ("lf", names.L_SOLE, names.LEFT_FOOT_SENSOR),
-)
+#: The two soles: series prefix, site (its force sensor's key too).
+_SOLES = (("rf", SOLES[0]), ("lf", SOLES[1]))
 
 
 def tilt_deg(cos_z: float) -> float:
@@ -111,6 +108,8 @@ class TickRecorder:
         start: The ground truth at the start of the run (the soles' start).
         peak_force: The force profile's peak, N: the support area seen while
             the hand's target is at it is kept as "CSA at peak force".
+        palm_site: The hand contact's site (``palm_gt`` and the measured
+            hand force).
 
     Attributes:
         series: The recorded columns.
@@ -122,18 +121,26 @@ class TickRecorder:
         soles: Each sole site's position at the start, world, m.
     """
 
-    def __init__(self, capacity: int, meta: dict[str, str], start: GroundTruth, peak_force: float):
+    def __init__(
+        self,
+        capacity: int,
+        meta: dict[str, str],
+        start: GroundTruth,
+        peak_force: float,
+        palm_site: str,
+    ):
         self.series = RunSeries(capacity=max(1, capacity), meta=meta)
         self.phases: list[str] = []
         self.support_areas: dict[str, NDArray[np.float64]] = {}
-        self.soles = {site: start.sites[site] for _, site, _ in _SOLES}
+        self.soles = {site: start.sites[site] for _, site in _SOLES}
         self._phase_index: dict[str, float] = {}
         self._peak_force = peak_force
         site = {name: i for i, name in enumerate(start.site_names)}
         sensor = {name: i for i, name in enumerate(start.sensor_names)}
         # rows of the truth's arrays: (prefix, site, sensor) of each sole, the palm
-        self._soles = [(prefix, site[s], sensor[f]) for prefix, s, f in _SOLES]
-        self._palm = site[names.R_PALM]
+        self._soles = [(prefix, site[s], sensor[s]) for prefix, s in _SOLES]
+        self._palm_site = palm_site
+        self._palm = site[palm_site]
         self._start = start.site_positions.tolist()
 
     def record(
@@ -165,7 +172,7 @@ class TickRecorder:
                 self.support_areas["CSA at peak force"] = np.array(area)
         hand = tel.hand_force_measured
         if seen is not measured:
-            hand = float(measured.wrenches[names.RIGHT_HAND_SENSOR].force[2])
+            hand = float(measured.wrenches[self._palm_site].force[2])
         positions = truth.site_positions.tolist()
         cos_z = truth.site_matrices[:, 2, 2].tolist()
         forces, torques = truth.sensor_wrenches.tolist()

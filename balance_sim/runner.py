@@ -30,9 +30,10 @@ from balance_sim.logging.rerun_log import open_logger
 from balance_sim.logging.run_logger import RunLogger
 from balance_sim.outputs import RunResult, staged_output, write_run_outputs
 from balance_sim.recording import TickRecorder
-from balance_sim.robot import names
+from balance_sim.robot.description import PALMS, SOLES
 from balance_sim.robot.measurements import Measurements
 from balance_sim.robot.observer import GroundTruthSource
+from balance_sim.robot.robots import get_robot
 from balance_sim.scenario import LoadedScenario, Scenario, build_controller
 from balance_sim.sim.faults import FaultInjector
 from balance_sim.sim.plant import Plant, Status
@@ -67,13 +68,14 @@ def scene_config(scenario: Scenario) -> SceneConfig:
 def build_plant(scenario: Scenario) -> Plant:
     """Return the scenario's plant in its initial state (its stance, when it sets one)."""
     plant = Plant(
+        get_robot(scenario.robot.model),
         scene=scene_config(scenario),
         force_average=scenario.robot.force_sensor_filter != "none",
     )
     if scenario.stance.feet_width is not None:
         from balance_sim.control.stance import stance_qpos
 
-        plant.reset(stance_qpos(plant.model, scenario.stance.feet_width))
+        plant.reset(stance_qpos(plant.model, plant.robot, scenario.stance.feet_width))
     return plant
 
 
@@ -131,10 +133,11 @@ def _run_loop(
 ) -> RunResult:
     n_ticks = round(sc.sim_duration / sc.control_period)
     start = plant.ground_truth(with_contacts=False)
-    recorder = TickRecorder(
-        n_ticks, {"scenario": sc.name, "controller": kind}, start, sc.force.target
-    )
     contact_sites = {c.name: str(c.site) for c in sc.contact}
+    palm_site = next((s for s in contact_sites.values() if s in PALMS), PALMS[0])
+    recorder = TickRecorder(
+        n_ticks, {"scenario": sc.name, "controller": kind}, start, sc.force.target, palm_site
+    )
     wipe_path = _wipe_path(sc)
     if wipe_path is not None:
         logger.log_wall_path(wipe_path.points_3d(sc.scene.wall_distance))
@@ -226,12 +229,8 @@ def _log_tick(
     tel = out.telemetry
     logger.set_time(truth.t)
     logger.log_bodies(plant.data)
-    for sensor, site in (
-        (names.RIGHT_FOOT_SENSOR, names.R_SOLE),
-        (names.LEFT_FOOT_SENSOR, names.L_SOLE),
-        (names.RIGHT_HAND_SENSOR, names.R_PALM),
-    ):
-        logger.log_wrench(site, truth.sites[site], truth.wrenches[sensor].force, "measured")
+    for site in dict.fromkeys(contact_sites.values()):  # every contact's site, once
+        logger.log_wrench(site, truth.sites[site], truth.wrenches[site].force, "measured")
     for name, w in tel.wrench_targets.items():
         target_site = contact_sites.get(name)
         if target_site is not None:
@@ -240,8 +239,8 @@ def _log_tick(
     if tel.support_area is not None and len(tel.support_area):
         logger.log_support_area(tel.support_area)
     feet_fz = {
-        "feet_fz/left": float(truth.wrenches[names.LEFT_FOOT_SENSOR].force[2]),
-        "feet_fz/right": float(truth.wrenches[names.RIGHT_FOOT_SENSOR].force[2]),
+        "feet_fz/left": float(truth.wrenches[SOLES[1]].force[2]),
+        "feet_fz/right": float(truth.wrenches[SOLES[0]].force[2]),
     }
     logger.log_scalars(
         {
@@ -263,7 +262,9 @@ def _log_tick(
                 "com_y/target": float(tel.com_target[1]),
             }
         )
-    logger.log_hand(truth.sites[names.R_PALM])
+    for site in contact_sites.values():
+        if site not in SOLES:
+            logger.log_hand(truth.sites[site])
     for text in tel.events:
         logger.log_event(text, "WARN" if "fault" in text or "infeasible" in text else "INFO")
 

@@ -19,11 +19,12 @@ from importlib.resources import files
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from balance_sim.control.config import ControllerConfig
 from balance_sim.control.spec import ContactSpec, ControllerSpec, ForceProfile, WallSpec, WipeSpec
 from balance_sim.exceptions import InputError
+from balance_sim.robot.robots import DEFAULT_ROBOT, ROBOT_NAMES, get_robot
 from balance_sim.sim.fault_tables import Fault, check_fault_tables
 from balance_sim.validation import load_toml, validate
 
@@ -47,7 +48,7 @@ class RobotSpec(_Strict):
     """The robot and how the controller estimates its state.
 
     Attributes:
-        model: Robot model; "hrp4" is models/hrp4_mjcf.
+        model: The robot, by name (:data:`balance_sim.robot.robots.ROBOT_NAMES`).
         observer: "kinematic-inertial" (IMU + stance soles, as mc_rtc) or
             "ground-truth" (the simulator's state; for debugging only).
         force_sensor_filter: What the force/torque sensors report each
@@ -57,9 +58,16 @@ class RobotSpec(_Strict):
             "none", the instantaneous value at the tick.
     """
 
-    model: Literal["hrp4"] = "hrp4"
+    model: str = DEFAULT_ROBOT
     observer: Literal["kinematic-inertial", "ground-truth"] = "kinematic-inertial"
     force_sensor_filter: Literal["tick-mean", "none"] = "tick-mean"
+
+    @field_validator("model")
+    @classmethod
+    def _known_robot(cls, name: str) -> str:
+        if name not in ROBOT_NAMES:
+            raise ValueError(f"unknown robot {name!r}; allowed: {', '.join(ROBOT_NAMES)}")
+        return name
 
 
 class SceneSpec(_Strict):
@@ -241,6 +249,7 @@ def controller_spec(loaded: LoadedScenario) -> ControllerSpec:
     """
     sc = loaded.scenario
     return ControllerSpec(
+        robot=get_robot(sc.robot.model),
         contacts=tuple(sc.contact),
         force=sc.force,
         wall=WallSpec(sc.scene.wall_distance, sc.scene.palm_height, sc.scene.palm_lateral),

@@ -16,7 +16,9 @@ from typing import Any
 import numpy as np
 
 from balance_sim.exceptions import InputError
-from balance_sim.robot import mjcf, names
+from balance_sim.robot import mjcf
+from balance_sim.robot.description import SOLES
+from balance_sim.robot.robots import DEFAULT_ROBOT, get_robot
 from balance_sim.sim.plant import Plant, Status
 from balance_sim.sim.scene import SceneConfig, build_model
 
@@ -82,13 +84,16 @@ class StandMetrics:
         return out
 
 
-def simulate_stand(duration: float, scene: SceneConfig | None = None) -> StandMetrics:
-    """Hold half-sitting for ``duration`` seconds and measure the run.
+def simulate_stand(
+    duration: float, scene: SceneConfig | None = None, robot: str = DEFAULT_ROBOT
+) -> StandMetrics:
+    """Hold the standing keyframe for ``duration`` seconds and measure the run.
 
     Args:
         duration: Simulated time, s (at least 1 s: the force sum is averaged
             over the last second, drift and slip are measured after 0.5 s).
         scene: Scene settings; the defaults if None.
+        robot: The robot's name (see :mod:`balance_sim.robot.robots`).
 
     Returns:
         The metrics of the run.
@@ -99,15 +104,16 @@ def simulate_stand(duration: float, scene: SceneConfig | None = None) -> StandMe
             f"got {duration!r}",
             field="--duration",
         )
-    model = build_model(scene)
-    plant = Plant(model)
-    targets = mjcf.half_sitting_targets(model)
+    description = get_robot(robot)
+    model = build_model(description, scene)
+    plant = Plant(description, model)
+    targets = mjcf.standing_targets(model, description)
     substeps = max(1, round(1.0 / (CONTROL_RATE_HZ * plant.timestep)))
     tick = substeps * plant.timestep
     n_ticks = round(duration / tick)
     settle_tick = round(SETTLE_S / tick)
     window = max(1, round(FORCE_WINDOW_S / tick))
-    sole_sites = (names.R_SOLE, names.L_SOLE)
+    sole_sites = SOLES
 
     force_sum = np.full(n_ticks, np.nan)
     base_ref = np.zeros(3)
@@ -120,10 +126,7 @@ def simulate_stand(duration: float, scene: SceneConfig | None = None) -> StandMe
         if plant.step(substeps) is not Status.OK:
             break
         meas = plant.read()
-        force_sum[k] = (
-            meas.wrenches[names.RIGHT_FOOT_SENSOR].force[2]
-            + meas.wrenches[names.LEFT_FOOT_SENSOR].force[2]
-        )
+        force_sum[k] = meas.wrenches[SOLES[0]].force[2] + meas.wrenches[SOLES[1]].force[2]
         truth = plant.ground_truth(with_contacts=False)
         soles = np.array([truth.sites[s] for s in sole_sites])
         if k == settle_tick:
@@ -144,7 +147,7 @@ def simulate_stand(duration: float, scene: SceneConfig | None = None) -> StandMe
         fault=plant.fault,
         duration_s=float(plant.time),
         mass_kg=mass,
-        height_m=mjcf.standing_height(model),
+        height_m=mjcf.standing_height(model, description),
         weight_N=weight,
         foot_force_sum_N=mean_force,
         foot_force_error=(mean_force - weight) / weight,

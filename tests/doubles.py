@@ -1,7 +1,6 @@
 """Test doubles and scenario texts shared by the tests (on pytest's pythonpath)."""
 
 from balance_sim.control.interface import ControlOutput, Telemetry
-from balance_sim.robot import names
 
 #: Both soles as fixed contacts, the model's sole size, the authors' foot friction.
 FEET = """
@@ -69,7 +68,7 @@ class HoldPosture:
         if self.fail_at is not None and t >= self.fail_at:
             raise RuntimeError("boom")
         self.seen.append(measurements)
-        f_n = float(measurements.wrenches[names.RIGHT_HAND_SENSOR].force[2])
+        f_n = float(measurements.wrenches["r_palm"].force[2])
         return ControlOutput(
             self.q0.copy(), telemetry=Telemetry(phase="stand", hand_force_measured=f_n)
         )

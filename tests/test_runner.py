@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 from doubles import HoldFactory, HoldPosture, standing_scenario
 
-from balance_sim.robot import names
 from balance_sim.runner import run_scenario
 from balance_sim.scenario import load_scenario
 
@@ -140,19 +139,19 @@ def test_series_rows_are_each_ticks_truth_readings_and_telemetry(loaded):
     assert result.metrics["phases"] == ["stand", "lean"]
     assert result.events == []
     # the ground truth the controller could ask for at each tick is the tick's row
-    sole0 = {k: ctl.truths[0].sites[k] for k in (names.R_SOLE, names.L_SOLE)}
+    sole0 = {k: ctl.truths[0].sites[k] for k in ("r_sole", "l_sole")}
     for i, (gt, meas) in enumerate(zip(ctl.truths, ctl.seen, strict=True)):
         assert gt.t == meas.t == t[i]
         np.testing.assert_array_equal(s["com_gt"][i], gt.com)
-        np.testing.assert_array_equal(s["palm_gt"][i], gt.sites[names.R_PALM])
+        np.testing.assert_array_equal(s["palm_gt"][i], gt.sites["r_palm"])
         slip = max(np.hypot(*(gt.sites[k] - sole0[k])[:2]) for k in sole0)
         assert s["foot_slip_m"][i] == pytest.approx(slip, rel=1e-12, abs=1e-15)
         z_axes = [gt.site_rotations[k][:, 2] for k in sole0]
         tilt = max(math.degrees(math.atan2(math.hypot(z[0], z[1]), z[2])) for z in z_axes)
         assert s["foot_tilt_deg"][i] == pytest.approx(tilt, abs=1e-6)
         for side, site, sensor in (
-            ("rf", names.R_SOLE, names.RIGHT_FOOT_SENSOR),
-            ("lf", names.L_SOLE, names.LEFT_FOOT_SENSOR),
+            ("rf", "r_sole", "r_sole"),
+            ("lf", "l_sole", "l_sole"),
         ):
             # the sensor's reading (sole frame) turned to world axes by the true rotation
             local, p, rot = meas.wrenches[sensor], gt.sites[site], gt.site_rotations[site]
@@ -166,10 +165,7 @@ def test_series_rows_are_each_ticks_truth_readings_and_telemetry(loaded):
 
 def test_a_fault_changes_what_the_controller_sees_not_the_recorded_truth(tmp_path):
     """A hand sensor reading NaN: the controller sees NaN, the series the true force."""
-    fault = (
-        '[[fault]]\ntime = 0.2\nkind = "sensor-nan"\nsensor = "RightHandForceSensor"\n'
-        "duration = 0.3\n"
-    )
+    fault = '[[fault]]\ntime = 0.2\nkind = "sensor-nan"\nsensor = "r_palm"\nduration = 0.3\n'
     p = tmp_path / "nan.toml"
     p.write_text(standing_scenario("nan", 1.0, fault))
     box = []

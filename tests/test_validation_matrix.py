@@ -104,7 +104,7 @@ SCENARIO_CASES = [
         "unknown-sensor",
         SCENARIO + "[[fault]]\ntime = 0.1\nkind = 'sensor-nan'\nsensor = 'RightHandSensor'\n",
         "fault[0].sensor",
-        "'RightHandForceSensor'",
+        "'r_palm'",
     ),
     (
         "unknown-fault-kind",

@@ -43,7 +43,8 @@ from balance_sim.control.spec import ControllerSpec
 from balance_sim.control.stance import stance_qpos
 from balance_sim.control.tasks.local_frame import FrameCommand
 from balance_sim.control.whole_body import WholeBodyIK
-from balance_sim.robot import mjcf, names
+from balance_sim.robot import mjcf
+from balance_sim.robot.description import SOLES
 from balance_sim.robot.measurements import Measurements
 from balance_sim.robot.observer import GroundTruthSource, make_observer
 from balance_sim.robot.pinocchio_model import RobotModel
@@ -51,6 +52,9 @@ from balance_sim.robot.pose import rot_z, yaw_of
 
 #: Time constant of the reached normal force's filter (telemetry ``force_reached_N``), s.
 FORCE_REACHED_TIME = 0.5
+
+
+_RIGHT, _LEFT = SOLES
 
 
 class PushWallController:
@@ -79,25 +83,26 @@ class PushWallController:
         self.config = spec.config
         self.dt = spec.control_period
         self.model = model
-        self.mass = mjcf.robot_mass(model)
+        robot = spec.robot
+        self.mass = mjcf.robot_mass(model, robot)
         self.gravity = float(np.linalg.norm(model.opt.gravity))
-        self.robot = RobotModel(names.ROBOT_XML)
+        self.robot = RobotModel.of(robot)
         self.observer = make_observer(spec.observer, self.robot, ground_truth=ground_truth)
         self.strategy = strategy
-        palm_site = names.R_PALM
-        feet = {s: spec.contact_on(s) for s in (names.R_SOLE, names.L_SOLE)}
+        palm_site = spec.palm_site
+        feet = {s: spec.contact_on(s) for s in SOLES}
         self.contacts = ContactSet(feet, {palm_site: spec.contact_on(palm_site)})
         self.hand = Hand(spec, palm_site, self.contacts)
         self.monitor = SensorMonitor(
             self.robot, palm_site, self.dt, self.mass, self.gravity, spec.force.contact_threshold
         )
-        self.ik = WholeBodyIK(model, self.config, self.dt, palm_site)
-        # the initial joint command and the posture target: half-sitting, or
-        # half-sitting with the feet apart (the plant starts there too)
-        self._initial_q = mjcf.half_sitting_targets(model)
+        self.ik = WholeBodyIK(model, robot, self.config, self.dt, palm_site)
+        # the initial joint command and the posture target: the standing
+        # keyframe, or it with the feet apart (the plant starts there too)
+        self._initial_q = mjcf.standing_targets(model, robot)
         if spec.feet_width is not None:
-            qpos = stance_qpos(model, spec.feet_width)
-            self._initial_q = qpos[mjcf.joint_index(model).qpos]
+            qpos = stance_qpos(model, robot, spec.feet_width)
+            self._initial_q = qpos[mjcf.joint_index(model, robot).qpos]
             self.ik.posture_task.set_target(qpos)
         ff = self.config.foot_force
         self.foot_force = FootForceDifference(
@@ -151,7 +156,7 @@ class PushWallController:
 
     @staticmethod
     def _sole_fz(world: dict[str, np.ndarray], site: str) -> float:
-        f = world.get(names.RIGHT_FOOT_SENSOR if site == names.R_SOLE else names.LEFT_FOOT_SENSOR)
+        f = world.get(site)
         return float(f[2]) if f is not None else 0.0
 
     def _hold(self, tel: Telemetry, why: str) -> ControlOutput:
@@ -197,14 +202,14 @@ class PushWallController:
         com_x, com_y = self.com_smoother.update(plan.com).tolist()
         com_target = np.array([com_x, com_y, self._com_z])
         com_velocity = np.array([(com_x - prev_x) / self.dt, (com_y - prev_y) / self.dt, 0.0])
-        f_l, f_r = verdict.sole_fz[names.L_SOLE], verdict.sole_fz[names.R_SOLE]
+        f_l, f_r = verdict.sole_fz[_LEFT], verdict.sole_fz[_RIGHT]
         held = not verdict.feet_trusted  # a faulty foot sensor: the law holds its offset
-        des_l, des_r = plan.sole_forces[names.L_SOLE], plan.sole_forces[names.R_SOLE]
+        des_l, des_r = plan.sole_forces[_LEFT], plan.sole_forces[_RIGHT]
         z_dot = self.foot_force.update(
             math.nan if held else f_l, math.nan if held else f_r, des_l, des_r, self.dt
         )
         for site, cmd in self._feet_cmds.items():
-            cmd.twist[2] = -z_dot if site == names.L_SOLE else z_dot
+            cmd.twist[2] = -z_dot if site == _LEFT else z_dot
         palm_cmd = hand.command(state, tr, f_des, verdict)
         self.ik.load(state.qpos())
         res = self.ik.step(

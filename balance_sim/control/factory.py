@@ -11,7 +11,7 @@ from balance_sim.control.config import ControllerConfig
 from balance_sim.control.controller import PushWallController
 from balance_sim.control.interface import Controller
 from balance_sim.control.spec import ControllerSpec
-from balance_sim.robot import mjcf, names
+from balance_sim.robot import mjcf
 from balance_sim.robot.observer import GroundTruthSource
 
 #: Controller kinds and their CoM strategies, built from (mass kg, gravity m/s^2, config).
@@ -34,8 +34,9 @@ def make_controller(
     Raises:
         InputError: a ``feet_width`` the legs cannot reach.
     """
-    model = mjcf.load_model(names.ROBOT_XML)
-    mass = mjcf.robot_mass(model)
+    robot = spec.robot
+    model = mjcf.load_model(robot.robot_mjcf())
+    mass = mjcf.robot_mass(model, robot)
     gravity = float(np.linalg.norm(model.opt.gravity))
     strategy = STRATEGIES[spec.config.kind](mass, gravity, spec.config)
     return PushWallController(spec, strategy, model, ground_truth=ground_truth)

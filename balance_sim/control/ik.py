@@ -32,7 +32,6 @@ import qpsolvers
 from numpy.typing import NDArray
 
 from balance_sim.control.tasks.local_frame import LocalFrameTask
-from balance_sim.jit import kernel
 
 Vec = NDArray[np.float64]
 
@@ -141,7 +140,6 @@ class IkBuilder:
         return IkProblem(H, c, lower, upper)
 
 
-@kernel
 def joint_box(
     qpos: Vec,
     qadr: NDArray[np.int64],
@@ -162,12 +160,11 @@ def joint_box(
         dofs: The limited dofs.
         nv: Number of dofs (the others are unbounded).
     """
+    q = qpos[qadr]
     lower = np.full(nv, -np.inf)
     upper = np.full(nv, np.inf)
-    for i in range(len(dofs)):
-        q = qpos[qadr[i]]
-        lower[dofs[i]] = gain * (q_min[i] - q)
-        upper[dofs[i]] = gain * (q_max[i] - q)
+    lower[dofs] = gain * (q_min - q)
+    upper[dofs] = gain * (q_max - q)
     return lower, upper
 
 

@@ -80,7 +80,7 @@ class ControlOutput:
 
     Attributes:
         q_target: Joint position targets, rad, in
-            :data:`balance_sim.robot.names.JOINTS` order. Never NaN: a
+            :attr:`RobotDescription.joints` order. Never NaN: a
             controller that cannot compute a target holds its last valid one.
         status: Controller health.
         telemetry: See :class:`Telemetry`.

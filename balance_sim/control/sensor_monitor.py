@@ -45,23 +45,21 @@ from balance_sim.control.sensor_check import (
     weight_gap,
 )
 from balance_sim.control.state_machine import State
-from balance_sim.robot import names
 from balance_sim.robot.measurements import ImuReading, Measurements
 from balance_sim.robot.observer import imu_in_base
 from balance_sim.robot.pinocchio_model import RobotModel
-from balance_sim.robot.state import RobotState
+from balance_sim.robot.state import SOLES, RobotState
 
 Vec = NDArray[np.float64]
 
-#: The force/torque sensor of each contact site.
-SENSOR_OF_SITE = {
-    names.R_SOLE: names.RIGHT_FOOT_SENSOR,
-    names.L_SOLE: names.LEFT_FOOT_SENSOR,
-    names.R_PALM: names.RIGHT_HAND_SENSOR,
-    names.L_PALM: names.LEFT_HAND_SENSOR,
-}
 
-_FEET = (names.R_SOLE, names.L_SOLE)
+#: The force/torque sensor of each contact site.
+def sensor_label(site: str) -> str:
+    """Return how the messages name the force/torque sensor of a contact site."""
+    return f"{site} force sensor"
+
+
+_FEET = SOLES
 
 
 @dataclass
@@ -121,17 +119,17 @@ class SensorMonitor:
     ):
         self.robot = robot
         self.palm_site = palm_site
-        self.palm_sensor = SENSOR_OF_SITE[palm_site]
+        self.palm_sensor = palm_site  # Measurements.wrenches is keyed by site
         self.mass = mass
         self.gravity = gravity
         self.contact_threshold = float(contact_threshold)
         self._imu_in_base = imu_in_base(robot)
         self._imu_b9 = tuple(self._imu_in_base.ravel().tolist())
-        self.hand = HandSensorCheck(self.palm_sensor, dt, contact_threshold)
+        self.hand = HandSensorCheck(sensor_label(palm_site), dt, contact_threshold)
         self.gyro_check = ConsistencyCheck(dt, threshold=GYRO_GAP_RAD_S)
         self.weight_check = ConsistencyCheck(dt, threshold=WEIGHT_GAP_N)
-        self.feet_stuck = {SENSOR_OF_SITE[s]: StuckDetector() for s in _FEET}
-        self._frames = (*((s, SENSOR_OF_SITE[s]) for s in _FEET), (palm_site, self.palm_sensor))
+        self.feet_stuck = {s: StuckDetector() for s in _FEET}
+        self._frames = (*((s, s) for s in _FEET), (palm_site, palm_site))
         self._weight_sensors = (*self.feet_stuck, self.palm_sensor)
         self.reset()
 
@@ -168,7 +166,7 @@ class SensorMonitor:
             return measurements
         loads = []
         for s in _FEET:
-            w = measurements.wrenches.get(SENSOR_OF_SITE[s])
+            w = measurements.wrenches.get(s)
             loads.append(float(w.force[2]) if w is not None else 0.0)
         if not all(f > self.contact_threshold for f in loads):
             return measurements
@@ -211,7 +209,7 @@ class SensorMonitor:
         for n, f in world.items():
             x, y, z = f.tolist()
             xyz[n] = (x, y, z)
-        sole_fz = {s: xyz[SENSOR_OF_SITE[s]][2] if SENSOR_OF_SITE[s] in xyz else 0.0 for s in _FEET}
+        sole_fz = {s: xyz[s][2] if s in xyz else 0.0 for s in _FEET}
         palm_finite = all_finite(wrench.force, wrench.torque)
         finite = self._check_finite(palm_finite, sole_fz, events)
         self._check_gyro(measurements, state, sole_rates, events)
@@ -248,13 +246,13 @@ class SensorMonitor:
     def _check_finite(self, palm: bool, sole_fz: Mapping[str, float], events: list[str]) -> bool:
         """Log the readings that turn non-finite (or finite again); return all finite."""
         bad = set() if palm else {self.palm_sensor}
-        for site in (names.L_SOLE, names.R_SOLE):
+        for site in (_FEET[1], _FEET[0]):
             if not math.isfinite(sole_fz[site]):
-                bad.add(SENSOR_OF_SITE[site])
+                bad.add(site)
         for name in sorted(bad - self._bad):
-            events.append(f"{name} reads non-finite values: its law holds")
+            events.append(f"{sensor_label(name)} reads non-finite values: its law holds")
         for name in sorted(self._bad - bad):
-            events.append(f"{name} reads finite values again")
+            events.append(f"{sensor_label(name)} reads finite values again")
         self._bad = bad
         return not bad
 
@@ -305,7 +303,7 @@ class SensorMonitor:
                 continue
             loaded = float(w.force[2]) > self.contact_threshold  # (False for NaN)
             if det.update((w.force, w.torque), loaded) and not why:
-                why = f"{sensor} stuck: {det.ticks} identical readings while loaded"
+                why = f"{sensor_label(sensor)} stuck: {det.ticks} identical readings while loaded"
         vertical = [xyz[n][2] for n in self._weight_sensors if n in xyz]
         gap = weight_gap(vertical, self.mass, self.gravity)
         active = (

@@ -22,6 +22,7 @@ from pydantic import Field, model_validator
 
 from balance_sim.control.config import ControllerConfig, StrictModel
 from balance_sim.exceptions import InputError
+from balance_sim.robot.description import RobotDescription
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
@@ -194,8 +195,10 @@ class WallSpec:
     palm_lateral: float
 
 
-#: The sites the push-wall controller needs a contact on: the soles, the right palm.
-REQUIRED_SITES = ("r_sole", "l_sole", "r_palm")
+#: The sites the push-wall controller needs a contact on: the soles.
+REQUIRED_SITES = ("r_sole", "l_sole")
+#: The palm sites; the push-wall controller takes one hand contact, on either.
+PALM_SITES = ("r_palm", "l_palm")
 
 
 @dataclass(frozen=True)
@@ -203,7 +206,9 @@ class ControllerSpec:
     """Everything a push-wall controller is built from.
 
     Attributes:
-        contacts: The contacts it may use; one on each of :data:`REQUIRED_SITES`.
+        robot: The robot's description.
+        contacts: The contacts it uses: one on each of :data:`REQUIRED_SITES`
+            and one on a palm (:data:`PALM_SITES`).
         force: The palm's normal-force profile.
         wall: The wall and the press point.
         config: The gains and settings (the ``[controller]`` table).
@@ -212,13 +217,15 @@ class ControllerSpec:
             :func:`balance_sim.robot.observer.make_observer`).
         wipe: The wiping path; None: the palm only pushes.
         feet_width: Initial distance between the soles' centres, m; None: the
-            half-sitting keyframe's (see :func:`balance_sim.control.stance.stance_qpos`).
+            standing keyframe's (see :func:`balance_sim.control.stance.stance_qpos`).
         source: The file the spec comes from, named in error messages.
 
     Raises:
-        InputError: a required site without a contact (field ``contact``).
+        InputError: a required site without a contact, no palm contact or
+            more than one (field ``contact``).
     """
 
+    robot: RobotDescription
     contacts: tuple[ContactSpec, ...]
     force: ForceProfile
     wall: WallSpec
@@ -230,9 +237,31 @@ class ControllerSpec:
     source: str | None = None
 
     def __post_init__(self) -> None:
-        """Check that every required site has a contact."""
-        for site in REQUIRED_SITES:
-            self.contact_on(site)
+        """Check that every required site has a contact, and that one palm has."""
+        sites = [c.site for c in self.contacts]
+        for twice in sorted({s for s in sites if sites.count(s) > 1}):
+            both = ", ".join(f"'{c.name}'" for c in self.contacts if c.site == twice)
+            raise InputError(
+                f"contacts {both} are both on site {twice}; one contact per site",
+                field="contact",
+                source=self.source,
+            )
+        for required in REQUIRED_SITES:
+            self.contact_on(required)
+        palms = [c for c in self.contacts if c.site in PALM_SITES]
+        if len(palms) != 1:
+            listed = ", ".join(f"'{c.name}' on {c.site}" for c in palms) or "none"
+            raise InputError(
+                f"the push-wall controller takes exactly one hand contact, on "
+                f"{' or '.join(PALM_SITES)}; the scenario has {listed}",
+                field="contact",
+                source=self.source,
+            )
+
+    @property
+    def palm_site(self) -> str:
+        """Return the site of the hand contact."""
+        return next(c.site for c in self.contacts if c.site in PALM_SITES)
 
     def contact_on(self, site: str) -> ContactSpec:
         """Return the contact on ``site``.
@@ -245,7 +274,8 @@ class ControllerSpec:
                 return c
         raise InputError(
             f"no contact on site '{site}'; the push-wall controller needs contacts on "
-            + ", ".join(REQUIRED_SITES),
+            + ", ".join(REQUIRED_SITES)
+            + " and on one palm",
             field="contact",
             source=self.source,
         )

@@ -18,19 +18,21 @@ import numpy as np
 from numpy.typing import NDArray
 
 from balance_sim.exceptions import InputError
-from balance_sim.robot import mjcf, names
+from balance_sim.robot import mjcf
+from balance_sim.robot.description import SOLES, RobotDescription
 
 #: Residual of the soles' placement that counts as converged, m.
 STANCE_TOL = 1e-6
 
 
 def stance_qpos(
-    model: mujoco.MjModel, feet_width: float, iterations: int = 400
+    model: mujoco.MjModel, robot: RobotDescription, feet_width: float, iterations: int = 400
 ) -> NDArray[np.float64]:
-    """Return half-sitting with the soles' centres ``feet_width`` apart (y), flat, m.
+    """Return the standing posture with the soles' centres ``feet_width`` apart (y), flat, m.
 
     Args:
         model: The robot's MjModel (the robot alone, or the scene).
+        robot: The robot's description.
         feet_width: Distance between the soles' centres, m.
         iterations: IK iterations (each removes most of the remaining error).
 
@@ -38,11 +40,12 @@ def stance_qpos(
         InputError: the IK cannot place the soles within 1 micrometre (out of
             the legs' reach, field ``stance.feet_width``).
     """
-    q0 = mjcf.half_sitting_qpos(model)
+    q0 = mjcf.standing_qpos(model, robot)
     conf = mink.Configuration(model, q0)
     d = conf.data
     sole_tasks = {}
-    for site, side in ((names.R_SOLE, -1.0), (names.L_SOLE, 1.0)):
+    for logical, side in zip(SOLES, (-1.0, 1.0), strict=True):  # right, left
+        site = robot.site(logical)
         sid = mjcf.site_id(model, site)
         p = np.array(d.site_xpos[sid])
         p[1] = side * 0.5 * feet_width
@@ -50,7 +53,7 @@ def stance_qpos(
         task = mink.FrameTask(site, "site", position_cost=1e3, orientation_cost=1e3)
         task.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(rot), p))
         sole_tasks[site] = task
-    base = names.BASE_BODY
+    base = robot.base_body
     bid = mjcf.body_id(model, base)
     waist = mink.FrameTask(base, "body", position_cost=[10.0, 10.0, 0.0], orientation_cost=100.0)
     waist.set_target(

@@ -41,7 +41,8 @@ from balance_sim.control.finite import all_finite
 from balance_sim.control.ik import IkBuilder, IkProblem, solve_ik
 from balance_sim.control.tasks.local_frame import FrameCommand, LocalFrameTask
 from balance_sim.jit import kernel
-from balance_sim.robot import mjcf, names
+from balance_sim.robot import mjcf
+from balance_sim.robot.description import PALMS, SOLES, RobotDescription
 
 Vec = NDArray[np.float64]
 
@@ -69,17 +70,19 @@ class WholeBodyIK:
 
     Args:
         model: The robot's MjModel (robot alone, body 1 = the waist).
+        robot: The robot's description (its names).
         config: The controller's configuration.
         dt: Control period, s.
-        palm_site: Site of the working palm (the other arm is the free arm).
+        palm_site: Logical site of the working palm (the other arm is the free arm).
     """
 
     def __init__(
         self,
         model: mujoco.MjModel,
+        robot: RobotDescription,
         config: ControllerConfig,
         dt: float,
-        palm_site: str = names.R_PALM,
+        palm_site: str,
     ):
         self.model = model
         self.config = config
@@ -89,31 +92,36 @@ class WholeBodyIK:
         c = config
         self.com_task = mink.ComTask(cost=c.com.weight, gain=task_gain(c.com.stiffness, dt))
         posture_cost = np.full(model.nv, c.posture.weight)
-        jidx = mjcf.joint_index(model)
-        free_arm = names.LEFT_ARM if palm_site == names.R_PALM else names.RIGHT_ARM
-        for j in free_arm:
-            posture_cost[jidx.dof[names.JOINTS.index(j)]] = c.posture.free_arm_weight
+        jidx = mjcf.joint_index(model, robot)
+        (free_palm,) = (p for p in PALMS if p != palm_site)
+        for j in robot.arms[free_palm]:
+            posture_cost[jidx.dof[robot.joints.index(j)]] = c.posture.free_arm_weight
         # (a gain of 0 is not allowed by mink: 1e-6 removes nothing in a run)
         self.posture_task = mink.PostureTask(
             model, cost=posture_cost, gain=max(1e-6, task_gain(c.posture.stiffness, dt))
         )
-        self.posture_task.set_target(mjcf.half_sitting_qpos(model))
+        self.posture_task.set_target(mjcf.standing_qpos(model, robot))
         feet_gain = task_gain(c.feet.stiffness, dt)
         self.feet = {
             s: LocalFrameTask(
-                model, "site", s, c.feet.position_weight, c.feet.orientation_weight, feet_gain
+                model,
+                "site",
+                robot.site(s),
+                c.feet.position_weight,
+                c.feet.orientation_weight,
+                feet_gain,
             )
-            for s in (names.R_SOLE, names.L_SOLE)
+            for s in SOLES
         }
         waist_gain = max(1e-6, task_gain(c.waist.stiffness, dt))
-        self.waist = LocalFrameTask(model, "body", names.BASE_BODY, 0.0, c.waist.weight, waist_gain)
+        self.waist = LocalFrameTask(model, "body", robot.base_body, 0.0, c.waist.weight, waist_gain)
         self.torso = LocalFrameTask(
-            model, "body", names.TORSO_BODY, 0.0, c.waist.torso_weight, waist_gain
+            model, "body", robot.torso_body, 0.0, c.waist.torso_weight, waist_gain
         )
         self.palm = LocalFrameTask(
             model,
             "site",
-            palm_site,
+            robot.site(palm_site),
             c.hand.position_weight,
             c.hand.orientation_weight,
             task_gain(c.hand.stiffness, dt),
@@ -133,7 +141,7 @@ class WholeBodyIK:
         self._lo, self._hi = model.jnt_range[jnt, 0].copy(), model.jnt_range[jnt, 1].copy()
         self._qpos = np.zeros(model.nq)
         self._own_started = False
-        self.q_cmd = mjcf.half_sitting_targets(model).copy()
+        self.q_cmd = mjcf.standing_targets(model, robot).copy()
 
     def reset(self, q_cmd: Vec) -> None:
         """Set the joint command (the targets the servos have at the start), rad."""

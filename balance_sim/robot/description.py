@@ -34,6 +34,8 @@ import mujoco
 SOLES: Final[tuple[str, str]] = ("r_sole", "l_sole")
 PALMS: Final[tuple[str, str]] = ("r_palm", "l_palm")
 CONTACT_SITES: Final[tuple[str, ...]] = SOLES + PALMS
+#: The logical name of the IMU's frame (in the pinocchio model's frame table).
+IMU_FRAME: Final = "imu"
 
 
 @dataclass(frozen=True)
@@ -93,3 +95,12 @@ class RobotDescription:
     def site(self, logical: str) -> str:
         """Return the model's site name for a logical contact site."""
         return self.sites[logical]
+
+    def frames(self) -> dict[str, str]:
+        """Return logical frame -> model site: the contact sites, then the IMU."""
+        return {**{s: self.sites[s] for s in CONTACT_SITES}, IMU_FRAME: self.imu.site}
+
+    @property
+    def palm_arms(self) -> tuple[tuple[str, ...], ...]:
+        """Return the arms' joints, :data:`PALMS` order."""
+        return tuple(self.arms[p] for p in PALMS)

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from balance_sim.exceptions import InputError, ModelError
-from balance_sim.robot import names
+from balance_sim.robot.description import RobotDescription
 
 _KINDS: dict[str, mujoco.mjtObj] = {
     "body": mujoco.mjtObj.mjOBJ_BODY,
@@ -37,13 +37,12 @@ _COUNTS: dict[str, str] = {
 }
 
 
-def load_model(path: Path | str = names.ROBOT_XML) -> mujoco.MjModel:
+def load_model(path: Path | str) -> mujoco.MjModel:
     """Load an MJCF file.
 
     Args:
-        path: The MJCF file; by default the robot alone (``hrp4.xml``). Use
-            :data:`balance_sim.robot.names.SCENE_XML` for robot + floor + wall, or
-            :func:`balance_sim.sim.scene.build_model` for a configured scene.
+        path: The MJCF file (for a configured scene, see
+            :func:`balance_sim.sim.scene.build_model`).
 
     Returns:
         The compiled model.
@@ -115,7 +114,7 @@ def sensor_slice(model: mujoco.MjModel, name: str) -> slice:
 class JointIndex:
     """Where the robot's actuated joints sit in the MuJoCo arrays.
 
-    All arrays follow :data:`balance_sim.robot.names.JOINTS` order.
+    All arrays follow :attr:`RobotDescription.joints` order.
 
     Attributes:
         qpos: Indices into ``data.qpos``.
@@ -131,17 +130,17 @@ class JointIndex:
     contiguous: bool
 
 
-def joint_index(model: mujoco.MjModel) -> JointIndex:
-    """Map :data:`~balance_sim.robot.names.JOINTS` to qpos, qvel and ctrl indices.
+def joint_index(model: mujoco.MjModel, robot: RobotDescription) -> JointIndex:
+    """Map the robot's actuated joints to qpos, qvel and ctrl indices.
 
     Raises:
         ModelError: A joint or its actuator is missing.
     """
-    jids = [element_id(model, "joint", n) for n in names.JOINTS]
+    jids = [element_id(model, "joint", n) for n in robot.joints]
     qpos = np.array([model.jnt_qposadr[j] for j in jids], dtype=np.intp)
     dof = np.array([model.jnt_dofadr[j] for j in jids], dtype=np.intp)
     act = np.empty(len(jids), dtype=np.intp)
-    for k, (j, jname) in enumerate(zip(jids, names.JOINTS, strict=True)):
+    for k, (j, jname) in enumerate(zip(jids, robot.joints, strict=True)):
         matches = np.flatnonzero(
             (model.actuator_trntype == mujoco.mjtTrn.mjTRN_JOINT)
             & (model.actuator_trnid[:, 0] == j)
@@ -158,25 +157,25 @@ def joint_index(model: mujoco.MjModel) -> JointIndex:
     return JointIndex(qpos, dof, act, contiguous)
 
 
-def half_sitting_qpos(model: mujoco.MjModel) -> NDArray[np.float64]:
-    """Return a copy of the half-sitting keyframe's qpos (base on the floor)."""
-    k = element_id(model, "keyframe", names.HALF_SITTING_KEY)
+def standing_qpos(model: mujoco.MjModel, robot: RobotDescription) -> NDArray[np.float64]:
+    """Return a copy of the standing keyframe's qpos (base on the floor)."""
+    k = element_id(model, "keyframe", robot.standing_key)
     return np.array(model.key_qpos[k], dtype=np.float64)
 
 
-def half_sitting_targets(model: mujoco.MjModel) -> NDArray[np.float64]:
-    """Return the half-sitting joint angles, rad, in JOINTS order."""
-    return half_sitting_qpos(model)[joint_index(model).qpos]
+def standing_targets(model: mujoco.MjModel, robot: RobotDescription) -> NDArray[np.float64]:
+    """Return the standing joint angles, rad, in the robot's joint order."""
+    return standing_qpos(model, robot)[joint_index(model, robot).qpos]
 
 
-def robot_mass(model: mujoco.MjModel) -> float:
+def robot_mass(model: mujoco.MjModel, robot: RobotDescription) -> float:
     """Return the robot's total mass, kg (the subtree of the base body)."""
-    return float(model.body_subtreemass[body_id(model, names.BASE_BODY)])
+    return float(model.body_subtreemass[body_id(model, robot.base_body)])
 
 
-def robot_geoms(model: mujoco.MjModel) -> NDArray[np.intp]:
+def robot_geoms(model: mujoco.MjModel, robot: RobotDescription) -> NDArray[np.intp]:
     """Return the ids of the geoms that belong to the robot (not to the world)."""
-    base = body_id(model, names.BASE_BODY)
+    base = body_id(model, robot.base_body)
     bodies = [b for b in range(model.nbody) if _is_in_subtree(model, b, base)]
     return np.flatnonzero(np.isin(model.geom_bodyid, bodies)).astype(np.intp)
 
@@ -189,7 +188,7 @@ def _is_in_subtree(model: mujoco.MjModel, body: int, root: int) -> bool:
     return root == 0
 
 
-def standing_height(model: mujoco.MjModel) -> float:
+def standing_height(model: mujoco.MjModel, robot: RobotDescription) -> float:
     """Return the robot's height, m, standing straight (every joint at 0).
 
     The height is the distance from the lowest to the highest point of the
@@ -201,7 +200,7 @@ def standing_height(model: mujoco.MjModel) -> float:
     mujoco.mj_kinematics(model, data)
     tops = []
     bottoms = []
-    for g in robot_geoms(model):
+    for g in robot_geoms(model, robot):
         center = model.geom_aabb[g, :3]
         half = model.geom_aabb[g, 3:]
         rot = data.geom_xmat[g].reshape(3, 3)

@@ -25,7 +25,7 @@ returned as fresh numpy arrays, never views into the data.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,19 +34,13 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from balance_sim.exceptions import InputError, ModelError
-from balance_sim.robot import names
+from balance_sim.robot.description import CONTACT_SITES, IMU_FRAME, RobotDescription
 from balance_sim.robot.pose import Pose
 
 Vec = NDArray[np.float64]
 
-#: Frames the controller needs (MJCF site names).
-DEFAULT_FRAMES: tuple[str, ...] = (
-    names.R_SOLE,
-    names.L_SOLE,
-    names.R_PALM,
-    names.L_PALM,
-    names.IMU_SITE,
-)
+#: Frames the controller needs (logical names): the contact sites, then the IMU.
+DEFAULT_FRAMES: tuple[str, ...] = (*CONTACT_SITES, IMU_FRAME)
 
 _LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -116,7 +110,8 @@ class RobotModel:
         mjcf_path: The robot's MJCF (the robot alone or a scene including it).
         joint_names: Order of the joints in MuJoCo's ``qpos[7:]`` and in the
             measurements.
-        frames: Site names to look up as frames.
+        frames: Site names to look up as frames, or a map from the names the
+            callers use (logical names) to the model's site names.
 
     Raises:
         InputError: if the file does not exist.
@@ -125,9 +120,9 @@ class RobotModel:
 
     def __init__(
         self,
-        mjcf_path: Path | str = names.ROBOT_XML,
-        joint_names: Sequence[str] = names.JOINTS,
-        frames: Sequence[str] = DEFAULT_FRAMES,
+        mjcf_path: Path | str,
+        joint_names: Sequence[str],
+        frames: Sequence[str] | Mapping[str, str] = DEFAULT_FRAMES,
     ):
         path = Path(mjcf_path)
         if not path.is_file():
@@ -160,11 +155,12 @@ class RobotModel:
         self._joint_v_index = np.array(jv, dtype=np.int64)
 
         op_frames = [f.name for f in model.frames if f.type == pin.FrameType.OP_FRAME]
+        site_of = dict(frames) if isinstance(frames, Mapping) else {f: f for f in frames}
         self.frame_ids: dict[str, int] = {}
-        for name in frames:
-            if not model.existFrame(name):
-                raise ModelError("frame (site)", name, op_frames)
-            self.frame_ids[name] = model.getFrameId(name)
+        for name, site in site_of.items():
+            if not model.existFrame(site):
+                raise ModelError("frame (site)", site, op_frames)
+            self.frame_ids[name] = model.getFrameId(site)
 
         #: Total mass, kg.
         self.mass: float = float(pin.computeTotalMass(model))
@@ -174,6 +170,11 @@ class RobotModel:
         n = len(jq)
         self._q_slice = slice(7, 7 + n) if jq == list(range(7, 7 + n)) else None
         self._v_slice = slice(6, 6 + n) if jv == list(range(6, 6 + n)) else None
+
+    @classmethod
+    def of(cls, robot: RobotDescription) -> RobotModel:
+        """Build the model of a robot description, its frames by logical name."""
+        return cls(robot.robot_mjcf(), robot.joints, robot.frames())
 
     # --- kinematics ----------------------------------------------------------
 
@@ -248,5 +249,5 @@ def imu_in_base(model: RobotModel) -> NDArray[np.float64]:
         ModelError: if the model was built without the IMU frame.
     """
     zeros = np.zeros(len(model.joint_names))
-    kin = model.base_frame_kinematics(zeros, zeros, (names.IMU_SITE,), ())
+    kin = model.base_frame_kinematics(zeros, zeros, (IMU_FRAME,), ())
     return kin.placements[0, :3, :3].copy()

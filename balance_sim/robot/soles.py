@@ -23,15 +23,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from balance_sim.exceptions import InputError
-from balance_sim.robot import names
 from balance_sim.robot.measurements import Measurements
 from balance_sim.robot.state import SOLES
-
-#: Sole site -> the force sensor that carries it, in :data:`SOLES` order.
-SOLE_SENSORS: dict[str, str] = {
-    names.R_SOLE: names.RIGHT_FOOT_SENSOR,
-    names.L_SOLE: names.LEFT_FOOT_SENSOR,
-}
 
 #: Normal force, N, above which a sole counts as in contact. The robot weighs
 #: about 383 N, so 20 N (about 5 % of the weight) is far above the force
@@ -77,7 +70,7 @@ def read_soles(measurements: Measurements) -> SoleReadings:
     """Return the soles' normal forces and CoPs from the foot force sensors (module doc)."""
     forces, cops = [], []
     for sole in SOLES:
-        w = measurements.wrenches.get(SOLE_SENSORS[sole])
+        w = measurements.wrenches.get(sole)
         fz = 0.0 if w is None else float(w.force[2])
         if w is not None and fz > COP_MIN_FORCE_N:
             cops.append((-float(w.torque[1]) / fz, float(w.torque[0]) / fz))

@@ -12,15 +12,16 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from balance_sim.robot import names
+from balance_sim.robot.description import CONTACT_SITES
+from balance_sim.robot.description import SOLES as _SOLES
 from balance_sim.robot.pose import Pose
 
 Vec3 = NDArray[np.float64]
 
 #: The soles, in the order the observers list their per-sole values.
-SOLES: tuple[str, ...] = (names.R_SOLE, names.L_SOLE)
+SOLES: tuple[str, ...] = _SOLES
 #: Frames reported in :attr:`RobotState.frames`: the soles first, then the palms.
-STATE_FRAMES: tuple[str, ...] = (*SOLES, names.R_PALM, names.L_PALM)
+STATE_FRAMES: tuple[str, ...] = CONTACT_SITES
 
 
 @dataclass(frozen=True)
@@ -34,7 +35,7 @@ class RobotState:
         base_rotation: Base orientation, world from base, 3x3.
         base_linear_velocity: Velocity of the base origin, world axes, m/s.
         base_angular_velocity: Angular velocity of the base, world axes, rad/s.
-        q: Joint angles, rad, :data:`~balance_sim.robot.names.JOINTS` order.
+        q: Joint angles, rad, :attr:`RobotDescription.joints` order.
         qdot: Joint velocities, rad/s, same order.
         com: Centre of mass, m.
         com_velocity: CoM velocity, m/s.

@@ -33,7 +33,6 @@ import pydantic
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, model_validator
 
 from balance_sim.exceptions import InputError
-from balance_sim.robot import names
 from balance_sim.validation import field_path
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
@@ -41,15 +40,10 @@ Positive = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
 Vector3 = tuple[Finite, Finite, Finite]
 
-#: What a sensor fault may name: the four force sensors and the waist IMU.
+#: What a sensor fault may name: the force/torque sensor of a contact site
+#: (by its logical name) or the IMU.
 IMU = "imu"
-SensorName = Literal[
-    "RightFootForceSensor",
-    "LeftFootForceSensor",
-    "RightHandForceSensor",
-    "LeftHandForceSensor",
-    "imu",
-]
+SensorName = Literal["r_sole", "l_sole", "r_palm", "l_palm", "imu"]
 #: The fault kinds, in the order the messages list them.
 KINDS = ("push", "sensor-nan", "sensor-stuck", "sensor-bias", "friction", "mass-error")
 
@@ -66,7 +60,7 @@ class PushFault(_Strict):
         kind: "push".
         force: Force, world frame, N.
         duration: s.
-        body: Robot body that receives it (default the torso).
+        body: Robot body that receives it (the robot's torso when absent).
         point: Point of application in the body's frame, from its origin, m;
             the body's centre of mass when absent.
     """
@@ -75,7 +69,7 @@ class PushFault(_Strict):
     kind: Literal["push"]
     force: Vector3
     duration: Positive
-    body: Annotated[str, Field(min_length=1)] = names.TORSO_BODY
+    body: Annotated[str, Field(min_length=1)] | None = None
     point: Vector3 | None = None
 
     @property
@@ -270,7 +264,7 @@ def describe(f: Any) -> str:
     until = "until the end" if getattr(f, "duration", None) is None else f"for {f.duration:g} s"
     if isinstance(f, PushFault):
         at = "" if f.point is None else f" at {list(f.point)} m (body frame)"
-        return f"push {f.magnitude:g} N {list(f.force)} on {f.body}{at} {until}"
+        return f"push {f.magnitude:g} N {list(f.force)} on {f.body or 'the torso'}{at} {until}"
     if isinstance(f, SensorFault):
         what = "reads NaN" if f.kind == "sensor-nan" else "stuck at its last value"
         return f"{f.kind}: {f.sensor} {what} {until}"

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from balance_sim.balance.wrench import Wrench
 from balance_sim.exceptions import InputError
-from balance_sim.robot import mjcf, names
+from balance_sim.robot import mjcf
 from balance_sim.robot.measurements import ImuReading, Measurements
 from balance_sim.sim.fault_tables import (
     IMU,
@@ -106,7 +106,8 @@ class FaultInjector:
         self._push_body: dict[int, int] = {}
         for i, f in enumerate(self.faults):
             if isinstance(f, PushFault):
-                self._push_body[i] = self._body(f.body, f"fault[{i}].body")
+                body = f.body if f.body is not None else self.plant.robot.torso_body
+                self._push_body[i] = self._body(body, f"fault[{i}].body")
             elif isinstance(f, MassErrorFault):
                 for body in f.add_mass:
                     self._body(body, f"fault[{i}].add_mass.{body}")
@@ -142,7 +143,7 @@ class FaultInjector:
     # ------------------------------------------------------------ lookups
     def _robot_bodies(self) -> dict[str, int]:
         m = self.plant.model
-        base = mjcf.body_id(m, names.BASE_BODY)
+        base = mjcf.body_id(m, self.plant.robot.base_body)
         out = {}
         for b in range(m.nbody):
             # robot bodies: the base's subtree

@@ -24,25 +24,18 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from balance_sim.robot import mjcf, names
-
-#: The contact site of each force sensor.
-_CONTACT_SITE: dict[str, str] = {
-    names.RIGHT_FOOT_SENSOR: names.R_SOLE,
-    names.LEFT_FOOT_SENSOR: names.L_SOLE,
-    names.RIGHT_HAND_SENSOR: names.R_PALM,
-    names.LEFT_HAND_SENSOR: names.L_PALM,
-}
+from balance_sim.robot import mjcf
+from balance_sim.robot.description import CONTACT_SITES, RobotDescription
 
 
 @dataclass(frozen=True)
 class ForceSensors:
-    """Where the force/torque sensors of :data:`~balance_sim.robot.names.FORCE_SENSORS` are.
+    """Where the robot's force/torque sensors are: one per logical contact site.
 
-    Every array has one row per sensor, in that order.
+    Every array has one row per sensor, in :data:`CONTACT_SITES` order.
 
     Attributes:
-        names: The sensors' names.
+        names: The logical contact site each sensor carries.
         force_torque: Indices in ``data.sensordata`` of each sensor's force
             (x, y, z) at [0] and torque at [1], (2, n, 3).
         sensor_site: The site each sensor measures at, (n,).
@@ -59,15 +52,16 @@ class ForceSensors:
     link_weight: NDArray[np.float64]
 
     @classmethod
-    def of(cls, model: mujoco.MjModel) -> ForceSensors:
-        """Look the sensors up in a model.
+    def of(cls, model: mujoco.MjModel, robot: RobotDescription) -> ForceSensors:
+        """Look a robot's sensors up in a model.
 
         Raises:
             ModelError: A sensor or a contact site is missing.
         """
         force, torque, sensor_site, contact_site, link, weight = [], [], [], [], [], []
         gravity = np.array(model.opt.gravity, dtype=np.float64)
-        for name in names.FORCE_SENSORS:
+        for contact in CONTACT_SITES:
+            name = robot.force_sensors[contact]
             f = mjcf.sensor_slice(model, f"{name}_force")
             t = mjcf.sensor_slice(model, f"{name}_torque")
             site = int(model.sensor_objid[mjcf.element_id(model, "sensor", f"{name}_force")])
@@ -75,11 +69,11 @@ class ForceSensors:
             force.append(np.arange(f.start, f.stop))
             torque.append(np.arange(t.start, t.stop))
             sensor_site.append(site)
-            contact_site.append(mjcf.site_id(model, _CONTACT_SITE[name]))
+            contact_site.append(mjcf.site_id(model, robot.site(contact)))
             link.append(body)
             weight.append(float(model.body_subtreemass[body]) * gravity)
         return cls(
-            names=names.FORCE_SENSORS,
+            names=CONTACT_SITES,
             force_torque=np.array([force, torque], dtype=np.intp),
             sensor_site=np.array(sensor_site, dtype=np.intp),
             contact_site=np.array(contact_site, dtype=np.intp),

@@ -34,7 +34,8 @@ from numpy.typing import NDArray
 
 from balance_sim.balance.wrench import Wrench
 from balance_sim.exceptions import InputError
-from balance_sim.robot import mjcf, names
+from balance_sim.robot import mjcf
+from balance_sim.robot.description import CONTACT_SITES, RobotDescription
 from balance_sim.robot.measurements import ImuReading, Measurements
 from balance_sim.sim.force_sensors import ForceSensors
 from balance_sim.sim.scene import SceneConfig, build_model
@@ -43,7 +44,6 @@ from balance_sim.sim.truth import GroundTruth, robot_contacts
 Vec3 = NDArray[np.float64]
 
 #: The contact sites whose poses :meth:`Plant.ground_truth` reports.
-CONTACT_SITES = (names.R_SOLE, names.L_SOLE, names.R_PALM, names.L_PALM)
 #: The free joint's linear velocity in ``qvel`` (world frame).
 _LINEAR = np.arange(3)
 
@@ -79,8 +79,9 @@ class Plant:
     the plant's own methods (pushes), not with MuJoCo's functions.
 
     Args:
-        model: A compiled scene (see :func:`balance_sim.sim.scene.build_model`);
-            built from ``scene`` if None.
+        robot: The robot in the scene (its names).
+        model: A compiled scene of that robot (see
+            :func:`balance_sim.sim.scene.build_model`); built from ``scene`` if None.
         scene: Scene settings used when ``model`` is None.
         fall: Fall thresholds.
         force_average: The force/torque sensors read their mean over the last
@@ -88,6 +89,7 @@ class Plant:
             their value at the snapshot.
 
     Attributes:
+        robot: The robot's description.
         model: The MuJoCo model (a mass-error fault may change its masses).
         data: The MuJoCo state.
         mass: The robot's mass, kg.
@@ -96,33 +98,34 @@ class Plant:
 
     Raises:
         ModelError: The model lacks a joint, site, sensor or keyframe of
-            :mod:`balance_sim.robot.names`.
+            the robot's description.
     """
 
     def __init__(
         self,
+        robot: RobotDescription,
         model: mujoco.MjModel | None = None,
         *,
         scene: SceneConfig | None = None,
         fall: FallCriteria | None = None,
         force_average: bool = True,
     ):
-        self.model = model if model is not None else build_model(scene)
+        self.robot = robot
+        self.model = model if model is not None else build_model(robot, scene)
         # Never let MuJoCo reset the state behind our back.
         self.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
         self.data = mujoco.MjData(self.model)
         self.fall = fall or FallCriteria()
         self.force_average = bool(force_average)
         m = self.model
-        self._base = mjcf.body_id(m, names.BASE_BODY)
+        self._base = mjcf.body_id(m, robot.base_body)
         if m.jnt_type[m.body_jntadr[self._base]] != mujoco.mjtJoint.mjJNT_FREE:
-            raise InputError("the base body must carry a free joint", field=names.BASE_BODY)
-        self._joints = mjcf.joint_index(m)
-        self._key = mjcf.element_id(m, "keyframe", names.HALF_SITTING_KEY)
-        self._sensors = ForceSensors.of(m)
-        quat, gyro, accel = (
-            mjcf.sensor_slice(m, n) for n in (names.IMU_QUAT, names.IMU_GYRO, names.IMU_ACCEL)
-        )
+            raise InputError("the base body must carry a free joint", field=robot.base_body)
+        self._joints = mjcf.joint_index(m, robot)
+        self._key = mjcf.element_id(m, "keyframe", robot.standing_key)
+        self._sensors = ForceSensors.of(m, robot)
+        imu = robot.imu
+        quat, gyro, accel = (mjcf.sensor_slice(m, n) for n in (imu.quat, imu.gyro, imu.accel))
         self._imu_index = np.r_[quat, gyro, accel]  # where the IMU's readings are in sensordata
         n_quat, n_gyro = quat.stop - quat.start, gyro.stop - gyro.start
         self._imu_parts = (
@@ -130,10 +133,12 @@ class Plant:
             slice(n_quat, n_quat + n_gyro),
             slice(n_quat + n_gyro, None),
         )
-        self._sites = np.array([mjcf.site_id(m, s) for s in CONTACT_SITES], dtype=np.intp)
+        self._sites = np.array(
+            [mjcf.site_id(m, robot.site(s)) for s in CONTACT_SITES], dtype=np.intp
+        )
         self._is_robot_geom = np.zeros(m.ngeom, dtype=bool)
-        self._is_robot_geom[mjcf.robot_geoms(m)] = True
-        self.mass = mjcf.robot_mass(m)
+        self._is_robot_geom[mjcf.robot_geoms(m, robot)] = True
+        self.mass = mjcf.robot_mass(m, robot)
         self._warnings = self.data.warning.number  # MuJoCo's counters, a live view
         self.reset()
 
@@ -150,15 +155,15 @@ class Plant:
 
     @property
     def joint_targets(self) -> NDArray[np.float64]:
-        """The current joint position targets, rad (a copy), JOINTS order."""
+        """The current joint position targets, rad (a copy), the robot's joint order."""
         return np.array(self.data.ctrl[self._joints.actuator])
 
     def reset(self, qpos: NDArray[np.float64] | None = None) -> None:
-        """Reset to half-sitting (or to ``qpos``), at rest, with targets = posture.
+        """Reset to the standing keyframe (or to ``qpos``), at rest, with targets = posture.
 
         Args:
             qpos: Full configuration (base + joints) to start from; the
-                half-sitting keyframe if None.
+                standing keyframe if None.
         """
         m, d = self.model, self.data
         mujoco.mj_resetDataKeyframe(m, d, self._key)
@@ -188,19 +193,20 @@ class Plant:
         previous targets stay and the run's status becomes ``diverged``.
 
         Args:
-            targets: Joint angles, rad, in JOINTS order (30 values).
+            targets: Joint angles, rad, in the robot's joint order.
 
         Raises:
             InputError: ``targets`` has the wrong shape (a programming error).
         """
         t = np.asarray(targets, dtype=np.float64)
-        if t.shape != (len(names.JOINTS),):
+        joints = self.robot.joints
+        if t.shape != (len(joints),):
             raise InputError(
-                f"joint targets must have shape ({len(names.JOINTS)},), got {t.shape}",
+                f"joint targets must have shape ({len(joints)},), got {t.shape}",
                 field="targets",
             )
         if not all(map(math.isfinite, t.tolist())):
-            bad = ", ".join(names.JOINTS[i] for i in np.flatnonzero(~np.isfinite(t)))
+            bad = ", ".join(joints[i] for i in np.flatnonzero(~np.isfinite(t)))
             self._set_fault(Status.DIVERGED, f"non-finite joint targets for {bad}")
             return
         self.data.ctrl[self._joints.actuator] = t
@@ -274,7 +280,7 @@ class Plant:
         self,
         force: Vec3,
         torque: Vec3 | None = None,
-        body: str = names.BASE_BODY,
+        body: str | None = None,
         point: Vec3 | None = None,
     ) -> None:
         """Apply an external wrench on a body until changed or cleared.
@@ -282,7 +288,7 @@ class Plant:
         Args:
             force: Force, world frame, N.
             torque: Torque, world frame, N m, about ``point`` (zero if None).
-            body: Body that receives it.
+            body: Body that receives it (the base body if None).
             point: Point of application, world frame, m; the body's CoM if
                 None (MuJoCo's ``xfrc_applied`` acts at the CoM).
         """
@@ -290,7 +296,7 @@ class Plant:
         tau = np.zeros(3) if torque is None else np.asarray(torque, dtype=np.float64)
         if f.shape != (3,) or tau.shape != (3,) or not np.isfinite(np.r_[f, tau]).all():
             raise InputError("push force and torque must be 3 finite numbers each", field="push")
-        b = mjcf.body_id(self.model, body)
+        b = mjcf.body_id(self.model, body if body is not None else self.robot.base_body)
         if point is not None:
             # Moving the force from the point to the CoM adds (point - com) x f.
             tau = tau + np.cross(np.asarray(point, dtype=np.float64) - self.data.xipos[b], f)

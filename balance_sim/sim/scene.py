@@ -1,12 +1,13 @@
 """Build the MuJoCo scene (robot, floor, wall) for one scenario.
 
-The scene file ``models/hrp4_mjcf/scene.xml`` holds the robot, a floor and a
-vertical wall as world geoms. A scenario places the wall and sets the contact
-settings through :class:`SceneConfig`; :func:`build_model` applies them with
-``mujoco.MjSpec``, so no file is edited and the robot stays body 1.
+A robot description's scene (:attr:`RobotDescription.scene_spec`) holds the
+robot, a floor and a vertical wall as world geoms. A scenario places the wall
+and sets the contact settings through :class:`SceneConfig`; :func:`build_model`
+applies them with ``mujoco.MjSpec``, so no file is edited and the robot stays
+body 1.
 
-Frames: the world origin is the midpoint of the soles' centres at
-half-sitting (the keyframe puts it there), x forward, z up. The wall is a box
+Frames: the world origin is the midpoint of the soles' centres in the
+standing keyframe (the keyframe puts it there), x forward, z up. The wall is a box
 whose face towards the robot is the plane ``x = wall_distance``; its normal
 into the robot is ``-x``.
 """
@@ -15,12 +16,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import mujoco
 
 from balance_sim.exceptions import InputError
-from balance_sim.robot import names
+from balance_sim.robot.description import RobotDescription
 
 FLOOR_GEOM = "floor"
 WALL_GEOM = "wall"
@@ -73,28 +73,26 @@ class SceneConfig:
                 )
 
 
-def build_spec(
-    config: SceneConfig | None = None, path: Path | str = names.SCENE_XML
-) -> mujoco.MjSpec:
+def build_spec(robot: RobotDescription, config: SceneConfig | None = None) -> mujoco.MjSpec:
     """Return the scene's MjSpec with the configuration applied (not compiled).
 
     Args:
+        robot: The robot, whose scene defines the world geoms ``floor`` and ``wall``.
         config: Scene settings; the defaults if None.
-        path: Scene MJCF that includes the robot and defines the world geoms
-            ``floor`` and ``wall``.
 
     Raises:
-        InputError: A setting is out of range, or the file lacks the floor or
+        InputError: A setting is out of range, or the scene lacks the floor or
             the wall.
     """
     config = config or SceneConfig()
     config.validate()
-    spec = mujoco.MjSpec.from_file(str(path))
+    spec = robot.scene_spec()
     floor = spec.geom(FLOOR_GEOM)
     wall = spec.geom(WALL_GEOM)
     if floor is None or wall is None:
         raise InputError(
-            f"the scene needs world geoms '{FLOOR_GEOM}' and '{WALL_GEOM}'", source=str(path)
+            f"the scene needs world geoms '{FLOOR_GEOM}' and '{WALL_GEOM}'",
+            field=f"robot {robot.name}",
         )
 
     spec.option.timestep = config.timestep
@@ -113,16 +111,14 @@ def build_spec(
     return spec
 
 
-def build_model(
-    config: SceneConfig | None = None, path: Path | str = names.SCENE_XML
-) -> mujoco.MjModel:
+def build_model(robot: RobotDescription, config: SceneConfig | None = None) -> mujoco.MjModel:
     """Compile the scene with the configuration applied.
 
     Args:
+        robot: The robot (see :func:`build_spec`).
         config: Scene settings; the defaults if None.
-        path: Scene MJCF (see :func:`build_spec`).
 
     Returns:
         The compiled model; the robot is body 1.
     """
-    return build_spec(config, path).compile()
+    return build_spec(robot, config).compile()

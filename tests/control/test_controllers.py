@@ -10,6 +10,7 @@ from balance_sim.balance.contact import Contact, ContactMode
 from balance_sim.balance.support_area import support_area
 from balance_sim.control.interface import ControllerStatus, Telemetry
 from balance_sim.exceptions import InputError
+from balance_sim.robot.robots.hrp4 import HRP4
 from balance_sim.runner import run_scenario, scene_config
 from balance_sim.scenario import SCENARIO_DIR, build_controller, load_scenario
 from balance_sim.sim.plant import Plant
@@ -112,7 +113,7 @@ def test_fixed_com_fails_the_way_statics_predicts(fixed_run):
 @pytest.fixture
 def standing():
     loaded = load_scenario(PUSH_WALL)
-    plant = Plant(scene=scene_config(loaded.scenario))
+    plant = Plant(HRP4, scene=scene_config(loaded.scenario))
     ctrl = build_controller(loaded, ground_truth=lambda: plant.ground_truth(False))
     ctrl.reset(plant.read())
     return loaded, plant, ctrl
@@ -198,7 +199,7 @@ def test_same_inputs_same_commands():
     outs = []
     for _ in range(2):
         loaded = load_scenario(PUSH_WALL)
-        plant = Plant(scene=scene_config(loaded.scenario))
+        plant = Plant(HRP4, scene=scene_config(loaded.scenario))
         ctrl = build_controller(loaded, ground_truth=lambda p=plant: p.ground_truth(False))
         ctrl.reset(plant.read())
         qs = []
@@ -221,23 +222,26 @@ def test_errors_name_the_file_and_the_field(tmp_path):
     p = tmp_path / "no_palm.toml"
     p.write_text(no_palm)
     loaded = load_scenario(p)  # a valid file: only this controller needs the palm
-    with pytest.raises(InputError, match=r"'contact'.*no contact on site 'r_palm'") as e:
+    with pytest.raises(
+        InputError,
+        match=r"'contact'.*exactly one hand contact, on r_palm or l_palm; the scenario has none",
+    ) as e:
         build_controller(loaded)
     assert str(e.value).startswith(str(p))
 
 
 def test_a_nan_hand_reading_releases_the_palm_and_balance_goes_on():
     loaded = load_scenario(PUSH_WALL, {**SHORT, "force.target": 40.0, "force.ramp_up": 2.0})
-    plant = Plant(scene=scene_config(loaded.scenario))
+    plant = Plant(HRP4, scene=scene_config(loaded.scenario))
     ctrl = build_controller(loaded, ground_truth=lambda: plant.ground_truth(False))
     ctrl.reset(plant.read())
     events, statuses, palm_x = [], [], []
     for _ in range(int(5.0 / 0.005)):
         m = plant.read()
         if m.t >= 4.5:  # mid-ramp, pressing the wall
-            w = m.wrenches["RightHandForceSensor"]
+            w = m.wrenches["r_palm"]
             nan = type(w)(np.full(3, np.nan), np.full(3, np.nan))
-            local = {**m.wrenches, "RightHandForceSensor": nan}
+            local = {**m.wrenches, "r_palm": nan}
             m = dataclasses.replace(m, wrenches=local)
         out = ctrl.step(m, m.t)
         plant.apply(out.q_target)
@@ -247,14 +251,14 @@ def test_a_nan_hand_reading_releases_the_palm_and_balance_goes_on():
             statuses.append(out.status)
             palm_x.append(plant.ground_truth(False).sites["r_palm"][0])
         assert np.all(np.isfinite(out.q_target))
-    assert "RightHandForceSensor reads non-finite values: its law holds" in events
+    assert "r_palm force sensor reads non-finite values: its law holds" in events
     assert set(statuses) == {ControllerStatus.SENSOR_FAULT}
     assert plant.status == "ok"
     # the safe behaviour: the palm does not wind into the wall (within a
     # millimetre); the frozen target ramps to 0 and the palm backs off
     assert max(palm_x) - palm_x[0] < 1e-3
     assert palm_x[-1] < palm_x[0] - 0.003
-    assert any(e.startswith("sensor fault: RightHandForceSensor reads non-finite") for e in events)
+    assert any(e.startswith("sensor fault: r_palm force sensor reads non-finite") for e in events)
 
 
 def test_the_palm_contact_is_a_freshly_validated_one_at_the_observed_palm(standing):
@@ -307,7 +311,7 @@ def test_the_support_area_is_the_one_of_the_contacts_in_use(standing):
 
 def test_the_fixed_com_baseline_holds_the_com_and_splits_the_load_evenly():
     loaded = load_scenario(PUSH_WALL, {"controller.kind": "fixed-com"})
-    plant = Plant(scene=scene_config(loaded.scenario))
+    plant = Plant(HRP4, scene=scene_config(loaded.scenario))
     ctrl = build_controller(loaded)
     meas = plant.read()
     ctrl.reset(meas)

@@ -14,7 +14,8 @@
 import numpy as np
 import pytest
 
-from balance_sim.robot import mjcf, names
+from balance_sim.robot import mjcf
+from balance_sim.robot.robots.hrp4 import HRP4
 from balance_sim.runner import run_scenario
 from balance_sim.scenario import SCENARIO_DIR, load_scenario
 
@@ -31,7 +32,7 @@ def run(stem, duration, **overrides):
     ticks = []
 
     def record(plant, meas, out):
-        waist = float(plant.data.xpos[mjcf.body_id(plant.model, names.BASE_BODY), 2])
+        waist = float(plant.data.xpos[mjcf.body_id(plant.model, HRP4.base_body), 2])
         ticks.append((meas.t, out.status.value, bool(np.all(np.isfinite(out.q_target))), waist))
 
     result = run_scenario(loaded, log=False, progress=False, on_tick=record)
@@ -67,13 +68,13 @@ def test_300N_sends_no_nan_and_the_robot_stands(infeasible):
 
 
 def test_a_stuck_palm_sensor_is_detected_within_five_ticks():
-    fault = {"time": 7.0, "kind": "sensor-stuck", "sensor": names.RIGHT_HAND_SENSOR}
+    fault = {"time": 7.0, "kind": "sensor-stuck", "sensor": "r_palm"}
     result, ticks = run("sensor_stuck", 7.6, fault=[{**fault, "duration": 1.0}])
     t_fault = next(t for t, e in result.events if e.startswith("fault[0] sensor-stuck"))
     first = next(t for t, status, _, _ in ticks if status == "sensor-fault")
     # the stuck value and 4 repeats: 5 identical readings, 4 ticks after the onset
     assert first - t_fault == pytest.approx(4 * DT, abs=1e-9)
-    assert any(f"{names.RIGHT_HAND_SENSOR} stuck" in e for _, e in result.events)
+    assert any("r_palm force sensor stuck" in e for _, e in result.events)
     assert result.status == "sensor-fault"
     assert all(finite for _, _, finite, _ in ticks)
     assert min(w for *_, w in ticks) > STANDING_WAIST_M
@@ -86,7 +87,7 @@ def test_a_biased_palm_sensor_is_detected_within_a_second():
     fault = {
         "time": 7.5,
         "kind": "sensor-bias",
-        "sensor": names.RIGHT_HAND_SENSOR,
+        "sensor": "r_palm",
         "force": [0.0, 0.0, 10.0],
     }
     result, ticks = run("sensor_bias", 8.8, fault=[fault])
@@ -94,9 +95,7 @@ def test_a_biased_palm_sensor_is_detected_within_a_second():
     first = next(t for t, status, _, _ in ticks if status == "sensor-fault")
     # the 0.2 s mean of the gap crosses 5 N, then stays above it for 0.5 s
     assert 0.5 <= first - t_fault <= 1.0
-    assert any(
-        f"{names.RIGHT_HAND_SENSOR} inconsistent with the feet" in e for _, e in result.events
-    )
+    assert any("r_palm force sensor inconsistent with the feet" in e for _, e in result.events)
     assert result.status == "sensor-fault"
     assert all(finite for _, _, finite, _ in ticks)
     assert min(w for *_, w in ticks) > STANDING_WAIST_M
@@ -132,11 +131,11 @@ def test_a_biased_gyro_is_detected_and_replaced_by_the_soles_rate():
 
 
 def test_a_stuck_foot_sensor_is_detected_and_the_push_goes_on():
-    fault = {"time": 7.5, "kind": "sensor-stuck", "sensor": names.LEFT_FOOT_SENSOR}
+    fault = {"time": 7.5, "kind": "sensor-stuck", "sensor": "l_sole"}
     result, ticks = run("foot_stuck", 9.0, fault=[fault])
     t_fault, first = _detected(result, ticks, "stuck foot")
     assert first - t_fault == pytest.approx(4 * DT, abs=1e-9)
-    assert any(f"{names.LEFT_FOOT_SENSOR} stuck" in e for _, e in result.events)
+    assert any("l_sole force sensor stuck" in e for _, e in result.events)
     s = result.series
     after = s.t > first
     # foot force difference control holds its offset; the palm is not blamed
@@ -149,7 +148,7 @@ def test_a_biased_foot_sensor_breaks_the_weight_balance():
     fault = {
         "time": 7.5,
         "kind": "sensor-bias",
-        "sensor": names.LEFT_FOOT_SENSOR,
+        "sensor": "l_sole",
         "force": [0.0, 0.0, 30.0],
     }
     result, ticks = run("foot_bias", 9.0, fault=[fault])

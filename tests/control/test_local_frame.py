@@ -4,20 +4,22 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from balance_sim.control.tasks.local_frame import FrameCommand, LocalFrameTask
-from balance_sim.robot import mjcf, names
+from balance_sim.robot import mjcf
+from balance_sim.robot.robots import hrp4
+from balance_sim.robot.robots.hrp4 import HRP4
 
 
 @pytest.fixture(scope="module")
 def model():
-    return mjcf.load_model(names.ROBOT_XML)
+    return mjcf.load_model(hrp4.ROBOT_XML)
 
 
 def test_local_frame_task_agrees_with_minks_frame_task(model):
     """mink's FrameTask in world axes: the same Jacobian at the target, error to first order."""
     conf = mink.Configuration(model)
-    conf.update(mjcf.half_sitting_qpos(model))
-    ours = LocalFrameTask(model, "site", names.R_PALM, 1.0, 1.0, gain=0.5)
-    ref = mink.FrameTask(names.R_PALM, "site", position_cost=1.0, orientation_cost=1.0)
+    conf.update(mjcf.standing_qpos(model, HRP4))
+    ours = LocalFrameTask(model, "site", "r_palm", 1.0, 1.0, gain=0.5)
+    ref = mink.FrameTask("r_palm", "site", position_cost=1.0, orientation_cost=1.0)
     p, r = (np.array(a) for a in ours.pose(conf.data))
     # blockdiag(R, R): mink's local axes -> world axes; mink's error is the twist
     # towards the target (J = minus the body Jacobian), ours its opposite
@@ -42,9 +44,9 @@ def test_the_jacobian_is_the_derivative_of_the_error_at_the_reference(model):
     (Away from it the Jacobian is the first-order one, as mink's FrameTask near its target.)
     """
     rng = np.random.default_rng(4)
-    q0 = mjcf.half_sitting_qpos(model)
+    q0 = mjcf.standing_qpos(model, HRP4)
     conf = mink.Configuration(model, q0)
-    for kind, name in (("site", names.R_PALM), ("body", names.TORSO_BODY)):
+    for kind, name in (("site", "r_palm"), ("body", HRP4.torso_body)):
         task = LocalFrameTask(model, kind, name, 1.0, 1.0, gain=1.0)
         p, r = (np.array(a) for a in task.pose(conf.data))
         task.set_command(FrameCommand.hold(p, r), 0.005)
@@ -63,8 +65,8 @@ def test_the_jacobian_is_the_derivative_of_the_error_at_the_reference(model):
 def test_a_fed_axis_moves_at_the_fed_velocity(model):
     """With only the palm task, one IK step moves a fed axis by twist * dt."""
     conf = mink.Configuration(model)
-    conf.update(mjcf.half_sitting_qpos(model))
-    task = LocalFrameTask(model, "site", names.R_PALM, 10.0, 10.0, gain=0.2)
+    conf.update(mjcf.standing_qpos(model, HRP4))
+    task = LocalFrameTask(model, "site", "r_palm", 10.0, 10.0, gain=0.2)
     p, r = (np.array(a) for a in task.pose(conf.data))
     cmd = FrameCommand.hold(p, r)
     cmd.feed[2] = True
@@ -80,8 +82,8 @@ def test_a_fed_axis_moves_at_the_fed_velocity(model):
 def test_a_moving_reference_is_tracked_without_lag(model):
     """A reference moving at u, its velocity fed forward: the frame moves by u dt."""
     conf = mink.Configuration(model)
-    conf.update(mjcf.half_sitting_qpos(model))
-    task = LocalFrameTask(model, "site", names.R_PALM, 10.0, 10.0, gain=0.2)
+    conf.update(mjcf.standing_qpos(model, HRP4))
+    task = LocalFrameTask(model, "site", "r_palm", 10.0, 10.0, gain=0.2)
     p, r = (np.array(a) for a in task.pose(conf.data))
     cmd = FrameCommand.hold(p, r)  # on the reference now, which moves at 2 cm/s along local y
     cmd.feedforward[1] = 0.02

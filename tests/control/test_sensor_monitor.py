@@ -7,6 +7,7 @@ import pytest
 
 from balance_sim.balance.wrench import Wrench
 from balance_sim.control.state_machine import State
+from balance_sim.robot.robots.hrp4 import HRP4
 from balance_sim.runner import scene_config
 from balance_sim.scenario import SCENARIO_DIR, build_controller, load_scenario
 from balance_sim.sim.plant import Plant
@@ -15,7 +16,7 @@ from balance_sim.sim.plant import Plant
 @pytest.fixture(scope="module")
 def standing():
     loaded = load_scenario(SCENARIO_DIR / "push_wall.toml")
-    plant = Plant(scene=scene_config(loaded.scenario))
+    plant = Plant(HRP4, scene=scene_config(loaded.scenario))
     ctrl = build_controller(loaded)
     ctrl.reset(plant.read())
     plant.step(200)  # settled on the floor
@@ -44,29 +45,27 @@ def test_a_nan_sole_reading_is_logged_when_it_starts_and_ends(standing):
     ctrl, meas, state = standing
     monitor = ctrl.monitor
     monitor.reset()
-    bad = _with(meas, "LeftFootForceSensor", [np.nan, 0.0, 0.0])
+    bad = _with(meas, "l_sole", [np.nan, 0.0, 0.0])
     v = monitor.check(bad, state, None, 0.0, State.REACH, 0.0)
-    assert v.events == ["LeftFootForceSensor reads non-finite values: its law holds"]
+    assert v.events == ["l_sole force sensor reads non-finite values: its law holds"]
     assert not v.readings_finite and not v.trusted
     assert v.feet_trusted  # not a latched fault: it recovers
     assert monitor.check(bad, state, None, 0.005, State.REACH, 0.0).events == []
     v = monitor.check(meas, state, None, 0.01, State.REACH, 0.0)
-    assert v.events == ["LeftFootForceSensor reads finite values again"] and v.trusted
+    assert v.events == ["l_sole force sensor reads finite values again"] and v.trusted
 
 
 def test_a_nan_palm_reading_while_approaching_latches_a_hand_fault(standing):
     ctrl, meas, state = standing
     monitor = ctrl.monitor
     monitor.reset()
-    bad = _with(meas, "RightHandForceSensor", [0.0, 0.0, np.nan])
+    bad = _with(meas, "r_palm", [0.0, 0.0, np.nan])
     # reaching: a palm reading is not judged yet
     v = monitor.check(bad, state, None, 0.0, State.REACH, 0.0)
     assert v.hand_fault is None and not v.palm_ok
     v = monitor.check(bad, state, None, 1.0, State.APPROACH, 0.0)
     assert v.hand_fault is not None and v.hand_fault.time == 1.0 and v.hand_fault.frozen == 0.0
-    assert any(
-        e.startswith("sensor fault: RightHandForceSensor reads non-finite") for e in v.events
-    )
+    assert any(e.startswith("sensor fault: r_palm force sensor reads non-finite") for e in v.events)
     # the palm's law now runs on the feet's estimate: finite, normal only
     assert v.palm_ok and np.isfinite(v.palm_force) and not v.trusted
     np.testing.assert_array_equal(v.palm_wrench.force[:2], 0.0)

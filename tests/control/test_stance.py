@@ -5,21 +5,23 @@ import pytest
 
 from balance_sim.control.stance import stance_qpos
 from balance_sim.exceptions import InputError
-from balance_sim.robot import mjcf, names
+from balance_sim.robot import mjcf
+from balance_sim.robot.robots import hrp4
+from balance_sim.robot.robots.hrp4 import HRP4
 
 
 @pytest.fixture(scope="module")
 def model():
-    return mjcf.load_model(names.ROBOT_XML)
+    return mjcf.load_model(hrp4.ROBOT_XML)
 
 
 def test_soles_are_flat_on_the_floor_and_apart(model):
     d = mujoco.MjData(model)
-    d.qpos[:] = mjcf.half_sitting_qpos(model)
+    d.qpos[:] = mjcf.standing_qpos(model, HRP4)
     mujoco.mj_forward(model, d)
-    ids = [mjcf.site_id(model, s) for s in (names.R_SOLE, names.L_SOLE)]
+    ids = [mjcf.site_id(model, s) for s in ("r_sole", "l_sole")]
     z0 = [float(d.site_xpos[i][2]) for i in ids]
-    d.qpos[:] = stance_qpos(model, 0.45)
+    d.qpos[:] = stance_qpos(model, HRP4, 0.45)
     mujoco.mj_forward(model, d)
     (pr, pl) = (d.site_xpos[i] for i in ids)
     assert pl[1] - pr[1] == pytest.approx(0.45, abs=1e-6)
@@ -27,11 +29,11 @@ def test_soles_are_flat_on_the_floor_and_apart(model):
         assert d.site_xpos[i][2] == pytest.approx(z, abs=1e-6)
         assert d.site_xmat[i].reshape(3, 3)[2, 2] == pytest.approx(1.0, abs=1e-9)
     # the waist stays centred and upright
-    base = mjcf.body_id(model, names.BASE_BODY)
+    base = mjcf.body_id(model, HRP4.base_body)
     assert d.xpos[base][1] == pytest.approx(0.0, abs=1e-6)
     assert d.xmat[base].reshape(3, 3)[2, 2] == pytest.approx(1.0, abs=1e-6)
 
 
 def test_out_of_reach_names_the_field(model):
     with pytest.raises(InputError, match=r"stance\.feet_width"):
-        stance_qpos(model, 1.5, iterations=50)
+        stance_qpos(model, HRP4, 1.5, iterations=50)

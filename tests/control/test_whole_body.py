@@ -7,16 +7,18 @@ from balance_sim.control.config import ControllerConfig
 from balance_sim.control.ik import solve_ik
 from balance_sim.control.tasks.local_frame import FrameCommand
 from balance_sim.control.whole_body import WholeBodyIK
-from balance_sim.robot import mjcf, names
+from balance_sim.robot import mjcf
+from balance_sim.robot.robots import hrp4
+from balance_sim.robot.robots.hrp4 import HRP4
 
 
 @pytest.fixture(scope="module")
 def model():
-    return mjcf.load_model(names.ROBOT_XML)
+    return mjcf.load_model(hrp4.ROBOT_XML)
 
 
 def _limits(model):
-    jidx = mjcf.joint_index(model)
+    jidx = mjcf.joint_index(model, HRP4)
     jnt = model.dof_jntid[np.asarray(jidx.dof)]
     return np.asarray(jidx.qpos), model.jnt_range[jnt, 0], model.jnt_range[jnt, 1]
 
@@ -25,7 +27,7 @@ def _random_case(ik, rng, near_pi=False):
     """A random configuration (some joints next to a limit) and random commands."""
     model = ik.model
     qidx, lo, hi = _limits(model)
-    qpos = mjcf.half_sitting_qpos(model)
+    qpos = mjcf.standing_qpos(model, HRP4)
     qpos[:3] = rng.normal(0.0, 0.3, 3)
     qpos[3:7] = Rotation.from_rotvec(rng.normal(0.0, 0.3, 3)).as_quat(scalar_first=True)
     q = rng.uniform(lo + 0.02 * (hi - lo), hi - 0.02 * (hi - lo))
@@ -34,7 +36,7 @@ def _random_case(ik, rng, near_pi=False):
         q[j] = hi[j] - 1e-4 if rng.random() < 0.5 else lo[j] + 1e-4
     qpos[qidx] = q
     ik.load(qpos)
-    posture = mjcf.half_sitting_qpos(model)
+    posture = mjcf.standing_qpos(model, HRP4)
     posture[qidx] += rng.normal(0.0, 0.1, len(q))
     ik.posture_task.set_target(posture)
 
@@ -75,7 +77,7 @@ def test_the_ik_problem_is_minks(model, near_pi, overrides):
     Random configurations and commands (fed axes, feed-forward), rotations
     near pi (the rotation log's other branch), and zero-cost axis groups.
     """
-    ik = WholeBodyIK(model, ControllerConfig.model_validate(overrides), 0.005)
+    ik = WholeBodyIK(model, HRP4, ControllerConfig.model_validate(overrides), 0.005, "r_palm")
     rng = np.random.default_rng(7 if near_pi else 3 + len(overrides))
     limit = mink.ConfigurationLimit(model)
     n_active = 0
@@ -110,9 +112,9 @@ def test_the_ik_problem_is_minks(model, near_pi, overrides):
 
 def test_another_solver_gives_the_same_command(model):
     """daqp (simple bounds) and quadprog (through qpsolvers) agree on the joint command."""
-    fast = WholeBodyIK(model, ControllerConfig(), 0.005)
+    fast = WholeBodyIK(model, HRP4, ControllerConfig(), 0.005, "r_palm")
     config = ControllerConfig.model_validate({"ik": {"solver": "quadprog"}})
-    ref = WholeBodyIK(model, config, 0.005)
+    ref = WholeBodyIK(model, HRP4, config, 0.005, "r_palm")
     qidx = _limits(model)[0]
     rng = np.random.default_rng(11)
     for _ in range(5):
@@ -133,7 +135,7 @@ def test_the_command_stays_within_its_bounds(model):
 
     (Each checked where the command started inside the bounds that come after it.)
     """
-    ik = WholeBodyIK(model, ControllerConfig(), 0.005)
+    ik = WholeBodyIK(model, HRP4, ControllerConfig(), 0.005, "r_palm")
     qidx, lo, hi = _limits(model)
     settings = ik.config.ik
     rng = np.random.default_rng(22)
@@ -160,9 +162,9 @@ def test_the_command_stays_within_its_bounds(model):
 
 
 def test_a_standing_robot_on_target_is_held_still(model):
-    ik = WholeBodyIK(model, ControllerConfig(), 0.005)
-    ik.load(mjcf.half_sitting_qpos(model))
-    q0 = mjcf.half_sitting_targets(model)
+    ik = WholeBodyIK(model, HRP4, ControllerConfig(), 0.005, "r_palm")
+    ik.load(mjcf.standing_qpos(model, HRP4))
+    q0 = mjcf.standing_targets(model, HRP4)
     ik.reset(q0)
     feet = {s: FrameCommand.hold(*ik.frame_pose(ik.feet[s])) for s in ik.feet}
     palm = FrameCommand.hold(*ik.frame_pose(ik.palm))
@@ -174,8 +176,8 @@ def test_a_standing_robot_on_target_is_held_still(model):
 
 def test_the_com_target_velocity_is_fed_forward(model):
     """On target, a CoM reference moving at v moves the IK's CoM by about v dt in one tick."""
-    ik = WholeBodyIK(model, ControllerConfig(), 0.005)
-    qpos = mjcf.half_sitting_qpos(model)
+    ik = WholeBodyIK(model, HRP4, ControllerConfig(), 0.005, "r_palm")
+    qpos = mjcf.standing_qpos(model, HRP4)
     ik.load(qpos)
     feet = {s: FrameCommand.hold(*ik.frame_pose(ik.feet[s])) for s in ik.feet}
     palm = FrameCommand.hold(*ik.frame_pose(ik.palm))

@@ -18,7 +18,7 @@ from balance_sim.logging.scene_geoms import (
     geom_shapes,
     moving_bodies,
 )
-from balance_sim.robot import names
+from balance_sim.robot.robots import hrp4
 
 # A small robot: a free-floating torso with a hinged arm, every drawable geom
 # type, one collision-only geom (group 3, not drawn), a material colour, and a
@@ -280,7 +280,7 @@ def test_blueprint_follows_the_groups_logged(tmp_path):
 
 
 def test_hrp4_scene_is_logged_geom_for_geom(tmp_path):
-    model = mujoco.MjModel.from_xml_path(str(names.SCENE_XML))
+    model = mujoco.MjModel.from_xml_path(str(hrp4.SCENE_XML))
     path = tmp_path / "hrp4.rrd"
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)

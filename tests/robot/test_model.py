@@ -8,7 +8,10 @@ import numpy as np
 import pytest
 
 from balance_sim.exceptions import ModelError
-from balance_sim.robot import mjcf, names
+from balance_sim.robot import mjcf
+from balance_sim.robot.description import CONTACT_SITES
+from balance_sim.robot.robots import hrp4
+from balance_sim.robot.robots.hrp4 import HRP4
 from balance_sim.sim.scene import build_model
 
 G = 9.81
@@ -45,35 +48,35 @@ def published_range(joint: str) -> tuple[float, float]:
 
 @pytest.fixture(scope="module")
 def robot() -> mujoco.MjModel:
-    return mjcf.load_model()
+    return mjcf.load_model(hrp4.ROBOT_XML)
 
 
 @pytest.fixture(scope="module")
 def scene() -> mujoco.MjModel:
-    return build_model()
+    return build_model(HRP4)
 
 
 def test_mass_is_published_39kg(robot):
     # Published 39 kg; tolerance 0.5 kg (issue 2).
-    assert mjcf.robot_mass(robot) == pytest.approx(39.0, abs=0.5)
+    assert mjcf.robot_mass(robot, HRP4) == pytest.approx(39.0, abs=0.5)
 
 
 def test_height_is_published_151m(robot):
     # Published 1.51 m, top of the head above the soles standing straight; tolerance 2 cm.
-    assert mjcf.standing_height(robot) == pytest.approx(1.51, abs=0.02)
+    assert mjcf.standing_height(robot, HRP4) == pytest.approx(1.51, abs=0.02)
 
 
 def test_joints_in_contract_order(robot):
     assert robot.njnt == 31
     assert robot.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
-    assert tuple(robot.joint(i).name for i in range(1, robot.njnt)) == names.JOINTS
-    assert tuple(robot.actuator(i).name for i in range(robot.nu)) == names.JOINTS
-    index = mjcf.joint_index(robot)
+    assert tuple(robot.joint(i).name for i in range(1, robot.njnt)) == HRP4.joints
+    assert tuple(robot.actuator(i).name for i in range(robot.nu)) == HRP4.joints
+    index = mjcf.joint_index(robot, HRP4)
     assert index.contiguous
     np.testing.assert_array_equal(index.qpos, np.arange(7, 37))
 
 
-@pytest.mark.parametrize("joint", names.JOINTS)
+@pytest.mark.parametrize("joint", HRP4.joints)
 def test_joint_range_is_published(robot, joint):
     lo, hi = published_range(joint)
     jid = mjcf.element_id(robot, "joint", joint)
@@ -86,11 +89,11 @@ def test_joint_range_is_published(robot, joint):
 
 
 def index_of_actuator(model, joint):
-    return mjcf.joint_index(model).actuator[names.JOINTS.index(joint)]
+    return mjcf.joint_index(model, HRP4).actuator[HRP4.joints.index(joint)]
 
 
 def test_every_joint_has_armature_damping_and_torque_limit(robot):
-    dofs = mjcf.joint_index(robot).dof
+    dofs = mjcf.joint_index(robot, HRP4).dof
     assert np.all(robot.dof_armature[dofs] > 0)
     assert np.all(robot.dof_damping[dofs] > 0)
     assert np.all(robot.actuator_forcelimited == 1)
@@ -102,7 +105,7 @@ def test_every_joint_has_armature_damping_and_torque_limit(robot):
 
 
 def test_every_body_has_an_explicit_inertial():
-    root = ET.parse(names.ROBOT_XML).getroot()
+    root = ET.parse(hrp4.ROBOT_XML).getroot()
     compiler = root.find("compiler")
     assert compiler is not None and compiler.get("inertiafromgeom") == "false"
     bodies = root.iter("body")
@@ -111,10 +114,10 @@ def test_every_body_has_an_explicit_inertial():
 
 
 def test_robot_is_body_one_of_the_scene(scene):
-    assert scene.body(1).name == names.BASE_BODY
+    assert scene.body(1).name == HRP4.base_body
     assert scene.body_parentid[1] == 0
-    assert mjcf.robot_mass(scene) == pytest.approx(
-        mjcf.robot_mass(mjcf.load_model())
+    assert mjcf.robot_mass(scene, HRP4) == pytest.approx(
+        mjcf.robot_mass(mjcf.load_model(hrp4.ROBOT_XML), HRP4)
     )
     # Floor and wall are world geoms, not bodies.
     assert scene.geom_bodyid[mjcf.geom_id(scene, "floor")] == 0
@@ -131,7 +134,7 @@ def _can_collide(m, g1, g2) -> bool:
 def test_only_soles_and_palms_collide_with_the_world(scene):
     contact_geoms = {"r_sole_geom", "l_sole_geom", "r_palm_geom", "l_palm_geom"}
     world = [mjcf.geom_id(scene, "floor"), mjcf.geom_id(scene, "wall")]
-    robot_geoms = mjcf.robot_geoms(scene)
+    robot_geoms = mjcf.robot_geoms(scene, HRP4)
     colliding = {
         scene.geom(g).name for g in robot_geoms if any(_can_collide(scene, g, w) for w in world)
     }
@@ -173,20 +176,21 @@ def test_hand_sensor_and_palm_below_the_wrist(robot, side):
 
 
 def test_sensors_and_sites_exist(robot):
-    for s in names.FORCE_SENSORS:
+    for s in CONTACT_SITES:
         for kind in ("force", "torque"):
-            assert robot.sensor_dim[mjcf.element_id(robot, "sensor", f"{s}_{kind}")] == 3
-    assert robot.sensor(names.IMU_QUAT).type == mujoco.mjtSensor.mjSENS_FRAMEQUAT
-    assert robot.sensor(names.IMU_GYRO).type == mujoco.mjtSensor.mjSENS_GYRO
-    assert robot.sensor(names.IMU_ACCEL).type == mujoco.mjtSensor.mjSENS_ACCELEROMETER
-    imu = mjcf.site_id(robot, names.IMU_SITE)
-    assert robot.site_bodyid[imu] == mjcf.body_id(robot, names.BASE_BODY)
+            sensor = f"{HRP4.force_sensors[s]}_{kind}"
+            assert robot.sensor_dim[mjcf.element_id(robot, "sensor", sensor)] == 3
+    assert robot.sensor(HRP4.imu.quat).type == mujoco.mjtSensor.mjSENS_FRAMEQUAT
+    assert robot.sensor(HRP4.imu.gyro).type == mujoco.mjtSensor.mjSENS_GYRO
+    assert robot.sensor(HRP4.imu.accel).type == mujoco.mjtSensor.mjSENS_ACCELEROMETER
+    imu = mjcf.site_id(robot, HRP4.imu.site)
+    assert robot.site_bodyid[imu] == mjcf.body_id(robot, HRP4.base_body)
     np.testing.assert_allclose(robot.site_pos[imu], [-0.0325, 0, 0.1095])  # published
 
 
 def test_half_sitting_stands_flat_on_the_floor(robot):
     data = mujoco.MjData(robot)
-    data.qpos[:] = mjcf.half_sitting_qpos(robot)
+    data.qpos[:] = mjcf.standing_qpos(robot, HRP4)
     mujoco.mj_kinematics(robot, data)
     mujoco.mj_comPos(robot, data)
     for side in ("r_sole", "l_sole"):
@@ -203,9 +207,9 @@ def test_half_sitting_stands_flat_on_the_floor(robot):
     assert abs(data.subtree_com[1][0]) < 0.05
     assert abs(data.subtree_com[1][1]) < 1e-9
     # ctrl of the keyframe = its joint angles.
-    k = mjcf.element_id(robot, "keyframe", names.HALF_SITTING_KEY)
+    k = mjcf.element_id(robot, "keyframe", HRP4.standing_key)
     np.testing.assert_allclose(robot.key_ctrl[k], robot.key_qpos[k][7:])
-    assert math.degrees(mjcf.half_sitting_targets(robot)[3]) == pytest.approx(41.25)
+    assert math.degrees(mjcf.standing_targets(robot, HRP4)[3]) == pytest.approx(41.25)
 
 
 def test_unknown_name_lists_the_available_ones(robot):

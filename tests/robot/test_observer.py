@@ -11,7 +11,6 @@ from scipy.spatial.transform import Rotation
 
 from balance_sim.balance.wrench import Wrench
 from balance_sim.exceptions import AssumptionError, InputError
-from balance_sim.robot import names
 from balance_sim.robot.measurements import ImuReading, Measurements
 from balance_sim.robot.observer import (
     GroundTruthObserver,
@@ -20,16 +19,18 @@ from balance_sim.robot.observer import (
 )
 from balance_sim.robot.pinocchio_model import RobotModel
 from balance_sim.robot.pose import Pose, rot_z, yaw_of
+from balance_sim.robot.robots import hrp4
+from balance_sim.robot.robots.hrp4 import HRP4
 from balance_sim.sim.plant import Plant
 
 #: Control period of the test loop: 2 physics steps of 2 ms (250 Hz).
 SUBSTEPS = 2
-SITES = (names.R_SOLE, names.L_SOLE, names.R_PALM, names.L_PALM)
+SITES = ("r_sole", "l_sole", "r_palm", "l_palm")
 
 
 @pytest.fixture(scope="module")
 def robot() -> RobotModel:
-    return RobotModel()
+    return RobotModel.of(HRP4)
 
 
 def quat_wxyz_to_matrix(quat):
@@ -54,7 +55,7 @@ def run_against_truth(robot, duration, push=None):
     Returns:
         dict of maxima over the run and the last states.
     """
-    plant = Plant()
+    plant = Plant(HRP4)
     obs = KinematicInertialObserver(robot)
     gto = GroundTruthObserver(robot, plant.ground_truth)
     obs.reset(plant.read())
@@ -127,7 +128,7 @@ def check_errors(worst):
 def test_standing_two_seconds(robot):
     worst, est, _ = run_against_truth(robot, 2.0)
     check_errors(worst)
-    assert est.stance == (names.L_SOLE, names.R_SOLE)
+    assert est.stance == ("l_sole", "r_sole")
     # Each sole carries about half the weight.
     weight = robot.mass * 9.81
     for f in est.sole_forces.values():
@@ -145,7 +146,7 @@ def test_push_at_the_waist(robot):
 
 def test_force_on_the_palm(robot):
     """A 30 N backward force at the right palm (a wall's reaction) for 1.5 s."""
-    push = (0.3, 1.8, (-30.0, 0.0, 0.0), "R_PALM_LINK", names.R_PALM)
+    push = (0.3, 1.8, (-30.0, 0.0, 0.0), "R_PALM_LINK", "r_palm")
     worst, _, _ = run_against_truth(robot, 2.0, push)
     check_errors(worst)
     assert worst["moved"] > 1e-3
@@ -163,22 +164,22 @@ class SyntheticWalk:
     """
 
     def __init__(self):
-        self.model = mujoco.MjModel.from_xml_path(str(names.ROBOT_XML))
+        self.model = mujoco.MjModel.from_xml_path(str(hrp4.ROBOT_XML))
         self.data = mujoco.MjData(self.model)
-        key = self.model.key(names.HALF_SITTING_KEY).id
+        key = self.model.key(HRP4.standing_key).id
         self.q0 = self.model.key_qpos[key][7:].copy()
-        self.amp = np.zeros(len(names.JOINTS))
+        self.amp = np.zeros(len(HRP4.joints))
         for j, a in (("R_HIP_P", 0.3), ("R_KNEE_P", 0.4), ("L_HIP_Y", 0.2), ("L_KNEE_P", 0.1)):
-            self.amp[names.JOINTS.index(j)] = a
-        self.amp[names.JOINTS.index("CHEST_Y")] = 0.2
-        self.amp[names.JOINTS.index("R_SHOULDER_P")] = 0.5
+            self.amp[HRP4.joints.index(j)] = a
+        self.amp[HRP4.joints.index("CHEST_Y")] = 0.2
+        self.amp[HRP4.joints.index("R_SHOULDER_P")] = 0.5
         self.left0 = Pose(np.array([0.1, 0.1, 0.0]), rot_z(0.3))
         self.right_landing: Pose | None = None
 
     def joints(self, t):
         tt = min(t, 1.0) + max(t - 1.2, 0.0)  # still during double support
         return self.q0 + self.amp * np.sin(2.0 * tt) * np.array(
-            [1.0 if i % 2 else -1.0 for i in range(len(names.JOINTS))]
+            [1.0 if i % 2 else -1.0 for i in range(len(HRP4.joints))]
         )
 
     def site_in_base(self, joints, site):
@@ -193,11 +194,11 @@ class SyntheticWalk:
     def base(self, t):
         j = self.joints(t)
         if t < 1.2:
-            return self.left0 @ self.site_in_base(j, names.L_SOLE).inverse()
+            return self.left0 @ self.site_in_base(j, "l_sole").inverse()
         if self.right_landing is None:
             b = self.base(1.0)
-            self.right_landing = b @ self.site_in_base(self.joints(1.0), names.R_SOLE)
-        return self.right_landing @ self.site_in_base(j, names.R_SOLE).inverse()
+            self.right_landing = b @ self.site_in_base(self.joints(1.0), "r_sole")
+        return self.right_landing @ self.site_in_base(j, "r_sole").inverse()
 
     def truth(self, t):
         """Return (base pose, CoM, site poses) from MuJoCo."""
@@ -236,7 +237,7 @@ class SyntheticWalk:
         def sole(f):
             return Wrench(np.array([0.0, 0.0, f]), np.zeros(3))
 
-        local = {names.LEFT_FOOT_SENSOR: sole(f_left), names.RIGHT_FOOT_SENSOR: sole(f_right)}
+        local = {"l_sole": sole(f_left), "r_sole": sole(f_right)}
         return Measurements(
             t=t,
             q=self.joints(t),
@@ -250,7 +251,7 @@ def test_synthetic_walk_is_exact_and_reanchors(robot):
     walk = SyntheticWalk()
     obs = KinematicInertialObserver(robot, origin=walk.left0.position)
     state = obs.reset(walk.measurements(0.0))
-    assert state.stance == (names.L_SOLE,)
+    assert state.stance == ("l_sole",)
     dt = 0.005
     for k in range(1, 400):
         t = k * dt
@@ -268,12 +269,12 @@ def test_synthetic_walk_is_exact_and_reanchors(robot):
             v_fd = (b_p.position - b_m.position) / (2 * h)
             np.testing.assert_allclose(state.base_linear_velocity, v_fd, rtol=0, atol=1e-6)
             np.testing.assert_allclose(state.com_velocity, (c_p - c_m) / (2 * h), atol=1e-6)
-    assert state.stance == (names.R_SOLE,)
-    assert set(obs.anchors) == {names.R_SOLE}
+    assert state.stance == ("r_sole",)
+    assert set(obs.anchors) == {"r_sole"}
     assert walk.right_landing is not None
     # The right sole was anchored where it landed.
     np.testing.assert_allclose(
-        obs.anchors[names.R_SOLE].position, walk.right_landing.position, atol=1e-9
+        obs.anchors["r_sole"].position, walk.right_landing.position, atol=1e-9
     )
 
 
@@ -285,7 +286,7 @@ def test_sole_tilting_about_its_toe_is_tracked_through_the_cop(robot):
     """
     walk = SyntheticWalk()
     joints = walk.q0.copy()
-    left_in_base = walk.site_in_base(joints, names.L_SOLE)
+    left_in_base = walk.site_in_base(joints, "l_sole")
     toe = np.array([0.12, 0.0, 0.0])  # the sole's front edge, sole frame
 
     def left(t):
@@ -305,7 +306,7 @@ def test_sole_tilting_about_its_toe_is_tracked_through_the_cop(robot):
         fz = 383.0
         loaded = Wrench(np.array([0.0, 0.0, fz]), np.cross(toe, [0.0, 0.0, fz]))
         air = Wrench(np.zeros(3), np.zeros(3))
-        local = {names.LEFT_FOOT_SENSOR: loaded, names.RIGHT_FOOT_SENSOR: air}
+        local = {"l_sole": loaded, "r_sole": air}
         imu = ImuReading(matrix_to_quat_wxyz(rot_z(0.1 * t) @ rot), gyro, np.zeros(3))
         return Measurements(t, joints, np.zeros(len(joints)), imu, local)
 
@@ -318,7 +319,7 @@ def test_sole_tilting_about_its_toe_is_tracked_through_the_cop(robot):
         np.testing.assert_allclose(state.base_position, b.position, rtol=0, atol=1e-9)
         assert rotation_angle(state.base_rotation, b.rotation) < 1e-9
         np.testing.assert_allclose(
-            state.frames[names.L_SOLE].position, left(t).position, rtol=0, atol=1e-9
+            state.frames["l_sole"].position, left(t).position, rtol=0, atol=1e-9
         )
         h = 1e-5
         v_fd = (base(t + h).position - base(t - h).position) / (2 * h)
@@ -330,14 +331,14 @@ def test_sole_tilting_about_its_toe_is_tracked_through_the_cop(robot):
 def test_reset_needs_a_loaded_sole(robot):
     walk = SyntheticWalk()
     meas = walk.measurements(0.0)
-    meas.wrenches[names.LEFT_FOOT_SENSOR] = Wrench(np.array([0.0, 0.0, 5.0]), np.zeros(3))
+    meas.wrenches["l_sole"] = Wrench(np.array([0.0, 0.0, 5.0]), np.zeros(3))
     with pytest.raises(AssumptionError, match="no sole's normal force exceeds"):
         KinematicInertialObserver(robot).reset(meas)
 
 
 def test_make_observer_kinds(robot):
     assert isinstance(make_observer("kinematic-inertial", robot), KinematicInertialObserver)
-    plant = Plant()
+    plant = Plant(HRP4)
     gto = make_observer("ground-truth", robot, ground_truth=plant.ground_truth)
     assert isinstance(gto, GroundTruthObserver)
     state = gto.reset(plant.read())
@@ -349,10 +350,10 @@ def test_make_observer_kinds(robot):
 
 
 def test_state_qpos_round_trip(robot):
-    plant = Plant()
+    plant = Plant(HRP4)
     state = KinematicInertialObserver(robot).reset(plant.read())
     qpos = state.qpos()
-    assert qpos.shape == (7 + len(names.JOINTS),)
+    assert qpos.shape == (7 + len(HRP4.joints),)
     np.testing.assert_allclose(quat_wxyz_to_matrix(qpos[3:7]), state.base_rotation, atol=1e-12)
     np.testing.assert_array_equal(qpos[7:], state.q)
     qvel = state.qvel()
@@ -364,17 +365,17 @@ def test_state_qpos_round_trip(robot):
 def test_is_finite_sees_a_nan_in_any_array_or_frame(robot):
     import dataclasses
 
-    state = KinematicInertialObserver(robot).reset(Plant().read())
+    state = KinematicInertialObserver(robot).reset(Plant(HRP4).read())
     assert state.is_finite()
     for field in ("base_position", "base_quat", "base_rotation", "q", "qdot", "com_velocity"):
         bad = np.array(getattr(state, field), dtype=float)
         bad.flat[-1] = np.nan if field != "qdot" else np.inf
         assert not dataclasses.replace(state, **{field: bad}).is_finite(), field
     frames = dict(state.frames)
-    p = frames[names.L_PALM]
+    p = frames["l_palm"]
     rot = np.array(p.rotation)
     rot[2, 1] = -np.inf
-    frames[names.L_PALM] = type(p)(p.position, rot)
+    frames["l_palm"] = type(p)(p.position, rot)
     assert not dataclasses.replace(state, frames=frames).is_finite()
 
 
@@ -390,16 +391,16 @@ class ReferenceObserver:
     def __init__(self, robot, threshold=20.0):
         self.robot = robot
         self.threshold = threshold
-        kin0 = robot.base_frame_kinematics(np.zeros(len(names.JOINTS)), np.zeros(len(names.JOINTS)))
-        self.imu_in_base = kin0.frames[names.IMU_SITE].rotation
+        kin0 = robot.base_frame_kinematics(np.zeros(len(HRP4.joints)), np.zeros(len(HRP4.joints)))
+        self.imu_in_base = kin0.frames[HRP4.imu.site].rotation
         self.anchors = {}
         self.prev = None
 
     def soles(self, meas):
         out = {}
         for sole, sensor in (
-            (names.R_SOLE, names.RIGHT_FOOT_SENSOR),
-            (names.L_SOLE, names.LEFT_FOOT_SENSOR),
+            ("r_sole", "r_sole"),
+            ("l_sole", "l_sole"),
         ):
             w = meas.wrenches.get(sensor)
             fz = 0.0 if w is None else float(w.force[2])
@@ -499,7 +500,7 @@ def random_measurements(n, seed, dt=0.005):
     wrench, and a missing sensor.
     """
     rng = np.random.default_rng(seed)
-    nj = len(names.JOINTS)
+    nj = len(HRP4.joints)
     amp, freq, phase = rng.uniform(0, 0.4, nj), rng.uniform(0.5, 3.0, nj), rng.uniform(0, 6, nj)
     tilt_axis = rng.normal(size=3)
     out = []
@@ -523,15 +524,15 @@ def random_measurements(n, seed, dt=0.005):
             f_r = rng.uniform(-2, 15)
         elif phase_k == 3:
             f_r, f_l = 0.5, 10.0  # flight: no sole loaded, light touches
-        local = {names.RIGHT_FOOT_SENSOR: wrench(f_r), names.LEFT_FOOT_SENSOR: wrench(f_l)}
+        local = {"r_sole": wrench(f_r), "l_sole": wrench(f_l)}
         if phase_k == 5:
-            del local[names.LEFT_FOOT_SENSOR]  # no sensor
+            del local["l_sole"]  # no sensor
         elif phase_k == 6:
-            del local[names.RIGHT_FOOT_SENSOR]  # no sensor
+            del local["r_sole"]  # no sensor
         elif phase_k == 7:
             f_r = 20.0 + 1e-9  # a load barely above the threshold: tiny weight
-            local[names.RIGHT_FOOT_SENSOR] = wrench(f_r)
-            local[names.LEFT_FOOT_SENSOR] = wrench(20.0 + 1e-9)
+            local["r_sole"] = wrench(f_r)
+            local["l_sole"] = wrench(20.0 + 1e-9)
         out.append(Measurements(t, q, qdot, imu, local))
     return out
 
@@ -581,7 +582,7 @@ def test_kinematic_inertial_equals_the_numpy_reference(robot, seed):
             np.testing.assert_allclose(obs.anchors[s].rotation, pose.rotation, atol=1e-12)
         stances.add(state.stance)
     # every contact case was met
-    assert stances == {(), (names.L_SOLE,), (names.R_SOLE,), (names.L_SOLE, names.R_SOLE)}
+    assert stances == {(), ("l_sole",), ("r_sole",), ("l_sole", "r_sole")}
 
 
 def test_ground_truth_observer_equals_the_numpy_reference(robot):
@@ -611,11 +612,11 @@ def test_ground_truth_observer_equals_the_numpy_reference(robot):
 @pytest.mark.parametrize("kind", ["kinematic-inertial", "ground-truth"])
 def test_sole_rates_are_the_soles_angular_velocity_in_the_base(robot, kind):
     """Against MuJoCo's site Jacobians with the base at the identity, at rest."""
-    model = mujoco.MjModel.from_xml_path(str(names.ROBOT_XML))
+    model = mujoco.MjModel.from_xml_path(str(hrp4.ROBOT_XML))
     data = mujoco.MjData(model)
     jp, jr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
     seq = random_measurements(30, seed=7)
-    truth = Plant().ground_truth()
+    truth = Plant(HRP4).ground_truth()
     obs = make_observer(kind, robot, ground_truth=lambda: truth)
     assert obs.sole_rates() == {}
     obs.reset(seq[0])
@@ -627,7 +628,7 @@ def test_sole_rates_are_the_soles_angular_velocity_in_the_base(robot, kind):
         mujoco.mj_kinematics(model, data)
         mujoco.mj_comPos(model, data)  # the Jacobians' motion axes
         rates = obs.sole_rates()
-        assert set(rates) == {names.R_SOLE, names.L_SOLE}
+        assert set(rates) == {"r_sole", "l_sole"}
         for s, w in rates.items():
             mujoco.mj_jacSite(model, data, jp, jr, model.site(s).id)
             np.testing.assert_allclose(w, jr @ qvel, rtol=0, atol=1e-12)

@@ -7,20 +7,21 @@ import numpy as np
 import pytest
 
 from balance_sim.exceptions import InputError, ModelError
-from balance_sim.robot import names
 from balance_sim.robot.pinocchio_model import DEFAULT_FRAMES, RobotModel, imu_in_base
+from balance_sim.robot.robots import hrp4
+from balance_sim.robot.robots.hrp4 import HRP4
 
 TOL = 1e-9
 
 
 @pytest.fixture(scope="module")
 def robot() -> RobotModel:
-    return RobotModel()
+    return RobotModel.of(HRP4)
 
 
 @pytest.fixture(scope="module")
 def mj() -> tuple[mujoco.MjModel, mujoco.MjData]:
-    model = mujoco.MjModel.from_xml_path(str(names.SCENE_XML))
+    model = mujoco.MjModel.from_xml_path(str(hrp4.SCENE_XML))
     return model, mujoco.MjData(model)
 
 
@@ -46,7 +47,7 @@ def base_twist(data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray,
 def test_joint_order_is_names_joints(mj):
     model, _ = mj
     mj_joints = tuple(model.joint(i).name for i in range(1, model.njnt))
-    assert mj_joints == names.JOINTS
+    assert mj_joints == HRP4.joints
 
 
 def test_total_mass_equals_mujoco(robot, mj):
@@ -83,8 +84,8 @@ def test_frame_velocities_composed_with_the_base_twist_give_mujocos(robot, mj, s
     model, data = mj
     random_state(model, data, np.random.default_rng(200 + seed))
     _, rot, v, w = base_twist(data)
-    frames = (names.L_PALM, names.R_SOLE, names.IMU_SITE)
-    motions = (names.L_SOLE, names.R_PALM, names.IMU_SITE)
+    frames = ("l_palm", "r_sole", HRP4.imu.site)
+    motions = ("l_sole", "r_palm", HRP4.imu.site)
     kin = robot.base_frame_kinematics(data.qpos[7:].copy(), data.qvel[6:].copy(), frames, motions)
     assert kin.placements.shape == (3, 4, 4) and kin.motions.shape == (3, 6)
     assert set(kin.frames) == set(frames) and set(kin.frame_motions) == set(motions)
@@ -98,7 +99,7 @@ def test_frame_velocities_composed_with_the_base_twist_give_mujocos(robot, mj, s
         )
         np.testing.assert_allclose(w + rot @ motion.angular, jr @ data.qvel, rtol=0, atol=1e-12)
     # the IMU is rigid on the base: no velocity relative to it
-    np.testing.assert_allclose(kin.frame_motions[names.IMU_SITE].angular, 0.0, atol=1e-15)
+    np.testing.assert_allclose(kin.frame_motions[HRP4.imu.site].angular, 0.0, atol=1e-15)
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -124,30 +125,30 @@ def test_com_velocity_matches_a_finite_difference_of_mujoco(robot, mj, seed):
 def test_imu_in_base_is_mujocos_imu_site_in_the_base(robot, mj):
     model, data = mj
     random_state(model, data, np.random.default_rng(9))
-    imu = data.site_xmat[model.site(names.IMU_SITE).id].reshape(3, 3)
+    imu = data.site_xmat[model.site(HRP4.imu.site).id].reshape(3, 3)
     expected = data.xmat[1].reshape(3, 3).T @ imu
     np.testing.assert_allclose(imu_in_base(robot), expected, rtol=0, atol=1e-12)
     with pytest.raises(ModelError, match=r"frame \(site\) 'imu' does not exist"):
-        imu_in_base(RobotModel(frames=(names.R_SOLE,)))
+        imu_in_base(RobotModel(hrp4.ROBOT_XML, HRP4.joints, frames=("r_sole",)))
 
 
 def test_missing_frame_names_the_available_ones():
     with pytest.raises(ModelError, match=r"frame \(site\) 'nose' does not exist.*r_sole"):
-        RobotModel(frames=("r_sole", "nose"))
+        RobotModel(hrp4.ROBOT_XML, HRP4.joints, frames=("r_sole", "nose"))
 
 
 def test_a_frame_not_looked_up_is_a_model_error():
-    robot = RobotModel(frames=(names.R_SOLE,))
-    zeros = np.zeros(len(names.JOINTS))
+    robot = RobotModel(hrp4.ROBOT_XML, HRP4.joints, frames=("r_sole",))
+    zeros = np.zeros(len(HRP4.joints))
     with pytest.raises(ModelError, match=r"frame \(site\) 'l_palm' does not exist.*r_sole"):
-        robot.base_frame_kinematics(zeros, zeros, (names.L_PALM,))
+        robot.base_frame_kinematics(zeros, zeros, ("l_palm",))
 
 
 def test_missing_joint_is_a_model_error():
     with pytest.raises(ModelError, match="joint 'R_TOE_P' does not exist"):
-        RobotModel(joint_names=(*names.JOINTS[:-1], "R_TOE_P"))
+        RobotModel(hrp4.ROBOT_XML, joint_names=(*HRP4.joints[:-1], "R_TOE_P"))
 
 
 def test_missing_file_is_an_input_error(tmp_path):
     with pytest.raises(InputError, match="does not exist"):
-        RobotModel(tmp_path / "nope.xml")
+        RobotModel(tmp_path / "nope.xml", HRP4.joints)

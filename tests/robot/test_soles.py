@@ -7,14 +7,14 @@ import pytest
 
 from balance_sim.balance.wrench import Wrench
 from balance_sim.exceptions import InputError
-from balance_sim.robot import names
 from balance_sim.robot.measurements import ImuReading, Measurements
+from balance_sim.robot.robots.hrp4 import HRP4
 from balance_sim.robot.soles import contact_threshold, read_soles
 
 
 def measurements(wrenches: dict[str, Wrench]) -> Measurements:
     imu = ImuReading(np.array([1.0, 0.0, 0.0, 0.0]), np.zeros(3), np.zeros(3))
-    n = len(names.JOINTS)
+    n = len(HRP4.joints)
     return Measurements(0.0, np.zeros(n), np.zeros(n), imu, wrenches)
 
 
@@ -34,8 +34,8 @@ def test_the_cop_is_the_point_where_the_force_acts():
         soles = read_soles(
             measurements(
                 {
-                    names.RIGHT_FOOT_SENSOR: at_point(f_r, right, rng.normal()),
-                    names.LEFT_FOOT_SENSOR: at_point(f_l, left, rng.normal()),
+                    "r_sole": at_point(f_r, right, rng.normal()),
+                    "l_sole": at_point(f_l, left, rng.normal()),
                 }
             )
         )
@@ -45,7 +45,7 @@ def test_the_cop_is_the_point_where_the_force_acts():
 
 def test_a_missing_sensor_or_a_light_touch_gives_the_sole_centre():
     light = at_point([0.0, 0.0, 0.9], [0.05, 0.02, 0.0])
-    soles = read_soles(measurements({names.LEFT_FOOT_SENSOR: light}))
+    soles = read_soles(measurements({"l_sole": light}))
     np.testing.assert_array_equal(soles.normal_forces, [0.0, 0.9])
     np.testing.assert_array_equal(soles.cops, np.zeros((2, 2)))
 
@@ -54,15 +54,15 @@ def test_stance_is_the_soles_above_the_threshold_sorted():
     soles = read_soles(
         measurements(
             {
-                names.RIGHT_FOOT_SENSOR: at_point([0.0, 0.0, 150.0], np.zeros(3)),
-                names.LEFT_FOOT_SENSOR: at_point([0.0, 0.0, 20.0], np.zeros(3)),
+                "r_sole": at_point([0.0, 0.0, 150.0], np.zeros(3)),
+                "l_sole": at_point([0.0, 0.0, 20.0], np.zeros(3)),
             }
         )
     )
-    assert soles.stance(20.0) == (names.R_SOLE,)  # strictly above
-    assert soles.stance(19.9) == (names.L_SOLE, names.R_SOLE)
+    assert soles.stance(20.0) == ("r_sole",)  # strictly above
+    assert soles.stance(19.9) == ("l_sole", "r_sole")
     assert soles.loaded(19.9).tolist() == [True, True]
-    assert soles.forces() == {names.R_SOLE: 150.0, names.L_SOLE: 20.0}
+    assert soles.forces() == {"r_sole": 150.0, "l_sole": 20.0}
 
 
 @pytest.mark.parametrize("bad", [0.0, -5.0, float("nan")])

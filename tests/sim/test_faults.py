@@ -5,7 +5,9 @@ import pytest
 from doubles import HoldPosture, standing_scenario
 
 from balance_sim.exceptions import InputError
-from balance_sim.robot import mjcf, names
+from balance_sim.robot import mjcf
+from balance_sim.robot.robots import hrp4
+from balance_sim.robot.robots.hrp4 import HRP4
 from balance_sim.runner import run_scenario
 from balance_sim.scenario import SCENARIO_DIR, load_scenario
 from balance_sim.sim.faults import FaultInjector
@@ -34,7 +36,7 @@ def hold_factory(box):
 
 
 def make_plant():
-    return Plant(scene=SceneConfig(timestep=DT / SUB))
+    return Plant(HRP4, scene=SceneConfig(timestep=DT / SUB))
 
 
 def run_plant(plant, injector, seconds):
@@ -52,9 +54,7 @@ def run_plant(plant, injector, seconds):
 
 
 def feet_force(meas):
-    return (
-        meas.wrenches[names.RIGHT_FOOT_SENSOR].force + meas.wrenches[names.LEFT_FOOT_SENSOR].force
-    )
+    return meas.wrenches["r_sole"].force + meas.wrenches["l_sole"].force
 
 
 # ----------------------------------------------------------------- validation
@@ -71,7 +71,7 @@ def feet_force(meas):
         (
             "time = 0.5\nkind = 'sensor-nan'\nsensor = 'LeftKneeSensor'\n",
             "fault[0].sensor",
-            "'RightHandForceSensor', 'LeftHandForceSensor' or 'imu'",
+            "'r_palm', 'l_palm' or 'imu'",
         ),
         (
             "time = 0.5\nkind = 'sensor-bias'\nsensor = 'imu'\nforce = [1, 0, 0]\n",
@@ -79,7 +79,7 @@ def feet_force(meas):
             "allowed: gyro, accelerometer",
         ),
         (
-            "time = 0.5\nkind = 'sensor-bias'\nsensor = 'RightHandForceSensor'\n",
+            "time = 0.5\nkind = 'sensor-bias'\nsensor = 'r_palm'\n",
             "fault[0]",
             "needs force and/or torque",
         ),
@@ -150,7 +150,7 @@ def test_push_is_balanced_by_the_feet_while_it_lasts(tmp_path):
     )
     plant = make_plant()
     inj = FaultInjector.from_scenario(loaded.scenario, plant, loaded.source)
-    torso = mjcf.body_id(plant.model, names.TORSO_BODY)
+    torso = mjcf.body_id(plant.model, HRP4.torso_body)
     ticks = run_plant(plant, inj, 2.5)
     t = np.array([m.t for m, _ in ticks])
     fx = np.array([feet_force(m)[0] for m, _ in ticks])
@@ -160,7 +160,7 @@ def test_push_is_balanced_by_the_feet_while_it_lasts(tmp_path):
     assert abs(np.mean(fx[t > 2.3])) < 2.0  # and it stops when the push does
     assert np.all(plant.data.xfrc_applied[torso] == 0.0)
     events = [e for _, e in inj.events]
-    assert events[0].startswith("fault[0] push 15 N [15.0, 0.0, 0.0] on torso for 1.5 s")
+    assert events[0].startswith("fault[0] push 15 N [15.0, 0.0, 0.0] on the torso for 1.5 s")
     # a fault starts at the first control tick at or after its time
     (t_on, _), (t_off, _) = inj.events
     assert 0.5 <= t_on < 0.5 + DT and t_off - t_on == pytest.approx(1.5, abs=1e-9)
@@ -176,7 +176,7 @@ def test_push_at_a_point_adds_the_moment(tmp_path):
     inj = FaultInjector.from_scenario(loaded.scenario, plant, loaded.source)
     inj.before_step(plant, 0.0)
     d = plant.data
-    b = mjcf.body_id(plant.model, names.TORSO_BODY)
+    b = mjcf.body_id(plant.model, HRP4.torso_body)
     p = d.xpos[b] + d.xmat[b].reshape(3, 3) @ np.array([0.1, 0.0, 0.2])
     np.testing.assert_allclose(d.xfrc_applied[b, :3], [0.0, 10.0, 0.0])
     np.testing.assert_allclose(d.xfrc_applied[b, 3:], np.cross(p - d.xipos[b], [0.0, 10.0, 0.0]))
@@ -184,32 +184,25 @@ def test_push_at_a_point_adds_the_moment(tmp_path):
 
 # ------------------------------------------------------------------- sensors
 def test_nan_reaches_the_controller_at_its_first_tick_and_not_the_metrics(tmp_path):
-    loaded = scenario(
-        tmp_path, "[[fault]]\ntime = 0.5\nkind = 'sensor-nan'\nsensor = 'RightHandForceSensor'\n"
-    )
+    loaded = scenario(tmp_path, "[[fault]]\ntime = 0.5\nkind = 'sensor-nan'\nsensor = 'r_palm'\n")
     box = []
     result = run_scenario(loaded, log=False, controller_factory=hold_factory(box))
     seen = box[0].seen
     t = np.array([m.t for m in seen])
-    bad = np.array(
-        [not np.all(np.isfinite(m.wrenches[names.RIGHT_HAND_SENSOR].force)) for m in seen]
-    )
+    bad = np.array([not np.all(np.isfinite(m.wrenches["r_palm"].force)) for m in seen])
     # the controller sees it from the first tick at or after the fault's time
     assert np.array_equal(bad, t >= 0.5 - 1e-9)
     assert 0.5 <= t[np.argmax(bad)] < 0.5 + DT
     for m in seen[-3:]:
-        assert np.all(np.isnan(m.wrenches[names.RIGHT_HAND_SENSOR].torque))
-        assert np.all(np.isfinite(m.wrenches[names.LEFT_HAND_SENSOR].force))
+        assert np.all(np.isnan(m.wrenches["r_palm"].torque))
+        assert np.all(np.isfinite(m.wrenches["l_palm"].force))
         assert np.all(np.isfinite(m.imu.gyro))
     # the runner's truth is untouched; the event is in the run's log
     assert np.all(np.isfinite(result.series["rf_fz"]))
     assert np.all(np.isfinite(result.series["hand_force_measured"]))
     assert np.array_equal(np.isnan(result.series["hand_force_seen"]), bad)
     assert result.status == "ok"  # the double does not detect it
-    assert any(
-        "sensor-nan: RightHandForceSensor reads NaN until the end" in e
-        for e in result.metrics["events"]
-    )
+    assert any("sensor-nan: r_palm reads NaN until the end" in e for e in result.metrics["events"])
     assert result.series["faults_active"][0] == 0.0 and result.series["faults_active"][-1] == 1.0
 
 
@@ -217,13 +210,13 @@ def test_stuck_sensor_keeps_its_value_at_the_start_of_the_fault(tmp_path):
     loaded = scenario(
         tmp_path,
         "[[fault]]\ntime = 0.3\nkind = 'push'\nforce = [0, 0, -30.0]\nduration = 0.5\n"
-        "[[fault]]\ntime = 0.2\nkind = 'sensor-stuck'\nsensor = 'RightFootForceSensor'\n"
+        "[[fault]]\ntime = 0.2\nkind = 'sensor-stuck'\nsensor = 'r_sole'\n"
         "duration = 0.5\n",
     )
     plant = make_plant()
     inj = FaultInjector.from_scenario(loaded.scenario, plant, loaded.source)
     ticks = run_plant(plant, inj, 1.0)
-    rf = names.RIGHT_FOOT_SENSOR
+    rf = "r_sole"
     t = np.array([m.t for m, _ in ticks])
     true = np.array([m.wrenches[rf].force[2] for m, _ in ticks])
     seen = np.array([s.wrenches[rf].force[2] for _, s in ticks])
@@ -238,7 +231,7 @@ def test_stuck_sensor_keeps_its_value_at_the_start_of_the_fault(tmp_path):
 def test_bias_is_in_the_sensor_frame(tmp_path):
     loaded = scenario(
         tmp_path,
-        "[[fault]]\ntime = 0.0\nkind = 'sensor-bias'\nsensor = 'RightHandForceSensor'\n"
+        "[[fault]]\ntime = 0.0\nkind = 'sensor-bias'\nsensor = 'r_palm'\n"
         "force = [0, 0, 10.0]\ntorque = [0.5, 0, 0]\n"
         "[[fault]]\ntime = 0.0\nkind = 'sensor-bias'\nsensor = 'imu'\ngyro = [0.05, 0, 0]\n"
         "accelerometer = [0, 0, 1.0]\n",
@@ -247,7 +240,7 @@ def test_bias_is_in_the_sensor_frame(tmp_path):
     inj = FaultInjector.from_scenario(loaded.scenario, plant, loaded.source)
     meas = plant.read()
     seen = inj.filter(meas, 0.0)
-    rh = names.RIGHT_HAND_SENSOR
+    rh = "r_palm"
     np.testing.assert_allclose(
         seen.wrenches[rh].force - meas.wrenches[rh].force, [0, 0, 10.0], atol=1e-12
     )
@@ -258,7 +251,7 @@ def test_bias_is_in_the_sensor_frame(tmp_path):
     np.testing.assert_allclose(
         seen.imu.accelerometer - meas.imu.accelerometer, [0, 0, 1.0], atol=1e-12
     )
-    assert seen.wrenches[names.LEFT_FOOT_SENSOR] is meas.wrenches[names.LEFT_FOOT_SENSOR]
+    assert seen.wrenches["l_sole"] is meas.wrenches["l_sole"]
 
 
 def test_imu_nan_covers_every_imu_signal(tmp_path):
@@ -282,9 +275,9 @@ def test_slippery_floor_lets_a_push_slide_the_feet(tmp_path):
             "[[fault]]\ntime = 0.1\nkind = 'push'\nforce = [40.0, 0, 0]\nduration = 0.4\n"
             + friction_fault,
         )
-        plant = Plant(scene=SceneConfig(wall_distance=None, timestep=0.001))
+        plant = Plant(HRP4, scene=SceneConfig(wall_distance=None, timestep=0.001))
         inj = FaultInjector.from_scenario(loaded.scenario, plant, loaded.source)
-        sole = mjcf.site_id(plant.model, names.R_SOLE)
+        sole = mjcf.site_id(plant.model, "r_sole")
         x0 = plant.data.site_xpos[sole].copy()
         run_plant(plant, inj, 0.5)
         return float(np.linalg.norm((plant.data.site_xpos[sole] - x0)[:2])), inj, plant
@@ -306,7 +299,7 @@ def test_friction_on_a_missing_wall_is_refused(tmp_path):
     )
     with pytest.raises(InputError, match=r"fault\[0\]\.geom.*no wall.*allowed: floor"):
         FaultInjector.from_scenario(
-            loaded.scenario, Plant(scene=SceneConfig(wall_distance=None)), loaded.source
+            loaded.scenario, Plant(HRP4, scene=SceneConfig(wall_distance=None)), loaded.source
         )
 
 
@@ -333,14 +326,14 @@ def test_mass_error_is_seeded_bounded_and_changes_the_weight_on_the_feet(tmp_pat
     assert not np.array_equal(other.model.body_mass, plant.model.body_mass)
     assert plant.mass == pytest.approx(float(np.sum(plant.model.body_mass[robot])))
     # the controller's model (loaded from the file) keeps the nominal mass
-    nominal_mass = mjcf.robot_mass(mjcf.load_model(names.ROBOT_XML))
+    nominal_mass = mjcf.robot_mass(mjcf.load_model(hrp4.ROBOT_XML), HRP4)
     assert nominal_mass == pytest.approx(float(np.sum(nominal[robot])), rel=1e-9)
     assert "robot mass" in inj.events[0][1]
 
 
 def test_extra_torso_mass_is_carried_by_the_feet(tmp_path):
     plant, nominal, _, inj = masses(tmp_path, "add_mass = { torso = 1.0 }\n")
-    torso = mjcf.body_id(plant.model, names.TORSO_BODY)
+    torso = mjcf.body_id(plant.model, HRP4.torso_body)
     assert plant.model.body_mass[torso] == pytest.approx(nominal[torso] + 1.0)
     assert plant.model.body_subtreemass[1] == pytest.approx(plant.mass)  # mj_setConst ran
     ticks = run_plant(plant, inj, 1.0)
@@ -409,7 +402,7 @@ def test_fault_scenario_runs_in_closed_loop_with_its_events():
     short = load_scenario(path, {"duration": 0.3, "fault": [fault]})
     result = run_scenario(short, log=False, controller_factory=hold_factory([]))
     assert [(round(t, 3), e) for t, e in result.events] == [
-        (0.104, "fault[0] push 40 N [-40.0, 0.0, 0.0] on torso for 0.1 s"),
+        (0.104, "fault[0] push 40 N [-40.0, 0.0, 0.0] on the torso for 0.1 s"),
         (0.204, "fault[0] push ended"),
     ]
     assert result.metrics["events"][0].startswith("t=0.104 s: fault[0] push 40 N")
@@ -456,7 +449,7 @@ def test_nan_on_the_hand_sensor_is_detected_within_one_tick_and_the_robot_stands
     ticks = []
 
     def record(plant, meas, out):
-        waist = float(plant.data.xpos[mjcf.body_id(plant.model, names.BASE_BODY), 2])
+        waist = float(plant.data.xpos[mjcf.body_id(plant.model, HRP4.base_body), 2])
         ticks.append((meas.t, out.status.value, bool(np.all(np.isfinite(out.q_target))), waist))
 
     result = run_scenario(loaded, log=False, progress=False, on_tick=record)
@@ -485,7 +478,7 @@ def test_active_lists_the_active_faults_and_filter_acts_only_inside(tmp_path):
     loaded = scenario(
         tmp_path,
         "[[fault]]\ntime = 0.1\nkind = 'push'\nforce = [5.0, 0, 0]\nduration = 0.2\n"
-        "[[fault]]\ntime = 0.2\nkind = 'sensor-bias'\nsensor = 'LeftFootForceSensor'\n"
+        "[[fault]]\ntime = 0.2\nkind = 'sensor-bias'\nsensor = 'l_sole'\n"
         "force = [0, 0, 7.0]\nduration = 0.2\n"
         "[[fault]]\ntime = 0.0\nkind = 'mass-error'\nadd_mass = {torso = 0.5}\n",
     )
@@ -495,7 +488,7 @@ def test_active_lists_the_active_faults_and_filter_acts_only_inside(tmp_path):
     for meas, seen in run_plant(plant, inj, 0.5):
         counts.append((meas.t, len(inj.active(meas.t))))
         same.append(seen is meas)
-        lf = names.LEFT_FOOT_SENSOR
+        lf = "l_sole"
         delta = seen.wrenches[lf].force - meas.wrenches[lf].force
         np.testing.assert_allclose(delta, [0, 0, 7.0] if seen is not meas else 0.0, atol=1e-9)
     t, active = (np.array(c) for c in zip(*counts, strict=True))

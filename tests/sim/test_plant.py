@@ -7,11 +7,13 @@ import numpy as np
 import pytest
 
 from balance_sim.exceptions import InputError
-from balance_sim.robot import mjcf, names
+from balance_sim.robot import mjcf
+from balance_sim.robot.description import CONTACT_SITES
+from balance_sim.robot.robots.hrp4 import HRP4
 from balance_sim.sim.plant import Plant, Status
 from balance_sim.sim.scene import SceneConfig, build_model
 
-J = names.JOINTS
+J = HRP4.joints
 
 
 def settle(plant: Plant, seconds: float, substeps: int = 2) -> None:
@@ -21,17 +23,17 @@ def settle(plant: Plant, seconds: float, substeps: int = 2) -> None:
 
 @pytest.fixture
 def plant() -> Plant:
-    return Plant()
+    return Plant(HRP4)
 
 
 def test_reset_reads_half_sitting(plant):
     meas = plant.read()
     assert meas.t == 0.0
-    np.testing.assert_array_equal(meas.q, mjcf.half_sitting_targets(plant.model))
+    np.testing.assert_array_equal(meas.q, mjcf.standing_targets(plant.model, HRP4))
     np.testing.assert_array_equal(meas.qdot, np.zeros(len(J)))
     np.testing.assert_array_equal(plant.joint_targets, meas.q)
     truth = plant.ground_truth()
-    np.testing.assert_allclose(truth.base_position, mjcf.half_sitting_qpos(plant.model)[:3])
+    np.testing.assert_allclose(truth.base_position, mjcf.standing_qpos(plant.model, HRP4)[:3])
     # The IMU is aligned with the waist.
     np.testing.assert_allclose(meas.imu.orientation, truth.base_quat, atol=1e-12)
 
@@ -73,8 +75,8 @@ def test_standing_foot_wrenches_are_the_ground_reactions(plant):
     weight = plant.mass * 9.81
     total = np.zeros(3)
     for sensor, geom, site in (
-        (names.RIGHT_FOOT_SENSOR, "r_sole_geom", names.R_SOLE),
-        (names.LEFT_FOOT_SENSOR, "l_sole_geom", names.L_SOLE),
+        ("r_sole", "r_sole_geom", "r_sole"),
+        ("l_sole", "l_sole_geom", "l_sole"),
     ):
         w = world[sensor]
         contact = truth.contact_force(geom)
@@ -93,10 +95,8 @@ def test_standing_foot_wrenches_are_the_ground_reactions(plant):
         total += w.force
     assert total[2] == pytest.approx(weight, rel=1e-3)
     # The raw sensor reads minus the load from above, in its frame (about 185 N down).
-    raw = plant.data.sensor(f"{names.RIGHT_FOOT_SENSOR}_force").data
-    assert raw[2] == pytest.approx(
-        -(meas.wrenches[names.RIGHT_FOOT_SENSOR].force[2] - 0.58 * 9.81), rel=1e-3
-    )
+    raw = plant.data.sensor(f"{HRP4.force_sensors['r_sole']}_force").data
+    assert raw[2] == pytest.approx(-(meas.wrenches["r_sole"].force[2] - 0.58 * 9.81), rel=1e-3)
     # The accelerometer reads +g upwards when still.
     assert np.linalg.norm(meas.imu.accelerometer) == pytest.approx(9.81, rel=1e-3)
     assert np.linalg.norm(meas.imu.gyro) < 0.01
@@ -104,7 +104,7 @@ def test_standing_foot_wrenches_are_the_ground_reactions(plant):
 
 def arm_forward_qpos(model: mujoco.MjModel) -> np.ndarray:
     """Half-sitting with the right arm straight forward, the palm pad facing +x."""
-    q = mjcf.half_sitting_qpos(model)
+    q = mjcf.standing_qpos(model, HRP4)
     # The torso leans by CHEST_P (8 deg): lift the arm by as much more.
     chest = q[7 + J.index("CHEST_P")]
     q[7 + J.index("R_SHOULDER_P")] = -math.pi / 2 - chest
@@ -117,47 +117,47 @@ def palm_pose(model, qpos):
     data = mujoco.MjData(model)
     data.qpos[:] = qpos
     mujoco.mj_kinematics(model, data)
-    return data.site(names.R_PALM).xpos.copy(), data.site(names.R_PALM).xmat.reshape(3, 3).copy()
+    return data.site("r_palm").xpos.copy(), data.site("r_palm").xmat.reshape(3, 3).copy()
 
 
 def test_free_palm_reads_no_contact_wrench():
-    plant = Plant(scene=SceneConfig(wall_distance=None))
+    plant = Plant(HRP4, scene=SceneConfig(wall_distance=None))
     plant.reset(arm_forward_qpos(plant.model))
     plant.apply(plant.read().q)
     settle(plant, 1.5)
     meas = plant.read()
-    raw = plant.data.sensor(f"{names.RIGHT_HAND_SENSOR}_force").data
+    raw = plant.data.sensor(f"{HRP4.force_sensors['r_palm']}_force").data
     # The sensor carries the palm's weight (0.14 kg) ...
     assert np.linalg.norm(raw) == pytest.approx(0.14 * 9.81, rel=0.02)
     # ... which the compensation removes: no contact, no wrench.
-    for sensor in (names.RIGHT_HAND_SENSOR, names.LEFT_HAND_SENSOR):
+    for sensor in ("r_palm", "l_palm"):
         assert np.linalg.norm(meas.wrenches[sensor].force) < 0.02
         assert np.linalg.norm(meas.wrenches[sensor].torque) < 0.005
 
 
 def test_palm_pressed_on_wall_reads_force_along_the_wall_normal():
-    model0 = build_model(SceneConfig(wall_distance=None))
+    model0 = build_model(HRP4, SceneConfig(wall_distance=None))
     q = arm_forward_qpos(model0)
     pad, rot = palm_pose(model0, q)
     np.testing.assert_allclose(rot[:, 2], [-1, 0, 0], atol=1e-9)  # site z faces the robot
     # Wall 2 mm beyond the palm; a known 40 N push on the torso presses the palm on it.
-    plant = Plant(scene=SceneConfig(wall_distance=float(pad[0]) + 0.002, wall_friction=0.5))
+    plant = Plant(HRP4, scene=SceneConfig(wall_distance=float(pad[0]) + 0.002, wall_friction=0.5))
     plant.reset(q)
     push = np.array([40.0, 0.0, 0.0])
-    plant.push(push, body=names.TORSO_BODY)
+    plant.push(push, body=HRP4.torso_body)
     settle(plant, 1.5)
     meas, world = world_wrenches(plant)
     truth = plant.ground_truth()
-    w = world[names.RIGHT_HAND_SENSOR]
+    w = world["r_palm"]
     # Normal force along the wall normal, into the robot: -x for a wall at +x.
     assert w.force[0] < -20.0  # the floor's friction takes the rest of the push
     assert np.hypot(w.force[1], w.force[2]) < 0.15 * abs(w.force[0])
     # In the palm frame the normal force is along +z (z = normal into the robot).
-    local = meas.wrenches[names.RIGHT_HAND_SENSOR]
+    local = meas.wrenches["r_palm"]
     assert local.force[2] == pytest.approx(np.linalg.norm(local.force), rel=0.01)
     # Equal to MuJoCo's contact force on the pad, torque about the palm site.
     np.testing.assert_allclose(w.force, truth.contact_force("r_palm_geom"), atol=0.05)
-    c = truth.sites[names.R_PALM]
+    c = truth.sites["r_palm"]
     tau = sum(
         np.cross(k.position - c, k.force) for k in truth.contacts if k.robot_geom == "r_palm_geom"
     )
@@ -166,7 +166,7 @@ def test_palm_pressed_on_wall_reads_force_along_the_wall_normal():
     # Newton on the whole robot at rest: contact forces + push + weight = 0.
     total = sum(x.force for x in world.values())
     np.testing.assert_allclose(total + push + plant.mass * plant.model.opt.gravity, 0.0, atol=0.1)
-    assert np.linalg.norm(meas.wrenches[names.LEFT_HAND_SENSOR].force) < 0.05
+    assert np.linalg.norm(meas.wrenches["l_palm"].force) < 0.05
 
 
 @pytest.mark.parametrize("direction", [(1.0, 0.0), (0.0, 1.0)])
@@ -179,7 +179,7 @@ def test_20N_push_on_the_waist_moves_no_sole(plant, direction):
     plant.clear_pushes()
     settle(plant, 0.5)
     after = plant.ground_truth()
-    for site in (names.R_SOLE, names.L_SOLE):
+    for site in ("r_sole", "l_sole"):
         for later in (during, after):
             assert np.linalg.norm(later.sites[site] - before.sites[site]) < 1e-3
     # The push did reach the robot: the soles' friction took it.
@@ -228,8 +228,8 @@ def test_a_hard_push_is_a_fall(plant):
 
 
 def test_same_inputs_same_trajectory():
-    a, b = Plant(), Plant()
-    targets = mjcf.half_sitting_targets(a.model)
+    a, b = Plant(HRP4), Plant(HRP4)
+    targets = mjcf.standing_targets(a.model, HRP4)
     targets[J.index("R_SHOULDER_P")] -= 0.3
     for p in (a, b):
         p.apply(targets)
@@ -238,8 +238,8 @@ def test_same_inputs_same_trajectory():
             p.step(2)
     np.testing.assert_array_equal(a.data.qpos, b.data.qpos)
     np.testing.assert_array_equal(
-        a.read().wrenches["RightHandForceSensor"].force,
-        b.read().wrenches["RightHandForceSensor"].force,
+        a.read().wrenches["r_palm"].force,
+        b.read().wrenches["r_palm"].force,
     )
 
 
@@ -251,21 +251,21 @@ def test_soles_do_not_creep_under_a_sustained_push(plant):
     plant.push([35.0, 0.0, 0.0])
     settle(plant, 5.0)
     after = plant.ground_truth()
-    for site in (names.R_SOLE, names.L_SOLE):
+    for site in ("r_sole", "l_sole"):
         assert np.linalg.norm(after.sites[site] - before.sites[site]) < 5 * 10e-6
     # The push was carried by the soles' friction.
     meas = plant.read()
-    fx = sum(meas.wrenches[s].force[0] for s in (names.RIGHT_FOOT_SENSOR, names.LEFT_FOOT_SENSOR))
+    fx = sum(meas.wrenches[s].force[0] for s in ("r_sole", "l_sole"))
     assert fx == pytest.approx(-35.0, abs=0.5)
 
 
 def test_imu_reads_the_waists_motion():
     """Swaying on the hips: the gyro is the waist's rotation rate, the accelerometer
     the IMU site's acceleration minus gravity, both in the waist's frame."""
-    plant = Plant(scene=SceneConfig(wall_distance=None, timestep=0.001))
+    plant = Plant(HRP4, scene=SceneConfig(wall_distance=None, timestep=0.001))
     m = plant.model
-    imu = mjcf.site_id(m, names.IMU_SITE)
-    assert m.site_bodyid[imu] == mjcf.body_id(m, names.BASE_BODY)
+    imu = mjcf.site_id(m, HRP4.imu.site)
+    assert m.site_bodyid[imu] == mjcf.body_id(m, HRP4.base_body)
     offset = m.site_pos[imu]  # in the waist's frame (the IMU is aligned with the waist)
     q0 = plant.joint_targets
     hips = [J.index("R_HIP_P"), J.index("L_HIP_P")]
@@ -318,7 +318,7 @@ def _rotation_vector(rot):
 def test_force_sensors_read_their_mean_over_the_tick():
     """The averaged reading is the mean of the substeps' instantaneous readings."""
     scene = SceneConfig(wall_distance=0.45, timestep=0.001)
-    avg, inst = Plant(scene=scene), Plant(scene=scene, force_average=False)
+    avg, inst = Plant(HRP4, scene=scene), Plant(HRP4, scene=scene, force_average=False)
     rng = np.random.default_rng(5)
     q0 = avg.joint_targets
     for _ in range(20):
@@ -332,17 +332,17 @@ def test_force_sensors_read_their_mean_over_the_tick():
             samples.append(inst.read().wrenches)
         np.testing.assert_array_equal(avg.data.qpos, inst.data.qpos)  # physics unchanged
         mean = avg.read().wrenches
-        for sensor in names.FORCE_SENSORS:
+        for sensor in CONTACT_SITES:
             # each sample is rotated by its own substep's pose, the mean by the last one's
             f = np.mean([w[sensor].force for w in samples], axis=0)
             tau = np.mean([w[sensor].torque for w in samples], axis=0)
             np.testing.assert_allclose(mean[sensor].force, f, atol=0.05)
             np.testing.assert_allclose(mean[sensor].torque, tau, atol=0.005)
     # with one substep per call the mean is the sample, bit for bit
-    one, sample = Plant(scene=scene), Plant(scene=scene, force_average=False)
+    one, sample = Plant(HRP4, scene=scene), Plant(HRP4, scene=scene, force_average=False)
     for p in (one, sample):
         p.step(1)
-    for sensor in names.FORCE_SENSORS:
+    for sensor in CONTACT_SITES:
         a, b = one.read().wrenches[sensor], sample.read().wrenches[sensor]
         assert a.force.tobytes() == b.force.tobytes()
         assert a.torque.tobytes() == b.torque.tobytes()
@@ -355,9 +355,12 @@ def test_the_tick_mean_removes_the_control_rate_aliasing():
     momentum does not have; the tick mean matches the linear momentum's rate.
     """
     scene = SceneConfig(wall_distance=None, timestep=0.001)
-    plants = {"mean": Plant(scene=scene), "sample": Plant(scene=scene, force_average=False)}
+    plants = {
+        "mean": Plant(HRP4, scene=scene),
+        "sample": Plant(HRP4, scene=scene, force_average=False),
+    }
     mass = plants["mean"].mass
-    joint = names.JOINTS.index("R_HIP_P")  # lean: sway the body forward and back
+    joint = HRP4.joints.index("R_HIP_P")  # lean: sway the body forward and back
     err = {}
     for key, plant in plants.items():
         q0 = plant.joint_targets
@@ -372,10 +375,7 @@ def test_the_tick_mean_removes_the_control_rate_aliasing():
             mujoco.mj_subtreeVel(plant.model, plant.data)
             p1 = mass * np.array(plant.data.subtree_linvel[1])
             meas = plant.read()
-            feet_x = sum(
-                float(meas.wrenches[s].force[0])
-                for s in (names.RIGHT_FOOT_SENSOR, names.LEFT_FOOT_SENSOR)
-            )
+            feet_x = sum(float(meas.wrenches[s].force[0]) for s in ("r_sole", "l_sole"))
             gaps.append(feet_x - (p1[0] - p0[0]) / 0.005)  # Newton: sum of forces = dp/dt
         err[key] = float(np.sqrt(np.mean(np.square(gaps[20:]))))
     # the mean over the tick spans the same interval as dp (shifted by one substep)
@@ -385,14 +385,14 @@ def test_the_tick_mean_removes_the_control_rate_aliasing():
 def test_readings_and_truth_are_fresh_arrays_each_call(plant):
     settle(plant, 0.05)
     a, truth = plant.read(), plant.ground_truth()
-    keep = a.wrenches[names.RIGHT_FOOT_SENSOR].force.copy()
+    keep = a.wrenches["r_sole"].force.copy()
     kept = {k: v.copy() for k, v in truth.sites.items()}
     plant.step(5)
     b = plant.read()
     # what a controller kept from the previous tick is not overwritten
-    np.testing.assert_array_equal(a.wrenches[names.RIGHT_FOOT_SENSOR].force, keep)
-    assert not np.shares_memory(a.wrenches[names.RIGHT_FOOT_SENSOR].force, b.q)
-    assert not np.array_equal(b.wrenches[names.RIGHT_FOOT_SENSOR].force, keep)
+    np.testing.assert_array_equal(a.wrenches["r_sole"].force, keep)
+    assert not np.shares_memory(a.wrenches["r_sole"].force, b.q)
+    assert not np.array_equal(b.wrenches["r_sole"].force, keep)
     later = plant.ground_truth()
     for site, position in kept.items():
         np.testing.assert_array_equal(truth.sites[site], position)

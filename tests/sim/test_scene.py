@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from balance_sim.exceptions import InputError
-from balance_sim.robot import mjcf, names
+from balance_sim.robot import mjcf
+from balance_sim.robot.robots.hrp4 import HRP4
 from balance_sim.sim.scene import SceneConfig, build_model
 
 
@@ -16,24 +17,24 @@ def wall_face_x(model: mujoco.MjModel) -> float:
 
 @pytest.mark.parametrize("distance", [0.3, 0.62, 1.5])
 def test_wall_face_is_where_the_config_says(distance):
-    model = build_model(SceneConfig(wall_distance=distance))
+    model = build_model(HRP4, SceneConfig(wall_distance=distance))
     assert wall_face_x(model) == pytest.approx(distance, abs=1e-12)
     g = mjcf.geom_id(model, "wall")
     # Vertical wall facing the robot: axis-aligned box, reaching the floor.
     np.testing.assert_allclose(model.geom_quat[g], [1, 0, 0, 0])
     assert model.geom_pos[g, 2] - model.geom_size[g, 2] == pytest.approx(0.0)
-    assert model.body(1).name == names.BASE_BODY
+    assert model.body(1).name == HRP4.base_body
 
 
 def test_no_wall():
-    model = build_model(SceneConfig(wall_distance=None))
+    model = build_model(HRP4, SceneConfig(wall_distance=None))
     assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "wall") == -1
-    assert model.body(1).name == names.BASE_BODY
+    assert model.body(1).name == HRP4.base_body
 
 
 def test_frictions_and_stiffness_reach_the_contacts():
     cfg = SceneConfig(floor_friction=0.7, wall_friction=0.25, floor_timeconst=0.006)
-    model = build_model(cfg)
+    model = build_model(HRP4, cfg)
     assert model.geom_friction[mjcf.geom_id(model, "wall"), 0] == 0.25
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, 0)
@@ -46,7 +47,7 @@ def test_frictions_and_stiffness_reach_the_contacts():
 
 
 def test_options_that_keep_the_soles_still():
-    model = build_model()
+    model = build_model(HRP4)
     assert model.opt.timestep == 0.002
     assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     assert model.opt.solver == mujoco.mjtSolver.mjSOL_NEWTON
@@ -69,5 +70,5 @@ def test_options_that_keep_the_soles_still():
 )
 def test_bad_settings_name_the_field(cfg, field):
     with pytest.raises(InputError) as err:
-        build_model(cfg)
+        build_model(HRP4, cfg)
     assert str(err.value).startswith(f"'{field}': must be a number in [")

@@ -7,7 +7,7 @@
   Conventions
   - Units SI, angles in radians (the published ranges in degrees are in the
     comments), world z up.
-  - Joint order of the bodies = balance_sim/robot/names.py JOINTS = qpos[7:] =
+  - Joint order of the bodies = balance_sim/robot/robots/hrp4.py JOINTS = qpos[7:] =
     ctrl order: right leg, left leg, CHEST_P/Y, NECK_Y/P, right arm, left arm.
   - Every body has an explicit <inertial> and inertiafromgeom="false", so a
     parser that ignores geoms (pinocchio) gets the same masses and CoMs as

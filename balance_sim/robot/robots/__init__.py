@@ -14,6 +14,8 @@ _ROBOTS: Final[dict[str, tuple[str, str]]] = {
 }
 
 ROBOT_NAMES: Final[tuple[str, ...]] = tuple(_ROBOTS)
+#: The robot of a scenario that names none.
+DEFAULT_ROBOT: Final = "hrp4"
 
 
 def get_robot(name: str) -> RobotDescription:
