@@ -11,6 +11,7 @@ from balance_sim.robot.description import RobotDescription
 #: Robot name -> (module, attribute) of its description; imported on demand.
 _ROBOTS: Final[dict[str, tuple[str, str]]] = {
     "hrp4": ("balance_sim.robot.robots.hrp4", "HRP4"),
+    "g1": ("balance_sim.robot.robots.g1", "G1"),
 }
 
 ROBOT_NAMES: Final[tuple[str, ...]] = tuple(_ROBOTS)
