@@ -184,3 +184,55 @@ def test_the_standing_palm_reaches_the_wall(scene, palm, side):
     for j in arm:
         lo, hi = scene.joint(j).range
         assert lo <= data.qpos[scene.joint(j).qposadr[0]] <= hi
+
+
+def frame_error(want: np.ndarray, rot: np.ndarray) -> np.ndarray:
+    """Rotation from ``rot`` to ``want`` as a world-axes rotation vector."""
+    qw, qh, turn = np.zeros(4), np.zeros(4), np.zeros(3)
+    mujoco.mju_mat2Quat(qw, want.flatten())
+    mujoco.mju_mat2Quat(qh, rot.flatten())
+    mujoco.mju_subQuat(turn, qw, qh)
+    return rot @ turn
+
+
+def test_the_legs_move_the_com_forward_with_the_feet_flat(scene):
+    """From the standing key, the legs alone (base free, pelvis upright, soles fixed)
+    put the CoM 0.16 m ahead: past the h F / (m g) of a 55 N push at 0.95 m."""
+    data = at_stand(scene)
+    legs = [j for j in g1.JOINTS if any(k in j for k in ("hip", "knee", "ankle"))]
+    dofs = [*range(6), *(scene.joint(j).dofadr[0] for j in legs)]
+    soles = {
+        s: (
+            data.site_xpos[scene.site(s).id].copy(),
+            data.site_xmat[scene.site(s).id].reshape(3, 3).copy(),
+        )
+        for s in ("r_sole", "l_sole")
+    }
+    target = data.subtree_com[1, :2] + [0.16, 0.0]
+    jp, jr, jc = np.zeros((3, scene.nv)), np.zeros((3, scene.nv)), np.zeros((3, scene.nv))
+    for _ in range(200):
+        mujoco.mj_kinematics(scene, data)
+        mujoco.mj_comPos(scene, data)
+        rows, errs = [], []
+        for s, (pos, rot) in soles.items():
+            site = scene.site(s).id
+            mujoco.mj_jacSite(scene, data, jp, jr, site)
+            rows += [jp.copy(), jr.copy()]
+            errs += [
+                pos - data.site_xpos[site],
+                frame_error(rot, data.site_xmat[site].reshape(3, 3)),
+            ]
+        mujoco.mj_jacSubtreeCom(scene, data, jc, 1)
+        rows.append(jc[:2].copy())
+        errs.append(target - data.subtree_com[1, :2])
+        mujoco.mj_jacBody(scene, data, None, jr, 1)
+        rows.append(jr.copy())
+        errs.append(frame_error(np.eye(3), data.xmat[1].reshape(3, 3)))
+        jac, err = np.vstack(rows)[:, dofs], np.concatenate(errs)
+        dv = np.zeros(scene.nv)
+        dv[dofs] = jac.T @ np.linalg.solve(jac @ jac.T + 1e-6 * np.eye(len(err)), err)
+        mujoco.mj_integratePos(scene, data.qpos, dv, 1.0)
+    assert np.abs(err).max() < 1e-9
+    for j in legs:
+        lo, hi = scene.joint(j).range
+        assert lo < data.qpos[scene.joint(j).qposadr[0]] < hi
