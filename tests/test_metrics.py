@@ -75,3 +75,15 @@ def test_check_success_reports_each_failure():
         {"a": (0.0, 2.0), "b": (None, 4.0), "c": (0.0, None), "d": (None, 1.0)},
     )
     assert failed == {"b": "b = 5 > 4", "c": "c is nan", "d": "d is None"}
+
+
+def test_library_versions_are_the_installed_distributions_versions():
+    import re
+
+    from balance_sim.metrics import library_versions
+
+    versions = library_versions()
+    assert set(versions) >= {"balance_sim", "mujoco", "mink", "proxsuite", "pinocchio", "numpy"}
+    for name, version in versions.items():
+        assert re.fullmatch(r"\d+\.\d+(\.\d+)?\S*", version), (name, version)
+    assert versions["mink"].startswith("1.3.")  # pinned mink~=1.3.0

@@ -115,14 +115,15 @@ def _print_table(figures: dict[str, Any]) -> None:
         console.print(t2)
     skip = ("qp", "qp_ratio_vs_best_alternative", "csa")
     for key, value in figures.items():
-        if key not in skip:
-            console.print(f"{key} = {_fmt(value)}")
+        if key not in skip:  # plain text: rich would read "[bench]" as markup
+            console.print(f"{key} = {_fmt(value)}", markup=False)
 
 
 def _fmt(value: object) -> str:
+    """Return a figure as table text: None (not measured) as "not measured"."""
     if isinstance(value, float):
         return f"{value:.1f}" if abs(value) >= 1 else f"{value:.3g}"
-    return "" if value is None else str(value)
+    return "not measured" if value is None else str(value)
 
 
 def _core(args: argparse.Namespace) -> dict[str, Any]:

@@ -193,23 +193,32 @@ def run_metrics(
     return out
 
 
+#: metrics.json key -> the distribution whose installed version it records.
+LIBRARIES = {
+    "balance_sim": "balance-sim",
+    "mujoco": "mujoco",
+    "mink": "mink",
+    "proxsuite": "proxsuite",
+    "pinocchio": "pin",
+    "numpy": "numpy",
+    "rerun": "rerun-sdk",
+}
+
+
 def library_versions() -> dict[str, str]:
-    """Return the versions of balance-sim and of the libraries a run's figures depend on."""
-    import mink
-    import mujoco
-    import pinocchio
-    import proxsuite
+    """Return the installed versions (importlib.metadata) of balance-sim and its libraries.
 
-    from balance_sim import __version__
+    A distribution that is not installed reads "not installed".
+    """
+    from importlib import metadata
 
-    return {
-        "balance_sim": __version__,
-        "mujoco": mujoco.__version__,
-        "mink": getattr(mink, "__version__", "unknown"),
-        "proxsuite": getattr(proxsuite, "__version__", "unknown"),
-        "pinocchio": pinocchio.__version__,
-        "numpy": np.__version__,
-    }
+    out = {}
+    for key, dist in LIBRARIES.items():
+        try:
+            out[key] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[key] = "not installed"
+    return out
 
 
 def _wipe_metrics(s: RunSeries) -> dict[str, Any]:
