@@ -41,6 +41,10 @@ format: setup ## Apply ruff's formatter and autofixes
 	$(BIN)/ruff check --fix balance_sim tests examples
 	$(BIN)/ruff format balance_sim tests examples
 
+.PHONY: wheel-check
+wheel-check: setup ## Build the wheel, install it in a fresh venv, run push-wall 2 s from a temp folder
+	bash .ci/wheel-check $(abspath $(BIN)/python)
+
 .PHONY: bench
 bench: setup ## Benchmarks: closed loop vs physics, tick times, QP and CSA ratios, in one run
 	@# pypoman (the CSA's peer, GPL: the `bench` extra) builds pycddlib against
