@@ -1,11 +1,12 @@
-"""The batch runner of regress and sweep: one job per spawned process, results in order.
+"""The local backend: jobs over spawned processes on this machine.
 
-Every job runs alone in a fresh spawned worker process (``max_tasks_per_child=1``)
-with one BLAS/OpenMP thread, so its result depends only on the job: never on
-the number of workers, on the order the jobs finish in, or on a job that ran
-before it. A worker that dies (or cannot unpickle its job) raises
-``concurrent.futures.process.BrokenProcessPool`` instead of hanging the batch.
-The job function and its arguments must be picklable (module-level).
+By default every job runs alone in a fresh spawned worker process
+(``max_tasks_per_child=1``), so that nothing a job leaves in its process can
+reach another. With ``reuse=True`` the workers stay alive across jobs: a
+worker imports the package and compiles its kernels once. Either way every
+worker has one BLAS/OpenMP thread. A worker that dies (or cannot unpickle its
+job) raises ``concurrent.futures.process.BrokenProcessPool`` instead of
+hanging the batch.
 """
 
 from __future__ import annotations
@@ -17,8 +18,6 @@ from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
 from typing import TypeVar
 
-from balance_sim.exceptions import InputError
-
 T = TypeVar("T")
 R = TypeVar("R")
 
@@ -27,45 +26,36 @@ R = TypeVar("R")
 WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
-def run_batch(
+def check_order(n: int, first: Sequence[int] | None) -> list[int]:
+    """Return the order to start ``n`` jobs in: ``first``, checked, or 0..n-1.
+
+    Raises:
+        ValueError: ``first`` does not list every index once.
+    """
+    order = list(range(n)) if first is None else list(first)
+    if sorted(order) != list(range(n)):
+        raise ValueError("'first' must list every index of 'items' once")
+    return order
+
+
+def run_local(
     job: Callable[[T], R],
     items: Sequence[T],
     workers: int,
     *,
-    first: Sequence[int] | None = None,
-    on_done: Callable[[int, R], None] | None = None,
+    order: Sequence[int],
+    on_done: Callable[[int, R], None] | None,
+    reuse: bool,
 ) -> list[R]:
-    """Run ``job(item)`` for every item over ``workers`` spawned processes.
-
-    Args:
-        job: A module-level function.
-        items: Its arguments, one job each.
-        workers: Processes at most (at least 1).
-        first: The order in which to start the jobs (indices into ``items``),
-            e.g. the longest first; default: their order.
-        on_done: Called in this process with (index, result) as each job ends.
-
-    Returns:
-        The results, in the order of ``items``.
-
-    Raises:
-        InputError: ``workers`` < 1.
-        BrokenProcessPool: A worker died.
-        Exception: The first job's exception, re-raised here.
-    """
-    if workers < 1:
-        raise InputError(f"must be at least 1, got {workers}", field="--jobs")
-    if not items:
-        return []
-    order = list(range(len(items))) if first is None else list(first)
-    if sorted(order) != list(range(len(items))):
-        raise ValueError("'first' must list every index of 'items' once")
+    """Run the jobs over ``workers`` spawned processes; see :func:`balance_sim.batch.run_batch`."""
     results: dict[int, R] = {}
     context = multiprocessing.get_context("spawn")
     with (
-        _worker_environment(),
+        worker_environment(),
         ProcessPoolExecutor(
-            max_workers=min(workers, len(items)), mp_context=context, max_tasks_per_child=1
+            max_workers=min(workers, len(items)),
+            mp_context=context,
+            max_tasks_per_child=None if reuse else 1,
         ) as pool,
     ):
         futures: dict[Future[R], int] = {pool.submit(job, items[i]): i for i in order}
@@ -83,7 +73,7 @@ def run_batch(
 
 
 @contextmanager
-def _worker_environment() -> Iterator[None]:
+def worker_environment() -> Iterator[None]:
     """Set :data:`WORKER_ENV` in this process while workers are spawned (they inherit it)."""
     saved = {k: os.environ.get(k) for k in WORKER_ENV}
     os.environ.update(WORKER_ENV)

@@ -1,12 +1,20 @@
-"""Robustness sweeps: push-wall over a grid or a seeded sample of pushes, friction, mass, force.
+"""Robustness sweeps: push-wall over a grid or a seeded sample of pushes, friction, any field.
 
 - :mod:`~balance_sim.sweep.spec`: the parameters and one scenario per case;
-- :mod:`~balance_sim.sweep.run`: the runs (one process each) and the summary;
+- :mod:`~balance_sim.sweep.run`: the runs (local pool or Ray), resumable, and the summary;
 - :mod:`~balance_sim.sweep.report`: sweep.json, sweep.md and sweep.png.
 """
 
 from balance_sim.sweep.report import write_outputs
-from balance_sim.sweep.run import MAX_SLIP, SweepResult, run_sweep, summarise
+from balance_sim.sweep.run import (
+    MAX_SLIP,
+    SweepResult,
+    case_key,
+    read_stream,
+    run_sweep,
+    summarise,
+    throughput,
+)
 from balance_sim.sweep.spec import PARAMS, Param, SweepSpec, case_scenario, cases_of
 
 __all__ = [
@@ -15,9 +23,12 @@ __all__ = [
     "Param",
     "SweepResult",
     "SweepSpec",
+    "case_key",
     "case_scenario",
     "cases_of",
+    "read_stream",
     "run_sweep",
     "summarise",
+    "throughput",
     "write_outputs",
 ]

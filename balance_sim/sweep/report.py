@@ -1,16 +1,44 @@
-"""A sweep's outputs: sweep.json (every case and the summary), sweep.md and sweep.png."""
+"""A sweep's outputs: sweep.json (every case and the summary), sweep.md and sweep.png.
+
+sweep.png is the robustness map: each case a marker at its values of the
+first two axes (the first alone: on a line), coloured by its verdict
+(:func:`verdict`); cases that share a point (other axes) are drawn side by
+side around it.
+"""
 
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from balance_sim.outputs import json_ready, staged_output
+from balance_sim.outputs import json_ready, write_text_atomic
 from balance_sim.sweep.run import HOLD_TOLERANCE, MAX_SLIP, SweepResult
-from balance_sim.sweep.spec import PARAMS, SweepSpec
+from balance_sim.sweep.spec import SweepSpec, unit_of
+
+#: The verdicts of the map, best first, with their colours.
+VERDICTS: dict[str, str] = {
+    "holds the target": "#1a9850",
+    "balanced, target missed": "#a6d96a",
+    "feet slid": "#fdae61",
+    "status not ok": "#fee08b",
+    "fell": "#d73027",
+    "diverged": "#762a83",
+}
+
+
+def verdict(row: dict[str, Any]) -> str:
+    """Return a case's verdict: one of :data:`VERDICTS`."""
+    if row["holds"]:
+        return "holds the target"
+    if row["balanced"]:
+        return "balanced, target missed"
+    if row["status"] in ("fell", "diverged"):
+        return str(row["status"])
+    if not row["survived"]:
+        return "feet slid"
+    return "status not ok"
 
 
 def _fmt(v: Any) -> str:
@@ -23,10 +51,15 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
+def _label(name: str) -> str:
+    unit = unit_of(name)
+    return f"{name} ({unit})" if unit else name
+
+
 def write_markdown(path: Path, spec: SweepSpec, result: SweepResult) -> None:
-    """Write the table of cases and the summary."""
+    """Write the table of cases, the summary and the throughput."""
     names = list(spec.axes)
-    head = [*(f"{n} ({PARAMS[n].unit})" if PARAMS[n].unit else n for n in names)]
+    head = [_label(n) for n in names]
     head += ["status", "survived", "holds", "hold force (N)", "max slip (m)", "max tilt (deg)"]
     lines = [
         f"# Sweep of {spec.scenario.name}",
@@ -35,6 +68,8 @@ def write_markdown(path: Path, spec: SweepSpec, result: SweepResult) -> None:
         f"seed {spec.seed}); survived = not fell/diverged and sole slip <= "
         f"{MAX_SLIP * 1e3:g} mm; holds = survived, status ok and hold force within "
         f"{HOLD_TOLERANCE:.0%} of the target.",
+        "",
+        "![robustness map](sweep.png)",
         "",
         "| " + " | ".join(head) + " |",
         "|" + "---|" * len(head),
@@ -53,57 +88,95 @@ def write_markdown(path: Path, spec: SweepSpec, result: SweepResult) -> None:
     lines += ["", "## Summary", ""]
     for key, value in result.summary.items():
         lines.append(f"- {key}: {_fmt(value) if not isinstance(value, dict) else value}")
-    path.write_text("\n".join(lines) + "\n")
+    t = result.throughput
+    if t:
+        lines += [
+            "",
+            "## Throughput",
+            "",
+            f"{t['runs']} runs on {t['workers']} {t['backend']} workers in {t['wall_s']:.1f} s: "
+            f"{_fmt(t['runs_per_min'])} runs/min; the workers ran cases "
+            f"{_fmt(100 * t['worker_busy'] if t['worker_busy'] is not None else None)} % "
+            "of their time (the cases a resumed sweep took from cases.jsonl are not counted).",
+        ]
+    write_text_atomic(path, "\n".join(lines) + "\n")
+
+
+def _positions(values: Sequence[Any]) -> tuple[list[float], list[Any] | None]:
+    """Return the values as plot coordinates, and the tick labels of non-numeric ones."""
+    if all(isinstance(v, int | float) and not isinstance(v, bool) for v in values):
+        return [float(v) for v in values], None
+    labels = sorted({str(v) for v in values})
+    return [float(labels.index(str(v))) for v in values], labels
 
 
 def write_plot(path: Path, spec: SweepSpec, result: SweepResult) -> None:
-    """Plot the balanced share of the cases over the first one or two parameters."""
+    """Draw the robustness map (see the module docstring)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
 
     names = list(spec.axes)
-    fig = Figure(figsize=(6.4, 4.8))
+    fig = Figure(figsize=(7.2, 4.8))
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     x_name = names[0]
     y_name = names[1] if len(names) > 1 else None
-    groups: dict[tuple[float, float], list[float]] = {}
-    for r in result.cases:
-        x = r["params"][x_name]
-        y = r["params"][y_name] if y_name else 0.0
-        score = 1.0 if r["holds"] else 0.5 if r["survived"] else 0.0
-        groups.setdefault((x, y), []).append(score)
-    xs = np.array([k[0] for k in groups])
-    ys = np.array([k[1] for k in groups])
-    share = np.array([np.mean(v) for v in groups.values()])
-    sc = ax.scatter(xs, ys, c=share, cmap="RdYlGn", vmin=0.0, vmax=1.0, s=120, edgecolors="k")
-    fig.colorbar(sc, ax=ax, label="1: holds the target, 0.5: survives, 0: falls or slides")
-    ax.set_xlabel(f"{x_name} ({PARAMS[x_name].unit})" if PARAMS[x_name].unit else x_name)
+    rows = result.cases
+    xs, x_labels = _positions([r["params"][x_name] for r in rows])
+    ys, y_labels = (
+        _positions([r["params"][y_name] for r in rows]) if y_name else ([0.0] * len(rows), None)
+    )
+    shared: dict[tuple[float, float], list[int]] = {}
+    for k, point in enumerate(zip(xs, ys, strict=True)):
+        shared.setdefault(point, []).append(k)
+    span = max(xs) - min(xs) if len(set(xs)) > 1 else 1.0
+    for (x, y), members in shared.items():
+        step = 0.025 * span
+        for j, k in enumerate(members):
+            dx = (j - (len(members) - 1) / 2) * step
+            colour = VERDICTS[verdict(rows[k])]
+            ax.scatter([x + dx], [y], c=colour, s=110, edgecolors="k", zorder=3)
+    present = [v for v in VERDICTS if any(verdict(r) == v for r in rows)]
+    handles = [
+        Line2D([], [], marker="o", ls="", mfc=VERDICTS[v], mec="k", ms=9, label=v) for v in present
+    ]
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    ax.set_xlabel(_label(x_name))
+    if x_labels:
+        ax.set_xticks(range(len(x_labels)), x_labels)
     if y_name:
-        ax.set_ylabel(f"{y_name} ({PARAMS[y_name].unit})" if PARAMS[y_name].unit else y_name)
+        ax.set_ylabel(_label(y_name))
+        if y_labels:
+            ax.set_yticks(range(len(y_labels)), y_labels)
     else:
         ax.set_yticks([])
-    ax.set_title(f"where the robot stays balanced: {spec.scenario.stem}")
+    others = names[2:]
+    extra = f" (side by side: {', '.join(others)})" if others else ""
+    ax.set_title(f"robustness map: {spec.scenario.stem}{extra}")
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
 
 
 def write_outputs(out: Path, spec: SweepSpec, result: SweepResult) -> None:
-    """Write sweep.json, sweep.md and sweep.png into ``out`` (all or nothing)."""
-    with staged_output(out) as stage:
-        assert stage is not None
-        doc = {
-            "experiment": "push-wall",
-            "scenario": str(spec.scenario),
-            "mode": "grid" if spec.samples is None else "sample",
-            "samples": spec.samples,
-            "seed": spec.seed,
-            "duration_s": spec.duration,
-            "axes": {k: list(v) for k, v in spec.axes.items()},
-            "summary": result.summary,
-            "cases": result.cases,
-        }
-        (stage / "sweep.json").write_text(json.dumps(json_ready(doc), indent=2) + "\n")
-        write_markdown(stage / "sweep.md", spec, result)
-        write_plot(stage / "sweep.png", spec, result)
+    """Write sweep.json, sweep.md and sweep.png into ``out``, each file atomically."""
+    out.mkdir(parents=True, exist_ok=True)
+    doc = {
+        "experiment": "push-wall",
+        "scenario": str(spec.scenario),
+        "mode": "grid" if spec.samples is None else "sample",
+        "samples": spec.samples,
+        "seed": spec.seed,
+        "duration_s": spec.duration,
+        "overrides": spec.overrides,
+        "axes": {k: list(v) for k, v in spec.axes.items()},
+        "summary": result.summary,
+        "throughput": result.throughput,
+        "cases": result.cases,
+    }
+    write_text_atomic(out / "sweep.json", json.dumps(json_ready(doc), indent=2) + "\n")
+    write_markdown(out / "sweep.md", spec, result)
+    tmp = out / ".sweep.png.tmp.png"
+    write_plot(tmp, spec, result)
+    tmp.replace(out / "sweep.png")

@@ -14,13 +14,18 @@ change in the base scenario (scenarios/push_wall.toml by default):
 - ``mass_error``: the plant's links are off by a seeded +/- fraction
   (a ``mass-error`` fault with that scale, seeded by the sweep's seed);
 - ``mass_seed``: the seed of that draw instead (whole numbers), to sweep draws;
-- ``force``: the hand's normal-force target, N.
+- ``force``: the hand's normal-force target, N;
+- any scenario field by its dotted key (``scene.wall_distance``,
+  ``controller.kind``, ``force.hold``): the values set that field, validated
+  with the file when the case's scenario is loaded.
+
+``SweepSpec.overrides`` (``--set``) are dotted-key overrides of every case.
 """
 
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -50,6 +55,9 @@ PARAMS: dict[str, Param] = {
     "force": Param("N", 0.0, 1000.0, "hand normal-force target"),
 }
 
+#: An axis: a list of values (a grid), or a (lo, hi) range to sample.
+Axis = list[Any] | tuple[float, float]
+
 #: Default push duration, s.
 PUSH_DURATION = 0.2
 
@@ -60,22 +68,31 @@ class SweepSpec:
 
     Attributes:
         scenario: The base scenario file.
-        axes: Parameter name -> its values (grid) or (lo, hi) range (sample).
+        axes: Parameter name (of :data:`PARAMS`, or a scenario field's dotted
+            key) -> its values (grid) or (lo, hi) range (sample).
         samples: Number of random cases; None for the full grid.
         seed: Seed of the sample and of the mass-error draws.
         duration: Override of the scenario's duration, s.
         push_time: When the push starts, s; None: the middle of the hold.
+        overrides: Dotted-key overrides of every case (``--set``).
     """
 
     scenario: Path
-    axes: dict[str, list[float] | tuple[float, float]]
+    axes: dict[str, Axis]
     samples: int | None = None
     seed: int = 0
     duration: float | None = None
     push_time: float | None = None
+    overrides: dict[str, Any] = field(default_factory=dict)
 
 
-def cases_of(spec: SweepSpec) -> list[dict[str, float]]:
+def unit_of(name: str) -> str:
+    """Return an axis' unit ("" for a dotted scenario key or a unitless parameter)."""
+    param = PARAMS.get(name)
+    return param.unit if param is not None else ""
+
+
+def cases_of(spec: SweepSpec) -> list[dict[str, Any]]:
     """Return the cases (parameter name -> value): the grid, or the seeded sample."""
     names = list(spec.axes)
     if spec.samples is None:
@@ -90,12 +107,12 @@ def cases_of(spec: SweepSpec) -> list[dict[str, float]]:
             if isinstance(axis, tuple):
                 case[n] = float(rng.uniform(axis[0], axis[1]))
             else:
-                case[n] = float(axis[int(rng.integers(len(axis)))])
+                case[n] = axis[int(rng.integers(len(axis)))]
         out.append(case)
     return out
 
 
-def case_scenario(spec: SweepSpec, case: dict[str, float]) -> LoadedScenario:
+def case_scenario(spec: SweepSpec, case: dict[str, Any]) -> LoadedScenario:
     """Return the validated scenario of one case.
 
     Raises:
@@ -103,7 +120,8 @@ def case_scenario(spec: SweepSpec, case: dict[str, float]) -> LoadedScenario:
     """
     raw = read_scenario_tables(spec.scenario)
     faults = list(raw.get("fault", []))
-    overrides: dict[str, Any] = {}
+    overrides: dict[str, Any] = dict(spec.overrides)
+    overrides.update({k: v for k, v in case.items() if k not in PARAMS})
     if spec.duration is not None:
         overrides["duration"] = spec.duration
     if "force" in case:

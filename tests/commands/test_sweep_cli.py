@@ -52,3 +52,25 @@ def test_cli_refuses_a_case_the_scenario_refuses(base, tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2 and "fault[0].time" in err and "Traceback" not in err
     assert not out.exists()
+
+
+def test_a_dotted_key_takes_numbers_and_words():
+    assert parse_param("scene.wall_distance=0.4,0.5", False) == ("scene.wall_distance", [0.4, 0.5])
+    assert parse_param("controller.kind=centroidal-qp,fixed-com", False) == (
+        "controller.kind",
+        ["centroidal-qp", "fixed-com"],
+    )
+    assert parse_param("scene.wall_friction=0.2:0.8", True) == ("scene.wall_friction", (0.2, 0.8))
+    with pytest.raises(InputError, match="needs --samples"):
+        parse_param("scene.wall_friction=0.2:0.8", False)
+
+
+def test_cli_refuses_a_bad_set_before_writing(base, tmp_path, capsys):
+    out = tmp_path / "sw"
+    args = ["sweep", "push-wall", "--scenario", str(base), "--param", "push=0", "--out", str(out)]
+    code = main([*args, "--set", "scene.wall_friction=-1"])
+    err = capsys.readouterr().err
+    assert code == 2 and "scene.wall_friction" in err and "Traceback" not in err
+    assert not out.exists()
+    code = main([*args, "--set", "nodots"])
+    assert code == 2 and "expected KEY=VALUE" in capsys.readouterr().err

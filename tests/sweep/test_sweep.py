@@ -8,6 +8,7 @@ import pytest
 from doubles import HoldFactory, standing_scenario
 
 from balance_sim import sweep
+from balance_sim.exceptions import InputError
 
 SCENARIO = standing_scenario("sweepme", 1.2)
 
@@ -17,6 +18,11 @@ def base(tmp_path):
     p = tmp_path / "sweepme.toml"
     p.write_text(SCENARIO)
     return p
+
+
+def runs(result):
+    """The rows without their wall-clock time."""
+    return [{k: v for k, v in row.items() if k != "wall_s"} for row in result.cases]
 
 
 def spec(base, **axes):
@@ -76,7 +82,7 @@ def test_parallel_workers_give_the_same_table(base):
     s = spec(base, push=[0.0, 30.0], floor_friction=[0.5])
     one = sweep.run_sweep(s, jobs=1, controller_factory=HoldFactory())
     two = sweep.run_sweep(s, jobs=2, controller_factory=HoldFactory())
-    assert one.cases == two.cases
+    assert runs(one) == runs(two)
     assert one.summary["largest_recovered_push_N_by"] == {"floor_friction=0.5": 30.0}
     assert one.cases[1]["max_foot_slip_m"] > 0 and np.isfinite(one.cases[1]["max_foot_slip_m"])
 
@@ -115,3 +121,46 @@ def test_a_worker_that_cannot_start_its_case_fails_the_sweep_instead_of_hanging(
     s = spec(base, push=[0.0, 10.0])
     with pytest.raises(BrokenProcessPool):
         sweep.run_sweep(s, jobs=2, controller_factory=BreaksInWorkers())
+
+
+def test_a_dotted_key_axis_and_set_override_the_scenario(base):
+    s = sweep.SweepSpec(
+        base,
+        {"scene.wall_friction": [0.3, 0.6], "force.target": [0.0]},
+        overrides={"scene.floor_friction": 0.7},
+    )
+    loaded = [sweep.case_scenario(s, c) for c in sweep.cases_of(s)]
+    assert [sc.scenario.scene.wall_friction for sc in loaded] == [0.3, 0.6]
+    assert all(sc.scenario.scene.floor_friction == 0.7 for sc in loaded)
+    keys = {sweep.case_key(sc, None) for sc in loaded}
+    assert len(keys) == 2
+
+
+def test_a_bad_dotted_key_is_refused_naming_it(base):
+    s = sweep.SweepSpec(base, {"scene.wall_fricton": [0.3]})
+    with pytest.raises(InputError, match="wall_fricton"):
+        sweep.case_scenario(s, sweep.cases_of(s)[0])
+
+
+def test_rows_stream_to_disk_and_a_restarted_sweep_skips_the_done_cases(base, tmp_path):
+    stream = tmp_path / "cases.jsonl"
+    first = sweep.run_sweep(
+        spec(base, push=[0.0, 20.0]), jobs=1, controller_factory=HoldFactory(), stream=stream
+    )
+    lines = stream.read_text().splitlines()
+    assert len(lines) == 2 and first.throughput["runs"] == 2
+    with stream.open("a") as f:
+        f.write('{"key": "torn')  # a sweep stopped while writing a row
+    again = sweep.run_sweep(
+        spec(base, push=[0.0, 20.0, 600.0]), jobs=1, controller_factory=HoldFactory(), stream=stream
+    )
+    assert again.throughput["runs"] == 1  # only the new case ran
+    assert again.cases[:2] == first.cases  # the done ones read back, wall time included
+    assert [r["status"] for r in again.cases] == ["ok", "ok", "fell"]
+    assert len(sweep.read_stream(stream)) == 3
+
+
+def test_throughput_figures():
+    rows = [{"wall_s": 3.0}, {"wall_s": 3.0}, {"wall_s": 3.0}, {"wall_s": 3.0}]
+    t = sweep.throughput(rows, wall_s=8.0, jobs=2, backend="local")
+    assert t["runs_per_min"] == pytest.approx(30.0) and t["worker_busy"] == pytest.approx(0.75)
