@@ -10,15 +10,18 @@ logs:
   being static children of their body;
 - per tick: each moving body's world pose, the contact wrenches (measured
   and target) as arrows at their points, CoM points and their floor
-  projections, named scalars under ``plots/<group>/<name>``, the hand's trace;
+  projections, named scalars under ``plots/<group>/<name>``, the hand's
+  position (``world/hand_trace``: one entity, a point per tick, which the
+  blueprint shows from the start up to the time cursor);
 - now and then: the support-area polygon (when it changes), a wall path, and
   text events.
 
 Per-tick data are copied into numpy buffers and sent as columns
 (``send_columns``) when a buffer fills or at :meth:`RerunLogger.close`: one
 ``rr.log`` call per entity and tick would cost more than the controller's
-tick. Only rare items (events, support-area changes, a piece of the hand's
-trace every few ticks) use ``rr.log``.
+tick. Only rare items (events, support-area changes) use ``rr.log``. Labels
+are logged but hidden (``show_labels=False``): the viewer shows an entity's
+name on selection.
 
 It implements :class:`~balance_sim.logging.run_logger.RunLogger`, the
 interface that does nothing (a run with ``--no-log``), see :func:`open_logger`.
@@ -37,6 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 from balance_sim.exceptions import InputError
 from balance_sim.logging.blueprint import (
     EVENTS,
+    HAND_TRACE,
     PLOT_GROUPS,
     PLOTS,
     TIMELINE,
@@ -124,7 +128,6 @@ class RerunLogger(RunLogger):
         floor_z: float = 0.0,
         geom_groups: Sequence[int] = DEFAULT_GEOM_GROUPS,
         flush_every: int = DEFAULT_FLUSH_EVERY,
-        trace_every: int = 20,
         support_tolerance: float = 1e-3,
         title: str | None = None,
     ):
@@ -141,7 +144,6 @@ class RerunLogger(RunLogger):
             floor_z: Height of the floor, m.
             geom_groups: Geom groups drawn (MuJoCo's viewer default: 0, 1, 2).
             flush_every: Ticks buffered per entity between two sends.
-            trace_every: Ticks per piece of the hand trace.
             support_tolerance: A support polygon is re-logged when a vertex
                 moved by more than this, m, or the vertex count changed.
             title: Recording name shown in the viewer (scenario, controller).
@@ -149,10 +151,10 @@ class RerunLogger(RunLogger):
         path = Path(path)
         if path.suffix != ".rrd":
             raise InputError(f"a rerun recording must end in .rrd, got '{path.name}'")
-        if force_scale <= 0 or flush_every < 1 or trace_every < 1:
+        if force_scale <= 0 or flush_every < 1:
             raise InputError(
-                "force_scale must be > 0 m/N, flush_every and trace_every >= 1 tick; got "
-                f"{force_scale}, {flush_every}, {trace_every}"
+                "force_scale must be > 0 m/N and flush_every >= 1 tick; got "
+                f"{force_scale}, {flush_every}"
             )
         path.parent.mkdir(parents=True, exist_ok=True)
         self.path = path
@@ -160,18 +162,16 @@ class RerunLogger(RunLogger):
         self.force_scale = float(force_scale)
         self.floor_z = float(floor_z)
         self._flush_every = int(flush_every)
-        self._trace_every = int(trace_every)
         self._support_tol = float(support_tolerance)
         self._t = 0.0
         self._tracks: dict[str, _Track] = {}
         self._groups: set[str] = set()
         self._support: dict[str, NDArray[np.float64]] = {}
-        self._trace = np.empty((self._trace_every + 1, 3))
-        self._trace_n = 0
-        self._trace_piece = 0
         self._closed = False
 
         self._rec = rr.RecordingStream(application_id, recording_id=recording_id)
+        self.application_id = application_id
+        self.recording_id = self._rec.get_recording_id()
         # The layout is sent once, by close(), with a panel per plot group logged:
         # two blueprints in one file would leave the viewer's choice to chance.
         self._rec.save(path)
@@ -306,7 +306,10 @@ class RerunLogger(RunLogger):
             self._rec.log(
                 entity,
                 rr.Arrows3D.from_fields(
-                    colors=[COLORS[kind]], radii=[0.006], labels=[f"{contact} {kind}"]
+                    colors=[COLORS[kind]],
+                    radii=[0.006],
+                    labels=[f"{contact} {kind}"],
+                    show_labels=False,
                 ),
                 static=True,
             )
@@ -338,7 +341,10 @@ class RerunLogger(RunLogger):
                     self._rec.log(
                         entity + suffix,
                         rr.Points3D.from_fields(
-                            colors=[COLORS[kind]], radii=[radius], labels=[f"CoM {kind}"]
+                            colors=[COLORS[kind]],
+                            radii=[radius],
+                            labels=[f"CoM {kind}"],
+                            show_labels=False,
                         ),
                         static=True,
                     )
@@ -392,7 +398,13 @@ class RerunLogger(RunLogger):
         strip = np.column_stack([closed, np.full(len(closed), self.floor_z + 1e-3)])
         self._log_now(
             f"{WORLD}/support/{name}",
-            rr.LineStrips3D([strip], colors=[COLORS["support"]], radii=[0.004], labels=[name]),
+            rr.LineStrips3D(
+                [strip],
+                colors=[COLORS["support"]],
+                radii=[0.004],
+                labels=[name],
+                show_labels=False,
+            ),
         )
 
     def log_wall_path(self, points: ArrayLike) -> None:
@@ -400,34 +412,24 @@ class RerunLogger(RunLogger):
         p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
         self._log_now(
             f"{WORLD}/wall_path",
-            rr.LineStrips3D([p], colors=[COLORS["path"]], radii=[0.003], labels=["path"]),
+            rr.LineStrips3D(
+                [p], colors=[COLORS["path"]], radii=[0.003], labels=["path"], show_labels=False
+            ),
             static=True,
         )
 
     def log_hand(self, position: ArrayLike) -> None:
-        """Add the hand's position, m, to its trace.
-
-        The trace is drawn as consecutive pieces of ``trace_every`` ticks, each
-        its own entity under ``world/hand_trace/`` logged once at its end time:
-        the viewer then shows the trace up to the time cursor, and the file
-        grows linearly with the run (redrawing the whole trace would not).
-        """
-        self._trace[self._trace_n] = np.ravel(position)
-        self._trace_n += 1
-        if self._trace_n == len(self._trace):
-            self._draw_trace()
-
-    def _draw_trace(self) -> None:
-        n = self._trace_n
-        if n >= 2:
-            self._log_now(
-                f"{WORLD}/hand_trace/{self._trace_piece:05d}",
-                rr.LineStrips3D([self._trace[:n]], colors=[COLORS["trace"]], radii=[0.002]),
+        """Add the hand's position, m, to its trace (one point per call at :data:`HAND_TRACE`)."""
+        track = self._tracks.get(HAND_TRACE)
+        if track is None:
+            track = self._track(HAND_TRACE, "point", 3)
+            self._rec.log(
+                HAND_TRACE,
+                rr.Points3D.from_fields(colors=[COLORS["trace"]], radii=[0.003]),
+                static=True,
             )
-            self._trace_piece += 1
-        if n >= 1:  # the next piece starts where this one ends
-            self._trace[0] = self._trace[n - 1]
-            self._trace_n = 1
+        self._row(track)[:] = np.ravel(position)
+        self._commit(track)
 
     def log_event(self, text: str, level: str = "INFO") -> None:
         """Log a text event (state transition "INFO", fault "WARN"/"ERROR")."""
@@ -435,13 +437,16 @@ class RerunLogger(RunLogger):
 
     # -- end --------------------------------------------------------------------------
 
+    @property
+    def groups(self) -> list[str]:
+        """The plot groups logged so far (the standard ones if none)."""
+        return sorted(self._groups or PLOT_GROUPS)
+
     def flush(self) -> None:
         """Send everything buffered (the file stays open)."""
         self._flush_bodies()
         for track in self._tracks.values():
             self._send(track)
-        if self._trace_n >= 2:
-            self._draw_trace()
         self._rec.flush()
 
     def close(self) -> None:
@@ -449,7 +454,7 @@ class RerunLogger(RunLogger):
         if self._closed:
             return
         self.flush()
-        self._rec.send_blueprint(default_blueprint(sorted(self._groups or PLOT_GROUPS)))
+        self._rec.send_blueprint(default_blueprint(self.groups))
         self._rec.flush()
         self._rec.disconnect()
         self._closed = True

@@ -4,8 +4,9 @@ Boxes, spheres, ellipsoids, capsules, cylinders and meshes are drawn as
 themselves, planes as thin boxes whose top face is the plane, each with its
 model colour (its material's when the geom keeps MuJoCo's default rgba, as
 in MuJoCo's viewer). Height fields and SDFs are not drawn. Entity paths:
-``world/robot/<body>/<geom>`` for moving bodies, ``world/scene/...`` for
-bodies welded to the world.
+``world/robot/<body>/<geom>`` for moving bodies, ``world/scene/<body>/<geom>``
+for bodies welded to the world, ``world/scene/<geom>`` for the world body's own
+geoms (the floor).
 """
 
 from __future__ import annotations
@@ -115,9 +116,13 @@ def geom_shapes(
         matid = int(model.geom_matid[g])
         if matid >= 0 and np.array_equal(rgba, _MJ_DEFAULT_RGBA):
             rgba = np.asarray(model.mat_rgba[matid], dtype=np.float32)
-        root = "robot" if body in moving else "scene"
-        body_name = _name(model, mujoco.mjtObj.mjOBJ_BODY, body, "body")
-        entity = f"{WORLD}/{root}/{body_name}/{_name(model, mujoco.mjtObj.mjOBJ_GEOM, g, 'geom')}"
+        geom = _name(model, mujoco.mjtObj.mjOBJ_GEOM, g, "geom")
+        if body == 0:  # the world body's own geoms: no body frame in between
+            entity = f"{WORLD}/scene/{geom}"
+        else:
+            root = "robot" if body in moving else "scene"
+            body_name = _name(model, mujoco.mjtObj.mjOBJ_BODY, body, "body")
+            entity = f"{WORLD}/{root}/{body_name}/{geom}"
         shapes.append(
             GeomShape(
                 geom_id=g,

@@ -95,7 +95,7 @@ def test_geom_shapes_are_the_drawable_geoms_with_their_sizes(model):
     red = model.mat_rgba[model.material("red").id]
     assert kinds["chest"].rgba == tuple(round(255 * float(c)) for c in red)  # the material's
     assert kinds["head"].rgba == (128, 128, 128, 255)  # MuJoCo's default grey
-    assert kinds["floor"].entity == "world/scene/world/floor"
+    assert kinds["floor"].entity == "world/scene/floor"
     assert kinds["wall_box"].entity == "world/scene/wall/wall_box"
     assert kinds["upper"].entity == "world/robot/arm/upper"
     assert kinds["hand"].kind == "mesh"
@@ -145,7 +145,7 @@ def test_recording_is_valid_and_round_trips(model, tmp_path):
         assert "/" + shape.entity in chunks, shape.entity
     chest = _column(chunks["/world/robot/torso/chest"], "Boxes3D:half_sizes")
     np.testing.assert_array_equal(chest, [[model.geom("chest").size.astype(np.float32)]])
-    floor = _column(chunks["/world/scene/world/floor"], "Boxes3D:half_sizes")
+    floor = _column(chunks["/world/scene/floor"], "Boxes3D:half_sizes")
     np.testing.assert_allclose(
         floor, [[[INFINITE_PLANE_HALF_SIZE, INFINITE_PLANE_HALF_SIZE, PLANE_THICKNESS / 2]]]
     )
@@ -183,10 +183,9 @@ def test_recording_is_valid_and_round_trips(model, tmp_path):
     assert _column(chunks["/events"], "TextLog:text") == [["approach -> push"]]
     assert _times_ns(chunks["/events"]).tolist() == [round(100 * dt * 1e9)]
 
-    # The hand trace: pieces that join end to start, covering every tick.
-    pieces = sorted(k for k in chunks if k.startswith("/world/hand_trace/"))
-    strips = [np.array(_column(chunks[k], "LineStrips3D:strips")[0][0]) for k in pieces]
-    trace = np.vstack([strips[0]] + [s[1:] for s in strips[1:]])
+    # The hand trace: one entity, a point per tick.
+    assert not [k for k in chunks if k.startswith("/world/hand_trace/")]
+    trace = np.array([row[0] for row in _column(chunks["/world/hand_trace"], "Points3D:positions")])
     assert len(trace) == n_ticks
     np.testing.assert_allclose(trace[:, 1], -0.2 + 0.001 * np.arange(n_ticks), atol=1e-6)
 
@@ -259,12 +258,26 @@ def _blueprint_views(path: Path) -> list[dict[str, str]]:
 def test_blueprint_has_scene_standard_panels_and_events(tmp_path):
     path = tmp_path / "std.rrd"
     with RerunLogger(path) as log:
-        for name in ("qp/solve_ms", "force/target", "com/x", "feet/left"):
+        for name in ("timing/qp_us", "force/target", "com_x/target", "feet_fz/left"):
             log.log_scalar(name, 1.0)
     assert len(RrdReader(path).blueprints()) == 1
-    origins = sorted(origin for _, origin in _blueprint_views(path))
-    assert origins == ["events", "plots/com", "plots/feet", "plots/force", "plots/qp", "world"]
-    assert ordered_groups(["zeta", "qp", "force", "alpha"]) == ["force", "qp", "alpha", "zeta"]
+    views = dict(_blueprint_views(path))
+    assert sorted(views.values()) == [
+        "events",
+        "plots/com_x",
+        "plots/feet_fz",
+        "plots/force",
+        "plots/timing",
+        "world",
+    ]
+    assert views["QP solve time [us]"] == "plots/timing"  # the runner logs qp_us
+    assert views["CoM x [m]"] == "plots/com_x"
+    assert ordered_groups(["zeta", "timing", "force", "alpha"]) == [
+        "force",
+        "timing",
+        "alpha",
+        "zeta",
+    ]
 
 
 def test_blueprint_follows_the_groups_logged(tmp_path):
@@ -275,7 +288,7 @@ def test_blueprint_follows_the_groups_logged(tmp_path):
     assert len(RrdReader(path).blueprints()) == 1
     views = dict(_blueprint_views(path))
     assert views[PLOT_GROUPS["force"]] == "plots/force"
-    assert views["friction"] == "plots/friction"
+    assert views["Wall friction coefficient [-]"] == "plots/friction"
     assert "plots/qp" not in views.values()
 
 
