@@ -61,6 +61,11 @@ def add_common_arguments(parser: argparse.ArgumentParser) -> None:
         "--viewer", action="store_true", help="show the run in MuJoCo's viewer (needs a display)"
     )
     parser.add_argument(
+        "--video",
+        action="store_true",
+        help="also render run.mp4 after the run (offscreen, MUJOCO_GL=egl) and add it to run.rrd",
+    )
+    parser.add_argument(
         "--check",
         action="store_true",
         help="exit 1 when the run misses a success criterion of the scenario",
@@ -132,9 +137,18 @@ def execute(path: Path, overrides: dict[str, Any], args: argparse.Namespace) -> 
     kind = sc.controller.kind
     out = args.out if args.out is not None else Path("runs") / f"{sc.name}-{kind}"
     check_out_dir(out)
-    on_tick = _viewer_hook() if args.viewer else None
+    hooks = [_viewer_hook()] if args.viewer else []
+    capture = None
+    if getattr(args, "video", False):
+        from balance_sim.video import FrameCapture
+
+        capture = FrameCapture()
+        hooks.append(capture)
+    on_tick = _chain(hooks)
     result = run_scenario(loaded, out_dir=out, log=not args.no_log, on_tick=on_tick)
     print_summary(result.metrics, out, result.failed_criteria)
+    if capture is not None:
+        _write_video(out, capture, f"{sc.name} / {kind}", log=not args.no_log)
     if args.check and result.failed_criteria:
         return EXIT_FAILED
     return EXIT_OK
@@ -158,6 +172,33 @@ def print_summary(metrics: dict[str, Any], out: Path, failed: dict[str, str]) ->
     if failed:
         console.print("[yellow]missed criteria:[/] " + "; ".join(failed.values()))
     console.print(f"outputs: {out}/ (metrics.json, run.rrd, force.png, com.png, top.png)")
+
+
+def _chain(hooks: list[Callable[[Any, Any, Any], None]]) -> Callable[[Any, Any, Any], None] | None:
+    """Return one tick hook calling each of ``hooks`` (None without any)."""
+    if not hooks:
+        return None
+    if len(hooks) == 1:
+        return hooks[0]
+
+    def hook(plant: Any, measurements: Any, output: Any) -> None:
+        for h in hooks:
+            h(plant, measurements, output)
+
+    return hook
+
+
+def _write_video(out: Path, capture: Any, title: str, log: bool) -> None:
+    """Render run.mp4 into ``out``, add it to run.rrd, and say so."""
+    from balance_sim.video import attach_video, write_video
+
+    video = write_video(out / "run.mp4", capture, title=title)
+    if log and (out / "run.rrd").is_file():
+        attach_video(out / "run.rrd", video.path, capture)
+    print(
+        f"video: {video.path} ({video.frames} frames, {video.duration_s:.2f} s, "
+        f"{video.size_bytes / 1e6:.1f} MB, rendered in {video.render_s:.1f} s)"
+    )
 
 
 def _viewer_hook() -> Callable[[Any, Any, Any], None]:
