@@ -136,7 +136,7 @@ class PushWallController:
             cmd.feed[2] = True
             self._feet_cmds[site] = cmd
         self._waist_rot = rot_z(yaw_of(state.base_rotation))
-        # the torso keeps its lean relative to the waist (half-sitting's CHEST_P)
+        # the torso keeps its lean relative to the waist (the standing key's)
         self.ik.load(state.qpos())
         torso_rot = self.ik.frame_pose(self.ik.torso)[1]
         self._torso_rot = self._waist_rot @ (state.base_rotation.T @ torso_rot)

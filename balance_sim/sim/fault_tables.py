@@ -7,7 +7,7 @@ Each fault has a ``time`` (s, simulation time at which it starts) and a
   at the body's centre of mass or at ``point`` (m, in the body's frame, from
   the body's origin);
 - ``sensor-nan`` / ``sensor-stuck`` / ``sensor-bias``: a force sensor
-  (``RightHandForceSensor``...) or the ``imu`` reads NaN, stays at the value
+  (named by its contact site: ``r_palm``, ``l_sole``...) or the ``imu`` reads NaN, stays at the value
   it had when the fault started, or reads with an offset, for ``duration`` s
   (until the end when absent). Only what the controller sees is changed: the
   metrics keep the true readings;

@@ -147,8 +147,7 @@ def case_scenario(spec: SweepSpec, case: dict[str, Any]) -> LoadedScenario:
                 "kind": "push",
                 "force": [-case["push"], 0.0, 0.0],
                 "duration": case.get("push_duration", PUSH_DURATION),
-                "body": "torso",
-            }
+            }  # on the robot's torso (the fault's default body)
         )
     if faults:
         overrides["fault"] = faults

@@ -49,7 +49,7 @@ def test_a_case_becomes_overrides_and_faults(base):
     assert sc.scene.floor_friction == 0.4
     kinds = {f.kind: f for f in sc.fault}
     assert kinds["push"].force == (-40.0, 0.0, 0.0) and kinds["push"].time == 0.4
-    assert kinds["push"].duration == 0.1 and kinds["push"].body == "torso"
+    assert kinds["push"].duration == 0.1 and kinds["push"].body is None  # the robot's torso
     assert kinds["mass-error"].scale == 0.1 and kinds["mass-error"].seed == 7
     other = sweep.case_scenario(
         sweep.SweepSpec(base, {}, seed=7), {"mass_error": 0.1, "mass_seed": 3.0}
