@@ -13,7 +13,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 from types import ModuleType
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from balance_sim import __version__
 from balance_sim.commands import EXIT_BAD_INPUT, EXIT_FAILED
@@ -36,7 +36,11 @@ COMMANDS: tuple[str, ...] = (
 
 
 class _Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose errors are one paragraph and exit 2."""
+    """An ArgumentParser whose errors are one paragraph and exit 2; no abbreviated flags."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs["allow_abbrev"] = False
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str) -> NoReturn:
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")

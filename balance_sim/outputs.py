@@ -6,7 +6,15 @@ the runner's logger) and the PNG plots: ``force.png``, ``com.png``,
 ``top.png``, and for a wiping scenario ``com_y.png`` and ``path.png``. Every
 command writes its folder through :func:`staged_output`: a temporary folder
 beside the destination that replaces it only when the block succeeds, so a
-run that fails or is interrupted leaves no half-written folder.
+run that fails or is interrupted leaves no half-written folder, and each
+folder it writes holds the marker :data:`MARKER`. A run's folder also holds
+``scenario.toml``, the resolved scenario (every field, no ``extends``): running
+it again gives the same ``state_sha256``.
+
+Folders: by default each run gets a new one, ``runs/<variant>-<NNN>``
+(:func:`variant_name`, :func:`new_run_dir`), and ``runs/latest`` links to the
+newest; ``--out`` may name a new or empty folder or one balance-sim wrote
+(:func:`check_out_dir`), never a folder holding other files.
 """
 
 from __future__ import annotations
@@ -15,6 +23,7 @@ import contextlib
 import json
 import math
 import os
+import re
 import shutil
 import tempfile
 from collections.abc import Iterator, Mapping
@@ -93,8 +102,21 @@ def write_json(path: Path, value: Any, indent: int = 2) -> Path:
     return write_text_atomic(path, json.dumps(json_ready(value), indent=indent) + "\n")
 
 
+#: The file in every folder balance-sim writes, so that it may replace the folder later.
+MARKER = ".balance-sim"
+
+#: Names of the files of a run folder written before :data:`MARKER` existed.
+_LEGACY_OUTPUTS = frozenset(
+    {"metrics.json", "series.npz", "run.rrd", "force.png", "com.png", "com_y.png", "top.png"}
+    | {"path.png", "regress.json", "regress.md", "cases"}
+)
+
+
 def check_out_dir(out: Path, flag: str = "--out") -> None:
     """Raise InputError unless ``out`` is, or can become, a folder this process may write into.
+
+    The folder must be new, empty, or written by balance-sim (it holds
+    :data:`MARKER`, or only the files of a run): a run replaces it whole.
 
     Args:
         out: The output folder.
@@ -102,6 +124,16 @@ def check_out_dir(out: Path, flag: str = "--out") -> None:
     """
     if out.exists() and not out.is_dir():
         raise InputError("exists and is not a folder", field=flag, source=str(out))
+    if out.is_dir() and not (out / MARKER).exists():
+        foreign = sorted(p.name for p in out.iterdir() if p.name not in _LEGACY_OUTPUTS)
+        if foreign:
+            shown = ", ".join(foreign[:5]) + (", ..." if len(foreign) > 5 else "")
+            raise InputError(
+                f"holds files balance-sim did not write ({shown}), which a run would replace: "
+                "give a new or empty folder, or one a run wrote",
+                field=flag,
+                source=str(out),
+            )
     probe = out
     while not probe.exists():
         probe = probe.parent
@@ -119,8 +151,11 @@ def staged_output(out_dir: Path | None) -> Iterator[Path | None]:
         yield None
         return
     out_dir = Path(out_dir)
+    if out_dir.is_symlink():  # e.g. runs/latest: replace the folder it links to
+        out_dir = out_dir.resolve()
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
+    (tmp / MARKER).write_text("written by balance-sim; it may replace this folder\n")
     try:
         yield tmp
     except BaseException:
@@ -134,6 +169,7 @@ def staged_output(out_dir: Path | None) -> Iterator[Path | None]:
 def write_run_outputs(stage: Path, scenario: Scenario, result: RunResult) -> None:
     """Write metrics.json, series.npz and the plots of a run into ``stage``."""
     write_json(stage / "metrics.json", result.metrics)
+    write_text_atomic(stage / "scenario.toml", scenario.to_toml())
     result.series.to_npz(stage / "series.npz")
     write_plots(stage, scenario, result)
 
@@ -146,7 +182,7 @@ def write_plots(stage: Path, scenario: Scenario, result: RunResult) -> None:
     phase_names = result.metrics.get("phases", [])
     labels = [phase_names[int(i)] if i >= 0 else "" for i in s["phase"]]
     phases = plots.phases_from_labels(s.t, labels)
-    common = {"scenario": sc.name, "controller": result.controller}
+    common = {"scenario": variant_label(sc), "controller": result.controller}
     measured = s["hand_force_measured"]
     plots.plot_force(
         stage / "force.png", s.t, s["hand_force_target"], measured, phases=phases, **common
@@ -184,6 +220,60 @@ def write_plots(stage: Path, scenario: Scenario, result: RunResult) -> None:
             stage / "path.png",
             result.wipe_path,
             np.asarray(s["palm_gt"])[pressing, 1:],
-            scenario=sc.name,
+            scenario=variant_label(sc),
             controller=result.controller,
         )
+
+
+def variant_label(scenario: Scenario) -> str:
+    """Return the scenario and the variant a figure's title names: "wipe (hrp4, circle, 30 N)"."""
+    sc = scenario
+    parts = [sc.robot.model] + ([sc.wipe.pattern] if sc.wipe is not None else [])
+    return f"{sc.name} ({', '.join(parts)}, {sc.force.target:g} N)"
+
+
+def variant_name(scenario: Scenario) -> str:
+    """Return a run's variant as a folder name: scenario, robot, controller, pattern, force.
+
+    E.g. ``push_wall-hrp4-centroidal-qp-60N``, ``wipe-hrp4-centroidal-qp-circle-30N``.
+    """
+    sc = scenario
+    parts = [sc.name, sc.robot.model, sc.controller.kind]
+    if sc.wipe is not None:
+        parts.append(sc.wipe.pattern)
+    parts.append(f"{sc.force.target:g}N")
+    return "-".join(parts)
+
+
+def new_run_dir(root: Path, variant: str) -> Path:
+    """Create and return the next free ``root/<variant>-<NNN>`` (001, 002, ...)."""
+    root.mkdir(parents=True, exist_ok=True)
+    pattern = re.compile(rf"^{re.escape(variant)}-(\d+)$")
+    taken = [int(m.group(1)) for p in root.iterdir() if (m := pattern.match(p.name))]
+    n = max(taken, default=0) + 1
+    while True:
+        out = root / f"{variant}-{n:03d}"
+        try:
+            out.mkdir()
+        except FileExistsError:  # another run took it
+            n += 1
+            continue
+        (out / MARKER).write_text("reserved by balance-sim for a run\n")
+        return out
+
+
+def link_latest(out: Path, name: str = "latest") -> Path | None:
+    """Point ``out.parent/latest`` at ``out`` (a relative symlink, replaced atomically).
+
+    Returns the link, or None where the file system has no symlinks.
+    """
+    link = out.parent / name
+    tmp = out.parent / f".{name}.{os.getpid()}"
+    try:
+        tmp.unlink(missing_ok=True)
+        tmp.symlink_to(out.name, target_is_directory=True)
+        os.replace(tmp, link)
+    except OSError:
+        tmp.unlink(missing_ok=True)
+        return None
+    return link

@@ -139,6 +139,7 @@ def _run_loop(
     if wipe_path is not None:
         logger.log_wall_path(wipe_path.points_3d(sc.scene.wall_distance))
     status = "ok"
+    touch = _ImpactCheck(sc.force.contact_threshold)
     events: list[tuple[float, str]] = []
     controller.reset(faults.filter(plant.read(), 0.0))
     wall0 = time.perf_counter()
@@ -164,6 +165,7 @@ def _run_loop(
                     events.append((t_fault, text))
                     logger.log_event(text, "WARN")
             recorder.record(measured, seen, out, truth, active, tick_us)
+            impact = touch.check(out.telemetry.hand_force_target, measured)
             if logger.enabled:
                 _log_tick(logger, plant, truth, out, contact_sites)
             plant.apply(out.q_target)
@@ -171,6 +173,11 @@ def _run_loop(
             if on_tick is not None:
                 on_tick(plant, measured, out)
             advance(k, t)
+            if impact is not None:
+                status = metrics.worst(status, "impact")
+                events.append((t, impact))
+                logger.log_event(impact, "ERROR")
+                break
             if plant_status is not Status.OK:
                 status = metrics.worst(status, plant_status.value)
                 events.append((plant.time, f"plant: {plant_status.value}: {plant.fault}"))
@@ -190,8 +197,7 @@ def _run_loop(
         gravity=g,
         soles=recorder.soles,
     )
-    bounds = {n: (b.min, b.max) for n, b in sc.success.items()}
-    failed = metrics.check_success(figures, bounds)
+    failed = metrics.check_success(figures, sc.success_bounds())
     figures["success"] = {"passed": not failed, **failed}
     figures["events"] = [f"t={t:.3f} s: {e}" for t, e in events]
     return RunResult(
@@ -206,6 +212,35 @@ def _run_loop(
         support_areas=recorder.support_areas,
         wipe_path=wipe_path.points() if wipe_path is not None else None,
     )
+
+
+class _ImpactCheck:
+    """Whether the palm hits the wall, which ends the run with status "impact".
+
+    An impact: before the force ramp, a true normal force over
+    :data:`balance_sim.metrics.IMPACT_FACTOR` times the contact threshold. It reads the plant's own palm sensor (``measured``, before any sensor
+    fault) and the controller's force target (its telemetry).
+    """
+
+    def __init__(self, threshold: float) -> None:
+        self.threshold = threshold
+        self.limit = metrics.IMPACT_FACTOR * threshold
+        self.ramped = False
+
+    def check(self, target: float, measured: Measurements) -> str | None:
+        """Return the impact's event text, or None."""
+        if target >= self.threshold:
+            self.ramped = True
+        if self.ramped:
+            return None
+        normal = float(measured.wrenches[names.RIGHT_HAND_SENSOR].force[2])
+        if not normal > self.limit:
+            return None
+        return (
+            f"impact: the palm hit the wall at {normal:.1f} N before the force ramp "
+            f"(over {metrics.IMPACT_FACTOR:g} x force.contact_threshold = {self.limit:g} N); "
+            "the run stops"
+        )
 
 
 def _wipe_path(sc: Scenario) -> Any:

@@ -13,26 +13,29 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from importlib.resources import files
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from balance_sim import overrides as _overrides
 from balance_sim.control.config import ControllerConfig
 from balance_sim.control.spec import ContactSpec, ControllerSpec, ForceProfile, WallSpec, WipeSpec
-from balance_sim.exceptions import InputError
+from balance_sim.scenario_files import (
+    NOT_SCENARIOS,
+    SCENARIO_DIR,
+    find_scenario,
+    read_scenario_tables,
+    shipped_scenarios,
+)
 from balance_sim.sim.fault_tables import Fault, check_fault_tables
-from balance_sim.validation import load_toml, validate
+from balance_sim.validation import dump_toml, validate
 
 if TYPE_CHECKING:
     from balance_sim.control.interface import Controller
     from balance_sim.robot.observer import GroundTruthSource
-
-#: Folder of the scenarios shipped with the project.
-SCENARIO_DIR = Path(str(files("balance_sim"))) / "scenarios"
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
@@ -105,10 +108,20 @@ class StanceSpec(_Strict):
 
 
 class Bound(_Strict):
-    """Allowed range of one metric (either end optional)."""
+    """Allowed range of one metric (either end optional).
+
+    Attributes:
+        min: Lowest allowed value.
+        max: Highest allowed value.
+        relative_to: A number field of the scenario (dotted, e.g.
+            ``"force.target"``): ``min`` and ``max`` are then offsets from its
+            value ("within 2 N of force.target": ``min = -2.0``, ``max =
+            2.0``), so that an override of the field keeps the criterion right.
+    """
 
     min: Finite | None = None
     max: Finite | None = None
+    relative_to: str | None = None
 
 
 class Scenario(_Strict):
@@ -160,6 +173,11 @@ class Scenario(_Strict):
                 f"({self.control_period} s) a whole number of times, e.g. 0.001 or 0.0025 "
                 "for 0.005"
             )
+        if self.duration is not None and self.duration < self.control_period:
+            raise ValueError(
+                f"duration ({self.duration} s) must be at least one control period "
+                f"(control_period = {self.control_period} s)"
+            )
         names = [c.name for c in self.contact]
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
@@ -181,6 +199,14 @@ class Scenario(_Strict):
                     "whose path gives the sliding direction: add one, or use mode 'fixed' "
                     "or 'prescribed'"
                 )
+        for metric, bound in self.success.items():
+            if bound.relative_to is not None:
+                value = self._number(bound.relative_to)
+                if value is None:
+                    raise ValueError(
+                        f"success.{metric}.relative_to: '{bound.relative_to}' is not a number "
+                        "field of the scenario; allowed e.g. 'force.target', 'scene.palm_height'"
+                    )
         for i, f in enumerate(self.fault):
             if f.time >= self.sim_duration:
                 raise ValueError(
@@ -198,6 +224,33 @@ class Scenario(_Strict):
     def sim_duration(self) -> float:
         """Simulated time, s."""
         return self.duration if self.duration is not None else self.force.total
+
+    def _number(self, dotted: str) -> float | None:
+        """Return the number field at a dotted path ("force.target"), or None."""
+        node: Any = self
+        for part in dotted.split("."):
+            node = getattr(node, part, None) if isinstance(node, BaseModel) else None
+        ok = isinstance(node, int | float) and not isinstance(node, bool)
+        return float(node) if ok else None
+
+    def success_bounds(self) -> dict[str, tuple[float | None, float | None]]:
+        """Return each success criterion's absolute range: metric -> (min, max).
+
+        A bound ``relative_to`` a field is that field's value plus ``min`` and ``max``.
+        """
+        out: dict[str, tuple[float | None, float | None]] = {}
+        for metric, b in self.success.items():
+            base = self._number(b.relative_to) if b.relative_to is not None else 0.0
+            assert base is not None  # checked on load
+            lo = None if b.min is None else base + b.min
+            hi = None if b.max is None else base + b.max
+            out[metric] = (lo, hi)
+        return out
+
+    def to_toml(self) -> str:
+        """Return the resolved scenario as a TOML file that loads back to an equal scenario."""
+        head = f"# The resolved scenario {self.name!r} (every field; no extends).\n"
+        return head + dump_toml(self.model_dump(mode="json"))
 
     def digest(self) -> str:
         """Return a SHA-256 of the validated scenario (canonical JSON), for logs."""
@@ -253,123 +306,43 @@ def controller_spec(loaded: LoadedScenario) -> ControllerSpec:
     )
 
 
-#: Deepest chain of ``extends`` (a file that extends a file that extends ...).
-_MAX_EXTENDS = 8
-
-
-def _merged(base: dict[str, Any], child: dict[str, Any]) -> dict[str, Any]:
-    """Return base with child on top: tables merged key by key, anything else replaced."""
-    out = dict(base)
-    for key, value in child.items():
-        if isinstance(value, dict) and isinstance(out.get(key), dict):
-            out[key] = _merged(out[key], value)
-        else:
-            out[key] = value
-    return out
-
-
-def read_scenario_tables(path: str | Path) -> dict[str, Any]:
-    """Read a scenario file with its ``extends`` chain resolved (not validated).
-
-    ``extends = "../push_wall.toml"`` (relative to the file) takes every field
-    of that scenario and puts this file's on top: tables are merged key by
-    key, any other value (numbers, strings, arrays such as ``[[contact]]`` or
-    ``[[fault]]``) replaces the base's. The fault scenarios use it to stay in
-    step with the experiment they disturb.
-
-    Raises:
-        InputError: a missing base file or a cycle, naming the field ``extends``.
-    """
-    chain: list[Path] = []
-    p = Path(path)
-    layers: list[dict[str, Any]] = []
-    while True:
-        data = load_toml(p)
-        chain.append(p.resolve())
-        base = data.pop("extends", None)
-        layers.append(data)
-        if base is None:
-            break
-        if not isinstance(base, str) or not base:
-            raise InputError(
-                "must be the path of a scenario file, relative to this one",
-                field="extends",
-                source=str(p),
-            )
-        nxt = p.parent / base
-        if not nxt.is_file():
-            raise InputError(f"no such file: '{nxt}'", field="extends", source=str(p))
-        if nxt.resolve() in chain or len(chain) >= _MAX_EXTENDS:
-            raise InputError(
-                "the chain of 'extends' loops or is deeper than "
-                f"{_MAX_EXTENDS}: {' -> '.join(c.name for c in chain)} -> {nxt.name}",
-                field="extends",
-                source=str(p),
-            )
-        p = nxt
-    merged: dict[str, Any] = {}
-    for layer in reversed(layers):
-        merged = _merged(merged, layer)
-    return merged
-
-
-def load_scenario(path: str | Path, overrides: dict[str, Any] | None = None) -> LoadedScenario:
+def load_scenario(path: str | Path, overrides: Mapping[str, Any] | None = None) -> LoadedScenario:
     """Load and validate a scenario file, with optional dotted-key overrides.
 
     The file may extend another one (see :func:`read_scenario_tables`).
 
     Args:
         path: The TOML file.
-        overrides: e.g. ``{"force.target": 40.0, "controller.kind": "fixed-com"}``,
-            applied before validation (so they are validated too).
+        overrides: e.g. ``{"force.target": 40.0, "contact.right_hand.friction":
+            0.3}`` or the :class:`~balance_sim.overrides.Override` objects of
+            :func:`~balance_sim.overrides.parse_set`, applied before
+            validation; see :mod:`balance_sim.overrides`.
 
     Raises:
-        InputError: naming the file, the field and what is allowed.
+        InputError: naming the file, the field and what is allowed; a key
+            that names no field, or a value its field refuses, names the
+            override instead.
     """
     data = read_scenario_tables(path)
-    for key, value in (overrides or {}).items():
-        node = data
-        parts = key.split(".")
-        for part in parts[:-1]:
-            child = node.setdefault(part, {})
-            if not isinstance(child, dict):
-                raise InputError(f"cannot override '{key}': '{part}' is not a table")
-            node = child
-        node[parts[-1]] = value
+    blame = _overrides.apply(Scenario, data, overrides or {})
     check_fault_tables(data.get("fault"), path)
-    return LoadedScenario(validate(Scenario, data, path), Path(path))
+    scenario = validate(Scenario, data, path, blame=lambda f: _overrides.blamed(f, blame))
+    return LoadedScenario(scenario, Path(path))
 
 
-#: Files in scenarios/ that are not scenarios.
-NOT_SCENARIOS = frozenset({"baselines.toml"})
-
-
-def shipped_scenarios(scenario_dir: Path = SCENARIO_DIR) -> list[str]:
-    """Return the names of the scenarios in scenarios/ ("push_wall", "faults/push", ...)."""
-    top = [f.stem for f in sorted(scenario_dir.glob("*.toml")) if f.name not in NOT_SCENARIOS]
-    sub = [
-        f"{d.name}/{f.stem}"
-        for d in sorted(scenario_dir.iterdir())
-        if d.is_dir()
-        for f in sorted(d.glob("*.toml"))
-        if d.name != "stances"
-    ]
-    return top + sub
-
-
-def find_scenario(name_or_path: str) -> Path:
-    """Resolve a scenario name ("push_wall", "faults/push") or path to a file.
-
-    Raises:
-        InputError: listing the scenarios shipped in scenarios/.
-    """
-    p = Path(name_or_path)
-    if p.suffix == ".toml" and p.is_file():
-        return p
-    name = name_or_path.removesuffix(".toml").replace("-", "_")
-    if name in shipped_scenarios():
-        return SCENARIO_DIR / f"{name}.toml"
-    raise InputError(
-        f"no scenario '{name_or_path}': give a .toml file or one of: "
-        + ", ".join(shipped_scenarios())
-    )
+__all__ = [
+    "NOT_SCENARIOS",
+    "SCENARIO_DIR",
+    "Bound",
+    "LoadedScenario",
+    "RobotSpec",
+    "Scenario",
+    "SceneSpec",
+    "StanceSpec",
+    "build_controller",
+    "controller_spec",
+    "find_scenario",
+    "load_scenario",
+    "read_scenario_tables",
+    "shipped_scenarios",
+]

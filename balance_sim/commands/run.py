@@ -9,14 +9,23 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import shutil
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 from balance_sim.commands import EXIT_FAILED, EXIT_OK
 from balance_sim.exceptions import InputError
-from balance_sim.outputs import check_out_dir
+from balance_sim.outputs import (
+    MARKER,
+    check_out_dir,
+    link_latest,
+    new_run_dir,
+    variant_label,
+    variant_name,
+)
+from balance_sim.overrides import Override, parse_set
 from balance_sim.scenario import find_scenario, load_scenario
 
 NAME = "run"
@@ -65,6 +74,20 @@ def add_common_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="exit 1 when the run misses a success criterion of the scenario",
     )
+    add_set_argument(parser)
+
+
+def add_set_argument(parser: argparse.ArgumentParser) -> None:
+    """Add ``--set KEY=VALUE`` (repeatable): any scenario field (:mod:`balance_sim.overrides`)."""
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        dest="set_fields",
+        help="set any scenario field, e.g. --set force.target=40 --set "
+        "contact.right_hand.friction=0.3 (repeatable; validated like the file)",
+    )
 
 
 #: Controller variants an experiment command can ask for.
@@ -91,16 +114,24 @@ def add_experiment_arguments(
     add_common_arguments(parser)
 
 
-def experiment_overrides(args: argparse.Namespace) -> dict[str, Any]:
-    """Map an experiment command's flags (and the common ones) to scenario overrides."""
-    overrides = common_overrides(args)
+def experiment_overrides(
+    args: argparse.Namespace, extra: dict[str, Override] | None = None
+) -> dict[str, Override]:
+    """Map an experiment command's flags (and the common ones) to scenario overrides.
+
+    Args:
+        args: The parsed flags.
+        extra: The command's own flag overrides (e.g. wipe's ``--pattern``),
+            applied before ``--set``.
+    """
+    flags = dict(extra or {})
     if args.controller is not None:
-        overrides["controller.kind"] = args.controller
+        flags["controller.kind"] = Override("controller.kind", args.controller, "--controller")
     if args.force is not None:
         if not math.isfinite(args.force) or args.force < 0:
             raise InputError(f"must be a finite force >= 0 N, got {args.force}", field="--force")
-        overrides["force.target"] = args.force
-    return overrides
+        flags["force.target"] = Override("force.target", args.force, "--force")
+    return common_overrides(args, flags)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -109,55 +140,85 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_common_arguments(parser)
 
 
-def common_overrides(args: argparse.Namespace) -> dict[str, Any]:
-    """Map the common flags to scenario overrides (validated with the file)."""
-    overrides: dict[str, Any] = {}
+def common_overrides(
+    args: argparse.Namespace, flags: dict[str, Override] | None = None
+) -> dict[str, Override]:
+    """Map the common flags, then ``--set``, to scenario overrides (validated with the file).
+
+    Args:
+        args: The parsed flags.
+        flags: Overrides from the command's own flags, applied before ``--set``.
+    """
+    overrides: dict[str, Override] = dict(flags or {})
     if args.seed is not None:
-        overrides["seed"] = args.seed
+        overrides["seed"] = Override("seed", args.seed, "--seed")
     if args.duration is not None:
         if not math.isfinite(args.duration) or args.duration <= 0:
             raise InputError(
                 f"must be a positive number of seconds, got {args.duration}", field="--duration"
             )
-        overrides["duration"] = args.duration
+        overrides["duration"] = Override("duration", args.duration, "--duration")
+    for key, ov in parse_set(args.set_fields).items():
+        overrides.pop(key, None)
+        overrides[key] = ov
     return overrides
 
 
-def execute(path: Path, overrides: dict[str, Any], args: argparse.Namespace) -> int:
-    """Load, run, write the outputs and print the summary; return the exit code."""
+def execute(path: Path, overrides: Mapping[str, Any], args: argparse.Namespace) -> int:
+    """Load, run, write the outputs and print the summary; return the exit code.
+
+    The outputs go to ``--out`` (checked first, see
+    :func:`balance_sim.outputs.check_out_dir`), or to a new folder
+    ``runs/<variant>-<NNN>`` that ``runs/latest`` then links to.
+    """
     from balance_sim.runner import run_scenario
 
     loaded = load_scenario(path, overrides)
     sc = loaded.scenario
-    kind = sc.controller.kind
-    out = args.out if args.out is not None else Path("runs") / f"{sc.name}-{kind}"
-    check_out_dir(out)
+    if args.out is not None:
+        check_out_dir(args.out)
     on_tick = _viewer_hook() if args.viewer else None
-    result = run_scenario(loaded, out_dir=out, log=not args.no_log, on_tick=on_tick)
-    print_summary(result.metrics, out, result.failed_criteria)
+    out = args.out if args.out is not None else new_run_dir(Path("runs"), variant_name(sc))
+    try:
+        result = run_scenario(loaded, out_dir=out, log=not args.no_log, on_tick=on_tick)
+    except BaseException:
+        if args.out is None and [p.name for p in out.iterdir()] == [MARKER]:
+            shutil.rmtree(out)  # the folder reserved for this run, still empty
+        raise
+    if args.out is None:
+        link_latest(out)
+    print_summary(result.metrics, out, result.failed_criteria, variant_label(sc))
     if args.check and result.failed_criteria:
         return EXIT_FAILED
     return EXIT_OK
 
 
-def print_summary(metrics: dict[str, Any], out: Path, failed: dict[str, str]) -> None:
+def print_summary(
+    metrics: dict[str, Any], out: Path, failed: dict[str, str], title: str | None = None
+) -> None:
     """Print the run's main figures as a table, then where the outputs are."""
     from rich.console import Console
     from rich.table import Table
 
-    table = Table(title=f"{metrics.get('scenario')} / {metrics.get('controller')}")
+    title = title or str(metrics.get("scenario"))
+    table = Table(title=f"{title} / {metrics.get('controller')}")
     table.add_column("metric")
     table.add_column("value", justify="right")
     for key in SUMMARY:
         if key in metrics:
             value = metrics[key]
             text = f"{value:.4g}" if isinstance(value, float) else str(value)
-            table.add_row(key, text)
+            table.add_row(key, "n/a" if value is None else text)
     console = Console(file=sys.stdout)
-    console.print(table)
+    console.print(table, markup=False)
+    for note in metrics.get("notes", []):
+        console.print(note, markup=False, highlight=False)
     if failed:
-        console.print("[yellow]missed criteria:[/] " + "; ".join(failed.values()))
-    console.print(f"outputs: {out}/ (metrics.json, run.rrd, force.png, com.png, top.png)")
+        console.print("missed criteria: " + "; ".join(failed.values()), markup=False)
+    files = (
+        sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) if out.is_dir() else []
+    )
+    console.print(f"outputs: {out}/ ({', '.join(files)})", markup=False, highlight=False)
 
 
 def _viewer_hook() -> Callable[[Any, Any, Any], None]:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 
 from balance_sim.commands.run import add_experiment_arguments, execute, experiment_overrides
+from balance_sim.overrides import Override
 from balance_sim.scenario import find_scenario
 
 NAME = "wipe"
@@ -32,7 +33,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``balance-sim wipe``."""
-    overrides = experiment_overrides(args)
+    own = {}
     if args.pattern is not None:
-        overrides["wipe.pattern"] = args.pattern
+        own["wipe.pattern"] = Override("wipe.pattern", args.pattern, "--pattern")
+    overrides = experiment_overrides(args, own)
     return execute(find_scenario(args.scenario), overrides, args)

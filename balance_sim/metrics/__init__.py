@@ -18,9 +18,11 @@ from balance_sim.metrics.push import (
     push_figures,
 )
 from balance_sim.metrics.run import (
+    IMPACT_FACTOR,
     LOST_CONTACT_S,
     STATUSES,
     check_success,
+    incomplete_note,
     library_versions,
     lost_contact,
     run_metrics,
@@ -30,6 +32,7 @@ from balance_sim.metrics.wipe import WIPE_SETTLE_S, WipeFigures, wipe_figures
 
 __all__ = [
     "FLAT_TILT_DEG",
+    "IMPACT_FACTOR",
     "LOST_CONTACT_S",
     "STATUSES",
     "SUSTAIN_S",
@@ -40,6 +43,7 @@ __all__ = [
     "check_success",
     "force_tracking",
     "hold_mask",
+    "incomplete_note",
     "library_versions",
     "lost_contact",
     "max_sustained",

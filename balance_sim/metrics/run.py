@@ -31,15 +31,23 @@ if TYPE_CHECKING:
 FloatArray = NDArray[np.float64]
 
 #: Run statuses, worst first: the run's status is the worst that happened.
+#: "impact": the palm hit the wall (see :data:`IMPACT_FACTOR`); "incomplete":
+#: the run ended before its force profile's phases did (:func:`incomplete_note`).
 STATUSES = (
     "diverged",
     "fell",
+    "impact",
     "infeasible",
     "lost-contact",
     "force-not-reached",
     "sensor-fault",
+    "incomplete",
     "ok",
 )
+
+#: The palm counts as having hit the wall when, before the force ramp starts,
+#: its true normal force exceeds this many times the contact threshold.
+IMPACT_FACTOR = 10.0
 
 #: The hand counts as having lost the wall when, with a target above twice the
 #: contact threshold, the measured force stays under the threshold this long, s.
@@ -190,7 +198,38 @@ def run_metrics(
     held_mean = fig.hold_force_mean_N
     if math.isfinite(held_mean) and abs(held_mean - peak) > sc.force.tolerance:
         out["status"] = worst(out["status"], "force-not-reached")
+    note = incomplete_note(sc)
+    if note is not None:  # its duration ends it before its phases do
+        out["status"] = worst(out["status"], "incomplete")
+        out["notes"] = [note]
+        out["unmeasured"] = {
+            k: f"not measured: {note}"
+            for k, v in out.items()
+            if isinstance(v, float) and not math.isfinite(v)
+        }
     return out
+
+
+def incomplete_note(scenario: Scenario) -> str | None:
+    """Return why a scenario's run ends before its phases do, or None when it does not.
+
+    The run ends at ``scenario.sim_duration`` (its ``duration``, e.g. ``--duration 4``).
+
+    The phases are the force profile's: approach, ramp up, hold, ramp down,
+    rest (``force.total``).
+    """
+    f, duration = scenario.force, scenario.sim_duration
+    hold_start = f.approach + f.ramp_up
+    if duration >= f.total - 0.5 * scenario.control_period:
+        return None
+    if duration < hold_start:
+        where = f"the hold would start at t = {hold_start:g} s (force.approach + force.ramp_up)"
+    else:
+        where = f"the hold started at t = {hold_start:g} s"
+    return (
+        f"incomplete: the run ends at t = {duration:.3g} s, before its phases end at "
+        f"t = {f.total:g} s; {where}"
+    )
 
 
 def library_versions() -> dict[str, str]:
