@@ -218,8 +218,9 @@ class _ImpactCheck:
     """Whether the palm hits the wall, which ends the run with status "impact".
 
     An impact: before the force ramp, a true normal force over
-    :data:`balance_sim.metrics.IMPACT_FACTOR` times the contact threshold. It reads the plant's own palm sensor (``measured``, before any sensor
-    fault) and the controller's force target (its telemetry).
+    :data:`balance_sim.metrics.IMPACT_FACTOR` times the contact threshold. It
+    reads the plant's own palm sensor (``measured``, before any sensor fault)
+    and the controller's force target (its telemetry).
     """
 
     def __init__(self, threshold: float) -> None:
