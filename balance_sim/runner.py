@@ -197,7 +197,7 @@ def _run_loop(
         gravity=g,
         soles=recorder.soles,
     )
-    failed = metrics.check_success(figures, sc.success_bounds())
+    failed = metrics.check_success(figures, sc.success_bounds(figures), sc.expected_status)
     figures["success"] = {"passed": not failed, **failed}
     figures["events"] = [f"t={t:.3f} s: {e}" for t, e in events]
     return RunResult(

@@ -12,6 +12,7 @@ the field and the allowed values (exit 2 in the CLI).
 from __future__ import annotations
 
 import hashlib
+import math
 import json
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -25,6 +26,7 @@ from balance_sim import reach
 from balance_sim.control.config import ControllerConfig
 from balance_sim.control.spec import ContactSpec, ControllerSpec, ForceProfile, WallSpec, WipeSpec
 from balance_sim.exceptions import InputError
+from balance_sim.statuses import STATUSES
 from balance_sim.scenario_files import (
     NOT_SCENARIOS,
     SCENARIO_DIR,
@@ -115,15 +117,19 @@ class Bound(_Strict):
     Attributes:
         min: Lowest allowed value.
         max: Highest allowed value.
-        relative_to: A number field of the scenario (dotted, e.g.
-            ``"force.target"``): ``min`` and ``max`` are then offsets from its
-            value ("within 2 N of force.target": ``min = -2.0``, ``max =
-            2.0``), so that an override of the field keeps the criterion right.
+        relative_to: ``min`` and ``max`` are offsets from this value: a number
+            field of the scenario (dotted, ``"force.target"``: "within 2 N of
+            force.target" is ``min = -2.0``, ``max = 2.0``, and stays right
+            under ``--set force.target=40``), or another metric of the run
+            (``"metrics.force_limit_N"``).
+        checked: False: the criterion is not checked (a scenario that extends
+            another turns off an inherited criterion this way; say why).
     """
 
     min: Finite | None = None
     max: Finite | None = None
     relative_to: str | None = None
+    checked: bool = True
 
 
 class Scenario(_Strict):
@@ -143,6 +149,8 @@ class Scenario(_Strict):
         controller: Controller settings and gains, see
             :class:`~balance_sim.control.config.ControllerConfig`.
         success: Success criteria: metric name -> allowed range.
+        expected_status: Run statuses that count as success (``--check``
+            fails on any other); empty: any status.
         fault: Faults injected on purpose (``[[fault]]`` tables), see
             :mod:`balance_sim.sim.fault_tables`.
         stance: See :class:`StanceSpec`.
@@ -162,6 +170,7 @@ class Scenario(_Strict):
     force: ForceProfile = ForceProfile()
     controller: ControllerConfig = ControllerConfig()
     success: dict[str, Bound] = Field(default_factory=dict)
+    expected_status: list[Literal[STATUSES]] = Field(default_factory=list)  # type: ignore[valid-type]
     fault: list[Fault] = Field(default_factory=list)
     stance: StanceSpec = StanceSpec()
     wipe: WipeSpec | None = None
@@ -202,12 +211,13 @@ class Scenario(_Strict):
                     "or 'prescribed'"
                 )
         for metric, bound in self.success.items():
-            if bound.relative_to is not None:
+            if bound.relative_to is not None and not bound.relative_to.startswith("metrics."):
                 value = self._number(bound.relative_to)
                 if value is None:
                     raise ValueError(
                         f"success.{metric}.relative_to: '{bound.relative_to}' is not a number "
-                        "field of the scenario; allowed e.g. 'force.target', 'scene.palm_height'"
+                        "field of the scenario nor 'metrics.<name>'; allowed e.g. 'force.target', "
+                        "'scene.palm_height', 'metrics.force_limit_N'"
                     )
         for i, f in enumerate(self.fault):
             if f.time >= self.sim_duration:
@@ -235,14 +245,26 @@ class Scenario(_Strict):
         ok = isinstance(node, int | float) and not isinstance(node, bool)
         return float(node) if ok else None
 
-    def success_bounds(self) -> dict[str, tuple[float | None, float | None]]:
-        """Return each success criterion's absolute range: metric -> (min, max).
+    def success_bounds(
+        self, metrics: Mapping[str, Any] | None = None
+    ) -> dict[str, tuple[float | None, float | None]]:
+        """Return each checked success criterion's absolute range: metric -> (min, max).
 
-        A bound ``relative_to`` a field is that field's value plus ``min`` and ``max``.
+        A bound ``relative_to`` a field is that field's value plus ``min`` and
+        ``max``; relative to ``metrics.<name>``, that metric's value in
+        ``metrics`` (NaN when it is missing or not a number: the criterion fails).
         """
         out: dict[str, tuple[float | None, float | None]] = {}
         for metric, b in self.success.items():
-            base = self._number(b.relative_to) if b.relative_to is not None else 0.0
+            if not b.checked:
+                continue
+            base: float | None = 0.0
+            if b.relative_to is not None and b.relative_to.startswith("metrics."):
+                value = (metrics or {}).get(b.relative_to.removeprefix("metrics."))
+                ok = isinstance(value, int | float) and not isinstance(value, bool)
+                base = float(value) if ok else math.nan  # type: ignore[arg-type]
+            elif b.relative_to is not None:
+                base = self._number(b.relative_to)
             assert base is not None  # checked on load
             lo = None if b.min is None else base + b.min
             hi = None if b.max is None else base + b.max

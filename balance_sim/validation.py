@@ -67,9 +67,10 @@ def load_toml(path: str | Path, kind: str | None = None) -> dict[str, Any]:
     expected = f"expected {_KIND_USE.get(kind or '', 'a TOML file')}"
     if p.is_dir():
         raise InputError(f"is a folder, not a file ({expected})", source=str(p))
-    if not p.is_file():
-        what = "no such file" if not p.exists() else "not a regular file"
-        raise InputError(f"{what}: '{p}' ({expected})", source=None)
+    if not p.exists() and not p.is_symlink():
+        raise InputError(f"no such file: '{p}' ({expected})")
+    if p.exists() and not p.is_file():
+        raise InputError(f"not a regular file (a pipe, a device, ...): {expected}", source=str(p))
     try:
         raw = p.read_bytes()
     except OSError as exc:

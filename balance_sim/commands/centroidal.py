@@ -22,6 +22,7 @@ import sys
 from balance_sim.balance.centroidal import CentroidalQP, CentroidalResult, QPStatus
 from balance_sim.balance.stance import load_stance
 from balance_sim.exceptions import InputError
+from balance_sim.validation import load_toml
 
 NAME = "centroidal"
 HELP = (
@@ -83,6 +84,7 @@ def _print_table(result: CentroidalResult, source: str) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Solve and print; return the exit status."""
+    load_toml(args.stance, kind="stance")  # a scenario given here: say so
     stance = load_stance(args.stance)
     com_des = args.com_des
     if com_des is not None and not all(math.isfinite(v) for v in com_des):

@@ -27,6 +27,7 @@ from balance_sim import regress
 from balance_sim.commands import EXIT_FAILED, EXIT_OK
 from balance_sim.exceptions import InputError
 from balance_sim.outputs import check_out_dir, staged_output
+from balance_sim.validation import load_toml
 
 NAME = "regress"
 HELP = (
@@ -135,6 +136,8 @@ def write_outputs(out: Path, report: regress.Report) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run ``balance-sim regress``; return 0, 1 (regression) or 2 (bad input)."""
     check_out_dir(args.out)
+    if args.baselines.exists() or args.baselines.is_symlink():
+        load_toml(args.baselines, kind="baselines")  # a folder, not TOML, another kind: refused
     if args.jobs < 1:
         raise InputError(f"must be at least 1, got {args.jobs}", field="--jobs")
     if sys.stderr.isatty():

@@ -31,6 +31,7 @@ from balance_sim.balance.contact import Contact
 from balance_sim.balance.stance import Stance, load_stance
 from balance_sim.balance.support_area import METHODS, SupportArea, support_area
 from balance_sim.exceptions import AssumptionError, InputError
+from balance_sim.validation import load_toml
 
 NAME = "support-area"
 HELP = (
@@ -99,6 +100,7 @@ def _print_table(area: SupportArea, source: str) -> None:
 def run(args: argparse.Namespace) -> int:
     """Compute, print and optionally plot; return the exit status."""
     plot = None if args.plot is None else _check_plot_path(args.plot)
+    load_toml(args.stance, kind="stance")  # a scenario given here: say so
     stance = load_stance(args.stance)
     try:
         area = support_area(

@@ -20,15 +20,14 @@ from balance_sim.metrics.push import (
 from balance_sim.metrics.run import (
     IMPACT_FACTOR,
     LOST_CONTACT_S,
-    STATUSES,
     check_success,
     incomplete_note,
     library_versions,
     lost_contact,
     run_metrics,
-    worst,
 )
 from balance_sim.metrics.wipe import WIPE_SETTLE_S, WipeFigures, wipe_figures
+from balance_sim.statuses import STATUSES, worst
 
 __all__ = [
     "FLAT_TILT_DEG",

@@ -24,26 +24,12 @@ from balance_sim.metrics.push import (
     push_figures,
 )
 from balance_sim.metrics.wipe import wipe_figures
+from balance_sim.statuses import worst
 
 if TYPE_CHECKING:
     from balance_sim.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
-
-#: Run statuses, worst first: the run's status is the worst that happened.
-#: "impact": the palm hit the wall (see :data:`IMPACT_FACTOR`); "incomplete":
-#: the run ended before its force profile's phases did (:func:`incomplete_note`).
-STATUSES = (
-    "diverged",
-    "fell",
-    "impact",
-    "infeasible",
-    "lost-contact",
-    "force-not-reached",
-    "sensor-fault",
-    "incomplete",
-    "ok",
-)
 
 #: The palm counts as having hit the wall when, before the force ramp starts,
 #: its true normal force exceeds this many times the contact threshold.
@@ -55,13 +41,19 @@ LOST_CONTACT_S = 0.5
 
 
 def check_success(
-    metrics: dict[str, object], bounds: dict[str, tuple[float | None, float | None]]
+    metrics: dict[str, object],
+    bounds: dict[str, tuple[float | None, float | None]],
+    statuses: tuple[str, ...] | list[str] = (),
 ) -> dict[str, str]:
     """Return the failed criteria: name -> human-readable reason (empty when all pass).
 
-    A criterion on a missing or NaN metric fails.
+    A criterion on a missing or NaN metric fails; with ``statuses``, a run
+    status not among them fails (criterion "status").
     """
     failed: dict[str, str] = {}
+    status = metrics.get("status")
+    if statuses and status not in statuses:
+        failed["status"] = f"status is '{status}', expected {' or '.join(statuses)}"
     for name, (lo, hi) in bounds.items():
         value = metrics.get(name)
         if not isinstance(value, int | float) or not np.isfinite(value):
@@ -72,11 +64,6 @@ def check_success(
         elif hi is not None and value > hi:
             failed[name] = f"{name} = {value:.4g} > {hi:.4g}"
     return failed
-
-
-def worst(a: str, b: str) -> str:
-    """Return the worse of two :data:`STATUSES`."""
-    return a if STATUSES.index(a) <= STATUSES.index(b) else b
 
 
 def lost_contact(series: RunSeries, threshold: float) -> bool:
