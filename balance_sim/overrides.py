@@ -161,15 +161,11 @@ def apply(
     for ov in as_overrides(overrides).values():
         path = check_key(model, data, ov)
         node: Any = data
-        for step in path[:-1]:
-            if isinstance(step, str):
-                node = node.setdefault(step, {})
-                if not isinstance(node, dict):
-                    raise InputError(
-                        f"cannot set '{ov.key}': '{step}' is not a table", field=ov.label
-                    )
-            else:
-                node = node[step]
+        for step, nxt in zip(path[:-1], path[1:], strict=True):
+            child = node[step] if isinstance(step, int) else node.setdefault(step, {})
+            if not isinstance(child, list if isinstance(nxt, int) else dict):
+                raise InputError(f"cannot set '{ov.key}': '{step}' is not a table", field=ov.label)
+            node = child
         node[path[-1]] = ov.value
         blame[field_path(tuple(path))] = ov.label
     return blame

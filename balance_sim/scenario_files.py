@@ -154,12 +154,10 @@ def find_scenario(name_or_path: str) -> Path:
         InputError: listing the scenarios shipped in scenarios/.
     """
     p = Path(name_or_path)
-    if p.suffix == ".toml" and p.is_file():
-        return p
+    if p.suffix == ".toml" and (p.exists() or p.is_symlink()):
+        return p  # a folder, a link loop, ...: load_toml says what is wrong with it
     name = name_or_path.removesuffix(".toml").replace("-", "_")
     if name in shipped_scenarios():
         return SCENARIO_DIR / f"{name}.toml"
-    raise InputError(
-        f"no scenario '{name_or_path}': give a .toml file or one of: "
-        + ", ".join(shipped_scenarios())
-    )
+    what = f"no such file: '{p}'" if p.suffix == ".toml" else f"no scenario '{name_or_path}'"
+    raise InputError(f"{what}; give a .toml file or one of: " + ", ".join(shipped_scenarios()))

@@ -136,8 +136,9 @@ def write_outputs(out: Path, report: regress.Report) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run ``balance-sim regress``; return 0, 1 (regression) or 2 (bad input)."""
     check_out_dir(args.out)
-    if args.baselines.exists() or args.baselines.is_symlink():
-        load_toml(args.baselines, kind="baselines")  # a folder, not TOML, another kind: refused
+    if not args.update or args.baselines.exists() or args.baselines.is_symlink():
+        # missing (without --update, which creates it), a folder, not TOML, another kind
+        load_toml(args.baselines, kind="baselines")
     if args.jobs < 1:
         raise InputError(f"must be at least 1, got {args.jobs}", field="--jobs")
     if sys.stderr.isatty():
