@@ -27,7 +27,7 @@ def viewer_calls(monkeypatch):
         calls.append(cmd)
         return 0
 
-    monkeypatch.setattr(replay.subprocess, "call", fake_call)
+    monkeypatch.setattr(replay, "run_child", fake_call)
     return calls
 
 
@@ -82,10 +82,15 @@ def test_a_pipe_is_refused_without_blocking(tmp_path, capsys, viewer_calls):
 
 def test_valid_recording_opens_the_viewer_on_it(recording, monkeypatch, capsys, viewer_calls):
     monkeypatch.setenv("DISPLAY", ":0")
+    rerun = replay.rerun_binary()
     assert main(["replay", str(recording)]) == 0
-    assert viewer_calls == [[sys.executable, "-m", "rerun_cli", str(recording)]]
+    assert viewer_calls == [[rerun, str(recording)]]
     assert main(["replay", "--web", str(recording)]) == 0
-    assert viewer_calls[1] == [sys.executable, "-m", "rerun_cli", "--web-viewer", str(recording)]
+    web = [rerun, "--web-viewer", "--bind", "127.0.0.1", "--web-viewer-port", "9090"]
+    assert viewer_calls[1] == [*web, "--port", "9876", str(recording)]
+    argv = ["replay", "--web", "--bind", "0.0.0.0", "--port", "8000", "--grpc-port", "8001"]
+    assert main([*argv, str(recording)]) == 0
+    assert viewer_calls[2][2:7] == ["--bind", "0.0.0.0", "--web-viewer-port", "8000", "--port"]
 
 
 def test_no_display_asks_for_web(recording, monkeypatch, capsys, viewer_calls):
@@ -101,7 +106,72 @@ def test_no_display_asks_for_web(recording, monkeypatch, capsys, viewer_calls):
 
 def test_the_viewer_command_exists_in_this_environment():
     # The first words of viewer_command() must start rerun's CLI of this venv.
-    cmd = [*replay.viewer_command(replay.Path("x.rrd"))[:-1], "--version"]
+    cmd = [replay.rerun_binary(), "--version"]
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=60, check=False)
     assert out.returncode == 0, out.stderr
     assert "rerun-cli 0.41" in out.stdout
+
+
+def _children(pid):
+    """Return the pids of a process's children (Linux /proc)."""
+    path = f"/proc/{pid}/task/{pid}/children"
+    with open(path) as f:
+        return [int(p) for p in f.read().split()]
+
+
+def _listening(port):
+    """Return the local addresses listening on a TCP port (Linux /proc/net/tcp), as a.b.c.d."""
+    found = []
+    with open("/proc/net/tcp") as f:
+        for line in f.readlines()[1:]:
+            local, state = line.split()[1], line.split()[3]
+            host, hexport = local.split(":")
+            if state == "0A" and int(hexport, 16) == port:
+                found.append(".".join(str(int(host[i : i + 2], 16)) for i in (6, 4, 2, 0)))
+    return found
+
+
+def _alive(pid):
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split()[2] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+@pytest.mark.parametrize("signal_name", ["SIGKILL", "SIGTERM"])
+def test_the_web_viewer_binds_localhost_and_dies_with_the_command(recording, signal_name):
+    import signal
+    import socket
+    import time
+
+    ports = []
+    for _ in range(2):  # two free ports
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            ports.append(s.getsockname()[1])
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    argv = ["--web", "--port", str(ports[0]), "--grpc-port", str(ports[1]), str(recording)]
+    cmd = [sys.executable, "-m", "balance_sim.cli", "replay", *argv]
+    parent = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120
+        while not (_listening(ports[0]) and _listening(ports[1])):
+            assert parent.poll() is None, "replay ended before its viewer listened"
+            assert time.monotonic() < deadline, "the viewer never listened"
+            time.sleep(0.2)
+        assert _listening(ports[0]) == ["127.0.0.1"] and _listening(ports[1]) == ["127.0.0.1"]
+        viewer = _children(parent.pid)
+        assert len(viewer) == 1
+        parent.send_signal(getattr(signal, signal_name))
+        parent.wait(timeout=30)
+        deadline = time.monotonic() + 30
+        while _alive(viewer[0]) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not _alive(viewer[0]), "the viewer outlived the command"
+        assert _listening(ports[0]) == [] and _listening(ports[1]) == []
+    finally:
+        if parent.poll() is None:
+            parent.kill()

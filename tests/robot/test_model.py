@@ -113,9 +113,7 @@ def test_every_body_has_an_explicit_inertial():
 def test_robot_is_body_one_of_the_scene(scene):
     assert scene.body(1).name == names.BASE_BODY
     assert scene.body_parentid[1] == 0
-    assert mjcf.robot_mass(scene) == pytest.approx(
-        mjcf.robot_mass(mjcf.load_model())
-    )
+    assert mjcf.robot_mass(scene) == pytest.approx(mjcf.robot_mass(mjcf.load_model()))
     # Floor and wall are world geoms, not bodies.
     assert scene.geom_bodyid[mjcf.geom_id(scene, "floor")] == 0
     assert scene.geom_bodyid[mjcf.geom_id(scene, "wall")] == 0
