@@ -203,8 +203,10 @@ def incomplete_note(scenario: Scenario) -> str | None:
     The run ends at ``scenario.sim_duration`` (its ``duration``, e.g. ``--duration 4``).
 
     The phases are the force profile's: approach, ramp up, hold, ramp down,
-    rest (``force.total``).
+    rest (``force.total``); a scenario without a palm contact has none.
     """
+    if not any(c.site in ("r_palm", "l_palm") for c in scenario.contact):
+        return None  # no hand, no force profile to follow
     f, duration = scenario.force, scenario.sim_duration
     hold_start = f.approach + f.ramp_up
     if duration >= f.total - 0.5 * scenario.control_period:
