@@ -15,6 +15,7 @@ that label, not against the file.
 
 from __future__ import annotations
 
+import itertools
 import tomllib
 import types
 import typing
@@ -161,7 +162,7 @@ def apply(
     for ov in as_overrides(overrides).values():
         path = check_key(model, data, ov)
         node: Any = data
-        for step, nxt in zip(path[:-1], path[1:], strict=True):
+        for step, nxt in itertools.pairwise(path):
             child = node[step] if isinstance(step, int) else node.setdefault(step, {})
             if not isinstance(child, list if isinstance(nxt, int) else dict):
                 raise InputError(f"cannot set '{ov.key}': '{step}' is not a table", field=ov.label)

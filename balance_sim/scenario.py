@@ -12,8 +12,8 @@ the field and the allowed values (exit 2 in the CLI).
 from __future__ import annotations
 
 import hashlib
-import math
 import json
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,7 +26,6 @@ from balance_sim import reach
 from balance_sim.control.config import ControllerConfig
 from balance_sim.control.spec import ContactSpec, ControllerSpec, ForceProfile, WallSpec, WipeSpec
 from balance_sim.exceptions import InputError
-from balance_sim.statuses import STATUSES
 from balance_sim.scenario_files import (
     NOT_SCENARIOS,
     SCENARIO_DIR,
@@ -35,6 +34,7 @@ from balance_sim.scenario_files import (
     shipped_scenarios,
 )
 from balance_sim.sim.fault_tables import Fault, check_fault_tables
+from balance_sim.statuses import STATUSES
 from balance_sim.validation import dump_toml, validate
 
 if TYPE_CHECKING:

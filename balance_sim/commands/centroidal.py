@@ -22,6 +22,7 @@ import sys
 from balance_sim.balance.centroidal import CentroidalQP, CentroidalResult, QPStatus
 from balance_sim.balance.stance import load_stance
 from balance_sim.exceptions import InputError
+from balance_sim.outputs import json_ready
 from balance_sim.validation import load_toml
 
 NAME = "centroidal"
@@ -97,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
     )
     result = qp.solve_contacts(stance.contacts, com_des, com_target=args.com_target)
     if args.json:
-        json.dump(result.as_dict(), sys.stdout)
+        json.dump(json_ready(result.as_dict()), sys.stdout)
         sys.stdout.write("\n")
     else:
         _print_table(result, str(args.stance))

@@ -17,7 +17,6 @@ code is 0 unless a case crashed.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 from pathlib import Path
@@ -26,7 +25,7 @@ from typing import Any
 from balance_sim import regress
 from balance_sim.commands import EXIT_FAILED, EXIT_OK
 from balance_sim.exceptions import InputError
-from balance_sim.outputs import check_out_dir, staged_output
+from balance_sim.outputs import check_out_dir, staged_output, write_json
 from balance_sim.validation import load_toml
 
 NAME = "regress"
@@ -124,13 +123,13 @@ def write_outputs(out: Path, report: regress.Report) -> None:
     """Write regress.json, regress.md and cases/<case>.json (staged, then moved in place)."""
     with staged_output(out) as stage:
         assert stage is not None
-        (stage / "regress.json").write_text(json.dumps(report.to_json(), indent=1) + "\n")
+        write_json(stage / "regress.json", report.to_json(), indent=1)
         (stage / "regress.md").write_text(report.to_markdown())
         cases = stage / "cases"
         cases.mkdir()
         for o in report.outcomes:
             name = o.case.replace(":", "-")
-            (cases / f"{name}.json").write_text(json.dumps(o.metrics, indent=2) + "\n")
+            write_json(cases / f"{name}.json", o.metrics)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -208,7 +208,8 @@ def print_summary(
         if key in metrics:
             value = metrics[key]
             text = f"{value:.4g}" if isinstance(value, float) else str(value)
-            table.add_row(key, "n/a" if value is None else text)
+            unmeasured = value is None or (isinstance(value, float) and not math.isfinite(value))
+            table.add_row(key, "n/a" if unmeasured else text)
     console = Console(file=sys.stdout)
     console.print(table, markup=False)
     for note in metrics.get("notes", []):

@@ -31,6 +31,7 @@ from balance_sim.balance.contact import Contact
 from balance_sim.balance.stance import Stance, load_stance
 from balance_sim.balance.support_area import METHODS, SupportArea, support_area
 from balance_sim.exceptions import AssumptionError, InputError
+from balance_sim.outputs import json_ready
 from balance_sim.validation import load_toml
 
 NAME = "support-area"
@@ -115,7 +116,7 @@ def run(args: argparse.Namespace) -> int:
     if plot is not None:
         write_plot(stance, plot)
     if args.json:
-        json.dump(area.to_json(), sys.stdout)
+        json.dump(json_ready(area.to_json()), sys.stdout)
         sys.stdout.write("\n")
     else:
         _print_table(area, str(args.stance))
