@@ -226,23 +226,13 @@ def write_plots(stage: Path, scenario: Scenario, result: RunResult) -> None:
 
 
 def variant_label(scenario: Scenario) -> str:
-    """Return the scenario and the variant a figure's title names: "wipe (hrp4, circle, 30 N)"."""
-    sc = scenario
-    parts = [sc.robot.model] + ([sc.wipe.pattern] if sc.wipe is not None else [])
-    return f"{sc.name} ({', '.join(parts)}, {sc.force.target:g} N)"
+    """Return the scenario and variant a title names (:meth:`Scenario.variant_label`)."""
+    return scenario.variant_label()
 
 
 def variant_name(scenario: Scenario) -> str:
-    """Return a run's variant as a folder name: scenario, robot, controller, pattern, force.
-
-    E.g. ``push_wall-hrp4-centroidal-qp-60N``, ``wipe-hrp4-centroidal-qp-circle-30N``.
-    """
-    sc = scenario
-    parts = [sc.name, sc.robot.model, sc.controller.kind]
-    if sc.wipe is not None:
-        parts.append(sc.wipe.pattern)
-    parts.append(f"{sc.force.target:g}N")
-    return "-".join(parts)
+    """Return a run's variant as a folder name (:meth:`Scenario.variant`)."""
+    return scenario.variant()
 
 
 def new_run_dir(root: Path, variant: str) -> Path:

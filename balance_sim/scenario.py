@@ -271,6 +271,21 @@ class Scenario(_Strict):
             out[metric] = (lo, hi)
         return out
 
+    def variant(self) -> str:
+        """Return the run's variant as a name: scenario, robot, controller, pattern, force.
+
+        E.g. ``push_wall-hrp4-centroidal-qp-60N``, ``wipe-hrp4-centroidal-qp-circle-30N``.
+        """
+        parts = [self.name, self.robot.model, self.controller.kind]
+        if self.wipe is not None:
+            parts.append(self.wipe.pattern)
+        return "-".join([*parts, f"{self.force.target:g}N"])
+
+    def variant_label(self) -> str:
+        """Return the scenario and its variant for a title: "wipe (hrp4, circle, 30 N)"."""
+        parts = [self.robot.model] + ([self.wipe.pattern] if self.wipe is not None else [])
+        return f"{self.name} ({', '.join(parts)}, {self.force.target:g} N)"
+
     def to_toml(self) -> str:
         """Return the resolved scenario as a TOML file that loads back to an equal scenario."""
         head = f"# The resolved scenario {self.name!r} (every field; no extends).\n"

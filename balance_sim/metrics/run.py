@@ -152,6 +152,7 @@ def run_metrics(
         status = worst(status, "lost-contact")
     out: dict[str, Any] = {
         "scenario": sc.name,
+        "variant": sc.variant(),
         "controller": controller,
         "status": status,
         "duration_s": duration,
