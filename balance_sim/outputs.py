@@ -105,10 +105,10 @@ def write_json(path: Path, value: Any, indent: int = 2) -> Path:
 #: The file in every folder balance-sim writes, so that it may replace the folder later.
 MARKER = ".balance-sim"
 
-#: Names of the files of a run folder written before :data:`MARKER` existed.
+#: Names of the files of a run, regress or sweep folder written before :data:`MARKER` existed.
 _LEGACY_OUTPUTS = frozenset(
     {"metrics.json", "series.npz", "run.rrd", "force.png", "com.png", "com_y.png", "top.png"}
-    | {"path.png", "regress.json", "regress.md", "cases"}
+    | {"path.png", "regress.json", "regress.md", "cases", "sweep.json", "sweep.md", "sweep.png"}
 )
 
 

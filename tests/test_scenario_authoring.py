@@ -61,7 +61,10 @@ def test_a_criterion_relative_to_a_metric_and_one_turned_off():
     assert bounds["force_reached_N"] == pytest.approx((98.1, 102.1))
     assert bounds["force_limit_N"] == (None, 300.0)
     assert "hold_force_mean_N" not in bounds  # checked = false
-    assert all(math.isnan(b) for b in sc.success_bounds({})["force_reached_N"])  # no metric
+    unknown = sc.success_bounds({})["force_reached_N"]  # no force_limit_N: NaN bounds
+    assert all(math.isnan(b) for b in unknown)
+    failed = check_success({"force_reached_N": 100.0}, {"force_reached_N": unknown})
+    assert failed["force_reached_N"].endswith("relative to a metric that was not measured")
 
 
 def test_relative_to_a_field_that_is_not_a_number_is_refused(tmp_path):

@@ -47,7 +47,8 @@ def check_success(
 ) -> dict[str, str]:
     """Return the failed criteria: name -> human-readable reason (empty when all pass).
 
-    A criterion on a missing or NaN metric fails; with ``statuses``, a run
+    A criterion on a missing or NaN metric, or with a NaN bound (relative to
+    a metric that was not measured), fails; with ``statuses``, a run
     status not among them fails (criterion "status").
     """
     failed: dict[str, str] = {}
@@ -58,6 +59,9 @@ def check_success(
         value = metrics.get(name)
         if not isinstance(value, int | float) or not np.isfinite(value):
             failed[name] = f"{name} is {value!r}"
+            continue
+        if any(b is not None and not math.isfinite(b) for b in (lo, hi)):
+            failed[name] = f"{name}: its bound is relative to a metric that was not measured"
             continue
         if lo is not None and value < lo:
             failed[name] = f"{name} = {value:.4g} < {lo:.4g}"
