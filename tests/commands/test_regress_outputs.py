@@ -3,8 +3,6 @@
 import json
 import math
 
-import pytest
-
 from balance_sim.commands.regress import write_outputs
 from balance_sim.regress.cases import Outcome
 from balance_sim.regress.compare import Row
@@ -18,6 +16,8 @@ def test_regress_outputs_hold_no_nan(tmp_path):
     out = tmp_path / "regress"
     write_outputs(out, report)
     for path in [out / "regress.json", out / "cases" / "c-1.json"]:
-        json.loads(path.read_text(), parse_constant=lambda c: pytest.fail(f"{c} in {path.name}"))
+        text = path.read_text()
+        assert "NaN" not in text and "Infinity" not in text, path.name
+        json.loads(text)
     case = json.loads((out / "cases" / "c-1.json").read_text())
     assert case == {"status": "infeasible", "hold_force_mean_N": None, "x": [None, 1.0]}
