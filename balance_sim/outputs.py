@@ -112,19 +112,22 @@ _LEGACY_OUTPUTS = frozenset(
 )
 
 
-def check_out_dir(out: Path, flag: str = "--out") -> None:
+def check_out_dir(out: Path, flag: str = "--out", replaces: bool = True) -> None:
     """Raise InputError unless ``out`` is, or can become, a folder this process may write into.
 
-    The folder must be new, empty, or written by balance-sim (it holds
-    :data:`MARKER`, or only the files of a run): a run replaces it whole.
+    A folder the command replaces whole (:func:`staged_output`) must be new,
+    empty, or written by balance-sim (it holds :data:`MARKER`, or only the
+    files of a run).
 
     Args:
         out: The output folder.
         flag: The command-line flag that named it, for the message.
+        replaces: Whether the command replaces the folder (False: it only
+            writes its own files into it, and other files may stay).
     """
     if out.exists() and not out.is_dir():
         raise InputError("exists and is not a folder", field=flag, source=str(out))
-    if out.is_dir() and not (out / MARKER).exists():
+    if replaces and out.is_dir() and not (out / MARKER).exists():
         foreign = sorted(p.name for p in out.iterdir() if p.name not in _LEGACY_OUTPUTS)
         if foreign:
             shown = ", ".join(foreign[:5]) + (", ..." if len(foreign) > 5 else "")

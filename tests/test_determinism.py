@@ -54,7 +54,7 @@ def test_same_scenario_and_seed_give_identical_metrics_and_trajectory():
     loaded = load_scenario(PUSH_WALL, SHORT)
     first = run_scenario(loaded, log=False, progress=False)
     second = run_scenario(loaded, log=False, progress=False)
-    assert first.metrics["status"] == "ok"
+    assert first.metrics["status"] == "incomplete"  # SHORT ends before the profile does
     assert _deterministic(first.metrics) == _deterministic(second.metrics)
     assert first.metrics["state_sha256"] == second.metrics["state_sha256"]
     assert first.metrics["state_sha256"] == series_mod.state_sha256(first.series)
@@ -131,7 +131,7 @@ def test_the_300n_fault_gives_one_state_hash_in_separate_processes():
     # runs of this test; alignment also varies with address randomisation,
     # hence four processes.
     runs = _hashes_in_separate_processes(FAULT_300N, 5.0, (0, 3, 4, 6))
-    assert [status for _, status in runs] == ["ok"] * 4
+    assert [status for _, status in runs] == ["incomplete"] * 4  # 5 s of a 17 s profile
     assert len(runs[0][0]) == 64
     assert [h for h, _ in runs] == [runs[0][0]] * 4
 

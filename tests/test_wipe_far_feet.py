@@ -27,7 +27,7 @@ def test_csa_is_wider_in_y_with_the_feet_apart():
 def test_it_stands_still_on_the_wide_stance():
     loaded = load_scenario(SCENARIO_DIR / "wipe_far_feet.toml", {"duration": 1.0})
     res = run_scenario(loaded, out_dir=None, log=False, progress=False)
-    assert res.status == "ok"
+    assert res.status == "incomplete"  # 1 s of the wiping profile
     gap = res.soles["l_sole"][1] - res.soles["r_sole"][1]
     assert gap == pytest.approx(0.45, abs=1e-4)
     assert res.metrics["max_foot_slip_m"] < 1e-3

@@ -52,14 +52,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def write_metrics(metrics: StandMetrics, out: Path) -> Path:
     """Write ``out/metrics.json`` (renamed into place: never half-written); return its path."""
-    check_out_dir(out)
+    check_out_dir(out, replaces=False)  # it writes its files, other files stay
     return write_json(out / "metrics.json", metrics.to_json())
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the command; 0 if the robot stood, 1 if it fell or diverged."""
     out: Path = args.out
-    check_out_dir(out)
+    check_out_dir(out, replaces=False)  # it writes its files, other files stay
     metrics = simulate_stand(float(args.duration))
     path = write_metrics(metrics, out)
     print(

@@ -53,7 +53,8 @@ def test_the_replay_reproduces_the_closed_loops_trajectory_exactly():
 
 def test_the_json_reports_one_run_of_the_loop_and_its_replay(timed):
     f, call_s = timed
-    assert f["status"] == "ok" and f["replay_max_abs_qpos_diff"] == 0.0
+    # 1 s of push_wall: "incomplete", the run ends before its force profile
+    assert f["status"] == "incomplete" and f["replay_max_abs_qpos_diff"] == 0.0
     assert f["ticks"] == 200 and f["sim_s"] == pytest.approx(1.0)
     # seconds per simulated second: the loop and one replay ran inside the call
     assert 0 < (f["closed_loop_s_per_sim_s"] + f["physics_only_s_per_sim_s"]) * f["sim_s"] < call_s

@@ -215,7 +215,9 @@ def test_same_inputs_same_commands():
 def test_errors_name_the_file_and_the_field(tmp_path):
     with pytest.raises(InputError) as e:
         load_scenario(PUSH_WALL, {"controller.hand.admittance_push": -1.0})
-    assert str(e.value).startswith(f"{PUSH_WALL}: field 'controller.hand.admittance_push'")
+    # an override's error names the override (issue 16), the file's errors the file
+    msg = "override 'controller.hand.admittance_push': field 'controller.hand.admittance_push'"
+    assert str(e.value).startswith(msg)
     text = PUSH_WALL.read_text()
     no_palm = text[: text.index("# Palm:")] + text[text.index("[force]") :]
     p = tmp_path / "no_palm.toml"

@@ -366,7 +366,8 @@ def test_fault_scenarios_are_push_wall_plus_their_faults(path):
     mine = load_scenario(path).scenario.model_dump()
     assert mine["name"] == f"fault_{path.stem}"
     assert mine["fault"] or path.stem == "infeasible_300N"
-    for key in ("name", "description", "fault"):
+    # each fault scenario carries success criteria of its own (issue 16)
+    for key in ("name", "description", "fault", "expected_status", "success"):
         base.pop(key)
         mine.pop(key)
     if path.stem == "infeasible_300N":
@@ -434,7 +435,8 @@ def test_push_of_40N_during_the_hold_is_survived():
     # the push is at 9.5-9.7 s; 0.8 s of hold after it
     result, bad = run_fault_scenario("push", 10.5)
     assert bad == []
-    assert result.status == "ok", result.metrics["events"]
+    # "incomplete": the run ends before the profile does; nothing worse happened
+    assert result.status == "incomplete", result.metrics["events"]
     m = result.metrics
     assert m["hold_force_mean_N"] == pytest.approx(60.0, abs=2.0)
     assert m["max_foot_slip_m"] < 0.005 and m["max_foot_tilt_deg"] < 1.0
@@ -445,7 +447,7 @@ def test_push_of_40N_during_the_hold_is_survived():
 def test_mass_error_of_10_percent_still_holds_60N():
     result, bad = run_fault_scenario("mass_error", 9.0)  # 2 s of the 60 N hold
     assert bad == []
-    assert result.status == "ok", result.metrics["events"]
+    assert result.status == "incomplete", result.metrics["events"]  # ends before the profile
     assert result.metrics["mass_kg"] != pytest.approx(39.0, abs=0.1)  # the plant's, not nominal
     assert result.metrics["hold_force_mean_N"] == pytest.approx(60.0, abs=2.0)
 
