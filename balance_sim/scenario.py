@@ -19,7 +19,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic_core import InitErrorDetails, PydanticCustomError
 
 from balance_sim import overrides as _overrides
 from balance_sim import reach
@@ -132,6 +133,14 @@ class Bound(_Strict):
     checked: bool = True
 
 
+def _field_error(field: str, message: str, value: Any) -> ValidationError:
+    """Return a validation error located at ``field`` (a cross-check that names one field)."""
+    error = PydanticCustomError("scenario", message.replace("{", "{{").replace("}", "}}"))
+    return ValidationError.from_exception_data(
+        "Scenario", [InitErrorDetails(type=error, loc=(field,), input=value)]
+    )
+
+
 class Scenario(_Strict):
     """A whole scenario file.
 
@@ -185,9 +194,11 @@ class Scenario(_Strict):
                 "for 0.005"
             )
         if self.duration is not None and self.duration < self.control_period:
-            raise ValueError(
-                f"duration ({self.duration} s) must be at least one control period "
-                f"(control_period = {self.control_period} s)"
+            raise _field_error(
+                "duration",
+                f"must be at least one control period (control_period = {self.control_period} "
+                f"s), got {self.duration} s",
+                self.duration,
             )
         names = [c.name for c in self.contact]
         dup = sorted({n for n in names if names.count(n) > 1})

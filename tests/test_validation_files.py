@@ -95,8 +95,8 @@ FLAG_CASES = [
     (
         "duration-below-a-tick",
         ["push-wall", "--duration", "0.001"],
-        "duration",
-        "must be at least one control period (control_period = 0.005 s)",
+        "--duration: field 'duration'",
+        "must be at least one control period (control_period = 0.005 s), got 0.001 s",
     ),
     (
         "unreachable-wall",
