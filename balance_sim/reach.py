@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from balance_sim.exceptions import InputError
 from balance_sim.robot.robots import get_robot
 
 #: Largest palm position error that counts as reached, m.
@@ -117,3 +118,36 @@ def reach_range(robot: str, palm: str, lateral: float, height: float) -> ReachRa
     nearest = edge(near, near - 0.05) if near > _SEARCH[0] else near
     farthest = edge(far, far + 0.05)
     return ReachRange(lateral, height, nearest, farthest)
+
+
+def check_reach(
+    robot: str, palms: list[tuple[str, str]], point: tuple[float, float, float], source: str
+) -> None:
+    """Refuse a wall point ``(wall_distance, palm_lateral, palm_height)`` a palm cannot reach.
+
+    Args:
+        robot: The robot's name.
+        palms: (contact name, logical palm site) of each palm contact.
+        point: The scene's wall distance, palm lateral position and height, m.
+        source: The scenario file, for the message.
+
+    Raises:
+        InputError: naming the scene fields and the reachable wall distances.
+    """
+    x, y, z = point
+    for name, site in palms:
+        if reaches(robot, site, x, y, z):
+            continue
+        r = reach_range(robot, site, y, z)
+        where = (
+            f"it reaches wall distances from {r.nearest:.3f} to {r.farthest:.3f} m there"
+            if r.nearest is not None and r.farthest is not None
+            else "no wall distance lets it reach that height and lateral position"
+        )
+        raise InputError(
+            f"the palm of contact '{name}' ({site}) cannot reach the wall point "
+            f"scene.wall_distance = {x} m, scene.palm_lateral = {y} m, scene.palm_height = "
+            f"{z} m from the standing posture (the arm's joints within their limits, the palm "
+            f"flat on the wall, collisions not considered): {where}",
+            source=source,
+        )

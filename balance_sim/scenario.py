@@ -26,7 +26,6 @@ from balance_sim import overrides as _overrides
 from balance_sim import reach
 from balance_sim.control.config import ControllerConfig
 from balance_sim.control.spec import ContactSpec, ControllerSpec, ForceProfile, WallSpec, WipeSpec
-from balance_sim.exceptions import InputError
 from balance_sim.scenario_files import (
     NOT_SCENARIOS,
     SCENARIO_DIR,
@@ -382,32 +381,15 @@ def load_scenario(path: str | Path, overrides: Mapping[str, Any] | None = None) 
 
 
 def check_reach(scenario: Scenario, source: str | Path) -> None:
-    """Refuse a wall point that a palm contact's arm cannot reach (see :mod:`balance_sim.reach`).
+    """Refuse a wall point that a palm contact's arm cannot reach (:func:`reach.check_reach`).
 
     Raises:
         InputError: naming the scene fields and the reachable wall distances.
     """
     sc = scenario.scene
-    for c in scenario.contact:
-        if c.site not in ("r_palm", "l_palm"):
-            continue
-        args = (scenario.robot.model, str(c.site))
-        if reach.reaches(*args, sc.wall_distance, sc.palm_lateral, sc.palm_height):
-            continue
-        r = reach.reach_range(*args, sc.palm_lateral, sc.palm_height)
-        where = (
-            f"it reaches wall distances from {r.nearest:.3f} to {r.farthest:.3f} m there"
-            if r.nearest is not None and r.farthest is not None
-            else "no wall distance lets it reach that height and lateral position"
-        )
-        raise InputError(
-            f"the palm of contact '{c.name}' ({c.site}) cannot reach the wall point "
-            f"scene.wall_distance = {sc.wall_distance} m, scene.palm_lateral = "
-            f"{sc.palm_lateral} m, scene.palm_height = {sc.palm_height} m from the standing "
-            f"posture (the arm's joints within their limits, the palm flat on the wall, "
-            f"collisions not considered): {where}",
-            source=str(source),
-        )
+    palms = [(c.name, str(c.site)) for c in scenario.contact if c.site in ("r_palm", "l_palm")]
+    point = (sc.wall_distance, sc.palm_lateral, sc.palm_height)
+    reach.check_reach(scenario.robot.model, palms, point, str(source))
 
 
 __all__ = [
