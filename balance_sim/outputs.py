@@ -6,7 +6,15 @@ the runner's logger) and the PNG plots: ``force.png``, ``com.png``,
 ``top.png``, and for a wiping scenario ``com_y.png`` and ``path.png``. Every
 command writes its folder through :func:`staged_output`: a temporary folder
 beside the destination that replaces it only when the block succeeds, so a
-run that fails or is interrupted leaves no half-written folder.
+run that fails or is interrupted leaves no half-written folder, and each
+folder it writes holds the marker :data:`MARKER`. A run's folder also holds
+``scenario.toml``, the resolved scenario (every field, no ``extends``): running
+it again gives the same ``state_sha256``.
+
+Folders: by default each run gets a new one, ``runs/<variant>-<NNN>``
+(:func:`variant_name`, :func:`new_run_dir`), and ``runs/latest`` links to the
+newest; ``--out`` may name a new or empty folder or one balance-sim wrote
+(:func:`check_out_dir`), never a folder holding other files.
 """
 
 from __future__ import annotations
@@ -15,6 +23,7 @@ import contextlib
 import json
 import math
 import os
+import re
 import shutil
 import tempfile
 from collections.abc import Iterator, Mapping
@@ -93,15 +102,41 @@ def write_json(path: Path, value: Any, indent: int = 2) -> Path:
     return write_text_atomic(path, json.dumps(json_ready(value), indent=indent) + "\n")
 
 
-def check_out_dir(out: Path, flag: str = "--out") -> None:
+#: The file in every folder balance-sim writes, so that it may replace the folder later.
+MARKER = ".balance-sim"
+
+#: Names of the files of a run, regress or sweep folder written before :data:`MARKER` existed.
+_LEGACY_OUTPUTS = frozenset(
+    {"metrics.json", "series.npz", "run.rrd", "force.png", "com.png", "com_y.png", "top.png"}
+    | {"path.png", "regress.json", "regress.md", "cases", "sweep.json", "sweep.md", "sweep.png"}
+)
+
+
+def check_out_dir(out: Path, flag: str = "--out", replaces: bool = True) -> None:
     """Raise InputError unless ``out`` is, or can become, a folder this process may write into.
+
+    A folder the command replaces whole (:func:`staged_output`) must be new,
+    empty, or written by balance-sim (it holds :data:`MARKER`, or only the
+    files of a run).
 
     Args:
         out: The output folder.
         flag: The command-line flag that named it, for the message.
+        replaces: Whether the command replaces the folder (False: it only
+            writes its own files into it, and other files may stay).
     """
     if out.exists() and not out.is_dir():
         raise InputError("exists and is not a folder", field=flag, source=str(out))
+    if replaces and out.is_dir() and not (out / MARKER).exists():
+        foreign = sorted(p.name for p in out.iterdir() if p.name not in _LEGACY_OUTPUTS)
+        if foreign:
+            shown = ", ".join(foreign[:5]) + (", ..." if len(foreign) > 5 else "")
+            raise InputError(
+                f"holds files balance-sim did not write ({shown}), which a run would replace: "
+                "give a new or empty folder, or one a run wrote",
+                field=flag,
+                source=str(out),
+            )
     probe = out
     while not probe.exists():
         probe = probe.parent
@@ -119,8 +154,11 @@ def staged_output(out_dir: Path | None) -> Iterator[Path | None]:
         yield None
         return
     out_dir = Path(out_dir)
+    if out_dir.is_symlink():  # e.g. runs/latest: replace the folder it links to
+        out_dir = out_dir.resolve()
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
+    (tmp / MARKER).write_text("written by balance-sim; it may replace this folder\n")
     try:
         yield tmp
     except BaseException:
@@ -134,6 +172,7 @@ def staged_output(out_dir: Path | None) -> Iterator[Path | None]:
 def write_run_outputs(stage: Path, scenario: Scenario, result: RunResult) -> None:
     """Write metrics.json, series.npz and the plots of a run into ``stage``."""
     write_json(stage / "metrics.json", result.metrics)
+    write_text_atomic(stage / "scenario.toml", scenario.to_toml())
     result.series.to_npz(stage / "series.npz")
     write_plots(stage, scenario, result)
 
@@ -146,7 +185,7 @@ def write_plots(stage: Path, scenario: Scenario, result: RunResult) -> None:
     phase_names = result.metrics.get("phases", [])
     labels = [phase_names[int(i)] if i >= 0 else "" for i in s["phase"]]
     phases = plots.phases_from_labels(s.t, labels)
-    common = {"scenario": sc.name, "controller": result.controller}
+    common = {"scenario": variant_label(sc), "controller": result.controller}
     measured = s["hand_force_measured"]
     plots.plot_force(
         stage / "force.png", s.t, s["hand_force_target"], measured, phases=phases, **common
@@ -184,6 +223,50 @@ def write_plots(stage: Path, scenario: Scenario, result: RunResult) -> None:
             stage / "path.png",
             result.wipe_path,
             np.asarray(s["palm_gt"])[pressing, 1:],
-            scenario=sc.name,
+            scenario=variant_label(sc),
             controller=result.controller,
         )
+
+
+def variant_label(scenario: Scenario) -> str:
+    """Return the scenario and variant a title names (:meth:`Scenario.variant_label`)."""
+    return scenario.variant_label()
+
+
+def variant_name(scenario: Scenario) -> str:
+    """Return a run's variant as a folder name (:meth:`Scenario.variant`)."""
+    return scenario.variant()
+
+
+def new_run_dir(root: Path, variant: str) -> Path:
+    """Create and return the next free ``root/<variant>-<NNN>`` (001, 002, ...)."""
+    root.mkdir(parents=True, exist_ok=True)
+    pattern = re.compile(rf"^{re.escape(variant)}-(\d+)$")
+    taken = [int(m.group(1)) for p in root.iterdir() if (m := pattern.match(p.name))]
+    n = max(taken, default=0) + 1
+    while True:
+        out = root / f"{variant}-{n:03d}"
+        try:
+            out.mkdir()
+        except FileExistsError:  # another run took it
+            n += 1
+            continue
+        (out / MARKER).write_text("reserved by balance-sim for a run\n")
+        return out
+
+
+def link_latest(out: Path, name: str = "latest") -> Path | None:
+    """Point ``out.parent/latest`` at ``out`` (a relative symlink, replaced atomically).
+
+    Returns the link, or None where the file system has no symlinks.
+    """
+    link = out.parent / name
+    tmp = out.parent / f".{name}.{os.getpid()}"
+    try:
+        tmp.unlink(missing_ok=True)
+        tmp.symlink_to(out.name, target_is_directory=True)
+        os.replace(tmp, link)
+    except OSError:
+        tmp.unlink(missing_ok=True)
+        return None
+    return link

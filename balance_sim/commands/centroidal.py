@@ -21,7 +21,10 @@ import sys
 
 from balance_sim.balance.centroidal import CentroidalQP, CentroidalResult, QPStatus
 from balance_sim.balance.stance import load_stance
+from balance_sim.commands import EXIT_INFEASIBLE
 from balance_sim.exceptions import InputError
+from balance_sim.outputs import json_ready
+from balance_sim.validation import load_toml
 
 NAME = "centroidal"
 HELP = (
@@ -83,6 +86,7 @@ def _print_table(result: CentroidalResult, source: str) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Solve and print; return the exit status."""
+    load_toml(args.stance, kind="stance")  # a scenario given here: say so
     stance = load_stance(args.stance)
     com_des = args.com_des
     if com_des is not None and not all(math.isfinite(v) for v in com_des):
@@ -95,13 +99,13 @@ def run(args: argparse.Namespace) -> int:
     )
     result = qp.solve_contacts(stance.contacts, com_des, com_target=args.com_target)
     if args.json:
-        json.dump(result.as_dict(), sys.stdout)
+        json.dump(json_ready(result.as_dict()), sys.stdout)
         sys.stdout.write("\n")
     else:
         _print_table(result, str(args.stance))
     if result.status is QPStatus.SOLVED:
         return 0
     if result.status is QPStatus.INFEASIBLE:
-        return 3
+        return EXIT_INFEASIBLE
     print(f"balance-sim centroidal: error: {result.message}", file=sys.stderr)
     return 1

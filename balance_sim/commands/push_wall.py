@@ -12,8 +12,12 @@ from __future__ import annotations
 
 import argparse
 
-from balance_sim.commands.run import add_experiment_arguments, execute, experiment_overrides
-from balance_sim.scenario import find_scenario
+from balance_sim.commands.run import (
+    add_experiment_arguments,
+    execute,
+    experiment_overrides,
+    experiment_scenario,
+)
 
 NAME = "push-wall"
 HELP = "Push a wall with the right palm (scenarios/push_wall.toml with overrides)."
@@ -27,4 +31,4 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run ``balance-sim push-wall``."""
     overrides = experiment_overrides(args)
-    return execute(find_scenario(args.scenario), overrides, args)
+    return execute(experiment_scenario(args, "push_wall"), overrides, args)

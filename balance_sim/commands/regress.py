@@ -17,7 +17,6 @@ code is 0 unless a case crashed.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 from pathlib import Path
@@ -26,7 +25,8 @@ from typing import Any
 from balance_sim import regress
 from balance_sim.commands import EXIT_FAILED, EXIT_OK
 from balance_sim.exceptions import InputError
-from balance_sim.outputs import check_out_dir, staged_output
+from balance_sim.outputs import check_out_dir, staged_output, write_json
+from balance_sim.validation import load_toml
 
 NAME = "regress"
 HELP = (
@@ -123,18 +123,21 @@ def write_outputs(out: Path, report: regress.Report) -> None:
     """Write regress.json, regress.md and cases/<case>.json (staged, then moved in place)."""
     with staged_output(out) as stage:
         assert stage is not None
-        (stage / "regress.json").write_text(json.dumps(report.to_json(), indent=1) + "\n")
+        write_json(stage / "regress.json", report.to_json(), indent=1)
         (stage / "regress.md").write_text(report.to_markdown())
         cases = stage / "cases"
         cases.mkdir()
         for o in report.outcomes:
             name = o.case.replace(":", "-")
-            (cases / f"{name}.json").write_text(json.dumps(o.metrics, indent=2) + "\n")
+            write_json(cases / f"{name}.json", o.metrics)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run ``balance-sim regress``; return 0, 1 (regression) or 2 (bad input)."""
     check_out_dir(args.out)
+    if not args.update or args.baselines.exists() or args.baselines.is_symlink():
+        # missing (without --update, which creates it), a folder, not TOML, another kind
+        load_toml(args.baselines, kind="baselines")
     if args.jobs < 1:
         raise InputError(f"must be at least 1, got {args.jobs}", field="--jobs")
     if sys.stderr.isatty():

@@ -30,7 +30,10 @@ import numpy as np
 from balance_sim.balance.contact import Contact
 from balance_sim.balance.stance import Stance, load_stance
 from balance_sim.balance.support_area import METHODS, SupportArea, support_area
+from balance_sim.commands import EXIT_INFEASIBLE, EXIT_OK
 from balance_sim.exceptions import AssumptionError, InputError
+from balance_sim.outputs import json_ready
+from balance_sim.validation import load_toml
 
 NAME = "support-area"
 HELP = (
@@ -99,6 +102,7 @@ def _print_table(area: SupportArea, source: str) -> None:
 def run(args: argparse.Namespace) -> int:
     """Compute, print and optionally plot; return the exit status."""
     plot = None if args.plot is None else _check_plot_path(args.plot)
+    load_toml(args.stance, kind="stance")  # a scenario given here: say so
     stance = load_stance(args.stance)
     try:
         area = support_area(
@@ -113,11 +117,11 @@ def run(args: argparse.Namespace) -> int:
     if plot is not None:
         write_plot(stance, plot)
     if args.json:
-        json.dump(area.to_json(), sys.stdout)
+        json.dump(json_ready(area.to_json()), sys.stdout)
         sys.stdout.write("\n")
     else:
         _print_table(area, str(args.stance))
-    return 3 if area.is_empty else 0
+    return EXIT_INFEASIBLE if area.is_empty else EXIT_OK
 
 
 def _qp_com(stance: Stance) -> np.ndarray | None:

@@ -13,8 +13,13 @@ from __future__ import annotations
 
 import argparse
 
-from balance_sim.commands.run import add_experiment_arguments, execute, experiment_overrides
-from balance_sim.scenario import find_scenario
+from balance_sim.commands.run import (
+    add_experiment_arguments,
+    execute,
+    experiment_overrides,
+    experiment_scenario,
+)
+from balance_sim.overrides import Override
 
 NAME = "wipe"
 HELP = "Press a wall with the right palm and wipe it (scenarios/wipe.toml with overrides)."
@@ -32,7 +37,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``balance-sim wipe``."""
-    overrides = experiment_overrides(args)
+    own = {}
     if args.pattern is not None:
-        overrides["wipe.pattern"] = args.pattern
-    return execute(find_scenario(args.scenario), overrides, args)
+        own["wipe.pattern"] = Override("wipe.pattern", args.pattern, "--pattern")
+    overrides = experiment_overrides(args, own)
+    return execute(experiment_scenario(args, "wipe"), overrides, args)

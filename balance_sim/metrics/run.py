@@ -24,22 +24,16 @@ from balance_sim.metrics.push import (
     push_figures,
 )
 from balance_sim.metrics.wipe import wipe_figures
+from balance_sim.statuses import worst
 
 if TYPE_CHECKING:
     from balance_sim.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
 
-#: Run statuses, worst first: the run's status is the worst that happened.
-STATUSES = (
-    "diverged",
-    "fell",
-    "infeasible",
-    "lost-contact",
-    "force-not-reached",
-    "sensor-fault",
-    "ok",
-)
+#: The palm counts as having hit the wall when, before the force ramp starts,
+#: its true normal force exceeds this many times the contact threshold.
+IMPACT_FACTOR = 10.0
 
 #: The hand counts as having lost the wall when, with a target above twice the
 #: contact threshold, the measured force stays under the threshold this long, s.
@@ -47,28 +41,33 @@ LOST_CONTACT_S = 0.5
 
 
 def check_success(
-    metrics: dict[str, object], bounds: dict[str, tuple[float | None, float | None]]
+    metrics: dict[str, object],
+    bounds: dict[str, tuple[float | None, float | None]],
+    statuses: tuple[str, ...] | list[str] = (),
 ) -> dict[str, str]:
     """Return the failed criteria: name -> human-readable reason (empty when all pass).
 
-    A criterion on a missing or NaN metric fails.
+    A criterion on a missing or NaN metric, or with a NaN bound (relative to
+    a metric that was not measured), fails; with ``statuses``, a run
+    status not among them fails (criterion "status").
     """
     failed: dict[str, str] = {}
+    status = metrics.get("status")
+    if statuses and status not in statuses:
+        failed["status"] = f"status is '{status}', expected {' or '.join(statuses)}"
     for name, (lo, hi) in bounds.items():
         value = metrics.get(name)
         if not isinstance(value, int | float) or not np.isfinite(value):
             failed[name] = f"{name} is {value!r}"
+            continue
+        if any(b is not None and not math.isfinite(b) for b in (lo, hi)):
+            failed[name] = f"{name}: its bound is relative to a metric that was not measured"
             continue
         if lo is not None and value < lo:
             failed[name] = f"{name} = {value:.4g} < {lo:.4g}"
         elif hi is not None and value > hi:
             failed[name] = f"{name} = {value:.4g} > {hi:.4g}"
     return failed
-
-
-def worst(a: str, b: str) -> str:
-    """Return the worse of two :data:`STATUSES`."""
-    return a if STATUSES.index(a) <= STATUSES.index(b) else b
 
 
 def lost_contact(series: RunSeries, threshold: float) -> bool:
@@ -157,6 +156,7 @@ def run_metrics(
         status = worst(status, "lost-contact")
     out: dict[str, Any] = {
         "scenario": sc.name,
+        "variant": sc.variant(),
         "controller": controller,
         "status": status,
         "duration_s": duration,
@@ -190,6 +190,15 @@ def run_metrics(
     held_mean = fig.hold_force_mean_N
     if math.isfinite(held_mean) and abs(held_mean - peak) > sc.force.tolerance:
         out["status"] = worst(out["status"], "force-not-reached")
+    note = incomplete_note(sc)
+    if note is not None:  # its duration ends it before its phases do
+        out["status"] = worst(out["status"], "incomplete")
+        out["notes"] = [note]
+        out["unmeasured"] = {
+            k: f"not measured: {note}"
+            for k, v in out.items()
+            if isinstance(v, float) and not math.isfinite(v)
+        }
     return out
 
 
@@ -203,6 +212,30 @@ LIBRARIES = {
     "numpy": "numpy",
     "rerun": "rerun-sdk",
 }
+
+
+def incomplete_note(scenario: Scenario) -> str | None:
+    """Return why a scenario's run ends before its phases do, or None when it does not.
+
+    The run ends at ``scenario.sim_duration`` (its ``duration``, e.g. ``--duration 4``).
+
+    The phases are the force profile's: approach, ramp up, hold, ramp down,
+    rest (``force.total``); a scenario without a palm contact has none.
+    """
+    if not any(c.site in ("r_palm", "l_palm") for c in scenario.contact):
+        return None  # no hand, no force profile to follow
+    f, duration = scenario.force, scenario.sim_duration
+    hold_start = f.approach + f.ramp_up
+    if duration >= f.total - 0.5 * scenario.control_period:
+        return None
+    if duration < hold_start:
+        where = f"the hold would start at t = {hold_start:g} s (force.approach + force.ramp_up)"
+    else:
+        where = f"the hold started at t = {hold_start:g} s"
+    return (
+        f"incomplete: the run ends at t = {duration:.3g} s, before its phases end at "
+        f"t = {f.total:g} s; {where}"
+    )
 
 
 def library_versions() -> dict[str, str]:
