@@ -162,7 +162,7 @@ def check_reach(
         raise InputError(
             f"the palm of contact '{name}' ({site}) cannot reach the wall point "
             f"scene.wall_distance = {x} m, scene.palm_lateral = {y} m, scene.palm_height = "
-            f"{z} m from the standing posture (the arm's joints within their limits, the palm "
-            f"flat on the wall, collisions not considered): {where}",
+            f"{z} m from the standing posture (the waist's and the arm's joints within their "
+            f"limits, the palm flat on the wall, collisions not considered): {where}",
             source=source,
         )
