@@ -14,6 +14,7 @@ from pathlib import Path
 
 from balance_sim.commands import EXIT_FAILED, EXIT_OK
 from balance_sim.outputs import check_out_dir, write_json
+from balance_sim.robot.robots import DEFAULT_ROBOT, ROBOT_NAMES
 from balance_sim.stand import MAX_DURATION_S, MIN_DURATION_S, StandMetrics, simulate_stand
 
 NAME = "stand"
@@ -42,6 +43,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="simulated time in seconds, 1 to 3600 (default 10)",
     )
     parser.add_argument(
+        "--robot",
+        choices=ROBOT_NAMES,
+        default=DEFAULT_ROBOT,
+        help=f"the robot (default {DEFAULT_ROBOT})",
+    )
+    parser.add_argument(
         "--out",
         type=Path,
         default=Path("runs/stand"),
@@ -60,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the command; 0 if the robot stood, 1 if it fell or diverged."""
     out: Path = args.out
     check_out_dir(out, replaces=False)  # it writes its files, other files stay
-    metrics = simulate_stand(float(args.duration))
+    metrics = simulate_stand(float(args.duration), robot=args.robot)
     path = write_metrics(metrics, out)
     print(
         f"stand: {metrics.status} after {metrics.duration_s:.2f} s; foot force sum "

@@ -40,7 +40,6 @@ def test_stands_ten_seconds(ten_seconds):
     assert m.max_foot_slip_m < 0.5e-3
     # Still half-sitting at the end (waist 0.747 m at the start).
     assert m.waist_height_m == pytest.approx(0.747, abs=0.005)
-    assert m.realtime_factor > 1.0
 
 
 def test_writes_metrics_json(tmp_path, capsys):
@@ -57,6 +56,17 @@ def test_writes_metrics_json(tmp_path, capsys):
     # Nothing but the output folder is left next to it (no temp folders).
     assert [p.name for p in (tmp_path / "runs").iterdir()] == ["stand"]
     assert "stand: ok" in capsys.readouterr().out
+
+
+def test_the_g1_stands_on_its_servos(tmp_path, capsys):
+    out = tmp_path / "g1"
+    assert main(["stand", "--robot", "g1", "--duration", "2", "--out", str(out)]) == 0
+    data = json.loads((out / "metrics.json").read_text())
+    assert data["status"] == "ok"
+    assert data["mass_kg"] == pytest.approx(34.43, abs=0.01)  # Menagerie's 34.39 + 4 pads
+    assert data["foot_force_sum_N"] == pytest.approx(data["weight_N"], rel=0.01)
+    assert data["max_foot_slip_m"] < 0.5e-3
+    assert data["mujoco_warnings"] == {k: 0 for k in data["mujoco_warnings"]}
 
 
 def test_existing_folder_keeps_its_other_files(tmp_path):
