@@ -99,8 +99,3 @@ class RobotDescription:
     def frames(self) -> dict[str, str]:
         """Return logical frame -> model site: the contact sites, then the IMU."""
         return {**{s: self.sites[s] for s in CONTACT_SITES}, IMU_FRAME: self.imu.site}
-
-    @property
-    def palm_arms(self) -> tuple[tuple[str, ...], ...]:
-        """Return the arms' joints, :data:`PALMS` order."""
-        return tuple(self.arms[p] for p in PALMS)
