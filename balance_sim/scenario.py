@@ -26,6 +26,7 @@ from balance_sim import overrides as _overrides
 from balance_sim import reach
 from balance_sim.control.config import ControllerConfig
 from balance_sim.control.spec import ContactSpec, ControllerSpec, ForceProfile, WallSpec, WipeSpec
+from balance_sim.robot.description import PALMS
 from balance_sim.robot.robots import DEFAULT_ROBOT, ROBOT_NAMES, get_robot
 from balance_sim.scenario_files import (
     NOT_SCENARIOS,
@@ -396,7 +397,7 @@ def check_reach(scenario: Scenario, source: str | Path) -> None:
         InputError: naming the scene fields and the reachable wall distances.
     """
     sc = scenario.scene
-    palms = [(c.name, str(c.site)) for c in scenario.contact if c.site in ("r_palm", "l_palm")]
+    palms = [(c.name, str(c.site)) for c in scenario.contact if c.site in PALMS]
     point = (sc.wall_distance, sc.palm_lateral, sc.palm_height)
     reach.check_reach(scenario.robot.model, palms, point, str(source))
 

@@ -40,8 +40,6 @@ WIDTH, HEIGHT = 640, 480
 #: Arrow shaft width, m (wider than the shins, so that the feet's arrows show).
 ARROW_WIDTH = 0.03
 FORCE_SCALE = 0.002
-#: The force sensors drawn, and the contact sites their forces act at.
-SENSOR_SITES = tuple((site, site) for site in CONTACT_SITES)
 #: The free camera: point looked at (m), distance (m), azimuth and elevation (deg).
 CAMERA = {"lookat": (0.2, -0.1, 0.75), "distance": 2.9, "azimuth": 55.0, "elevation": -18.0}
 
@@ -86,8 +84,8 @@ class FrameCapture:
             self.model = plant.model
         truth = plant.ground_truth(with_contacts=False)
         arrows = [
-            (np.array(truth.sites[site]), np.array(truth.wrenches[sensor].force))
-            for sensor, site in SENSOR_SITES
+            (np.array(truth.sites[site]), np.array(truth.wrenches[site].force))
+            for site in CONTACT_SITES
         ]
         phase = str(out.telemetry.phase)
         self.frames.append(Frame(t, np.array(plant.data.qpos), phase, arrows))

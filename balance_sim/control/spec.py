@@ -22,7 +22,7 @@ from pydantic import Field, model_validator
 
 from balance_sim.control.config import ControllerConfig, StrictModel
 from balance_sim.exceptions import InputError
-from balance_sim.robot.description import RobotDescription
+from balance_sim.robot.description import PALMS, SOLES, RobotDescription
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
@@ -196,9 +196,9 @@ class WallSpec:
 
 
 #: The sites the push-wall controller needs a contact on: the soles.
-REQUIRED_SITES = ("r_sole", "l_sole")
+REQUIRED_SITES = SOLES
 #: The palm sites; the push-wall controller takes one hand contact, on either.
-PALM_SITES = ("r_palm", "l_palm")
+PALM_SITES = PALMS
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,7 @@ from balance_sim.metrics.push import (
     push_figures,
 )
 from balance_sim.metrics.wipe import wipe_figures
+from balance_sim.robot.description import PALMS
 from balance_sim.statuses import worst
 
 if TYPE_CHECKING:
@@ -222,7 +223,7 @@ def incomplete_note(scenario: Scenario) -> str | None:
     The phases are the force profile's: approach, ramp up, hold, ramp down,
     rest (``force.total``); a scenario without a palm contact has none.
     """
-    if not any(c.site in ("r_palm", "l_palm") for c in scenario.contact):
+    if not any(c.site in PALMS for c in scenario.contact):
         return None  # no hand, no force profile to follow
     f, duration = scenario.force, scenario.sim_duration
     hold_start = f.approach + f.ramp_up

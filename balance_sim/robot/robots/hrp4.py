@@ -13,7 +13,7 @@ from typing import Final
 
 import mujoco
 
-from balance_sim.robot.description import ImuNames, RobotDescription
+from balance_sim.robot.description import CONTACT_SITES, ImuNames, RobotDescription
 
 MODEL_DIR: Final[Path] = Path(str(files("balance_sim"))) / "models" / "hrp4_mjcf"
 ROBOT_XML: Final[Path] = MODEL_DIR / "hrp4.xml"
@@ -45,7 +45,7 @@ HRP4: Final = RobotDescription(
     joints=JOINTS,
     base_body="body",
     torso_body="torso",
-    sites={s: s for s in ("r_sole", "l_sole", "r_palm", "l_palm")},
+    sites={s: s for s in CONTACT_SITES},
     force_sensors={
         "r_sole": "RightFootForceSensor",
         "l_sole": "LeftFootForceSensor",
