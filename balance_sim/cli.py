@@ -32,6 +32,7 @@ COMMANDS: tuple[str, ...] = (
     "soak",
     "regress",
     "wipe",
+    "paper",
 )
 
 
