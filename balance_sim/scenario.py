@@ -89,12 +89,13 @@ class SceneSpec(_Strict):
         palm_height: Height of the palm contact point above the soles, m.
         palm_lateral: Lateral (y) position of the palm contact point, m.
         wall_timeconst: Time constant of the palm-wall contact in MuJoCo
-            (solref, critically damped), s. 0.01: a stiff wall (30 N press in
-            about 10 um). A sliding palm needs a softer one: on that stiff
+            (solref, critically damped), s. 0.01: a stiff wall (about 0.5
+            MN/m: metrics.json's palm_pad_stiffness_N_per_m on push_wall's
+            ramp). A sliding palm needs a softer one: on that stiff
             contact the friction, through the arm's compliance, makes the
             palm hop at about 150 Hz (10 um off the wall and back: the normal
-            force chatters between 0 and 45 N, measured); at 0.1 the palm
-            presses 2.6 mm at 30 N, about 11 kN/m, a padded hand.
+            force chatters between 0 and 45 N, measured); at 0.1 a padded
+            hand (11 to 14 kN/m on wipe's ramp).
     """
 
     wall_distance: Positive = 0.45

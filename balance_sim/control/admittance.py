@@ -14,9 +14,10 @@ palm lies flat. The speed is limited (``max_speed``), so a force spike never
 becomes a jump of the hand.
 
 On a position-controlled robot the velocity is integrated into the joint
-command; the force then follows the servo's stiffness K: f_dot = K A (f_des -
-f), a first-order loop of rate K A (about 10 /s for K ~ 3e3 N/m and A = 3e-3
-m/s/N).
+command; the force then follows the stiffness K between the commanded palm
+and the force (the pad, the arm's servos and the IK in series): f_dot = K A
+(f_des - f), a first-order loop of rate K A, identified on each run's force
+ramp (:mod:`balance_sim.metrics.force_loop`).
 """
 
 from __future__ import annotations

@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from balance_sim.logging.series import RunSeries, state_sha256
+from balance_sim.metrics.force_loop import force_loop_figures
 from balance_sim.metrics.push import (
     SUSTAIN_S,
     baseline_limit,
@@ -178,6 +179,16 @@ def run_metrics(
         "state_sha256": state_sha256(s),
         "versions": library_versions(),
     }
+    # the palm's force loop on the ramp up (the wall's face is x = const, its
+    # normal into the robot -x: the palm's x is its penetration)
+    loop = force_loop_figures(
+        s.t,
+        s["hand_force_target"],
+        s["hand_force_measured"],
+        np.asarray(s["palm_gt"])[:, 0],
+        sc.controller.hand.admittance_push,
+    )
+    out.update(dataclasses.asdict(loop))
     if sc.wipe is not None:
         out.update(_wipe_metrics(s))
     if "ctl/force_limit_N" in s:  # an infeasible target: the force the controller fell back to

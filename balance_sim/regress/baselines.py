@@ -46,6 +46,8 @@ DEFAULT_TOLERANCES: dict[str, tuple[float, float]] = {
     "max_foot_tilt_deg": (0.05, 0.1),
     "max_foot_slip_m": (0.0005, 0.1),
     "observer_com_error_max_m": (0.001, 0.1),
+    # the palm's force loop identified on the ramp (metrics/force_loop.py)
+    "force_loop_stiffness_N_per_m": (0.0, 0.05),
     # the stand experiment's figures
     "foot_force_error": (0.002, 0.0),
     "max_base_drift_m": (0.0005, 0.1),
