@@ -37,9 +37,12 @@ DEFAULT_FPS = 30
 #: Frame size, pixels (MuJoCo's default offscreen buffer).
 WIDTH, HEIGHT = 640, 480
 #: Arrow length per force, m/N (the feet's ~190 N each draw 0.38 m).
-#: Arrow shaft width, m (wider than the shins, so that the feet's arrows show).
-ARROW_WIDTH = 0.03
 FORCE_SCALE = 0.002
+#: Arrow shaft width, m.
+ARROW_WIDTH = 0.02
+#: Opacity of the arrows drawn over the robot where a limb hides them (an
+#: x-ray: a contact force on the robot starts inside the limb it pushes).
+ARROW_XRAY_ALPHA = 0.7
 #: The free camera: point looked at (m), distance (m), azimuth and elevation (deg).
 CAMERA = {"lookat": (0.2, -0.1, 0.75), "distance": 2.9, "azimuth": 55.0, "elevation": -18.0}
 
@@ -129,7 +132,36 @@ def _add_arrow(
         np.array([1.0, 0.55, 0.0, 1.0], dtype=np.float32),
     )
     mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_ARROW, ARROW_WIDTH, start, end)
+    # the renderer draws an arrow half as long as the connector's size[2]
+    # (tests/test_video.py compares it with a cylinder between the same points)
+    geom.size[2] *= 2.0
     scene.ngeom += 1
+
+
+def _render_with_arrows(
+    renderer: mujoco.Renderer,
+    data: mujoco.MjData,
+    cam: mujoco.MjvCamera,
+    arrows: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
+    hide: mujoco.MjvOption,
+) -> NDArray[np.uint8]:
+    """Render the robot with its arrows, then the arrows alone over it (:data:`ARROW_XRAY_ALPHA`).
+
+    The second pass draws no model geom and no skybox, so its background is
+    black: the pixels it colours are the arrows'.
+    """
+    renderer.update_scene(data, cam)
+    for start, force in arrows:
+        _add_arrow(renderer.scene, start, force)
+    image = renderer.render().astype(np.float32)
+    renderer.update_scene(data, cam, scene_option=hide)
+    renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = 0
+    for start, force in arrows:
+        _add_arrow(renderer.scene, start, force)
+    overlay = renderer.render().astype(np.float32)
+    renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = 1
+    alpha = ARROW_XRAY_ALPHA * (overlay.max(axis=2, keepdims=True) > 0)
+    return np.asarray((1.0 - alpha) * image + alpha * overlay, dtype=np.uint8)
 
 
 def _caption(image: NDArray[np.uint8], text: str) -> NDArray[np.uint8]:
@@ -161,6 +193,8 @@ def write_video(
     model = capture.model
     data = mujoco.MjData(model)
     cam = _camera()
+    hide = mujoco.MjvOption()
+    hide.geomgroup[:] = 0  # the arrows' pass: no model geom
     tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
     writer = imageio_ffmpeg.write_frames(
         str(tmp), (WIDTH, HEIGHT), fps=capture.fps, codec="libx264", macro_block_size=16
@@ -170,10 +204,7 @@ def write_video(
         for k, frame in enumerate(capture.frames):
             data.qpos[:] = frame.qpos
             mujoco.mj_kinematics(model, data)
-            renderer.update_scene(data, cam)
-            for start, force in frame.arrows:
-                _add_arrow(renderer.scene, start, force)
-            image = renderer.render()
+            image = _render_with_arrows(renderer, data, cam, frame.arrows, hide)
             label = f"{title}  t = {frame.t:5.2f} s  phase: {frame.phase or '-'}".strip()
             writer.send(np.ascontiguousarray(_caption(image, label)))
             tick(k)

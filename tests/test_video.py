@@ -51,3 +51,52 @@ def test_video_frames_duration_recording_and_unchanged_state(tmp_path):
         if "ViewBlueprint:display_name" in b.schema.names:
             names.append(b.column("ViewBlueprint:display_name").to_pylist()[0][0])
     assert len(r.blueprints()) == 1 and "Video (run.mp4)" in names
+
+
+def _drawn_rows(kind, add):
+    """Rows of a 240 x 320 image that a geom between (0, 0, 0) and (0, 0, 1) m colours."""
+    import mujoco
+
+    model = mujoco.MjModel.from_xml_string(
+        "<mujoco><worldbody><light pos='0 0 3'/></worldbody></mujoco>"
+    )
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    cam = mujoco.MjvCamera()
+    cam.lookat[:] = (0.0, 0.0, 0.5)
+    cam.distance, cam.azimuth, cam.elevation = 3.0, 90.0, 0.0
+    with mujoco.Renderer(model, 240, 320) as renderer:
+        renderer.update_scene(data, cam)
+        add(renderer.scene, kind)
+        image = renderer.render().max(axis=2)
+    rows = np.flatnonzero(image.max(axis=1) > 40)
+    return int(rows.max() - rows.min())
+
+
+def test_a_force_arrow_is_drawn_as_long_as_its_force_times_the_scale():
+    import mujoco
+
+    from balance_sim.video import FORCE_SCALE, _add_arrow
+
+    def cylinder(scene, _):
+        geom = scene.geoms[scene.ngeom]
+        mujoco.mjv_initGeom(
+            geom,
+            mujoco.mjtGeom.mjGEOM_CYLINDER,
+            np.zeros(3),
+            np.zeros(3),
+            np.eye(3).ravel(),
+            np.ones(4, dtype=np.float32),
+        )
+        mujoco.mjv_connector(
+            geom, mujoco.mjtGeom.mjGEOM_CYLINDER, 0.02, np.zeros(3), np.array([0.0, 0.0, 1.0])
+        )
+        scene.ngeom += 1
+
+    def arrow(scene, _):
+        _add_arrow(scene, np.zeros(3), np.array([0.0, 0.0, 1.0 / FORCE_SCALE]))
+
+    reference = _drawn_rows(None, cylinder)
+    assert reference > 80  # a 1 m cylinder spans most of the image's height
+    # the arrow's tapered tip loses a few rows to the threshold
+    assert _drawn_rows(None, arrow) == pytest.approx(reference, rel=0.08)
