@@ -33,7 +33,6 @@ def test_wipe_figures_on_known_signals():
     assert fig.onset_force_error_max_N == pytest.approx(5.0, rel=0.01)
     assert fig.path_rmse_m == pytest.approx(0.005, abs=1e-12)
     assert fig.friction_ratio_measured == pytest.approx(0.3, rel=1e-9)
-    assert fig.friction_ratio_error == pytest.approx(0.0, abs=1e-9)
     assert fig.friction_estimate_final == pytest.approx(0.28)
     on = active > 0.5
     assert fig.com_y_range_m == pytest.approx(np.ptp(com_y[on]))
@@ -50,3 +49,12 @@ def test_no_sliding_gives_nan():
 def test_cli_rejects_a_negative_force(capsys):
     assert main(["wipe", "--force", "-1", "--no-log"]) == 2
     assert "--force" in capsys.readouterr().err
+
+
+def test_the_friction_estimate_error_is_relative_to_the_wall():
+    from balance_sim.metrics.wipe import friction_estimate_error
+
+    assert friction_estimate_error(0.33, 0.3) == pytest.approx(0.1)
+    assert friction_estimate_error(0.27, 0.3) == pytest.approx(0.1)
+    assert friction_estimate_error(0.5, 0.3) == pytest.approx(2.0 / 3.0)
+    assert np.isnan(friction_estimate_error(0.3, 0.0))

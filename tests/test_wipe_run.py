@@ -47,13 +47,21 @@ def test_measured_friction_opposes_the_planned_velocity(wipe_run):
 
 
 def test_com_moves_against_the_friction(wipe_run):
-    """The QP's CoM target moves to +y, by about h mu N / (m g), while the palm slides to +y."""
+    """The QP's CoM target moves to +y, by h mu N / (m g), while the palm slides to +y.
+
+    mu is the QP's: the online estimate, once it is within 10 % of the wall's 0.3.
+    """
     sc, res = wipe_run
     s = res.series
     active = np.nan_to_num(s["ctl/wipe_active"]) > 0.5
+    sliding = np.nan_to_num(s["ctl/wipe_sliding"]) > 0.5
+    converged = sliding & (np.abs(s["ctl/friction_qp"] - 0.3) < 0.03)
+    assert np.count_nonzero(converged) > 100
     before = s.t < s.t[active][0]
-    shift = np.max(s["ctl/com_raw_y"][active]) - np.mean(s["ctl/com_raw_y"][before][-50:])
-    predicted = sc.scene.palm_height * 0.3 * 30.0 / (res.metrics["mass_kg"] * 9.81)
+    com_y = s["ctl/com_raw_y"]
+    shift = np.median(com_y[converged]) - np.mean(com_y[before][-50:])
+    mu = np.median(s["ctl/friction_qp"][converged])
+    predicted = sc.scene.palm_height * mu * 30.0 / (res.metrics["mass_kg"] * 9.81)
     assert shift == pytest.approx(predicted, rel=0.25)
 
 
@@ -62,7 +70,9 @@ def test_force_and_path_meet_the_acceptance(wipe_run):
     assert abs(m["sliding_force_mean_N"] - 30.0) <= 1.5
     assert m["sliding_force_rmse_N"] <= 3.0
     assert m["path_rmse_m"] <= 0.01
-    assert m["friction_ratio_error"] <= 0.2
+    # the QP starts from 0.5 (wipe.toml) and estimates the wall's 0.3 online
+    assert m["friction_estimate_error"] <= 0.1
+    assert m["friction_ratio_model"] < 0.5 - 0.1
 
 
 def test_the_force_loop_identified_on_the_ramp_is_what_wipe_toml_says(wipe_run):

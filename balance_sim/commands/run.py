@@ -50,6 +50,8 @@ SUMMARY = (
     "path_rmse_m",
     "friction_ratio_measured",
     "friction_ratio_model",
+    "friction_estimate_final",
+    "friction_estimate_error",
     "com_y_range_m",
     "csa_width_y_m",
     "max_foot_tilt_deg",

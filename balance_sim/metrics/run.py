@@ -24,7 +24,7 @@ from balance_sim.metrics.push import (
     predicted_com_shift,
     push_figures,
 )
-from balance_sim.metrics.wipe import wipe_figures
+from balance_sim.metrics.wipe import friction_estimate_error, wipe_figures
 from balance_sim.robot.description import PALMS
 from balance_sim.statuses import worst
 
@@ -190,7 +190,7 @@ def run_metrics(
     )
     out.update(dataclasses.asdict(loop))
     if sc.wipe is not None:
-        out.update(_wipe_metrics(s))
+        out.update(_wipe_metrics(s, sc.scene.wall_friction))
     if "ctl/force_limit_N" in s:  # an infeasible target: the force the controller fell back to
         limit = np.asarray(s["ctl/force_limit_N"], dtype=float)
         capped = np.isfinite(limit)
@@ -266,8 +266,12 @@ def library_versions() -> dict[str, str]:
     return out
 
 
-def _wipe_metrics(s: RunSeries) -> dict[str, Any]:
-    """Return the wiping figures (:func:`wipe_figures`) of a run's series."""
+def _wipe_metrics(s: RunSeries, wall_friction: float) -> dict[str, Any]:
+    """Return the wiping figures (:func:`wipe_figures`) of a run's series.
+
+    ``friction_estimate_error`` compares the online estimate at the end of
+    sliding with the wall's friction in MuJoCo (``wall_friction``).
+    """
     n = len(s)
 
     def col(name: str) -> FloatArray:
@@ -287,6 +291,9 @@ def _wipe_metrics(s: RunSeries) -> dict[str, Any]:
         np.asarray(s["com_gt"])[:, 1],
     )
     out = dataclasses.asdict(fig)
+    out["friction_estimate_error"] = friction_estimate_error(
+        fig.friction_estimate_final, wall_friction
+    )
     # the CoM support area's extent in y when sliding starts (wider with the feet apart)
     active = np.flatnonzero(np.nan_to_num(col("ctl/wipe_active")) > 0.5)
     out["csa_width_y_m"] = float(col("ctl/csa_width_y")[active[0]]) if len(active) else math.nan

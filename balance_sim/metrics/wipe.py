@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,7 +35,6 @@ class WipeFigures:
             wrench over the window's ticks where the palm is meant to slide.
         friction_ratio_model: Mean kinetic friction coefficient the
             controller's QP used over the same ticks.
-        friction_ratio_error: |measured - model| / model.
         friction_estimate_final: The online estimate at the end of sliding.
         com_y_range_m: Range (max - min) of the ground-truth CoM y while
             sliding, m.
@@ -48,7 +48,6 @@ class WipeFigures:
     path_error_max_m: float
     friction_ratio_measured: float
     friction_ratio_model: float
-    friction_ratio_error: float
     friction_estimate_final: float
     com_y_range_m: float
 
@@ -87,7 +86,7 @@ def wipe_figures(
     nan = float("nan")
     on = np.nan_to_num(active) > 0.5
     if not np.any(on):
-        return WipeFigures(0.0, *([nan] * 10))
+        return WipeFigures(0.0, *([nan] * (len(dataclasses.fields(WipeFigures)) - 1)))
     idx = np.flatnonzero(on)
     t0, t1 = float(t[idx[0]]), float(t[idx[-1]])
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
@@ -116,9 +115,13 @@ def wipe_figures(
         path_error_max_m=path_max,
         friction_ratio_measured=measured_ratio,
         friction_ratio_model=model_ratio,
-        friction_ratio_error=abs(measured_ratio - model_ratio) / model_ratio
-        if model_ratio > 0
-        else nan,
         friction_estimate_final=float(np.asarray(friction_estimate)[idx[-1]]),
         com_y_range_m=float(np.ptp(np.asarray(com_y)[on])),
     )
+
+
+def friction_estimate_error(estimate: float, wall_friction: float) -> float:
+    """Return |estimate - mu_wall| / mu_wall (0.1 = 10 %); NaN without a positive mu_wall."""
+    if not wall_friction > 0:
+        return float("nan")
+    return abs(float(estimate) - wall_friction) / wall_friction
