@@ -68,7 +68,7 @@ def direction_error_p95_deg(errors: FloatArray) -> float:
 
 
 def wrong_way_fraction(errors: FloatArray) -> float:
-    """Return the fraction of the counted ticks whose friction points along the motion (> 90 deg)."""
+    """Return the fraction of the counted ticks whose friction is along the motion (> 90 deg)."""
     e = np.asarray(errors, dtype=float)
     e = e[np.isfinite(e)]
     return float(np.mean(e > 90.0)) if len(e) else math.nan
