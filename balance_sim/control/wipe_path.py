@@ -44,7 +44,7 @@ class PathSample:
     sliding: bool
 
 
-def _profile(tau: float, length: float, speed: float, accel_time: float) -> tuple[float, float]:
+def rest_to_rest(tau: float, length: float, speed: float, accel_time: float) -> tuple[float, float]:
     """Return (s, s_dot) of one rest-to-rest motion at time tau (m, m/s)."""
     ta = accel_time
     ramp = 2.0 * speed * ta / math.pi  # distance covered while accelerating
@@ -107,7 +107,9 @@ class WipePath:
             end = tau >= sp.duration
             return PathSample(self._end_point() if end else o.copy(), np.zeros(2), False)
         k = min(int(tau // sp.segment_time), sp.segments - 1)
-        s, s_dot = _profile(tau - k * sp.segment_time, sp.segment_length, sp.speed, sp.accel_time)
+        s, s_dot = rest_to_rest(
+            tau - k * sp.segment_time, sp.segment_length, sp.speed, sp.accel_time
+        )
         if sp.pattern == "strokes":
             sign = 1.0 if k % 2 == 0 else -1.0
             y0 = o[0] if k % 2 == 0 else o[0] + sp.stroke_length
