@@ -108,6 +108,8 @@ class CentroidalProblem:
         com_des: Desired CoM (x, y), m.
         infeasible_reason: Why the problem has no solution before any solve
             (a prescribed normal force outside its bounds), or None.
+        radius_column: Index of rho = m g r, the Chebyshev radius scaled to
+            a moment (N m), in a problem of :mod:`.chebyshev`; None otherwise.
     """
 
     P: Array
@@ -125,6 +127,7 @@ class CentroidalProblem:
     settings: CentroidalSettings
     com_des: Array
     infeasible_reason: str | None = None
+    radius_column: int | None = None
 
     @property
     def n(self) -> int:
@@ -141,6 +144,12 @@ class CentroidalProblem:
         gx, gy = np.asarray(x)[-2:].tolist()
         mg = self.settings.weight
         return np.array((gx / mg, gy / mg, self.settings.com_height))
+
+    def radius(self, x: ArrayLike) -> float:
+        """Return the Chebyshev radius r of a point x, m (NaN without a radius variable)."""
+        if self.radius_column is None:
+            return math.nan
+        return float(np.asarray(x)[self.radius_column]) / self.settings.weight
 
     def wrenches(self, x: ArrayLike) -> dict[str, Wrench]:
         """Return each contact's world wrench about its contact point at a point x."""

@@ -24,6 +24,7 @@ from balance_sim.balance.centroidal import backends
 from balance_sim.balance.centroidal.active_set import ActiveSet, polish, solve_on_active_set
 from balance_sim.balance.centroidal.backends.solution import Solution
 from balance_sim.balance.centroidal.build import build_problem
+from balance_sim.balance.centroidal.chebyshev import DEFAULT_RADIUS_WEIGHT, chebyshev_problem
 from balance_sim.balance.centroidal.feasibility import lp_feasible
 from balance_sim.balance.centroidal.problem import (
     DEFAULT_COM_WEIGHT,
@@ -33,6 +34,7 @@ from balance_sim.balance.centroidal.problem import (
 from balance_sim.balance.centroidal.result import RESIDUAL_TOL, CentroidalResult, QPStatus
 from balance_sim.balance.contact import Contact
 from balance_sim.balance.support_area import ComTarget, desired_com
+from balance_sim.exceptions import InputError
 
 #: Why an LP-checked infeasible problem has no solution.
 NO_EQUILIBRIUM = (
@@ -63,6 +65,10 @@ class CentroidalQP:
         wrench_weight: w_W, per N^2.
         active_set: Answer from the previous tick's active set when it
             certifies; False sends every tick to proxsuite (still polished).
+        chebyshev: Maximise the radius of the ball of balanced CoM positions
+            (:mod:`~balance_sim.balance.centroidal.chebyshev`); the desired
+            CoM then only breaks ties.
+        radius_weight: w_r of the Chebyshev objective, m^-1.
 
     Raises:
         InputError: a setting out of its range.
@@ -78,6 +84,8 @@ class CentroidalQP:
         com_weight: float = DEFAULT_COM_WEIGHT,
         wrench_weight: float = 1.0,
         active_set: bool = True,
+        chebyshev: bool = False,
+        radius_weight: float = DEFAULT_RADIUS_WEIGHT,
     ):
         self.settings = CentroidalSettings(
             mass,
@@ -88,6 +96,13 @@ class CentroidalQP:
             wrench_weight,
         )
         self.active_set = bool(active_set)
+        self.chebyshev = bool(chebyshev)
+        if not (math.isfinite(radius_weight) and radius_weight > 0.0):
+            raise InputError(
+                f"radius_weight must be a finite number > 0, m^-1; got {radius_weight!r}",
+                field="radius_weight",
+            )
+        self.radius_weight = float(radius_weight)
         # the last solved tick's point and active set
         self._point: Solution | None = None
         self._active: ActiveSet | None = None
@@ -105,8 +120,13 @@ class CentroidalQP:
         return self._point is not None and self._point.problem.C is problem.C
 
     def build(self, contacts: Sequence[Contact], com_des: ArrayLike) -> CentroidalProblem:
-        """Return the QP of these contacts and desired CoM (x, y), m (see :func:`build_problem`)."""
-        return build_problem(contacts, com_des, self.settings)
+        """Return the QP of these contacts and desired CoM (x, y), m (see :func:`build_problem`).
+
+        With ``chebyshev``, its Chebyshev problem
+        (:func:`~balance_sim.balance.centroidal.chebyshev.chebyshev_problem`).
+        """
+        problem = build_problem(contacts, com_des, self.settings)
+        return chebyshev_problem(problem, self.radius_weight) if self.chebyshev else problem
 
     def solve_contacts(
         self,

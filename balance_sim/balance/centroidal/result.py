@@ -166,6 +166,13 @@ class CentroidalResult:
         return self.problem.com(self.solution.x)
 
     @cached_property
+    def radius(self) -> float:
+        """The Chebyshev radius, m: NaN without a solution or outside the Chebyshev objective."""
+        if self.solution is None or self.problem is None:
+            return math.nan
+        return self.problem.radius(self.solution.x)
+
+    @cached_property
     def wrenches(self) -> dict[str, Wrench]:
         """World wrench about each contact point, by name (N, N m); empty unless solved."""
         if not self.ok or self.problem is None or self.solution is None:
