@@ -62,6 +62,7 @@ def scene_config(scenario: Scenario) -> SceneConfig:
         floor_friction=scenario.scene.floor_friction,
         wall_timeconst=scenario.scene.wall_timeconst,
         timestep=scenario.timestep,
+        floor_slope_deg=scenario.scene.floor_slope_deg,
     )
 
 
@@ -72,10 +73,11 @@ def build_plant(scenario: Scenario) -> Plant:
         scene=scene_config(scenario),
         force_average=scenario.robot.force_sensor_filter != "none",
     )
-    if scenario.stance.feet_width is not None:
+    slope = scenario.scene.floor_slope_deg
+    if scenario.stance.feet_width is not None or slope != 0.0:
         from balance_sim.control.stance import stance_qpos
 
-        plant.reset(stance_qpos(plant.model, plant.robot, scenario.stance.feet_width))
+        plant.reset(stance_qpos(plant.model, plant.robot, scenario.stance.feet_width, slope))
     return plant
 
 

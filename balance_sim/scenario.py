@@ -95,6 +95,13 @@ class SceneSpec(_Strict):
             palm hop at about 150 Hz (10 um off the wall and back: the normal
             force chatters between 0 and 45 N, measured); at 0.1 the palm
             presses 2.6 mm at 30 N, about 11 kN/m, a padded hand.
+        floor_slope_deg: Slope of the floor, deg, in [-15, 15]: the floor
+            plane turned about the world y axis through the origin, rising
+            towards +x (the wall) when positive. On a slope the robot starts
+            with its soles flat on the floor (the stance IK of
+            :func:`balance_sim.control.stance.stance_qpos`), and the paper's
+            CSA, which assumes a flat floor, does not apply: it needs
+            ``controller.com_target = "chebyshev"``.
     """
 
     wall_distance: Positive = 0.45
@@ -103,6 +110,7 @@ class SceneSpec(_Strict):
     palm_height: Positive = 1.0
     palm_lateral: Finite = -0.2
     wall_timeconst: Annotated[float, Field(ge=0.002, le=1.0, allow_inf_nan=False)] = 0.01
+    floor_slope_deg: Annotated[float, Field(ge=-15.0, le=15.0, allow_inf_nan=False)] = 0.0
 
 
 class StanceSpec(_Strict):
@@ -207,6 +215,19 @@ class Scenario(_Strict):
                 f"must be at least one control period (control_period = {self.control_period} "
                 f"s), got {self.duration} s",
                 self.duration,
+            )
+        if (
+            self.scene.floor_slope_deg != 0.0
+            and self.controller.kind == "centroidal-qp"
+            and self.controller.com_target == "centroid"
+        ):
+            raise _field_error(
+                "controller.com_target",
+                f"is 'centroid', the paper's CoM support area, which assumes a flat floor; "
+                f"scene.floor_slope_deg is {self.scene.floor_slope_deg:g}: allowed on a slope "
+                "'chebyshev' (the largest ball of balanced CoM positions), or "
+                "scene.floor_slope_deg = 0",
+                self.controller.com_target,
             )
         names = [c.name for c in self.contact]
         dup = sorted({n for n in names if names.count(n) > 1})
@@ -361,6 +382,7 @@ def controller_spec(loaded: LoadedScenario) -> ControllerSpec:
         observer=sc.robot.observer,
         wipe=sc.wipe,
         feet_width=sc.stance.feet_width,
+        floor_slope_deg=sc.scene.floor_slope_deg,
         source=str(loaded.source),
     )
 

@@ -168,6 +168,18 @@ def distance_to_boundary(vertices: ArrayLike, xy: ArrayLike) -> float:
     return min(distance_to_segment(xy, v[i], v[(i + 1) % len(v)]) for i in range(len(v)))
 
 
+def signed_margin(vertices: ArrayLike, xy: ArrayLike) -> float:
+    """Return the point's distance to the polygon's boundary, m: > 0 inside, < 0 outside.
+
+    NaN for the empty polygon; a point or a segment has no inside.
+    """
+    v = np.asarray(vertices, dtype=float).reshape(-1, 2)
+    if len(v) == 0:
+        return math.nan
+    d = distance_to_boundary(v, xy)
+    return d if len(v) >= 3 and contains(v, xy, tol=0.0) else -d
+
+
 def hausdorff(p: ArrayLike, q: ArrayLike) -> float:
     """Return the Hausdorff distance between two convex polygons, m.
 

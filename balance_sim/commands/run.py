@@ -52,6 +52,7 @@ SUMMARY = (
     "friction_ratio_model",
     "com_y_range_m",
     "csa_width_y_m",
+    "csa_margin_min_m",
     "max_foot_tilt_deg",
     "max_foot_slip_m",
     "observer_com_error_max_m",
@@ -80,7 +81,17 @@ def add_common_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="exit 1 when the run misses a success criterion of the scenario",
     )
+    parser.add_argument(
+        "--com-target",
+        choices=COM_TARGETS,
+        help="the centroidal QP's CoM: the support area's centroid (the paper) or the "
+        "Chebyshev centre, the largest ball of balanced CoM positions (default: the scenario's)",
+    )
     add_set_argument(parser)
+
+
+#: The CoM targets of ``--com-target`` (controller.com_target).
+COM_TARGETS = ("centroid", "chebyshev")
 
 
 def add_set_argument(parser: argparse.ArgumentParser) -> None:
@@ -181,6 +192,10 @@ def common_overrides(
         flags: Overrides from the command's own flags, applied before ``--set``.
     """
     overrides: dict[str, Override] = dict(flags or {})
+    if getattr(args, "com_target", None) is not None:
+        overrides["controller.com_target"] = Override(
+            "controller.com_target", args.com_target, "--com-target"
+        )
     if args.seed is not None:
         overrides["seed"] = Override("seed", args.seed, "--seed")
     if args.duration is not None:

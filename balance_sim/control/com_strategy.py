@@ -6,9 +6,14 @@ force difference control tracks the split) and the contact wrenches it
 planned, for a desired hand normal force.
 
 - :class:`CentroidalQPStrategy` (the paper): the CoM desired at the centroid
-  (or the Chebyshev centre) of the CoM support area of the current contacts,
-  then the centroidal QP (:mod:`balance_sim.balance.centroidal`) for the CoM
-  and the contact wrenches. A hand force that the robot cannot balance falls
+  of the CoM support area of the current contacts, then the centroidal QP
+  (:mod:`balance_sim.balance.centroidal`) for the CoM and the contact
+  wrenches; with ``com_target = "chebyshev"`` the QP maximises the radius of
+  a ball of balanced CoM positions
+  (:mod:`balance_sim.balance.centroidal.chebyshev`), the exact region's
+  Chebyshev centre breaking ties. Every tick reports ``csa_margin_m``: the
+  signed distance of the QP's CoM (before the controller's smoothing) to the
+  boundary of the exact region of the current contacts (> 0 inside). A hand force that the robot cannot balance falls
   back to the largest one it can (:class:`~balance_sim.control.force_limit.
   ForceLimit`), status ``infeasible``; a CSA or a QP without an answer holds
   the last plan, status ``infeasible``.
@@ -27,6 +32,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from balance_sim.balance import polygon
 from balance_sim.balance.centroidal import CentroidalQP, QPStatus
 from balance_sim.balance.contact import Contact
 from balance_sim.balance.support_area import SupportArea, support_area
@@ -127,7 +133,7 @@ class CentroidalQPStrategy:
         mass: Robot mass, kg.
         gravity: Gravity's magnitude, m/s^2.
         config: The controller's settings (``csa_method``, ``com_target``,
-            ``com_reach``, ``qp_com_weight``, ``cop_margin``).
+            ``com_reach``, ``qp_com_weight``, ``qp_radius_weight``, ``cop_margin``).
     """
 
     def __init__(self, mass: float, gravity: float, config: ControllerConfig):
@@ -140,8 +146,8 @@ class CentroidalQPStrategy:
         self._plan = ComPlan(np.zeros(2), {})
         self._last_ok = True
         self._limited = False
-        #: the last support area: (its contacts, the area, its desired CoM)
-        self._memo: tuple[tuple[Contact, ...], SupportArea, Vec] | None = None
+        #: the last support area: (its contacts, the area, its desired CoM, the exact region)
+        self._memo: tuple[tuple[Contact, ...], SupportArea, Vec, SupportArea] | None = None
 
     def reset(self, state: RobotState, sole_forces: Mapping[str, float]) -> None:
         """Centre the reachable-CoM box (``com_reach``) on the CoM of ``state``."""
@@ -155,6 +161,8 @@ class CentroidalQPStrategy:
             com_height=height,
             com_bounds=self.com_bounds,
             com_weight=self.config.qp_com_weight,
+            chebyshev=self.config.com_target == "chebyshev",
+            radius_weight=self.config.qp_radius_weight,
         )
         probe = CentroidalQP(
             self.mass, gravity=self.gravity, com_height=height, com_bounds=self.com_bounds
@@ -192,26 +200,38 @@ class CentroidalQPStrategy:
             self._log_limit(telemetry, hand_force, hand_force)
         memo = self._memo
         if memo is not None and _same_objects(memo[0], stance):
-            area, com_des = memo[1], memo[2].copy()  # the very same (frozen) contacts
+            area, com_des, exact = memo[1], memo[2].copy(), memo[3]  # the same (frozen) contacts
         else:
             cfg = self.config
-            try:
-                area = support_area(stance, self.mass, self.gravity, method=cfg.csa_method)
-            except AssumptionError as exc:  # the paper's CSA outside its assumptions
-                return self._hold(telemetry, t0, applied, f"CoM support area: {exc}")
+            exact = support_area(stance, self.mass, self.gravity, method="exact")
+            telemetry.scalars["csa_margin_m"] = polygon.signed_margin(
+                exact.vertices, self._plan.com
+            )
+            if cfg.com_target == "chebyshev":
+                area = exact
+            else:
+                try:
+                    area = support_area(stance, self.mass, self.gravity, method=cfg.csa_method)
+                except AssumptionError as exc:  # the paper's CSA outside its assumptions
+                    return self._hold(telemetry, t0, applied, f"CoM support area: {exc}")
             if area.is_empty:
                 return self._hold(telemetry, t0, applied, "CoM support area empty")
             com_des = area.centroid() if cfg.com_target == "centroid" else area.chebyshev_center()
-            self._memo = (tuple(stance), area, com_des.copy())
+            self._memo = (tuple(stance), area, com_des.copy(), exact)
         self._plan.support = area.vertices
         result = self.qp.solve_contacts(stance, com_des)
         telemetry.qp_status = _QP_STATUS_NAME[result.status]
         telemetry.qp_time_us = (time.perf_counter() - t0) * 1e6
+        telemetry.scalars["com_radius_m"] = result.radius
         com_x, com_y = result.com.tolist()[:2]
         if not result.ok or not (math.isfinite(com_x) and math.isfinite(com_y)):
+            telemetry.scalars["csa_margin_m"] = polygon.signed_margin(
+                exact.vertices, self._plan.com
+            )
             return self._held(
                 telemetry, applied, f"centroidal QP {result.status.value}: {result.message}"
             )
+        telemetry.scalars["csa_margin_m"] = polygon.signed_margin(exact.vertices, (com_x, com_y))
         if not self._last_ok:
             telemetry.events.append("centroidal QP solved")
         self._last_ok = True

@@ -221,7 +221,11 @@ class ControllerConfig(StrictModel):
         kind: "centroidal-qp" (the paper's controller) or "fixed-com" (the
             baseline: CoM held at its initial value, no QP, even feet split).
         com_target: Desired CoM of the QP: "centroid" of the CoM support area
-            (the paper) or its "chebyshev" centre (largest margin).
+            (the paper's CSA, ``csa_method``), or "chebyshev": the centre of
+            the largest disc in the exact region, and the QP maximises the
+            radius of a ball of balanced CoM positions
+            (:mod:`balance_sim.balance.centroidal.chebyshev`). Only
+            "chebyshev" applies on a sloped floor.
         csa_method: CoM support area: "paper" (shifted, scaled feet hull) or
             "exact" (projection of the equilibrium polytope).
         com_reach: Half side of the reachable-CoM box of the centroidal QP
@@ -239,6 +243,8 @@ class ControllerConfig(StrictModel):
             filter's v * 0.5 s).
         qp_com_weight: CoM weight of the centroidal QP, m^-2 (see
             balance_sim.balance.centroidal). 1e4, the QP's own default.
+        qp_radius_weight: Weight w_r of the Chebyshev radius, m^-1 (the
+            ``chebyshev`` target only); 1e6, the QP's own default.
         com: See :class:`ComGains`.
         posture: See :class:`PostureGains`.
         feet: See :class:`FeetGains`.
@@ -252,6 +258,7 @@ class ControllerConfig(StrictModel):
     com_target: Literal["centroid", "chebyshev"] = "centroid"
     csa_method: Literal["paper", "exact"] = "paper"
     qp_com_weight: float = Field(default=1e4, gt=0.0, le=1e9, allow_inf_nan=False)
+    qp_radius_weight: float = Field(default=1e6, gt=0.0, le=1e9, allow_inf_nan=False)
     com_reach: float = Field(default=0.2, gt=0.0, le=1.0, allow_inf_nan=False)
     cop_margin: float = Field(default=0.03, ge=0.0, le=0.1, allow_inf_nan=False)
     com: ComGains = ComGains()

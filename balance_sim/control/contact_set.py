@@ -4,7 +4,11 @@
   heading come from the observed sole frames, their height is the floor's
   (the soles' mean height at reset) and their normal is vertical, so that
   the estimate's micrometres and tenths of a degree do not take the stance
-  out of the paper's CSA assumptions (flat feet at one height). A sole that
+  out of the paper's CSA assumptions (flat feet at one height). When the
+  soles' mean normal at reset is more than :data:`LEVEL_FLOOR_DEG` from the
+  vertical (a slope), the floor is the plane through their mean centre with
+  that normal n: a sole's contact is on it below the observed (x, y), turned
+  by the least rotation taking z to n after its heading. A sole that
   moved less than :data:`FOOT_MOVE_TOL` since its contact was built keeps
   that very Contact object (the CSA and the QP see the same stance).
 - A hand is prescribed at the observed palm frame (its normal force given,
@@ -32,6 +36,9 @@ Vec = NDArray[np.float64]
 #: (m, rad) since it was built: 0.1 mm moves the QP's CoM by less than 0.1 mm,
 #: below the CoM tracking error of the closed loop.
 FOOT_MOVE_TOL = (1e-4, 1e-3)
+#: A floor whose normal (the soles' mean normal at reset) is within this of
+#: the vertical, deg, is level: the soles' contacts then have vertical normals.
+LEVEL_FLOOR_DEG = 2.0
 
 
 @dataclass(frozen=True)
@@ -61,6 +68,9 @@ class ContactSet:
         self.feet_specs = dict(feet)
         self.hand_specs = dict(hands)
         self.floor_z = 0.0
+        self.floor_point = np.zeros(3)
+        self.floor_normal = np.array([0.0, 0.0, 1.0])
+        self.floor_tilt: Vec | None = None
         self._cache: dict[str, tuple[float, float, float, Contact]] = {}
         # each hand's contact, validated once; a tick moves it to the observed palm
         self._templates = {
@@ -78,10 +88,18 @@ class ContactSet:
         }
 
     def reset(self, state: RobotState) -> None:
-        """Set the floor's height: the soles' mean height in ``state``, m."""
-        heights = [np.array(state.frames[s].position) for s in self.feet_specs]
-        self.floor_z = float(np.mean(heights, axis=0)[2])
+        """Set the floor: the soles' mean height in ``state``, m, and its tilt (a slope)."""
+        centres = [np.array(state.frames[s].position) for s in self.feet_specs]
+        self.floor_z = float(np.mean(centres, axis=0)[2])
         self._cache = {}
+        normals = [np.array(state.frames[s].rotation)[:, 2] for s in self.feet_specs]
+        n = np.mean(normals, axis=0) if normals else np.array([0.0, 0.0, 1.0])
+        n = n / np.linalg.norm(n)
+        self.floor_point = np.mean(centres, axis=0) if centres else np.zeros(3)
+        self.floor_normal = n
+        self.floor_tilt = None
+        if np.degrees(np.arccos(min(1.0, float(n[2])))) > LEVEL_FLOOR_DEG:
+            self.floor_tilt = _tilt_to(n)
 
     def feet(self, state: RobotState) -> list[Contact]:
         """Return the fixed sole contacts at the observed sole frames, on the floor."""
@@ -97,10 +115,15 @@ class ContactSet:
                 if abs(x - c_x) < tol_p and abs(y - c_y) < tol_p and abs(yaw - c_yaw) < tol_r:
                     out.append(contact)
                     continue
+            position, rotation = np.array([x, y, self.floor_z]), rot_z(yaw)
+            if self.floor_tilt is not None:  # on the sloped plane, below (x, y)
+                n, p0 = self.floor_normal, self.floor_point
+                position[2] = p0[2] - (n[0] * (x - p0[0]) + n[1] * (y - p0[1])) / n[2]
+                rotation = self.floor_tilt @ rotation
             contact = Contact(
                 name=spec.name,
-                position=np.array([x, y, self.floor_z]),
-                rotation=rot_z(yaw),
+                position=position,
+                rotation=rotation,
                 half_length=spec.half_length,
                 half_width=spec.half_width,
                 friction=spec.friction,
@@ -135,3 +158,15 @@ class ContactSet:
             slide.velocity,
             slide.min_speed,
         )
+
+
+def _tilt_to(n: Vec) -> Vec:
+    """Return the least rotation taking the world z axis to the unit vector n (Rodrigues)."""
+    z = np.array([0.0, 0.0, 1.0])
+    axis = np.cross(z, n)
+    s, c = float(np.linalg.norm(axis)), float(n[2])
+    if s < 1e-12:
+        return np.eye(3)
+    k = axis / s
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + s * K + (1.0 - c) * (K @ K)

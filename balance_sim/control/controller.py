@@ -100,8 +100,8 @@ class PushWallController:
         # the initial joint command and the posture target: the standing
         # keyframe, or it with the feet apart (the plant starts there too)
         self._initial_q = mjcf.standing_targets(model, robot)
-        if spec.feet_width is not None:
-            qpos = stance_qpos(model, robot, spec.feet_width)
+        if spec.feet_width is not None or spec.floor_slope_deg != 0.0:
+            qpos = stance_qpos(model, robot, spec.feet_width, spec.floor_slope_deg)
             self._initial_q = qpos[mjcf.joint_index(model, robot).qpos]
             self.ik.posture_task.set_target(qpos)
         ff = self.config.foot_force

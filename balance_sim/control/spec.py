@@ -218,6 +218,8 @@ class ControllerSpec:
         wipe: The wiping path; None: the palm only pushes.
         feet_width: Initial distance between the soles' centres, m; None: the
             standing keyframe's (see :func:`balance_sim.control.stance.stance_qpos`).
+        floor_slope_deg: The floor's slope, deg (``scene.floor_slope_deg``):
+            the initial posture has the soles flat on it.
         source: The file the spec comes from, named in error messages.
 
     Raises:
@@ -234,6 +236,7 @@ class ControllerSpec:
     observer: str = "kinematic-inertial"
     wipe: WipeSpec | None = None
     feet_width: float | None = None
+    floor_slope_deg: float = 0.0
     source: str | None = None
 
     def __post_init__(self) -> None:

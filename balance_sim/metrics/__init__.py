@@ -2,9 +2,11 @@
 
 - :mod:`~balance_sim.metrics.push`: the push-wall figures and the statics' predictions;
 - :mod:`~balance_sim.metrics.wipe`: the wiping figures;
+- :mod:`~balance_sim.metrics.margin`: the CoM's margin in the exact region;
 - :mod:`~balance_sim.metrics.run`: a run's metrics.json, status and success criteria.
 """
 
+from balance_sim.metrics.margin import MarginFigures, margin_figures
 from balance_sim.metrics.push import (
     FLAT_TILT_DEG,
     SUSTAIN_S,
@@ -32,6 +34,7 @@ from balance_sim.statuses import STATUSES, worst
 __all__ = [
     "FLAT_TILT_DEG",
     "IMPACT_FACTOR",
+    "MarginFigures",
     "LOST_CONTACT_S",
     "STATUSES",
     "SUSTAIN_S",
@@ -45,6 +48,7 @@ __all__ = [
     "incomplete_note",
     "library_versions",
     "lost_contact",
+    "margin_figures",
     "max_sustained",
     "pearson",
     "predicted_com_shift",

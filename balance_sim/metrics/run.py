@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from balance_sim.logging.series import RunSeries, state_sha256
+from balance_sim.metrics.margin import margin_figures
 from balance_sim.metrics.push import (
     SUSTAIN_S,
     baseline_limit,
@@ -180,6 +181,8 @@ def run_metrics(
     }
     if sc.wipe is not None:
         out.update(_wipe_metrics(s))
+    if "ctl/csa_margin_m" in s:  # the centroidal QP's CoM in the exact region
+        out.update(dataclasses.asdict(margin_figures(s.t, s["ctl/csa_margin_m"])))
     if "ctl/force_limit_N" in s:  # an infeasible target: the force the controller fell back to
         limit = np.asarray(s["ctl/force_limit_N"], dtype=float)
         capped = np.isfinite(limit)

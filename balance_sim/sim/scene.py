@@ -45,6 +45,9 @@ class SceneConfig:
         wall_timeconst: Time constant of the wall contact, s (10 ms: a stiff
             wall that a hand admittance loop at 200 Hz can still press on).
         timestep: Physics time step, s.
+        floor_slope_deg: The floor plane turned about the world y axis
+            through the origin, deg: it rises towards +x when positive, its
+            normal (-sin a, 0, cos a).
     """
 
     wall_distance: float | None = 0.8
@@ -53,6 +56,7 @@ class SceneConfig:
     floor_timeconst: float = 0.005
     wall_timeconst: float = 0.01
     timestep: float = 0.002
+    floor_slope_deg: float = 0.0
 
     def validate(self) -> None:
         """Raise InputError naming the first field out of range."""
@@ -63,6 +67,7 @@ class SceneConfig:
             ("timestep", self.timestep, 1e-4, 0.01),
             ("floor_timeconst", self.floor_timeconst, 2 * self.timestep, 1.0),
             ("wall_timeconst", self.wall_timeconst, 2 * self.timestep, 1.0),
+            ("floor_slope_deg", self.floor_slope_deg, -15.0, 15.0),
         ]
         for field, value, lo, hi in checks:
             if value is None:
@@ -101,6 +106,9 @@ def build_spec(robot: RobotDescription, config: SceneConfig | None = None) -> mu
 
     floor.friction = [config.floor_friction, *_SPIN_ROLL]
     floor.solref = [config.floor_timeconst, 1.0]
+    if config.floor_slope_deg != 0.0:  # about y by -a: z goes to (-sin a, 0, cos a)
+        half = -0.5 * math.radians(config.floor_slope_deg)
+        floor.quat = [math.cos(half), 0.0, math.sin(half), 0.0]
     if config.wall_distance is None:
         spec.delete(wall)
     else:

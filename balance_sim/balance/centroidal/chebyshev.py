@@ -18,11 +18,16 @@ of the solution's is then balanced by the solution's wrenches plus K d: the
 ball lies inside the exact region (a lower bound on its Chebyshev radius,
 equal to it when the equality fixes the wrenches, e.g. one fixed contact).
 
-The cost is the QP's, with the CoM weight lowered to :data:`TIE_COM_WEIGHT`
-(the desired CoM breaks ties between centres of equal radius), minus
-w_r r: the radius is maximised. (The authors' released code adds +w_r r,
-which a minimiser drives to r = 0.) ``x = (z, rho, gamma)``: the CoM stays
-last, so :meth:`~.problem.CentroidalProblem.com` reads it as before.
+The cost is the QP's minus w_r r: the radius is maximised. (The authors'
+released code adds +w_r r, which a minimiser drives to r = 0.) The CoM
+term w_c ||gamma - m g c_des||^2 weighs against it: with a small w_c
+(1 m^-2) the radius decides the CoM and the desired CoM only breaks ties
+between centres of equal radius; with the controller's w_c (1e4 m^-2) the
+CoM stays within a millimetre of its desired one (the exact region's
+Chebyshev centre, :func:`~balance_sim.balance.support_area.desired_com`) and
+the radius chooses the wrenches that keep the largest margin to every row.
+``x = (z, rho, gamma)``: the CoM stays last, so
+:meth:`~.problem.CentroidalProblem.com` reads it as before.
 """
 
 from __future__ import annotations
@@ -38,13 +43,13 @@ from balance_sim.balance.contact import ContactMode
 #: largest value (tests/balance/centroidal/test_chebyshev.py compares it with
 #: an LP on the same rows) against the tie-breaking terms.
 DEFAULT_RADIUS_WEIGHT = 1e6
-#: CoM weight of the Chebyshev problem, m^-2: a tie-break only.
-TIE_COM_WEIGHT = 1.0
 #: Smallest lever L of the adjustment's metric, m.
 MIN_LEVER = 0.01
-#: Curvature on rho, per (N m)^2: keeps the Hessian positive definite; its
-#: unconstrained optimum rho = w_r / (m g eps) lies far beyond any region.
-RADIUS_CURVATURE = 1e-9
+#: Where the radius term alone would peak, m: the curvature on rho,
+#: w_r / (FAR_RADIUS (m g)^2), keeps the Hessian positive definite and the
+#: KKT systems well conditioned, and moves no bound optimum (a region's
+#: radius is under 0.5 m).
+FAR_RADIUS = 10.0
 #: Largest Newton-Euler residual of the adjustment, per unit of gamma: above
 #: it the fixed contacts cannot take a CoM shift and r is held at 0.
 ADJUSTMENT_TOL = 1e-9
@@ -114,11 +119,8 @@ def chebyshev_problem(
     lo.append(0.0)
     hi.append(math.inf if K is not None else 0.0)
     P = np.insert(np.insert(problem.P, nz, 0.0, axis=0), nz, 0.0, axis=1)
-    P[nz, nz] = RADIUS_CURVATURE
-    scale = TIE_COM_WEIGHT / problem.settings.com_weight
-    P[n - 1 :, n - 1 :] *= scale
+    P[nz, nz] = radius_weight / (FAR_RADIUS * mg**2)
     q = np.insert(problem.q, nz, -radius_weight / mg)
-    q[n - 1 :] *= scale
     return CentroidalProblem(
         P=P,
         q=q,
@@ -136,4 +138,5 @@ def chebyshev_problem(
         com_des=problem.com_des,
         infeasible_reason=problem.infeasible_reason,
         radius_column=nz,
+        layout=problem.layout_key,
     )

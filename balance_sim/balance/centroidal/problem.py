@@ -110,6 +110,8 @@ class CentroidalProblem:
             (a prescribed normal force outside its bounds), or None.
         radius_column: Index of rho = m g r, the Chebyshev radius scaled to
             a moment (N m), in a problem of :mod:`.chebyshev`; None otherwise.
+        layout: What problems of the same rows share (C itself when None):
+            the base problem's C for a problem of :mod:`.chebyshev`.
     """
 
     P: Array
@@ -128,6 +130,12 @@ class CentroidalProblem:
     com_des: Array
     infeasible_reason: str | None = None
     radius_column: int | None = None
+    layout: object = None
+
+    @property
+    def layout_key(self) -> object:
+        """The object that problems of the same rows share (an active set's indices hold)."""
+        return self.C if self.layout is None else self.layout
 
     @property
     def n(self) -> int:

@@ -117,7 +117,7 @@ class CentroidalQP:
         Problems of the same contact modes, sizes, frictions and bounds share
         their array C (:func:`~balance_sim.balance.centroidal.build.build_problem`).
         """
-        return self._point is not None and self._point.problem.C is problem.C
+        return self._point is not None and self._point.problem.layout_key is problem.layout_key
 
     def build(self, contacts: Sequence[Contact], com_des: ArrayLike) -> CentroidalProblem:
         """Return the QP of these contacts and desired CoM (x, y), m (see :func:`build_problem`).

@@ -35,12 +35,22 @@ def _tilted_set() -> list[Contact]:
     return [foot("right_foot", -0.1, mu=0.7), ramp, hand(force=40.0)]
 
 
-def _lp_radius(problem) -> float:
-    """The largest radius on the problem's own rows, by HiGHS (max rho, no cost)."""
+#: A CoM weight small enough that the radius decides the CoM, m^-2.
+FREE_COM = 1.0
+
+
+def _lp_radius(problem, gamma=None) -> float:
+    """The largest radius on the problem's own rows, by HiGHS (max rho, no cost).
+
+    With ``gamma`` (N m), the CoM is fixed there.
+    """
     G, h = problem.one_sided()
     cost = np.zeros(problem.n)
     cost[problem.radius_column] = -1.0
-    res = linprog(cost, A_ub=G, b_ub=h, A_eq=problem.A, b_eq=problem.b, bounds=(None, None))
+    bounds = [(None, None)] * problem.n
+    if gamma is not None:
+        bounds[-2:] = [(float(g), float(g)) for g in gamma]
+    res = linprog(cost, A_ub=G, b_ub=h, A_eq=problem.A, b_eq=problem.b, bounds=bounds)
     assert res.status == 0
     return float(res.x[problem.radius_column]) / problem.settings.weight
 
@@ -48,7 +58,7 @@ def _lp_radius(problem) -> float:
 def test_one_square_foot_gives_its_incircle():
     # one fixed contact: its wrench is a function of the CoM, the region is
     # the sole (friction ample), the ball its incircle whatever the desired CoM
-    qp = CentroidalQP(MASS, chebyshev=True)
+    qp = CentroidalQP(MASS, chebyshev=True, com_weight=FREE_COM)
     for com_des in ((0.3, -0.2), (0.35, -0.16), (0.0, 0.0)):
         r = qp.solve_contacts([_square_foot()], com_des)
         assert r.ok
@@ -60,7 +70,7 @@ def test_one_square_foot_gives_its_incircle():
 def test_the_radius_is_the_lp_optimum_on_the_same_rows(name):
     stance = load_stance(STANCES / name)
     area = support_area(stance.contacts, stance.mass, method="exact")
-    r = CentroidalQP(stance.mass, chebyshev=True).solve_contacts(
+    r = CentroidalQP(stance.mass, chebyshev=True, com_weight=FREE_COM).solve_contacts(
         stance.contacts, area.chebyshev_center()
     )
     assert r.ok and r.solution is not None
@@ -73,13 +83,31 @@ def test_the_radius_is_the_lp_optimum_on_the_same_rows(name):
 def test_a_non_coplanar_ball_lies_in_the_exact_region():
     contacts = _tilted_set()
     area = support_area(contacts, MASS, method="exact")
-    r = CentroidalQP(MASS, chebyshev=True).solve_contacts(contacts, area.centroid())
+    r = CentroidalQP(MASS, chebyshev=True, com_weight=FREE_COM).solve_contacts(
+        contacts, area.centroid()
+    )
     assert r.ok
     assert r.radius == pytest.approx(_lp_radius(r.problem), abs=1e-7)
     assert r.radius > 0.02
     for t in np.linspace(0.0, 2.0 * math.pi, 48, endpoint=False):
         p = r.com[:2] + r.radius * np.array([math.cos(t), math.sin(t)])
         assert area.contains(p, tol=1e-7), p
+
+
+@pytest.mark.parametrize("name", ["push_wall.toml", "wipe.toml"])
+def test_with_the_default_com_weight_the_com_stays_and_the_radius_is_largest_there(name):
+    # the controller's weighting: the CoM at its desired point (the exact
+    # region's Chebyshev centre), the radius the LP's with the CoM fixed there
+    stance = load_stance(STANCES / name)
+    area = support_area(stance.contacts, stance.mass, method="exact")
+    centre = area.chebyshev_center()
+    r = CentroidalQP(stance.mass, chebyshev=True).solve_contacts(stance.contacts, centre)
+    assert r.ok and r.solution is not None
+    assert np.linalg.norm(r.com[:2] - centre) < 1e-3
+    gamma = r.solution.x[-2:]
+    assert r.radius == pytest.approx(_lp_radius(r.problem, gamma), abs=1e-7)
+    # the ball is inside the region: the CoM's distance to its boundary is larger
+    assert r.radius <= area.chebyshev_radius() + 1e-9
 
 
 def test_the_adjustment_keeps_newton_euler():
@@ -95,7 +123,7 @@ def test_the_adjustment_keeps_newton_euler():
 
 def test_the_sign_slip_drives_the_radius_to_zero():
     # the released code's +w_r r: a minimiser ends at r = 0; ours at the LP's radius
-    qp = CentroidalQP(MASS, chebyshev=True)
+    qp = CentroidalQP(MASS, chebyshev=True, com_weight=FREE_COM)
     problem = qp.build([*FEET, hand()], (0.1, 0.0))
     good = backends.solve(problem, "proxsuite")
     problem.q[problem.radius_column] *= -1.0
