@@ -54,6 +54,13 @@ def test_digest_changes_with_content(tmp_path):
             "'tick-mean' or 'none'",
         ),
         ("[scene]\nwall_friction = -0.1\n", "scene.wall_friction", "greater than or equal to 0"),
+        ("[scene]\nfloor_slope_deg = 20\n", "scene.floor_slope_deg", "less than or equal to 15"),
+        (
+            "[scene]\nfloor_slope_deg = 10\n",
+            "controller.com_target",
+            "is 'centroid', the paper's CoM support area, which assumes a flat floor; "
+            "scene.floor_slope_deg is 10: allowed on a slope 'chebyshev'",
+        ),
     ],
 )
 def test_bad_fields_are_named_with_what_is_allowed(tmp_path, extra, field, allowed):
@@ -105,3 +112,23 @@ def test_find_scenario_lists_the_shipped_scenarios_but_not_the_baselines():
     with pytest.raises(InputError, match="one of: push_wall") as info:
         find_scenario("baselines")
     assert "baselines" not in str(info.value).split("one of:")[1]
+
+
+def test_a_slope_takes_the_chebyshev_target(tmp_path):
+    text = MINIMAL.replace(
+        "[[contact]]",
+        "[scene]\nfloor_slope_deg = -8.0\n[controller]\ncom_target = 'chebyshev'\n[[contact]]",
+    )
+    s = load_scenario(write(tmp_path, text)).scenario
+    assert s.scene.floor_slope_deg == -8.0
+    # the baseline has no CoM support area: it may stand on a slope
+    base = load_scenario(
+        write(
+            tmp_path,
+            MINIMAL.replace(
+                "[[contact]]",
+                "[scene]\nfloor_slope_deg = 5\n[controller]\nkind = 'fixed-com'\n[[contact]]",
+            ),
+        )
+    ).scenario
+    assert base.controller.com_target == "centroid"

@@ -8,15 +8,17 @@ planned, for a desired hand normal force.
 - :class:`CentroidalQPStrategy` (the paper): the CoM desired at the centroid
   of the CoM support area of the current contacts, then the centroidal QP
   (:mod:`balance_sim.balance.centroidal`) for the CoM and the contact
-  wrenches; with ``com_target = "chebyshev"`` the QP maximises the radius of
-  a ball of balanced CoM positions
-  (:mod:`balance_sim.balance.centroidal.chebyshev`), the exact region's
-  Chebyshev centre breaking ties. Every tick reports ``csa_margin_m``: the
-  signed distance of the QP's CoM (before the controller's smoothing) to the
-  boundary of the exact region of the current contacts (> 0 inside). A hand force that the robot cannot balance falls
-  back to the largest one it can (:class:`~balance_sim.control.force_limit.
-  ForceLimit`), status ``infeasible``; a CSA or a QP without an answer holds
-  the last plan, status ``infeasible``.
+  wrenches. With ``com_target = "chebyshev"`` the CoM is desired at the
+  centre of the largest disc in the exact region and the QP also maximises
+  the radius of a ball of balanced CoM positions
+  (:mod:`balance_sim.balance.centroidal.chebyshev`). Every tick reports
+  ``csa_margin_m``, the signed distance of the QP's CoM (before the
+  controller's smoothing) to the boundary of the exact region of the current
+  contacts (> 0 inside), and ``com_radius_m``, the QP's radius (NaN for the
+  centroid). A hand force that the robot cannot balance falls back to the
+  largest one it can (:class:`~balance_sim.control.force_limit.ForceLimit`),
+  status ``infeasible``; a CSA or a QP without an answer holds the last
+  plan, status ``infeasible``.
 - :class:`FixedComStrategy` (the baseline): the CoM held where it started,
   the measured vertical load split evenly between the soles.
 """

@@ -11,7 +11,7 @@ MuJoCo qpos for ``Plant.reset`` and the controller's posture target.
 
 On a floor of slope a (``scene.floor_slope_deg``, the plane z = x tan a
 through the origin) the same IK turns each sole by -a about the world y axis
-about its own centre and puts that centre on the plane: the ankles pitch by
+about its own centre and lifts that centre by x tan a, onto the plane: the ankles pitch by
 the slope and the waist stays upright above the same point, so that the CoM's
 vertical stays over the soles (a static equilibrium when the feet's friction
 is at least tan a).
@@ -66,8 +66,10 @@ def stance_qpos(
         p = np.array(d.site_xpos[sid])
         if feet_width is not None:
             p[1] = side * 0.5 * feet_width
-        p[2] = p[0] * tan_a
-        rot = tilt @ np.array(d.site_xmat[sid]).reshape(3, 3)
+        rot = np.array(d.site_xmat[sid]).reshape(3, 3)
+        if floor_slope_deg != 0.0:  # on the plane, as far below it as the keyframe's sole
+            p[2] += p[0] * tan_a
+            rot = tilt @ rot
         task = mink.FrameTask(site, "site", position_cost=1e3, orientation_cost=1e3)
         task.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(rot), p))
         sole_tasks[site] = task

@@ -34,11 +34,11 @@ from balance_sim.statuses import STATUSES, worst
 __all__ = [
     "FLAT_TILT_DEG",
     "IMPACT_FACTOR",
-    "MarginFigures",
     "LOST_CONTACT_S",
     "STATUSES",
     "SUSTAIN_S",
     "WIPE_SETTLE_S",
+    "MarginFigures",
     "PushFigures",
     "WipeFigures",
     "baseline_limit",

@@ -81,3 +81,38 @@ def test_the_hand_is_prescribed_or_slides_against_its_velocity():
     np.testing.assert_allclose(sliding.sliding_direction, [0.0, -1.0, 0.0])
     slow = Slide(velocity=np.array([0.0, 0.005, 0.0]), friction=0.25, min_speed=0.01)
     assert cs.hand("r_palm", state, 30.0, slow).mode is ContactMode.PRESCRIBED
+
+
+def _sloped_state(slope_deg, right=(0.0, -0.08), left=(0.0, 0.08)):
+    """Both soles flat on the plane z = x tan a (rising towards +x), heading +x."""
+    a = np.radians(slope_deg)
+    sole = Rotation.from_euler("y", -a).as_matrix()
+    frame = SimpleNamespace
+    return SimpleNamespace(
+        frames={
+            site: frame(position=np.array([x, y, x * np.tan(a)]), rotation=sole)
+            for site, (x, y) in (("r_sole", right), ("l_sole", left))
+        }
+    )
+
+
+def test_on_a_slope_the_soles_lie_on_the_sloped_floor():
+    cs = ContactSet(FEET, {"r_palm": PALM})
+    cs.reset(_sloped_state(10.0))
+    a = np.radians(10.0)
+    # the right sole observed 3 cm ahead: its contact is on the plane, 3 tan(a) cm up
+    right, left = cs.feet(_sloped_state(10.0, right=(0.03, -0.08)))
+    np.testing.assert_allclose(right.position, [0.03, -0.08, 0.03 * np.tan(a)], atol=1e-12)
+    for c in (right, left):
+        np.testing.assert_allclose(c.rotation[:, 2], [-np.sin(a), 0.0, np.cos(a)], atol=1e-12)
+        np.testing.assert_allclose(c.rotation[:, 0], [np.cos(a), 0.0, np.sin(a)], atol=1e-12)
+
+
+def test_a_floor_within_two_degrees_of_level_is_level():
+    cs = ContactSet(FEET, {"r_palm": PALM})
+    cs.reset(_sloped_state(1.9))
+    right, _ = cs.feet(_sloped_state(1.9))
+    np.testing.assert_allclose(right.rotation[:, 2], [0.0, 0.0, 1.0], atol=1e-15)
+    cs.reset(_sloped_state(2.1))
+    right, _ = cs.feet(_sloped_state(2.1))
+    assert np.degrees(np.arccos(right.rotation[2, 2])) == pytest.approx(2.1, abs=1e-9)

@@ -1,6 +1,7 @@
 """Initial stance with the feet apart."""
 
 import mujoco
+import numpy as np
 import pytest
 
 from balance_sim.control.stance import stance_qpos
@@ -37,3 +38,23 @@ def test_soles_are_flat_on_the_floor_and_apart(model):
 def test_out_of_reach_names_the_field(model):
     with pytest.raises(InputError, match=r"stance\.feet_width"):
         stance_qpos(model, HRP4, 1.5, iterations=50)
+
+
+@pytest.mark.parametrize("slope", [10.0, -10.0])
+def test_on_a_slope_the_soles_lie_flat_on_it_the_waist_upright(model, slope):
+    d = mujoco.MjData(model)
+    d.qpos[:] = stance_qpos(model, HRP4, None, slope)
+    mujoco.mj_forward(model, d)
+    a = np.radians(slope)
+    for s in ("r_sole", "l_sole"):
+        i = mjcf.site_id(model, s)
+        x, _, z = d.site_xpos[i]
+        assert z == pytest.approx(x * np.tan(a), abs=1e-4)  # on z = x tan a (keyframe: -40 um)
+        normal = d.site_xmat[i].reshape(3, 3)[:, 2]
+        np.testing.assert_allclose(normal, [-np.sin(a), 0.0, np.cos(a)], atol=1e-6)
+    base = mjcf.body_id(model, HRP4.base_body)
+    assert d.xmat[base].reshape(3, 3)[2, 2] == pytest.approx(1.0, abs=1e-6)
+    # within the joint ranges (the IK's limits)
+    lo, hi = model.jnt_range[1:, 0], model.jnt_range[1:, 1]
+    q = d.qpos[7:]
+    assert np.all(q >= lo - 1e-9) and np.all(q <= hi + 1e-9)

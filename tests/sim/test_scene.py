@@ -72,3 +72,20 @@ def test_bad_settings_name_the_field(cfg, field):
     with pytest.raises(InputError) as err:
         build_model(HRP4, cfg)
     assert str(err.value).startswith(f"'{field}': must be a number in [")
+
+
+@pytest.mark.parametrize("slope", [10.0, -7.5])
+def test_the_floor_slope_turns_the_floor_about_y(slope):
+    model = build_model(HRP4, SceneConfig(floor_slope_deg=slope))
+    d = mujoco.MjData(model)
+    mujoco.mj_forward(model, d)
+    g = mjcf.geom_id(model, "floor")
+    a = np.radians(slope)
+    normal = d.geom_xmat[g].reshape(3, 3)[:, 2]
+    np.testing.assert_allclose(normal, [-np.sin(a), 0.0, np.cos(a)], atol=1e-12)
+    np.testing.assert_allclose(d.geom_xpos[g], 0.0, atol=1e-15)
+
+
+def test_a_slope_out_of_range_is_named():
+    with pytest.raises(InputError, match=r"must be a number in \[-15, 15\], got 20"):
+        build_model(HRP4, SceneConfig(floor_slope_deg=20.0))

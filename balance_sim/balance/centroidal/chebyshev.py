@@ -64,7 +64,8 @@ def adjustment(problem: CentroidalProblem) -> Array | None:
     nz = problem.n - 2
     weights = np.zeros(nz)
     fixed = [
-        (c, sl) for c, sl in zip(problem.contacts, problem.slices, strict=True)
+        (c, sl)
+        for c, sl in zip(problem.contacts, problem.slices, strict=True)
         if c.mode is ContactMode.FIXED
     ]
     if not fixed:

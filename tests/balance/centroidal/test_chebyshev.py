@@ -1,4 +1,4 @@
-"""The Chebyshev objective: the largest ball of balanced CoM positions, against geometry and an LP."""
+"""The Chebyshev objective: the largest ball of balanced CoM positions, against geometry, an LP."""
 
 from __future__ import annotations
 
@@ -134,8 +134,15 @@ def test_the_sign_slip_drives_the_radius_to_zero():
 
 def test_no_fixed_contact_holds_the_radius_at_zero():
     sliding = Contact.from_normal(
-        "foot", [0, 0, 0], [0, 0, 1], [1, 0, 0], 0.12, 0.065, 0.5,
-        mode=ContactMode.PRESCRIBED, normal_force=MASS * 9.81,
+        "foot",
+        [0, 0, 0],
+        [0, 0, 1],
+        [1, 0, 0],
+        0.12,
+        0.065,
+        0.5,
+        mode=ContactMode.PRESCRIBED,
+        normal_force=MASS * 9.81,
     )
     r = CentroidalQP(MASS, chebyshev=True).solve_contacts([sliding], (0.0, 0.0))
     assert r.ok
