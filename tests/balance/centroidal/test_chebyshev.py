@@ -12,6 +12,7 @@ from scipy.optimize import linprog
 from balance_sim.balance.centroidal import CentroidalQP, backends
 from balance_sim.balance.centroidal.chebyshev import adjustment
 from balance_sim.balance.contact import Contact, ContactMode
+from balance_sim.balance.polygon import signed_margin
 from balance_sim.balance.stance import load_stance
 from balance_sim.balance.support_area import support_area
 from balance_sim.exceptions import InputError
@@ -107,7 +108,7 @@ def test_with_the_default_com_weight_the_com_stays_and_the_radius_is_largest_the
     gamma = r.solution.x[-2:]
     assert r.radius == pytest.approx(_lp_radius(r.problem, gamma), abs=1e-7)
     # the ball is inside the region: the CoM's distance to its boundary is larger
-    assert r.radius <= area.chebyshev_radius() + 1e-9
+    assert 0.0 < r.radius <= signed_margin(area.vertices, r.com[:2]) + 1e-9
 
 
 def test_the_adjustment_keeps_newton_euler():
