@@ -54,7 +54,11 @@ def test_on_a_slope_the_soles_lie_flat_on_it_the_waist_upright(model, slope):
         np.testing.assert_allclose(normal, [-np.sin(a), 0.0, np.cos(a)], atol=1e-6)
     base = mjcf.body_id(model, HRP4.base_body)
     assert d.xmat[base].reshape(3, 3)[2, 2] == pytest.approx(1.0, abs=1e-6)
-    # within the joint ranges (the IK's limits)
+    # within the joint ranges (the IK's limits); the ankles more than 20 deg inside
     lo, hi = model.jnt_range[1:, 0], model.jnt_range[1:, 1]
     q = d.qpos[7:]
     assert np.all(q >= lo - 1e-9) and np.all(q <= hi + 1e-9)
+    for name in ("R_ANKLE_P", "L_ANKLE_P"):
+        j = model.joint(name)
+        angle = d.qpos[j.qposadr[0]]
+        assert min(angle - j.range[0], j.range[1] - angle) > np.radians(20.0)
