@@ -6,12 +6,23 @@ force difference control tracks the split) and the contact wrenches it
 planned, for a desired hand normal force.
 
 - :class:`CentroidalQPStrategy` (the paper): the CoM desired at the centroid
-  (or the Chebyshev centre) of the CoM support area of the current contacts,
-  then the centroidal QP (:mod:`balance_sim.balance.centroidal`) for the CoM
-  and the contact wrenches. A hand force that the robot cannot balance falls
-  back to the largest one it can (:class:`~balance_sim.control.force_limit.
-  ForceLimit`), status ``infeasible``; a CSA or a QP without an answer holds
-  the last plan, status ``infeasible``.
+  of the CoM support area of the current contacts, then the centroidal QP
+  (:mod:`balance_sim.balance.centroidal`) for the CoM and the contact
+  wrenches. With ``com_target = "chebyshev"`` the CoM is desired at the
+  centre of the largest disc in the exact region and the QP also maximises
+  the radius of a ball of balanced CoM positions
+  (:mod:`balance_sim.balance.centroidal.chebyshev`). It reports
+  ``csa_margin_m``, the signed distance of the QP's CoM (before the
+  controller's smoothing) to the boundary of the exact region of the current
+  contacts (> 0 inside, -inf when the region is empty), every tick with the
+  Chebyshev target (its CoM target is that region's centre) and every
+  :data:`MARGIN_TICKS` ticks with the centroid (the exact region is a
+  projection, dearer than the rest of the tick; other ticks: absent), and
+  ``com_radius_m``, the QP's radius (NaN for the centroid). A hand force
+  that the robot cannot balance falls back to the largest one it can
+  (:class:`~balance_sim.control.force_limit.ForceLimit`), status
+  ``infeasible``; a CSA or a QP without an answer holds the last plan, status
+  ``infeasible``.
 - :class:`FixedComStrategy` (the baseline): the CoM held where it started,
   the measured vertical load split evenly between the soles.
 """
@@ -22,11 +33,12 @@ import math
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
+from balance_sim.balance import polygon
 from balance_sim.balance.centroidal import CentroidalQP, QPStatus
 from balance_sim.balance.contact import Contact
 from balance_sim.balance.support_area import SupportArea, support_area
@@ -120,6 +132,11 @@ class FixedComStrategy:
         return ComPlan(self._com0.copy(), {s: 0.5 * total for s in sites}, hand_force=hand_force)
 
 
+#: Ticks between two samples of the CoM's margin in the exact region with
+#: the centroid target (20: 10 Hz at 200 Hz).
+MARGIN_TICKS = 20
+
+
 class CentroidalQPStrategy:
     """The paper's: the CoM at the support area's centre, balanced by the centroidal QP.
 
@@ -127,7 +144,7 @@ class CentroidalQPStrategy:
         mass: Robot mass, kg.
         gravity: Gravity's magnitude, m/s^2.
         config: The controller's settings (``csa_method``, ``com_target``,
-            ``com_reach``, ``qp_com_weight``, ``cop_margin``).
+            ``com_reach``, ``qp_com_weight``, ``qp_radius_weight``, ``cop_margin``).
     """
 
     def __init__(self, mass: float, gravity: float, config: ControllerConfig):
@@ -140,8 +157,9 @@ class CentroidalQPStrategy:
         self._plan = ComPlan(np.zeros(2), {})
         self._last_ok = True
         self._limited = False
-        #: the last support area: (its contacts, the area, its desired CoM)
-        self._memo: tuple[tuple[Contact, ...], SupportArea, Vec] | None = None
+        #: the last support area: (its contacts, the area, its desired CoM, the exact region)
+        self._memo: tuple[tuple[Contact, ...], SupportArea, Vec, SupportArea | None] | None = None
+        self._ticks = 0
 
     def reset(self, state: RobotState, sole_forces: Mapping[str, float]) -> None:
         """Centre the reachable-CoM box (``com_reach``) on the CoM of ``state``."""
@@ -155,6 +173,8 @@ class CentroidalQPStrategy:
             com_height=height,
             com_bounds=self.com_bounds,
             com_weight=self.config.qp_com_weight,
+            chebyshev=self.config.com_target == "chebyshev",
+            radius_weight=self.config.qp_radius_weight,
         )
         probe = CentroidalQP(
             self.mass, gravity=self.gravity, com_height=height, com_bounds=self.com_bounds
@@ -164,6 +184,7 @@ class CentroidalQPStrategy:
         self._last_ok = True
         self._limited = False
         self._memo = None
+        self._ticks = 0
 
     def plan(
         self,
@@ -191,27 +212,43 @@ class CentroidalQPStrategy:
         elif self._limited:
             self._log_limit(telemetry, hand_force, hand_force)
         memo = self._memo
+        cfg = self.config
+        sample = self._ticks % MARGIN_TICKS == 0 or cfg.com_target == "chebyshev"
+        self._ticks += 1
         if memo is not None and _same_objects(memo[0], stance):
-            area, com_des = memo[1], memo[2].copy()  # the very same (frozen) contacts
+            area, com_des, exact = memo[1], memo[2].copy(), memo[3]  # the same (frozen) contacts
+            if exact is None and sample:
+                exact = support_area(stance, self.mass, self.gravity, method="exact")
+                self._memo = (memo[0], area, memo[2], exact)
         else:
-            cfg = self.config
-            try:
-                area = support_area(stance, self.mass, self.gravity, method=cfg.csa_method)
-            except AssumptionError as exc:  # the paper's CSA outside its assumptions
-                return self._hold(telemetry, t0, applied, f"CoM support area: {exc}")
+            exact = (
+                support_area(stance, self.mass, self.gravity, method="exact") if sample else None
+            )
+            if cfg.com_target == "chebyshev":
+                assert exact is not None
+                area = exact
+            else:
+                try:
+                    area = support_area(stance, self.mass, self.gravity, method=cfg.csa_method)
+                except AssumptionError as exc:  # the paper's CSA outside its assumptions
+                    return self._hold(telemetry, t0, applied, f"CoM support area: {exc}")
             if area.is_empty:
+                self._margin(telemetry, exact if sample else None, self._plan.com)
                 return self._hold(telemetry, t0, applied, "CoM support area empty")
             com_des = area.centroid() if cfg.com_target == "centroid" else area.chebyshev_center()
-            self._memo = (tuple(stance), area, com_des.copy())
+            self._memo = (tuple(stance), area, com_des.copy(), exact)
         self._plan.support = area.vertices
         result = self.qp.solve_contacts(stance, com_des)
         telemetry.qp_status = _QP_STATUS_NAME[result.status]
         telemetry.qp_time_us = (time.perf_counter() - t0) * 1e6
+        telemetry.scalars["com_radius_m"] = result.radius
         com_x, com_y = result.com.tolist()[:2]
         if not result.ok or not (math.isfinite(com_x) and math.isfinite(com_y)):
+            self._margin(telemetry, exact if sample else None, self._plan.com)
             return self._held(
                 telemetry, applied, f"centroidal QP {result.status.value}: {result.message}"
             )
+        self._margin(telemetry, exact if sample else None, (com_x, com_y))
         if not self._last_ok:
             telemetry.events.append("centroidal QP solved")
         self._last_ok = True
@@ -226,6 +263,14 @@ class CentroidalQPStrategy:
         )
         plan = self._plan
         return ComPlan(plan.com, plan.sole_forces, plan.wrenches, plan.support, applied, status)
+
+    @staticmethod
+    def _margin(telemetry: Telemetry, exact: SupportArea | None, com: Any) -> None:
+        """Report ``csa_margin_m`` of ``com`` in ``exact`` (-inf: empty; nothing without it)."""
+        if exact is None:
+            return
+        margin = polygon.signed_margin(exact.vertices, com) if not exact.is_empty else -math.inf
+        telemetry.scalars["csa_margin_m"] = margin
 
     def _hold(self, telemetry: Telemetry, t0: float, applied: float, message: str) -> ComPlan:
         """Report a CSA without an answer, then hold the last plan."""

@@ -2,9 +2,11 @@
 
 - :mod:`~balance_sim.metrics.push`: the push-wall figures and the statics' predictions;
 - :mod:`~balance_sim.metrics.wipe`: the wiping figures;
+- :mod:`~balance_sim.metrics.margin`: the CoM's margin in the exact region;
 - :mod:`~balance_sim.metrics.run`: a run's metrics.json, status and success criteria.
 """
 
+from balance_sim.metrics.margin import MarginFigures, margin_figures
 from balance_sim.metrics.push import (
     FLAT_TILT_DEG,
     SUSTAIN_S,
@@ -36,6 +38,7 @@ __all__ = [
     "STATUSES",
     "SUSTAIN_S",
     "WIPE_SETTLE_S",
+    "MarginFigures",
     "PushFigures",
     "WipeFigures",
     "baseline_limit",
@@ -45,6 +48,7 @@ __all__ = [
     "incomplete_note",
     "library_versions",
     "lost_contact",
+    "margin_figures",
     "max_sustained",
     "pearson",
     "predicted_com_shift",

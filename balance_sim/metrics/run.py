@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from balance_sim.logging.series import RunSeries, state_sha256
 from balance_sim.metrics.force_loop import force_loop_figures
+from balance_sim.metrics.margin import margin_figures
 from balance_sim.metrics.push import (
     SUSTAIN_S,
     baseline_limit,
@@ -191,6 +192,8 @@ def run_metrics(
     out.update(dataclasses.asdict(loop))
     if sc.wipe is not None:
         out.update(_wipe_metrics(s, sc.scene.wall_friction))
+    if "ctl/csa_margin_m" in s:  # the centroidal QP's CoM in the exact region
+        out.update(dataclasses.asdict(margin_figures(s.t, s["ctl/csa_margin_m"])))
     if "ctl/force_limit_N" in s:  # an infeasible target: the force the controller fell back to
         limit = np.asarray(s["ctl/force_limit_N"], dtype=float)
         capped = np.isfinite(limit)

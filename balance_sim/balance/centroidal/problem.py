@@ -108,6 +108,10 @@ class CentroidalProblem:
         com_des: Desired CoM (x, y), m.
         infeasible_reason: Why the problem has no solution before any solve
             (a prescribed normal force outside its bounds), or None.
+        radius_column: Index of rho = m g r, the Chebyshev radius scaled to
+            a moment (N m), in a problem of :mod:`.chebyshev`; None otherwise.
+        layout: What problems of the same rows share (C itself when None):
+            the base problem's C for a problem of :mod:`.chebyshev`.
     """
 
     P: Array
@@ -125,6 +129,13 @@ class CentroidalProblem:
     settings: CentroidalSettings
     com_des: Array
     infeasible_reason: str | None = None
+    radius_column: int | None = None
+    layout: object = None
+
+    @property
+    def layout_key(self) -> object:
+        """The object that problems of the same rows share (an active set's indices hold)."""
+        return self.C if self.layout is None else self.layout
 
     @property
     def n(self) -> int:
@@ -141,6 +152,12 @@ class CentroidalProblem:
         gx, gy = np.asarray(x)[-2:].tolist()
         mg = self.settings.weight
         return np.array((gx / mg, gy / mg, self.settings.com_height))
+
+    def radius(self, x: ArrayLike) -> float:
+        """Return the Chebyshev radius r of a point x, m (NaN without a radius variable)."""
+        if self.radius_column is None:
+            return math.nan
+        return float(np.asarray(x)[self.radius_column]) / self.settings.weight
 
     def wrenches(self, x: ArrayLike) -> dict[str, Wrench]:
         """Return each contact's world wrench about its contact point at a point x."""
