@@ -25,32 +25,48 @@ class StrictModel(BaseModel):
 
 
 class ComGains(StrictModel):
-    """CoM task and the smoothing of its reference.
+    """The CoM task: the paper's second-order behaviour, tracked by the IK.
+
+    The centroidal QP's CoM ``u`` drives a second-order reference
+    ``x'' = K (u - x) + D (u' - x')`` with ``D = 2 zeta sqrt(K)``
+    (:class:`~balance_sim.control.filters.ComReference`), as mc_rtc's CoMTask
+    drives its model's CoM; the whole-body IK, run on the observed robot,
+    tracks ``x`` with ``x'`` fed forward (an integral loop of rate
+    ``ik_rate``), as the servos track mc_rtc's model.
 
     Attributes:
-        weight: mink cost of the CoM task, 1/m. 100: the CoM dominates posture
-            (cost 1/rad scale) and yields only to the feet.
-        stiffness: First-order rate of the CoM task, 1/s. The IK runs on the
-            observed robot (see whole_body), so this is the rate of the
-            integral loop that moves the real CoM onto the target. 2.5 /s:
-            the error decays with a 0.4 s time constant, slower than the
-            authors' second-order stiffness 60 (sqrt(60) = 7.7 /s) and well
-            below the body's servo bandwidth (tens of rad/s).
-        max_speed: Slew-rate limit of the CoM reference, m/s. A ramp of 60 N
-            over 3 s asks for about 0.06 m/s; 0.1 leaves margin, and a target
-            that jumps (an infeasible tick, a switch of mode) is spread over
-            time instead of making the robot hop.
-        filter_time: Time constant of the first-order filter after the slew
-            limit, s. 0.5: the IK cannot foresee how the real body lags a
-            CoM that starts moving, and that mismatch drags the palm off the
-            wall and back after contact; the price is a lag of v * 0.5 s
-            during a ramp (3 cm at 60 N over 3 s).
+        weight: mink cost of the CoM task, 1/m (a cost c weighs the squared
+            error by c^2, mc_rtc's weight). 100: the CoM dominates posture
+            (cost 1/rad scale) and yields only to the feet and the palm's
+            position axes.
+        stiffness: K, 1/s^2: the authors' 60 (their CoMTask's stiffness).
+        damping_ratio: zeta: 1, critically damped (mc_rtc's default damping
+            2 sqrt(K)): a step of ``u`` is followed without overshoot.
+        max_speed: Limit of each component of the QP CoM's velocity ``u'``
+            fed forward (mc_rtc's ``refVel``), m/s; 0: none. Without it the
+            reference lags a ramp of ``u`` by D / K = 0.26 s, and the CoM
+            at one force differs between the force's rise and its fall by
+            twice that lag times the CoM's speed (3 cm in push_wall,
+            ``com_hysteresis_m``). 0.1: a ramp of 60 N over 3 s moves ``u``
+            at 0.06 m/s; a jump of ``u`` (a new plan) is fed at most 0.1 m/s
+            for one tick.
+        feed_time: Time constant of the low-pass of the fed-forward
+            velocity, s. The force profile's ramps have corners, where the
+            fed-forward velocity would step and the CoM's acceleration m a
+            load the palm; 0.3.
+        ik_rate: Rate of the IK's integral loop that moves the real CoM onto
+            the reference, 1/s: its error decays with a 0.4 s time
+            constant, below the body's servo bandwidth (tens of rad/s); the
+            reference's velocity is fed forward, so a moving reference is
+            tracked without the lag v / rate.
     """
 
     weight: float = Field(default=100.0, gt=0.0, le=1e5, allow_inf_nan=False)
-    stiffness: float = Field(default=2.5, gt=0.0, le=200.0, allow_inf_nan=False)
-    max_speed: float = Field(default=0.1, gt=0.0, le=1.0, allow_inf_nan=False)
-    filter_time: float = Field(default=0.5, ge=0.0, le=2.0, allow_inf_nan=False)
+    stiffness: float = Field(default=60.0, gt=0.0, le=400.0, allow_inf_nan=False)
+    damping_ratio: float = Field(default=1.0, ge=0.5, le=5.0, allow_inf_nan=False)
+    max_speed: float = Field(default=0.1, ge=0.0, le=1.0, allow_inf_nan=False)
+    feed_time: float = Field(default=0.3, ge=0.0, le=2.0, allow_inf_nan=False)
+    ik_rate: float = Field(default=2.5, gt=0.0, le=200.0, allow_inf_nan=False)
 
 
 class PostureGains(StrictModel):

@@ -10,7 +10,8 @@ Every tick (``dt`` = the control period):
 4. the CoM strategy gives the CoM target and the soles' vertical split for
    that force (:mod:`balance_sim.control.com_strategy`: the centroidal QP, or
    the fixed-CoM baseline), possibly lowering an infeasible force;
-5. the CoM target is smoothed (:class:`~balance_sim.control.filters.ComSmoother`);
+5. the QP's CoM drives the CoM task's second-order reference
+   (:class:`~balance_sim.control.filters.ComReference`);
    foot force difference control turns the split into the soles' vertical
    velocities (:mod:`balance_sim.control.foot_force`); the hand gives the
    palm's command;
@@ -34,7 +35,7 @@ import numpy as np
 
 from balance_sim.control.com_strategy import ComStrategy
 from balance_sim.control.contact_set import ContactSet
-from balance_sim.control.filters import ComSmoother
+from balance_sim.control.filters import ComReference
 from balance_sim.control.foot_force import FootForceDifference
 from balance_sim.control.hand import Hand
 from balance_sim.control.interface import ControllerStatus, ControlOutput, Telemetry
@@ -109,7 +110,9 @@ class PushWallController:
             ff.admittance, ff.damping, ff.max_offset, ff.max_speed
         )
         com = self.config.com
-        self.com_smoother = ComSmoother(com.max_speed, com.filter_time, self.dt)
+        self.com_reference = ComReference(
+            com.stiffness, com.damping_ratio, com.max_speed, com.feed_time, self.dt
+        )
         self._last_q = self._initial_q.copy()
         self._t0 = 0.0
         self._com_z = 0.0
@@ -126,7 +129,7 @@ class PushWallController:
         self._t0 = float(measurements.t)
         com0 = np.array(state.com, dtype=float)
         self._com_z = com0[2]
-        self.com_smoother.reset(com0[:2])
+        self.com_reference.reset(com0[:2])
         # the soles hold their poses; foot force difference control sets
         # their vertical velocity each tick
         self._feet_cmds = {}
@@ -198,10 +201,9 @@ class PushWallController:
             self._f_reached += self.dt / (FORCE_REACHED_TIME + self.dt) * (f_n - self._f_reached)
         if not verdict.trusted and status is ControllerStatus.OK:
             status = ControllerStatus.SENSOR_FAULT
-        prev_x, prev_y = self.com_smoother.value.tolist()
-        com_x, com_y = self.com_smoother.update(plan.com).tolist()
+        com_x, com_y = self.com_reference.update(plan.com).tolist()
         com_target = np.array([com_x, com_y, self._com_z])
-        com_velocity = np.array([(com_x - prev_x) / self.dt, (com_y - prev_y) / self.dt, 0.0])
+        com_velocity = np.array([*self.com_reference.velocity.tolist(), 0.0])
         f_l, f_r = verdict.sole_fz[_LEFT], verdict.sole_fz[_RIGHT]
         held = not verdict.feet_trusted  # a faulty foot sensor: the law holds its offset
         des_l, des_r = plan.sole_forces[_LEFT], plan.sole_forces[_RIGHT]

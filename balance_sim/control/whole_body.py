@@ -90,7 +90,7 @@ class WholeBodyIK:
         self.configuration = mink.Configuration(model)
         self.data = self.configuration.data
         c = config
-        self.com_task = mink.ComTask(cost=c.com.weight, gain=task_gain(c.com.stiffness, dt))
+        self.com_task = mink.ComTask(cost=c.com.weight, gain=task_gain(c.com.ik_rate, dt))
         posture_cost = np.full(model.nv, c.posture.weight)
         jidx = mjcf.joint_index(model, robot)
         (free_palm,) = (p for p in PALMS if p != palm_site)
