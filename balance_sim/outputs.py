@@ -198,6 +198,7 @@ def write_plots(stage: Path, scenario: Scenario, result: RunResult) -> None:
             measured=s["com_est"][:, i],
             ground_truth=s["com_gt"][:, i],
             target=s["com_target"][:, i],
+            qp_target=s[f"ctl/com_raw_{axis}"] if f"ctl/com_raw_{axis}" in s else None,
             force=measured,
             phases=phases,
             axis=axis,

@@ -44,9 +44,14 @@ def test_statics_predictions():
 def test_push_figures_on_a_synthetic_run():
     t = np.arange(0.0, 10.0, 0.005)
     target = np.interp(t, [0, 2, 5, 8, 9, 10], [0, 0, 60, 60, 0, 0])
-    measured = target + 0.5
+    hold = target == 60.0
+    ramps = (target > 0) & ~hold
+    # the error differs by phase: 3 N on the ramps, +-0.5 N (an even count) in the hold
+    measured = target + np.where(ramps, 3.0, 0.0)
+    idx = np.flatnonzero(hold)[: 2 * (np.count_nonzero(hold) // 2)]
+    measured[idx] += np.where(np.arange(len(idx)) % 2 == 0, 0.5, -0.5)
     com_gt = np.zeros((len(t), 3))
-    com_gt[:, 0] = 0.02 + target / 60.0 * 0.15
+    com_gt[:, 0] = 0.02 + measured / 60.0 * 0.15
     com_est = com_gt + np.array([0.003, 0.0, 0.0])
     fig = metrics.push_figures(
         t,
@@ -54,19 +59,72 @@ def test_push_figures_on_a_synthetic_run():
         measured,
         com_gt,
         com_est,
-        tilt_deg=np.full_like(t, 0.2),
+        tilt_deg=np.where(measured > 50.0, 2.0, 0.2),  # tilted above 50 N
         slip_m=np.full_like(t, 1e-4),
         tick_us=np.full_like(t, 500.0),
         qp_us=np.full_like(t, 80.0),
         peak=60.0,
     )
-    assert fig.hold_force_mean_N == pytest.approx(60.5)
-    assert fig.hold_force_rmse_N == pytest.approx(0.5)
-    assert fig.com_shift_at_target_m == pytest.approx(0.15)
-    assert fig.com_force_correlation == pytest.approx(1.0)
+    n_odd = np.count_nonzero(hold) - len(idx)  # a hold tick left without error
+    assert fig.hold_force_mean_N == pytest.approx(60.0, abs=1e-12)
+    assert fig.hold_force_rmse_N == pytest.approx(
+        0.5 * np.sqrt(len(idx) / (len(idx) + n_odd)), rel=1e-12
+    )
+    assert fig.com_shift_at_target_m == pytest.approx(0.15, abs=1e-12)
+    assert fig.com_force_correlation == pytest.approx(1.0, abs=1e-12)
     assert fig.observer_com_error_max_m == pytest.approx(0.003)
-    assert fig.max_sustained_force_N == pytest.approx(60.5)
+    # flat below 50 N: the best window ends there on the 20 N/s ramp, 3 N above target
+    assert fig.max_sustained_force_N == pytest.approx(50.0 - 10.0, abs=0.11)
+    assert 50.0 - 0.1 - 1e-9 <= fig.max_flat_footed_force_N <= 50.0  # one tick: 0.1 N
     assert fig.tick_us_median == 500.0
+
+
+def test_the_flat_foot_bound_is_one_degree():
+    t = np.arange(0.0, 3.0, 0.005)
+    force = np.full_like(t, 40.0)
+    assert metrics.FLAT_TILT_DEG == 1.0
+    tilt = np.full_like(t, 0.999)
+    fig = _figures(t, force, tilt)
+    assert fig.max_sustained_force_N == 40.0
+    fig = _figures(t, force, np.full_like(t, 1.0))  # at the bound: not flat
+    assert fig.max_sustained_force_N == 0.0 and fig.max_flat_footed_force_N == 0.0
+    assert _figures(t, force, np.full_like(t, 3.0)).max_sustained_tilt_only_N == 0.0
+
+
+def test_a_cop_counts_as_inside_only_its_margin_inside_the_sole():
+    assert metrics.COP_MARGIN_M == 0.003
+    centre = np.array([0.1, -0.2])
+    # x: the heel edge at 0.1 - 0.12; y: the side at -0.2 + 0.069
+    cop = np.array(
+        [
+            [0.1 - 0.12 + 0.0031, -0.2],  # 3.1 mm inside the heel edge
+            [0.1 - 0.12 + 0.0029, -0.2],  # 2.9 mm
+            [0.1 + 0.12 - 0.0029, -0.2],  # 2.9 mm inside the toe edge
+            [0.1, -0.2 + 0.069 - 0.0031],  # 3.1 mm inside the side
+            [0.1, -0.2 + 0.069 - 0.0029],
+            [np.nan, np.nan],  # unloaded
+        ]
+    )
+    got = metrics.cop_inside(cop, centre, 0.12, 0.069)
+    assert got.tolist() == [True, False, False, True, False, False]
+
+
+def _figures(t, force, tilt, cop_ok=None):
+    return metrics.push_figures(
+        t, force, force, np.zeros((len(t), 3)), np.zeros((len(t), 3)), tilt,
+        np.zeros_like(t), np.zeros_like(t), np.zeros_like(t), peak=40.0, cop_ok=cop_ok,
+    )  # fmt: skip
+
+
+def test_the_cop_criterion_removes_ticks_from_the_flat_footed_figures():
+    t = np.arange(0.0, 3.0, 0.005)
+    force = np.full_like(t, 40.0)
+    level = np.full_like(t, 0.1)
+    on_edge = t >= 1.0  # the CoP on an edge from 1 s
+    fig = _figures(t, force, level, cop_ok=~on_edge)
+    assert fig.max_sustained_force_N == 40.0  # held flat-footed from 0 to 1 s
+    fig = _figures(t, force, level, cop_ok=np.zeros(len(t), dtype=bool))
+    assert fig.max_sustained_force_N == 0.0 and fig.max_sustained_tilt_only_N == 40.0
 
 
 def test_check_success_reports_each_failure():

@@ -191,6 +191,7 @@ def plot_com(
     measured: ArrayLike | None = None,
     ground_truth: ArrayLike | None = None,
     target: ArrayLike | None = None,
+    qp_target: ArrayLike | None = None,
     force: ArrayLike | None = None,
     phases: Sequence[Phase] = (),
     scenario: str | None = None,
@@ -204,7 +205,8 @@ def plot_com(
         t: Times, s, shape (n,).
         measured: The observer's CoM coordinate, m, shape (n,).
         ground_truth: The simulator's CoM coordinate, m, shape (n,).
-        target: The controller's CoM target, m, shape (n,).
+        target: The CoM task's reference the IK tracks, m, shape (n,).
+        qp_target: The centroidal QP's raw CoM, m, shape (n,).
         force: Hand normal force, N, shape (n,), on the right axis.
         phases: Stretches to shade and name.
         scenario: Scenario name, for the title.
@@ -216,7 +218,8 @@ def plot_com(
     curves = [
         ("ground truth", _optional("ground_truth", ground_truth, n), COLORS["ground_truth"], "-"),
         ("observer", _optional("measured", measured, n), COLORS["measured"], "-"),
-        ("target", _optional("target", target, n), COLORS["target"], "--"),
+        ("reference", _optional("target", target, n), COLORS["target"], "--"),
+        ("QP target", _optional("qp_target", qp_target, n), COLORS["target"], ":"),
     ]
     fig, ax = _figure((8.0, 4.0))
     _shade(ax, phases)

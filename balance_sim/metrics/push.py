@@ -18,6 +18,12 @@ FloatArray = NDArray[np.float64]
 
 #: A sole counts as flat while it tilts less than this, deg (the acceptance's bound).
 FLAT_TILT_DEG = 1.0
+#: A sole stands flat-footed only while its centre of pressure stays this far
+#: inside its rectangle, m. A rigid sole's CoP reaches an edge exactly when the
+#: contacts away from that edge unload, so this is "all its corners loaded",
+#: read from the sole's force sensor (its wrench is recorded, its corners' forces
+#: are not); 3 mm is a few times the CoP's ripple in a flat-footed hold.
+COP_MARGIN_M = 0.003
 #: How long a force must be held to count as sustained, s.
 SUSTAIN_S = 0.5
 
@@ -66,6 +72,36 @@ def max_sustained(
     return max(best, 0.0)
 
 
+def max_flat(force: FloatArray, flat: NDArray[np.bool_]) -> float:
+    """Return the largest measured force at a tick where the soles stand flat, N (0: none)."""
+    f = force[flat & np.isfinite(force)]
+    return max(float(np.max(f)), 0.0) if len(f) else 0.0
+
+
+def cop_inside(
+    cop: FloatArray,
+    centre: FloatArray,
+    half_length: float,
+    half_width: float,
+    margin: float = COP_MARGIN_M,
+) -> NDArray[np.bool_]:
+    """Return the ticks where a sole's CoP lies at least ``margin`` inside its rectangle.
+
+    Args:
+        cop: The CoP (x, y), world, (n, 2), m; NaN where the sole is unloaded
+            (then False).
+        centre: The sole's centre (x, y), world, m (its x axis along world x).
+        half_length: Half size along x, m.
+        half_width: Half size along y, m.
+        margin: m.
+    """
+    rel = np.asarray(cop, dtype=float)[:, :2] - np.asarray(centre, dtype=float)[:2]
+    with np.errstate(invalid="ignore"):
+        return (np.abs(rel[:, 0]) <= half_length - margin) & (
+            np.abs(rel[:, 1]) <= half_width - margin
+        )
+
+
 def pearson(x: FloatArray, y: FloatArray) -> float:
     """Return the Pearson correlation of two signals (NaN rows dropped)."""
     ok = np.isfinite(x) & np.isfinite(y)
@@ -93,11 +129,13 @@ def predicted_com_shift(mass: float, gravity: float, force: float, hand_height: 
 
 @dataclass(frozen=True)
 class PushFigures:
-    """The push-wall figures computed from the series."""
+    """The push-wall figures computed from the series (see :func:`push_figures`)."""
 
     hold_force_mean_N: float
     hold_force_rmse_N: float
     max_sustained_force_N: float
+    max_flat_footed_force_N: float
+    max_sustained_tilt_only_N: float
     com_shift_at_target_m: float
     com_force_correlation: float
     max_foot_tilt_deg: float
@@ -119,6 +157,7 @@ def push_figures(
     qp_us: FloatArray,
     peak: float,
     settle_s: float = 0.5,
+    cop_ok: NDArray[np.bool_] | None = None,
 ) -> PushFigures:
     """Compute the push-wall figures.
 
@@ -134,10 +173,20 @@ def push_figures(
         qp_us: QP time, us (0 or NaN where no QP runs).
         peak: The force profile's peak, N.
         settle_s: Initial settling excluded from tilt/slip/observer figures, s.
+        cop_ok: Whether both soles' CoPs were inside their margins
+            (:func:`cop_inside`) at each tick; None: not known. A force
+            counts as sustained only flat-footed: the soles tilted less than
+            :data:`FLAT_TILT_DEG` and, when known, ``cop_ok``; the force held
+            with the tilt bound alone (a baseline resting on its heel edges
+            included) is ``max_sustained_tilt_only_N``; the largest force
+            at a flat-footed tick, held or not, ``max_flat_footed_force_N``
+            (statics' m g d / h minus the margin's share, for a quasi-static
+            push).
     """
     hold = hold_mask(target, peak) if peak > 0 else np.zeros(len(t), dtype=bool)
     mean, rmse = force_tracking(measured, target, hold)
-    flat = tilt_deg < FLAT_TILT_DEG
+    level = tilt_deg < FLAT_TILT_DEG
+    flat = level if cop_ok is None else level & cop_ok
     sustained = max_sustained(t, measured, flat)
     # CoM shift: hold mean minus the mean over the last 0.5 s before the ramp starts
     started = np.nonzero(target > 0)[0]
@@ -163,6 +212,8 @@ def push_figures(
         hold_force_mean_N=mean,
         hold_force_rmse_N=rmse,
         max_sustained_force_N=sustained,
+        max_flat_footed_force_N=max_flat(measured, flat),
+        max_sustained_tilt_only_N=max_sustained(t, measured, level),
         com_shift_at_target_m=shift,
         com_force_correlation=pearson(com_gt[:, 0] - com_gt[0, 0], measured),
         max_foot_tilt_deg=_max(tilt_deg),

@@ -17,14 +17,16 @@ import numpy as np
 from numpy.typing import NDArray
 
 from balance_sim.logging.series import RunSeries, state_sha256
+from balance_sim.metrics.com import com_hysteresis, com_lag, ramp_mask
 from balance_sim.metrics.push import (
     SUSTAIN_S,
     baseline_limit,
+    cop_inside,
     predicted_com_shift,
     push_figures,
 )
 from balance_sim.metrics.wipe import wipe_figures
-from balance_sim.robot.description import PALMS
+from balance_sim.robot.description import PALMS, SOLES
 from balance_sim.statuses import worst
 
 if TYPE_CHECKING:
@@ -133,6 +135,7 @@ def run_metrics(
     heel = min(float(soles[c.site][0]) - c.half_length for c in feet) if feet else math.nan
     d = float(s["com_gt"][0, 0] - heel)
     peak = sc.force.target
+    cop_ok = _soles_flat(s, feet, soles)
     fig = push_figures(
         s.t,
         s["hand_force_target"],
@@ -144,6 +147,7 @@ def run_metrics(
         s["tick_us"],
         s["qp_us"],
         peak=peak,
+        cop_ok=cop_ok,
     )
     # h: the palm's height above the soles while it pushes (ground truth), or
     # the scenario's design value when the hand never pushed
@@ -169,6 +173,7 @@ def run_metrics(
         "com_shift_ratio": fig.com_shift_at_target_m / predicted_shift
         if predicted_shift > 0
         else float("nan"),
+        **_com_following(s, peak),
         "realtime_factor": duration / wall_s if wall_s > 0 else math.nan,
         "mass_kg": mass,
         "heel_distance_m": d,
@@ -201,6 +206,36 @@ def run_metrics(
             if isinstance(v, float) and not math.isfinite(v)
         }
     return out
+
+
+def _soles_flat(
+    s: RunSeries, feet: list[Any], soles: dict[str, FloatArray]
+) -> NDArray[np.bool_] | None:
+    """Return whether every sole's CoP is inside its margin at each tick (None: no CoP columns)."""
+    prefix = dict(zip(SOLES, ("rf", "lf"), strict=True))  # the recording's column prefixes
+    cols = [(c, f"{prefix.get(c.site, '')}_cop") for c in feet]
+    if not cols or any(name not in s for _, name in cols):
+        return None
+    ok = np.ones(len(s), dtype=bool)
+    for c, name in cols:
+        ok &= cop_inside(np.asarray(s[name]), soles[c.site], c.half_length, c.half_width)
+    return ok
+
+
+def _com_following(s: RunSeries, peak: float) -> dict[str, float]:
+    """Return com_lag_s and com_hysteresis_m (:mod:`balance_sim.metrics.com`), NaN without a QP."""
+    if "ctl/com_raw_x" not in s or len(s) < 2:
+        return {"com_lag_s": math.nan, "com_hysteresis_m": math.nan}
+    t, target = s.t, np.asarray(s["hand_force_target"])
+    com = np.asarray(s["com_gt"])
+    raw = np.column_stack([s["ctl/com_raw_x"], s["ctl/com_raw_y"]])
+    lag = com_lag(t, com[:, :2], raw, ramp_mask(target))
+    started = np.flatnonzero(target > 0)
+    rest_x = float(com[0, 0])
+    if len(started):
+        rest = (t < t[started[0]]) & (t >= t[started[0]] - 0.5)
+        rest_x = float(np.mean(com[rest, 0])) if np.any(rest) else rest_x
+    return {"com_lag_s": lag, "com_hysteresis_m": com_hysteresis(target, com[:, 0] - rest_x, peak)}
 
 
 #: metrics.json key -> the distribution whose installed version it records.
