@@ -76,7 +76,8 @@ def test_com_figure_has_force_on_a_twin_axis(tmp_path):
     t, target, measured, _ = _push_profile()
     com_gt = 0.01 + 0.0008 * measured  # shifts forward with the force
     com_est = com_gt + 0.001
-    com_target = 0.01 + 0.0008 * target
+    com_qp = 0.01 + 0.0008 * target
+    com_target = np.interp(t - 0.1, t, com_qp)  # the CoM task's reference, behind the QP's
     out = tmp_path / "com.png"
     fig = plot_com(
         out,
@@ -84,6 +85,7 @@ def test_com_figure_has_force_on_a_twin_axis(tmp_path):
         measured=com_est,
         ground_truth=com_gt,
         target=com_target,
+        qp_target=com_qp,
         force=measured,
         scenario="push_wall",
         controller="fixed-com",
@@ -93,13 +95,14 @@ def test_com_figure_has_force_on_a_twin_axis(tmp_path):
     by_label = {line.get_label(): line.get_ydata() for line in ax.get_lines()}
     np.testing.assert_array_equal(by_label["CoM x ground truth"], com_gt)
     np.testing.assert_array_equal(by_label["CoM x observer"], com_est)
-    np.testing.assert_array_equal(by_label["CoM x target"], com_target)
+    np.testing.assert_array_equal(by_label["CoM x reference"], com_target)
+    np.testing.assert_array_equal(by_label["CoM x QP target"], com_qp)
     lo, hi = ax.get_ylim()
     assert lo <= min(com_gt.min(), com_est.min()) and hi >= max(com_gt.max(), com_est.max())
     np.testing.assert_array_equal(ax_force.get_lines()[0].get_ydata(), measured)
     lo, hi = ax_force.get_ylim()
     assert lo <= measured.min() and hi >= measured.max()
-    assert len(fig.legends[0].get_texts()) == 4
+    assert len(fig.legends[0].get_texts()) == 5
     assert "fixed-com" in ax.get_title()
 
 
