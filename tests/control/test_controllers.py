@@ -78,13 +78,19 @@ def test_centroidal_qp_holds_40_N_with_the_com_shift_statics_asks_for(qp_run):
     sc, res = qp_run
     m = res.metrics
     assert res.status == "ok", res.events
-    assert abs(m["hold_force_mean_N"] - 40.0) <= 2.0
-    assert m["hold_force_rmse_N"] <= 3.0
-    assert m["max_foot_tilt_deg"] < 1.0
-    assert m["max_foot_slip_m"] < 0.005
+    # measured: mean 40.26 N, rmse 1.66 N (the ramp's end: see the CoM's
+    # acceleration below), ratio 1.025, lag 0.165 s; bounds = those plus a margin
+    assert abs(m["hold_force_mean_N"] - 40.0) <= 0.5
+    assert m["hold_force_rmse_N"] <= 2.0
+    assert m["max_foot_tilt_deg"] < 0.1
+    assert m["max_foot_slip_m"] < 0.001
     # ground-truth CoM shift against h F / (m g)
     predicted = sc.scene.palm_height * 40.0 / (m["mass_kg"] * 9.81)
-    assert m["com_shift_at_target_m"] == pytest.approx(predicted, rel=0.15)
+    assert m["com_shift_at_target_m"] == pytest.approx(predicted, rel=0.05)
+    assert m["com_shift_ratio"] == pytest.approx(1.0, abs=0.05)
+    # the CoM follows the QP's raw CoM; the 0.5 s ramp down asks for 0.23 m/s,
+    # above the fed-forward speed limit (0.1 m/s), so the lag is not 0
+    assert 0.0 <= m["com_lag_s"] <= 0.25
     assert m["observer_com_error_max_m"] < 0.01
     # the real CoM tracked the target: the IK is closed on the observed robot
     assert np.max(np.abs(_hold_com_error(res, 40.0))) < 0.005
@@ -94,13 +100,46 @@ def test_centroidal_qp_holds_40_N_with_the_com_shift_statics_asks_for(qp_run):
         assert any(step in e for e in texts), texts
 
 
+def test_the_palm_force_error_follows_the_com_s_acceleration(qp_run):
+    """At the ramps' corners the CoM accelerates; the wall takes part of m a.
+
+    The centroidal QP is static: the force a CoM acceleration needs is not in
+    its plan. Measured over the ramps: error = -k a with k about 20-30 kg
+    (of the robot's 39), correlation below -0.8.
+    """
+    _, res = qp_run
+    s = res.series
+    t, c = s.t, s["com_gt"][:, 0]
+    box = np.ones(10) / 10  # 50 ms
+    v = np.gradient(np.convolve(c, box, "same"), t)
+    a = np.gradient(np.convolve(v, box, "same"), t)
+    target = s["hand_force_target"]
+    ramps = (target > 6.0) & (target < 39.9)
+    ramps &= t > t[0] + 0.1  # away from the convolution's edge
+    e = s["hand_force_measured"] - target
+    k, _ = np.polyfit(a[ramps], e[ramps], 1)
+    assert -39.0 < k < -10.0
+    assert np.corrcoef(a[ramps], e[ramps])[0, 1] < -0.8
+
+
 def test_fixed_com_fails_the_way_statics_predicts(fixed_run):
     sc, res = fixed_run
     m = res.metrics
     limit = m["predicted_baseline_limit_N"]
     assert 20.0 <= limit <= 40.0  # the default geometry (m g d / h)
-    assert m["max_sustained_force_N"] == pytest.approx(limit, rel=0.35)
-    assert m["max_sustained_force_N"] < 0.7 * 60.0
+    # flat-footed (soles level, CoPs 3 mm inside) up to statics' limit less the
+    # margin's share, m g (d - 3 mm) / h = 0.97 limit; measured 36.85 N (0.971)
+    assert m["max_flat_footed_force_N"] == pytest.approx(limit, rel=0.05)
+    assert m["max_flat_footed_force_N"] < limit
+    # the ramp (55 / 3 N/s) passes the limit without a hold: the force held
+    # 0.5 s flat-footed is the flat-footed maximum less half a second of ramp
+    # (measured 27.51 N)
+    ramp = (60.0 - sc.controller.hand.preload) / 3.0
+    held = m["max_flat_footed_force_N"] - 0.5 * ramp
+    assert m["max_sustained_force_N"] == pytest.approx(held, abs=0.5)
+    # beyond it the soles rest on their heel edges (CoP at -0.12 m) and hold a
+    # plateau a little above statics (measured 40.39 N, 1.064 limit)
+    assert limit < m["max_sustained_tilt_only_N"] < 1.1 * limit
     # it never reached the target, and the run still ended with its metrics
     assert m["hold_force_mean_N"] < 0.75 * 60.0
     assert math.isfinite(m["duration_s"]) and m["duration_s"] == pytest.approx(
