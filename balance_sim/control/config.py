@@ -36,9 +36,14 @@ class ComGains(StrictModel):
 
     Attributes:
         weight: mink cost of the CoM task, 1/m (a cost c weighs the squared
-            error by c^2, mc_rtc's weight). 100: the CoM dominates posture
-            (cost 1/rad scale) and yields only to the feet and the palm's
-            position axes.
+            error by c^2, as mc_rtc's weight does). 100: the CoM dominates
+            posture (cost 1/rad scale) and yields only to the feet and the
+            palm's position axes. The IK, closed on the observed robot, meets
+            every task it can, so a weight only splits an error that cannot
+            be met: 600 (the authors' 2000 against their palm's 500, i.e.
+            cost ratio 2 against our palm's 300) changes push_wall's
+            com_lag_s, com_hysteresis_m and hold rmse by under 5 % (``run
+            push_wall --set controller.com.weight=600``).
         stiffness: K, 1/s^2: the authors' 60 (their CoMTask's stiffness).
         damping_ratio: zeta: 1, critically damped (mc_rtc's default damping
             2 sqrt(K)): a step of ``u`` is followed without overshoot.
@@ -47,13 +52,17 @@ class ComGains(StrictModel):
             reference lags a ramp of ``u`` by D / K = 0.26 s, and the CoM
             at one force differs between the force's rise and its fall by
             twice that lag times the CoM's speed (3 cm in push_wall,
-            ``com_hysteresis_m``). 0.1: a ramp of 60 N over 3 s moves ``u``
+            ``com_hysteresis_m`` of ``run push_wall --set
+            controller.com.max_speed=0``; 1 cm with it). 0.1: a ramp of 60 N over 3 s moves ``u``
             at 0.06 m/s; a jump of ``u`` (a new plan) is fed at most 0.1 m/s
             for one tick.
         feed_time: Time constant of the low-pass of the fed-forward
             velocity, s. The force profile's ramps have corners, where the
-            fed-forward velocity would step and the CoM's acceleration m a
-            load the palm; 0.3.
+            fed-forward velocity would step: the static QP plans no force for
+            the CoM's acceleration a, and the palm's force error follows
+            about -20 kg x a there (tests/control/test_controllers.py). 0.3
+            spreads the corner (the CoM's acceleration about 0.3 m/s^2 in
+            push_wall against 0.5 unfiltered).
         ik_rate: Rate of the IK's integral loop that moves the real CoM onto
             the reference, 1/s: its error decays with a 0.4 s time
             constant, below the body's servo bandwidth (tens of rad/s); the
@@ -163,8 +172,8 @@ class HandGains(StrictModel):
             (min-jerk), s; 0: stepped in at the touch. A preload stepped in
             moves the centroidal QP's CoM by h F / (m g) = 14 mm at once (5 N
             at 1.1 m), and the body's reaction to the CoM's start can carry
-            the palm off the wall. 0.5 s, the CoM filter's time constant: the
-            CoM starts with zero acceleration, and in push_wall the contact
+            the palm off the wall. 0.5 s: the QP's CoM starts with zero
+            acceleration, and in push_wall the contact
             stays closed without an impact (tests/control/test_controllers.py).
         standoff: Distance of the pre-contact pose from the wall, m.
         reach_time: Time to move the palm from its posture to the
