@@ -169,14 +169,12 @@ class HandGains(StrictModel):
             that hovers at 0 N loses the wall and hits it again when the ramp
             starts.
         preload_time: Time over which the preload enters after the touch
-            (min-jerk), s; 0: stepped in at the touch. The preload moves the
-            centroidal QP's CoM by h F / (m g) = 14 mm (5 N at 1.1 m), and
-            the CoM task follows it: over T the min-jerk asks the CoM for
-            up to 5.8 x 14 mm / T^2 of acceleration, which the static QP
-            plans no force for and which unloads the palm by about 20 kg x
-            a (tests/control/test_controllers.py). 1.0 s: 0.08 m/s^2, the
-            palm stays pressed (at least 1 N) in push_wall; at 0.5 s the
-            contact opens.
+            (min-jerk), s; 0: stepped in at the touch. A preload stepped in
+            moves the centroidal QP's CoM by h F / (m g) = 14 mm at once (5 N
+            at 1.1 m), and the body's reaction to the CoM's start can carry
+            the palm off the wall. 0.5 s: the QP's CoM starts with zero
+            acceleration, and in push_wall the contact
+            stays closed without an impact (tests/control/test_controllers.py).
         standoff: Distance of the pre-contact pose from the wall, m.
         reach_time: Time to move the palm from its posture to the
             pre-contact pose, s.
@@ -194,7 +192,7 @@ class HandGains(StrictModel):
     contact_speed: float = Field(default=0.005, gt=0.0, le=0.5, allow_inf_nan=False)
     slowdown_distance: float = Field(default=0.015, ge=0.0, le=0.3, allow_inf_nan=False)
     preload: float = Field(default=5.0, ge=0.0, le=50.0, allow_inf_nan=False)
-    preload_time: float = Field(default=1.0, ge=0.0, le=5.0, allow_inf_nan=False)
+    preload_time: float = Field(default=0.5, ge=0.0, le=5.0, allow_inf_nan=False)
     standoff: float = Field(default=0.04, ge=0.0, le=0.3, allow_inf_nan=False)
     reach_time: float = Field(default=1.5, ge=0.1, le=30.0, allow_inf_nan=False)
 

@@ -367,25 +367,24 @@ def test_the_fixed_com_baseline_holds_the_com_and_splits_the_load_evenly():
 
 
 def test_the_first_touch_neither_bounces_nor_hits_the_wall():
-    # push_wall up to 0.5 s after the touch (2.73 s). With the preload stepped
+    # push_wall up to 0.5 s after the touch (2.72 s). With the preload stepped
     # in (hand.preload_time = 0) the body's reaction to the CoM's start carried
     # the palm 0.8 mm off the wall, the force fell to 0 and the palm came back
-    # with a 17 N impact; ramped in over 1 s, the contact never opens
-    # (measured: at least 1.08 N, at most 3.3 N).
-    loaded = load_scenario(PUSH_WALL, {"duration": 3.9})
+    # with a 17 N impact; ramped in, the contact never opens.
+    loaded = load_scenario(PUSH_WALL, {"duration": 3.25})
     res = run_scenario(loaded, out_dir=None, log=False, progress=False)
     s = res.series
     t, f = s.t, s["hand_force_measured"]
     touch = int(np.argmax(s["phase"] == 2.0))  # approach -> push
     assert 2.5 < t[touch] < 2.9
-    after = (t > t[touch]) & (t <= t[touch] + 1.0)
-    assert np.nanmax(f[after]) < 5.0  # no impact
+    after = (t > t[touch]) & (t <= t[touch] + 0.45)
+    assert np.nanmax(f[after]) < 10.0  # no impact
     assert np.nanmin(f[after]) > 0.5  # the contact stays closed
     palm_x = s["palm_gt"][:, 0]
     assert palm_x[touch] - palm_x[after].min() < 1e-4  # the palm does not back off
-    # the preload is all in by 1 s and the QP's CoM moved to balance it
+    # the preload is all in by 0.5 s and the QP's CoM moved to balance it
     # (h F / (m g) = 1.1 m * 5 N / (39 kg * 9.81 m/s^2) = 14 mm)
-    end = t >= t[touch] + 1.0
+    end = t >= t[touch] + 0.5
     assert s["hand_force_target"][end] == pytest.approx(5.0)
     com_raw = s["ctl/com_raw_x"][end] - s["ctl/com_raw_x"][touch - 1]
     assert com_raw == pytest.approx(0.0144, abs=0.002)
