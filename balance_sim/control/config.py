@@ -32,7 +32,9 @@ class ComGains(StrictModel):
     (:class:`~balance_sim.control.filters.ComReference`), as mc_rtc's CoMTask
     drives its model's CoM; the whole-body IK, run on the observed robot,
     tracks ``x`` with ``x'`` fed forward (an integral loop of rate
-    ``ik_rate``), as the servos track mc_rtc's model.
+    ``ik_rate``), as the servos track mc_rtc's model. In push_wall the real
+    CoM lags the QP's CoM by 0.26 s (``com_lag_s``; 0.475 s with the former
+    0.1 m/s slew limit and 0.5 s filter).
 
     Attributes:
         weight: mink cost of the CoM task, 1/m (a cost c weighs the squared
@@ -43,26 +45,27 @@ class ComGains(StrictModel):
             be met: 600 (the authors' 2000 against their palm's 500, i.e.
             cost ratio 2 against our palm's 300) changes push_wall's
             com_lag_s, com_hysteresis_m and hold rmse by under 5 % (``run
-            push_wall --set controller.com.weight=600``).
+            push_wall --set controller.com.weight=600``, measured with the
+            feed-forward on).
         stiffness: K, 1/s^2: the authors' 60 (their CoMTask's stiffness).
         damping_ratio: zeta: 1, critically damped (mc_rtc's default damping
             2 sqrt(K)): a step of ``u`` is followed without overshoot.
         max_speed: Limit of each component of the QP CoM's velocity ``u'``
-            fed forward (mc_rtc's ``refVel``), m/s; 0: none. Without it the
-            reference lags a ramp of ``u`` by D / K = 0.26 s, and the CoM
-            at one force differs between the force's rise and its fall by
-            twice that lag times the CoM's speed (3 cm in push_wall,
-            ``com_hysteresis_m`` of ``run push_wall --set
-            controller.com.max_speed=0``; 1 cm with it). 0.1: a ramp of 60 N over 3 s moves ``u``
-            at 0.06 m/s; a jump of ``u`` (a new plan) is fed at most 0.1 m/s
-            for one tick.
+            fed forward (mc_rtc's ``refVel``), m/s; 0 (the default, as the
+            authors' task): none. The reference then lags a ramp of ``u`` by
+            D / K = 0.26 s, and the CoM at one force differs between the
+            force's rise and its fall by twice that lag times the CoM's speed
+            (3 cm in push_wall, ``com_hysteresis_m``). Fed forward (0.1 with
+            ``feed_time`` 0.3: ``run push_wall --set
+            controller.com.max_speed=0.1``) the lag falls to 0.04 s and the
+            hysteresis to 1 cm, but the CoM's acceleration at the ramps'
+            corners rises from 0.19 to 0.33 m/s^2: the static QP plans no
+            force for it, the palm's force error follows about -20 kg x a
+            (tests/control/test_controllers.py), the palm unloads to 0 N
+            where the ramp starts from the 5 N preload and the force peaks at
+            70 N where it ends (the CoM 10 mm past its target).
         feed_time: Time constant of the low-pass of the fed-forward
-            velocity, s. The force profile's ramps have corners, where the
-            fed-forward velocity would step: the static QP plans no force for
-            the CoM's acceleration a, and the palm's force error follows
-            about -20 kg x a there (tests/control/test_controllers.py). 0.3
-            spreads the corner (the CoM's acceleration about 0.3 m/s^2 in
-            push_wall against 0.5 unfiltered).
+            velocity, s (0: none).
         ik_rate: Rate of the IK's integral loop that moves the real CoM onto
             the reference, 1/s: its error decays with a 0.4 s time
             constant, below the body's servo bandwidth (tens of rad/s); the
@@ -73,7 +76,7 @@ class ComGains(StrictModel):
     weight: float = Field(default=100.0, gt=0.0, le=1e5, allow_inf_nan=False)
     stiffness: float = Field(default=60.0, gt=0.0, le=400.0, allow_inf_nan=False)
     damping_ratio: float = Field(default=1.0, ge=0.5, le=5.0, allow_inf_nan=False)
-    max_speed: float = Field(default=0.1, ge=0.0, le=1.0, allow_inf_nan=False)
+    max_speed: float = Field(default=0.0, ge=0.0, le=1.0, allow_inf_nan=False)
     feed_time: float = Field(default=0.3, ge=0.0, le=2.0, allow_inf_nan=False)
     ik_rate: float = Field(default=2.5, gt=0.0, le=200.0, allow_inf_nan=False)
 

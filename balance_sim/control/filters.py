@@ -9,10 +9,10 @@ whose state ``(x, x')`` (:class:`ComReference`) is the CoM reference the
 whole-body IK tracks with ``x'`` fed forward. ``u'`` is mc_rtc's reference
 velocity (``refVel``): the finite difference of ``u``, each component
 clipped to ``max_speed`` (a jump of ``u``, a new plan, is followed as a
-step), low-passed with time constant ``feed_time`` (a ramp's corner asks
-for a bounded acceleration). With it the reference follows a ramp of ``u``
-without lag once the low-pass has settled; without it (``max_speed = 0``)
-it lags by ``D / K`` in time. A step of
+step), low-passed with time constant ``feed_time``. With it the reference
+follows a ramp of ``u`` without lag once the low-pass has settled; without
+it (``max_speed = 0``, mc_rtc's task without ``refVel``) it lags by
+``D / K`` in time. A step of
 ``u`` is followed without overshoot for zeta >= 1. References that enter do so along
 a min-jerk ramp (:func:`min_jerk`), whose velocity and acceleration are
 zero at both ends.
