@@ -55,13 +55,16 @@ def com_lag(
 
     Returns:
         The delay of least squared distance (NaN with fewer than 3 ticks in
-        ``mask`` or non-finite data there).
+        ``mask``, non-finite data there, or a target that does not move
+        over ``mask``: every delay fits it alike).
     """
     c = np.asarray(com, dtype=float).reshape(len(t), -1)
     r = np.asarray(com_target, dtype=float).reshape(len(t), -1)
     if np.count_nonzero(mask) < 3 or len(t) < 2:
         return math.nan
     if not (np.all(np.isfinite(c[mask])) and np.all(np.isfinite(r))):
+        return math.nan
+    if float(np.max(np.ptp(r[mask], axis=0))) <= 1e-9:
         return math.nan
     dt = float(np.median(np.diff(t)))
     tm = t[mask]

@@ -25,9 +25,10 @@ SHORT = {
 }
 
 
-def _run(**overrides):
+def _run(on_tick=None, **overrides):
     loaded = load_scenario(PUSH_WALL, {**SHORT, **overrides})
-    return loaded.scenario, run_scenario(loaded, out_dir=None, log=False, progress=False)
+    res = run_scenario(loaded, out_dir=None, log=False, progress=False, on_tick=on_tick)
+    return loaded.scenario, res
 
 
 @pytest.fixture(scope="module")
@@ -63,34 +64,37 @@ def test_the_closed_loop_removes_the_servo_sag_of_the_open_loop_ik(qp_run):
 
 @pytest.fixture(scope="module")
 def fixed_run():
-    # the baseline is asked for the full 60 N: statics says it stops near 38 N
-    return _run(
+    # the baseline is asked for the full 60 N: statics says it stops near 38 N;
+    # each tick's true wrenches and sites are kept for the moment balance
+    truths = []
+    sc, res = _run(
+        on_tick=lambda plant, measured, out: truths.append(plant.ground_truth(False)),
         **{
             "controller.kind": "fixed-com",
             "force.target": 60.0,
             "force.ramp_up": 3.0,
             "force.hold": 1.5,
-        }
+        },
     )
+    return sc, res, truths
 
 
 def test_centroidal_qp_holds_40_N_with_the_com_shift_statics_asks_for(qp_run):
     sc, res = qp_run
     m = res.metrics
     assert res.status == "ok", res.events
-    # measured: mean 40.26 N, rmse 1.66 N (the ramp's end: see the CoM's
-    # acceleration below), ratio 1.025, lag 0.165 s; bounds = those plus a margin
-    assert abs(m["hold_force_mean_N"] - 40.0) <= 0.5
-    assert m["hold_force_rmse_N"] <= 2.0
+    # measured: mean 40.38 N, rmse 1.07 N, ratio 0.990, lag 0.25 s; the
+    # bounds are those plus a stated margin (0.2 N, 0.4 N, 0.04, 0.05 s)
+    assert abs(m["hold_force_mean_N"] - 40.0) <= 0.6
+    assert m["hold_force_rmse_N"] <= 1.5
     assert m["max_foot_tilt_deg"] < 0.1
     assert m["max_foot_slip_m"] < 0.001
     # ground-truth CoM shift against h F / (m g)
     predicted = sc.scene.palm_height * 40.0 / (m["mass_kg"] * 9.81)
     assert m["com_shift_at_target_m"] == pytest.approx(predicted, rel=0.05)
     assert m["com_shift_ratio"] == pytest.approx(1.0, abs=0.05)
-    # the CoM follows the QP's raw CoM; the 0.5 s ramp down asks for 0.23 m/s,
-    # above the fed-forward speed limit (0.1 m/s), so the lag is not 0
-    assert 0.0 <= m["com_lag_s"] <= 0.25
+    # the CoM task's second-order reference lags a ramp by D / K = 0.258 s
+    assert 0.2 <= m["com_lag_s"] <= 0.3
     assert m["observer_com_error_max_m"] < 0.01
     # the real CoM tracked the target: the IK is closed on the observed robot
     assert np.max(np.abs(_hold_com_error(res, 40.0))) < 0.005
@@ -123,7 +127,7 @@ def test_the_palm_force_error_follows_the_com_s_acceleration(qp_run):
 
 
 def test_fixed_com_fails_the_way_statics_predicts(fixed_run):
-    sc, res = fixed_run
+    sc, res, _ = fixed_run
     m = res.metrics
     limit = m["predicted_baseline_limit_N"]
     assert 20.0 <= limit <= 40.0  # the default geometry (m g d / h)
@@ -147,6 +151,48 @@ def test_fixed_com_fails_the_way_statics_predicts(fixed_run):
     )
     # the CoM stayed where it was (the baseline's definition), not h F / (m g) forward
     assert abs(m["com_shift_at_target_m"]) < 0.03
+
+
+def test_the_heel_edge_plateau_is_the_moment_balance_about_the_heel_edge(fixed_run):
+    """On its heel edges the baseline pushes past statics' m g d / h: why, from the wrenches.
+
+    About the heel edge (the y axis through the soles' back edge, z = 0) the
+    true wrenches balance: m g d_G - x_p f_z + tau_palm + M_soles = h |f_x|
+    (d_G: the CoM ahead of the edge; f: the wall's force on the palm, at
+    x_p ahead of the edge and h up). Measured over the hold's last second:
+    the CoM 14 mm further back than at rest (d_G 0.095 m), but the wall's
+    friction pushes the palm down (f_z = -10.6 N) 0.62 m ahead of the edge,
+    6.6 N m that the CoM alone would not give; residual 1.0 N m of 38.7.
+    """
+    _, res, truths = fixed_run
+    s = res.series
+    mg = res.metrics["mass_kg"] * 9.81
+    t = s.t
+    hold = s["hand_force_target"] == 60.0
+    late = hold & (t >= t[hold][-1] - 1.0)
+    assert len(truths) == len(s)  # one truth per recorded tick (just after it)
+    rows = np.flatnonzero(late)
+    heel = min(truths[0].sites[site][0] for site in ("r_sole", "l_sole")) - 0.12
+    d0 = truths[0].com[0] - heel
+    terms = []
+    for k in rows:
+        gt = truths[k]
+        w, p = gt.wrenches, gt.sites
+        f, tau = w["r_palm"].force, w["r_palm"].torque
+        soles = sum(
+            p[site][2] * w[site].force[0] - (p[site][0] - heel) * w[site].force[2]
+            + w[site].torque[1]
+            for site in ("r_sole", "l_sole")
+        )  # fmt: skip
+        terms.append(
+            (gt.com[0] - heel, f[0], f[2], p["r_palm"][0] - heel, p["r_palm"][2], tau[1], soles)
+        )
+    d, fx, fz, xp, zp, tau_y, soles = np.mean(np.array(terms), axis=0)
+    residual = mg * d + zp * fx - xp * fz + tau_y + soles
+    assert abs(residual) < 2.0  # N m, of h |f_x| = 38.7
+    assert fz < -5.0  # the wall pushes the palm down
+    assert -xp * fz > 4.0  # and that moment holds the push up
+    assert d < d0 - 0.005  # while the CoM drifted back
 
 
 @pytest.fixture

@@ -64,6 +64,9 @@ def test_the_lag_is_nan_without_ramps_or_with_nan_data():
     bad = raw.copy()
     bad[500] = np.nan
     assert math.isnan(com_lag(T, raw, bad, ramp_mask(FORCE)))
+    # a target that stays put (the fixed-CoM baseline) has no delay to find
+    still = np.full(len(T), 0.02)
+    assert math.isnan(com_lag(T, raw, still, ramp_mask(FORCE)))
 
 
 def test_a_delayed_com_has_a_hysteresis_of_twice_its_delay_times_its_speed():
