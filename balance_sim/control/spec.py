@@ -127,8 +127,8 @@ class WipeSpec(StrictModel):
             palm slides or sticks) is the path's planned velocity this far
             ahead, s; the palm's own command follows the path at the tick's
             time. The friction flips when a stroke reverses, but the CoM
-            follows its target with a lag (``controller.com.filter_time``
-            and the CoM loop), during which the soles' CoPs carry the moment;
+            follows its target with a lag (the CoM task's D / K, see
+            ``controller.com``), during which the soles' CoPs carry the moment;
             a preview shifts the flip of the CoM target earlier.
     """
 
