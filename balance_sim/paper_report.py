@@ -90,7 +90,7 @@ def _fmt(value: float | None, spec: str, unit: str = "") -> str:
 
 def _baseline_claims(m: Mapping[str, Any]) -> list[Claim]:
     limit = _num(m, "predicted_baseline_limit_N")
-    held = _num(m, "max_sustained_force_N")
+    held = _num(m, "max_flat_footed_force_N")
     target = _num(m, "target_force_N")
     status = m.get("status")
     fails = None if status in (None, "incomplete") else status == "force-not-reached"

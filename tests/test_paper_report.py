@@ -24,7 +24,7 @@ RUNS = {
         "status": "force-not-reached",
         "target_force_N": 60.0,
         "predicted_baseline_limit_N": 37.97,
-        "max_sustained_force_N": 38.6,
+        "max_flat_footed_force_N": 38.6,
     },
     "wipe": {
         "status": "ok",
@@ -58,8 +58,8 @@ def test_the_shipped_figures_reproduce_every_claim():
     ("run", "changes", "claim"),
     [
         ("baseline", {"status": "ok"}, "the fixed-CoM posture cannot reach the target force"),
-        ("baseline", {"max_sustained_force_N": 40.8}, "the force at which it fails"),
-        ("baseline", {"max_sustained_force_N": 35.9}, "the force at which it fails"),
+        ("baseline", {"max_flat_footed_force_N": 40.8}, "the force at which it fails"),
+        ("baseline", {"max_flat_footed_force_N": 35.9}, "the force at which it fails"),
         ("push", {"hold_force_mean_N": 57.9}, "the normal force is tracked to the target"),
         ("push", {"status": "sensor-fault"}, "the normal force is tracked to the target"),
         (
@@ -100,7 +100,7 @@ def test_a_figure_past_its_criterion_is_not_reproduced(run, changes, claim):
 @pytest.mark.parametrize(
     ("run", "key", "claim"),
     [
-        ("baseline", "max_sustained_force_N", "the force at which it fails"),
+        ("baseline", "max_flat_footed_force_N", "the force at which it fails"),
         ("push", "hold_force_mean_N", "the normal force is tracked to the target"),
         ("wipe", "sliding_force_rmse_N", "an error when sliding starts, then the force converges"),
     ],
@@ -112,7 +112,7 @@ def test_an_unmeasured_figure_is_not_measured_never_a_pass(run, key, claim):
 
 
 def test_an_incomplete_baseline_does_not_count_as_failing():
-    verdicts = _verdicts(_with("baseline", status="incomplete", max_sustained_force_N=0.0))
+    verdicts = _verdicts(_with("baseline", status="incomplete", max_flat_footed_force_N=0.0))
     assert verdicts["the fixed-CoM posture cannot reach the target force"] is Verdict.NOT_MEASURED
     assert verdicts["the force at which it fails"] is Verdict.NOT_MEASURED
 
@@ -129,7 +129,7 @@ def test_the_com_lag_row_appears_with_its_metrics_and_judges_them():
 
 def test_the_markdown_has_one_row_per_claim_and_the_counts():
     claims = paper_claims(
-        _with("baseline", max_sustained_force_N=40.8), push_tolerance=2.0, wall_friction=0.3
+        _with("baseline", max_flat_footed_force_N=40.8), push_tolerance=2.0, wall_friction=0.3
     )
     text = render_markdown(claims, RUNS, {"push": ["push/force.png"]}, "balance-sim paper")
     rows = [line for line in text.splitlines() if line.startswith("| ") and "---" not in line]

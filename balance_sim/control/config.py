@@ -25,32 +25,60 @@ class StrictModel(BaseModel):
 
 
 class ComGains(StrictModel):
-    """CoM task and the smoothing of its reference.
+    """The CoM task: the paper's second-order behaviour, tracked by the IK.
+
+    The centroidal QP's CoM ``u`` drives a second-order reference
+    ``x'' = K (u - x) + D (u' - x')`` with ``D = 2 zeta sqrt(K)``
+    (:class:`~balance_sim.control.filters.ComReference`), as mc_rtc's CoMTask
+    drives its model's CoM; the whole-body IK, run on the observed robot,
+    tracks ``x`` with ``x'`` fed forward (an integral loop of rate
+    ``ik_rate``), as the servos track mc_rtc's model. In push_wall the real
+    CoM lags the QP's CoM by 0.26 s (``com_lag_s``; 0.475 s with the former
+    0.1 m/s slew limit and 0.5 s filter).
 
     Attributes:
-        weight: mink cost of the CoM task, 1/m. 100: the CoM dominates posture
-            (cost 1/rad scale) and yields only to the feet.
-        stiffness: First-order rate of the CoM task, 1/s. The IK runs on the
-            observed robot (see whole_body), so this is the rate of the
-            integral loop that moves the real CoM onto the target. 2.5 /s:
-            the error decays with a 0.4 s time constant, slower than the
-            authors' second-order stiffness 60 (sqrt(60) = 7.7 /s) and well
-            below the body's servo bandwidth (tens of rad/s).
-        max_speed: Slew-rate limit of the CoM reference, m/s. A ramp of 60 N
-            over 3 s asks for about 0.06 m/s; 0.1 leaves margin, and a target
-            that jumps (an infeasible tick, a switch of mode) is spread over
-            time instead of making the robot hop.
-        filter_time: Time constant of the first-order filter after the slew
-            limit, s. 0.5: the IK cannot foresee how the real body lags a
-            CoM that starts moving, and that mismatch drags the palm off the
-            wall and back after contact; the price is a lag of v * 0.5 s
-            during a ramp (3 cm at 60 N over 3 s).
+        weight: mink cost of the CoM task, 1/m (a cost c weighs the squared
+            error by c^2, as mc_rtc's weight does). 100: the CoM dominates
+            posture (cost 1/rad scale) and yields only to the feet and the
+            palm's position axes. The IK, closed on the observed robot, meets
+            every task it can, so a weight only splits an error that cannot
+            be met: 600 (the authors' 2000 against their palm's 500, i.e.
+            cost ratio 2 against our palm's 300) changes push_wall's
+            com_lag_s, com_hysteresis_m and hold rmse by under 5 % (``run
+            push_wall --set controller.com.weight=600``, measured with the
+            feed-forward on).
+        stiffness: K, 1/s^2: the authors' 60 (their CoMTask's stiffness).
+        damping_ratio: zeta: 1, critically damped (mc_rtc's default damping
+            2 sqrt(K)): a step of ``u`` is followed without overshoot.
+        max_speed: Limit of each component of the QP CoM's velocity ``u'``
+            fed forward (mc_rtc's ``refVel``), m/s; 0 (the default, as the
+            authors' task): none. The reference then lags a ramp of ``u`` by
+            D / K = 0.26 s, and the CoM at one force differs between the
+            force's rise and its fall by twice that lag times the CoM's speed
+            (3 cm in push_wall, ``com_hysteresis_m``). Fed forward (0.1 with
+            ``feed_time`` 0.3: ``run push_wall --set
+            controller.com.max_speed=0.1``) the lag falls to 0.04 s and the
+            hysteresis to 1 cm, but the CoM's acceleration at the ramps'
+            corners rises from 0.19 to 0.33 m/s^2: the static QP plans no
+            force for it, the palm's force error follows about -20 kg x a
+            (tests/control/test_controllers.py), the palm unloads to 0 N
+            where the ramp starts from the 5 N preload and the force peaks at
+            70 N where it ends (the CoM 10 mm past its target).
+        feed_time: Time constant of the low-pass of the fed-forward
+            velocity, s (0: none).
+        ik_rate: Rate of the IK's integral loop that moves the real CoM onto
+            the reference, 1/s: its error decays with a 0.4 s time
+            constant, below the body's servo bandwidth (tens of rad/s); the
+            reference's velocity is fed forward, so a moving reference is
+            tracked without the lag v / rate.
     """
 
     weight: float = Field(default=100.0, gt=0.0, le=1e5, allow_inf_nan=False)
-    stiffness: float = Field(default=2.5, gt=0.0, le=200.0, allow_inf_nan=False)
-    max_speed: float = Field(default=0.1, gt=0.0, le=1.0, allow_inf_nan=False)
-    filter_time: float = Field(default=0.5, ge=0.0, le=2.0, allow_inf_nan=False)
+    stiffness: float = Field(default=60.0, gt=0.0, le=400.0, allow_inf_nan=False)
+    damping_ratio: float = Field(default=1.0, ge=0.5, le=5.0, allow_inf_nan=False)
+    max_speed: float = Field(default=0.0, ge=0.0, le=1.0, allow_inf_nan=False)
+    feed_time: float = Field(default=0.3, ge=0.0, le=2.0, allow_inf_nan=False)
+    ik_rate: float = Field(default=2.5, gt=0.0, le=200.0, allow_inf_nan=False)
 
 
 class PostureGains(StrictModel):
@@ -147,8 +175,8 @@ class HandGains(StrictModel):
             (min-jerk), s; 0: stepped in at the touch. A preload stepped in
             moves the centroidal QP's CoM by h F / (m g) = 14 mm at once (5 N
             at 1.1 m), and the body's reaction to the CoM's start can carry
-            the palm off the wall. 0.5 s, the CoM filter's time constant: the
-            CoM starts with zero acceleration, and in push_wall the contact
+            the palm off the wall. 0.5 s: the QP's CoM starts with zero
+            acceleration, and in push_wall the contact
             stays closed without an impact (tests/control/test_controllers.py).
         standoff: Distance of the pre-contact pose from the wall, m.
         reach_time: Time to move the palm from its posture to the
