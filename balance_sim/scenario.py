@@ -25,8 +25,15 @@ from pydantic_core import InitErrorDetails, PydanticCustomError
 from balance_sim import overrides as _overrides
 from balance_sim import reach
 from balance_sim.control.config import ControllerConfig
-from balance_sim.control.spec import ContactSpec, ControllerSpec, ForceProfile, WallSpec, WipeSpec
-from balance_sim.robot.description import PALMS
+from balance_sim.control.spec import (
+    ContactSpec,
+    ControllerSpec,
+    ForceProfile,
+    HandSpec,
+    WallSpec,
+    WipeSpec,
+    hand_specs,
+)
 from balance_sim.robot.robots import DEFAULT_ROBOT, ROBOT_NAMES, get_robot
 from balance_sim.scenario_files import (
     NOT_SCENARIOS,
@@ -213,15 +220,22 @@ class Scenario(_Strict):
         if dup:
             raise ValueError(f"duplicate contact names: {', '.join(dup)}; names must be unique")
         sites = [c.site for c in self.contact]
-        dup_sites = sorted({s for s in sites if sites.count(s) > 1})
-        if dup_sites:
-            raise ValueError(f"two contacts on the same site: {', '.join(dup_sites)}")
-        if self.wipe is not None and self.wipe.start + self.wipe.duration > self.force.hold:
-            raise ValueError(
-                f"wipe.start + the sliding time ({self.wipe.start} + {self.wipe.duration:.3g} s) "
-                f"must fit in force.hold ({self.force.hold} s): lengthen the hold or "
-                "shorten the path"
-            )
+        for twice in sorted({s for s in sites if sites.count(s) > 1}):
+            both = ", ".join(f"'{c.name}'" for c in self.contact if c.site == twice)
+            raise ValueError(f"contacts {both} are both on site {twice}; one contact per site")
+        if self.wipe is not None:
+            for i, c in enumerate(self.contact):
+                own = c.force is not None
+                if own and c.mode != "sliding":
+                    continue  # a pushing hand's own profile needs no room for the path
+                hold = c.force.hold if c.force is not None else self.force.hold
+                if self.wipe.start + self.wipe.duration > hold:
+                    where = f"contact[{i}].force.hold" if own else "force.hold"
+                    raise ValueError(
+                        f"wipe.start + the sliding time ({self.wipe.start} + "
+                        f"{self.wipe.duration:.3g} s) must fit in {where} ({hold} s): "
+                        "lengthen the hold or shorten the path"
+                    )
         for i, c in enumerate(self.contact):
             if c.mode == "sliding" and self.wipe is None:
                 raise ValueError(
@@ -247,14 +261,24 @@ class Scenario(_Strict):
         return self
 
     @property
+    def hands(self) -> tuple[HandSpec, ...]:
+        """The hand contacts with their profiles and press points, in the file's order."""
+        sc = self.scene
+        return hand_specs(
+            self.contact, self.force, WallSpec(sc.wall_distance, sc.palm_height, sc.palm_lateral)
+        )
+
+    @property
     def substeps(self) -> int:
         """Physics steps per control tick."""
         return round(self.control_period / self.timestep)
 
     @property
     def sim_duration(self) -> float:
-        """Simulated time, s."""
-        return self.duration if self.duration is not None else self.force.total
+        """Simulated time, s: ``duration``, or the longest hand's force profile."""
+        if self.duration is not None:
+            return self.duration
+        return max((h.force.total for h in self.hands), default=self.force.total)
 
     def _number(self, dotted: str) -> float | None:
         """Return the number field at a dotted path ("force.target"), or None."""
@@ -396,10 +420,9 @@ def check_reach(scenario: Scenario, source: str | Path) -> None:
     Raises:
         InputError: naming the scene fields and the reachable wall distances.
     """
-    sc = scenario.scene
-    palms = [(c.name, str(c.site)) for c in scenario.contact if c.site in PALMS]
-    point = (sc.wall_distance, sc.palm_lateral, sc.palm_height)
-    reach.check_reach(scenario.robot.model, palms, point, str(source))
+    for hand in scenario.hands:
+        point = (scenario.scene.wall_distance, *hand.press)
+        reach.check_reach(scenario.robot.model, [(hand.name, hand.site)], point, str(source))
 
 
 __all__ = [

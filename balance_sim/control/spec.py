@@ -15,8 +15,9 @@ robot -x.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Annotated, Literal
+from typing import Annotated, Literal, NoReturn
 
 from pydantic import Field, model_validator
 
@@ -30,33 +31,6 @@ NonNegative = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
 
 #: Robot sites a contact may be on.
 Site = Literal["r_sole", "l_sole", "r_palm", "l_palm"]
-
-
-class ContactSpec(StrictModel):
-    """A contact the controller may use, on a robot site.
-
-    Its position and frame come from the observed robot at run time.
-
-    Attributes:
-        name: Unique contact name.
-        site: Robot site that carries the contact frame (r_sole, l_sole,
-            r_palm, l_palm).
-        half_length: X, m, along the contact's length direction.
-        half_width: Y, m.
-        friction: The friction coefficient the controller assumes.
-        mode: fixed | prescribed | sliding during the contact's active phase.
-        min_normal_force: Lower bound on the normal force, N.
-        max_normal_force: Upper bound on the normal force, N; unbounded when absent.
-    """
-
-    name: Annotated[str, Field(min_length=1)]
-    site: Site
-    half_length: NonNegative
-    half_width: NonNegative
-    friction: NonNegative
-    mode: Literal["fixed", "prescribed", "sliding"] = "fixed"
-    min_normal_force: NonNegative = 0.0
-    max_normal_force: Positive | None = None
 
 
 class ForceProfile(StrictModel):
@@ -91,6 +65,52 @@ class ForceProfile(StrictModel):
     def total(self) -> float:
         """Sum of the phases, s."""
         return self.approach + self.ramp_up + self.hold + self.ramp_down + self.rest
+
+
+class ContactSpec(StrictModel):
+    """A contact the controller may use, on a robot site.
+
+    Its position and frame come from the observed robot at run time.
+
+    Attributes:
+        name: Unique contact name.
+        site: Robot site that carries the contact frame (r_sole, l_sole,
+            r_palm, l_palm).
+        half_length: X, m, along the contact's length direction.
+        half_width: Y, m.
+        friction: The friction coefficient the controller assumes.
+        mode: fixed | prescribed | sliding during the contact's active phase.
+        min_normal_force: Lower bound on the normal force, N.
+        max_normal_force: Upper bound on the normal force, N; unbounded when absent.
+        force: A hand contact's own normal-force profile (the ``[contact.force]``
+            table, the fields of ``[force]``); absent: the scenario's ``[force]``.
+        press_lateral: Lateral (y) position of a hand contact's press point on
+            the wall, m; absent: the scenario's ``scene.palm_lateral``.
+        press_height: Height of a hand contact's press point above the soles,
+            m; absent: the scenario's ``scene.palm_height``.
+    """
+
+    name: Annotated[str, Field(min_length=1)]
+    site: Site
+    half_length: NonNegative
+    half_width: NonNegative
+    friction: NonNegative
+    mode: Literal["fixed", "prescribed", "sliding"] = "fixed"
+    min_normal_force: NonNegative = 0.0
+    max_normal_force: Positive | None = None
+    force: ForceProfile | None = None
+    press_lateral: Finite | None = None
+    press_height: Positive | None = None
+
+    @model_validator(mode="after")
+    def _hand_fields(self) -> ContactSpec:
+        given = [k for k in ("force", "press_lateral", "press_height") if getattr(self, k) is not None]
+        if given and self.site not in PALMS:
+            raise ValueError(
+                f"{', '.join(given)}: only a hand contact (site {' or '.join(PALMS)}) has a "
+                f"force profile and a press point; contact '{self.name}' is on {self.site}"
+            )
+        return self
 
 
 class WipeSpec(StrictModel):
@@ -197,8 +217,68 @@ class WallSpec:
 
 #: The sites the push-wall controller needs a contact on: the soles.
 REQUIRED_SITES = SOLES
-#: The palm sites; the push-wall controller takes one hand contact, on either.
+#: The palm sites; the push-wall controller takes one hand contact or more, on these.
 PALM_SITES = PALMS
+#: The modes a hand contact may have: its normal force is regulated (prescribed
+#: or sliding); a "fixed" palm (its force left to the QP) is not a hand behaviour.
+HAND_MODES = ("prescribed", "sliding")
+
+
+@dataclass(frozen=True)
+class HandSpec:
+    """One hand contact with what it presses with and where.
+
+    Attributes:
+        contact: The hand's contact (on a palm site).
+        force: Its normal-force profile: the contact's ``[contact.force]``,
+            or the scenario's ``[force]``.
+        press: Its press point on the wall (lateral y, height above the soles), m.
+    """
+
+    contact: ContactSpec
+    force: ForceProfile
+    press: tuple[float, float]
+
+    @property
+    def site(self) -> str:
+        """The hand's palm site."""
+        return str(self.contact.site)
+
+    @property
+    def name(self) -> str:
+        """The hand contact's name."""
+        return self.contact.name
+
+
+def hand_specs(
+    contacts: Sequence[ContactSpec], force: ForceProfile, wall: WallSpec
+) -> tuple[HandSpec, ...]:
+    """Return the hand contacts (on a palm site) in the file's order: the first is "the hand".
+
+    Args:
+        contacts: Every contact of the scenario.
+        force: The scenario's ``[force]``, for the hands without their own.
+        wall: The scenario's press point, for the hands without their own.
+    """
+    return tuple(
+        HandSpec(
+            c,
+            c.force if c.force is not None else force,
+            (
+                wall.palm_lateral if c.press_lateral is None else float(c.press_lateral),
+                wall.palm_height if c.press_height is None else float(c.press_height),
+            ),
+        )
+        for c in contacts
+        if c.site in PALM_SITES
+    )
+
+
+def _overlap(a: HandSpec, b: HandSpec) -> bool:
+    """Tell whether two hands' pads overlap on the wall (palm x is up, y lateral)."""
+    dy, dz = abs(a.press[0] - b.press[0]), abs(a.press[1] - b.press[1])
+    ca, cb = a.contact, b.contact
+    return dy < ca.half_width + cb.half_width and dz < ca.half_length + cb.half_length
 
 
 @dataclass(frozen=True)
@@ -208,21 +288,26 @@ class ControllerSpec:
     Attributes:
         robot: The robot's description.
         contacts: The contacts it uses: one on each of :data:`REQUIRED_SITES`
-            and one on a palm (:data:`PALM_SITES`).
-        force: The palm's normal-force profile.
-        wall: The wall and the press point.
+            (mode fixed) and one or more on the palms (:data:`PALM_SITES`,
+            :data:`HAND_MODES`), whose pads do not overlap on the wall.
+        force: The scenario's normal-force profile (a hand's own
+            ``[contact.force]`` replaces it for that hand).
+        wall: The wall and the scenario's press point (a hand's own
+            ``press_lateral`` / ``press_height`` replace it for that hand).
         config: The gains and settings (the ``[controller]`` table).
         control_period: s.
         observer: State estimator kind (see
             :func:`balance_sim.robot.observer.make_observer`).
-        wipe: The wiping path; None: the palm only pushes.
+        wipe: The wiping path (each sliding hand follows it from its press
+            point); None: the palms only push.
         feet_width: Initial distance between the soles' centres, m; None: the
             standing keyframe's (see :func:`balance_sim.control.stance.stance_qpos`).
         source: The file the spec comes from, named in error messages.
 
     Raises:
-        InputError: a required site without a contact, no palm contact or
-            more than one (field ``contact``).
+        InputError: a site with two contacts, a sole without a contact or
+            not fixed, no hand contact, a hand contact "fixed", two hands
+            whose pads overlap (field ``contact``).
     """
 
     robot: RobotDescription
@@ -237,31 +322,53 @@ class ControllerSpec:
     source: str | None = None
 
     def __post_init__(self) -> None:
-        """Check that every required site has a contact, and that one palm has."""
+        """Check that every contact is one the controller uses (see Raises)."""
         sites = [c.site for c in self.contacts]
         for twice in sorted({s for s in sites if sites.count(s) > 1}):
             both = ", ".join(f"'{c.name}'" for c in self.contacts if c.site == twice)
-            raise InputError(
-                f"contacts {both} are both on site {twice}; one contact per site",
-                field="contact",
-                source=self.source,
-            )
+            self._refuse(f"contacts {both} are both on site {twice}; one contact per site")
         for required in REQUIRED_SITES:
-            self.contact_on(required)
-        palms = [c for c in self.contacts if c.site in PALM_SITES]
-        if len(palms) != 1:
-            listed = ", ".join(f"'{c.name}' on {c.site}" for c in palms) or "none"
-            raise InputError(
-                f"the push-wall controller takes exactly one hand contact, on "
-                f"{' or '.join(PALM_SITES)}; the scenario has {listed}",
-                field="contact",
-                source=self.source,
+            c = self.contact_on(required)
+            if c.mode != "fixed":
+                self._refuse(
+                    f"contact '{c.name}' on {c.site} has mode '{c.mode}': the push-wall "
+                    "controller keeps the soles on the floor; allowed: 'fixed'"
+                )
+        hands = self.hands
+        if not hands:
+            self._refuse(
+                "the push-wall controller needs a hand contact, on "
+                f"{' or '.join(PALM_SITES)}; the scenario has none"
             )
+        for h in hands:
+            if h.contact.mode not in HAND_MODES:
+                self._refuse(
+                    f"contact '{h.name}' on {h.site} has mode '{h.contact.mode}': the "
+                    "push-wall controller regulates a hand's normal force; allowed: "
+                    + " or ".join(f"'{m}'" for m in HAND_MODES)
+                )
+        for i, a in enumerate(hands):
+            for b in hands[i + 1 :]:
+                if _overlap(a, b):
+                    self._refuse(
+                        f"contacts '{a.name}' and '{b.name}' press at overlapping wall points "
+                        f"(y = {a.press[0]:g} and {b.press[0]:g} m, height {a.press[1]:g} "
+                        f"and {b.press[1]:g} m): give each hand its own press_lateral "
+                        "(or press_height) so that their pads do not overlap"
+                    )
+
+    def _refuse(self, message: str) -> NoReturn:
+        raise InputError(message, field="contact", source=self.source)
+
+    @property
+    def hands(self) -> tuple[HandSpec, ...]:
+        """The hand contacts, in the file's order (:func:`hand_specs`)."""
+        return hand_specs(self.contacts, self.force, self.wall)
 
     @property
     def palm_site(self) -> str:
-        """Return the site of the hand contact."""
-        return next(c.site for c in self.contacts if c.site in PALM_SITES)
+        """Return the site of the first hand contact."""
+        return self.hands[0].site
 
     def contact_on(self, site: str) -> ContactSpec:
         """Return the contact on ``site``.
@@ -275,7 +382,7 @@ class ControllerSpec:
         raise InputError(
             f"no contact on site '{site}'; the push-wall controller needs contacts on "
             + ", ".join(REQUIRED_SITES)
-            + " and on one palm",
+            + " and on a palm",
             field="contact",
             source=self.source,
         )
