@@ -32,7 +32,7 @@ from balance_sim.balance.contact import Contact
 from balance_sim.balance.support_area import SupportArea, support_area
 from balance_sim.balance.wrench import Wrench
 from balance_sim.control.config import ControllerConfig
-from balance_sim.control.contact_set import ContactSet
+from balance_sim.control.contact_set import ContactSet, HandGroup
 from balance_sim.control.force_limit import ForceLimit
 from balance_sim.control.interface import ControllerStatus, Telemetry
 from balance_sim.exceptions import AssumptionError
@@ -71,8 +71,9 @@ class ComPlan:
     status: ControllerStatus = ControllerStatus.OK
 
 
-#: Builds the hand's contact pressing with a given normal force (N).
-HandContact = Callable[[float], Contact]
+#: Builds the hand's contact pressing with a given normal force (N); with
+#: several hands, their group pressing with that total (their shares kept).
+HandContact = Callable[[float], Contact | HandGroup]
 
 
 class ComStrategy(Protocol):
@@ -186,7 +187,11 @@ class CentroidalQPStrategy:
                 # the same contact pressing less (its pose, mode and sliding
                 # direction do not depend on the force)
                 palm = palm.with_normal_force(applied)
-            if applied >= MIN_PALM_QP_FORCE_N:
+            if isinstance(palm, HandGroup):
+                stance.extend(
+                    c for c in palm.contacts if (c.normal_force or 0.0) >= MIN_PALM_QP_FORCE_N
+                )
+            elif applied >= MIN_PALM_QP_FORCE_N:
                 stance.append(palm)
         elif self._limited:
             self._log_limit(telemetry, hand_force, hand_force)

@@ -10,6 +10,9 @@
 - A hand is prescribed at the observed palm frame (its normal force given,
   its friction free in the cone), or sliding against a planned velocity
   (:func:`balance_sim.control.sliding.palm_contact`).
+- Several hands pressing at once are one :class:`HandGroup`: the CoM
+  strategy plans, and the force limit scales, their total normal force
+  along the ray of their targets (each hand keeps its share f_i / sum f).
 """
 
 from __future__ import annotations
@@ -47,6 +50,38 @@ class Slide:
     velocity: Vec
     friction: float
     min_speed: float
+
+
+@dataclass(frozen=True)
+class HandGroup:
+    """Several hand contacts pressing at once, scaled together.
+
+    Attributes:
+        contacts: Each hand's contact at its desired normal force f_i (> 0), N.
+    """
+
+    contacts: tuple[Contact, ...]
+
+    @property
+    def total(self) -> float:
+        """The sum of the hands' normal forces, N."""
+        return float(sum(c.normal_force or 0.0 for c in self.contacts))
+
+    @property
+    def weights(self) -> tuple[float, ...]:
+        """Each hand's share of the total, f_i / sum f."""
+        total = self.total
+        return tuple(float(c.normal_force or 0.0) / total for c in self.contacts)
+
+    def forces_at(self, total: float) -> tuple[float, ...]:
+        """Return each hand's normal force for a total of ``total`` N (the same shares)."""
+        return tuple(total * w for w in self.weights)
+
+    def with_normal_force(self, total: float) -> HandGroup:
+        """Return the group pressing with a total of ``total`` N, the shares kept."""
+        forces = self.forces_at(total)
+        pairs = zip(self.contacts, forces, strict=True)
+        return HandGroup(tuple(c.with_normal_force(f) for c, f in pairs))
 
 
 class ContactSet:

@@ -5,14 +5,18 @@ Every tick (``dt`` = the control period):
 1. the observer turns the measurements into a robot state (with the soles'
    rate in place of a gyro found faulty);
 2. the sensor monitor checks the readings (:mod:`balance_sim.control.sensor_monitor`);
-3. the hand advances its state machine and gives its normal-force target
-   (:mod:`balance_sim.control.hand`);
+3. each hand advances its own state machine and gives its normal-force
+   target (:mod:`balance_sim.control.hand`; one hand per hand contact, each
+   with its own profile, admittance and frame task: the hands touch the
+   wall at different ticks, so they cannot share one phase clock);
 4. the CoM strategy gives the CoM target and the soles' vertical split for
-   that force (:mod:`balance_sim.control.com_strategy`: the centroidal QP, or
-   the fixed-CoM baseline), possibly lowering an infeasible force;
+   those forces (:mod:`balance_sim.control.com_strategy`: the centroidal QP,
+   or the fixed-CoM baseline), possibly lowering an infeasible force (with
+   several hands pressing, their total along the ray of their targets:
+   :class:`~balance_sim.control.contact_set.HandGroup`);
 5. the CoM target is smoothed (:class:`~balance_sim.control.filters.ComSmoother`);
    foot force difference control turns the split into the soles' vertical
-   velocities (:mod:`balance_sim.control.foot_force`); the hand gives the
+   velocities (:mod:`balance_sim.control.foot_force`); each hand gives its
    palm's command;
 6. the whole-body IK, run on the observed robot, integrates the joint
    command (:mod:`balance_sim.control.whole_body`).
@@ -32,8 +36,9 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
-from balance_sim.control.com_strategy import ComStrategy
-from balance_sim.control.contact_set import ContactSet
+from balance_sim.balance.contact import Contact
+from balance_sim.control.com_strategy import ComPlan, ComStrategy
+from balance_sim.control.contact_set import ContactSet, HandGroup
 from balance_sim.control.filters import ComSmoother
 from balance_sim.control.foot_force import FootForceDifference
 from balance_sim.control.hand import Hand
@@ -49,6 +54,7 @@ from balance_sim.robot.measurements import Measurements
 from balance_sim.robot.observer import GroundTruthSource, make_observer
 from balance_sim.robot.pinocchio_model import RobotModel
 from balance_sim.robot.pose import rot_z, yaw_of
+from balance_sim.robot.state import RobotState
 
 #: Time constant of the reached normal force's filter (telemetry ``force_reached_N``), s.
 FORCE_REACHED_TIME = 0.5
@@ -58,7 +64,7 @@ _RIGHT, _LEFT = SOLES
 
 
 class PushWallController:
-    """The soles on the floor, one palm on the wall, the CoM placed by a strategy.
+    """The soles on the floor, one palm or more on the wall, the CoM placed by a strategy.
 
     Args:
         spec: What the controller is built from.
@@ -89,14 +95,15 @@ class PushWallController:
         self.robot = RobotModel.of(robot)
         self.observer = make_observer(spec.observer, self.robot, ground_truth=ground_truth)
         self.strategy = strategy
-        palm_site = spec.palm_site
         feet = {s: spec.contact_on(s) for s in SOLES}
-        self.contacts = ContactSet(feet, {palm_site: spec.contact_on(palm_site)})
-        self.hand = Hand(spec, palm_site, self.contacts)
+        self.contacts = ContactSet(feet, {h.site: h.contact for h in spec.hands})
+        self.hands = [Hand(spec, h, self.contacts) for h in spec.hands]
+        self.hand = self.hands[0]  # the first hand: the telemetry's hand_force_*
+        sites = [h.site for h in self.hands]
         self.monitor = SensorMonitor(
-            self.robot, palm_site, self.dt, self.mass, self.gravity, spec.force.contact_threshold
+            self.robot, sites, self.dt, self.mass, self.gravity, spec.force.contact_threshold
         )
-        self.ik = WholeBodyIK(model, robot, self.config, self.dt, palm_site)
+        self.ik = WholeBodyIK(model, robot, self.config, self.dt, sites)
         # the initial joint command and the posture target: the standing
         # keyframe, or it with the feet apart (the plant starts there too)
         self._initial_q = mjcf.standing_targets(model, robot)
@@ -116,7 +123,7 @@ class PushWallController:
         self._feet_cmds: dict[str, FrameCommand] = {}
         self._waist_rot = np.eye(3)
         self._torso_rot = np.eye(3)
-        self._applied = 0.0
+        self._applied = {site: 0.0 for site in sites}
         self._f_reached = 0.0
         self._holding = False
 
@@ -140,12 +147,13 @@ class PushWallController:
         self.ik.load(state.qpos())
         torso_rot = self.ik.frame_pose(self.ik.torso)[1]
         self._torso_rot = self._waist_rot @ (state.base_rotation.T @ torso_rot)
-        self.hand.reset(state)
+        for hand in self.hands:
+            hand.reset(state)
         self.contacts.reset(state)
         self.monitor.reset()
         world = self.monitor.world_forces(measurements, state)
         total = sum(self._sole_fz(world, s) for s in self.contacts.feet_specs)
-        self._applied = 0.0
+        self._applied = {h.site: 0.0 for h in self.hands}
         self._f_reached = 0.0
         self._holding = False
         self.foot_force.reset()
@@ -183,16 +191,16 @@ class PushWallController:
         tr = t - self._t0
         rates_of = getattr(self.observer, "sole_rates", None)
         hand = self.hand
+        phases = {h.site: h.state for h in self.hands}
         verdict = self.monitor.check(
-            measurements, state, rates_of() if rates_of else None, tr, hand.state, self._applied
+            measurements, state, rates_of() if rates_of else None, tr, phases, self._applied
         )
         tel.events.extend(verdict.events)
-        f_des = hand.update(tr, verdict, tel.events)
-        plan = self.strategy.plan(
-            state, self.contacts, lambda f: hand.contact(state, f), f_des, tel
-        )
-        self._applied = f_des = plan.hand_force
+        wanted = {h.site: h.update(tr, verdict, tel.events) for h in self.hands}
+        plan = self._plan(state, wanted, tel)
+        applied = self._applied
         status = plan.status
+        f_des = applied[hand.site]
         f_n = verdict.palm_force
         if math.isfinite(f_n):
             self._f_reached += self.dt / (FORCE_REACHED_TIME + self.dt) * (f_n - self._f_reached)
@@ -210,7 +218,7 @@ class PushWallController:
         )
         for site, cmd in self._feet_cmds.items():
             cmd.twist[2] = -z_dot if site == _LEFT else z_dot
-        palm_cmd = hand.command(state, tr, f_des, verdict)
+        palm_cmds = {h.site: h.command(state, tr, applied[h.site], verdict) for h in self.hands}
         self.ik.load(state.qpos())
         res = self.ik.step(
             state.q,
@@ -218,7 +226,7 @@ class PushWallController:
             com_velocity,
             self._feet_cmds,
             self._waist_rot,
-            palm_cmd,
+            palm_cmds,
             self._torso_rot,
         )
         if res.ok:
@@ -231,6 +239,7 @@ class PushWallController:
         tel.com_estimate = np.array(state.com)
         tel.hand_force_target = f_des
         tel.hand_force_measured = f_n
+        tel.hands = {h.name: (applied[h.site], verdict.palms[h.site].force) for h in self.hands}
         tel.wrench_targets = dict(plan.wrenches)
         tel.support_area = plan.support
         tel.ik_time_us = res.time_us
@@ -248,9 +257,39 @@ class PushWallController:
                 "tick_us": (time.perf_counter() - t_start) * 1e6,
             }
         )
-        if hand.path is not None:
+        for other in self.hands[1:]:  # the other hands' wiping figures, under their names
+            named = other.scalars(tr, verdict)
+            tel.scalars.update({f"{other.name}/{k}": v for k, v in named.items()})
+        if any(h.path is not None for h in self.hands):
             tel.scalars.update(hand.scalars(tr, verdict))
             area = plan.support
             width = float(np.ptp(area[:, 1])) if area is not None and len(area) else math.nan
             tel.scalars["csa_width_y"] = width
         return ControlOutput(self._last_q.copy(), status, tel)
+
+    def _plan(self, state: RobotState, wanted: dict[str, float], tel: Telemetry) -> ComPlan:
+        """Return the strategy's plan for the hands' desired forces (N, by palm site).
+
+        Sets ``self._applied``: each hand's force planned for, N (its desired
+        one, or its share of the total the strategy fell back to).
+        """
+        if len(self.hands) == 1:
+            hand = self.hand
+            plan = self.strategy.plan(
+                state, self.contacts, lambda f: hand.contact(state, f), wanted[hand.site], tel
+            )
+            self._applied = {hand.site: plan.hand_force}
+            return plan
+        pressing = [h for h in self.hands if wanted[h.site] > 0.0]
+        total = float(sum(wanted[h.site] for h in pressing))
+
+        def palms(f: float) -> Contact | HandGroup:
+            if len(pressing) == 1:
+                return pressing[0].contact(state, f)
+            group = HandGroup(tuple(h.contact(state, wanted[h.site]) for h in pressing))
+            return group if f == group.total else group.with_normal_force(f)
+
+        plan = self.strategy.plan(state, self.contacts, palms, total, tel)
+        scale = 1.0 if plan.hand_force >= total or total <= 0.0 else plan.hand_force / total
+        self._applied = {h.site: wanted[h.site] * scale for h in self.hands}
+        return plan

@@ -18,6 +18,9 @@ robot and not only by the QP's model of it:
 - the palm without friction (the controller regulates only the palm's normal
   force: its tangential force is not commanded, so the probe must not count
   on the wall carrying part of the weight);
+- several hands (a :class:`~balance_sim.control.contact_set.HandGroup`):
+  the force is their total, each hand pressing its share of it; the verified
+  forces are forgotten when the shares change (another ray of forces);
 - the same reachable-CoM box as the controller's QP.
 
 A probe is the probe QP's
@@ -49,6 +52,10 @@ import numpy as np
 
 from balance_sim.balance.centroidal import CentroidalQP
 from balance_sim.balance.contact import Contact, ContactMode
+from balance_sim.control.contact_set import HandGroup
+
+#: The hand(s) a limit is found for: one palm contact, or several scaled together.
+Palms = Contact | HandGroup
 
 #: Factor of the look-ahead probe above a ramping target: a ramp from 1 N to
 #: 300 N costs about log(300) / log(1.25) = 26 probes instead of one per tick.
@@ -118,7 +125,7 @@ class ForceLimit:
     recheck_ticks: int = RECHECK_TICKS
     _ahead_failed: float = math.inf
     _at_limit: int = 0
-    _palm_ref: tuple[float, float, float] | None = None
+    _palm_ref: tuple[float, ...] | None = None
     _feet_key: tuple[int, ...] = ()
     _feet: list[Contact] = dataclasses.field(default_factory=list)
 
@@ -130,11 +137,15 @@ class ForceLimit:
         self._at_limit = 0
         self._palm_ref = None
 
-    def feasible(self, feet: Sequence[Contact], palm: Contact, force: float) -> bool:
-        """Tell whether the probe balances ``force`` (N) on the palm with these feet."""
+    def feasible(self, feet: Sequence[Contact], palm: Palms, force: float) -> bool:
+        """Tell whether the probe balances ``force`` (N) on the palm(s) with these feet."""
         self.probes += 1
         self._use_feet(feet)
-        contacts = [*self._feet, frictionless_palm(palm, force)]
+        if isinstance(palm, HandGroup):
+            pairs = zip(palm.contacts, palm.forces_at(force), strict=True)
+            contacts = [*self._feet, *(frictionless_palm(c, f) for c, f in pairs)]
+        else:
+            contacts = [*self._feet, frictionless_palm(palm, force)]
         centre = np.mean([c.position[:2] for c in feet], axis=0)
         ok = self.probe.feasible(contacts, centre)
         if ok:
@@ -149,16 +160,38 @@ class ForceLimit:
             self.verified = 0.0
             self._ahead_failed = math.inf
 
-    def _use_palm(self, palm: Contact) -> None:
-        """Forget the verified forces when the palm moved by more than PALM_MOVE_TOL."""
+    def _use_palm(self, palm: Palms) -> None:
+        """Forget the verified forces when a palm moved by more than PALM_MOVE_TOL.
+
+        For several hands, also when their shares of the force changed.
+        """
+        if isinstance(palm, HandGroup):
+            key = tuple(x for c in palm.contacts for x in c.position.tolist())
+            weights = palm.weights
+            ref = self._palm_ref
+            n = len(key)
+            if (
+                ref is None
+                or len(ref) != n + len(weights)
+                or ref[n:] != weights
+                or max(abs(a - b) for a, b in zip(key, ref[:n], strict=True)) > PALM_MOVE_TOL
+            ):
+                self._palm_ref = (*key, *weights)
+                self.verified = 0.0
+                self._ahead_failed = math.inf
+            return
         x, y, z = palm.position.tolist()
         ref = self._palm_ref
-        if ref is None or max(abs(x - ref[0]), abs(y - ref[1]), abs(z - ref[2])) > PALM_MOVE_TOL:
+        if (
+            ref is None
+            or len(ref) != 3
+            or max(abs(x - ref[0]), abs(y - ref[1]), abs(z - ref[2])) > PALM_MOVE_TOL
+        ):
             self._palm_ref = (x, y, z)
             self.verified = 0.0
             self._ahead_failed = math.inf
 
-    def update(self, feet: Sequence[Contact], palm: Contact, target: float) -> float:
+    def update(self, feet: Sequence[Contact], palm: Palms, target: float) -> float:
         """Return the force to apply for ``target`` (N): the target, or the limit below it.
 
         Args:
@@ -188,7 +221,7 @@ class ForceLimit:
         self.limit = self._bisect(feet, palm, 0.0, self.limit)
         return self.limit
 
-    def _rise(self, feet: Sequence[Contact], palm: Contact, target: float) -> None:
+    def _rise(self, feet: Sequence[Contact], palm: Palms, target: float) -> None:
         """Raise a balanced limit towards ``target`` when more force balances now."""
         hi = min(target, self.lookahead * self.limit) if self.limit > 0.0 else target
         if hi <= self.limit:
@@ -199,7 +232,7 @@ class ForceLimit:
             return
         self.limit = max(self.limit, self._bisect(feet, palm, self.limit, hi))
 
-    def _ahead(self, feet: Sequence[Contact], palm: Contact, target: float) -> bool:
+    def _ahead(self, feet: Sequence[Contact], palm: Palms, target: float) -> bool:
         """Probe ``lookahead * target`` (N) when a lower force is verified; True if it balances."""
         if self.verified <= 0.0:
             return False  # nothing verified on these soles yet: probe the target itself
@@ -211,7 +244,7 @@ class ForceLimit:
         self._ahead_failed = ahead
         return False
 
-    def _bisect(self, feet: Sequence[Contact], palm: Contact, lo: float, hi: float) -> float:
+    def _bisect(self, feet: Sequence[Contact], palm: Palms, lo: float, hi: float) -> float:
         """Return the largest feasible force in [lo, hi] to ``tolerance`` (hi known infeasible)."""
         if not self.feasible(feet, palm, lo):
             return 0.0

@@ -42,7 +42,7 @@ from balance_sim.control.references import ForceReference
 from balance_sim.control.rotations import rotation_exp, rotation_log
 from balance_sim.control.sensor_monitor import SensorVerdict
 from balance_sim.control.sliding import FrictionEstimator
-from balance_sim.control.spec import ControllerSpec
+from balance_sim.control.spec import ControllerSpec, HandSpec
 from balance_sim.control.state_machine import HandStateMachine, State
 from balance_sim.control.tasks.local_frame import FrameCommand
 from balance_sim.control.wipe_path import PathSample, WipePath
@@ -62,22 +62,29 @@ _PRESSING = (State.PUSH, State.SLIDE)
 class Hand:
     """One hand pressing on, or sliding along, the wall (see the module docstring).
 
+    Each hand has its own state machine, force reference and admittance: two
+    hands touch the wall at different ticks, and a hand may carry its own
+    profile (``[contact.force]``).
+
     Args:
-        spec: The controller's specification (the hand's contact, the force
-            profile, the wall, the wipe, the gains).
-        site: The hand's palm site.
+        spec: The controller's specification (the wall, the wipe, the gains).
+        hand: The hand's contact, force profile and press point.
         contacts: The contact set that builds the hand's contact.
     """
 
-    def __init__(self, spec: ControllerSpec, site: str, contacts: ContactSet):
+    def __init__(self, spec: ControllerSpec, hand: HandSpec, contacts: ContactSet):
         h = spec.config.hand
         self.gains = h
-        self.site = site
-        self.contact_spec = spec.contact_on(site)
+        self.site = hand.site
+        self.name = hand.name
+        self.contact_spec = hand.contact
         self.contacts = contacts
+        #: what the hand's events start with: "" (one hand), or its name when there are several
+        self.prefix = "" if len(spec.hands) == 1 else f"{hand.name}: "
         self.dt = spec.control_period
-        self.reference = ForceReference(spec.force)
-        profile = spec.force
+        profile = hand.force
+        self.profile = profile
+        self.reference = ForceReference(profile)
         #: the safe ramp's rate under a sensor fault: the profile's own ramp down, N/s
         self.fault_rate = profile.target / max(profile.ramp_down, 1e-6)
         self.sm = HandStateMachine(
@@ -99,8 +106,9 @@ class Hand:
             max_speed=h.max_speed,
         )
         wall = spec.wall
-        self.wipe = spec.wipe
-        self.path = WipePath.for_hold(spec.wipe, profile, (wall.palm_lateral, wall.palm_height))
+        # a hand slides along the path only when its contact says so
+        self.wipe = spec.wipe if hand.contact.mode == "sliding" else None
+        self.path = WipePath.for_hold(self.wipe, profile, hand.press)
         if self.path is not None:
             self.sm.slide_start = self.path.t_start
             self.sm.slide_end = self.path.t_end
@@ -108,9 +116,7 @@ class Hand:
             self.contact_spec.friction, self.wipe.estimate_time if self.wipe else 0.5
         )
         self.wall_x = float(wall.distance)
-        self.precontact_position = np.array(
-            [wall.distance - h.standoff, wall.palm_lateral, wall.palm_height]
-        )
+        self.precontact_position = np.array([wall.distance - h.standoff, *hand.press])
         self.palm_rotation = WALL_PALM_ROTATION.copy()
         self.sample: PathSample | None = None
         self._qp_sample: PathSample | None = None
@@ -132,6 +138,9 @@ class Hand:
         self.sample = None
         self._qp_sample = None
 
+    def _named(self, text: str) -> str:
+        return self.prefix + text
+
     @property
     def state(self) -> State:
         """The state machine's state."""
@@ -152,22 +161,25 @@ class Hand:
     def update(self, t: float, verdict: SensorVerdict, events: list[str]) -> float:
         """Advance the state machine to time ``t`` (s); return the hand's force target, N."""
         f_profile = self.reference.force(t)
-        fault = verdict.hand_fault
+        palm = verdict.palms[self.site]
+        fault = palm.fault
         if fault is not None:
             f_profile = min(f_profile, fault.force_at(t, self.fault_rate))
         sm = self.sm
-        events.extend(sm.update(t, verdict.palm_force, f_profile))
+        events.extend(self._named(e) for e in sm.update(t, palm.force, f_profile))
         if fault is not None and f_profile <= 0.0 and sm.state in _PRESSING:
             sm.state = State.RELEASE  # the frozen target is back to 0: back off
             sm.entered = t
-            events.append("push -> release (hand sensor fault: force target ramped to 0)")
+            events.append(
+                self._named("push -> release (hand sensor fault: force target ramped to 0)")
+            )
         if self.path is not None:
             self.sample = self.path.sample(t) if sm.state is State.SLIDE else None
             self._qp_sample = (
                 self.path.sample(t + self.path.spec.preview) if self.sample is not None else None
             )
             if verdict.readings_finite:
-                self.friction.update(np.asarray(verdict.palm_wrench.force), self.sliding, self.dt)
+                self.friction.update(np.asarray(palm.wrench.force), self.sliding, self.dt)
         if sm.state not in _PRESSING:
             return 0.0
         preload = float(self.gains.preload)
@@ -202,10 +214,9 @@ class Hand:
             self._positional = True
             return FrameCommand.hold(pos, rot)
         _, rot = self._ref
-        wrench = verdict.palm_wrench
-        pressing = (
-            verdict.palm_ok and st in _PRESSING and verdict.palm_force >= self.sm.contact_threshold
-        )
+        reading = verdict.palms[self.site]
+        wrench = reading.wrench
+        pressing = reading.ok and st in _PRESSING and reading.force >= self.sm.contact_threshold
         if pressing and st is State.SLIDE and self.sample is not None:
             # the normal axis and the tilts keep the admittance (the wiping
             # gain); the wall-plane axes track the path, its velocity fed forward
@@ -230,7 +241,7 @@ class Hand:
             self._ref = (np.array(palm.position), rot)
             self._positional = True
         speed = 0.0
-        if not verdict.palm_ok:
+        if not reading.ok:
             pass  # no force reading: hold the palm where it is
         elif st is State.APPROACH:
             # fast until slowdown_distance from the expected wall, then down to
@@ -254,7 +265,7 @@ class Hand:
         if self.path is None:
             return {}
         sample = self.sample if self.sample is not None else self.path.sample(t)
-        force = verdict.palm_wrench.force
+        force = verdict.palms[self.site].wrench.force
         return {
             "wipe_active": float(self.sm.state is State.SLIDE),
             "wipe_sliding": float(self.sliding),

@@ -58,6 +58,8 @@ class Telemetry:
         ik_time_us: Whole-body IK time, us.
         events: Messages of this tick (state transitions, faults).
         scalars: Any other named scalar worth plotting.
+        hands: Each hand contact's (desired, measured) normal force, by
+            contact name, N (the first hand's are ``hand_force_*``).
     """
 
     phase: str = ""
@@ -72,6 +74,7 @@ class Telemetry:
     ik_time_us: float = 0.0
     events: list[str] = field(default_factory=list)
     scalars: dict[str, float] = field(default_factory=dict)
+    hands: dict[str, tuple[float, float]] = field(default_factory=dict)
 
 
 @dataclass

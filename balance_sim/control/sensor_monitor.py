@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -62,38 +62,74 @@ def sensor_label(site: str) -> str:
 _FEET = SOLES
 
 
+@dataclass(frozen=True)
+class PalmReading:
+    """What one palm's law may use at one tick.
+
+    Attributes:
+        wrench: The palm wrench its law uses (contact frame, torque about the
+            contact point): the reading, or under a hand fault the normal
+            force the feet balance.
+        ok: The palm's law may run on ``wrench`` (it is finite).
+        fault: The latched palm fault, if any.
+    """
+
+    wrench: Wrench
+    ok: bool
+    fault: HandFault | None
+
+    @property
+    def force(self) -> float:
+        """The normal force of ``wrench``, N."""
+        return float(self.wrench.force[2])
+
+
 @dataclass
 class SensorVerdict:
     """The sensor checks' answer at one tick.
 
     Attributes:
-        palm_wrench: The palm wrench its law uses (contact frame, torque about
-            the contact point): the reading, or under a hand fault the normal
-            force the feet balance.
-        palm_ok: The palm's law may run on ``palm_wrench`` (it is finite).
+        palms: Each hand's palm reading, by palm site, the first hand's first.
         readings_finite: Every force reading of this tick is finite.
         sole_fz: World vertical force of the floor on each sole, by site, N.
         feet_trusted: The foot sensors are not at fault (foot force control runs).
         trusted: No sensor is at fault.
-        hand_fault: The latched palm fault, if any.
         events: Messages of this tick (faults latched, readings lost or back).
-        scalars: The checks' figures for the telemetry.
+        scalars: The checks' figures for the telemetry (the first hand's).
     """
 
-    palm_wrench: Wrench
-    palm_ok: bool
+    palms: dict[str, PalmReading]
     readings_finite: bool
     sole_fz: dict[str, float]
     feet_trusted: bool
     trusted: bool
-    hand_fault: HandFault | None
     events: list[str] = field(default_factory=list)
     scalars: dict[str, float] = field(default_factory=dict)
 
     @property
+    def first(self) -> PalmReading:
+        """The first hand's palm reading."""
+        return next(iter(self.palms.values()))
+
+    @property
+    def palm_wrench(self) -> Wrench:
+        """The first hand's palm wrench (:attr:`PalmReading.wrench`)."""
+        return self.first.wrench
+
+    @property
+    def palm_ok(self) -> bool:
+        """Whether the first hand's law may run (:attr:`PalmReading.ok`)."""
+        return self.first.ok
+
+    @property
+    def hand_fault(self) -> HandFault | None:
+        """The first hand's latched fault, if any."""
+        return self.first.fault
+
+    @property
     def palm_force(self) -> float:
-        """The normal force of ``palm_wrench``, N."""
-        return float(self.palm_wrench.force[2])
+        """The first hand's normal force, N."""
+        return self.first.force
 
 
 class SensorMonitor:
@@ -101,7 +137,7 @@ class SensorMonitor:
 
     Args:
         robot: The controller's robot model (the soles' rates for the gyro).
-        palm_site: The working palm's site.
+        palm_sites: The hands' palm sites, the first hand's first.
         dt: Control period, s.
         mass: Robot mass, kg.
         gravity: Gravity's magnitude, m/s^2.
@@ -111,31 +147,36 @@ class SensorMonitor:
     def __init__(
         self,
         robot: RobotModel,
-        palm_site: str,
+        palm_sites: Sequence[str],
         dt: float,
         mass: float,
         gravity: float,
         contact_threshold: float,
     ):
         self.robot = robot
-        self.palm_site = palm_site
-        self.palm_sensor = palm_site  # Measurements.wrenches is keyed by site
+        self.palm_sites = tuple(palm_sites)  # Measurements.wrenches is keyed by site
+        self.palm_site = self.palm_sites[0]
         self.mass = mass
         self.gravity = gravity
         self.contact_threshold = float(contact_threshold)
         self._imu_in_base = imu_in_base(robot)
         self._imu_b9 = tuple(self._imu_in_base.ravel().tolist())
-        self.hand = HandSensorCheck(sensor_label(palm_site), dt, contact_threshold)
+        self.hands = {
+            site: HandSensorCheck(sensor_label(site), dt, contact_threshold)
+            for site in self.palm_sites
+        }
+        self.hand = self.hands[self.palm_site]
         self.gyro_check = ConsistencyCheck(dt, threshold=GYRO_GAP_RAD_S)
         self.weight_check = ConsistencyCheck(dt, threshold=WEIGHT_GAP_N)
         self.feet_stuck = {s: StuckDetector() for s in _FEET}
-        self._frames = (*((s, s) for s in _FEET), (palm_site, palm_site))
-        self._weight_sensors = (*self.feet_stuck, self.palm_sensor)
+        self._frames = tuple((s, s) for s in (*_FEET, *self.palm_sites))
+        self._weight_sensors = (*self.feet_stuck, *self.palm_sites)
         self.reset()
 
     def reset(self) -> None:
         """Forget every reading and fault."""
-        self.hand.reset()
+        for check in self.hands.values():
+            check.reset()
         self.gyro_check.reset()
         self.weight_check.reset()
         for det in self.feet_stuck.values():
@@ -147,7 +188,7 @@ class SensorMonitor:
         self._weight_gap = math.nan
 
     def world_forces(self, measurements: Measurements, state: RobotState) -> dict[str, Vec]:
-        """Return the soles' and the palm's forces in world axes, by sensor, N."""
+        """Return the soles' and the palms' forces in world axes, by sensor, N."""
         out: dict[str, Vec] = {}
         for site, sensor in self._frames:
             w = measurements.wrenches.get(sensor)
@@ -187,8 +228,8 @@ class SensorMonitor:
         state: RobotState,
         sole_rates: Mapping[str, tuple[float, float, float]] | None,
         t: float,
-        hand_phase: State,
-        hand_force: float,
+        hand_phases: Mapping[str, State],
+        hand_forces: Mapping[str, float],
     ) -> SensorVerdict:
         """Run this tick's checks.
 
@@ -198,40 +239,42 @@ class SensorMonitor:
             sole_rates: The observer's soles' rates relative to the base
                 (None: the observer has none, no gyro check).
             t: Time, s (the controller's clock).
-            hand_phase: The hand's state-machine state before this tick.
-            hand_force: The hand force applied at the previous tick, N.
+            hand_phases: Each hand's state-machine state before this tick, by palm site.
+            hand_forces: Each hand's force applied at the previous tick, by palm site, N.
         """
         events: list[str] = []
-        raw = measurements.wrenches.get(self.palm_sensor)
-        wrench = raw if raw is not None else Wrench.zero()
+        raws = {site: measurements.wrenches.get(site) for site in self.palm_sites}
+        wrenches = {site: w if w is not None else Wrench.zero() for site, w in raws.items()}
         world = self.world_forces(measurements, state)
         xyz: dict[str, tuple[float, float, float]] = {}
         for n, f in world.items():
             x, y, z = f.tolist()
             xyz[n] = (x, y, z)
         sole_fz = {s: xyz[s][2] if s in xyz else 0.0 for s in _FEET}
-        palm_finite = all_finite(wrench.force, wrench.torque)
+        palm_finite = {site: all_finite(w.force, w.torque) for site, w in wrenches.items()}
         finite = self._check_finite(palm_finite, sole_fz, events)
         self._check_gyro(measurements, state, sole_rates, events)
         self._check_feet(measurements, xyz, events)
-        f_feet = self._feet_normal_force(state, xyz)
         feet_ok = self.feet_fault is None
-        fault = self.hand.update(
-            wrench, palm_finite, f_feet, feet_ok, t, hand_phase, hand_force, events
-        )
-        if fault is not None:
-            est = f_feet if math.isfinite(f_feet) else 0.0
-            wrench = Wrench(np.array([0.0, 0.0, est]), np.zeros(3))
+        palms: dict[str, PalmReading] = {}
+        for site, wrench in wrenches.items():
+            f_feet = self._feet_normal_force(state, xyz, site, wrenches)
+            fault = self.hands[site].update(
+                wrench, palm_finite[site], f_feet, feet_ok, t, hand_phases[site],
+                hand_forces[site], events,
+            )  # fmt: skip
+            if fault is not None:
+                est = f_feet if math.isfinite(f_feet) else 0.0
+                wrench = Wrench(np.array([0.0, 0.0, est]), np.zeros(3))
+            palms[site] = PalmReading(wrench, palm_finite[site] or fault is not None, fault)
+        faults = [p.fault for p in palms.values() if p.fault is not None]
+        fault = palms[self.palm_site].fault
         return SensorVerdict(
-            palm_wrench=wrench,
-            palm_ok=palm_finite or fault is not None,
+            palms=palms,
             readings_finite=finite,
             sole_fz=sole_fz,
             feet_trusted=self.feet_fault is None,
-            trusted=(
-                finite and self.gyro_fault is None and self.feet_fault is None and fault is None
-            ),
-            hand_fault=fault,
+            trusted=(finite and self.gyro_fault is None and self.feet_fault is None and not faults),
             events=events,
             scalars={
                 "hand_force_gap_N": self.hand.consistency.gap,
@@ -243,9 +286,11 @@ class SensorMonitor:
             },
         )
 
-    def _check_finite(self, palm: bool, sole_fz: Mapping[str, float], events: list[str]) -> bool:
+    def _check_finite(
+        self, palms: Mapping[str, bool], sole_fz: Mapping[str, float], events: list[str]
+    ) -> bool:
         """Log the readings that turn non-finite (or finite again); return all finite."""
-        bad = set() if palm else {self.palm_sensor}
+        bad = {site for site, ok in palms.items() if not ok}
         for site in (_FEET[1], _FEET[0]):
             if not math.isfinite(sole_fz[site]):
                 bad.add(site)
@@ -309,7 +354,7 @@ class SensorMonitor:
         active = (
             len(vertical) == len(self._weight_sensors)
             and math.isfinite(gap)
-            and self.hand.fault is None  # a faulty palm sensor would blame the feet
+            and all(h.fault is None for h in self.hands.values())  # it would blame the feet
         )
         self._weight_gap = gap if active else math.nan
         if self.weight_check.update(gap, 0.0, active) and not why:
@@ -326,11 +371,21 @@ class SensorMonitor:
             )
 
     def _feet_normal_force(
-        self, state: RobotState, xyz: Mapping[str, tuple[float, float, float]]
+        self,
+        state: RobotState,
+        xyz: Mapping[str, tuple[float, float, float]],
+        site: str,
+        wrenches: Mapping[str, Wrench],
     ) -> float:
-        """Return the palm's normal force that the feet's horizontal forces balance, N."""
+        """Return the normal force of the palm on ``site`` that the feet balance, N.
+
+        With several hands the feet balance their sum: the other palms'
+        readings (their normal forces) are taken off.
+        """
         feet = [(xyz[n][0], xyz[n][1]) for n in self.feet_stuck if n in xyz]
         if len(feet) != 2:
             return math.nan
-        rot = state.frames[self.palm_site].rotation
-        return feet_normal_force(tuple(feet), float(rot[0, 2]), float(rot[1, 2]))
+        rot = state.frames[site].rotation
+        f = feet_normal_force(tuple(feet), float(rot[0, 2]), float(rot[1, 2]))
+        others = [float(w.force[2]) for s, w in wrenches.items() if s != site]
+        return f - sum(others) if others else f

@@ -104,7 +104,8 @@ class ContactSpec(StrictModel):
 
     @model_validator(mode="after")
     def _hand_fields(self) -> ContactSpec:
-        given = [k for k in ("force", "press_lateral", "press_height") if getattr(self, k) is not None]
+        hand_only = ("force", "press_lateral", "press_height")
+        given = [k for k in hand_only if getattr(self, k) is not None]
         if given and self.site not in PALMS:
             raise ValueError(
                 f"{', '.join(given)}: only a hand contact (site {' or '.join(PALMS)}) has a "

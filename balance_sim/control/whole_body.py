@@ -1,6 +1,6 @@
 """Whole-body differential IK (mink) closed on the observed robot.
 
-Tasks: both soles, the CoM, the waist's and the torso's orientations, the
+Tasks: both soles, the CoM, the waist's and the torso's orientations, each
 working palm, the posture (half-sitting); one QP a tick
 (:mod:`balance_sim.control.ik`).
 
@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import mink
@@ -73,7 +74,8 @@ class WholeBodyIK:
         robot: The robot's description (its names).
         config: The controller's configuration.
         dt: Control period, s.
-        palm_site: Logical site of the working palm (the other arm is the free arm).
+        palm_sites: Logical sites of the working palms, one frame task each (an
+            arm without one is a free arm).
     """
 
     def __init__(
@@ -82,7 +84,7 @@ class WholeBodyIK:
         robot: RobotDescription,
         config: ControllerConfig,
         dt: float,
-        palm_site: str,
+        palm_sites: Sequence[str],
     ):
         self.model = model
         self.config = config
@@ -93,9 +95,9 @@ class WholeBodyIK:
         self.com_task = mink.ComTask(cost=c.com.weight, gain=task_gain(c.com.stiffness, dt))
         posture_cost = np.full(model.nv, c.posture.weight)
         jidx = mjcf.joint_index(model, robot)
-        (free_palm,) = (p for p in PALMS if p != palm_site)
-        for j in robot.arms[free_palm]:
-            posture_cost[jidx.dof[robot.joints.index(j)]] = c.posture.free_arm_weight
+        for free_palm in (p for p in PALMS if p not in palm_sites):
+            for j in robot.arms[free_palm]:
+                posture_cost[jidx.dof[robot.joints.index(j)]] = c.posture.free_arm_weight
         # (a gain of 0 is not allowed by mink: 1e-6 removes nothing in a run)
         self.posture_task = mink.PostureTask(
             model, cost=posture_cost, gain=max(1e-6, task_gain(c.posture.stiffness, dt))
@@ -118,15 +120,19 @@ class WholeBodyIK:
         self.torso = LocalFrameTask(
             model, "body", robot.torso_body, 0.0, c.waist.torso_weight, waist_gain
         )
-        self.palm = LocalFrameTask(
-            model,
-            "site",
-            robot.site(palm_site),
-            c.hand.position_weight,
-            c.hand.orientation_weight,
-            task_gain(c.hand.stiffness, dt),
-        )
-        frames = [*self.feet.values(), self.waist, self.torso, self.palm]
+        self.palms = {
+            site: LocalFrameTask(
+                model,
+                "site",
+                robot.site(site),
+                c.hand.position_weight,
+                c.hand.orientation_weight,
+                task_gain(c.hand.stiffness, dt),
+            )
+            for site in palm_sites
+        }
+        self.palm = next(iter(self.palms.values()))  # the first hand's
+        frames = [*self.feet.values(), self.waist, self.torso, *self.palms.values()]
         self.tasks: list[mink.Task] = [*frames, self.com_task, self.posture_task]
         self._holds = {
             t.name: FrameCommand.hold(np.zeros(3), np.eye(3)) for t in (self.waist, self.torso)
@@ -175,7 +181,7 @@ class WholeBodyIK:
         com_velocity: Vec,
         feet: dict[str, FrameCommand],
         waist_rotation: NDArray[np.float64],
-        palm: FrameCommand,
+        palms: Mapping[str, FrameCommand],
         torso_rotation: NDArray[np.float64] | None = None,
     ) -> IkProblem:
         """Set every task's command and return the IK problem at the loaded configuration.
@@ -187,7 +193,7 @@ class WholeBodyIK:
                 is tracked without the lag v / K of the integral loop.
             feet: Command of each sole site.
             waist_rotation: Target orientation of the waist (its position free).
-            palm: Command of the palm.
+            palms: Command of each palm site.
             torso_rotation: Target orientation of the torso (the waist's if None).
         """
         dt, d = self.dt, self.data
@@ -200,7 +206,8 @@ class WholeBodyIK:
             hold.position[:] = d.xpos[task.id]
             hold.rotation[:] = rot
             task.set_command(hold, dt)
-        self.palm.set_command(palm, dt)
+        for site, task in self.palms.items():
+            task.set_command(palms[site], dt)
         return self.builder.build(self.configuration)
 
     def step(
@@ -210,7 +217,7 @@ class WholeBodyIK:
         com_velocity: Vec,
         feet: dict[str, FrameCommand],
         waist_rotation: NDArray[np.float64],
-        palm: FrameCommand,
+        palms: Mapping[str, FrameCommand],
         torso_rotation: NDArray[np.float64] | None = None,
     ) -> IkResult:
         """Solve one tick at the loaded configuration (call :meth:`load` first).
@@ -221,7 +228,7 @@ class WholeBodyIK:
             com_velocity: See :meth:`build`.
             feet: See :meth:`build`.
             waist_rotation: See :meth:`build`.
-            palm: See :meth:`build`.
+            palms: See :meth:`build`.
             torso_rotation: See :meth:`build`.
 
         Returns:
@@ -229,7 +236,7 @@ class WholeBodyIK:
         """
         t0 = time.perf_counter()
         ik = self.config.ik
-        problem = self.build(com_target, com_velocity, feet, waist_rotation, palm, torso_rotation)
+        problem = self.build(com_target, com_velocity, feet, waist_rotation, palms, torso_rotation)
         x = solve_ik(problem, ik.solver)
         if x is None:
             message = f"{ik.solver} found no solution"

@@ -226,7 +226,7 @@ def test_errors_name_the_file_and_the_field(tmp_path):
     loaded = load_scenario(p)  # a valid file: only this controller needs the palm
     with pytest.raises(
         InputError,
-        match=r"'contact'.*exactly one hand contact, on r_palm or l_palm; the scenario has none",
+        match=r"'contact'.*needs a hand contact, on r_palm or l_palm; the scenario has none",
     ) as e:
         build_controller(loaded)
     assert str(e.value).startswith(str(p))

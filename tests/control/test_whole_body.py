@@ -55,7 +55,7 @@ def _random_case(ik, rng, near_pi=False):
         return cmd
 
     feet = {s: command(t, 0.3) for s, t in ik.feet.items()}
-    palm = command(ik.palm, 0.3)
+    palm = {"r_palm": command(ik.palm, 0.3)}
     rot = {}
     for name, task in (("waist", ik.waist), ("torso", ik.torso)):
         rv = rng.normal(0.0, 0.05, 3)
@@ -77,7 +77,7 @@ def test_the_ik_problem_is_minks(model, near_pi, overrides):
     Random configurations and commands (fed axes, feed-forward), rotations
     near pi (the rotation log's other branch), and zero-cost axis groups.
     """
-    ik = WholeBodyIK(model, HRP4, ControllerConfig.model_validate(overrides), 0.005, "r_palm")
+    ik = WholeBodyIK(model, HRP4, ControllerConfig.model_validate(overrides), 0.005, ["r_palm"])
     rng = np.random.default_rng(7 if near_pi else 3 + len(overrides))
     limit = mink.ConfigurationLimit(model)
     n_active = 0
@@ -112,9 +112,9 @@ def test_the_ik_problem_is_minks(model, near_pi, overrides):
 
 def test_another_solver_gives_the_same_command(model):
     """daqp (simple bounds) and quadprog (through qpsolvers) agree on the joint command."""
-    fast = WholeBodyIK(model, HRP4, ControllerConfig(), 0.005, "r_palm")
+    fast = WholeBodyIK(model, HRP4, ControllerConfig(), 0.005, ["r_palm"])
     config = ControllerConfig.model_validate({"ik": {"solver": "quadprog"}})
-    ref = WholeBodyIK(model, HRP4, config, 0.005, "r_palm")
+    ref = WholeBodyIK(model, HRP4, config, 0.005, ["r_palm"])
     qidx = _limits(model)[0]
     rng = np.random.default_rng(11)
     for _ in range(5):
@@ -135,7 +135,7 @@ def test_the_command_stays_within_its_bounds(model):
 
     (Each checked where the command started inside the bounds that come after it.)
     """
-    ik = WholeBodyIK(model, HRP4, ControllerConfig(), 0.005, "r_palm")
+    ik = WholeBodyIK(model, HRP4, ControllerConfig(), 0.005, ["r_palm"])
     qidx, lo, hi = _limits(model)
     settings = ik.config.ik
     rng = np.random.default_rng(22)
@@ -162,12 +162,12 @@ def test_the_command_stays_within_its_bounds(model):
 
 
 def test_a_standing_robot_on_target_is_held_still(model):
-    ik = WholeBodyIK(model, HRP4, ControllerConfig(), 0.005, "r_palm")
+    ik = WholeBodyIK(model, HRP4, ControllerConfig(), 0.005, ["r_palm"])
     ik.load(mjcf.standing_qpos(model, HRP4))
     q0 = mjcf.standing_targets(model, HRP4)
     ik.reset(q0)
     feet = {s: FrameCommand.hold(*ik.frame_pose(ik.feet[s])) for s in ik.feet}
-    palm = FrameCommand.hold(*ik.frame_pose(ik.palm))
+    palm = {"r_palm": FrameCommand.hold(*ik.frame_pose(ik.palm))}
     torso = ik.frame_pose(ik.torso)[1]
     res = ik.step(q0, ik.com(), np.zeros(3), feet, np.eye(3), palm, torso)
     assert res.ok
@@ -176,11 +176,11 @@ def test_a_standing_robot_on_target_is_held_still(model):
 
 def test_the_com_target_velocity_is_fed_forward(model):
     """On target, a CoM reference moving at v moves the IK's CoM by about v dt in one tick."""
-    ik = WholeBodyIK(model, HRP4, ControllerConfig(), 0.005, "r_palm")
+    ik = WholeBodyIK(model, HRP4, ControllerConfig(), 0.005, ["r_palm"])
     qpos = mjcf.standing_qpos(model, HRP4)
     ik.load(qpos)
     feet = {s: FrameCommand.hold(*ik.frame_pose(ik.feet[s])) for s in ik.feet}
-    palm = FrameCommand.hold(*ik.frame_pose(ik.palm))
+    palm = {"r_palm": FrameCommand.hold(*ik.frame_pose(ik.palm))}
     torso = ik.frame_pose(ik.torso)[1]
     com0, v = ik.com(), np.array([0.04, -0.02, 0.0])
     dq = solve_ik(ik.build(com0, v, feet, np.eye(3), palm, torso))

@@ -105,6 +105,6 @@ def test_the_qp_friction_is_a_scenario_setting(source, expected):
 
     loaded = load_scenario(SCENARIO_DIR / "wipe.toml", {"wipe.friction_source": source})
     spec = controller_spec(loaded)
-    hand = Hand(spec, "r_palm", ContactSet({}, {"r_palm": spec.contact_on("r_palm")}))
+    hand = Hand(spec, spec.hands[0], ContactSet({}, {"r_palm": spec.contact_on("r_palm")}))
     hand.friction.value = 0.27  # what the online estimate would have reached
     assert hand.qp_friction == pytest.approx(expected)
