@@ -16,7 +16,7 @@ The columns of every tick, in their order (world frame, SI units):
   step, of its centroidal QP and of its IK, us (never part of the state hash);
 - ``phase``: index of the controller's phase in the order the phases
   appeared (-1 before the first);
-- ``palm_gt``, m (3,): the right palm site;
+- ``palm_gt``, m (3,): the first hand's palm site;
 - ``faults_active``: how many injected faults are active;
 - ``rf_fz``, ``lf_fz``, N: vertical force of the right / left sole's wrench
   (its force sensor, world axes);
@@ -24,9 +24,12 @@ The columns of every tick, in their order (world frame, SI units):
   wrench on its sole, NaN while the sole carries less than
   :data:`COP_MIN_FZ_N`;
 
-then ``target_fz/<contact>`` (N: the vertical force of each wrench target of
-the controller's centroidal QP) and ``ctl/<name>`` (the controller's other
-telemetry scalars) as the controller reports them.
+then, for each hand contact (the first one too), ``hand/<contact>/force_target``
+and ``hand/<contact>/force_measured`` (N, as ``hand_force_target`` and
+``hand_force_measured``) and ``hand/<contact>/palm_gt`` (m (3,), its palm
+site); then ``target_fz/<contact>`` (N: the vertical force of each wrench
+target of the controller's centroidal QP) and ``ctl/<name>`` (the
+controller's other telemetry scalars) as the controller reports them.
 """
 
 from __future__ import annotations
@@ -108,8 +111,8 @@ class TickRecorder:
         start: The ground truth at the start of the run (the soles' start).
         peak_force: The force profile's peak, N: the support area seen while
             the hand's target is at it is kept as "CSA at peak force".
-        palm_site: The hand contact's site (``palm_gt`` and the measured
-            hand force).
+        hands: Each hand contact's (name, palm site), the first hand's first
+            (``palm_gt`` and the measured hand force are the first's).
 
     Attributes:
         series: The recorded columns.
@@ -127,7 +130,7 @@ class TickRecorder:
         meta: dict[str, str],
         start: GroundTruth,
         peak_force: float,
-        palm_site: str,
+        hands: Sequence[tuple[str, str]],
     ):
         self.series = RunSeries(capacity=max(1, capacity), meta=meta)
         self.phases: list[str] = []
@@ -139,8 +142,9 @@ class TickRecorder:
         sensor = {name: i for i, name in enumerate(start.sensor_names)}
         # rows of the truth's arrays: (prefix, site, sensor) of each sole, the palm
         self._soles = [(prefix, site[s], sensor[s]) for prefix, s in _SOLES]
-        self._palm_site = palm_site
-        self._palm = site[palm_site]
+        self._hands = [(name, palm, site[palm]) for name, palm in hands]
+        self._palm_site = hands[0][1]
+        self._palm = site[self._palm_site]
         self._start = start.site_positions.tolist()
 
     def record(
@@ -197,6 +201,13 @@ class TickRecorder:
             (x, y, _), fz, (tx, ty, _) = positions[i], forces[j][2], torques[j]
             row[f"{prefix}_fz"] = fz
             row[f"{prefix}_cop"] = cop(x, y, fz, tx, ty)
+        for name, palm, i in self._hands:
+            target, seen_force = tel.hands.get(name, (math.nan, math.nan))
+            if seen is not measured:
+                seen_force = float(measured.wrenches[palm].force[2])
+            row[f"hand/{name}/force_target"] = target
+            row[f"hand/{name}/force_measured"] = seen_force
+            row[f"hand/{name}/palm_gt"] = truth.site_positions[i]
         for contact, w in tel.wrench_targets.items():
             row[f"target_fz/{contact}"] = float(w.force[2])
         for name, value in tel.scalars.items():

@@ -134,15 +134,20 @@ def _run_loop(
     n_ticks = round(sc.sim_duration / sc.control_period)
     start = plant.ground_truth(with_contacts=False)
     contact_sites = {c.name: str(c.site) for c in sc.contact}
-    palm_site = next((s for s in contact_sites.values() if s in PALMS), PALMS[0])
+    hands = sc.hands  # the hand rule's one source (control.spec.hand_specs)
+    named = [(h.name, h.site) for h in hands] or [("hand", PALMS[0])]
     recorder = TickRecorder(
-        n_ticks, {"scenario": sc.name, "controller": kind}, start, sc.force.target, palm_site
+        n_ticks, {"scenario": sc.name, "controller": kind}, start, sc.force.target, named
     )
-    wipe_path = _wipe_path(sc)
-    if wipe_path is not None:
-        logger.log_wall_path(wipe_path.points_3d(sc.scene.wall_distance))
+    paths = _wipe_paths(sc)
+    for path in paths.values():
+        logger.log_wall_path(path.points_3d(sc.scene.wall_distance))
+    wipe_path = next(iter(paths.values()), None)
     status = "ok"
-    touch = _ImpactCheck(sc.force.contact_threshold, palm_site)
+    touches = [
+        _ImpactCheck(h.force.contact_threshold, h.site, h.name if len(hands) > 1 else "")
+        for h in hands
+    ]
     events: list[tuple[float, str]] = []
     controller.reset(faults.filter(plant.read(), 0.0))
     wall0 = time.perf_counter()
@@ -168,7 +173,11 @@ def _run_loop(
                     events.append((t_fault, text))
                     logger.log_event(text, "WARN")
             recorder.record(measured, seen, out, truth, active, tick_us)
-            impact = touch.check(out.telemetry.hand_force_target, measured)
+            impact = None
+            for touch, h in zip(touches, hands, strict=True):
+                target = out.telemetry.hands.get(h.name, (out.telemetry.hand_force_target,))[0]
+                found = touch.check(target, measured)  # every check sees every tick
+                impact = impact or found
             if logger.enabled:
                 _log_tick(logger, plant, truth, out, contact_sites)
             plant.apply(out.q_target)
@@ -226,9 +235,10 @@ class _ImpactCheck:
     and the controller's force target (its telemetry).
     """
 
-    def __init__(self, threshold: float, palm_site: str) -> None:
+    def __init__(self, threshold: float, palm_site: str, name: str = "") -> None:
         self.threshold = threshold
         self.palm_site = palm_site
+        self.palm = f"the palm of '{name}'" if name else "the palm"
         self.limit = metrics.IMPACT_FACTOR * threshold
         self.ramped = False
 
@@ -242,17 +252,21 @@ class _ImpactCheck:
         if not normal > self.limit:
             return None
         return (
-            f"impact: the palm hit the wall at {normal:.1f} N before the force ramp "
+            f"impact: {self.palm} hit the wall at {normal:.1f} N before the force ramp "
             f"(over {metrics.IMPACT_FACTOR:g} x force.contact_threshold = {self.limit:g} N); "
             "the run stops"
         )
 
 
-def _wipe_path(sc: Scenario) -> Any:
-    """Return the scenario's planned palm path (a WipePath), or None without ``[wipe]``."""
+def _wipe_paths(sc: Scenario) -> dict[str, Any]:
+    """Return each sliding hand's planned palm path (a WipePath), by contact name."""
     from balance_sim.control.wipe_path import WipePath
 
-    return WipePath.for_hold(sc.wipe, sc.force, (sc.scene.palm_lateral, sc.scene.palm_height))
+    paths = {}
+    for h in sc.hands:
+        if h.contact.mode == "sliding":
+            paths[h.name] = WipePath.for_hold(sc.wipe, h.force, h.press)
+    return {name: p for name, p in paths.items() if p is not None}
 
 
 def _log_tick(
@@ -265,6 +279,11 @@ def _log_tick(
     """Log one tick: bodies, measured and target wrenches, CoMs, scalars, hand, events."""
     tel = out.telemetry
     logger.set_time(truth.t)
+    hand_scalars: dict[str, float] = {}
+    if len(tel.hands) > 1:  # every hand's force beside the first one's
+        for name, (target, measured) in tel.hands.items():
+            hand_scalars[f"force/{name}/target"] = target
+            hand_scalars[f"force/{name}/measured"] = measured
     logger.log_bodies(plant.data)
     for site in dict.fromkeys(contact_sites.values()):  # every contact's site, once
         logger.log_wrench(site, truth.sites[site], truth.wrenches[site].force, "measured")
@@ -287,6 +306,7 @@ def _log_tick(
             "com_x/estimate": float(tel.com_estimate[0]),
             "com_x/target": float(tel.com_target[0]),
             **feet_fz,
+            **hand_scalars,
             "timing/qp_us": tel.qp_time_us,
         }
     )
@@ -299,9 +319,9 @@ def _log_tick(
                 "com_y/target": float(tel.com_target[1]),
             }
         )
-    for site in contact_sites.values():
-        if site not in SOLES:
-            logger.log_hand(truth.sites[site])
+    hand_sites = [site for site in contact_sites.values() if site not in SOLES]
+    for i, site in enumerate(hand_sites):  # the first hand's trace, then the others' by site
+        logger.log_hand(truth.sites[site], site if i else "")
     for text in tel.events:
         logger.log_event(text, "WARN" if "fault" in text or "infeasible" in text else "INFO")
 

@@ -418,13 +418,18 @@ class RerunLogger(RunLogger):
             static=True,
         )
 
-    def log_hand(self, position: ArrayLike) -> None:
-        """Add the hand's position, m, to its trace (one point per call at :data:`HAND_TRACE`)."""
-        track = self._tracks.get(HAND_TRACE)
+    def log_hand(self, position: ArrayLike, hand: str = "") -> None:
+        """Add a hand's position, m, to its trace (one point per call).
+
+        The first hand's trace is :data:`HAND_TRACE` (``hand`` empty), another
+        hand's ``HAND_TRACE/<hand>``.
+        """
+        path = f"{HAND_TRACE}/{hand}" if hand else HAND_TRACE
+        track = self._tracks.get(path)
         if track is None:
-            track = self._track(HAND_TRACE, "point", 3)
+            track = self._track(path, "point", 3)
             self._rec.log(
-                HAND_TRACE,
+                path,
                 rr.Points3D.from_fields(colors=[COLORS["trace"]], radii=[0.003]),
                 static=True,
             )

@@ -70,8 +70,8 @@ class RunLogger:
     def log_wall_path(self, points: ArrayLike) -> None:
         """Log a planned hand path on the wall, (k, 3) m, once."""
 
-    def log_hand(self, position: ArrayLike) -> None:
-        """Add the hand's position, m, to its trace."""
+    def log_hand(self, position: ArrayLike, hand: str = "") -> None:
+        """Add a hand's position, m, to its trace (``hand``: empty for the first hand)."""
 
     def log_event(self, text: str, level: str = "INFO") -> None:
         """Log a text event (state transition "INFO", fault "WARN"/"ERROR")."""

@@ -11,12 +11,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from balance_sim.logging.series import RunSeries, state_sha256
+from balance_sim.metrics.hands import hands_table, predicted_com_shift_hands
 from balance_sim.metrics.push import (
     SUSTAIN_S,
     baseline_limit,
@@ -48,7 +50,8 @@ def check_success(
 ) -> dict[str, str]:
     """Return the failed criteria: name -> human-readable reason (empty when all pass).
 
-    A criterion on a missing or NaN metric, or with a NaN bound (relative to
+    A dotted name reaches into a table (:func:`metric_value`). A criterion on
+    a missing or NaN metric, or with a NaN bound (relative to
     a metric that was not measured), fails; with ``statuses``, a run
     status not among them fails (criterion "status").
     """
@@ -57,7 +60,7 @@ def check_success(
     if statuses and status not in statuses:
         failed["status"] = f"status is '{status}', expected {' or '.join(statuses)}"
     for name, (lo, hi) in bounds.items():
-        value = metrics.get(name)
+        value = metric_value(metrics, name)
         if not isinstance(value, int | float) or not np.isfinite(value):
             failed[name] = f"{name} is {value!r}"
             continue
@@ -69,6 +72,21 @@ def check_success(
         elif hi is not None and value > hi:
             failed[name] = f"{name} = {value:.4g} > {hi:.4g}"
     return failed
+
+
+def metric_value(metrics: Mapping[str, object], name: str) -> object:
+    """Return a metric by name, None when it is missing.
+
+    A dotted name reaches into a table: "hands.left_hand.hold_force_mean_N".
+    """
+    if name in metrics:
+        return metrics[name]
+    node: object = metrics
+    for part in name.split("."):
+        if not isinstance(node, Mapping) or part not in node:
+            return None
+        node = node[part]
+    return node
 
 
 def lost_contact(series: RunSeries, threshold: float) -> bool:
@@ -180,6 +198,7 @@ def run_metrics(
     }
     if sc.wipe is not None:
         out.update(_wipe_metrics(s))
+    out.update(_hands_metrics(sc, s, feet, soles, mass, gravity, fig.com_shift_at_target_m))
     if "ctl/force_limit_N" in s:  # an infeasible target: the force the controller fell back to
         limit = np.asarray(s["ctl/force_limit_N"], dtype=float)
         capped = np.isfinite(limit)
@@ -191,6 +210,10 @@ def run_metrics(
     held_mean = fig.hold_force_mean_N
     if math.isfinite(held_mean) and abs(held_mean - peak) > sc.force.tolerance:
         out["status"] = worst(out["status"], "force-not-reached")
+    for other in sc.hands[1:]:  # every other hand's hold, against its own profile
+        mean = out.get("hands", {}).get(other.name, {}).get("hold_force_mean_N", math.nan)
+        if math.isfinite(mean) and abs(mean - other.force.target) > other.force.tolerance:
+            out["status"] = worst(out["status"], "force-not-reached")
     note = incomplete_note(sc)
     if note is not None:  # its duration ends it before its phases do
         out["status"] = worst(out["status"], "incomplete")
@@ -255,24 +278,85 @@ def library_versions() -> dict[str, str]:
     return out
 
 
-def _wipe_metrics(s: RunSeries) -> dict[str, Any]:
-    """Return the wiping figures (:func:`wipe_figures`) of a run's series."""
+def _hands_metrics(
+    sc: Scenario,
+    s: RunSeries,
+    feet: list[Any],
+    soles: dict[str, FloatArray],
+    mass: float,
+    gravity: float,
+    com_shift: float,
+) -> dict[str, Any]:
+    """Return the ``hands`` table and, with several hands, their statics' CoM shift.
+
+    With several hands ``predicted_com_shift_m`` is sum_i h_i F_i / (m g) and
+    ``com_shift_ratio`` the measured shift over it (one hand: h F / (m g), as
+    :func:`run_metrics` computes it).
+    """
+    hands = sc.hands
+    if not hands or f"hand/{hands[0].name}/force_target" not in s:
+        return {}
+    first = hands[0].name
+    sole_z = min(float(soles[c.site][2]) for c in feet) if feet else 0.0
+
+    def slide(name: str) -> dict[str, float]:
+        h = next(h for h in hands if h.name == name)
+        if h.contact.mode != "sliding":
+            return {}
+        prefix = "" if name == first else f"{name}/"
+        out = _wipe_metrics(s, prefix, f"hand/{name}/")
+        out.pop("csa_width_y_m", None)  # the robot's, not a hand's
+        return out
+
+    table = hands_table(
+        lambda name: np.asarray(s[name]),
+        [(h.name, h.force.target) for h in hands],
+        sole_z,
+        slide if sc.wipe is not None else None,
+    )
+    out: dict[str, Any] = {"hands": table}
+    if len(hands) > 1:
+        forces = [table[h.name]["target_force_N"] for h in hands]
+        heights = [table[h.name]["hand_height_m"] for h in hands]
+        heights = [sc.scene.palm_height if not math.isfinite(z) else z for z in heights]
+        predicted = predicted_com_shift_hands(mass, gravity, forces, heights)
+        out["predicted_com_shift_m"] = predicted
+        out["com_shift_ratio"] = com_shift / predicted if predicted > 0 else math.nan
+    return out
+
+
+def _wipe_metrics(s: RunSeries, prefix: str = "", hand: str = "") -> dict[str, Any]:
+    """Return the wiping figures (:func:`wipe_figures`) of a run's series.
+
+    Args:
+        s: The series.
+        prefix: The hand's telemetry prefix: "" for the first hand's
+            ``ctl/<name>`` columns, ``"<contact>/"`` for another hand's.
+        hand: "" for the top-level columns (``hand_force_target`` ...), or
+            ``"hand/<contact>/"`` for a hand's own (``.../force_target`` ...).
+    """
     n = len(s)
 
     def col(name: str) -> FloatArray:
         return np.asarray(s[name]) if name in s else np.full(n, np.nan)
 
+    def ctl(name: str) -> FloatArray:
+        return col(f"ctl/{prefix}{name}")
+
+    target = s[f"{hand}force_target"] if hand else s["hand_force_target"]
+    measured = s[f"{hand}force_measured"] if hand else s["hand_force_measured"]
+    palm = s[f"{hand}palm_gt"] if hand else s["palm_gt"]
     fig = wipe_figures(
         s.t,
-        s["hand_force_target"],
-        s["hand_force_measured"],
-        col("ctl/wipe_active"),
-        col("ctl/wipe_sliding"),
-        np.column_stack([col("ctl/path_y"), col("ctl/path_z")]),
-        np.asarray(s["palm_gt"])[:, 1:],
-        np.column_stack([col("ctl/hand_ft_x"), col("ctl/hand_ft_y")]),
-        col("ctl/friction_qp"),
-        col("ctl/friction_estimate"),
+        target,
+        measured,
+        ctl("wipe_active"),
+        ctl("wipe_sliding"),
+        np.column_stack([ctl("path_y"), ctl("path_z")]),
+        np.asarray(palm)[:, 1:],
+        np.column_stack([ctl("hand_ft_x"), ctl("hand_ft_y")]),
+        ctl("friction_qp"),
+        ctl("friction_estimate"),
         np.asarray(s["com_gt"])[:, 1],
     )
     out = dataclasses.asdict(fig)
