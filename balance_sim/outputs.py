@@ -187,8 +187,16 @@ def write_plots(stage: Path, scenario: Scenario, result: RunResult) -> None:
     phases = plots.phases_from_labels(s.t, labels)
     common = {"scenario": variant_label(sc), "controller": result.controller}
     measured = s["hand_force_measured"]
+    names = [h.name for h in sc.hands if f"hand/{h.name}/force_target" in s]
+    hands = {n: (s[f"hand/{n}/force_target"], s[f"hand/{n}/force_measured"]) for n in names}
     plots.plot_force(
-        stage / "force.png", s.t, s["hand_force_target"], measured, phases=phases, **common
+        stage / "force.png",
+        s.t,
+        s["hand_force_target"],
+        measured,
+        phases=phases,
+        hands=hands if len(hands) > 1 else None,  # every hand's, when there are several
+        **common,
     )
     axes = ("x", "y") if result.wipe_path is not None else ("x",)
     for i, axis in enumerate(axes):  # sideways friction moves the CoM in y: its own plot

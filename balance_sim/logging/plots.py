@@ -44,6 +44,12 @@ COLORS = {
     "path": "#c02cc0",
     "trace": "#e0a800",
 }
+#: (measured, target) colours of each hand, the first hand's first.
+_HAND_COLORS = (
+    (COLORS["measured"], COLORS["target"]),
+    ("#1f5fbf", "#7a3fbf"),
+    ("#c0392b", "#16a085"),
+)
 _PHASE_SHADES = ("#f2f2f2", "#dde8f5", "#f7eadb", "#e3f1e3", "#efe3f2", "#f5f5d5")
 
 
@@ -152,8 +158,12 @@ def plot_force(
     scenario: str | None = None,
     controller: str | None = None,
     what: str = "Hand normal force",
+    hands: Mapping[str, tuple[ArrayLike, ArrayLike]] | None = None,
 ) -> Figure:
     """Write ``force.png``: normal force target and measured, N, against time, s.
+
+    With ``hands`` (several hands), each hand's target and measured force,
+    labelled by its contact name, replace ``target`` and ``measured``.
 
     Args:
         path: Destination PNG.
@@ -164,15 +174,22 @@ def plot_force(
         scenario: Scenario name, for the title.
         controller: Controller name, for the title.
         what: First part of the title.
+        hands: Each hand's (target, measured) normal force, N, by contact name.
     """
     times = np.asarray(t, dtype=np.float64)
     n = len(times)
-    f_target = _series("target", target, n)
-    f_measured = _series("measured", measured, n)
+    pairs = dict(hands) if hands else {"": (target, measured)}
     fig, ax = _figure((8.0, 4.0))
     _shade(ax, phases)
-    ax.plot(times, f_measured, color=COLORS["measured"], lw=1.2, label="measured")
-    ax.plot(times, f_target, color=COLORS["target"], lw=1.5, ls="--", label="target")
+    for i, (name, (f_t, f_m)) in enumerate(pairs.items()):
+        f_target = _series(f"{name} target".strip(), f_t, n)
+        f_measured = _series(f"{name} measured".strip(), f_m, n)
+        c_measured, c_target = _HAND_COLORS[i % len(_HAND_COLORS)]
+        label = f"{name}: " if name else ""
+        ax.plot(times, f_measured, color=c_measured, lw=1.2, label=f"{label}measured")
+        ax.plot(
+            times, f_target, color=c_target, lw=1.5, ls=("--", ":")[i % 2], label=f"{label}target"
+        )
     ax.set_xlabel("time [s]")
     ax.set_ylabel("normal force [N]")
     ax.set_title(_title(what, scenario, controller))
