@@ -199,6 +199,23 @@ class Scenario(_Strict):
     stance: StanceSpec = StanceSpec()
     wipe: WipeSpec | None = None
 
+    @model_validator(mode="before")
+    @classmethod
+    def _hand_profiles_inherit(cls, data: Any) -> Any:
+        """A hand's ``[contact.force]`` takes the fields it does not set from ``[force]``."""
+        if not isinstance(data, dict):
+            return data
+        base, contacts = data.get("force", {}), data.get("contact")
+        if not isinstance(base, dict) or not isinstance(contacts, list):
+            return data
+        merged = [
+            {**c, "force": {**base, **c["force"]}}
+            if isinstance(c, dict) and isinstance(c.get("force"), dict)
+            else c
+            for c in contacts
+        ]
+        return {**data, "contact": merged}
+
     @model_validator(mode="after")
     def _cross_checks(self) -> Scenario:
         ratio = self.control_period / self.timestep

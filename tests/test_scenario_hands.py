@@ -38,15 +38,15 @@ def test_a_hand_may_carry_its_own_force_profile(tmp_path):
     right, left = spec.hands
     assert (right.force.target, right.force.hold) == (30.0, 5.0)  # the scenario's [force]
     assert (left.force.target, left.force.hold) == (20.0, 6.0)
-    assert left.force.approach == 3.0  # a field not given: [force]'s default, not the scenario's
+    assert left.force.approach == 4.0  # a field it does not set: the scenario's [force]
     assert left.press == (0.2, 1.1)
 
 
 def test_the_run_lasts_the_longest_hands_profile(tmp_path):
     text = _right_only() + LEFT_HAND + "[contact.force]\ntarget = 20.0\nrest = 4.0\n"
     sc = load_scenario(_write(tmp_path, text)).scenario
-    # right: 4 + 3 + 5 + 3 + 2 = 17 s; left: 3 + 3 + 5 + 3 + 4 = 18 s
-    assert sc.sim_duration == pytest.approx(18.0)
+    # right: 4 + 3 + 5 + 3 + 2 = 17 s; left: 4 + 3 + 5 + 3 + 4 = 19 s
+    assert sc.sim_duration == pytest.approx(19.0)
 
 
 def test_a_bad_hand_profile_is_named(tmp_path):

@@ -83,7 +83,8 @@ class ContactSpec(StrictModel):
         min_normal_force: Lower bound on the normal force, N.
         max_normal_force: Upper bound on the normal force, N; unbounded when absent.
         force: A hand contact's own normal-force profile (the ``[contact.force]``
-            table, the fields of ``[force]``); absent: the scenario's ``[force]``.
+            table, the fields of ``[force]``; a scenario file fills the fields
+            it does not set from its ``[force]``); absent: the scenario's ``[force]``.
         press_lateral: Lateral (y) position of a hand contact's press point on
             the wall, m; absent: the scenario's ``scene.palm_lateral``.
         press_height: Height of a hand contact's press point above the soles,
