@@ -319,3 +319,25 @@ def test_initial_pose_comes_from_the_given_state(model, tmp_path):
     np.testing.assert_array_equal(
         _column(wall, "Transform3D:translation"), [[np.float32([0.6, 0, 1])]]
     )
+
+
+def test_each_hand_has_its_own_trace(model, tmp_path):
+    path = tmp_path / "hands.rrd"
+    n_ticks = 300  # more than one buffer
+    with RerunLogger(path, model, title="two hands") as log:
+        for i in range(n_ticks):
+            log.set_time(i * 0.005)
+            log.log_hand([0.55, -0.2, 1.0 + 0.001 * i])
+            log.log_hand([0.55, 0.2, 1.0 - 0.001 * i], "l_palm")
+    chunks = _chunks(path)
+    first = np.array([r[0] for r in _column(chunks["/world/hand_trace"], "Points3D:positions")])
+    other = np.array(
+        [r[0] for r in _column(chunks["/world/hand_trace/l_palm"], "Points3D:positions")]
+    )
+    assert len(first) == len(other) == n_ticks
+    np.testing.assert_allclose(
+        first[:, 1:], np.c_[np.full(n_ticks, -0.2), 1.0 + 0.001 * np.arange(n_ticks)], atol=1e-6
+    )
+    np.testing.assert_allclose(
+        other[:, 1:], np.c_[np.full(n_ticks, 0.2), 1.0 - 0.001 * np.arange(n_ticks)], atol=1e-6
+    )
