@@ -43,7 +43,7 @@ from numpy.typing import NDArray
 
 from balance_sim.control.interface import ControlOutput
 from balance_sim.logging.series import RunSeries
-from balance_sim.robot.description import SOLES
+from balance_sim.robot.description import PALMS, SOLES
 from balance_sim.robot.measurements import Measurements
 from balance_sim.sim.truth import GroundTruth
 
@@ -112,7 +112,8 @@ class TickRecorder:
         peak_force: The force profile's peak, N: the support area seen while
             the hand's target is at it is kept as "CSA at peak force".
         hands: Each hand contact's (name, palm site), the first hand's first
-            (``palm_gt`` and the measured hand force are the first's).
+            (``palm_gt`` and the measured hand force are the first's; with
+            none, the first of :data:`~balance_sim.robot.description.PALMS`).
 
     Attributes:
         series: The recorded columns.
@@ -143,7 +144,7 @@ class TickRecorder:
         # rows of the truth's arrays: (prefix, site, sensor) of each sole, the palm
         self._soles = [(prefix, site[s], sensor[s]) for prefix, s in _SOLES]
         self._hands = [(name, palm, site[palm]) for name, palm in hands]
-        self._palm_site = hands[0][1]
+        self._palm_site = hands[0][1] if hands else PALMS[0]
         self._palm = site[self._palm_site]
         self._start = start.site_positions.tolist()
 

@@ -30,7 +30,7 @@ from balance_sim.logging.rerun_log import open_logger
 from balance_sim.logging.run_logger import RunLogger
 from balance_sim.outputs import RunResult, staged_output, write_run_outputs
 from balance_sim.recording import TickRecorder
-from balance_sim.robot.description import PALMS, SOLES
+from balance_sim.robot.description import SOLES
 from balance_sim.robot.measurements import Measurements
 from balance_sim.robot.observer import GroundTruthSource
 from balance_sim.robot.robots import get_robot
@@ -135,7 +135,7 @@ def _run_loop(
     start = plant.ground_truth(with_contacts=False)
     contact_sites = {c.name: str(c.site) for c in sc.contact}
     hands = sc.hands  # the hand rule's one source (control.spec.hand_specs)
-    named = [(h.name, h.site) for h in hands] or [("hand", PALMS[0])]
+    named = [(h.name, h.site) for h in hands]
     recorder = TickRecorder(
         n_ticks, {"scenario": sc.name, "controller": kind}, start, sc.force.target, named
     )

@@ -89,17 +89,20 @@ def metric_value(metrics: Mapping[str, object], name: str) -> object:
     return node
 
 
-def lost_contact(series: RunSeries, threshold: float) -> bool:
+def lost_contact(series: RunSeries, threshold: float, columns: str = "hand_force_") -> bool:
     """Return whether the hand lost the wall (see :data:`LOST_CONTACT_S`).
 
     Args:
         series: The run's series.
         threshold: The force that counts as contact, N.
+        columns: The hand's columns, ``<columns>target`` and
+            ``<columns>measured``: the first hand's by default, another's
+            ``"hand/<contact>/force_"``.
     """
     if len(series) < 2:
         return False
-    target = np.asarray(series["hand_force_target"])
-    measured = np.asarray(series["hand_force_measured"])
+    target = np.asarray(series[f"{columns}target"])
+    measured = np.asarray(series[f"{columns}measured"])
     lost = (target > 2 * threshold) & (measured < threshold)
     need = max(1, round(LOST_CONTACT_S / _tick(series)))
     run = 0
@@ -173,6 +176,10 @@ def run_metrics(
     predicted_shift = predicted_com_shift(mass, gravity, peak, h)
     if lost_contact(s, sc.force.contact_threshold):
         status = worst(status, "lost-contact")
+    for other in sc.hands[1:]:  # every other hand on its own columns
+        prefix = f"hand/{other.name}/force_"
+        if f"{prefix}target" in s and lost_contact(s, other.force.contact_threshold, prefix):
+            status = worst(status, "lost-contact")
     out: dict[str, Any] = {
         "scenario": sc.name,
         "variant": sc.variant(),
@@ -248,7 +255,9 @@ def incomplete_note(scenario: Scenario) -> str | None:
     """
     if not any(c.site in PALMS for c in scenario.contact):
         return None  # no hand, no force profile to follow
-    f, duration = scenario.force, scenario.sim_duration
+    # the hand whose profile ends last (one hand: the scenario's [force], or its own)
+    f = max((h.force for h in scenario.hands), key=lambda p: p.total, default=scenario.force)
+    duration = scenario.sim_duration
     hold_start = f.approach + f.ramp_up
     if duration >= f.total - 0.5 * scenario.control_period:
         return None
