@@ -26,6 +26,7 @@ from balance_sim import overrides as _overrides
 from balance_sim import reach
 from balance_sim.control.config import ControllerConfig
 from balance_sim.control.spec import (
+    PALM_SITES,
     ContactSpec,
     ControllerSpec,
     ForceProfile,
@@ -240,6 +241,13 @@ class Scenario(_Strict):
         for twice in sorted({s for s in sites if sites.count(s) > 1}):
             both = ", ".join(f"'{c.name}'" for c in self.contact if c.site == twice)
             raise ValueError(f"contacts {both} are both on site {twice}; one contact per site")
+        if self.wipe is not None and not any(c.mode == "sliding" for c in self.contact):
+            hands = [f"'{c.name}' ({c.mode})" for c in self.contact if c.site in PALM_SITES]
+            raise ValueError(
+                "the [wipe] path is for a sliding hand, and no contact has mode 'sliding' "
+                f"(hand contacts: {', '.join(hands) or 'none'}): set a hand's mode to "
+                "'sliding', or remove [wipe]"
+            )
         if self.wipe is not None:
             for i, c in enumerate(self.contact):
                 own = c.force is not None

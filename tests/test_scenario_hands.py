@@ -91,3 +91,15 @@ def test_two_palms_at_one_point_are_refused_when_the_controller_is_built(tmp_pat
         "overlapping wall points (y = -0.2 and -0.2 m, height 1.1 and 1.1 m): give each hand "
         "its own press_lateral (or press_height) so that their pads do not overlap"
     )
+
+
+def test_a_wipe_without_a_sliding_hand_is_refused(tmp_path):
+    text = (
+        (SCENARIO_DIR / "wipe.toml").read_text().replace('mode = "sliding"', 'mode = "prescribed"')
+    )
+    with pytest.raises(InputError) as e:
+        load_scenario(_write(tmp_path, text))
+    assert str(e.value).endswith(
+        "the [wipe] path is for a sliding hand, and no contact has mode 'sliding' (hand "
+        "contacts: 'right_hand' (prescribed)): set a hand's mode to 'sliding', or remove [wipe]"
+    )
