@@ -203,3 +203,29 @@ def test_recheck_off_keeps_the_limit():
     high = lim.update(soles, _palm_at(H), 300.0)
     got = [lim.update(soles, _palm_at(H - 0.3), 300.0) for _ in range(300)]
     assert set(got) == {high}
+
+
+def test_two_palms_share_the_limit_of_their_total_moment():
+    """Two palms scaled together: the limit on their total is statics' with the mean height.
+
+    Palms at y = -0.2 and +0.2 m, heights 1.1 and 0.9 m, pressing 2:1: the
+    moment about the heel's margin line is sum_i w_i (h_i - 0.04) F with the
+    shares w = (2/3, 1/3); the CoM at its bound balances it.
+    """
+    from balance_sim.control.contact_set import HandGroup
+
+    def at(y, h, f):
+        return Contact(
+            f"palm{y}", np.array([0.5, y, h]), WALL_PALM_ROTATION, 0.04, 0.03, 0.5,
+            mode=ContactMode.PRESCRIBED, normal_force=f,
+        )  # fmt: skip
+
+    group = HandGroup((at(-0.2, 1.1, 40.0), at(0.2, 0.9, 20.0)))
+    assert group.weights == pytest.approx((2 / 3, 1 / 3), rel=1e-12)
+    lim = limiter()
+    got = lim.update(feet(), group, 300.0)
+    arm = (2 / 3) * (1.1 - 0.04) + (1 / 3) * (0.9 - 0.04)
+    statics = M * G * (X_MAX - (-0.12 + MARGIN)) / arm
+    assert statics - lim.tolerance <= got <= statics + 1e-6
+    # the same total on one palm at 1.1 m balances less (a longer lever)
+    assert limiter().update(feet(), at(-0.2, 1.1, 60.0), 300.0) < got - 5.0

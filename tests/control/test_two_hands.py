@@ -37,3 +37,34 @@ def test_two_palms_hold_their_forces_and_the_com_shifts_by_the_sum_of_their_mome
     left_y = np.asarray(s["hand/left_hand/palm_gt"])[pushing, 1]
     right_y = np.asarray(s["hand/right_hand/palm_gt"])[pushing, 1]
     assert np.all(np.abs(left_y - 0.2) < 0.01) and np.all(np.abs(right_y + 0.2) < 0.01)
+
+
+def test_an_infeasible_pair_of_targets_is_scaled_down_together():
+    from balance_sim.control.interface import ControllerStatus, Telemetry
+    from balance_sim.runner import scene_config
+    from balance_sim.scenario import build_controller
+    from balance_sim.sim.plant import Plant
+
+    loaded = load_scenario(SCENARIO_DIR / "push_wall_two_hands.toml")
+    plant = Plant(_robot(loaded), scene=scene_config(loaded.scenario))
+    ctrl = build_controller(loaded, ground_truth=lambda: plant.ground_truth(False))
+    meas = plant.read()
+    ctrl.reset(meas)
+    state = ctrl.observer.update(meas)
+    tel = Telemetry()
+    plan = ctrl._plan(state, {"r_palm": 400.0, "l_palm": 200.0}, tel)
+    applied = ctrl._applied
+    assert plan.status is ControllerStatus.INFEASIBLE
+    assert applied["r_palm"] == pytest.approx(2.0 * applied["l_palm"], rel=1e-12)  # the shares kept
+    assert applied["r_palm"] + applied["l_palm"] == pytest.approx(plan.hand_force, rel=1e-12)
+    assert plan.hand_force < 600.0
+    # the QP balanced both palms at those forces: their wrenches along each palm's normal
+    for name, site in (("right_hand", "r_palm"), ("left_hand", "l_palm")):
+        normal = np.asarray(state.frames[site].rotation)[:, 2]  # into the robot
+        assert plan.wrenches[name].force @ normal == pytest.approx(applied[site], rel=1e-6)
+
+
+def _robot(loaded):
+    from balance_sim.robot.robots import get_robot
+
+    return get_robot(loaded.scenario.robot.model)
