@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -19,6 +20,7 @@ from numpy.typing import NDArray
 from balance_sim.logging.series import RunSeries, state_sha256
 from balance_sim.metrics.com import com_hysteresis, com_lag, ramp_mask
 from balance_sim.metrics.force_loop import force_loop_figures
+from balance_sim.metrics.hands import hands_table, predicted_com_shift_hands
 from balance_sim.metrics.margin import margin_figures
 from balance_sim.metrics.push import (
     SUSTAIN_S,
@@ -52,7 +54,8 @@ def check_success(
 ) -> dict[str, str]:
     """Return the failed criteria: name -> human-readable reason (empty when all pass).
 
-    A criterion on a missing or NaN metric, or with a NaN bound (relative to
+    A dotted name reaches into a table (:func:`metric_value`). A criterion on
+    a missing or NaN metric, or with a NaN bound (relative to
     a metric that was not measured), fails; with ``statuses``, a run
     status not among them fails (criterion "status").
     """
@@ -61,7 +64,7 @@ def check_success(
     if statuses and status not in statuses:
         failed["status"] = f"status is '{status}', expected {' or '.join(statuses)}"
     for name, (lo, hi) in bounds.items():
-        value = metrics.get(name)
+        value = metric_value(metrics, name)
         if not isinstance(value, int | float) or not np.isfinite(value):
             failed[name] = f"{name} is {value!r}"
             continue
@@ -75,17 +78,35 @@ def check_success(
     return failed
 
 
-def lost_contact(series: RunSeries, threshold: float) -> bool:
+def metric_value(metrics: Mapping[str, object], name: str) -> object:
+    """Return a metric by name, None when it is missing.
+
+    A dotted name reaches into a table: "hands.left_hand.hold_force_mean_N".
+    """
+    if name in metrics:
+        return metrics[name]
+    node: object = metrics
+    for part in name.split("."):
+        if not isinstance(node, Mapping) or part not in node:
+            return None
+        node = node[part]
+    return node
+
+
+def lost_contact(series: RunSeries, threshold: float, columns: str = "hand_force_") -> bool:
     """Return whether the hand lost the wall (see :data:`LOST_CONTACT_S`).
 
     Args:
         series: The run's series.
         threshold: The force that counts as contact, N.
+        columns: The hand's columns, ``<columns>target`` and
+            ``<columns>measured``: the first hand's by default, another's
+            ``"hand/<contact>/force_"``.
     """
     if len(series) < 2:
         return False
-    target = np.asarray(series["hand_force_target"])
-    measured = np.asarray(series["hand_force_measured"])
+    target = np.asarray(series[f"{columns}target"])
+    measured = np.asarray(series[f"{columns}measured"])
     lost = (target > 2 * threshold) & (measured < threshold)
     need = max(1, round(LOST_CONTACT_S / _tick(series)))
     run = 0
@@ -161,6 +182,10 @@ def run_metrics(
     predicted_shift = predicted_com_shift(mass, gravity, peak, h)
     if lost_contact(s, sc.force.contact_threshold):
         status = worst(status, "lost-contact")
+    for other in sc.hands[1:]:  # every other hand on its own columns
+        prefix = f"hand/{other.name}/force_"
+        if f"{prefix}target" in s and lost_contact(s, other.force.contact_threshold, prefix):
+            status = worst(status, "lost-contact")
     out: dict[str, Any] = {
         "scenario": sc.name,
         "variant": sc.variant(),
@@ -199,6 +224,7 @@ def run_metrics(
         out.update(_wipe_metrics(s, sc.scene.wall_friction))
     if "ctl/csa_margin_m" in s:  # the centroidal QP's CoM in the exact region
         out.update(dataclasses.asdict(margin_figures(s.t, s["ctl/csa_margin_m"])))
+    out.update(_hands_metrics(sc, s, feet, soles, mass, gravity, fig.com_shift_at_target_m))
     if "ctl/force_limit_N" in s:  # an infeasible target: the force the controller fell back to
         limit = np.asarray(s["ctl/force_limit_N"], dtype=float)
         capped = np.isfinite(limit)
@@ -210,6 +236,10 @@ def run_metrics(
     held_mean = fig.hold_force_mean_N
     if math.isfinite(held_mean) and abs(held_mean - peak) > sc.force.tolerance:
         out["status"] = worst(out["status"], "force-not-reached")
+    for other in sc.hands[1:]:  # every other hand's hold, against its own profile
+        mean = out.get("hands", {}).get(other.name, {}).get("hold_force_mean_N", math.nan)
+        if math.isfinite(mean) and abs(mean - other.force.target) > other.force.tolerance:
+            out["status"] = worst(out["status"], "force-not-reached")
     note = incomplete_note(sc)
     if note is not None:  # its duration ends it before its phases do
         out["status"] = worst(out["status"], "incomplete")
@@ -274,7 +304,9 @@ def incomplete_note(scenario: Scenario) -> str | None:
     """
     if not any(c.site in PALMS for c in scenario.contact):
         return None  # no hand, no force profile to follow
-    f, duration = scenario.force, scenario.sim_duration
+    # the hand whose profile ends last (one hand: the scenario's [force], or its own)
+    f = max((h.force for h in scenario.hands), key=lambda p: p.total, default=scenario.force)
+    duration = scenario.sim_duration
     hold_start = f.approach + f.ramp_up
     if duration >= f.total - 0.5 * scenario.control_period:
         return None
@@ -304,28 +336,91 @@ def library_versions() -> dict[str, str]:
     return out
 
 
-def _wipe_metrics(s: RunSeries, wall_friction: float) -> dict[str, Any]:
+def _hands_metrics(
+    sc: Scenario,
+    s: RunSeries,
+    feet: list[Any],
+    soles: dict[str, FloatArray],
+    mass: float,
+    gravity: float,
+    com_shift: float,
+) -> dict[str, Any]:
+    """Return the ``hands`` table and, with several hands, their statics' CoM shift.
+
+    With several hands ``predicted_com_shift_m`` is sum_i h_i F_i / (m g) and
+    ``com_shift_ratio`` the measured shift over it (one hand: h F / (m g), as
+    :func:`run_metrics` computes it).
+    """
+    hands = sc.hands
+    if not hands or f"hand/{hands[0].name}/force_target" not in s:
+        return {}
+    first = hands[0].name
+    sole_z = min(float(soles[c.site][2]) for c in feet) if feet else 0.0
+
+    def slide(name: str) -> dict[str, float]:
+        h = next(h for h in hands if h.name == name)
+        if h.contact.mode != "sliding":
+            return {}
+        prefix = "" if name == first else f"{name}/"
+        out = _wipe_metrics(s, sc.scene.wall_friction, prefix, f"hand/{name}/")
+        out.pop("csa_width_y_m", None)  # the robot's, not a hand's
+        return out
+
+    table = hands_table(
+        lambda name: np.asarray(s[name]),
+        [(h.name, h.force.target) for h in hands],
+        sole_z,
+        slide if sc.wipe is not None else None,
+    )
+    out: dict[str, Any] = {"hands": table}
+    if len(hands) > 1:
+        forces = [table[h.name]["target_force_N"] for h in hands]
+        heights = [table[h.name]["hand_height_m"] for h in hands]
+        heights = [sc.scene.palm_height if not math.isfinite(z) else z for z in heights]
+        predicted = predicted_com_shift_hands(mass, gravity, forces, heights)
+        out["predicted_com_shift_m"] = predicted
+        out["com_shift_ratio"] = com_shift / predicted if predicted > 0 else math.nan
+    return out
+
+
+def _wipe_metrics(
+    s: RunSeries, wall_friction: float, prefix: str = "", hand: str = ""
+) -> dict[str, Any]:
     """Return the wiping figures (:func:`wipe_figures`) of a run's series.
 
     ``friction_estimate_error`` compares the online estimate at the end of
     sliding with the wall's friction in MuJoCo (``wall_friction``).
+
+    Args:
+        s: The series.
+        wall_friction: The wall's friction coefficient in MuJoCo.
+        prefix: The hand's telemetry prefix: "" for the first hand's
+            ``ctl/<name>`` columns, ``"<contact>/"`` for another hand's.
+        hand: "" for the top-level columns (``hand_force_target`` ...), or
+            ``"hand/<contact>/"`` for a hand's own (``.../force_target`` ...).
     """
     n = len(s)
 
     def col(name: str) -> FloatArray:
         return np.asarray(s[name]) if name in s else np.full(n, np.nan)
 
+    def ctl(name: str) -> FloatArray:
+        return col(f"ctl/{prefix}{name}")
+
+    target = s[f"{hand}force_target"] if hand else s["hand_force_target"]
+    measured = s[f"{hand}force_measured"] if hand else s["hand_force_measured"]
+    palm = s[f"{hand}palm_gt"] if hand else s["palm_gt"]
     fig = wipe_figures(
         s.t,
-        s["hand_force_target"],
-        s["hand_force_measured"],
-        col("ctl/wipe_active"),
-        col("ctl/wipe_sliding"),
-        np.column_stack([col("ctl/path_y"), col("ctl/path_z")]),
-        np.asarray(s["palm_gt"])[:, 1:],
-        np.column_stack([col("ctl/hand_ft_x"), col("ctl/hand_ft_y")]),
-        col("ctl/friction_qp"),
-        col("ctl/friction_estimate"),
+        target,
+        measured,
+        ctl("wipe_active"),
+        ctl("wipe_sliding"),
+        np.column_stack([ctl("path_y"), ctl("path_z")]),
+        np.asarray(palm)[:, 1:],
+        np.column_stack([ctl("hand_ft_x"), ctl("hand_ft_y")]),
+        ctl("friction_qp"),
+        ctl("friction_estimate"),
         np.asarray(s["com_gt"])[:, 1],
     )
     out = dataclasses.asdict(fig)

@@ -97,7 +97,7 @@ def test_friction_estimator_converges_to_the_measured_ratio():
     assert est.value == before
 
 
-@pytest.mark.parametrize(("source", "expected"), [("configured", 0.3), ("estimated", 0.27)])
+@pytest.mark.parametrize(("source", "expected"), [("configured", 0.5), ("estimated", 0.27)])
 def test_the_qp_friction_is_a_scenario_setting(source, expected):
     from balance_sim.control.contact_set import ContactSet
     from balance_sim.control.hand import Hand
@@ -105,6 +105,7 @@ def test_the_qp_friction_is_a_scenario_setting(source, expected):
 
     loaded = load_scenario(SCENARIO_DIR / "wipe.toml", {"wipe.friction_source": source})
     spec = controller_spec(loaded)
-    hand = Hand(spec, "r_palm", ContactSet({}, {"r_palm": spec.contact_on("r_palm")}))
+    hand = Hand(spec, spec.hands[0], ContactSet({}, {"r_palm": spec.contact_on("r_palm")}))
     hand.friction.value = 0.27  # what the online estimate would have reached
+    # configured: the palm contact's friction in wipe.toml (0.5, the guess)
     assert hand.qp_friction == pytest.approx(expected)
