@@ -31,6 +31,8 @@ once the profile is back to 0 (:mod:`balance_sim.control.state_machine`).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -146,6 +148,13 @@ class Hand:
         """The state machine's state."""
         return self.sm.state
 
+    def _planned_speed(self) -> float:
+        """The path's planned speed this tick, m/s (0 outside the slide)."""
+        if self.sample is None:
+            return 0.0
+        vy, vz = self.sample.velocity.tolist()
+        return math.hypot(vy, vz)
+
     @property
     def sliding(self) -> bool:
         """Whether the palm is meant to slide this tick (in ``slide``, above ``min_speed``)."""
@@ -179,7 +188,8 @@ class Hand:
                 self.path.sample(t + self.path.spec.preview) if self.sample is not None else None
             )
             if verdict.readings_finite:
-                self.friction.update(np.asarray(palm.wrench.force), self.sliding, self.dt)
+                fast = self.sliding and self._planned_speed() >= self.path.spec.estimate_min_speed
+                self.friction.update(np.asarray(palm.wrench.force), fast, self.dt)
         if sm.state not in _PRESSING:
             return 0.0
         preload = float(self.gains.preload)

@@ -142,6 +142,12 @@ class WipeSpec(StrictModel):
             ``friction``) or "estimated" (the online estimate from the
             measured tangential / normal force ratio; both are logged).
         estimate_time: Time constant of the online friction estimate, s.
+        estimate_min_speed: Planned speed below which the estimate is not
+            updated, m/s. Near a stroke's reversal the palm lags its path
+            and its measured |f_t| / f_n scatters (0.08 to 0.33 below
+            0.05 m/s on wipe.toml's strokes, 0.29 to 0.33 above: the
+            ``ctl/hand_ft_*`` and ``ctl/path_v*`` series of ``balance-sim
+            wipe``), so the kinetic friction is learnt at speed.
         min_speed: Planned speed below which the palm counts as sticking
             (at a stroke's reversal): its contact is prescribed (friction
             free in the cone) instead of sliding, m/s.
@@ -164,6 +170,7 @@ class WipeSpec(StrictModel):
     turns: Annotated[float, Field(gt=0.0, le=100.0, allow_inf_nan=False)] = 1.0
     friction_source: Literal["configured", "estimated"] = "configured"
     estimate_time: Positive = 0.5
+    estimate_min_speed: Positive = 0.05
     min_speed: Positive = 0.01
     preview: Annotated[float, Field(ge=0.0, le=5.0, allow_inf_nan=False)] = 0.0
 
