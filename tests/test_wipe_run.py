@@ -70,6 +70,8 @@ def test_force_and_path_meet_the_acceptance(wipe_run):
     assert abs(m["sliding_force_mean_N"] - 30.0) <= 1.5
     assert m["sliding_force_rmse_N"] <= 3.0
     assert m["path_rmse_m"] <= 0.01
+    # the QP's friction against the palm's true velocity (the bound)
+    assert m["sliding_direction_error_p95_deg"] <= 20.0
     # the QP starts from 0.5 (wipe.toml) and estimates the wall's 0.3 online
     assert m["friction_estimate_error"] <= 0.1
     assert m["friction_ratio_model"] < 0.5 - 0.1

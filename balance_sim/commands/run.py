@@ -55,6 +55,7 @@ SUMMARY = (
     "friction_ratio_model",
     "friction_estimate_final",
     "friction_estimate_error",
+    "sliding_direction_error_p95_deg",
     "com_y_range_m",
     "csa_width_y_m",
     "csa_margin_min_m",

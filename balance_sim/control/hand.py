@@ -288,4 +288,8 @@ class Hand:
             "friction_estimate": self.friction.value,
             "friction_configured": float(self.contact_spec.friction),
             "friction_qp": self.qp_friction,
+            # the sliding velocity the QP's contact was given (its friction opposes it)
+            "qp_sliding": float(self._qp_sample is not None and self._qp_sample.sliding),
+            "qp_slide_vy": float(self._qp_sample.velocity[0]) if self._qp_sample else 0.0,
+            "qp_slide_vz": float(self._qp_sample.velocity[1]) if self._qp_sample else 0.0,
         }

@@ -4,8 +4,8 @@ While the palm wipes the wall, its contact is ``sliding`` (Sec. III-B of the
 paper): the wall's force on the palm is fixed, ``f = N n - mu N s``, with n
 the wall's normal into the robot, N the commanded normal force and s the unit
 sliding velocity of the palm relative to the wall. Here s is the *planned*
-velocity of the wiping path, ``wipe.preview`` seconds ahead of the tick
-(:class:`~balance_sim.control.spec.WipeSpec`), so the friction in the
+velocity of the wiping path at the tick (``wipe.preview`` seconds ahead when
+set, :class:`~balance_sim.control.spec.WipeSpec`), so the friction in the
 centroidal QP opposes the motion and flips sign when a stroke reverses. The
 direction changes along the path, so the palm contact is rebuilt every tick.
 

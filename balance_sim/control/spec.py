@@ -154,10 +154,9 @@ class WipeSpec(StrictModel):
         preview: The centroidal QP's sliding direction (and whether the
             palm slides or sticks) is the path's planned velocity this far
             ahead, s; the palm's own command follows the path at the tick's
-            time. The friction flips when a stroke reverses, but the CoM
-            follows its target with a lag (the CoM task's D / K, see
-            ``controller.com``), during which the soles' CoPs carry the moment;
-            a preview shifts the flip of the CoM target earlier.
+            time. Default 0: a preview makes the QP's friction point along
+            the palm's real motion before each reversal (measured on
+            wipe.toml: 6 % of the moving ticks at 0.3 s; see its comment).
     """
 
     pattern: Literal["strokes", "circle"] = "strokes"

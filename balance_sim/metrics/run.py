@@ -29,6 +29,11 @@ from balance_sim.metrics.push import (
     predicted_com_shift,
     push_figures,
 )
+from balance_sim.metrics.sliding_direction import (
+    direction_error_p95_deg,
+    direction_errors_deg,
+    wrong_way_fraction,
+)
 from balance_sim.metrics.wipe import friction_estimate_error, wipe_figures
 from balance_sim.robot.description import PALMS, SOLES
 from balance_sim.statuses import worst
@@ -37,6 +42,9 @@ if TYPE_CHECKING:
     from balance_sim.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
+
+#: The wall's normal into the robot (the wall's face is x = const ahead).
+WALL_NORMAL = np.array([-1.0, 0.0, 0.0])
 
 #: The palm counts as having hit the wall when, before the force ramp starts,
 #: its true normal force exceeds this many times the contact threshold.
@@ -427,6 +435,12 @@ def _wipe_metrics(
     out["friction_estimate_error"] = friction_estimate_error(
         fig.friction_estimate_final, wall_friction
     )
+    # the QP's friction (against the velocity it was given) against the palm's
+    # true velocity, in the wall's plane (its normal -x)
+    qp_v = np.column_stack([np.zeros(n), ctl("qp_slide_vy"), ctl("qp_slide_vz")])
+    errors = direction_errors_deg(s.t, -qp_v, np.asarray(palm), WALL_NORMAL, ctl("qp_sliding"))
+    out["sliding_direction_error_p95_deg"] = direction_error_p95_deg(errors)
+    out["sliding_direction_wrong_fraction"] = wrong_way_fraction(errors)
     # the CoM support area's extent in y when sliding starts (wider with the feet apart)
     active = np.flatnonzero(np.nan_to_num(col("ctl/wipe_active")) > 0.5)
     out["csa_width_y_m"] = float(col("ctl/csa_width_y")[active[0]]) if len(active) else math.nan

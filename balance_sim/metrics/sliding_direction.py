@@ -18,8 +18,6 @@ FloatArray = NDArray[np.float64]
 
 #: The palm counts as moving above this measured speed in the wall's plane, m/s.
 MOVING_SPEED = 0.01
-#: A tangential force target below this counts as none (a prescribed contact at rest), N.
-MIN_FRICTION_N = 0.1
 
 
 def direction_errors_deg(
@@ -32,11 +30,13 @@ def direction_errors_deg(
     """Return, per tick, the angle between the QP's friction and -(palm velocity), deg.
 
     NaN at the ticks that do not count: the QP's contact not sliding, the palm
-    slower than :data:`MOVING_SPEED`, or no tangential target.
+    slower than :data:`MOVING_SPEED`, or no tangential direction.
 
     Args:
         t: Tick times, s, (n,).
-        friction_target: The QP's force target on the palm, world, (n, 3), N.
+        friction_target: The QP's friction on the palm, world, (n, 3): its
+            force target, or any vector along it (e.g. minus the sliding
+            velocity it was given).
         palm_position: The palm's true position, world, (n, 3), m.
         normal: The wall's unit normal, world, (3,).
         sliding: Whether the QP's palm contact slides, per tick (n,).
@@ -53,7 +53,7 @@ def direction_errors_deg(
     v_t = v - np.outer(v @ n_hat, n_hat)
     speed = np.linalg.norm(v_t, axis=1)
     f_norm = np.linalg.norm(f_t, axis=1)
-    ok = (np.nan_to_num(sliding) > 0.5) & (speed > MOVING_SPEED) & (f_norm > MIN_FRICTION_N)
+    ok = (np.nan_to_num(sliding) > 0.5) & (speed > MOVING_SPEED) & (f_norm > 1e-12)
     with np.errstate(invalid="ignore", divide="ignore"):
         cos = -np.einsum("ij,ij->i", f_t, v_t) / (f_norm * speed)
     out[ok] = np.degrees(np.arccos(np.clip(cos[ok], -1.0, 1.0)))
