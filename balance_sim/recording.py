@@ -17,6 +17,8 @@ The columns of every tick, in their order (world frame, SI units):
 - ``phase``: index of the controller's phase in the order the phases
   appeared (-1 before the first);
 - ``palm_gt``, m (3,): the right palm site;
+- ``base_up_gt`` (3,): the world's up direction in the base's axes (ground
+  truth; ``R^T e_z``, the base's tilt);
 - ``faults_active``: how many injected faults are active;
 - ``rf_fz``, ``lf_fz``, N: vertical force of the right / left sole's wrench
   (its force sensor, world axes);
@@ -59,6 +61,7 @@ COLUMNS = (
     "ik_us",
     "phase",
     "palm_gt",
+    "base_up_gt",
     "faults_active",
     "rf_fz",
     "rf_cop",
@@ -97,6 +100,12 @@ def cop(x: float, y: float, fz: float, tx: float, ty: float) -> tuple[float, flo
     if fz < COP_MIN_FZ_N:
         return (math.nan, math.nan)
     return (x - ty / fz, y + tx / fz)
+
+
+def _up_in_body(quat: NDArray[np.float64]) -> tuple[float, float, float]:
+    """Return ``R^T e_z`` (the third row of R) of a unit quaternion (w, x, y, z)."""
+    w, x, y, z = quat.tolist()
+    return (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y))
 
 
 class TickRecorder:
@@ -191,6 +200,7 @@ class TickRecorder:
             "ik_us": tel.ik_time_us,
             "phase": self._phase_index.get(tel.phase, -1.0),
             "palm_gt": truth.site_positions[self._palm],
+            "base_up_gt": _up_in_body(truth.base_quat),
             "faults_active": float(faults_active),
         }
         for prefix, i, j in soles:

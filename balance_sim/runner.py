@@ -6,7 +6,11 @@ One control tick (DESIGN.md)::
     faults: pushes and friction on the plant; seen = the faulty readings
     out = controller.step(seen, t)
     record the tick (series), log it (rerun)
-    plant.apply(out.q_target); plant.step(substeps)
+    plant.apply(the command of tick k - latency); plant.step(substeps)
+
+With ``robot.sensors.latency_ticks = 1`` (realistic sensing) the command
+computed from the measurements of tick k reaches the servos at tick k + 1;
+until the first arrives the servos keep their initial targets.
 
 The controller sees only the (possibly faulty) readings; the ground truth
 goes to the series, the metrics and the log. The run's status is the worst
@@ -15,6 +19,7 @@ of the controller's, the plant's and the figures' (:mod:`balance_sim.metrics`).
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import sys
 import time
@@ -65,12 +70,20 @@ def scene_config(scenario: Scenario) -> SceneConfig:
     )
 
 
+def sensor_seed(scenario: Scenario) -> int:
+    """Return the seed of the sensors' draws: ``robot.sensors.seed``, or the scenario's."""
+    seed = scenario.robot.sensors.seed
+    return scenario.seed if seed is None else seed
+
+
 def build_plant(scenario: Scenario) -> Plant:
     """Return the scenario's plant in its initial state (its stance, when it sets one)."""
     plant = Plant(
         get_robot(scenario.robot.model),
         scene=scene_config(scenario),
         force_average=scenario.robot.force_sensor_filter != "none",
+        sensing=scenario.robot.sensors,
+        seed=sensor_seed(scenario),
     )
     if scenario.stance.feet_width is not None:
         from balance_sim.control.stance import stance_qpos
@@ -145,6 +158,10 @@ def _run_loop(
     touch = _ImpactCheck(sc.force.contact_threshold, palm_site)
     events: list[tuple[float, str]] = []
     controller.reset(faults.filter(plant.read(), 0.0))
+    # the commands on their way to the servos: the one computed at tick k is
+    # applied at tick k + latency (robot.sensors.latency_ticks)
+    latency = sc.robot.sensors.latency
+    pending: collections.deque[np.ndarray] = collections.deque()
     wall0 = time.perf_counter()
     with _progress(sc.name, n_ticks, progress) as advance:
         for k in range(n_ticks):
@@ -171,7 +188,9 @@ def _run_loop(
             impact = touch.check(out.telemetry.hand_force_target, measured)
             if logger.enabled:
                 _log_tick(logger, plant, truth, out, contact_sites)
-            plant.apply(out.q_target)
+            pending.append(out.q_target)
+            if len(pending) > latency:
+                plant.apply(pending.popleft())
             plant_status = plant.step(sc.substeps)
             if on_tick is not None:
                 on_tick(plant, measured, out)

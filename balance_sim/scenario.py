@@ -28,6 +28,7 @@ from balance_sim.control.config import ControllerConfig
 from balance_sim.control.spec import ContactSpec, ControllerSpec, ForceProfile, WallSpec, WipeSpec
 from balance_sim.robot.description import PALMS
 from balance_sim.robot.robots import DEFAULT_ROBOT, ROBOT_NAMES, get_robot
+from balance_sim.robot.sensor_config import SensorsConfig
 from balance_sim.scenario_files import (
     NOT_SCENARIOS,
     SCENARIO_DIR,
@@ -64,11 +65,14 @@ class RobotSpec(_Strict):
             steps (as a sensor's own low-pass filter would; it removes the
             control-rate ripple's aliasing, see balance_sim.sim.plant), or
             "none", the instantaneous value at the tick.
+        sensors: How the sensors read (``[robot.sensors]``, see
+            :mod:`balance_sim.robot.sensor_config`); realistic by default.
     """
 
     model: str = DEFAULT_ROBOT
     observer: Literal["kinematic-inertial", "ground-truth"] = "kinematic-inertial"
     force_sensor_filter: Literal["tick-mean", "none"] = "tick-mean"
+    sensors: SensorsConfig = SensorsConfig()
 
     @field_validator("model")
     @classmethod
@@ -76,6 +80,17 @@ class RobotSpec(_Strict):
         if name not in ROBOT_NAMES:
             raise ValueError(f"unknown robot {name!r}; allowed: {', '.join(ROBOT_NAMES)}")
         return name
+
+    @model_validator(mode="after")
+    def _known_encoders(self) -> RobotSpec:
+        joints = get_robot(self.model).joints
+        unknown = sorted(set(self.sensors.encoders.joints) - set(joints))
+        if unknown:
+            raise ValueError(
+                f"sensors.encoders.joints names no joint of robot {self.model!r}: "
+                f"{', '.join(unknown)}; allowed: {', '.join(joints)}"
+            )
+        return self
 
 
 class SceneSpec(_Strict):
@@ -359,6 +374,7 @@ def controller_spec(loaded: LoadedScenario) -> ControllerSpec:
         config=sc.controller,
         control_period=sc.control_period,
         observer=sc.robot.observer,
+        sensors=sc.robot.sensors,
         wipe=sc.wipe,
         feet_width=sc.stance.feet_width,
         source=str(loaded.source),

@@ -2,8 +2,10 @@
 
 Every tick (``dt`` = the control period):
 
-1. the observer turns the measurements into a robot state (with the soles'
-   rate in place of a gyro found faulty);
+1. the sensor processing estimates the base orientation and removes the
+   force sensors' link weight (:mod:`balance_sim.robot.sensing`); the
+   observer turns the measurements into a robot state (with the soles' rate
+   in place of a gyro found faulty);
 2. the sensor monitor checks the readings (:mod:`balance_sim.control.sensor_monitor`);
 3. the hand advances its state machine and gives its normal-force target
    (:mod:`balance_sim.control.hand`);
@@ -49,6 +51,7 @@ from balance_sim.robot.measurements import Measurements
 from balance_sim.robot.observer import GroundTruthSource, make_observer
 from balance_sim.robot.pinocchio_model import RobotModel
 from balance_sim.robot.pose import rot_z, yaw_of
+from balance_sim.robot.sensing import SensorProcessing
 
 #: Time constant of the reached normal force's filter (telemetry ``force_reached_N``), s.
 FORCE_REACHED_TIME = 0.5
@@ -88,6 +91,7 @@ class PushWallController:
         self.gravity = float(np.linalg.norm(model.opt.gravity))
         self.robot = RobotModel.of(robot)
         self.observer = make_observer(spec.observer, self.robot, ground_truth=ground_truth)
+        self.sensing = SensorProcessing.of(spec.sensors, self.robot, model, robot)
         self.strategy = strategy
         palm_site = spec.palm_site
         feet = {s: spec.contact_on(s) for s in SOLES}
@@ -122,6 +126,7 @@ class PushWallController:
 
     def reset(self, measurements: Measurements) -> None:
         """Initialise from the first measurements (the robot standing still)."""
+        measurements = self.sensing.reset(measurements)
         state = self.observer.reset(measurements)
         self._t0 = float(measurements.t)
         com0 = np.array(state.com, dtype=float)
@@ -170,7 +175,7 @@ class PushWallController:
         """Compute the joint targets for the next control period."""
         t_start = time.perf_counter()
         tel = Telemetry()
-        measurements = self.monitor.substitute_gyro(measurements)
+        measurements = self.sensing.process(self.monitor.substitute_gyro(measurements))
         try:
             state = self.observer.update(measurements)
         except (ValueError, ArithmeticError) as exc:  # a broken estimate
@@ -244,6 +249,10 @@ class PushWallController:
                 "left_sole_fz": f_l,
                 "right_sole_fz": f_r,
                 "force_reached_N": self._f_reached,
+                # the observer's up direction in the base's axes (R^T e_z): its tilt
+                "base_up_x": float(state.base_rotation[2, 0]),
+                "base_up_y": float(state.base_rotation[2, 1]),
+                "base_up_z": float(state.base_rotation[2, 2]),
                 **verdict.scalars,
                 "tick_us": (time.perf_counter() - t_start) * 1e6,
             }

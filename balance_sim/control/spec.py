@@ -23,6 +23,7 @@ from pydantic import Field, model_validator
 from balance_sim.control.config import ControllerConfig, StrictModel
 from balance_sim.exceptions import InputError
 from balance_sim.robot.description import PALMS, SOLES, RobotDescription
+from balance_sim.robot.sensor_config import IDEAL_SENSING, SensorsConfig
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
@@ -215,6 +216,8 @@ class ControllerSpec:
         control_period: s.
         observer: State estimator kind (see
             :func:`balance_sim.robot.observer.make_observer`).
+        sensors: How the sensors read (:mod:`balance_sim.robot.sensor_config`);
+            the plant's setting, so that the controller processes what it gets.
         wipe: The wiping path; None: the palm only pushes.
         feet_width: Initial distance between the soles' centres, m; None: the
             standing keyframe's (see :func:`balance_sim.control.stance.stance_qpos`).
@@ -232,6 +235,7 @@ class ControllerSpec:
     config: ControllerConfig
     control_period: float
     observer: str = "kinematic-inertial"
+    sensors: SensorsConfig = IDEAL_SENSING
     wipe: WipeSpec | None = None
     feet_width: float | None = None
     source: str | None = None

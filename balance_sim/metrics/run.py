@@ -23,6 +23,7 @@ from balance_sim.metrics.push import (
     predicted_com_shift,
     push_figures,
 )
+from balance_sim.metrics.sensing import sensing_figures
 from balance_sim.metrics.wipe import wipe_figures
 from balance_sim.robot.description import PALMS
 from balance_sim.statuses import worst
@@ -178,6 +179,10 @@ def run_metrics(
         "state_sha256": state_sha256(s),
         "versions": library_versions(),
     }
+    seed = sc.seed if sc.robot.sensors.seed is None else sc.robot.sensors.seed
+    sensing = sensing_figures(sc.robot.sensors, seed, s)
+    out["observer_tilt_error_max_deg"] = sensing["observer_tilt_error_max_deg"]
+    out["sensing"] = sensing["sensing"]
     if sc.wipe is not None:
         out.update(_wipe_metrics(s))
     if "ctl/force_limit_N" in s:  # an infeasible target: the force the controller fell back to

@@ -13,7 +13,11 @@ as a real robot's gravity compensation does), in world axes:
     t = -R_s t_s - (s - c) x (R_s f_s) - (l - c) x (m_l g)
 
 and in the contact site's frame (R_c its rotation) R_c^T f, R_c^T t, which is
-what :class:`~balance_sim.robot.measurements.Measurements` carries.
+the ground truth's. What :class:`~balance_sim.robot.measurements.Measurements`
+carries from a realistic sensor is the same wrench with the link's weight
+still in it (``compensate=False``: the terms in ``m_l g`` left out); the
+controller removes it with its own orientation estimate
+(:mod:`balance_sim.robot.sensing`).
 """
 
 from __future__ import annotations
@@ -82,13 +86,14 @@ class ForceSensors:
         )
 
     def world_wrenches(
-        self, data: mujoco.MjData, sensordata: NDArray[np.float64]
+        self, data: mujoco.MjData, sensordata: NDArray[np.float64], *, compensate: bool = True
     ) -> NDArray[np.float64]:
         """Return the environment's wrenches at the contact sites, world axes (see the module).
 
         Args:
             data: The state whose site poses and link CoMs are used.
             sensordata: The sensors' values (``data.sensordata`` or a mean of it).
+            compensate: Remove the links' weight (with the true orientation).
 
         Returns:
             Shape (2, n, 3): [0] the forces, N; [1] the torques about the
@@ -100,9 +105,10 @@ class ForceSensors:
         lever_sensor = data.site_xpos.take(self.sensor_site, axis=0) - c
         lever_com = data.subtree_com.take(self.link, axis=0) - c
         wrench = -parent
-        wrench[0] -= self.link_weight
         wrench[1] -= _cross(lever_sensor, parent[0])
-        wrench[1] -= _cross(lever_com, self.link_weight)
+        if compensate:
+            wrench[0] -= self.link_weight
+            wrench[1] -= _cross(lever_com, self.link_weight)
         return wrench
 
     def in_contact_frames(

@@ -20,6 +20,17 @@ A real force/torque sensor is read through its own low-pass filter; with
 substeps of the last :meth:`Plant.step` call (a boxcar at the physics rate),
 whose sum over the feet follows the rate of the linear momentum
 (tests/sim/test_plant.py measures both). The IMU reads its sample.
+
+Sensing. With realistic sensing (a :class:`~balance_sim.robot.sensor_config.SensorsConfig`
+of kind "realistic") :meth:`Plant.read` gives what the robot's sensors give
+(:mod:`balance_sim.robot.sensor_models`, drawn once per snapshot): quantised
+encoders, a gyro and an accelerometer with bias and noise, the force/torque
+readings with noise and with their link's weight still in them (the
+controller removes it, :mod:`balance_sim.robot.sensing`), and the IMU's
+orientation only when the scenario asks for the simulator's (else NaN: the
+controller estimates it). Ideal sensing (the default of a bare ``Plant``)
+reads the exact values, the link weight removed with the true orientation.
+:meth:`Plant.ground_truth` is exact either way.
 """
 
 from __future__ import annotations
@@ -37,6 +48,8 @@ from balance_sim.exceptions import InputError
 from balance_sim.robot import mjcf
 from balance_sim.robot.description import CONTACT_SITES, RobotDescription
 from balance_sim.robot.measurements import ImuReading, Measurements
+from balance_sim.robot.sensor_config import SensorsConfig
+from balance_sim.robot.sensor_models import SensorModel
 from balance_sim.sim.force_sensors import ForceSensors
 from balance_sim.sim.scene import SceneConfig, build_model
 from balance_sim.sim.truth import GroundTruth, robot_contacts
@@ -87,6 +100,8 @@ class Plant:
         force_average: The force/torque sensors read their mean over the last
             :meth:`step` call's substeps (see the module docstring); False:
             their value at the snapshot.
+        sensing: How the sensors read (module doc); None: ideal.
+        seed: The seed of the sensors' draws (realistic sensing).
 
     Attributes:
         robot: The robot's description.
@@ -109,6 +124,8 @@ class Plant:
         scene: SceneConfig | None = None,
         fall: FallCriteria | None = None,
         force_average: bool = True,
+        sensing: SensorsConfig | None = None,
+        seed: int = 0,
     ):
         self.robot = robot
         self.model = model if model is not None else build_model(robot, scene)
@@ -140,6 +157,8 @@ class Plant:
         self._is_robot_geom[mjcf.robot_geoms(m, robot)] = True
         self.mass = mjcf.robot_mass(m, robot)
         self._warnings = self.data.warning.number  # MuJoCo's counters, a live view
+        self.sensing = sensing if sensing is not None and not sensing.ideal else None
+        self._seed = int(seed)
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -176,6 +195,11 @@ class Plant:
         mujoco.mj_forward(m, d)
         self._snapshot()
         self._sensor_mean: NDArray[np.float64] | None = None  # no step yet: the sample
+        self.sensor_model = (
+            SensorModel(self.sensing, self.robot.joints, self._sensors.names, self._seed)
+            if self.sensing is not None
+            else None
+        )
         self.status = Status.OK
         self.fault: str | None = None
 
@@ -185,6 +209,7 @@ class Plant:
         self._qvel = self.data.qvel.copy()
         self._t = float(self.data.time)
         self._wrenches: NDArray[np.float64] | None = None  # computed when first read
+        self._reading: tuple[NDArray[np.float64], ...] | None = None  # the sensors' draw
 
     def apply(self, targets: NDArray[np.float64]) -> None:
         """Set the joint position targets.
@@ -225,6 +250,7 @@ class Plant:
             return self.status
         m, d = self.model, self.data
         self._wrenches = None  # the state moves on
+        self._reading = None
         sensordata = d.sensordata  # a view: MuJoCo updates it in place
         total = np.zeros(m.nsensordata) if self.force_average else None
         for k in range(n):
@@ -323,19 +349,41 @@ class Plant:
     def read(self) -> Measurements:
         """Return the sensors' readings at the snapshot (what a controller may see).
 
-        Every call returns fresh arrays (a controller may keep them).
+        Every call returns fresh arrays (a controller may keep them); with
+        realistic sensing every call at one snapshot returns the same draw.
         """
-        imu = self.data.sensordata.take(self._imu_index)
-        quat, gyro, accel = (imu[part] for part in self._imu_parts)
-        force, torque = self._sensors.in_contact_frames(self.data, self._world_wrenches())
+        if self.sensor_model is None:
+            imu = self.data.sensordata.take(self._imu_index)
+            quat, gyro, accel = (imu[part] for part in self._imu_parts)
+            force, torque = self._sensors.in_contact_frames(self.data, self._world_wrenches())
+            q = self._qpos[self._joints.qpos]
+        else:
+            q, quat, gyro, accel, force, torque = (a.copy() for a in self._realistic_reading())
         wrenches = {name: Wrench(force[i], torque[i]) for i, name in enumerate(self._sensors.names)}
         return Measurements(
             t=self._t,
-            q=self._qpos[self._joints.qpos],
+            q=q,
             qdot=self._qvel[self._joints.dof],
             imu=ImuReading(quat, gyro, accel),
             wrenches=wrenches,
         )
+
+    def _realistic_reading(self) -> tuple[NDArray[np.float64], ...]:
+        """Return this snapshot's draw: encoders, quaternion, gyro, accelerometer, wrench."""
+        model, sensing = self.sensor_model, self.sensing
+        assert model is not None and sensing is not None
+        if self._reading is None:
+            imu = self.data.sensordata.take(self._imu_index)
+            quat, gyro, accel = (imu[part] for part in self._imu_parts)
+            if sensing.imu.orientation != "simulator":
+                quat = np.full(4, np.nan)  # the controller estimates it
+            gyro, accel = model.imu(gyro, accel)
+            values = self._sensor_mean if self._sensor_mean is not None else self.data.sensordata
+            raw = self._sensors.world_wrenches(self.data, values, compensate=False)
+            force, torque = model.wrenches(self._sensors.in_contact_frames(self.data, raw))
+            q = model.encoders(self._qpos[self._joints.qpos])
+            self._reading = (q, quat, gyro, accel, force, torque)
+        return self._reading
 
     def ground_truth(self, with_contacts: bool = True) -> GroundTruth:
         """Return the simulator's truth at the snapshot of :meth:`read` (fresh arrays).

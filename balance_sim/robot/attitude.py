@@ -1,0 +1,106 @@
+"""The controller's attitude filter: the IMU's orientation from its gyro and accelerometer.
+
+A complementary filter on SO(3) (Mahony's explicit filter, proportional
+part): with ``R`` the estimate (world from IMU), ``g`` the gyro (IMU axes,
+rad/s), ``a`` the accelerometer's specific force (IMU axes, m/s^2; it reads
++g upwards when still), the measured up direction ``u = a / |a|`` and the
+estimated one ``v = R^T e_z``, each step of ``dt``::
+
+    w = g + (1 / T) u x v          (T: the crossover time constant, s)
+    R <- R exp([w] dt)              (Rodrigues' formula)
+
+For a small tilt error ``e`` the correction makes it decay as ``exp(-t / T)``;
+a constant gyro bias ``b`` leaves a steady tilt error of about ``b T`` rad,
+and the body's own accelerations tilt ``u`` by ``|a_lin| / g`` before the
+filter averages them over ``T``. The accelerometer does not see the yaw: the
+yaw is the gyro's integral (the kinematic-inertial observer replaces it with
+the stance soles' heading). While ``|a|`` is far from g (below half or above
+twice) the correction is skipped; a reading that is not finite leaves the
+estimate as it is (a faulty gyro never poisons it).
+
+At reset the estimate is the accelerometer's tilt with the base's yaw zero
+(the standing robot faces the world's x axis).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+
+#: Standard gravity, m/s^2: the accelerometer's norm is trusted within [0.5, 2] g of it.
+GRAVITY = 9.81
+
+
+def exp_so3(w: Array) -> Array:
+    """Return the rotation exp([w]) of a rotation vector ``w`` (rad), Rodrigues' formula."""
+    theta = math.sqrt(float(w @ w))
+    k = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    if theta < 1e-9:
+        return np.eye(3) + k + 0.5 * (k @ k)
+    return (
+        np.eye(3) + (math.sin(theta) / theta) * k + ((1.0 - math.cos(theta)) / theta**2) * (k @ k)
+    )
+
+
+def level_rotation(up: Array) -> Array:
+    """Return the rotation ``R = Ry(pitch) Rx(roll)`` (yaw zero) with ``R^T e_z`` along ``up``.
+
+    Args:
+        up: The world's up direction in the rotated frame's axes (any norm).
+    """
+    ux, uy, uz = (up / np.linalg.norm(up)).tolist()
+    pitch = math.atan2(-ux, math.hypot(uy, uz))
+    roll = math.atan2(uy, uz)
+    cp, sp, cr, sr = math.cos(pitch), math.sin(pitch), math.cos(roll), math.sin(roll)
+    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
+    return ry @ rx
+
+
+class AttitudeFilter:
+    """The complementary filter of the module doc.
+
+    Args:
+        time_constant: The crossover time constant T, s.
+        imu_in_base: The rotation base from IMU (fixed on the base).
+
+    Attributes:
+        rotation: The estimate, world from IMU, (3, 3).
+    """
+
+    def __init__(self, time_constant: float, imu_in_base: Array):
+        if not time_constant > 0.0:
+            raise ValueError(
+                f"the attitude filter's time constant must be > 0, got {time_constant}"
+            )
+        self.gain = 1.0 / time_constant
+        self.imu_in_base = np.array(imu_in_base, dtype=float)
+        self.rotation = np.eye(3)
+
+    @property
+    def base_rotation(self) -> Array:
+        """Return the estimate of the base's orientation, world from base."""
+        return self.rotation @ self.imu_in_base.T
+
+    def reset(self, accelerometer: Array) -> Array:
+        """Start from the accelerometer's tilt, the base's yaw zero; return the rotation."""
+        up_base = self.imu_in_base @ np.asarray(accelerometer, dtype=float)
+        self.rotation = level_rotation(up_base) @ self.imu_in_base
+        return self.rotation
+
+    def update(self, gyro: Array, accelerometer: Array, dt: float) -> Array:
+        """Advance the estimate by ``dt`` s with one reading; return it (world from IMU)."""
+        w = np.array(gyro, dtype=float)
+        if not np.isfinite(w).all():
+            return self.rotation
+        a = np.asarray(accelerometer, dtype=float)
+        norm = math.sqrt(float(a @ a))
+        if 0.5 * GRAVITY < norm < 2.0 * GRAVITY:  # False for a NaN
+            v = self.rotation[2]  # R^T e_z: the third row
+            w += self.gain * np.cross(a / norm, v)
+        self.rotation = self.rotation @ exp_so3(w * dt)
+        return self.rotation
