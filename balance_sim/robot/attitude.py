@@ -18,8 +18,11 @@ the stance soles' heading). While ``|a|`` is far from g (below half or above
 twice) the correction is skipped; a reading that is not finite leaves the
 estimate as it is (a faulty gyro never poisons it).
 
-At reset the estimate is the accelerometer's tilt with the base's yaw zero
-(the standing robot faces the world's x axis).
+At reset the estimate is given an up direction in the base's axes (the
+caller's: :mod:`balance_sim.robot.sensing` takes the standing soles'
+normal, since the accelerometer is not still while the robot settles on
+its feet) with the base's yaw zero (the standing robot faces the world's x
+axis).
 """
 
 from __future__ import annotations
@@ -86,10 +89,13 @@ class AttitudeFilter:
         """Return the estimate of the base's orientation, world from base."""
         return self.rotation @ self.imu_in_base.T
 
-    def reset(self, accelerometer: Array) -> Array:
-        """Start from the accelerometer's tilt, the base's yaw zero; return the rotation."""
-        up_base = self.imu_in_base @ np.asarray(accelerometer, dtype=float)
-        self.rotation = level_rotation(up_base) @ self.imu_in_base
+    def reset(self, up_in_base: Array) -> Array:
+        """Start with the world's up along ``up_in_base`` (base axes), the base's yaw zero.
+
+        Returns:
+            The estimate, world from IMU.
+        """
+        self.rotation = level_rotation(np.asarray(up_in_base, dtype=float)) @ self.imu_in_base
         return self.rotation
 
     def update(self, gyro: Array, accelerometer: Array, dt: float) -> Array:

@@ -9,8 +9,9 @@ estimator would:
 
 1. the IMU's orientation: the attitude filter's estimate
    (:class:`~balance_sim.robot.attitude.AttitudeFilter`) from the gyro and
-   the accelerometer, or the reading's own (``imu.orientation =
-   "simulator"``);
+   the accelerometer, the IMU's own acceleration (from the stance soles'
+   kinematics, :mod:`balance_sim.robot.stance_acceleration`) taken out of
+   the latter; or the reading's own (``imu.orientation = "simulator"``);
 2. each contact frame's orientation ``R_c = R B^T R_bc(q)`` (``R`` the IMU's
    estimate, ``B`` base from IMU, ``R_bc`` the contact frame in the base from
    the encoders), the gravity ``g_c = R_c^T g`` in its axes, and the link's
@@ -34,11 +35,13 @@ from balance_sim.balance.wrench import Wrench
 from balance_sim.exceptions import ModelError
 from balance_sim.robot import mjcf
 from balance_sim.robot.attitude import AttitudeFilter
-from balance_sim.robot.description import CONTACT_SITES, RobotDescription
+from balance_sim.robot.description import CONTACT_SITES, SOLES, RobotDescription
 from balance_sim.robot.measurements import ImuReading, Measurements
 from balance_sim.robot.observer_kernel import quat_to_rot9, rot9_to_quat
 from balance_sim.robot.pinocchio_model import RobotModel, imu_in_base
 from balance_sim.robot.sensor_config import SensorsConfig
+from balance_sim.robot.soles import DEFAULT_CONTACT_THRESHOLD_N
+from balance_sim.robot.stance_acceleration import StanceAcceleration
 
 Array = NDArray[np.float64]
 
@@ -124,6 +127,7 @@ class SensorProcessing:
         self.loads = loads
         self._imu_in_base = imu_in_base(model)
         self.attitude = AttitudeFilter(config.imu.filter_time, self._imu_in_base)
+        self.stance = StanceAcceleration(model, DEFAULT_CONTACT_THRESHOLD_N)
         self._t = 0.0
 
     @classmethod
@@ -138,26 +142,34 @@ class SensorProcessing:
         return cls(config, model, LinkLoads.of(mj_model, robot))
 
     def reset(self, measurements: Measurements) -> Measurements:
-        """Start the attitude filter from a still robot's reading; return the processed reading."""
-        self._t = float(measurements.t)
-        if self.config.estimated_orientation:
-            self.attitude.reset(measurements.imu.accelerometer)
-        return self._process(measurements)
+        """Start the attitude filter with the robot standing; return the processed reading.
+
+        The soles stand flat on the level floor (as the observer's reset
+        assumes): the up direction in the base's axes is their mean normal
+        ``(R_bs_r + R_bs_l) e_z``, from the encoders.
+        """
+        return self._process(measurements, reset=True)
 
     def process(self, measurements: Measurements) -> Measurements:
         """Return this tick's reading with the estimated orientation and compensated wrenches."""
-        if self.config.estimated_orientation:
-            dt = max(float(measurements.t) - self._t, 0.0)
-            imu = measurements.imu
-            self.attitude.update(imu.gyro, imu.accelerometer, dt)
-        self._t = float(measurements.t)
-        return self._process(measurements)
+        return self._process(measurements, reset=False)
 
-    def _process(self, m: Measurements) -> Measurements:
+    def _process(self, m: Measurements, *, reset: bool) -> Measurements:
         if self.config.ideal:
             return m
+        sites = [s for s in self.loads.sites if s in m.wrenches]
+        soles = [s for s in SOLES if s in m.wrenches]
+        kin = self.model.base_frame_kinematics(m.q, m.qdot, sites, soles)  # soles first
         imu = m.imu
         if self.config.estimated_orientation:
+            forces = np.array([m.wrenches[s].force[2] for s in soles])
+            if reset:
+                self.stance.reset(kin, forces)
+                self.attitude.reset(kin.placements[: len(soles), :3, 2].sum(axis=0))
+            else:
+                dt = max(float(m.t) - self._t, 0.0)
+                moving = self._imu_in_base.T @ self.stance.update(kin, forces, dt)
+                self.attitude.update(imu.gyro, np.asarray(imu.accelerometer) - moving, dt)
             rot = self.attitude.rotation
             r = rot.ravel().tolist()
             quat = rot9_to_quat((r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8]))
@@ -165,9 +177,8 @@ class SensorProcessing:
         else:
             q = imu.orientation
             rot = np.array(quat_to_rot9(q[0], q[1], q[2], q[3])).reshape(3, 3)
-        sites = [s for s in self.loads.sites if s in m.wrenches]
+        self._t = float(m.t)
         rows = [self.loads.sites.index(s) for s in sites]
-        kin = self.model.base_frame_kinematics(m.q, m.qdot, sites, ())
         contact_rot = np.matmul(rot @ self._imu_in_base.T, kin.placements[:, :3, :3])
         raw = np.array([[m.wrenches[s].force, m.wrenches[s].torque] for s in sites])
         w = self.loads.compensate(raw.transpose(1, 0, 2), contact_rot, rows)

@@ -28,7 +28,10 @@ encoders, a gyro and an accelerometer with bias and noise, the force/torque
 readings with noise and with their link's weight still in them (the
 controller removes it, :mod:`balance_sim.robot.sensing`), and the IMU's
 orientation only when the scenario asks for the simulator's (else NaN: the
-controller estimates it). Ideal sensing (the default of a bare ``Plant``)
+controller estimates it). The gyro and the accelerometer read their tick
+mean too (an IMU's own anti-aliasing: a gyro sampled once per tick misses
+the rotation of the body's vibrations above the control rate, and its
+integral drifts; tests/robot/test_attitude.py measures it). Ideal sensing (the default of a bare ``Plant``)
 reads the exact values, the link weight removed with the true orientation.
 :meth:`Plant.ground_truth` is exact either way.
 """
@@ -373,12 +376,12 @@ class Plant:
         model, sensing = self.sensor_model, self.sensing
         assert model is not None and sensing is not None
         if self._reading is None:
-            imu = self.data.sensordata.take(self._imu_index)
-            quat, gyro, accel = (imu[part] for part in self._imu_parts)
+            values = self._sensor_mean if self._sensor_mean is not None else self.data.sensordata
+            quat = self.data.sensordata.take(self._imu_index[self._imu_parts[0]])
             if sensing.imu.orientation != "simulator":
                 quat = np.full(4, np.nan)  # the controller estimates it
-            gyro, accel = model.imu(gyro, accel)
-            values = self._sensor_mean if self._sensor_mean is not None else self.data.sensordata
+            imu = values.take(self._imu_index)
+            gyro, accel = model.imu(imu[self._imu_parts[1]], imu[self._imu_parts[2]])
             raw = self._sensors.world_wrenches(self.data, values, compensate=False)
             force, torque = model.wrenches(self._sensors.in_contact_frames(self.data, raw))
             q = model.encoders(self._qpos[self._joints.qpos])
