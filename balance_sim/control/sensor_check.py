@@ -31,9 +31,11 @@ The same windowed check, on other pairs that physics ties together:
   under 3 N: tests/control/test_fault_handling.py);
 - the gyro against the stance soles (:func:`gyro_gap`): a sole flat on the
   floor does not turn, so the base turns at minus the sole's rate relative to
-  the base, which the joint rates give; the gyro must agree. A gap above
-  :data:`GYRO_GAP_RAD_S` (0.01 rad/s; through the lever of about 0.8 m from
-  the soles to the waist it would be an 8 mm/s velocity error) for 0.5 s is
+  the base, which the joint rates give; the gyro must agree. A gap about
+  any base axis, averaged signed (the gyro's white noise averages out; its
+  norm would not), above :data:`GYRO_GAP_RAD_S` (0.01 rad/s; through the
+  lever of about 0.8 m from the soles to the waist it would be an 8 mm/s
+  velocity error) for 0.5 s is
   a gyro fault (in push_wall the averaged gap stays under 0.005 rad/s:
   tests/control/test_fault_handling.py).
 """

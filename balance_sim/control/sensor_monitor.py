@@ -126,7 +126,9 @@ class SensorMonitor:
         self._imu_in_base = imu_in_base(robot)
         self._imu_b9 = tuple(self._imu_in_base.ravel().tolist())
         self.hand = HandSensorCheck(sensor_label(palm_site), dt, contact_threshold)
-        self.gyro_check = ConsistencyCheck(dt, threshold=GYRO_GAP_RAD_S)
+        # one check per base axis: the signed gap averages the gyro's white noise
+        # out (the norm of a noise does not average to zero)
+        self.gyro_checks = tuple(ConsistencyCheck(dt, threshold=GYRO_GAP_RAD_S) for _ in range(3))
         self.weight_check = ConsistencyCheck(dt, threshold=WEIGHT_GAP_N)
         self.feet_stuck = {s: StuckDetector() for s in _FEET}
         self._frames = (*((s, s) for s in _FEET), (palm_site, palm_site))
@@ -136,7 +138,8 @@ class SensorMonitor:
     def reset(self) -> None:
         """Forget every reading and fault."""
         self.hand.reset()
-        self.gyro_check.reset()
+        for check in self.gyro_checks:
+            check.reset()
         self.weight_check.reset()
         for det in self.feet_stuck.values():
             det.reset()
@@ -276,11 +279,18 @@ class SensorMonitor:
                 r[6] * gx + r[7] * gy + r[8] * gz,
             )
             gap = gyro_gap(gyro_b, list(sole_rates.values()))  # NaN for a NaN gyro
+            rates = list(sole_rates.values())
+            axes = [gyro_b[i] + sum(r[i] for r in rates) / len(rates) for i in range(3)]
+        else:
+            axes = [math.nan] * 3
         self._gyro_gap = gap
-        if self.gyro_check.update(gap, 0.0, math.isfinite(gap)):
+        checks = zip(self.gyro_checks, axes, strict=True)
+        fired = [c.update(a, 0.0, math.isfinite(a)) for c, a in checks]
+        if any(fired):
+            check = max(self.gyro_checks, key=lambda c: abs(c.gap) if math.isfinite(c.gap) else 0.0)
             self.gyro_fault = (
                 f"IMU gyro inconsistent with the stance soles: it differs from their "
-                f"rate by {self.gyro_check.gap:.3f} rad/s over {self.gyro_check.window:.1f} s "
+                f"rate by {abs(check.gap):.3f} rad/s about an axis over {check.window:.1f} s "
                 f"(allowed {GYRO_GAP_RAD_S} rad/s)"
             )
             events.append(

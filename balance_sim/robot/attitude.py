@@ -1,18 +1,22 @@
 """The controller's attitude filter: the IMU's orientation from its gyro and accelerometer.
 
-A complementary filter on SO(3) (Mahony's explicit filter, proportional
-part): with ``R`` the estimate (world from IMU), ``g`` the gyro (IMU axes,
-rad/s), ``a`` the accelerometer's specific force (IMU axes, m/s^2; it reads
-+g upwards when still), the measured up direction ``u = a / |a|`` and the
-estimated one ``v = R^T e_z``, each step of ``dt``::
+A complementary filter on SO(3) (Mahony's explicit filter with its bias
+estimate): with ``R`` the estimate (world from IMU), ``g`` the gyro (IMU
+axes, rad/s), ``a`` the accelerometer's specific force (IMU axes, m/s^2; it
+reads +g upwards when still), the measured up direction ``u = a / |a|`` and
+the estimated one ``v = R^T e_z``, ``e = u x v``, each step of ``dt``::
 
-    w = g + (1 / T) u x v          (T: the crossover time constant, s)
+    w = g - b + 2 e / T             (T: the time constant, s)
+    b <- b - e dt / T^2             (the gyro's bias)
     R <- R exp([w] dt)              (Rodrigues' formula)
 
-For a small tilt error ``e`` the correction makes it decay as ``exp(-t / T)``;
-a constant gyro bias ``b`` leaves a steady tilt error of about ``b T`` rad,
-and the body's own accelerations tilt ``u`` by ``|a_lin| / g`` before the
-filter averages them over ``T``. The accelerometer does not see the yaw: the
+For a small tilt error the loop is critically damped, a double pole at
+-1 / T: an initial error (the bias estimate zero) goes as ``(1 - t / T)
+exp(-t / T)``, through zero at T, back within e^-2 of it at 2 T; the
+integral term learns the gyro's bias about the horizontal axes
+(the tilt error of a constant bias goes to zero within a few T, where the
+proportional part alone would leave ``|b| T``), and the body's own
+accelerations tilt ``u`` by ``|a_lin| / g`` before the filter averages them. The accelerometer does not see the yaw: the
 yaw is the gyro's integral (the kinematic-inertial observer replaces it with
 the stance soles' heading). While ``|a|`` is far from g (below half or above
 twice) the correction is skipped; a reading that is not finite leaves the
@@ -80,9 +84,11 @@ class AttitudeFilter:
             raise ValueError(
                 f"the attitude filter's time constant must be > 0, got {time_constant}"
             )
-        self.gain = 1.0 / time_constant
+        self.gain = 2.0 / time_constant
+        self.bias_gain = 1.0 / time_constant**2
         self.imu_in_base = np.array(imu_in_base, dtype=float)
         self.rotation = np.eye(3)
+        self.bias = np.zeros(3)
 
     @property
     def base_rotation(self) -> Array:
@@ -96,6 +102,7 @@ class AttitudeFilter:
             The estimate, world from IMU.
         """
         self.rotation = level_rotation(np.asarray(up_in_base, dtype=float)) @ self.imu_in_base
+        self.bias = np.zeros(3)
         return self.rotation
 
     def update(self, gyro: Array, accelerometer: Array, dt: float) -> Array:
@@ -103,10 +110,12 @@ class AttitudeFilter:
         w = np.array(gyro, dtype=float)
         if not np.isfinite(w).all():
             return self.rotation
+        w -= self.bias
         a = np.asarray(accelerometer, dtype=float)
         norm = math.sqrt(float(a @ a))
         if 0.5 * GRAVITY < norm < 2.0 * GRAVITY:  # False for a NaN
-            v = self.rotation[2]  # R^T e_z: the third row
-            w += self.gain * np.cross(a / norm, v)
+            e = np.cross(a / norm, self.rotation[2])  # u x v, v = R^T e_z: the third row
+            w += self.gain * e
+            self.bias -= self.bias_gain * dt * e
         self.rotation = self.rotation @ exp_so3(w * dt)
         return self.rotation

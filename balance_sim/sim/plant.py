@@ -29,10 +29,12 @@ readings with noise and with their link's weight still in them (the
 controller removes it, :mod:`balance_sim.robot.sensing`), and the IMU's
 orientation only when the scenario asks for the simulator's (else NaN: the
 controller estimates it). The gyro and the accelerometer read their tick
-mean too (an IMU's own anti-aliasing: a gyro sampled once per tick misses
-the rotation of the body's vibrations above the control rate, and its
-integral drifts; tests/robot/test_attitude.py measures it). Ideal sensing (the default of a bare ``Plant``)
-reads the exact values, the link weight removed with the true orientation.
+mean too (an IMU's own anti-aliasing: a gyro sampled once per tick aliases
+the body's vibrations above half the control rate, and the attitude
+filter integrates the alias; tests/robot/test_attitude.py measures it on a
+synthetic vibration). Ideal sensing
+(the default of a bare ``Plant``) reads the exact values, the link weight
+removed with the true orientation.
 :meth:`Plant.ground_truth` is exact either way.
 """
 
@@ -380,7 +382,7 @@ class Plant:
             quat = self.data.sensordata.take(self._imu_index[self._imu_parts[0]])
             if sensing.imu.orientation != "simulator":
                 quat = np.full(4, np.nan)  # the controller estimates it
-            imu = values.take(self._imu_index)
+            imu: NDArray[np.float64] = np.asarray(values.take(self._imu_index))
             gyro, accel = model.imu(imu[self._imu_parts[1]], imu[self._imu_parts[2]])
             raw = self._sensors.world_wrenches(self.data, values, compensate=False)
             force, torque = model.wrenches(self._sensors.in_contact_frames(self.data, raw))
