@@ -81,17 +81,6 @@ class RobotSpec(_Strict):
             raise ValueError(f"unknown robot {name!r}; allowed: {', '.join(ROBOT_NAMES)}")
         return name
 
-    @model_validator(mode="after")
-    def _known_encoders(self) -> RobotSpec:
-        joints = get_robot(self.model).joints
-        unknown = sorted(set(self.sensors.encoders.joints) - set(joints))
-        if unknown:
-            raise ValueError(
-                f"sensors.encoders.joints names no joint of robot {self.model!r}: "
-                f"{', '.join(unknown)}; allowed: {', '.join(joints)}"
-            )
-        return self
-
 
 class SceneSpec(_Strict):
     """Scene geometry and contact materials.
@@ -206,6 +195,20 @@ class Scenario(_Strict):
     fault: list[Fault] = Field(default_factory=list)
     stance: StanceSpec = StanceSpec()
     wipe: WipeSpec | None = None
+
+    @model_validator(mode="after")
+    def _known_encoder_joints(self) -> Scenario:
+        joints = get_robot(self.robot.model).joints
+        given = self.robot.sensors.encoders.joints
+        unknown = sorted(set(given) - set(joints))
+        if unknown:
+            raise _field_error(
+                "robot.sensors.encoders.joints",
+                f"no joint {', '.join(map(repr, unknown))} on robot {self.robot.model!r}; "
+                f"allowed: {', '.join(joints)}",
+                given,
+            )
+        return self
 
     @model_validator(mode="after")
     def _cross_checks(self) -> Scenario:

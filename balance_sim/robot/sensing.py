@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 from balance_sim.balance.wrench import Wrench
 from balance_sim.exceptions import ModelError
 from balance_sim.robot import mjcf
-from balance_sim.robot.attitude import AttitudeFilter
+from balance_sim.robot.attitude import GRAVITY, AttitudeFilter
 from balance_sim.robot.description import CONTACT_SITES, SOLES, RobotDescription
 from balance_sim.robot.measurements import ImuReading, Measurements
 from balance_sim.robot.observer_kernel import quat_to_rot9, rot9_to_quat
@@ -169,7 +169,13 @@ class SensorProcessing:
             else:
                 dt = max(float(m.t) - self._t, 0.0)
                 moving = self._imu_in_base.T @ self.stance.update(kin, forces, dt)
-                self.attitude.update(imu.gyro, np.asarray(imu.accelerometer) - moving, dt)
+                up = np.asarray(imu.accelerometer) - moving
+                if self.config.imu.tilt_reference == "stance" and bool(
+                    np.all(forces > DEFAULT_CONTACT_THRESHOLD_N)
+                ):  # both soles flat on the level floor: their normal is the up direction
+                    normals = kin.placements[: len(soles), :3, 2].sum(axis=0)
+                    up = GRAVITY * (self._imu_in_base.T @ normals) / np.linalg.norm(normals)
+                self.attitude.update(imu.gyro, up, dt)
             rot = self.attitude.rotation
             r = rot.ravel().tolist()
             quat = rot9_to_quat((r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8]))

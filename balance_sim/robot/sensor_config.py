@@ -46,6 +46,18 @@ class ImuSensing(_Table):
         orientation: "filter": the controller's attitude filter estimates the
             orientation from the gyro and the accelerometer; "simulator": the
             simulator's exact orientation (an idealisation, asked explicitly).
+        tilt_reference: What corrects the gyro's integral: "accelerometer",
+            its gravity direction (the IMU's kinematic acceleration taken
+            out); "stance", the two soles' normal while both are loaded (the
+            observer's assumption: the stance soles flat on the level
+            floor), the accelerometer otherwise. "stance" by default: with
+            "accelerometer" its bias (0.0084 m/s^2 along x with seed 0) puts
+            the estimate 0.05 deg off the feet's level, the IK's feet tasks
+            (holding the estimated soles flat) tilt the waist by about ten
+            times that, and push_wall's palm leaves the wall at 4.35 s and
+            holds 55.3 N for 60 (rmse 5.1 N); with "stance" it holds 60.6 N
+            (rmse 1.2 N). ``balance-sim run push_wall --set
+            robot.sensors.imu.tilt_reference=accelerometer`` reproduces it.
         gyro_noise: Standard deviation of the gyro's white noise per sample,
             rad/s. 0.005: a MEMS gyro's 0.03 deg/s/sqrt(Hz) over the 100 Hz
             band of a 200 Hz reading. Our choice.
@@ -65,6 +77,7 @@ class ImuSensing(_Table):
     """
 
     orientation: Literal["filter", "simulator"] = "filter"
+    tilt_reference: Literal["accelerometer", "stance"] = "stance"
     gyro_noise: NonNegative = 0.005
     gyro_bias: NonNegative = 0.002
     accel_noise: NonNegative = 0.02
