@@ -16,9 +16,10 @@ exp(-t / T)``, through zero at T, back within e^-2 of it at 2 T; the
 integral term learns the gyro's bias about the horizontal axes
 (the tilt error of a constant bias goes to zero within a few T, where the
 proportional part alone would leave ``|b| T``), and the body's own
-accelerations tilt ``u`` by ``|a_lin| / g`` before the filter averages them. The accelerometer does not see the yaw: the
-yaw is the gyro's integral (the kinematic-inertial observer replaces it with
-the stance soles' heading). While ``|a|`` is far from g (below half or above
+accelerations tilt ``u`` by ``|a_lin| / g`` before the filter averages
+them. The accelerometer does not see the yaw: the yaw is the gyro's
+integral (the kinematic-inertial observer replaces it with the stance
+soles' heading). While ``|a|`` is far from g (below half or above
 twice) the correction is skipped; a reading that is not finite leaves the
 estimate as it is (a faulty gyro never poisons it).
 
