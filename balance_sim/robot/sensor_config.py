@@ -174,7 +174,7 @@ class SensorsConfig(_Table):
             "imu": self.imu.model_dump(),
             "force_torque": self.force_torque.model_dump(),
             "encoders": self.encoders.model_dump(),
-            "gravity_compensation": "controller, estimated orientation",
+            "gravity_compensation": "controller",
         }
 
 
