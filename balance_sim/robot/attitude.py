@@ -43,6 +43,17 @@ Array = NDArray[np.float64]
 GRAVITY = 9.81
 
 
+#: (a x b)_i = a_(i+1) b_(i+2) - a_(i+2) b_(i+1), indices mod 3.
+_NEXT, _AFTER_NEXT = np.array([1, 2, 0]), np.array([2, 0, 1])
+
+
+def cross(a: Array, b: Array) -> Array:
+    """Return a x b of two 3-vectors, or row by row of two (n, 3) arrays (as ``np.cross``)."""
+    return a.take(_NEXT, axis=-1) * b.take(_AFTER_NEXT, axis=-1) - a.take(
+        _AFTER_NEXT, axis=-1
+    ) * b.take(_NEXT, axis=-1)
+
+
 def exp_so3(w: Array) -> Array:
     """Return the rotation exp([w]) of a rotation vector ``w`` (rad), Rodrigues' formula."""
     theta = math.sqrt(float(w @ w))
@@ -115,7 +126,7 @@ class AttitudeFilter:
         a = np.asarray(accelerometer, dtype=float)
         norm = math.sqrt(float(a @ a))
         if 0.5 * GRAVITY < norm < 2.0 * GRAVITY:  # False for a NaN
-            e = np.cross(a / norm, self.rotation[2])  # u x v, v = R^T e_z: the third row
+            e = cross(a / norm, self.rotation[2])  # u x v, v = R^T e_z: the third row
             w += self.gain * e
             self.bias -= self.bias_gain * dt * e
         self.rotation = self.rotation @ exp_so3(w * dt)

@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 from balance_sim.balance.wrench import Wrench
 from balance_sim.exceptions import ModelError
 from balance_sim.robot import mjcf
-from balance_sim.robot.attitude import GRAVITY, AttitudeFilter
+from balance_sim.robot.attitude import GRAVITY, AttitudeFilter, cross
 from balance_sim.robot.description import CONTACT_SITES, SOLES, RobotDescription
 from balance_sim.robot.measurements import ImuReading, Measurements
 from balance_sim.robot.observer_kernel import quat_to_rot9, rot9_to_quat
@@ -102,10 +102,10 @@ class LinkLoads:
                 all of them, in order, if None.
         """
         mass, com = (self.mass, self.com) if rows is None else (self.mass[rows], self.com[rows])
-        weight = mass[:, None] * np.einsum("nji,j->ni", contact_rotations, self.gravity)
+        weight = mass[:, None] * np.matmul(self.gravity, contact_rotations)  # R_c^T g, rows
         out = np.array(wrenches, dtype=float)
         out[0] -= weight
-        out[1] -= np.cross(com, weight)
+        out[1] -= cross(com, weight)
         return out
 
 
@@ -184,7 +184,8 @@ class SensorProcessing:
             q = imu.orientation
             rot = np.array(quat_to_rot9(q[0], q[1], q[2], q[3])).reshape(3, 3)
         self._t = float(m.t)
-        rows = [self.loads.sites.index(s) for s in sites]
+        every = len(sites) == len(self.loads.sites)
+        rows = None if every else [self.loads.sites.index(s) for s in sites]
         contact_rot = np.matmul(rot @ self._imu_in_base.T, kin.placements[:, :3, :3])
         raw = np.array([[m.wrenches[s].force, m.wrenches[s].torque] for s in sites])
         w = self.loads.compensate(raw.transpose(1, 0, 2), contact_rot, rows)

@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from balance_sim.robot.attitude import cross
 from balance_sim.robot.description import IMU_FRAME
 from balance_sim.robot.pinocchio_model import BaseFrameKinematics, RobotModel
 
@@ -60,7 +61,7 @@ class StanceAcceleration:
         n = len(weights)
         d = self.imu_position - kin.placements[:n, :3, 3]
         w = -kin.motions[:, 3:]
-        v = np.cross(w, d) - kin.motions[:, :3]
+        v = cross(w, d) - kin.motions[:, :3]
         return np.asarray((weights / total) @ v)
 
     def reset(self, kin: BaseFrameKinematics, forces: Array) -> None:
@@ -76,4 +77,4 @@ class StanceAcceleration:
         n = len(forces)
         weights = np.maximum(np.asarray(forces, dtype=float) - self.threshold, 0.0)
         w = (weights / weights.sum()) @ (-kin.motions[:n, 3:])
-        return np.asarray((v - prev) / dt + np.cross(w, v))
+        return np.asarray((v - prev) / dt + cross(w, v))
