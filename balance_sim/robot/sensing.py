@@ -11,7 +11,12 @@ estimator would:
    (:class:`~balance_sim.robot.attitude.AttitudeFilter`) from the gyro and
    the accelerometer, the IMU's own acceleration (from the stance soles'
    kinematics, :mod:`balance_sim.robot.stance_acceleration`) taken out of
-   the latter; or the reading's own (``imu.orientation = "simulator"``);
+   the latter; or the reading's own (``imu.orientation = "simulator"``).
+   While both soles are loaded the base turns at minus their rate (from the
+   encoders), so the gyro's bias is learnt against it (a first-order filter
+   of ``g - B^T w_kin``, time constant ``imu.bias_time``) and taken out of
+   the gyro before the filter, and the soles' normal corrects the tilt
+   (``imu.tilt_reference = "stance"``);
 2. each contact frame's orientation ``R_c = R B^T R_bc(q)`` (``R`` the IMU's
    estimate, ``B`` base from IMU, ``R_bc`` the contact frame in the base from
    the encoders), the gravity ``g_c = R_c^T g`` in its axes, and the link's
@@ -128,6 +133,8 @@ class SensorProcessing:
         self._imu_in_base = imu_in_base(model)
         self.attitude = AttitudeFilter(config.imu.filter_time, self._imu_in_base)
         self.stance = StanceAcceleration(model, DEFAULT_CONTACT_THRESHOLD_N)
+        #: The gyro's bias learnt against the stance soles' rate, IMU axes, rad/s.
+        self.gyro_bias = np.zeros(3)
         self._t = 0.0
 
     @classmethod
@@ -164,18 +171,27 @@ class SensorProcessing:
         if self.config.estimated_orientation:
             forces = np.array([m.wrenches[s].force[2] for s in soles])
             if reset:
+                self.gyro_bias = np.zeros(3)
                 self.stance.reset(kin, forces)
                 self.attitude.reset(kin.placements[: len(soles), :3, 2].sum(axis=0))
             else:
                 dt = max(float(m.t) - self._t, 0.0)
                 moving = self._imu_in_base.T @ self.stance.update(kin, forces, dt)
                 up = np.asarray(imu.accelerometer) - moving
-                if self.config.imu.tilt_reference == "stance" and bool(
-                    np.all(forces > DEFAULT_CONTACT_THRESHOLD_N)
-                ):  # both soles flat on the level floor: their normal is the up direction
+                gyro = np.asarray(imu.gyro, dtype=float)
+                double = len(soles) == 2 and bool(np.all(forces > DEFAULT_CONTACT_THRESHOLD_N))
+                if double:  # the base turns at minus the soles' rate: the gyro's bias
+                    rate = self._imu_in_base.T @ (-kin.motions[:, 3:].mean(axis=0))
+                    gap = gyro - rate
+                    if np.isfinite(gap).all():
+                        self.gyro_bias += min(1.0, dt / self.config.imu.bias_time) * (
+                            gap - self.gyro_bias
+                        )
+                if double and self.config.imu.tilt_reference == "stance":
+                    # both soles flat on the level floor: their normal is the up direction
                     normals = kin.placements[: len(soles), :3, 2].sum(axis=0)
                     up = GRAVITY * (self._imu_in_base.T @ normals) / np.linalg.norm(normals)
-                self.attitude.update(imu.gyro, up, dt)
+                self.attitude.update(gyro - self.gyro_bias, up, dt)
             rot = self.attitude.rotation
             r = rot.ravel().tolist()
             quat = rot9_to_quat((r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8]))

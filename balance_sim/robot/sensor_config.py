@@ -68,6 +68,13 @@ class ImuSensing(_Table):
             m/s^2. 0.02 (2 mg). Our choice.
         accel_bias: Standard deviation of its constant bias, m/s^2. 0.02
             (2 mg): a tilt error of bias / g = 0.12 deg. Our choice.
+        bias_time: Time constant, s, of the gyro's bias learnt against the
+            stance soles' rate while both soles are loaded. 0.1: the gyro's
+            noise averaged over 20 ticks (0.001 rad/s left), and a bias that
+            appears (fault_imu_bias: 0.05 rad/s) learnt before the IK acts on
+            the estimate it would tilt: integrated unlearnt, it tilted the
+            estimate, the IK turned the body to follow, and the gyro check
+            never saw the gap persist (tests/control/test_fault_handling.py).
         filter_time: The attitude filter's crossover time constant, s: the
             accelerometer corrects the gyro's integration at the rate
             1 / filter_time. 1 s: a gyro bias b gives a steady tilt error
@@ -83,6 +90,7 @@ class ImuSensing(_Table):
     accel_noise: NonNegative = 0.02
     accel_bias: NonNegative = 0.02
     filter_time: Positive = 1.0
+    bias_time: Positive = 0.1
 
 
 class ForceTorqueSensing(_Table):
