@@ -4,8 +4,9 @@ The columns of every tick, in their order (world frame, SI units):
 
 - ``hand_force_target``, N: the controller's normal-force target at the hand;
 - ``hand_force_measured``, N: the hand's measured normal force as the
-  controller reports it, or the true sensor's while a sensor fault changes
-  what the controller sees;
+  controller reports it, or the true one (ground truth: the palm sensor's
+  wrench without noise, its link weight removed) while a sensor fault
+  changes what the controller sees;
 - ``hand_force_seen``, N: the hand's normal force as the controller saw it;
 - ``com_gt``, ``com_est``, ``com_target``, m (3,): the CoM from ground truth,
   from the controller's observer, and the controller's target;
@@ -150,6 +151,7 @@ class TickRecorder:
         self._soles = [(prefix, site[s], sensor[s]) for prefix, s in _SOLES]
         self._palm_site = palm_site
         self._palm = site[palm_site]
+        self._palm_sensor = sensor[palm_site]
         self._start = start.site_positions.tolist()
 
     def record(
@@ -180,8 +182,9 @@ class TickRecorder:
             if tel.hand_force_target >= self._peak_force > 0:
                 self.support_areas["CSA at peak force"] = np.array(area)
         hand = tel.hand_force_measured
-        if seen is not measured:
-            hand = float(measured.wrenches[self._palm_site].force[2])
+        if seen is not measured:  # the true palm wrench's normal force (its contact frame)
+            f = truth.sensor_wrenches[0][self._palm_sensor]
+            hand = float(truth.site_matrices[self._palm][:, 2] @ f)
         positions = truth.site_positions.tolist()
         cos_z = truth.site_matrices[:, 2, 2].tolist()
         forces, torques = truth.sensor_wrenches.tolist()

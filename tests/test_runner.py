@@ -107,8 +107,18 @@ class Chatty(HoldPosture):
         return out
 
 
-def test_series_rows_are_each_ticks_truth_readings_and_telemetry(loaded):
+@pytest.fixture
+def loaded_ideal(tmp_path):
+    """The standing scenario with ideal sensing: the readings are the truth's, exactly."""
+    p = tmp_path / "hold.toml"
+    p.write_text(SCENARIO + "[robot.sensors]\nkind = 'ideal'\n")
+    return load_scenario(p)
+
+
+def test_series_rows_are_each_ticks_truth_readings_and_telemetry(loaded_ideal):
     from balance_sim.recording import COLUMNS
+
+    loaded = loaded_ideal
 
     box = []
 

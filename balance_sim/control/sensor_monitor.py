@@ -40,7 +40,6 @@ from balance_sim.control.sensor_check import (
     ConsistencyCheck,
     StuckDetector,
     feet_normal_force,
-    gyro_gap,
     kinematic_gyro,
     weight_gap,
 )
@@ -278,14 +277,15 @@ class SensorMonitor:
                 r[3] * gx + r[4] * gy + r[5] * gz,
                 r[6] * gx + r[7] * gy + r[8] * gz,
             )
-            gap = gyro_gap(gyro_b, list(sole_rates.values()))  # NaN for a NaN gyro
             rates = list(sole_rates.values())
             axes = [gyro_b[i] + sum(r[i] for r in rates) / len(rates) for i in range(3)]
         else:
             axes = [math.nan] * 3
-        self._gyro_gap = gap
         checks = zip(self.gyro_checks, axes, strict=True)
         fired = [c.update(a, 0.0, math.isfinite(a)) for c, a in checks]
+        # the telemetry: the largest averaged gap about an axis, what the check compares
+        averaged = [abs(c.gap) for c in self.gyro_checks if math.isfinite(c.gap)]
+        self._gyro_gap = max(averaged) if averaged else gap
         if any(fired):
             check = max(self.gyro_checks, key=lambda c: abs(c.gap) if math.isfinite(c.gap) else 0.0)
             self.gyro_fault = (

@@ -16,7 +16,9 @@ estimator would:
    encoders), so the gyro's bias is learnt against it (a first-order filter
    of ``g - B^T w_kin``, time constant ``imu.bias_time``) and taken out of
    the gyro before the filter, and the soles' normal corrects the tilt
-   (``imu.tilt_reference = "stance"``);
+   (``imu.tilt_reference = "stance"``). A reading bit-identical to the
+   sensor's previous one gets its previous output (step 2 would turn a
+   frozen sensor into a live-looking one as the estimate moves);
 2. each contact frame's orientation ``R_c = R B^T R_bc(q)`` (``R`` the IMU's
    estimate, ``B`` base from IMU, ``R_bc`` the contact frame in the base from
    the encoders), the gravity ``g_c = R_c^T g`` in its axes, and the link's
@@ -136,6 +138,7 @@ class SensorProcessing:
         #: The gyro's bias learnt against the stance soles' rate, IMU axes, rad/s.
         self.gyro_bias = np.zeros(3)
         self._t = 0.0
+        self._last: dict[str, tuple[Array, Array]] = {}  # each sensor's raw and processed
 
     @classmethod
     def of(
@@ -171,6 +174,7 @@ class SensorProcessing:
         if self.config.estimated_orientation:
             forces = np.array([m.wrenches[s].force[2] for s in soles])
             if reset:
+                self._last = {}
                 self.gyro_bias = np.zeros(3)
                 self.stance.reset(kin, forces)
                 self.attitude.reset(kin.placements[: len(soles), :3, 2].sum(axis=0))
@@ -205,5 +209,12 @@ class SensorProcessing:
         contact_rot = np.matmul(rot @ self._imu_in_base.T, kin.placements[:, :3, :3])
         raw = np.array([[m.wrenches[s].force, m.wrenches[s].torque] for s in sites])
         w = self.loads.compensate(raw.transpose(1, 0, 2), contact_rot, rows)
+        # a reading bit-identical to the sensor's previous one keeps its previous
+        # output: a frozen sensor stays frozen for the monitor's stuck checks
+        for i, s in enumerate(sites):
+            previous = self._last.get(s)
+            if previous is not None and np.array_equal(previous[0], raw[i]):
+                w[:, i] = previous[1]
+            self._last[s] = (raw[i], w[:, i].copy())
         wrenches = {s: Wrench(w[0, i], w[1, i]) for i, s in enumerate(sites)}
         return replace(m, imu=imu, wrenches=wrenches)
