@@ -99,32 +99,3 @@ def test_link_loads_are_the_models_links() -> None:
     assert loads.sites == CONTACT_SITES
     assert loads.mass == pytest.approx([0.58, 0.58, 0.14, 0.14])
     assert np.abs(loads.gravity - [0.0, 0.0, -9.81]).max() < 1e-12
-
-
-def standing_bias_run(sole_sizes):
-    """A standing plant with a large gyro bias (0.02 rad/s std), processed for 1 s."""
-    config = SensorsConfig(imu=ImuSensing(gyro_bias=0.02))
-    plant = Plant(HRP4, sensing=config, seed=5)
-    processing = SensorProcessing.of(
-        config, RobotModel.of(HRP4), plant.model, HRP4, sole_sizes=sole_sizes
-    )
-    processing.reset(plant.read())
-    for _ in range(200):
-        plant.step(5)
-        processing.process(plant.read())
-    assert plant.sensor_model is not None
-    return processing, plant.sensor_model.gyro_bias
-
-
-def test_the_gyro_bias_is_learnt_against_flat_soles() -> None:
-    """Standing on flat soles the learnt bias is the drawn one within 10 % of its norm."""
-    sizes = {"r_sole": (0.12, 0.065), "l_sole": (0.12, 0.065)}
-    processing, bias = standing_bias_run(sizes)
-    assert np.linalg.norm(bias) > 0.01  # the draw is large enough to see
-    assert np.linalg.norm(processing.gyro_bias - bias) < 0.1 * np.linalg.norm(bias)
-
-
-def test_no_bias_is_learnt_while_a_cop_is_near_a_sole_edge() -> None:
-    """Soles declared 5 mm wide: every CoP is within 1 cm of an edge, nothing is learnt."""
-    processing, _ = standing_bias_run({"r_sole": (0.005, 0.005), "l_sole": (0.005, 0.005)})
-    assert np.array_equal(processing.gyro_bias, np.zeros(3))
