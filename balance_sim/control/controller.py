@@ -91,9 +91,7 @@ class PushWallController:
         self.gravity = float(np.linalg.norm(model.opt.gravity))
         self.robot = RobotModel.of(robot)
         self.observer = make_observer(spec.observer, self.robot, ground_truth=ground_truth)
-        soles = {s: spec.contact_on(s) for s in SOLES}
-        sizes = {s: (c.half_length, c.half_width) for s, c in soles.items()}
-        self.sensing = SensorProcessing.of(spec.sensors, self.robot, model, robot, sizes)
+        self.sensing = SensorProcessing.of(spec.sensors, self.robot, model, robot)
         self.strategy = strategy
         palm_site = spec.palm_site
         feet = {s: spec.contact_on(s) for s in SOLES}

@@ -12,8 +12,7 @@ estimator would:
    the accelerometer, the IMU's own acceleration (from the stance soles'
    kinematics, :mod:`balance_sim.robot.stance_acceleration`) taken out of
    the latter; or the reading's own (``imu.orientation = "simulator"``).
-   While both soles are flat (loaded, their CoPs at least
-   :data:`FLAT_MARGIN_M` inside them) the base turns at minus their rate (from the
+   While both soles are loaded the base turns at minus their rate (from the
    encoders), so the gyro's bias is learnt against it (a first-order filter
    of ``g - B^T w_kin``, time constant ``imu.bias_time``) and taken out of
    the gyro before the filter, and the soles' normal corrects the tilt
@@ -33,7 +32,6 @@ true orientation and the measurements pass unchanged.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass, replace
 
 import mujoco
@@ -53,10 +51,6 @@ from balance_sim.robot.soles import DEFAULT_CONTACT_THRESHOLD_N
 from balance_sim.robot.stance_acceleration import StanceAcceleration
 
 Array = NDArray[np.float64]
-
-#: How far inside its sole a stance sole's CoP must be for the sole to count
-#: as flat, m: on an edge (within 1 cm of it) the sole may be rocking. Our choice.
-FLAT_MARGIN_M = 0.01
 
 
 @dataclass(frozen=True)
@@ -134,15 +128,8 @@ class SensorProcessing:
         attitude: The attitude filter (used when the orientation is estimated).
     """
 
-    def __init__(
-        self,
-        config: SensorsConfig,
-        model: RobotModel,
-        loads: LinkLoads,
-        sole_sizes: Mapping[str, tuple[float, float]] | None = None,
-    ):
+    def __init__(self, config: SensorsConfig, model: RobotModel, loads: LinkLoads):
         self.config = config
-        self.sole_sizes = dict(sole_sizes or {})
         self.model = model
         self.loads = loads
         self._imu_in_base = imu_in_base(model)
@@ -160,13 +147,9 @@ class SensorProcessing:
         model: RobotModel,
         mj_model: mujoco.MjModel,
         robot: RobotDescription,
-        sole_sizes: Mapping[str, tuple[float, float]] | None = None,
     ) -> SensorProcessing:
-        """Build it for a robot (``mj_model``: the robot's MuJoCo model, for the links).
-
-        ``sole_sizes``: each sole's half length and half width, m (the flat test).
-        """
-        return cls(config, model, LinkLoads.of(mj_model, robot), sole_sizes)
+        """Build it for a robot (``mj_model``: the robot's MuJoCo model, for the links)."""
+        return cls(config, model, LinkLoads.of(mj_model, robot))
 
     def reset(self, measurements: Measurements) -> Measurements:
         """Start the attitude filter with the robot standing; return the processed reading.
@@ -180,25 +163,6 @@ class SensorProcessing:
     def process(self, measurements: Measurements) -> Measurements:
         """Return this tick's reading with the estimated orientation and compensated wrenches."""
         return self._process(measurements, reset=False)
-
-    def _flat(self, m: Measurements, soles: list[str], forces: Array) -> bool:
-        """Whether every sole is loaded with its CoP at least ``FLAT_MARGIN_M`` inside it.
-
-        A sole that rocks about an edge has its CoP on that edge and turns: the
-        soles' rate and normal are then not the base's. Without the soles'
-        sizes, loaded is enough.
-        """
-        if not bool(np.all(forces > DEFAULT_CONTACT_THRESHOLD_N)):
-            return False
-        for s, fz in zip(soles, forces.tolist(), strict=True):
-            size = self.sole_sizes.get(s)
-            if size is None:
-                continue
-            torque = m.wrenches[s].torque
-            cop_x, cop_y = -float(torque[1]) / fz, float(torque[0]) / fz
-            if abs(cop_x) > size[0] - FLAT_MARGIN_M or abs(cop_y) > size[1] - FLAT_MARGIN_M:
-                return False
-        return True
 
     def _process(self, m: Measurements, *, reset: bool) -> Measurements:
         if self.config.ideal:
@@ -219,7 +183,7 @@ class SensorProcessing:
                 moving = self._imu_in_base.T @ self.stance.update(kin, forces, dt)
                 up = np.asarray(imu.accelerometer) - moving
                 gyro = np.asarray(imu.gyro, dtype=float)
-                double = len(soles) == 2 and self._flat(m, soles, forces)
+                double = len(soles) == 2 and bool(np.all(forces > DEFAULT_CONTACT_THRESHOLD_N))
                 if double:  # the base turns at minus the soles' rate: the gyro's bias
                     rate = self._imu_in_base.T @ (-kin.motions[:, 3:].mean(axis=0))
                     gap = gyro - rate
