@@ -99,3 +99,18 @@ def test_link_loads_are_the_models_links() -> None:
     assert loads.sites == CONTACT_SITES
     assert loads.mass == pytest.approx([0.58, 0.58, 0.14, 0.14])
     assert np.abs(loads.gravity - [0.0, 0.0, -9.81]).max() < 1e-12
+
+
+def test_the_gyro_bias_is_learnt_against_the_standing_soles() -> None:
+    """Standing, the learnt bias is the drawn one (0.02 rad/s std) within 10 % of its norm."""
+    config = SensorsConfig(imu=ImuSensing(gyro_bias=0.02))
+    plant = Plant(HRP4, sensing=config, seed=5)
+    processing = SensorProcessing.of(config, RobotModel.of(HRP4), plant.model, HRP4)
+    processing.reset(plant.read())
+    for _ in range(200):
+        plant.step(5)
+        processing.process(plant.read())
+    assert plant.sensor_model is not None
+    bias = plant.sensor_model.gyro_bias
+    assert np.linalg.norm(bias) > 0.01  # the draw is large enough to see
+    assert np.linalg.norm(processing.gyro_bias - bias) < 0.1 * np.linalg.norm(bias)
