@@ -4,8 +4,9 @@ The columns of every tick, in their order (world frame, SI units):
 
 - ``hand_force_target``, N: the controller's normal-force target at the hand;
 - ``hand_force_measured``, N: the hand's measured normal force as the
-  controller reports it, or the true sensor's while a sensor fault changes
-  what the controller sees;
+  controller reports it, or the true one (ground truth: the palm sensor's
+  wrench without noise, its link weight removed) while a sensor fault
+  changes what the controller sees;
 - ``hand_force_seen``, N: the hand's normal force as the controller saw it;
 - ``com_gt``, ``com_est``, ``com_target``, m (3,): the CoM from ground truth,
   from the controller's observer, and the controller's target;
@@ -17,6 +18,8 @@ The columns of every tick, in their order (world frame, SI units):
 - ``phase``: index of the controller's phase in the order the phases
   appeared (-1 before the first);
 - ``palm_gt``, m (3,): the first hand's palm site;
+- ``base_up_gt`` (3,): the world's up direction in the base's axes (ground
+  truth; ``R^T e_z``, the base's tilt);
 - ``faults_active``: how many injected faults are active;
 - ``rf_fz``, ``lf_fz``, N: vertical force of the right / left sole's wrench
   (its force sensor, world axes);
@@ -62,6 +65,7 @@ COLUMNS = (
     "ik_us",
     "phase",
     "palm_gt",
+    "base_up_gt",
     "faults_active",
     "rf_fz",
     "rf_cop",
@@ -100,6 +104,12 @@ def cop(x: float, y: float, fz: float, tx: float, ty: float) -> tuple[float, flo
     if fz < COP_MIN_FZ_N:
         return (math.nan, math.nan)
     return (x - ty / fz, y + tx / fz)
+
+
+def _up_in_body(quat: NDArray[np.float64]) -> tuple[float, float, float]:
+    """Return ``R^T e_z`` (the third row of R) of a unit quaternion (w, x, y, z)."""
+    w, x, y, z = quat.tolist()
+    return (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y))
 
 
 class TickRecorder:
@@ -146,6 +156,7 @@ class TickRecorder:
         self._hands = [(name, palm, site[palm]) for name, palm in hands]
         self._palm_site = hands[0][1] if hands else PALMS[0]
         self._palm = site[self._palm_site]
+        self._palm_sensor = sensor[self._palm_site]
         self._start = start.site_positions.tolist()
 
     def record(
@@ -176,8 +187,9 @@ class TickRecorder:
             if tel.hand_force_target >= self._peak_force > 0:
                 self.support_areas["CSA at peak force"] = np.array(area)
         hand = tel.hand_force_measured
-        if seen is not measured:
-            hand = float(measured.wrenches[self._palm_site].force[2])
+        if seen is not measured:  # the true palm wrench's normal force (its contact frame)
+            f = truth.sensor_wrenches[0][self._palm_sensor]
+            hand = float(truth.site_matrices[self._palm][:, 2] @ f)
         positions = truth.site_positions.tolist()
         cos_z = truth.site_matrices[:, 2, 2].tolist()
         forces, torques = truth.sensor_wrenches.tolist()
@@ -196,6 +208,7 @@ class TickRecorder:
             "ik_us": tel.ik_time_us,
             "phase": self._phase_index.get(tel.phase, -1.0),
             "palm_gt": truth.site_positions[self._palm],
+            "base_up_gt": _up_in_body(truth.base_quat),
             "faults_active": float(faults_active),
         }
         for prefix, i, j in soles:

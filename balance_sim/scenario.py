@@ -36,6 +36,7 @@ from balance_sim.control.spec import (
     hand_specs,
 )
 from balance_sim.robot.robots import DEFAULT_ROBOT, ROBOT_NAMES, get_robot
+from balance_sim.robot.sensor_config import SensorsConfig
 from balance_sim.scenario_files import (
     NOT_SCENARIOS,
     SCENARIO_DIR,
@@ -72,11 +73,14 @@ class RobotSpec(_Strict):
             steps (as a sensor's own low-pass filter would; it removes the
             control-rate ripple's aliasing, see balance_sim.sim.plant), or
             "none", the instantaneous value at the tick.
+        sensors: How the sensors read (``[robot.sensors]``, see
+            :mod:`balance_sim.robot.sensor_config`); realistic by default.
     """
 
     model: str = DEFAULT_ROBOT
     observer: Literal["kinematic-inertial", "ground-truth"] = "kinematic-inertial"
     force_sensor_filter: Literal["tick-mean", "none"] = "tick-mean"
+    sensors: SensorsConfig = SensorsConfig()
 
     @field_validator("model")
     @classmethod
@@ -225,6 +229,20 @@ class Scenario(_Strict):
             for c in contacts
         ]
         return {**data, "contact": merged}
+
+    @model_validator(mode="after")
+    def _known_encoder_joints(self) -> Scenario:
+        joints = get_robot(self.robot.model).joints
+        given = self.robot.sensors.encoders.joints
+        unknown = sorted(set(given) - set(joints))
+        if unknown:
+            raise _field_error(
+                "robot.sensors.encoders.joints",
+                f"no joint {', '.join(map(repr, unknown))} on robot {self.robot.model!r}; "
+                f"allowed: {', '.join(joints)}",
+                given,
+            )
+        return self
 
     @model_validator(mode="after")
     def _cross_checks(self) -> Scenario:
@@ -430,6 +448,7 @@ def controller_spec(loaded: LoadedScenario) -> ControllerSpec:
         config=sc.controller,
         control_period=sc.control_period,
         observer=sc.robot.observer,
+        sensors=sc.robot.sensors,
         wipe=sc.wipe,
         feet_width=sc.stance.feet_width,
         floor_slope_deg=sc.scene.floor_slope_deg,

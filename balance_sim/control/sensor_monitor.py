@@ -40,7 +40,6 @@ from balance_sim.control.sensor_check import (
     ConsistencyCheck,
     StuckDetector,
     feet_normal_force,
-    gyro_gap,
     kinematic_gyro,
     weight_gap,
 )
@@ -166,7 +165,9 @@ class SensorMonitor:
             for site in self.palm_sites
         }
         self.hand = self.hands[self.palm_site]
-        self.gyro_check = ConsistencyCheck(dt, threshold=GYRO_GAP_RAD_S)
+        # one check per base axis: the signed gap averages the gyro's white noise
+        # out (the norm of a noise does not average to zero)
+        self.gyro_checks = tuple(ConsistencyCheck(dt, threshold=GYRO_GAP_RAD_S) for _ in range(3))
         self.weight_check = ConsistencyCheck(dt, threshold=WEIGHT_GAP_N)
         self.feet_stuck = {s: StuckDetector() for s in _FEET}
         self._frames = tuple((s, s) for s in (*_FEET, *self.palm_sites))
@@ -177,7 +178,8 @@ class SensorMonitor:
         """Forget every reading and fault."""
         for check in self.hands.values():
             check.reset()
-        self.gyro_check.reset()
+        for gyro in self.gyro_checks:
+            gyro.reset()
         self.weight_check.reset()
         for det in self.feet_stuck.values():
             det.reset()
@@ -320,12 +322,20 @@ class SensorMonitor:
                 r[3] * gx + r[4] * gy + r[5] * gz,
                 r[6] * gx + r[7] * gy + r[8] * gz,
             )
-            gap = gyro_gap(gyro_b, list(sole_rates.values()))  # NaN for a NaN gyro
-        self._gyro_gap = gap
-        if self.gyro_check.update(gap, 0.0, math.isfinite(gap)):
+            rates = list(sole_rates.values())
+            axes = [gyro_b[i] + sum(r[i] for r in rates) / len(rates) for i in range(3)]
+        else:
+            axes = [math.nan] * 3
+        checks = zip(self.gyro_checks, axes, strict=True)
+        fired = [c.update(a, 0.0, math.isfinite(a)) for c, a in checks]
+        # the telemetry: the largest averaged gap about an axis, what the check compares
+        averaged = [abs(c.gap) for c in self.gyro_checks if math.isfinite(c.gap)]
+        self._gyro_gap = max(averaged) if averaged else gap
+        if any(fired):
+            check = max(self.gyro_checks, key=lambda c: abs(c.gap) if math.isfinite(c.gap) else 0.0)
             self.gyro_fault = (
                 f"IMU gyro inconsistent with the stance soles: it differs from their "
-                f"rate by {self.gyro_check.gap:.3f} rad/s over {self.gyro_check.window:.1f} s "
+                f"rate by {abs(check.gap):.3f} rad/s about an axis over {check.window:.1f} s "
                 f"(allowed {GYRO_GAP_RAD_S} rad/s)"
             )
             events.append(

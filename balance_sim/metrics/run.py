@@ -29,6 +29,7 @@ from balance_sim.metrics.push import (
     predicted_com_shift,
     push_figures,
 )
+from balance_sim.metrics.sensing import sensing_figures
 from balance_sim.metrics.sliding_direction import (
     direction_error_p95_deg,
     direction_errors_deg,
@@ -228,6 +229,10 @@ def run_metrics(
         sc.controller.hand.admittance_push,
     )
     out.update(dataclasses.asdict(loop))
+    seed = sc.seed if sc.robot.sensors.seed is None else sc.robot.sensors.seed
+    sensing = sensing_figures(sc.robot.sensors, seed, s)
+    out["observer_tilt_error_max_deg"] = sensing["observer_tilt_error_max_deg"]
+    out["sensing"] = sensing["sensing"]
     if sc.wipe is not None:
         out.update(_wipe_metrics(s, sc.scene.wall_friction))
     if "ctl/csa_margin_m" in s:  # the centroidal QP's CoM in the exact region
