@@ -31,7 +31,11 @@ class CountingController:
 @pytest.mark.parametrize("latency", [0, 1, 2])
 def test_the_command_of_tick_k_reaches_the_servos_at_tick_k_plus_latency(tmp_path, latency):
     p = tmp_path / "hold.toml"
-    p.write_text(standing_scenario("hold", 0.1, f"[robot.sensors]\nlatency_ticks = {latency}\n"))
+    p.write_text(
+        standing_scenario(
+            "hold", 0.1, f"[robot.sensors]\nkind = 'realistic'\nlatency_ticks = {latency}\n"
+        )
+    )
     loaded = load_scenario(p)
     applied = []
     controller = CountingController()

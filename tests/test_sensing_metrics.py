@@ -49,10 +49,10 @@ def test_without_the_columns_it_is_nan() -> None:
 
 def test_sensing_table_echoes_the_settings_and_the_seed_used() -> None:
     s = series([up(0.0)], [up(0.0)])
-    real = sensing_figures(SensorsConfig(), 12, s)
+    real = sensing_figures(SensorsConfig(kind="realistic"), 12, s)
     assert real["sensing"]["kind"] == "realistic"
     assert real["sensing"]["seed"] == 12
     assert real["sensing"]["latency_ticks"] == 1
-    assert real["sensing"]["imu"]["gyro_noise"] == SensorsConfig().imu.gyro_noise
+    assert real["sensing"]["imu"]["gyro_noise"] == SensorsConfig(kind="realistic").imu.gyro_noise
     ideal = sensing_figures(SensorsConfig(kind="ideal"), 12, s)["sensing"]
     assert ideal == {"kind": "ideal", "latency_ticks": 0, "orientation": "simulator"}

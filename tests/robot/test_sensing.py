@@ -23,6 +23,7 @@ from balance_sim.sim.plant import Plant
 
 #: Realistic readings without noise, bias or quantisation (the link weight left in).
 EXACT = SensorsConfig(
+    kind="realistic",
     imu=ImuSensing(gyro_noise=0, gyro_bias=0, accel_noise=0, accel_bias=0),
     force_torque=ForceTorqueSensing(
         foot_force_noise=0, foot_torque_noise=0, hand_force_noise=0, hand_torque_noise=0
@@ -103,7 +104,7 @@ def test_link_loads_are_the_models_links() -> None:
 
 def test_the_gyro_bias_is_learnt_against_the_standing_soles() -> None:
     """Standing, the learnt bias is the drawn one (0.02 rad/s std) within 10 % of its norm."""
-    config = SensorsConfig(imu=ImuSensing(gyro_bias=0.02))
+    config = SensorsConfig(kind="realistic", imu=ImuSensing(gyro_bias=0.02))
     plant = Plant(HRP4, sensing=config, seed=5)
     processing = SensorProcessing.of(config, RobotModel.of(HRP4), plant.model, HRP4)
     processing.reset(plant.read())
