@@ -78,14 +78,14 @@ def test_force_and_path_meet_the_acceptance(wipe_run):
 
 
 def test_the_force_loop_identified_on_the_ramp_is_what_wipe_toml_says(wipe_run):
-    """wipe.toml chooses admittance_wipe from K = 2.98 kN/m; its pad is 11 to 14 kN/m.
+    """wipe.toml chooses admittance_wipe from K = 3.51 kN/m; its pad is 11 to 14 kN/m.
 
     Identified there on a 3 s ramp, here on a 2 s one (SHORT): the loop is not
     exactly linear, and the two ramps give K within 5 % of each other.
     """
     m = wipe_run[1].metrics
     k = m["force_loop_stiffness_N_per_m"]
-    assert k == pytest.approx(2980.0, rel=0.05)
+    assert k == pytest.approx(3510.0, rel=0.05)
     assert 11_000.0 <= m["palm_pad_stiffness_N_per_m"] <= 14_000.0
     # the loop is the pad in series with a softer chain (arm servos, IK)
     assert k < 0.5 * m["palm_pad_stiffness_N_per_m"]

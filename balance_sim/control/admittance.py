@@ -15,9 +15,9 @@ becomes a jump of the hand.
 
 On a position-controlled robot the velocity is integrated into the joint
 command; the force then follows the stiffness K between the commanded palm
-and the force (the pad, the arm's servos and the IK in series): f_dot = K A
-(f_des - f), a first-order loop of rate K A, identified on each run's force
-ramp (:mod:`balance_sim.metrics.force_loop`).
+and the force (the pad, the arm's servos and the IK in series, and the
+body's motion): f_dot = K A (f_des - f), a first-order loop of rate K A,
+identified on each run's force ramp (:mod:`balance_sim.metrics.force_loop`).
 """
 
 from __future__ import annotations

@@ -36,7 +36,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from balance_sim.balance.contact import Contact
+from balance_sim.balance.contact import Contact, ContactMode
 from balance_sim.control.admittance import SurfaceAdmittance
 from balance_sim.control.contact_set import ContactSet, Slide
 from balance_sim.control.filters import min_jerk
@@ -122,6 +122,11 @@ class Hand:
         self.palm_rotation = WALL_PALM_ROTATION.copy()
         self.sample: PathSample | None = None
         self._qp_sample: PathSample | None = None
+        self._last_pos: Vec | None = None
+        self._vel_t = -math.inf
+        self._palm_vel = np.zeros(3)
+        self._qp_velocity = np.zeros(3)
+        self._qp_sliding = False
         self._start = (np.zeros(3), np.eye(3))
         self._ref = (self.precontact_position.copy(), self.palm_rotation.copy())
         self._positional = True
@@ -139,6 +144,11 @@ class Hand:
         self.friction = FrictionEstimator(self.contact_spec.friction, self.friction.time_constant)
         self.sample = None
         self._qp_sample = None
+        self._last_pos = None
+        self._vel_t = -math.inf
+        self._palm_vel = np.zeros(3)
+        self._qp_velocity = np.zeros(3)
+        self._qp_sliding = False
 
     def _named(self, text: str) -> str:
         return self.prefix + text
@@ -198,15 +208,35 @@ class Hand:
             preload *= min_jerk((t - sm.touched) / t_in)
         return f_profile if t >= self.reference.t_rest else max(f_profile, preload)
 
+    def _palm_velocity(self, state: RobotState) -> Vec:
+        """The observed palm's velocity, world, m/s: its last two positions' difference."""
+        if state.t != self._vel_t:
+            p = np.array(state.frames[self.site].position, dtype=float)
+            if self._last_pos is not None and state.t > self._vel_t:
+                self._palm_vel = (p - self._last_pos) / (state.t - self._vel_t)
+            self._last_pos, self._vel_t = p, float(state.t)
+        return self._palm_vel
+
     def contact(self, state: RobotState, normal_force: float) -> Contact:
-        """Return the hand's contact at the observed palm, pressing with ``normal_force`` (N)."""
+        """Return the hand's contact at the observed palm, pressing with ``normal_force`` (N).
+
+        Sliding, its friction opposes the palm's observed velocity
+        (``wipe.sliding_direction = "measured"``) or the path's planned one.
+        """
         sample = self._qp_sample
         slide = None
+        measured = self._palm_velocity(state) if self.path is not None else None
         if sample is not None and self.wipe is not None:
             friction = self.qp_friction if sample.sliding else float(self.contact_spec.friction)
             velocity = np.array([0.0, sample.velocity[0], sample.velocity[1]])
+            if self.wipe.sliding_direction == "measured" and sample.sliding:
+                assert measured is not None
+                velocity = measured.copy()
             slide = Slide(velocity, friction, self.wipe.min_speed)
-        return self.contacts.hand(self.site, state, normal_force, slide)
+        contact = self.contacts.hand(self.site, state, normal_force, slide)
+        self._qp_velocity = slide.velocity if slide is not None else np.zeros(3)
+        self._qp_sliding = contact.mode is ContactMode.SLIDING
+        return contact
 
     def command(
         self, state: RobotState, t: float, f_des: float, verdict: SensorVerdict
@@ -289,7 +319,7 @@ class Hand:
             "friction_configured": float(self.contact_spec.friction),
             "friction_qp": self.qp_friction,
             # the sliding velocity the QP's contact was given (its friction opposes it)
-            "qp_sliding": float(self._qp_sample is not None and self._qp_sample.sliding),
-            "qp_slide_vy": float(self._qp_sample.velocity[0]) if self._qp_sample else 0.0,
-            "qp_slide_vz": float(self._qp_sample.velocity[1]) if self._qp_sample else 0.0,
+            "qp_sliding": float(self._qp_sliding),
+            "qp_slide_vy": float(self._qp_velocity[1]),
+            "qp_slide_vz": float(self._qp_velocity[2]),
         }

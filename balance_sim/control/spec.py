@@ -152,12 +152,16 @@ class WipeSpec(StrictModel):
         min_speed: Planned speed below which the palm counts as sticking
             (at a stroke's reversal): its contact is prescribed (friction
             free in the cone) instead of sliding, m/s.
+        sliding_direction: The velocity the sliding palm's friction opposes in
+            the centroidal QP, while the path moves (above ``min_speed``):
+            "measured", the observed palm's (it lags the path at a stroke's
+            reversal), or "planned", the path's (``preview`` ahead).
         preview: The centroidal QP's sliding direction (and whether the
             palm slides or sticks) is the path's planned velocity this far
             ahead, s; the palm's own command follows the path at the tick's
-            time. Default 0: a preview makes the QP's friction point along
-            the palm's real motion before each reversal (measured on
-            wipe.toml: 6 % of the moving ticks at 0.3 s; see its comment).
+            time; with ``sliding_direction = "planned"`` only. Default 0: a
+            preview makes the QP's friction point along the palm's real
+            motion before each reversal (see wipe.toml's comment).
     """
 
     pattern: Literal["strokes", "circle"] = "strokes"
@@ -173,6 +177,7 @@ class WipeSpec(StrictModel):
     estimate_min_speed: Positive = 0.05
     min_speed: Positive = 0.01
     preview: Annotated[float, Field(ge=0.0, le=5.0, allow_inf_nan=False)] = 0.0
+    sliding_direction: Literal["measured", "planned"] = "measured"
 
     @property
     def segment_length(self) -> float:

@@ -2,7 +2,8 @@
 
 The admittance moves the palm into the wall at ``A (f_des - f)``; with an
 effective stiffness K between the commanded palm and the measured force (the
-pad, the arm's servos and the IK in series) the force obeys
+pad, the arm's servos and the IK in series, and the body's own motion) the
+force obeys
 ``f_dot = K A (f_des - f)``: a first-order loop of rate ``K A``. On a ramp of
 slope r it lags by ``e = r / (K A)`` once its transient has died out, so
 
