@@ -14,7 +14,7 @@ def test_short_runs_give_a_report_whose_figures_are_not_measured(tmp_path, capsy
     assert code == 1  # --check: claims not reproduced
     text = (out / "paper.md").read_text()
     # the QP's time is measured from the first tick on; nothing else is
-    assert "1 reproduced, 0 not reproduced, 6 not measured." in text
+    assert "1 reproduced, 0 not reproduced, 8 not measured." in text
     assert {p.name for p in out.iterdir()} >= {"paper.md", "push", "baseline", "wipe"}
     assert (out / "push" / "metrics.json").is_file()
     assert "report: " in capsys.readouterr().out
