@@ -98,3 +98,12 @@ def fail_on_two(x):
     if x == 2:
         raise ValueError("two")
     return x
+
+
+def command_args(module, *argv):
+    """Parse ``argv`` with a command module's own arguments (no abbreviated flags)."""
+    import argparse
+
+    parser = argparse.ArgumentParser(allow_abbrev=False)
+    module.add_arguments(parser)
+    return parser.parse_args(list(argv))
