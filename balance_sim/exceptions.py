@@ -24,9 +24,11 @@ class InputError(BalanceSimError):
         field: Dotted name of the offending field ("contact[0].normal"), or the
             flag ("--duration"), when known.
         source: File the field comes from, when there is one.
+        message: What is wrong, without the file and the field.
     """
 
     def __init__(self, message: str, *, field: str | None = None, source: str | None = None):
+        self.message = message
         self.field = field
         self.source = source
         where = ""

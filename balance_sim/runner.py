@@ -280,13 +280,10 @@ class _ImpactCheck:
 
 
 def _wipe_paths(sc: Scenario) -> dict[str, Any]:
-    """Return each sliding hand's planned palm path (a WipePath), by contact name."""
-    from balance_sim.control.wipe_path import WipePath
+    """Return each sliding hand's planned palm path (:func:`palm_path`), by contact name."""
+    from balance_sim.control.palm_path import palm_path
 
-    paths = {}
-    for h in sc.hands:
-        if h.contact.mode == "sliding":
-            paths[h.name] = WipePath.for_hold(sc.wipe, h.force, h.press)
+    paths = {h.name: palm_path(h, sc.wipe) for h in sc.hands}
     return {name: p for name, p in paths.items() if p is not None}
 
 

@@ -25,6 +25,7 @@ from pydantic_core import InitErrorDetails, PydanticCustomError
 from balance_sim import overrides as _overrides
 from balance_sim import reach
 from balance_sim.control.config import ControllerConfig
+from balance_sim.control.schedule import check_hand, check_schedule
 from balance_sim.control.spec import (
     PALM_SITES,
     ContactSpec,
@@ -35,6 +36,7 @@ from balance_sim.control.spec import (
     WipeSpec,
     hand_specs,
 )
+from balance_sim.exceptions import InputError
 from balance_sim.robot.robots import DEFAULT_ROBOT, ROBOT_NAMES, get_robot
 from balance_sim.robot.sensor_config import SensorsConfig
 from balance_sim.scenario_files import (
@@ -281,7 +283,8 @@ class Scenario(_Strict):
         for twice in sorted({s for s in sites if sites.count(s) > 1}):
             both = ", ".join(f"'{c.name}'" for c in self.contact if c.site == twice)
             raise ValueError(f"contacts {both} are both on site {twice}; one contact per site")
-        if self.wipe is not None and not any(c.mode == "sliding" for c in self.contact):
+        self._check_schedules()
+        if self.wipe is not None and not any(c.slides for c in self.contact):
             hands = [f"'{c.name}' ({c.mode})" for c in self.contact if c.site in PALM_SITES]
             raise ValueError(
                 "the [wipe] path is for a sliding hand, and no contact has mode 'sliding' "
@@ -291,8 +294,8 @@ class Scenario(_Strict):
         if self.wipe is not None:
             for i, c in enumerate(self.contact):
                 own = c.force is not None
-                if own and c.mode != "sliding":
-                    continue  # a pushing hand's own profile needs no room for the path
+                if c.phase or (own and c.mode != "sliding"):
+                    continue  # no room for the pattern needed: its own moves, or it pushes
                 hold = c.force.hold if c.force is not None else self.force.hold
                 if self.wipe.start + self.wipe.duration > hold:
                     where = f"contact[{i}].force.hold" if own else "force.hold"
@@ -302,7 +305,7 @@ class Scenario(_Strict):
                         "lengthen the hold or shorten the path"
                     )
         for i, c in enumerate(self.contact):
-            if c.mode == "sliding" and self.wipe is None:
+            if c.mode == "sliding" and self.wipe is None and not c.phase:
                 raise ValueError(
                     f"contact[{i}].mode is 'sliding' but the scenario has no [wipe] table, "
                     "whose path gives the sliding direction: add one, or use mode 'fixed' "
@@ -324,6 +327,29 @@ class Scenario(_Strict):
                     f"({self.sim_duration} s): allowed 0 <= time < duration"
                 )
         return self
+
+    def _check_schedules(self) -> None:
+        """Refuse a contact schedule that cannot run (:mod:`balance_sim.control.schedule`)."""
+        try:
+            schedules = {}
+            for c in self.contact:
+                if not c.phase:
+                    continue
+                if c.site not in PALM_SITES:
+                    raise InputError(
+                        f"contact '{c.name}' on {c.site} has phases: the push-wall controller "
+                        "keeps the soles fixed; phases are for hand contacts "
+                        f"({' or '.join(PALM_SITES)})",
+                        field=f"contact.{c.name}.phase",
+                    )
+                schedules[c.name] = check_schedule(c.name, c.mode, c.phase)
+            for h in self.hands:
+                if h.name in schedules:
+                    f = h.force
+                    hold = (f.approach + f.ramp_up, f.approach + f.ramp_up + f.hold)
+                    check_hand(h.name, schedules[h.name], hold)
+        except InputError as e:
+            raise _field_error(e.field or "contact", e.message, None) from None
 
     @property
     def hands(self) -> tuple[HandSpec, ...]:

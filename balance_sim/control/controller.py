@@ -204,7 +204,7 @@ class PushWallController:
             measurements, state, rates_of() if rates_of else None, tr, phases, self._applied
         )
         tel.events.extend(verdict.events)
-        wanted = {h.site: h.update(tr, verdict, tel.events) for h in self.hands}
+        wanted = {h.site: h.update(tr, state, verdict, tel.events) for h in self.hands}
         plan = self._plan(state, wanted, tel)
         applied = self._applied
         status = plan.status
@@ -271,7 +271,7 @@ class PushWallController:
         for other in self.hands[1:]:  # the other hands' wiping figures, under their names
             named = other.scalars(tr, verdict)
             tel.scalars.update({f"{other.name}/{k}": v for k, v in named.items()})
-        if any(h.path is not None for h in self.hands):
+        if any(h.path is not None or h.schedule is not None for h in self.hands):
             tel.scalars.update(hand.scalars(tr, verdict))
             area = plan.support
             width = float(np.ptp(area[:, 1])) if area is not None and len(area) else math.nan

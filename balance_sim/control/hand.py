@@ -24,9 +24,12 @@ once the profile is back to 0 (:mod:`balance_sim.control.state_machine`).
   in ``release``), re-initialised at the observed palm whenever position
   control resumes, so that it never winds up. A velocity-fed palm off the
   wall would be carried into it by the body's own motion.
+- The hand's path (:mod:`balance_sim.control.palm_path`): the ``[wipe]``
+  pattern, or the sliding phases of its contact's schedule; in a fixed or
+  prescribed phase between two moves the palm holds still, pressing.
 - The hand's contact for the centroidal QP: prescribed, or while sliding
-  the kinetic friction against the path's planned velocity
-  (``wipe.preview`` ahead, :class:`~balance_sim.control.spec.WipeSpec`).
+  the kinetic friction against the palm's observed velocity (or the path's
+  planned one, ``wipe.sliding_direction``, :class:`~balance_sim.control.spec.WipeSpec`).
 """
 
 from __future__ import annotations
@@ -40,14 +43,16 @@ from balance_sim.balance.contact import Contact, ContactMode
 from balance_sim.control.admittance import SurfaceAdmittance
 from balance_sim.control.contact_set import ContactSet, Slide
 from balance_sim.control.filters import min_jerk
+from balance_sim.control.palm_path import palm_path
 from balance_sim.control.references import ForceReference
 from balance_sim.control.rotations import rotation_exp, rotation_log
+from balance_sim.control.schedule import MODE_CODES
 from balance_sim.control.sensor_monitor import SensorVerdict
 from balance_sim.control.sliding import FrictionEstimator
 from balance_sim.control.spec import ControllerSpec, HandSpec
 from balance_sim.control.state_machine import HandStateMachine, State
 from balance_sim.control.tasks.local_frame import FrameCommand
-from balance_sim.control.wipe_path import PathSample, WipePath
+from balance_sim.control.wipe_path import PathSample
 from balance_sim.robot.state import RobotState
 
 Vec = NDArray[np.float64]
@@ -107,10 +112,18 @@ class Hand:
             rotational_gain=h.rotational_admittance,
             max_speed=h.max_speed,
         )
+        #: stopped between two scheduled moves: the wiping normal gain, the tangential one too
+        self.stop_admittance = SurfaceAdmittance(
+            normal_gain=h.admittance_wipe,
+            tangential_gain=h.tangential_admittance,
+            rotational_gain=h.rotational_admittance,
+            max_speed=h.max_speed,
+        )
         wall = spec.wall
-        # a hand slides along the path only when its contact says so
-        self.wipe = spec.wipe if hand.contact.mode == "sliding" else None
-        self.path = WipePath.for_hold(self.wipe, profile, hand.press)
+        # a hand slides along a path only when its contact (or a phase of it) says so
+        self.path = palm_path(hand, spec.wipe)
+        self.wipe = self.path.spec if self.path is not None else None
+        self.schedule = hand.contact.schedule if hand.contact.phase else None
         if self.path is not None:
             self.sm.slide_start = self.path.t_start
             self.sm.slide_end = self.path.t_end
@@ -122,6 +135,9 @@ class Hand:
         self.palm_rotation = WALL_PALM_ROTATION.copy()
         self.sample: PathSample | None = None
         self._qp_sample: PathSample | None = None
+        self._anchor = np.zeros(2)
+        self._anchor_phase = -1
+        self._blend = 1.0
         self._last_pos: Vec | None = None
         self._vel_t = -math.inf
         self._palm_vel = np.zeros(3)
@@ -144,6 +160,9 @@ class Hand:
         self.friction = FrictionEstimator(self.contact_spec.friction, self.friction.time_constant)
         self.sample = None
         self._qp_sample = None
+        self._anchor = np.zeros(2)
+        self._anchor_phase = -1
+        self._blend = 1.0
         self._last_pos = None
         self._vel_t = -math.inf
         self._palm_vel = np.zeros(3)
@@ -177,8 +196,13 @@ class Hand:
             return self.friction.value
         return float(self.contact_spec.friction)
 
-    def update(self, t: float, verdict: SensorVerdict, events: list[str]) -> float:
-        """Advance the state machine to time ``t`` (s); return the hand's force target, N."""
+    def update(
+        self, t: float, state: RobotState, verdict: SensorVerdict, events: list[str]
+    ) -> float:
+        """Advance the state machine to time ``t`` (s); return the hand's force target, N.
+
+        A scheduled move starts where the observed palm is when its phase starts.
+        """
         f_profile = self.reference.force(t)
         palm = verdict.palms[self.site]
         fault = palm.fault
@@ -193,9 +217,12 @@ class Hand:
                 self._named("push -> release (hand sensor fault: force target ramped to 0)")
             )
         if self.path is not None:
-            self.sample = self.path.sample(t) if sm.state is State.SLIDE else None
+            self.sample = self._anchored(t, state) if sm.state is State.SLIDE else None
+            self._blend = self._friction_blend(t)
             self._qp_sample = (
-                self.path.sample(t + self.path.spec.preview) if self.sample is not None else None
+                self._shifted(self.path.sample(t + self.path.spec.preview))
+                if self.sample is not None
+                else None
             )
             if verdict.readings_finite:
                 fast = self.sliding and self._planned_speed() >= self.path.spec.estimate_min_speed
@@ -207,6 +234,51 @@ class Hand:
         if t_in > 0.0:
             preload *= min_jerk((t - sm.touched) / t_in)
         return f_profile if t >= self.reference.t_rest else max(f_profile, preload)
+
+    def _anchored(self, t: float, state: RobotState) -> PathSample:
+        """Return the path at ``t``, a scheduled move shifted to where the palm was at its start.
+
+        The pattern path (``[wipe]``) is not shifted. A schedule's move is
+        ``displacement`` from where the palm is when its phase starts
+        (:class:`~balance_sim.control.schedule.ContactPhase`): a stop lets the
+        palm settle a few millimetres off the planned end of the move before.
+        """
+        assert self.path is not None
+        sample = self.path.sample(t)
+        if self.schedule is not None:
+            now = self.schedule.sample(t)
+            if now.mode == "sliding" and now.phase != self._anchor_phase:
+                palm = np.asarray(state.frames[self.site].position, dtype=float)
+                self._anchor = palm[1:] - sample.position
+                self._anchor_phase = now.phase
+        return self._shifted(sample)
+
+    def _shifted(self, sample: PathSample) -> PathSample:
+        """Return ``sample`` moved by the current move's anchor (zero for the pattern path)."""
+        return PathSample(sample.position + self._anchor, sample.velocity, sample.sliding)
+
+    def _friction_blend(self, t: float) -> float:
+        """Return the share of the kinetic friction the QP gets at ``t``: 1, or a move's ramp.
+
+        A scheduled move switches the palm between fixed and sliding: its
+        friction in the QP follows the move's planned speed v from the
+        sticking speed v_0 (``wipe.min_speed``, the switch) to the cruise
+        speed v_c, (v - v_0) / (v_c - v_0) clipped to [0, 1] (the quarter-sine
+        ramps of :mod:`~balance_sim.control.rest_to_rest`), so that the QP's
+        wrench targets are continuous across the switch. The pattern path's stroke
+        reversals are not switches (1).
+        """
+        if self.schedule is None:
+            return 1.0
+        now = self.schedule.sample(t)
+        if now.mode != "sliding" or now.phase < 0:
+            return 1.0
+        cruise, v0 = (
+            self.schedule.phases[now.phase].speed,
+            self.wipe.min_speed if self.wipe else 0.0,
+        )
+        speed = float(np.linalg.norm(now.velocity))
+        return min(1.0, max(0.0, (speed - v0) / (cruise - v0)))
 
     def _palm_velocity(self, state: RobotState) -> Vec:
         """The observed palm's velocity, world, m/s: its last two positions' difference."""
@@ -229,10 +301,17 @@ class Hand:
         if sample is not None and self.wipe is not None:
             friction = self.qp_friction if sample.sliding else float(self.contact_spec.friction)
             velocity = np.array([0.0, sample.velocity[0], sample.velocity[1]])
+            min_speed = self.wipe.min_speed
             if self.wipe.sliding_direction == "measured" and sample.sliding:
                 assert measured is not None
-                velocity = measured.copy()
-            slide = Slide(velocity, friction, self.wipe.min_speed)
+                # the plan says whether it slides; the palm's motion, once it
+                # moves, which way (a palm that lags its path has not yet)
+                if float(np.linalg.norm(measured)) > min_speed:
+                    velocity = measured.copy()
+                min_speed = 0.0
+            if sample.sliding:
+                friction *= self._blend
+            slide = Slide(velocity, friction, min_speed)
         contact = self.contacts.hand(self.site, state, normal_force, slide)
         self._qp_velocity = slide.velocity if slide is not None else np.zeros(3)
         self._qp_sliding = contact.mode is ContactMode.SLIDING
@@ -257,7 +336,8 @@ class Hand:
         reading = verdict.palms[self.site]
         wrench = reading.wrench
         pressing = reading.ok and st in _PRESSING and reading.force >= self.sm.contact_threshold
-        if pressing and st is State.SLIDE and self.sample is not None:
+        stopped = self.schedule is not None and self.schedule.sample(t).mode != "sliding"
+        if pressing and st is State.SLIDE and self.sample is not None and not stopped:
             # the normal axis and the tilts keep the admittance (the wiping
             # gain); the wall-plane axes track the path, its velocity fed forward
             v, w = self.wipe_admittance.twist(wrench, f_des)
@@ -270,12 +350,16 @@ class Hand:
             self._positional = False
             return cmd
         if pressing:
+            # pushing, or stopped between two scheduled moves (a fixed contact:
+            # static friction holds the palm, the admittance brings its
+            # tangential force to 0 instead of loading the arm against the wall)
             self._positional = False
+            gains = self.stop_admittance if stopped else self.admittance
             return FrameCommand(
                 np.array(palm.position, dtype=float),
                 np.array(rot, dtype=float),
                 _FEED_BUT_YAW.copy(),
-                self.admittance.twist_vector(wrench, f_des),
+                gains.twist_vector(wrench, f_des),
             )
         if not self._positional:  # resume position control where the palm is
             self._ref = (np.array(palm.position), rot)
@@ -301,12 +385,19 @@ class Hand:
         return cmd
 
     def scalars(self, t: float, verdict: SensorVerdict) -> dict[str, float]:
-        """Return the wiping figures for the telemetry (empty without a wipe)."""
+        """Return the wiping figures and the scheduled mode for the telemetry.
+
+        Empty for a hand that neither slides nor has a schedule; ``mode`` is
+        the schedule's (:data:`~balance_sim.control.schedule.MODE_CODES`).
+        """
+        out = {}
+        if self.schedule is not None:
+            out["mode"] = float(MODE_CODES[self.schedule.sample(t).mode])
         if self.path is None:
-            return {}
+            return out
         sample = self.sample if self.sample is not None else self.path.sample(t)
         force = verdict.palms[self.site].wrench.force
-        return {
+        return out | {
             "wipe_active": float(self.sm.state is State.SLIDE),
             "wipe_sliding": float(self.sliding),
             "path_y": float(sample.position[0]),

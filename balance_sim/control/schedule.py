@@ -8,8 +8,13 @@ A ``[[contact]]`` may list its phases (``[[contact.phase]]``), each from its
   tangential force free in the cone;
 - ``sliding``: it moves by ``displacement`` (world, m, in the contact's plane)
   from where the phase starts, rest to rest at ``speed`` (m/s, a quarter-sine
-  rise and fall over ``accel_time``, as :mod:`~balance_sim.control.wipe_path`),
+  rise and fall over ``accel_time``, :mod:`~balance_sim.control.rest_to_rest`),
   with the kinetic friction against its velocity.
+
+A hand's normal force is always its profile's (its admittance regulates it):
+for a hand, ``fixed`` and ``prescribed`` both hold the palm still on the
+wall with that normal force given to the centroidal QP and its friction free
+in the static cone.
 
 Before its first phase a contact is in its own ``mode``. A sliding phase ends
 at rest before the next phase starts; the motion's duration is
@@ -30,14 +35,16 @@ import numpy as np
 from numpy.typing import NDArray
 from pydantic import Field, model_validator
 
+from balance_sim.control import rest_to_rest as motion
 from balance_sim.control.config import StrictModel
-from balance_sim.control.wipe_path import rest_to_rest
 from balance_sim.exceptions import InputError
 
 Vec = NDArray[np.float64]
 
 #: Modes a phase may give its contact.
 Mode = Literal["fixed", "prescribed", "sliding"]
+#: Each mode's number in the telemetry (``ctl/<contact>/mode``).
+MODE_CODES = {"fixed": 0, "prescribed": 1, "sliding": 2}
 
 
 class ContactPhase(StrictModel):
@@ -66,7 +73,7 @@ class ContactPhase(StrictModel):
             length = self.length
             if not math.isfinite(length) or length <= 0.0:
                 raise ValueError("a sliding phase's displacement must be a finite, non-zero move")
-            need = 4.0 * self.accel_time * self.speed / math.pi
+            need = motion.min_length(self.speed, self.accel_time)
             if length < need:
                 raise ValueError(
                     f"a move of {length:.3g} m is too short to reach {self.speed:g} m/s and stop "
@@ -86,7 +93,7 @@ class ContactPhase(StrictModel):
         """Time of the move, s: L / v + 2 T_a (1 - 2 / pi) (0 when it does not slide)."""
         if self.mode != "sliding":
             return 0.0
-        return self.length / self.speed + 2.0 * self.accel_time * (1.0 - 2.0 / math.pi)
+        return motion.duration(self.length, self.speed, self.accel_time)
 
 
 @dataclass(frozen=True)
@@ -96,7 +103,8 @@ class ScheduleSample:
     Attributes:
         mode: The mode in force.
         phase: Index of the phase in force, -1 before the first.
-        offset: Displacement from where the current sliding phase started, world, m.
+        offset: Displacement since the run started: the sliding phases'
+            moves so far, the current one's part included, world, m.
         velocity: Its planned velocity, world, m/s (zero when not sliding).
     """
 
@@ -124,15 +132,31 @@ class ContactSchedule:
         for i, p in enumerate(self.phases):
             if p.start <= t:
                 k = i
-        zero = np.zeros(3)
         if k < 0:
-            return ScheduleSample(self.initial_mode, -1, zero, zero.copy())
+            return ScheduleSample(self.initial_mode, -1, np.zeros(3), np.zeros(3))
+        done = sum(
+            (np.asarray(q.displacement, dtype=float) for q in self.phases[:k] if q.displacement),
+            np.zeros(3),
+        )
         p = self.phases[k]
         if p.mode != "sliding" or p.displacement is None:
-            return ScheduleSample(p.mode, k, zero, zero.copy())
+            return ScheduleSample(p.mode, k, done, np.zeros(3))
         axis = np.asarray(p.displacement, dtype=float) / p.length
-        s, s_dot = rest_to_rest(t - p.start, p.length, p.speed, p.accel_time)
-        return ScheduleSample(p.mode, k, s * axis, s_dot * axis)
+        s, s_dot = motion.rest_to_rest(t - p.start, p.length, p.speed, p.accel_time)
+        return ScheduleSample(p.mode, k, done + s * axis, s_dot * axis)
+
+    @property
+    def sliding_phases(self) -> tuple[ContactPhase, ...]:
+        """The phases that slide."""
+        return tuple(p for p in self.phases if p.mode == "sliding")
+
+    @property
+    def slide_window(self) -> tuple[float, float] | None:
+        """(start of the first sliding phase, end of the last one's move), s; None: never slides."""
+        moves = self.sliding_phases
+        if not moves:
+            return None
+        return moves[0].start, moves[-1].start + moves[-1].duration
 
     def switch_times(self) -> list[float]:
         """Return the times at which the mode changes, s."""
@@ -196,4 +220,43 @@ def check_feet(schedules: dict[str, ContactSchedule], feet: Sequence[str]) -> No
                 f"slides from {b0:g} s while {a_name} still slides (until {a1:.3g} s): "
                 "one foot at a time may slide, the other stays fixed",
                 field=f"contact.{b_name}.phase.{j}",
+            )
+
+
+def check_hand(name: str, schedule: ContactSchedule, hold: tuple[float, float]) -> None:
+    """Refuse a hand's schedule that does not fit its force profile's hold or leaves the wall.
+
+    A hand presses while its profile holds: its phases start inside the hold
+    ``(t0, t1)`` (s) and its moves end by ``t1``; it slides in the wall's
+    plane (world y, z), so a move has no x (the wall's normal).
+
+    Raises:
+        InputError: naming ``contact.<name>.phase.<i>`` (or its ``start``).
+    """
+    t0, t1 = hold
+    if schedule.initial_mode == "sliding":
+        raise InputError(
+            "is 'sliding' and the contact has phases: a scheduled hand starts 'prescribed' "
+            "(pressing still) and its sliding phases give its moves",
+            field=f"contact.{name}.mode",
+        )
+    for i, p in enumerate(schedule.phases):
+        if not t0 <= p.start < t1:
+            raise InputError(
+                f"is {p.start:g} s, outside the hand's force hold ({t0:g} to {t1:g} s: "
+                "approach + ramp_up, then hold): a hand changes mode while it presses",
+                field=f"contact.{name}.phase.{i}.start",
+            )
+        end = p.start + p.duration
+        if p.mode == "sliding" and end > t1 + 1e-9:
+            raise InputError(
+                f"its move ends at {end:.3g} s, after the hand's force hold ends ({t1:g} s): "
+                "start it earlier, move less or faster, or lengthen the hold",
+                field=f"contact.{name}.phase.{i}",
+            )
+        if p.displacement is not None and p.displacement[0] != 0.0:
+            raise InputError(
+                f"displacement has x = {p.displacement[0]:g} m: a palm slides in the wall's "
+                "plane; allowed (0, y, z)",
+                field=f"contact.{name}.phase.{i}.displacement",
             )

@@ -21,7 +21,9 @@ from typing import Annotated, Literal, NoReturn
 
 from pydantic import Field, model_validator
 
+from balance_sim.control import rest_to_rest as motion
 from balance_sim.control.config import ControllerConfig, StrictModel
+from balance_sim.control.schedule import ContactPhase, ContactSchedule
 from balance_sim.exceptions import InputError
 from balance_sim.robot.description import PALMS, SOLES, RobotDescription
 from balance_sim.robot.sensor_config import IDEAL_SENSING, SensorsConfig
@@ -80,7 +82,8 @@ class ContactSpec(StrictModel):
         half_length: X, m, along the contact's length direction.
         half_width: Y, m.
         friction: The friction coefficient the controller assumes.
-        mode: fixed | prescribed | sliding during the contact's active phase.
+        mode: fixed | prescribed | sliding during the contact's active phase
+            (before its first ``phase``, when it has a schedule).
         min_normal_force: Lower bound on the normal force, N.
         max_normal_force: Upper bound on the normal force, N; unbounded when absent.
         force: A hand contact's own normal-force profile (the ``[contact.force]``
@@ -90,6 +93,9 @@ class ContactSpec(StrictModel):
             the wall, m; absent: the scenario's ``scene.palm_lateral``.
         press_height: Height of a hand contact's press point above the soles,
             m; absent: the scenario's ``scene.palm_height``.
+        phase: The contact's schedule (``[[contact.phase]]`` tables,
+            :mod:`balance_sim.control.schedule`): its mode changes at each
+            phase's start; empty: ``mode`` all run long.
     """
 
     name: Annotated[str, Field(min_length=1)]
@@ -103,6 +109,17 @@ class ContactSpec(StrictModel):
     force: ForceProfile | None = None
     press_lateral: Finite | None = None
     press_height: Positive | None = None
+    phase: tuple[ContactPhase, ...] = ()
+
+    @property
+    def schedule(self) -> ContactSchedule:
+        """The contact's schedule: ``mode``, then its phases (not checked: see :mod:`schedule`)."""
+        return ContactSchedule(self.mode, tuple(self.phase))
+
+    @property
+    def slides(self) -> bool:
+        """Whether the contact slides at some time: mode sliding, or a sliding phase."""
+        return self.mode == "sliding" or any(p.mode == "sliding" for p in self.phase)
 
     @model_validator(mode="after")
     def _hand_fields(self) -> ContactSpec:
@@ -194,7 +211,7 @@ class WipeSpec(StrictModel):
     @property
     def segment_time(self) -> float:
         """Duration of one motion, s: L / v + 2 T_a (1 - 2 / pi)."""
-        return self.segment_length / self.speed + 2.0 * self.accel_time * (1.0 - 2.0 / math.pi)
+        return motion.duration(self.segment_length, self.speed, self.accel_time)
 
     @property
     def duration(self) -> float:
@@ -203,7 +220,7 @@ class WipeSpec(StrictModel):
 
     @model_validator(mode="after")
     def _reaches_speed(self) -> WipeSpec:
-        need = 4.0 * self.accel_time * self.speed / math.pi
+        need = motion.min_length(self.speed, self.accel_time)
         if self.segment_length < need:
             raise ValueError(
                 f"a {self.pattern} motion of {self.segment_length:.3g} m is too short to reach "

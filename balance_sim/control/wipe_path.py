@@ -3,13 +3,8 @@
 The path lives in the wall plane, in world coordinates (y, z): the wall's
 normal is x. It starts at the press point (the scenario's
 ``scene.palm_lateral``, ``scene.palm_height``) at the time sliding starts and
-is made of motions from rest to rest (a stroke, or the whole circle). Along each motion of length L
-the speed follows a quarter sine up to the cruise speed v in T_a, stays there,
-and falls back the same way (no jump of velocity, so no jump of the friction
-force's magnitude other than the one at the onset of sliding):
-
-    s_dot(tau) = v sin(pi tau / (2 T_a))   for tau in [0, T_a],
-    s(T_a) = 2 v T_a / pi,   duration L / v + 2 T_a (1 - 2 / pi).
+is made of motions from rest to rest (a stroke, or the whole circle), each
+with the speed profile of :mod:`~balance_sim.control.rest_to_rest`.
 
 The planned velocity gives the sliding direction of the palm contact each
 tick (the direction of the kinetic friction, against it).
@@ -23,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from balance_sim.control.rest_to_rest import rest_to_rest
 from balance_sim.control.spec import ForceProfile, WipeSpec
 
 Vec = NDArray[np.float64]
@@ -42,22 +38,6 @@ class PathSample:
     position: Vec
     velocity: Vec
     sliding: bool
-
-
-def rest_to_rest(tau: float, length: float, speed: float, accel_time: float) -> tuple[float, float]:
-    """Return (s, s_dot) of one rest-to-rest motion at time tau (m, m/s)."""
-    ta = accel_time
-    ramp = 2.0 * speed * ta / math.pi  # distance covered while accelerating
-    total = length / speed + 2.0 * ta * (1.0 - 2.0 / math.pi)
-    tau = min(max(tau, 0.0), total)
-    if tau <= ta:
-        a = math.pi * tau / (2.0 * ta)
-        return ramp * (1.0 - math.cos(a)), speed * math.sin(a)
-    rest = total - tau
-    if rest <= ta:
-        a = math.pi * rest / (2.0 * ta)
-        return length - ramp * (1.0 - math.cos(a)), speed * math.sin(a)
-    return ramp + speed * (tau - ta), speed
 
 
 @dataclass(frozen=True)

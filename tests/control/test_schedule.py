@@ -32,7 +32,11 @@ def test_a_sliding_phase_moves_rest_to_rest_by_its_displacement():
     assert end.offset == pytest.approx([0.0, 0.2, 0.0], abs=1e-12)
     assert np.allclose(end.velocity, 0.0, atol=1e-12)
     assert s.sample(11.5).mode == "fixed" and np.allclose(s.sample(11.5).velocity, 0.0)
-    assert s.sample(12.0 + p.duration).offset == pytest.approx([0.0, -0.2, 0.0], abs=1e-12)
+    assert s.sample(11.5).offset == pytest.approx([0.0, 0.2, 0.0], abs=1e-12)  # stays there
+    # the offset is the moves so far: out 0.2 m, then back 0.2 m to the start
+    back = 2 * 0.1 * 0.5 / math.pi + 0.1 * (1.0 - 0.5)  # 1 s in: the quarter sine, then cruise
+    assert s.sample(13.0).offset[1] == pytest.approx(0.2 - back, abs=1e-12)
+    assert s.sample(12.0 + p.duration).offset == pytest.approx([0.0, 0.0, 0.0], abs=1e-12)
 
 
 def test_the_planned_velocity_is_continuous_and_integrates_to_the_offset():
