@@ -3,7 +3,8 @@
 A run's folder holds ``metrics.json`` (strict JSON: NaN and infinities as
 null), ``series.npz`` (the recorded columns, exact), ``run.rrd`` (written by
 the runner's logger) and the PNG plots: ``force.png``, ``com.png``,
-``top.png``, and for a wiping scenario ``com_y.png`` and ``path.png``. Every
+``top.png``, for a wiping scenario ``com_y.png`` and ``path.png``, and where a hand
+slides or has a schedule ``modes.png`` (each contact's mode in the QP). Every
 command writes its folder through :func:`staged_output`: a temporary folder
 beside the destination that replaces it only when the block succeeds, so a
 run that fails or is interrupted leaves no half-written folder, and each
@@ -225,6 +226,9 @@ def write_plots(stage: Path, scenario: Scenario, result: RunResult) -> None:
         cops={"left sole": s["lf_cop"], "right sole": s["rf_cop"]},
         **common,
     )
+    modes = _contact_modes(sc, result)
+    if modes:
+        plots.plot_modes(stage / "modes.png", s.t, modes, **common)
     if result.wipe_path is not None:
         # the hand's trace while it presses on the wall (not the reach)
         pressing = np.asarray(measured) >= sc.force.contact_threshold
@@ -235,6 +239,27 @@ def write_plots(stage: Path, scenario: Scenario, result: RunResult) -> None:
             scenario=variant_label(sc),
             controller=result.controller,
         )
+
+
+def _contact_modes(sc: Scenario, result: RunResult) -> dict[str, NDArray[np.float64]]:
+    """Return each contact's mode code per tick in the QP, when a hand slides or switches.
+
+    A sole is fixed; a hand is sliding where its QP contact was
+    (``ctl/<prefix>qp_sliding``), else its schedule's mode (fixed or
+    prescribed), else prescribed. Empty when no hand slides or has a schedule.
+    """
+    s = result.series
+    hands = sc.hands
+    if not any(h.contact.slides or h.contact.phase for h in hands):
+        return {}
+    out = {c.name: np.zeros(len(s)) for c in sc.contact if c.site in result.soles}
+    for i, h in enumerate(hands):
+        prefix = "ctl/" if i == 0 else f"ctl/{h.name}/"
+        code = np.asarray(s[f"{prefix}mode"]) if f"{prefix}mode" in s else np.ones(len(s))
+        if f"{prefix}qp_sliding" in s:
+            code = np.where(np.asarray(s[f"{prefix}qp_sliding"]) > 0.5, 2.0, code)
+        out[h.name] = code
+    return out
 
 
 def variant_label(scenario: Scenario) -> str:

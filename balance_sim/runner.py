@@ -337,6 +337,11 @@ def _log_tick(
                 "com_y/target": float(tel.com_target[1]),
             }
         )
+    names = list(tel.hands)  # each scheduled hand's mode (the first hand's is "mode")
+    keys = {n: "mode" if i == 0 else f"{n}/mode" for i, n in enumerate(names)}
+    modes = {f"mode/{n}": tel.scalars[k] for n, k in keys.items() if k in tel.scalars}
+    if modes:
+        logger.log_scalars(modes)
     hand_sites = [site for site in contact_sites.values() if site not in SOLES]
     for i, site in enumerate(hand_sites):  # the first hand's trace, then the others' by site
         logger.log_hand(truth.sites[site], site if i else "")

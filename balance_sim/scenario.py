@@ -294,8 +294,8 @@ class Scenario(_Strict):
         if self.wipe is not None:
             for i, c in enumerate(self.contact):
                 own = c.force is not None
-                if c.phase or (own and c.mode != "sliding"):
-                    continue  # no room for the pattern needed: its own moves, or it pushes
+                if c.phase or c.mode != "sliding":
+                    continue  # only a hand on the pattern path needs room for it in its hold
                 hold = c.force.hold if c.force is not None else self.force.hold
                 if self.wipe.start + self.wipe.duration > hold:
                     where = f"contact[{i}].force.hold" if own else "force.hold"
@@ -347,7 +347,8 @@ class Scenario(_Strict):
                 if h.name in schedules:
                     f = h.force
                     hold = (f.approach + f.ramp_up, f.approach + f.ramp_up + f.hold)
-                    check_hand(h.name, schedules[h.name], hold)
+                    sticking = (self.wipe or WipeSpec()).min_speed
+                    check_hand(h.name, schedules[h.name], hold, sticking)
         except InputError as e:
             raise _field_error(e.field or "contact", e.message, None) from None
 
@@ -410,15 +411,18 @@ class Scenario(_Strict):
 
         E.g. ``push_wall-hrp4-centroidal-qp-60N``, ``wipe-hrp4-centroidal-qp-circle-30N``.
         """
-        parts = [self.name, self.robot.model, self.controller.kind]
-        if self.wipe is not None:
-            parts.append(self.wipe.pattern)
+        parts = [self.name, self.robot.model, self.controller.kind, *self._pattern()]
         return "-".join([*parts, f"{self.force.target:g}N"])
 
     def variant_label(self) -> str:
         """Return the scenario and its variant for a title: "wipe (hrp4, circle, 30 N)"."""
-        parts = [self.robot.model] + ([self.wipe.pattern] if self.wipe is not None else [])
+        parts = [self.robot.model, *self._pattern()]
         return f"{self.name} ({', '.join(parts)}, {self.force.target:g} N)"
+
+    def _pattern(self) -> list[str]:
+        """Return [the wipe pattern] when a hand follows it (mode sliding, no phases), else []."""
+        on_pattern = any(c.mode == "sliding" and not c.phase for c in self.contact)
+        return [self.wipe.pattern] if self.wipe is not None and on_pattern else []
 
     def to_toml(self) -> str:
         """Return the resolved scenario as a TOML file that loads back to an equal scenario."""

@@ -218,7 +218,12 @@ class Hand:
             )
         if self.path is not None:
             self.sample = self._anchored(t, state) if sm.state is State.SLIDE else None
-            self._blend = self._friction_blend(t)
+            # a scheduled move's kinetic friction ramps with its speed (continuous switches)
+            self._blend = (
+                self.schedule.friction_share(t, self.path.spec.min_speed)
+                if self.schedule is not None
+                else 1.0
+            )
             self._qp_sample = (
                 self._shifted(self.path.sample(t + self.path.spec.preview))
                 if self.sample is not None
@@ -256,29 +261,6 @@ class Hand:
     def _shifted(self, sample: PathSample) -> PathSample:
         """Return ``sample`` moved by the current move's anchor (zero for the pattern path)."""
         return PathSample(sample.position + self._anchor, sample.velocity, sample.sliding)
-
-    def _friction_blend(self, t: float) -> float:
-        """Return the share of the kinetic friction the QP gets at ``t``: 1, or a move's ramp.
-
-        A scheduled move switches the palm between fixed and sliding: its
-        friction in the QP follows the move's planned speed v from the
-        sticking speed v_0 (``wipe.min_speed``, the switch) to the cruise
-        speed v_c, (v - v_0) / (v_c - v_0) clipped to [0, 1] (the quarter-sine
-        ramps of :mod:`~balance_sim.control.rest_to_rest`), so that the QP's
-        wrench targets are continuous across the switch. The pattern path's stroke
-        reversals are not switches (1).
-        """
-        if self.schedule is None:
-            return 1.0
-        now = self.schedule.sample(t)
-        if now.mode != "sliding" or now.phase < 0:
-            return 1.0
-        cruise, v0 = (
-            self.schedule.phases[now.phase].speed,
-            self.wipe.min_speed if self.wipe else 0.0,
-        )
-        speed = float(np.linalg.norm(now.velocity))
-        return min(1.0, max(0.0, (speed - v0) / (cruise - v0)))
 
     def _palm_velocity(self, state: RobotState) -> Vec:
         """The observed palm's velocity, world, m/s: its last two positions' difference."""

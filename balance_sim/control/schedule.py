@@ -145,6 +145,22 @@ class ContactSchedule:
         s, s_dot = motion.rest_to_rest(t - p.start, p.length, p.speed, p.accel_time)
         return ScheduleSample(p.mode, k, done + s * axis, s_dot * axis)
 
+    def friction_share(self, t: float, min_speed: float) -> float:
+        """Return the share of the kinetic friction the centroidal QP gets at ``t`` (0 to 1).
+
+        A move switches its contact between fixed and sliding: its friction
+        in the QP follows the move's planned speed v from the sticking speed
+        v_0 = ``min_speed`` (where the contact switches) to the cruise speed
+        v_c, (v - v_0) / (v_c - v_0) clipped to [0, 1], so that the QP's
+        wrench targets are continuous across the switch. 0 outside a move.
+        """
+        now = self.sample(t)
+        if now.mode != "sliding" or now.phase < 0:
+            return 0.0
+        cruise = self.phases[now.phase].speed
+        speed = float(np.linalg.norm(now.velocity))
+        return min(1.0, max(0.0, (speed - min_speed) / (cruise - min_speed)))
+
     @property
     def sliding_phases(self) -> tuple[ContactPhase, ...]:
         """The phases that slide."""
@@ -223,12 +239,15 @@ def check_feet(schedules: dict[str, ContactSchedule], feet: Sequence[str]) -> No
             )
 
 
-def check_hand(name: str, schedule: ContactSchedule, hold: tuple[float, float]) -> None:
+def check_hand(
+    name: str, schedule: ContactSchedule, hold: tuple[float, float], min_speed: float
+) -> None:
     """Refuse a hand's schedule that does not fit its force profile's hold or leaves the wall.
 
     A hand presses while its profile holds: its phases start inside the hold
     ``(t0, t1)`` (s) and its moves end by ``t1``; it slides in the wall's
-    plane (world y, z), so a move has no x (the wall's normal).
+    plane (world y, z), so a move has no x (the wall's normal); a move is
+    faster than the sticking speed ``min_speed`` (m/s, ``wipe.min_speed``).
 
     Raises:
         InputError: naming ``contact.<name>.phase.<i>`` (or its ``start``).
@@ -246,6 +265,12 @@ def check_hand(name: str, schedule: ContactSchedule, hold: tuple[float, float]) 
                 f"is {p.start:g} s, outside the hand's force hold ({t0:g} to {t1:g} s: "
                 "approach + ramp_up, then hold): a hand changes mode while it presses",
                 field=f"contact.{name}.phase.{i}.start",
+            )
+        if p.mode == "sliding" and p.speed <= min_speed:
+            raise InputError(
+                f"is {p.speed:g} m/s, not above the sticking speed wipe.min_speed "
+                f"({min_speed:g} m/s): the palm would never slide; allowed > {min_speed:g}",
+                field=f"contact.{name}.phase.{i}.speed",
             )
         end = p.start + p.duration
         if p.mode == "sliding" and end > t1 + 1e-9:

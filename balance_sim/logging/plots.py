@@ -25,7 +25,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.patches import Polygon
+from matplotlib.patches import Patch, Polygon
 from matplotlib.transforms import blended_transform_factory
 from numpy.typing import ArrayLike, NDArray
 
@@ -361,5 +361,54 @@ def plot_path(
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=8)
     ax.set_title(_title("Wiping path on the wall", scenario, controller))
+    _save(fig, path)
+    return fig
+
+
+#: Colour of each contact mode in ``modes.png`` (codes of balance_sim.control.schedule.MODE_CODES).
+MODE_COLORS = {0: ("fixed", "#9a9a9a"), 1: ("prescribed", "#1f5fbf"), 2: ("sliding", "#e07b00")}
+
+
+def plot_modes(
+    path: str | Path,
+    t: ArrayLike,
+    modes: Mapping[str, ArrayLike],
+    *,
+    scenario: str | None = None,
+    controller: str | None = None,
+) -> Figure:
+    """Write ``modes.png``: each contact's mode in the centroidal QP against time, one band each.
+
+    Args:
+        path: Destination PNG.
+        t: Times, s, shape (n,).
+        modes: Each contact's mode code per tick (0 fixed, 1 prescribed, 2
+            sliding), by contact name, top row first.
+        scenario: Scenario name, for the title.
+        controller: Controller name, for the title.
+    """
+    times = np.asarray(t, dtype=np.float64)
+    n = len(times)
+    fig, ax = _figure((8.0, 0.6 + 0.5 * max(1, len(modes))))
+    rows = list(modes.items())
+    for row, (name, codes) in enumerate(reversed(rows)):
+        c = _series(f"{name} mode", codes, n)
+        edges = np.flatnonzero(np.diff(c) != 0) + 1
+        for a, b in zip([0, *edges.tolist()], [*edges.tolist(), n], strict=True):
+            if b <= a or not np.isfinite(c[a]) or int(c[a]) not in MODE_COLORS:
+                continue
+            end = times[b] if b < n else times[-1]
+            ax.broken_barh(
+                [(times[a], end - times[a])], (row - 0.4, 0.8), color=MODE_COLORS[int(c[a])][1]
+            )
+    ax.set_yticks(range(len(rows)), [name for name, _ in reversed(rows)])
+    ax.set_ylim(-0.6, len(rows) - 0.4)
+    handles = [Patch(color=color, label=label) for label, color in MODE_COLORS.values()]
+    fig.legend(handles=handles, loc="outside lower center", ncols=3, fontsize=8)
+    ax.set_xlabel("time [s]")
+    ax.set_title(_title("Contact modes in the centroidal QP", scenario, controller))
+    ax.grid(True, axis="x", alpha=0.3)
+    if n:
+        ax.set_xlim(times[0], times[-1])
     _save(fig, path)
     return fig

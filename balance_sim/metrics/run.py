@@ -35,6 +35,7 @@ from balance_sim.metrics.sliding_direction import (
     direction_errors_deg,
     wrong_way_fraction,
 )
+from balance_sim.metrics.switching import hand_switch_figures
 from balance_sim.metrics.wipe import friction_estimate_error, wipe_figures
 from balance_sim.robot.description import PALMS, SOLES
 from balance_sim.statuses import worst
@@ -233,11 +234,18 @@ def run_metrics(
     sensing = sensing_figures(sc.robot.sensors, seed, s)
     out["observer_tilt_error_max_deg"] = sensing["observer_tilt_error_max_deg"]
     out["sensing"] = sensing["sensing"]
-    if sc.wipe is not None:
+    if sc.hands and sc.hands[0].contact.slides:
         out.update(_wipe_metrics(s, sc.scene.wall_friction))
     if "ctl/csa_margin_m" in s:  # the centroidal QP's CoM in the exact region
         out.update(dataclasses.asdict(margin_figures(s.t, s["ctl/csa_margin_m"])))
     out.update(_hands_metrics(sc, s, feet, soles, mass, gravity, fig.com_shift_at_target_m))
+    for i, hand in enumerate(sc.hands):  # a scheduled hand's switches: top level for the first
+        if hand.contact.phase and f"hand/{hand.name}/force_target" in s:
+            prefix = "" if i == 0 else f"{hand.name}/"
+            switches = hand_switch_figures(s.t, s.__getitem__, hand.name, prefix, hand.force.target)
+            out["hands"][hand.name].update(switches)
+            if i == 0:
+                out.update(switches)
     if "ctl/force_limit_N" in s:  # an infeasible target: the force the controller fell back to
         limit = np.asarray(s["ctl/force_limit_N"], dtype=float)
         capped = np.isfinite(limit)
@@ -372,7 +380,7 @@ def _hands_metrics(
 
     def slide(name: str) -> dict[str, float]:
         h = next(h for h in hands if h.name == name)
-        if h.contact.mode != "sliding":
+        if not h.contact.slides:
             return {}
         prefix = "" if name == first else f"{name}/"
         out = _wipe_metrics(s, sc.scene.wall_friction, prefix, f"hand/{name}/")
@@ -383,7 +391,7 @@ def _hands_metrics(
         lambda name: np.asarray(s[name]),
         [(h.name, h.force.target) for h in hands],
         sole_z,
-        slide if sc.wipe is not None else None,
+        slide if any(h.contact.slides for h in hands) else None,
     )
     out: dict[str, Any] = {"hands": table}
     if len(hands) > 1:

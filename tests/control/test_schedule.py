@@ -108,3 +108,37 @@ def test_both_feet_sliding_at_once_is_refused():
         [ContactPhase(start=9.0, mode="sliding", displacement=(0.06, 0.0, 0.0), speed=0.02)],
     )
     check_feet({"right_foot": right, "left_foot": later}, ["right_foot", "left_foot"])
+
+
+def test_a_moves_friction_in_the_qp_ramps_to_zero_at_each_switch():
+    s = check_schedule("right_hand", "prescribed", _stop_and_go())
+    min_speed, dt = 0.01, 0.005  # wipe.min_speed; the control tick
+    t = np.arange(7.5, 16.0, dt)
+    share = np.array([s.friction_share(float(x), min_speed) for x in t])
+    speed = np.array([np.linalg.norm(s.sample(float(x)).velocity) for x in t])
+    moving = np.array([s.sample(float(x)).mode == "sliding" for x in t]) & (speed > min_speed)
+    assert np.all(share[(t > 8.6) & (t < 9.8)] == 1.0)  # at cruise: the whole friction
+    # where the QP switches the contact (the speed crosses min_speed) its friction is ~0 ...
+    edges = np.flatnonzero(np.diff(moving.astype(int)) != 0)
+    assert len(edges) == 4
+    for i in edges:
+        assert max(share[i], share[i + 1]) < 0.02  # one tick of the ramp
+    # ... and no tick changes it by more than the quarter-sine's step (a step would be 1)
+    assert np.max(np.abs(np.diff(share))) < 0.02
+    # the ramp follows the speed: (v - v0) / (v_c - v0)
+    k = np.flatnonzero(moving & (share < 1.0))[5]
+    assert share[k] == pytest.approx((speed[k] - min_speed) / (0.1 - min_speed), rel=1e-12)
+
+
+def test_a_hand_schedule_outside_its_hold_or_off_the_wall_is_refused():
+    from balance_sim.control.schedule import check_hand
+
+    ok = check_schedule("right_hand", "prescribed", _stop_and_go())
+    check_hand("right_hand", ok, (7.0, 23.5), 0.01)
+    with pytest.raises(InputError) as e:
+        check_hand("right_hand", ok, (8.5, 23.5), 0.01)
+    assert e.value.field == "contact.right_hand.phase.0.start"
+    with pytest.raises(InputError) as e:
+        check_hand("right_hand", ok, (7.0, 14.0), 0.01)
+    assert e.value.field == "contact.right_hand.phase.2"  # its move ends at 14.4 s
+    assert "its move ends at 14.4 s" in str(e.value)
