@@ -44,7 +44,7 @@ def test_a_wider_window_catches_the_far_errors():
 
 
 def test_a_run_without_a_switch_has_no_switch_figures():
-    t, mode, force, com, palm, hold = _run()
+    t, _, force, com, palm, hold = _run()
     fig = switch_figures(t, np.ones(len(t)), force, com, palm, hold)
     assert fig.mode_switches == 0
     assert np.isnan(fig.switch_force_jump_max_N) and np.isnan(fig.fixed_drift_max_m)
