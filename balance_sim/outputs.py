@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 
 from balance_sim.exceptions import InputError
 from balance_sim.logging.series import RunSeries
+from balance_sim.robot.description import SOLES
 from balance_sim.scenario import Scenario
 
 
@@ -218,12 +219,24 @@ def write_plots(stage: Path, scenario: Scenario, result: RunResult) -> None:
         for c in sc.contact
         if c.site in result.soles
     ]
+    traces = {}
+    for c in sc.contact:  # a scheduled sole: where it was to go, where it went, where it ends
+        if c.site in result.soles and c.phase and f"ctl/{c.name}/path_x" in s:
+            pos = np.asarray(s["lf_pos" if c.site == SOLES[1] else "rf_pos"])
+            traces[f"{c.name} planned"] = np.column_stack(
+                [s[f"ctl/{c.name}/path_x"], s[f"ctl/{c.name}/path_y"]]
+            )
+            traces[c.name] = pos[:, :2]
+            feet.append(
+                plots.rectangle(pos[-1, :2], [1.0, 0.0], 2 * c.half_length, 2 * c.half_width)
+            )
     plots.plot_top(
         stage / "top.png",
         feet=feet,
         support_areas=result.support_areas or None,
         com=s["com_gt"][:, :2],
         cops={"left sole": s["lf_cop"], "right sole": s["rf_cop"]},
+        traces=traces or None,
         **common,
     )
     modes = _contact_modes(sc, result)
@@ -242,17 +255,24 @@ def write_plots(stage: Path, scenario: Scenario, result: RunResult) -> None:
 
 
 def _contact_modes(sc: Scenario, result: RunResult) -> dict[str, NDArray[np.float64]]:
-    """Return each contact's mode code per tick in the QP, when a hand slides or switches.
+    """Return each contact's mode code per tick in the QP, when a contact slides or switches.
 
-    A sole is fixed; a hand is sliding where its QP contact was
-    (``ctl/<prefix>qp_sliding``), else its schedule's mode (fixed or
-    prescribed), else prescribed. Empty when no hand slides or has a schedule.
+    A sole is fixed, or as its schedule's load was (``ctl/<contact>/qp_mode``);
+    a hand is sliding where its QP contact was (``ctl/<prefix>qp_sliding``),
+    else its schedule's mode (fixed or prescribed), else prescribed. Empty
+    when no contact slides or has a schedule.
     """
     s = result.series
     hands = sc.hands
-    if not any(h.contact.slides or h.contact.phase for h in hands):
+    if not any(c.slides or c.phase for c in sc.contact):
         return {}
-    out = {c.name: np.zeros(len(s)) for c in sc.contact if c.site in result.soles}
+    out = {
+        c.name: np.asarray(s[f"ctl/{c.name}/qp_mode"])
+        if f"ctl/{c.name}/qp_mode" in s
+        else np.zeros(len(s))
+        for c in sc.contact
+        if c.site in result.soles
+    }
     for i, h in enumerate(hands):
         prefix = "ctl/" if i == 0 else f"ctl/{h.name}/"
         code = np.asarray(s[f"{prefix}mode"]) if f"{prefix}mode" in s else np.ones(len(s))

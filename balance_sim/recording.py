@@ -26,6 +26,7 @@ The columns of every tick, in their order (world frame, SI units):
 - ``rf_cop``, ``lf_cop``, m (2,): the centre of pressure (x, y) of that
   wrench on its sole, NaN while the sole carries less than
   :data:`COP_MIN_FZ_N`;
+- ``rf_pos``, ``lf_pos``, m (3,): the right / left sole site (ground truth);
 
 then, for each hand contact (the first one too), ``hand/<contact>/force_target``
 and ``hand/<contact>/force_measured`` (N, as ``hand_force_target`` and
@@ -69,8 +70,10 @@ COLUMNS = (
     "faults_active",
     "rf_fz",
     "rf_cop",
+    "rf_pos",
     "lf_fz",
     "lf_cop",
+    "lf_pos",
 )
 
 #: Below this vertical force a sole's centre of pressure is undefined, N.
@@ -215,6 +218,7 @@ class TickRecorder:
             (x, y, _), fz, (tx, ty, _) = positions[i], forces[j][2], torques[j]
             row[f"{prefix}_fz"] = fz
             row[f"{prefix}_cop"] = cop(x, y, fz, tx, ty)
+            row[f"{prefix}_pos"] = positions[i]
         for name, palm, i in self._hands:
             target, seen_force = tel.hands.get(name, (math.nan, math.nan))
             if seen is not measured:

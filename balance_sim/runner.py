@@ -337,7 +337,8 @@ def _log_tick(
                 "com_y/target": float(tel.com_target[1]),
             }
         )
-    names = list(tel.hands)  # each scheduled hand's mode (the first hand's is "mode")
+    # each scheduled contact's mode (the first hand's is "mode", any other's "<name>/mode")
+    names = [*tel.hands, *(n for n in contact_sites if n not in tel.hands)]
     keys = {n: "mode" if i == 0 else f"{n}/mode" for i, n in enumerate(names)}
     modes = {f"mode/{n}": tel.scalars[k] for n, k in keys.items() if k in tel.scalars}
     if modes:

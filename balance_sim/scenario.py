@@ -26,6 +26,7 @@ from balance_sim import overrides as _overrides
 from balance_sim import reach
 from balance_sim.control.config import ControllerConfig
 from balance_sim.control.schedule import check_hand, check_schedule
+from balance_sim.control.sole_schedule import check_feet_apart, check_sole
 from balance_sim.control.spec import (
     PALM_SITES,
     ContactSpec,
@@ -331,18 +332,21 @@ class Scenario(_Strict):
     def _check_schedules(self) -> None:
         """Refuse a contact schedule that cannot run (:mod:`balance_sim.control.schedule`)."""
         try:
-            schedules = {}
+            schedules, soles = {}, {}
             for c in self.contact:
                 if not c.phase:
                     continue
-                if c.site not in PALM_SITES:
-                    raise InputError(
-                        f"contact '{c.name}' on {c.site} has phases: the push-wall controller "
-                        "keeps the soles fixed; phases are for hand contacts "
-                        f"({' or '.join(PALM_SITES)})",
-                        field=f"contact.{c.name}.phase",
-                    )
                 schedules[c.name] = check_schedule(c.name, c.mode, c.phase)
+                if c.site not in PALM_SITES:
+                    if self.scene.floor_slope_deg != 0.0:
+                        raise InputError(
+                            f"a sole's schedule needs a level floor; scene.floor_slope_deg is "
+                            f"{self.scene.floor_slope_deg:g}: allowed 0 with sole phases",
+                            field=f"contact.{c.name}.phase",
+                        )
+                    check_sole(c.name, schedules[c.name])
+                    soles[c.name] = schedules[c.name]
+            check_feet_apart(soles)
             for h in self.hands:
                 if h.name in schedules:
                     f = h.force

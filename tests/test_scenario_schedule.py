@@ -61,9 +61,15 @@ def _phases(*tables: str, contact: str = "right_hand") -> str:
             "a scheduled hand starts 'prescribed'",
         ),
         (
-            _phases("start = 8.0\nmode = 'fixed'", contact="right_foot"),
-            "contact.right_foot.phase",
-            "the push-wall controller keeps the soles fixed",
+            _phases("start = 8.0\nnormal_force = 30.0\n" + MOVE, contact="right_foot"),
+            "contact.right_foot.phase.0.mode",
+            "unload the sole first with a 'prescribed' phase",
+        ),
+        (
+            _phases("start = 8.0\nmode = 'prescribed'\nnormal_force = 30.0", contact="right_foot")
+            + _phases("start = 9.0\nmode = 'prescribed'\nnormal_force = 30.0", contact="left_foot"),
+            "contact.left_foot.phase.0",
+            "starts at 9 s while right_foot is unloaded or sliding (to the end of the run)",
         ),
     ],
     ids=[
@@ -75,6 +81,7 @@ def _phases(*tables: str, contact: str = "right_hand") -> str:
         "too-slow",
         "sliding",
         "sole",
+        "both-soles",
     ],
 )
 def test_a_bad_schedule_is_refused_with_its_field_named(tmp_path, capsys, text, field, message):

@@ -11,6 +11,9 @@
   by the least rotation taking z to n after its heading. A sole that
   moved less than :data:`FOOT_MOVE_TOL` since its contact was built keeps
   that very Contact object (the CSA and the QP see the same stance).
+- A scheduled sole (:mod:`balance_sim.control.sole_schedule`) is, as its
+  load of the tick says, fixed, prescribed, or sliding against its planned
+  velocity, on the level floor.
 - A hand is prescribed at the observed palm frame (its normal force given,
   its friction free in the cone), or sliding against a planned velocity
   (:func:`balance_sim.control.sliding.palm_contact`).
@@ -29,6 +32,7 @@ from numpy.typing import NDArray
 
 from balance_sim.balance.contact import Contact, ContactMode
 from balance_sim.control.sliding import palm_contact
+from balance_sim.control.sole_schedule import SoleLoad
 from balance_sim.control.spec import ContactSpec
 from balance_sim.robot.pose import rot_z, yaw_of
 from balance_sim.robot.state import RobotState
@@ -107,6 +111,9 @@ class ContactSet:
         self.floor_normal = np.array([0.0, 0.0, 1.0])
         self.floor_tilt: Vec | None = None
         self._cache: dict[str, tuple[float, float, float, Contact]] = {}
+        #: each scheduled sole's load this tick (:mod:`~balance_sim.control.sole_schedule`),
+        #: set by the controller before it plans; a sole absent is fixed
+        self.sole_loads: dict[str, SoleLoad] = {}
         # each hand's contact, validated once; a tick moves it to the observed palm
         self._templates = {
             site: Contact(
@@ -137,13 +144,20 @@ class ContactSet:
             self.floor_tilt = _tilt_to(n)
 
     def feet(self, state: RobotState) -> list[Contact]:
-        """Return the fixed sole contacts at the observed sole frames, on the floor."""
+        """Return the sole contacts at the observed sole frames, on the floor.
+
+        Fixed, or as a scheduled sole's :attr:`sole_loads` says this tick.
+        """
         out = []
         tol_p, tol_r = FOOT_MOVE_TOL
         for site, spec in self.feet_specs.items():
             frame = state.frames[site]
             x, y, _ = frame.position.tolist()
             yaw = yaw_of(frame.rotation)
+            load = self.sole_loads.get(site)
+            if load is not None and load.mode is not ContactMode.FIXED:
+                out.append(sole_contact(spec, np.array([x, y, self.floor_z]), yaw, load))
+                continue
             cached = self._cache.get(site)
             if cached is not None:
                 c_x, c_y, c_yaw, contact = cached
@@ -193,6 +207,25 @@ class ContactSet:
             slide.velocity,
             slide.min_speed,
         )
+
+
+def sole_contact(spec: ContactSpec, position: Vec, yaw: float, load: SoleLoad) -> Contact:
+    """Return a scheduled sole's contact at ``position`` (m), heading ``yaw`` (rad), level.
+
+    Prescribed at the load's normal force, or sliding against its velocity
+    with the sole's friction times the load's share (:class:`SoleLoad`).
+    """
+    sliding = load.mode is ContactMode.SLIDING
+    return palm_contact(
+        spec.name,
+        position,
+        rot_z(yaw),
+        spec.half_length,
+        spec.half_width,
+        spec.friction * (load.friction_share if sliding else 1.0),
+        float(load.normal_force or 0.0),
+        load.velocity if sliding else None,
+    )
 
 
 def _tilt_to(n: Vec) -> Vec:

@@ -39,15 +39,17 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
-from balance_sim.balance.contact import Contact
+from balance_sim.balance.contact import Contact, ContactMode
 from balance_sim.control.com_strategy import ComPlan, ComStrategy
 from balance_sim.control.contact_set import ContactSet, HandGroup
 from balance_sim.control.filters import ComReference
 from balance_sim.control.foot_force import FootForceDifference
 from balance_sim.control.hand import Hand
 from balance_sim.control.interface import ControllerStatus, ControlOutput, Telemetry
+from balance_sim.control.schedule import MODE_CODES
 from balance_sim.control.sensor_monitor import SensorMonitor
-from balance_sim.control.spec import ControllerSpec
+from balance_sim.control.sole_schedule import ScheduledSole
+from balance_sim.control.spec import ControllerSpec, WipeSpec
 from balance_sim.control.stance import stance_qpos
 from balance_sim.control.tasks.local_frame import FrameCommand
 from balance_sim.control.whole_body import WholeBodyIK
@@ -65,6 +67,8 @@ FORCE_REACHED_TIME = 0.5
 
 
 _RIGHT, _LEFT = SOLES
+#: A contact's mode in the QP, as the telemetry's ``ctl/<contact>/qp_mode`` numbers it.
+_QP_MODE_CODES = {ContactMode.FIXED: 0.0, ContactMode.PRESCRIBED: 1.0, ContactMode.SLIDING: 2.0}
 
 
 class PushWallController:
@@ -102,6 +106,15 @@ class PushWallController:
         self.strategy = strategy
         feet = {s: spec.contact_on(s) for s in SOLES}
         self.contacts = ContactSet(feet, {h.site: h.contact for h in spec.hands})
+        # the soles with a schedule (foot shuffling): their QP load and target each tick
+        sticking = (spec.wipe or WipeSpec()).min_speed
+        self.soles = {
+            site: ScheduledSole(c.schedule, self.mass * self.gravity, sticking)
+            for site, c in feet.items()
+            if c.phase
+        }
+        self._planned_fz = {site: math.nan for site in SOLES}
+        self._feet_start: dict[str, np.ndarray] = {}
         self.hands = [Hand(spec, h, self.contacts) for h in spec.hands]
         self.hand = self.hands[0]  # the first hand: the telemetry's hand_force_*
         sites = [h.site for h in self.hands]
@@ -150,6 +163,11 @@ class PushWallController:
             cmd = FrameCommand.hold(np.array(frame.position), np.array(frame.rotation))
             cmd.feed[2] = True
             self._feet_cmds[site] = cmd
+        self._feet_start = {site: cmd.position.copy() for site, cmd in self._feet_cmds.items()}
+        for sole in self.soles.values():
+            sole.reset()
+        self._planned_fz = {site: math.nan for site in SOLES}
+        self.contacts.sole_loads = {}
         self._waist_rot = rot_z(yaw_of(state.base_rotation))
         # the torso keeps its lean relative to the waist (the standing key's)
         self.ik.load(state.qpos())
@@ -169,6 +187,35 @@ class PushWallController:
         self._last_q = self._initial_q.copy()
         self.ik.reset(self._last_q)
         self.strategy.reset(state, {s: 0.5 * total for s in self.contacts.feet_specs})
+
+    def _load_soles(self, t: float, tel: Telemetry) -> None:
+        """Set each scheduled sole's QP load and task target for time ``t`` (s).
+
+        A sliding sole is no anchor of the observer (it is anchored again,
+        where the estimate puts it, when it stops).
+        """
+        if not self.soles:
+            return
+        loads = {site: sole.load(t, self._planned_fz[site]) for site, sole in self.soles.items()}
+        self.contacts.sole_loads = loads
+        sliding = [site for site, load in loads.items() if load.mode is ContactMode.SLIDING]
+        set_sliding = getattr(self.observer, "set_sliding", None)
+        if set_sliding is not None:
+            set_sliding(sliding)
+        for site, sole in self.soles.items():
+            offset, velocity = sole.offset(t)
+            cmd = self._feet_cmds[site]
+            cmd.position[:2] = self._feet_start[site][:2] + offset[:2]
+            cmd.feedforward[:2] = (cmd.rotation.T @ velocity)[:2]
+            name = self.contacts.feet_specs[site].name
+            load = loads[site]
+            tel.scalars[f"{name}/mode"] = float(MODE_CODES[self.soles[site].mode_at(t)])
+            tel.scalars[f"{name}/qp_mode"] = float(_QP_MODE_CODES[load.mode])
+            tel.scalars[f"{name}/path_x"] = float(cmd.position[0])
+            tel.scalars[f"{name}/path_y"] = float(cmd.position[1])
+            tel.scalars[f"{name}/fz_given"] = (
+                math.nan if load.normal_force is None else float(load.normal_force)
+            )
 
     @staticmethod
     def _sole_fz(world: dict[str, np.ndarray], site: str) -> float:
@@ -205,7 +252,9 @@ class PushWallController:
         )
         tel.events.extend(verdict.events)
         wanted = {h.site: h.update(tr, state, verdict, tel.events) for h in self.hands}
+        self._load_soles(tr, tel)
         plan = self._plan(state, wanted, tel)
+        self._planned_fz = {site: plan.sole_forces.get(site, math.nan) for site in SOLES}
         applied = self._applied
         status = plan.status
         f_des = applied[hand.site]
@@ -220,8 +269,16 @@ class PushWallController:
         f_l, f_r = verdict.sole_fz[_LEFT], verdict.sole_fz[_RIGHT]
         held = not verdict.feet_trusted  # a faulty foot sensor: the law holds its offset
         des_l, des_r = plan.sole_forces[_LEFT], plan.sole_forces[_RIGHT]
+        unloading = any(
+            load.mode is not ContactMode.FIXED for load in self.contacts.sole_loads.values()
+        )
         z_dot = self.foot_force.update(
-            math.nan if held else f_l, math.nan if held else f_r, des_l, des_r, self.dt
+            math.nan if held else f_l,
+            math.nan if held else f_r,
+            des_l,
+            des_r,
+            self.dt,
+            leak=not unloading,
         )
         for site, cmd in self._feet_cmds.items():
             cmd.twist[2] = -z_dot if site == _LEFT else z_dot

@@ -53,10 +53,14 @@ class FootForceDifference:
         f_left_des: float,
         f_right_des: float,
         dt: float,
+        leak: bool = True,
     ) -> float:
         """Advance the law by dt and return z_dot, m/s.
 
         The left sole's vertical velocity is ``-z_dot``, the right's ``+z_dot``.
+        ``leak=False`` drops the D z term: while a sole is unloaded on purpose
+        (a scheduled sole, :mod:`~balance_sim.control.sole_schedule`) the
+        split is sustained, and D z would leave an error of D z / A_z.
 
         Args:
             f_left: Measured vertical force of the floor on the left sole, N.
@@ -64,9 +68,10 @@ class FootForceDifference:
             f_left_des: Desired vertical force on the left sole, N.
             f_right_des: The same for the right sole, N.
             dt: Control period, s.
+            leak: Whether the D z term pulls the offset back to 0.
         """
         error = (f_left_des - f_right_des) - (f_left - f_right)
-        rate = self.admittance * error - self.damping * self.z
+        rate = self.admittance * error - (self.damping * self.z if leak else 0.0)
         if not math.isfinite(rate):
             rate = 0.0
         rate = min(self.max_speed, max(-self.max_speed, rate))

@@ -18,14 +18,14 @@ in the static cone.
 
 Before its first phase a contact is in its own ``mode``. A sliding phase ends
 at rest before the next phase starts; the motion's duration is
-``L / v + 2 T_a (1 - 2 / pi)``. :func:`check_schedules` refuses what cannot
+``L / v + 2 T_a (1 - 2 / pi)``. :func:`check_schedule` refuses what cannot
 run: phases out of order, a sliding phase without a displacement or whose
-motion overruns the next phase, both feet sliding at once.
+motion overruns the next phase; a hand's or a sole's own rules are
+:func:`check_hand` and :func:`balance_sim.control.sole_schedule.check_sole`.
 """
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -57,6 +57,11 @@ class ContactPhase(StrictModel):
             world (x, y, z), m.
         speed: Sliding only: cruise speed, m/s.
         accel_time: Sliding only: rest to ``speed``, s.
+        normal_force: A sole's prescribed or sliding phase: its normal
+            force, N (a hand's is its force profile's: none here).
+        ramp_time: A sole: the time over which its normal force goes from
+            its previous phase's to this one's, s
+            (:mod:`~balance_sim.control.sole_schedule`).
     """
 
     start: Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
@@ -64,6 +69,8 @@ class ContactPhase(StrictModel):
     displacement: tuple[float, float, float] | None = None
     speed: Annotated[float, Field(gt=0.0, le=0.5, allow_inf_nan=False)] = 0.05
     accel_time: Annotated[float, Field(gt=0.0, le=5.0, allow_inf_nan=False)] = 0.5
+    normal_force: Annotated[float, Field(ge=0.0, allow_inf_nan=False)] | None = None
+    ramp_time: Annotated[float, Field(gt=0.0, le=10.0, allow_inf_nan=False)] = 1.0
 
     @model_validator(mode="after")
     def _sliding_has_a_move(self) -> ContactPhase:
@@ -116,7 +123,7 @@ class ScheduleSample:
 
 @dataclass(frozen=True)
 class ContactSchedule:
-    """A contact's phases, validated (see :func:`check_schedules`).
+    """A contact's phases, validated (see :func:`check_schedule`).
 
     Attributes:
         initial_mode: The contact's mode before its first phase.
@@ -211,34 +218,6 @@ def check_schedule(name: str, initial_mode: str, phases: Sequence[ContactPhase])
     return ContactSchedule(initial_mode, tuple(phases))
 
 
-def check_feet(schedules: dict[str, ContactSchedule], feet: Sequence[str]) -> None:
-    """Refuse two feet sliding at the same time (the robot would stand on nothing fixed).
-
-    Args:
-        schedules: Contact name -> its schedule.
-        feet: The names of the sole contacts.
-
-    Raises:
-        InputError: naming the second foot's phase.
-    """
-    moves: list[tuple[float, float, str, int]] = []
-    for name in feet:
-        s = schedules.get(name)
-        if s is None:
-            continue
-        for i, p in enumerate(s.phases):
-            if p.mode == "sliding":
-                moves.append((p.start, p.start + p.duration, name, i))
-    moves.sort()
-    for (_a0, a1, a_name, _), (b0, _b1, b_name, j) in itertools.pairwise(moves):
-        if b0 < a1 and a_name != b_name:
-            raise InputError(
-                f"slides from {b0:g} s while {a_name} still slides (until {a1:.3g} s): "
-                "one foot at a time may slide, the other stays fixed",
-                field=f"contact.{b_name}.phase.{j}",
-            )
-
-
 def check_hand(
     name: str, schedule: ContactSchedule, hold: tuple[float, float], min_speed: float
 ) -> None:
@@ -265,6 +244,12 @@ def check_hand(
                 f"is {p.start:g} s, outside the hand's force hold ({t0:g} to {t1:g} s: "
                 "approach + ramp_up, then hold): a hand changes mode while it presses",
                 field=f"contact.{name}.phase.{i}.start",
+            )
+        if p.normal_force is not None:
+            raise InputError(
+                "is set: a hand's normal force is its force profile's ([force] or its "
+                "[contact.force]); normal_force is for a sole's phases",
+                field=f"contact.{name}.phase.{i}.normal_force",
             )
         if p.mode == "sliding" and p.speed <= min_speed:
             raise InputError(

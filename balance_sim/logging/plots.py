@@ -277,6 +277,7 @@ def plot_top(
     support_areas: Mapping[str, ArrayLike] | None = None,
     com: ArrayLike | None = None,
     cops: Mapping[str, ArrayLike] | None = None,
+    traces: Mapping[str, ArrayLike] | None = None,
     scenario: str | None = None,
     controller: str | None = None,
 ) -> Figure:
@@ -289,6 +290,8 @@ def plot_top(
             "CSA at rest", "CSA at 60 N").
         com: CoM path (n, 2) or (n, 3), m (ground truth or observer).
         cops: Name -> CoP path (n, 2), m ("left sole", "right sole", "net").
+        traces: Name -> another path (n, 2), m (a sliding sole's, planned and
+            measured), drawn as a thick line.
         scenario: Scenario name, for the title.
         controller: Controller name, for the title.
     """
@@ -317,6 +320,16 @@ def plot_top(
     for k, (name, points) in enumerate((cops or {}).items()):
         p = _xy(f"cops[{name}]", points)
         ax.plot(p[:, 0], p[:, 1], color=cop_colors[k % 4], lw=0.9, alpha=0.85, label=f"CoP {name}")
+    for k, (name, points) in enumerate((traces or {}).items()):
+        p = _xy(f"traces[{name}]", points)
+        ax.plot(
+            p[:, 0],
+            p[:, 1],
+            color=(COLORS["path"], COLORS["trace"])[k % 2],
+            lw=2.0,
+            ls=("--", "-")[k % 2],
+            label=name,
+        )
     ax.set_aspect("equal", adjustable="datalim")
     ax.autoscale_view()
     ax.set_xlabel("x [m] (towards the wall)")

@@ -26,6 +26,7 @@ from balance_sim.metrics.push import (
     SUSTAIN_S,
     baseline_limit,
     cop_inside,
+    hold_mask,
     predicted_com_shift,
     push_figures,
 )
@@ -35,6 +36,7 @@ from balance_sim.metrics.sliding_direction import (
     direction_errors_deg,
     wrong_way_fraction,
 )
+from balance_sim.metrics.sole_slide import other_soles_slip, sole_figures
 from balance_sim.metrics.switching import hand_switch_figures
 from balance_sim.metrics.wipe import friction_estimate_error, wipe_figures
 from balance_sim.robot.description import PALMS, SOLES
@@ -239,6 +241,7 @@ def run_metrics(
     if "ctl/csa_margin_m" in s:  # the centroidal QP's CoM in the exact region
         out.update(dataclasses.asdict(margin_figures(s.t, s["ctl/csa_margin_m"])))
     out.update(_hands_metrics(sc, s, feet, soles, mass, gravity, fig.com_shift_at_target_m))
+    out.update(_soles_metrics(sc, s))
     for i, hand in enumerate(sc.hands):  # a scheduled hand's switches: top level for the first
         if hand.contact.phase and f"hand/{hand.name}/force_target" in s:
             prefix = "" if i == 0 else f"{hand.name}/"
@@ -354,6 +357,25 @@ def library_versions() -> dict[str, str]:
             out[key] = metadata.version(dist)
         except metadata.PackageNotFoundError:
             out[key] = "not installed"
+    return out
+
+
+def _soles_metrics(sc: Scenario, s: RunSeries) -> dict[str, Any]:
+    """Return a scheduled sole's figures (:mod:`~balance_sim.metrics.sole_slide`).
+
+    ``max_foot_slip_m`` is then the other sole's slip (the scheduled one moves on purpose).
+    """
+    prefixes = {SOLES[0]: "rf", SOLES[1]: "lf"}  # the recording's sole columns
+    soles = {c.name: prefixes[c.site] for c in sc.contact if c.site in prefixes}
+    moved = {c.name for c in sc.contact if c.name in soles and c.phase}
+    if not moved or f"ctl/{next(iter(moved))}/mode" not in s:
+        return {}
+    hold = hold_mask(s["hand_force_target"], sc.force.target)
+    out: dict[str, Any] = {"sliding_sole": next(iter(moved))}
+    for name in sorted(moved):
+        out.update(sole_figures(s.t, s.__getitem__, name, soles[name], hold))
+    positions = {name: np.asarray(s[f"{prefix}_pos"]) for name, prefix in soles.items()}
+    out["max_foot_slip_m"] = other_soles_slip(positions, moved)
     return out
 
 

@@ -36,7 +36,8 @@ Anchors: at reset every loaded sole is anchored and the world frame is fixed
 so that the loaded soles' mean centre is at ``origin`` (the scene's world
 origin is the soles' midpoint at half-sitting, on the floor). Afterwards a
 sole that becomes loaded (lands) is anchored where the estimate puts it, a
-sole that unloads loses its anchor.
+sole that unloads, or that the controller slides (:meth:`set_sliding`),
+loses its anchor.
 
 The arithmetic is :func:`balance_sim.robot.observer_kernel.kinematic_inertial`.
 """
@@ -84,6 +85,8 @@ class KinematicInertialObserver:
         # each sole's world pose where it is anchored (4x4), and whether it is
         self._anchors = np.tile(np.eye(4), (len(SOLES), 1, 1))
         self._anchored = np.zeros(len(SOLES), dtype=bool)
+        # soles the controller slides on purpose: never an anchor while they slide
+        self._sliding = np.zeros(len(SOLES), dtype=bool)
         self._values: NDArray[np.float64] | None = None  # the last estimate's
         self._t = 0.0
         self._sole_motions = np.zeros((0, 6))
@@ -109,6 +112,14 @@ class KinematicInertialObserver:
             for s, m in zip(SOLES, self._sole_motions, strict=False)
         }
 
+    def set_sliding(self, sites: Sequence[str]) -> None:
+        """Say which soles slide on purpose from now on (a foot shuffling).
+
+        A sliding sole is no anchor, however loaded; once it stops sliding
+        it is anchored where the estimate puts it, as a sole that lands.
+        """
+        self._sliding = np.array([s in sites for s in SOLES], dtype=bool)
+
     def reset(self, measurements: Measurements) -> RobotState:
         """Anchor the loaded soles, fix the world frame and return the initial state.
 
@@ -126,6 +137,7 @@ class KinematicInertialObserver:
                 + ")",
                 field="robot.observer",
             )
+        self._sliding[:] = False
         return self._estimate(measurements, reset=True)
 
     def update(self, measurements: Measurements) -> RobotState:
@@ -153,7 +165,7 @@ class KinematicInertialObserver:
             self._imu_in_base,
             soles.normal_forces,
             soles.cops,
-            soles.loaded(threshold),
+            soles.loaded(threshold) & ~self._sliding,
             threshold,
             self._anchors,
             self._anchored,

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from balance_sim.control.schedule import ContactPhase, check_feet, check_schedule
+from balance_sim.control.schedule import ContactPhase, check_schedule
 from balance_sim.exceptions import InputError
 
 
@@ -87,27 +87,29 @@ def test_a_bad_phase_is_refused_with_the_reason(fields, message):
     assert message in str(e.value)
 
 
-def test_both_feet_sliding_at_once_is_refused():
-    right = check_schedule(
-        "right_foot",
-        "fixed",
-        [ContactPhase(start=5.0, mode="sliding", displacement=(0.06, 0.0, 0.0), speed=0.02)],
-    )
-    left = check_schedule(
-        "left_foot",
-        "fixed",
-        [ContactPhase(start=7.0, mode="sliding", displacement=(0.06, 0.0, 0.0), speed=0.02)],
-    )
+def test_both_feet_off_fixed_at_once_is_refused():
+    from balance_sim.control.sole_schedule import check_feet_apart
+
+    def sole(name, start):
+        phases = [
+            ContactPhase(start=start, mode="prescribed", normal_force=30.0),
+            ContactPhase(
+                start=start + 1.0,
+                mode="sliding",
+                displacement=(0.06, 0.0, 0.0),
+                speed=0.02,
+                normal_force=30.0,
+            ),
+            ContactPhase(start=start + 5.0, mode="fixed"),
+        ]
+        return check_schedule(name, "fixed", phases)
+
+    right = sole("right_foot", 5.0)  # off fixed from 5 s to 11 s (its reload ramp's end)
     with pytest.raises(InputError) as e:
-        check_feet({"right_foot": right, "left_foot": left}, ["right_foot", "left_foot"])
+        check_feet_apart({"right_foot": right, "left_foot": sole("left_foot", 10.5)})
     assert e.value.field == "contact.left_foot.phase.0"
-    assert "while right_foot still slides (until 8.36 s)" in str(e.value)
-    later = check_schedule(
-        "left_foot",
-        "fixed",
-        [ContactPhase(start=9.0, mode="sliding", displacement=(0.06, 0.0, 0.0), speed=0.02)],
-    )
-    check_feet({"right_foot": right, "left_foot": later}, ["right_foot", "left_foot"])
+    assert "while right_foot is unloaded or sliding (until 11 s)" in str(e.value)
+    check_feet_apart({"right_foot": right, "left_foot": sole("left_foot", 11.0)})
 
 
 def test_a_moves_friction_in_the_qp_ramps_to_zero_at_each_switch():
