@@ -209,7 +209,7 @@ def test_only_selects_cases_or_all_variants_of_a_scenario():
     picked = regress.select_cases(cases, ["push_wall", "stand"])
     assert [c.name for c in picked] == ["push_wall:centroidal-qp", "push_wall:fixed-com", "stand"]
     with pytest.raises(
-        InputError, match="no case named 'nope'; available: push_wall:centroidal-qp"
+        InputError, match="no case named 'nope'; available: co_wipe, push_wall:centroidal-qp"
     ):
         regress.select_cases(cases, ["nope"])
 

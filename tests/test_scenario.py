@@ -109,7 +109,7 @@ def test_find_scenario_lists_the_shipped_scenarios_but_not_the_baselines():
     assert "push_wall" in names and "faults/push" in names
     assert "baselines" not in names and not any(n.startswith("stances/") for n in names)
     assert find_scenario("push-wall").name == "push_wall.toml"
-    with pytest.raises(InputError, match="one of: push_wall") as info:
+    with pytest.raises(InputError, match="one of: co_wipe, push_wall, ") as info:
         find_scenario("baselines")
     assert "baselines" not in str(info.value).split("one of:")[1]
 
