@@ -155,8 +155,14 @@ def _run_loop(
         n_ticks, {"scenario": sc.name, "controller": kind}, start, sc.force.target, named
     )
     paths = _wipe_paths(sc)
-    for path in paths.values():
-        logger.log_wall_path(path.points_3d(sc.scene.wall_distance))
+    for i, (name, path) in enumerate(paths.items()):
+        logger.log_wall_path(path.points_3d(sc.scene.wall_distance), name if i else "")
+    for c in sc.contact:  # a scheduled sole's planned path, from where it stands
+        if c.phase and c.site not in {h.site for h in hands}:
+            end = max(p.start + p.duration for p in c.phase)  # its whole plan
+            ts = np.linspace(0.0, end, 400)
+            moves = np.array([c.schedule.sample(float(x)).offset for x in ts])
+            logger.log_floor_path(start.sites[c.site] + moves, c.name)
     wipe_path = next(iter(paths.values()), None)
     status = "ok"
     touches = [

@@ -407,11 +407,21 @@ class RerunLogger(RunLogger):
             ),
         )
 
-    def log_wall_path(self, points: ArrayLike) -> None:
-        """Log a planned hand path on the wall, (k, 3) m, as a static line."""
+    def log_wall_path(self, points: ArrayLike, hand: str = "") -> None:
+        """Log a planned hand path on the wall, (k, 3) m, as a static line.
+
+        The first hand's is ``world/wall_path``, another hand's ``world/wall_path/<hand>``.
+        """
+        self._static_path(f"{WORLD}/wall_path/{hand}" if hand else f"{WORLD}/wall_path", points)
+
+    def log_floor_path(self, points: ArrayLike, sole: str) -> None:
+        """Log a scheduled sole's planned path, (k, 3) m, as ``world/floor_path/<sole>``."""
+        self._static_path(f"{WORLD}/floor_path/{sole}", points)
+
+    def _static_path(self, entity: str, points: ArrayLike) -> None:
         p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
         self._log_now(
-            f"{WORLD}/wall_path",
+            entity,
             rr.LineStrips3D(
                 [p], colors=[COLORS["path"]], radii=[0.003], labels=["path"], show_labels=False
             ),

@@ -67,8 +67,11 @@ class RunLogger:
     def log_support_area(self, vertices: ArrayLike, name: str = "csa") -> None:
         """Log a floor polygon (vertices (k, 2) x, y in m) when it differs from the last one."""
 
-    def log_wall_path(self, points: ArrayLike) -> None:
-        """Log a planned hand path on the wall, (k, 3) m, once."""
+    def log_wall_path(self, points: ArrayLike, hand: str = "") -> None:
+        """Log a planned hand path on the wall, (k, 3) m, once (``hand``: empty for the first)."""
+
+    def log_floor_path(self, points: ArrayLike, sole: str) -> None:
+        """Log a scheduled sole's planned path on the floor, (k, 3) m, once."""
 
     def log_hand(self, position: ArrayLike, hand: str = "") -> None:
         """Add a hand's position, m, to its trace (``hand``: empty for the first hand)."""

@@ -78,3 +78,20 @@ def test_the_blueprint_camera_stands_on_the_robots_side_of_the_wall(push_wall_rr
     assert eye[0] < sc.scene.wall_distance  # in front of the wall, where the robot is
     assert {"Hand normal force [N]", "CoM x [m]", "Feet vertical forces [N]"} <= set(titles)
     assert "QP solve time [us]" in titles
+
+
+@pytest.mark.slow
+def test_a_shuffle_recording_has_the_soles_planned_path_and_each_scheduled_mode(tmp_path):
+    out = tmp_path / "run"
+    loaded = load_scenario(find_scenario("shuffle"), {"duration": 1.0})
+    run_scenario(loaded, out_dir=out, progress=False)
+    chunks = _by_entity(out / "run.rrd")
+    (strips,) = _values(chunks["/world/floor_path/left_foot"], "LineStrips3D:strips")
+    (line,) = np.asarray(strips)  # one strip of points (k, 3)
+    # from where the left sole stands, 6 cm outwards (+y) along the floor
+    np.testing.assert_allclose(line[-1] - line[0], [0.0, 0.06, 0.0], atol=1e-6)  # float32
+    assert abs(line[0][1] - 0.08) < 0.03 and abs(line[0][2]) < 0.01
+    for contact in ("left_foot",):  # the scheduled sole's mode: fixed during the first second
+        modes = _values(chunks[f"/plots/mode/{contact}"], "Scalars:scalars")
+        assert len(modes) == round(1.0 / loaded.scenario.control_period)
+        assert {float(np.ravel(m)[0]) for m in modes} == {0.0}
