@@ -286,11 +286,14 @@ class Hand:
             min_speed = self.wipe.min_speed
             if self.wipe.sliding_direction == "measured" and sample.sliding:
                 assert measured is not None
-                # the plan says whether it slides; the palm's motion, once it
-                # moves, which way (a palm that lags its path has not yet)
-                if float(np.linalg.norm(measured)) > min_speed:
-                    velocity = measured.copy()
-                min_speed = 0.0
+                velocity = measured.copy()
+                if self.schedule is not None:
+                    # a scheduled move: its plan says when it slides (its friction
+                    # ramps from 0 with the plan's speed), the palm's motion which
+                    # way once it moves (the palm sticks a moment at the start)
+                    if float(np.linalg.norm(measured)) <= min_speed:
+                        velocity = np.array([0.0, sample.velocity[0], sample.velocity[1]])
+                    min_speed = 0.0
             if sample.sliding:
                 friction *= self._blend
             slide = Slide(velocity, friction, min_speed)
