@@ -10,8 +10,9 @@ task's ``cost * J`` and ``e`` its ``cost * (-gain * error)`` (mink's
 ``Task.compute_qp_residual``; no task has Levenberg-Marquardt damping).
 The posture task's Jacobian is the identity on the joints' dofs (zero on
 the free base's), so its rows add ``diag(cost^2)`` to H and ``cost^2 gain
-error`` to c: :class:`IkBuilder` adds them so, and stacks the frame tasks'
-and the CoM task's rows. mink's ``ConfigurationLimit``, ``G dq <= h`` with
+error`` to c, with mink's error ``q - q*`` (``mj_differentiatePos``) zero on
+the dofs the Jacobian drops: :class:`IkBuilder` adds them so, and stacks the
+frame tasks' and the CoM task's rows. mink's ``ConfigurationLimit``, ``G dq <= h`` with
 ``G = [P; -P]`` selecting the limited joints, is the same constraint as the
 box ``gain (q_min - q) <= dq <= gain (q_max - q)`` on those dofs (the free
 base unbounded), which daqp takes as simple bounds. :func:`solve_ik` solves
@@ -29,9 +30,11 @@ import mink
 import mujoco
 import numpy as np
 import qpsolvers
+from mink.exceptions import TargetNotSet
 from numpy.typing import NDArray
 
 from balance_sim.control.tasks.local_frame import LocalFrameTask
+from balance_sim.jit import kernel
 
 Vec = NDArray[np.float64]
 
@@ -111,9 +114,12 @@ class IkBuilder:
         self._cost = cost[:, None]
         self._k = cost * gain
         # the posture's rows: its cost on the dofs its (diagonal) Jacobian keeps
-        post = posture.cost * np.diag(posture.compute_jacobian(mink.Configuration(model)))
+        kept = np.diag(posture.compute_jacobian(mink.Configuration(model)))
+        post = posture.cost * kept
         self._post_k = post * post * posture.gain
         self._diag = post * post + damping
+        self._post_dropped = np.flatnonzero(kept == 0.0)  # the dofs its error ignores
+        self._post_error = np.empty(model.nv)
         self._dofs = np.asarray(limit.indices, dtype=np.int64)
         self._qadr = np.asarray(model.jnt_qposadr[model.dof_jntid[self._dofs]], dtype=np.int64)
         self._q_min = np.asarray(limit.lower)[self._qadr].copy()
@@ -133,13 +139,29 @@ class IkBuilder:
         H = w.T @ w
         H.ravel()[:: model.nv + 1] += self._diag
         c = e @ w
-        c += self._post_k * self.posture.compute_error(configuration)
+        c += self._posture_term(model, data)
         lower, upper = joint_box(
             data.qpos, self._qadr, self._q_min, self._q_max, self._limit_gain, self._dofs, model.nv
         )
         return IkProblem(H, c, lower, upper)
 
+    def _posture_term(self, model: mujoco.MjModel, data: mujoco.MjData) -> Vec:
+        """Return ``cost^2 gain (q - q*)`` (the posture's part of c), in a buffer of the builder.
 
+        Raises:
+            TargetNotSet: the posture task has no target.
+        """
+        target = self.posture.target_q
+        if target is None:
+            raise TargetNotSet(type(self.posture).__name__)
+        error = self._post_error
+        mujoco.mj_differentiatePos(model, error, 1.0, target, data.qpos)
+        error[self._post_dropped] = 0.0
+        error *= self._post_k
+        return error
+
+
+@kernel
 def joint_box(
     qpos: Vec,
     qadr: NDArray[np.int64],
@@ -160,11 +182,12 @@ def joint_box(
         dofs: The limited dofs.
         nv: Number of dofs (the others are unbounded).
     """
-    q = qpos[qadr]
     lower = np.full(nv, -np.inf)
     upper = np.full(nv, np.inf)
-    lower[dofs] = gain * (q_min - q)
-    upper[dofs] = gain * (q_max - q)
+    for k in range(len(dofs)):
+        q = qpos[qadr[k]]
+        lower[dofs[k]] = gain * (q_min[k] - q)
+        upper[dofs[k]] = gain * (q_max[k] - q)
     return lower, upper
 
 
