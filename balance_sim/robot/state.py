@@ -82,10 +82,11 @@ class RobotState:
 
         :meth:`is_valid` without the orthonormality checks.
         """
-        arrays = list(self._arrays())
+        arrays = [a.ravel() for a in self._arrays()]
         for p in self.frames.values():
-            arrays += (p.position, p.rotation)
-        return bool(np.isfinite(np.concatenate(arrays, axis=None)).all())
+            arrays.append(p.position.ravel())
+            arrays.append(p.rotation.ravel())
+        return bool(np.isfinite(np.concatenate(arrays)).all())
 
     def is_valid(self) -> bool:
         """Return whether every value is finite and every rotation is a rotation."""
