@@ -313,25 +313,32 @@ class SensorMonitor:
         """The gyro against the stance soles' rate (both soles in stance)."""
         if self.gyro_fault is not None or sole_rates is None:
             return
-        gap = math.nan
-        if len(sole_rates) == 2 and all(s in state.stance for s in sole_rates):
+        stance = state.stance
+        if len(sole_rates) == 2 and all(s in stance for s in sole_rates):
             gx, gy, gz = np.asarray(measurements.imu.gyro, dtype=float).tolist()
             r = self._imu_b9  # base-from-IMU, row-major
-            gyro_b = (
-                r[0] * gx + r[1] * gy + r[2] * gz,
-                r[3] * gx + r[4] * gy + r[5] * gz,
-                r[6] * gx + r[7] * gy + r[8] * gz,
+            sx = sy = sz = 0.0  # the soles' mean rate
+            for wx, wy, wz in sole_rates.values():
+                sx += wx
+                sy += wy
+                sz += wz
+            n = len(sole_rates)
+            axes = (
+                r[0] * gx + r[1] * gy + r[2] * gz + sx / n,
+                r[3] * gx + r[4] * gy + r[5] * gz + sy / n,
+                r[6] * gx + r[7] * gy + r[8] * gz + sz / n,
             )
-            rates = list(sole_rates.values())
-            axes = [gyro_b[i] + sum(r[i] for r in rates) / len(rates) for i in range(3)]
         else:
-            axes = [math.nan] * 3
-        checks = zip(self.gyro_checks, axes, strict=True)
-        fired = [c.update(a, 0.0, math.isfinite(a)) for c, a in checks]
-        # the telemetry: the largest averaged gap about an axis, what the check compares
-        averaged = [abs(c.gap) for c in self.gyro_checks if math.isfinite(c.gap)]
-        self._gyro_gap = max(averaged) if averaged else gap
-        if any(fired):
+            axes = (math.nan, math.nan, math.nan)
+        isfinite = math.isfinite
+        fired = False
+        largest = math.nan  # the telemetry: the largest averaged gap about an axis
+        for check, axis in zip(self.gyro_checks, axes, strict=True):
+            fired = check.update(axis, 0.0, isfinite(axis)) or fired
+            if isfinite(check.gap) and not abs(check.gap) <= largest:
+                largest = abs(check.gap)
+        self._gyro_gap = largest
+        if fired:
             check = max(self.gyro_checks, key=lambda c: abs(c.gap) if math.isfinite(c.gap) else 0.0)
             self.gyro_fault = (
                 f"IMU gyro inconsistent with the stance soles: it differs from their "
