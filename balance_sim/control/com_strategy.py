@@ -258,14 +258,13 @@ class CentroidalQPStrategy:
             telemetry.events.append("centroidal QP solved")
         self._last_ok = True
         sole_forces = dict(self._plan.sole_forces)
-        by_name = {spec.name: site for site, spec in contacts.feet_specs.items()}
-        for name, w in result.wrenches.items():
-            if name in by_name:
-                sole_forces[by_name[name]] = float(w.force[2])
+        wrenches = result.wrenches
+        for site, spec in contacts.feet_specs.items():
+            w = wrenches.get(spec.name)
+            if w is not None:
+                sole_forces[site] = float(w.force[2])
         status = ControllerStatus.INFEASIBLE if self._limited else ControllerStatus.OK
-        self._plan = ComPlan(
-            np.array([com_x, com_y]), sole_forces, dict(result.wrenches), area.vertices
-        )
+        self._plan = ComPlan(np.array([com_x, com_y]), sole_forces, dict(wrenches), area.vertices)
         plan = self._plan
         return ComPlan(plan.com, plan.sole_forces, plan.wrenches, plan.support, applied, status)
 
