@@ -28,6 +28,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from balance_sim.jit import kernel
 from balance_sim.robot import mjcf
 from balance_sim.robot.description import CONTACT_SITES, RobotDescription
 
@@ -101,14 +102,11 @@ class ForceSensors:
         """
         r_s = data.site_xmat.take(self.sensor_site, axis=0).reshape(-1, 3, 3)
         parent = np.matmul(r_s, sensordata.take(self.force_torque)[..., None])[..., 0]
-        c = data.site_xpos.take(self.contact_site, axis=0)
-        lever_sensor = data.site_xpos.take(self.sensor_site, axis=0) - c
-        lever_com = data.subtree_com.take(self.link, axis=0) - c
-        wrench = -parent
-        wrench[1] -= _cross(lever_sensor, parent[0])
-        if compensate:
-            wrench[0] -= self.link_weight
-            wrench[1] -= _cross(lever_com, self.link_weight)
+        wrench = np.empty_like(parent)
+        environment_wrenches(
+            parent, data.site_xpos, data.subtree_com, self.sensor_site, self.contact_site,
+            self.link, self.link_weight, compensate, wrench,
+        )  # fmt: skip
         return wrench
 
     def in_contact_frames(
@@ -119,12 +117,40 @@ class ForceSensors:
         return np.matmul(r_c.transpose(0, 2, 1), world[..., None])[..., 0]
 
 
-#: (a x b)_i = a_(i+1) b_(i+2) - a_(i+2) b_(i+1), indices mod 3: the columns i + 1 and i + 2.
-_NEXT, _AFTER_NEXT = np.array([1, 2, 0]), np.array([2, 0, 1])
+@kernel
+def environment_wrenches(
+    parent: NDArray[np.float64],
+    site_xpos: NDArray[np.float64],
+    subtree_com: NDArray[np.float64],
+    sensor_site: NDArray[np.intp],
+    contact_site: NDArray[np.intp],
+    link: NDArray[np.intp],
+    link_weight: NDArray[np.float64],
+    compensate: bool,
+    out: NDArray[np.float64],
+) -> None:
+    """Write the environment's wrenches at the contact sites, world axes, into ``out`` (2, n, 3).
 
-
-def _cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Return the row-wise cross products a x b of two (n, 3) arrays (``np.cross``'s formula)."""
-    return a.take(_NEXT, axis=1) * b.take(_AFTER_NEXT, axis=1) - a.take(
-        _AFTER_NEXT, axis=1
-    ) * b.take(_NEXT, axis=1)
+    ``parent`` (2, n, 3) holds each sensor's ``R_s f_s`` and ``R_s t_s``;
+    ``f = -R_s f_s - m_l g`` and ``t = -R_s t_s - (s - c) x (R_s f_s) - (l -
+    c) x (m_l g)`` (the module docstring), the weight's terms only with
+    ``compensate``; ``(a x b)_i = a_(i+1) b_(i+2) - a_(i+2) b_(i+1)``.
+    """
+    for i in range(parent.shape[1]):
+        s, c, body = sensor_site[i], contact_site[i], link[i]
+        for a in range(3):
+            out[0, i, a] = -parent[0, i, a]
+        for a in range(3):
+            j, k = (a + 1) % 3, (a + 2) % 3
+            lever_j = site_xpos[s, j] - site_xpos[c, j]
+            lever_k = site_xpos[s, k] - site_xpos[c, k]
+            cross = lever_j * parent[0, i, k] - lever_k * parent[0, i, j]
+            out[1, i, a] = -parent[1, i, a] - cross
+        if compensate:
+            for a in range(3):
+                out[0, i, a] -= link_weight[i, a]
+            for a in range(3):
+                j, k = (a + 1) % 3, (a + 2) % 3
+                lever_j = subtree_com[body, j] - site_xpos[c, j]
+                lever_k = subtree_com[body, k] - site_xpos[c, k]
+                out[1, i, a] -= lever_j * link_weight[i, k] - lever_k * link_weight[i, j]
