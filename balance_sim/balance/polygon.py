@@ -161,11 +161,19 @@ def distance_to_segment(p: ArrayLike, a: ArrayLike, b: ArrayLike) -> float:
 
 
 def distance_to_boundary(vertices: ArrayLike, xy: ArrayLike) -> float:
-    """Return the distance from a point to the polygon's boundary, m."""
+    """Return the distance from a point to the polygon's boundary, m.
+
+    The least distance to its edges [v_i, v_i+1], each as :func:`distance_to_segment`.
+    """
     v = np.asarray(vertices, dtype=float).reshape(-1, 2)
+    p = np.asarray(xy, dtype=float)
     if len(v) == 1:
-        return float(np.linalg.norm(np.asarray(xy, dtype=float) - v[0]))
-    return min(distance_to_segment(xy, v[i], v[(i + 1) % len(v)]) for i in range(len(v)))
+        return float(np.linalg.norm(p - v[0]))
+    a, ab = v, np.roll(v, -1, axis=0) - v
+    denom = np.einsum("ij,ij->i", ab, ab)
+    along = np.einsum("ij,ij->i", p - a, ab)
+    t = np.clip(np.divide(along, denom, out=np.zeros_like(along), where=denom > 0.0), 0.0, 1.0)
+    return float(np.min(np.hypot(*(p - (a + t[:, None] * ab)).T)))
 
 
 def signed_margin(vertices: ArrayLike, xy: ArrayLike) -> float:

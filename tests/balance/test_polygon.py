@@ -67,3 +67,20 @@ def test_centroid_of_degenerate_polygons_is_the_vertex_mean():
     np.testing.assert_allclose(polygon.centroid([[0, 0], [1, 1], [2, 2 + 1e-17]]), [1, 1])
     with pytest.raises(ValueError, match="the empty polygon has no centroid"):
         polygon.centroid(np.zeros((0, 2)))
+
+
+def test_distance_to_boundary_is_the_least_distance_to_an_edge():
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        n = int(rng.integers(1, 40))
+        v, p = rng.normal(size=(n, 2)), 2.0 * rng.normal(size=2)
+        edges = [(v[i], v[(i + 1) % n]) for i in range(n)]
+        expected = min(polygon.distance_to_segment(p, a, b) for a, b in edges)
+        assert polygon.distance_to_boundary(v, p) == pytest.approx(expected, abs=1e-12)
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    assert polygon.distance_to_boundary(square, [0.5, 0.2]) == pytest.approx(0.2, abs=1e-15)
+    assert polygon.distance_to_boundary(square, [2.0, 2.0]) == pytest.approx(np.sqrt(2.0))
+    # a repeated vertex (a zero-length edge) counts as a point
+    assert polygon.distance_to_boundary(np.vstack([square, square[-1:]]), [0.5, 0.2]) == (
+        pytest.approx(0.2, abs=1e-15)
+    )
