@@ -98,9 +98,12 @@ class PushWallController:
         self.gravity = float(np.linalg.norm(model.opt.gravity))
         self.robot = RobotModel.of(robot)
         self.observer = make_observer(spec.observer, self.robot, ground_truth=ground_truth)
-        self.sensing = SensorProcessing.of(spec.sensors, self.robot, model, robot)
-        self.strategy = strategy
         feet = {s: spec.contact_on(s) for s in SOLES}
+        sole_sizes = {s: (c.half_length, c.half_width) for s, c in feet.items()}
+        self.sensing = SensorProcessing.of(
+            spec.sensors, self.robot, model, robot, sole_sizes, spec.floor_slope_deg
+        )
+        self.strategy = strategy
         self.contacts = ContactSet(feet, {h.site: h.contact for h in spec.hands})
         self.hands = [Hand(spec, h, self.contacts) for h in spec.hands]
         self.hand = self.hands[0]  # the first hand: the telemetry's hand_force_*

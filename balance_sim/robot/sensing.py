@@ -12,11 +12,23 @@ estimator would:
    the accelerometer, the IMU's own acceleration (from the stance soles'
    kinematics, :mod:`balance_sim.robot.stance_acceleration`) taken out of
    the latter; or the reading's own (``imu.orientation = "simulator"``).
-   While both soles are loaded the base turns at minus their rate (from the
-   encoders), so the gyro's bias is learnt against it (a first-order filter
-   of ``g - B^T w_kin``, time constant ``imu.bias_time``) and taken out of
-   the gyro before the filter, and the soles' normal corrects the tilt
-   (``imu.tilt_reference = "stance"``). A reading bit-identical to the
+   A sole stands *flat* while it is loaded and its centre of pressure
+   (``(-t_y, t_x) / f_z``, its reading with the link's weight removed with
+   the previous estimate) is at least :data:`FLAT_COP_MARGIN_M` inside its
+   rectangle. While a sole is flat the base turns at minus its rate (from
+   the encoders), so the gyro's bias is learnt against it (a first-order
+   filter of ``g - B^T w_kin``, time constant ``imu.bias_time``) and taken
+   out of the gyro before the filter, and its normal corrects the tilt
+   (``imu.tilt_reference = "stance"``: the flat soles' mean normal is the
+   up direction). A sole on an edge has its CoP on that edge and turns
+   with the body: its normal and its rate say nothing about the world, its
+   CoP is the point that does not move, and the gyro gives the base's rate;
+   with no sole flat the accelerometer and the gyro alone carry the
+   estimate. (The fixed-CoM baseline pivots on its heels from 38 N: with
+   its loaded soles taken as level there, the estimate followed the tilting
+   soles, its error grew with the foot tilt to 26 deg and the robot fell;
+   ``tests/robot/test_sensing.py`` pivots a body 3 deg on its heels.)
+   A reading bit-identical to the
    sensor's previous one gets its previous output (step 2 would turn a
    frozen sensor into a live-looking one as the estimate moves);
 2. each contact frame's orientation ``R_c = R B^T R_bc(q)`` (``R`` the IMU's
@@ -32,6 +44,8 @@ true orientation and the measurements pass unchanged.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 
 import mujoco
@@ -45,12 +59,35 @@ from balance_sim.robot.attitude import GRAVITY, AttitudeFilter, cross
 from balance_sim.robot.description import CONTACT_SITES, SOLES, RobotDescription
 from balance_sim.robot.measurements import ImuReading, Measurements
 from balance_sim.robot.observer_kernel import quat_to_rot9, rot9_to_quat
-from balance_sim.robot.pinocchio_model import RobotModel, imu_in_base
+from balance_sim.robot.pinocchio_model import BaseFrameKinematics, RobotModel, imu_in_base
 from balance_sim.robot.sensor_config import SensorsConfig
 from balance_sim.robot.soles import DEFAULT_CONTACT_THRESHOLD_N
 from balance_sim.robot.stance_acceleration import StanceAcceleration
 
 Array = NDArray[np.float64]
+
+#: How far inside its rectangle a sole's centre of pressure must be for the
+#: sole to count as flat on the floor, m: the metrics' flat-footed margin
+#: (:data:`balance_sim.metrics.push.COP_MARGIN_M`, a few times the CoP's
+#: ripple in a flat-footed hold), about ten times the CoP's noise from the
+#: foot sensors' default torque noise (0.05 N m / 190 N = 0.3 mm).
+FLAT_COP_MARGIN_M = 0.003
+
+#: Two soles' edges are one line when the points of either edge, within a
+#: sole's length along it, are this close to the other's line, m: well under
+#: a sole's 0.24 m length and above the stance's placement errors (the feet
+#: side by side from the standing keyframe and the stance IK).
+EDGE_LINE_M = 0.01
+
+
+def _same_line(a: tuple[Array, Array], b: tuple[Array, Array]) -> bool:
+    """Return whether two lines (a point, a unit direction) agree within EDGE_LINE_M."""
+    (pa, da), (pb, db) = a, b
+    for q in (pb, pb + 0.24 * db):
+        gap = q - pa
+        if np.linalg.norm(gap - (gap @ da) * da) > EDGE_LINE_M:
+            return False
+    return True
 
 
 @dataclass(frozen=True)
@@ -123,13 +160,30 @@ class SensorProcessing:
         config: The sensors' settings.
         model: The controller's robot model (kinematics from the encoders).
         loads: The links between sensors and contacts.
+        soles: Each sole's rectangle about its site, (half length, half
+            width), m, by sole site: where a flat sole's CoP may be.
+        floor_slope_deg: The floor's slope about the world's y axis, deg
+            (rising towards +x, :mod:`balance_sim.control.stance`): a sole
+            flat on it, facing +x, has the world's up at ``(sin a, 0, cos a)``
+            in its axes.
 
     Attributes:
         attitude: The attitude filter (used when the orientation is estimated).
     """
 
-    def __init__(self, config: SensorsConfig, model: RobotModel, loads: LinkLoads):
+    def __init__(
+        self,
+        config: SensorsConfig,
+        model: RobotModel,
+        loads: LinkLoads,
+        soles: Mapping[str, tuple[float, float]],
+        floor_slope_deg: float = 0.0,
+    ):
         self.config = config
+        slope = math.radians(floor_slope_deg)
+        #: The world's up direction in a flat sole's axes.
+        self.up_in_sole = np.array([math.sin(slope), 0.0, math.cos(slope)])
+        self.soles = {s: (float(a), float(b)) for s, a, b in ((s, *soles[s]) for s in SOLES)}
         self.model = model
         self.loads = loads
         self._imu_in_base = imu_in_base(model)
@@ -147,16 +201,94 @@ class SensorProcessing:
         model: RobotModel,
         mj_model: mujoco.MjModel,
         robot: RobotDescription,
+        soles: Mapping[str, tuple[float, float]],
+        floor_slope_deg: float = 0.0,
     ) -> SensorProcessing:
         """Build it for a robot (``mj_model``: the robot's MuJoCo model, for the links)."""
-        return cls(config, model, LinkLoads.of(mj_model, robot))
+        return cls(config, model, LinkLoads.of(mj_model, robot), soles, floor_slope_deg)
+
+    def sole_contacts(
+        self, kin: BaseFrameKinematics, raw: Array, soles: list[str]
+    ) -> tuple[Array, NDArray[np.bool_]]:
+        """Return the soles' CoPs and which stand flat (the module doc's test).
+
+        Args:
+            kin: This tick's kinematics (the soles' placements the first rows).
+            raw: The soles' raw readings, (len(soles), 2, 3): forces, torques.
+            soles: Their names.
+
+        Returns:
+            Each sole's CoP in its frame, m, (n, 2) (the origin when unloaded),
+            and whether it stands flat, (n,): loaded, and not on an edge the
+            body can pivot about (:meth:`pivot_edges`).
+        """
+        n = len(soles)
+        rot = self.attitude.rotation @ self._imu_in_base.T @ kin.placements[:n, :3, :3]
+        rows = [self.loads.sites.index(s) for s in soles]
+        w = self.loads.compensate(raw.reshape(n, 2, 3).transpose(1, 0, 2), rot, rows)
+        fz = w[0, :, 2]
+        loaded = fz > DEFAULT_CONTACT_THRESHOLD_N
+        safe = np.where(loaded, fz, 1.0)
+        cops = np.where(
+            loaded[:, None], np.stack([-w[1, :, 1], w[1, :, 0]], axis=1) / safe[:, None], 0.0
+        )
+        pivot = self.pivot_edges(kin.placements[:n], cops, loaded, soles)
+        return cops, np.asarray(loaded & ~pivot)
+
+    def pivot_edges(
+        self, frames: Array, cops: Array, loaded: NDArray[np.bool_], soles: list[str]
+    ) -> NDArray[np.bool_]:
+        """Return which loaded soles sit on an edge the body can pivot about, (n,).
+
+        A sole's CoP within :data:`FLAT_COP_MARGIN_M` of a side of its
+        rectangle puts it on that edge (a line of the sole plane). One loaded
+        sole can pivot about any of its edges. Two loaded soles are one rigid
+        body with the legs (position-controlled joints): it can pivot only
+        about a line that is an edge of both (e.g. both heels, the feet side
+        by side), within :data:`EDGE_LINE_M`; a CoP on an inner or outer side
+        edge, or one sole on an edge and the other not, leaves both flat.
+
+        Args:
+            frames: The soles' placements in the base, (n, 4, 4).
+            cops: Their CoPs, sole frames, m, (n, 2).
+            loaded: Which are loaded, (n,).
+            soles: Their names.
+        """
+        edges: list[list[tuple[Array, Array]]] = []
+        for i, s in enumerate(soles):
+            half = np.array(self.soles[s])
+            lines = []
+            for axis in (0, 1):
+                if loaded[i] and abs(cops[i, axis]) > half[axis] - FLAT_COP_MARGIN_M:
+                    corner = np.zeros(3)
+                    corner[axis] = math.copysign(half[axis], cops[i, axis])
+                    along = frames[i, :3, 1 - axis]  # the edge runs along the other axis
+                    lines.append((frames[i, :3, 3] + frames[i, :3, :3] @ corner, along))
+            edges.append(lines)
+        pivot = np.zeros(len(soles), dtype=bool)
+        stance = [i for i in range(len(soles)) if loaded[i]]
+        if len(stance) == 1:
+            pivot[stance[0]] = bool(edges[stance[0]])
+        elif len(stance) == 2:
+            a, b = stance
+            pivot[[a, b]] = any(
+                _same_line(line_a, line_b) for line_a in edges[a] for line_b in edges[b]
+            )
+        return pivot
+
+    def _up_in_base(self, kin: BaseFrameKinematics, soles: NDArray[np.bool_]) -> Array:
+        """Return the world's up in the base's axes (unit) from the given flat soles."""
+        frames = kin.placements[: len(soles)][soles, :3, :3]
+        up = (frames @ self.up_in_sole).sum(axis=0)
+        return np.asarray(up / np.linalg.norm(up))
 
     def reset(self, measurements: Measurements) -> Measurements:
         """Start the attitude filter with the robot standing; return the processed reading.
 
-        The soles stand flat on the level floor (as the observer's reset
-        assumes): the up direction in the base's axes is their mean normal
-        ``(R_bs_r + R_bs_l) e_z``, from the encoders.
+        The soles stand flat on the floor (as the observer's reset assumes):
+        the up direction in the base's axes is ``sum_s R_bs u_s``, normalised
+        (``R_bs`` each sole in the base from the encoders, ``u_s`` the
+        world's up in a flat sole's axes, :attr:`up_in_sole`).
         """
         return self._process(measurements, reset=True)
 
@@ -177,24 +309,25 @@ class SensorProcessing:
                 self._last = {}
                 self.gyro_bias = np.zeros(3)
                 self.stance.reset(kin, forces)
-                self.attitude.reset(kin.placements[: len(soles), :3, 2].sum(axis=0))
+                self.attitude.reset(self._up_in_base(kin, np.ones(len(soles), dtype=bool)))
             else:
                 dt = max(float(m.t) - self._t, 0.0)
-                moving = self._imu_in_base.T @ self.stance.update(kin, forces, dt)
-                up = np.asarray(imu.accelerometer) - moving
                 gyro = np.asarray(imu.gyro, dtype=float)
-                double = len(soles) == 2 and bool(np.all(forces > DEFAULT_CONTACT_THRESHOLD_N))
-                if double:  # the base turns at minus the soles' rate: the gyro's bias
-                    rate = self._imu_in_base.T @ (-kin.motions[:, 3:].mean(axis=0))
+                raw_soles = np.array([[m.wrenches[s].force, m.wrenches[s].torque] for s in soles])
+                cops, flat_soles = self.sole_contacts(kin, raw_soles, soles)
+                base_rate = self._imu_in_base @ (gyro - self.gyro_bias)
+                moving = self.stance.update(kin, forces, dt, cops, flat_soles, base_rate)
+                up = np.asarray(imu.accelerometer) - self._imu_in_base.T @ moving
+                if flat_soles.any():  # the base turns at minus a flat sole's rate: the gyro's bias
+                    rate = self._imu_in_base.T @ (-kin.motions[flat_soles, 3:].mean(axis=0))
                     gap = gyro - rate
                     if np.isfinite(gap).all():
                         self.gyro_bias += min(1.0, dt / self.config.imu.bias_time) * (
                             gap - self.gyro_bias
                         )
-                if double and self.config.imu.tilt_reference == "stance":
-                    # both soles flat on the level floor: their normal is the up direction
-                    normals = kin.placements[: len(soles), :3, 2].sum(axis=0)
-                    up = GRAVITY * (self._imu_in_base.T @ normals) / np.linalg.norm(normals)
+                    if self.config.imu.tilt_reference == "stance":
+                        # a flat sole lies on the floor: the floor's up in its axes
+                        up = GRAVITY * (self._imu_in_base.T @ self._up_in_base(kin, flat_soles))
                 self.attitude.update(gyro - self.gyro_bias, up, dt)
             rot = self.attitude.rotation
             r = rot.ravel().tolist()

@@ -5,18 +5,31 @@ The accelerometer reads the specific force ``B^T (R^T xddot - g R^T e_z)``
 the attitude filter wants, ``R`` world from base, ``xddot`` the IMU's world
 acceleration. A balancing body accelerates: a horizontal ``xddot`` of
 0.5 m/s^2 tilts ``a`` by 3 deg, and a filter that reads ``a`` as gravity
-feeds that error back into the balance. A sole that stands still on the floor
-gives ``R^T xddot`` from the encoders alone, without the orientation: with
-``d = p_imu - p_s`` (the IMU from the sole's origin, base frame) and the
-sole's motion relative to the base ``(pdot_s, w_s)`` (base axes), the base
-turns at ``w = -w_s`` and the IMU moves at
+feeds that error back into the balance. A loaded sole has a point that does
+not move, which gives ``R^T xddot`` without the orientation:
 
-    v = w x d - pdot_s                 (base axes, the world's velocity)
+- a sole flat on the floor (:mod:`balance_sim.robot.sensing` says which):
+  every point of it is still and the base turns at ``w = -w_s``, minus the
+  sole's angular velocity relative to the base (the encoders alone);
+- a sole on an edge (its centre of pressure on the edge): the CoP is the
+  point that does not move (the observer's anchor,
+  :mod:`balance_sim.robot.kinematic_inertial`) and the sole turns with the
+  body, so the base's rate ``w`` is the gyro's.
+
+With ``c`` the still point (base frame), ``d = p_imu - c`` and ``u`` the
+velocity of the sole's point at ``c`` relative to the base (base axes, from
+the encoders: ``pdot_s + w_s x (c - p_s)``), the IMU moves at
+
+    v = w x d - u                      (base axes, the world's velocity)
     R^T xddot = vdot + w x v           (vdot: the backward difference of v)
 
-averaged over the loaded soles with the weights ``f_i - threshold``
-(normal forces, N). Without a loaded sole it is zero (the accelerometer is
-read as gravity alone).
+sole by sole, each of the two rates (``-w_s`` and the gyro's) differentiated
+on its own, so that a sole going from flat to an edge does not put the
+step between the two rates (gyro noise and bias, 0.005 rad/s over the IMU's
+metre to the sole: 1 m/s^2 in one 5 ms tick) into ``vdot``; then averaged
+over the loaded soles with the weights ``f_i - threshold`` (normal forces,
+N). Without a loaded sole it is zero (the accelerometer is read as gravity
+alone).
 """
 
 from __future__ import annotations
@@ -44,37 +57,68 @@ class StanceAcceleration:
         kin = model.base_frame_kinematics(zeros, zeros, (IMU_FRAME,), ())
         self.imu_position = kin.placements[0, :3, 3].copy()  # rigid on the base
         self.threshold = float(threshold)
-        self._velocity: Array | None = None
+        self._previous: tuple[Array, Array] | None = None
 
-    def velocity(self, kin: BaseFrameKinematics, forces: Array) -> Array | None:
-        """Return the IMU's velocity ``v`` (base axes), or None without a loaded sole.
+    def _weights(self, forces: Array) -> Array | None:
+        weights = np.maximum(np.asarray(forces, dtype=float) - self.threshold, 0.0)
+        total = float(weights.sum())
+        return weights / total if total > 0.0 else None
+
+    def _velocities(self, kin: BaseFrameKinematics, cops: Array | None, rates: Array) -> Array:
+        """Return each sole's ``v`` (base axes, m/s), (n, 3), with the base turning at ``rates``."""
+        n = len(rates)
+        frames = kin.placements[:n]
+        points = frames[:, :3, 3]
+        if cops is not None:
+            local = np.zeros((n, 3))
+            local[:, :2] = cops
+            points = points + np.einsum("nij,nj->ni", frames[:, :3, :3], local)
+        w_s = kin.motions[:n, 3:]
+        u = kin.motions[:n, :3] + cross(w_s, points - frames[:, :3, 3])
+        return np.asarray(cross(rates, self.imu_position - points) - u)
+
+    def reset(self, kin: BaseFrameKinematics, forces: Array) -> None:
+        """Start from the robot standing (its velocity now: the next update differentiates)."""
+        self._previous = None
+        self.update(kin, forces, 0.0)
+
+    def update(
+        self,
+        kin: BaseFrameKinematics,
+        forces: Array,
+        dt: float,
+        cops: Array | None = None,
+        flat: NDArray[np.bool_] | None = None,
+        gyro: Array | None = None,
+    ) -> Array:
+        """Return ``R^T xddot`` (base axes, m/s^2) for this tick; zero without a stance.
 
         Args:
             kin: The kinematics with the soles as its motion frames (their
                 placements the first rows, in the same order).
             forces: The soles' normal forces, N, in ``kin.motion_names`` order.
+            dt: Time since the previous update, s.
+            cops: Each sole's CoP in its own frame, m, (n, 2) (x, y on the
+                sole plane); the soles' origins if None.
+            flat: Which soles stand flat, (n,); all if None.
+            gyro: The base's rate from the gyro (bias removed), base axes,
+                rad/s; for the soles that are not flat (those count as flat
+                without it).
         """
-        weights = np.maximum(np.asarray(forces, dtype=float) - self.threshold, 0.0)
-        total = float(weights.sum())
-        if not total > 0.0:
-            return None
-        n = len(weights)
-        d = self.imu_position - kin.placements[:n, :3, 3]
-        w = -kin.motions[:, 3:]
-        v = cross(w, d) - kin.motions[:, :3]
-        return np.asarray((weights / total) @ v)
-
-    def reset(self, kin: BaseFrameKinematics, forces: Array) -> None:
-        """Start from the robot standing (its velocity now)."""
-        self._velocity = self.velocity(kin, forces)
-
-    def update(self, kin: BaseFrameKinematics, forces: Array, dt: float) -> Array:
-        """Return ``R^T xddot`` (base axes, m/s^2) for this tick; zero without a stance."""
-        v = self.velocity(kin, forces)
-        prev, self._velocity = self._velocity, v
-        if v is None or prev is None or not dt > 0.0:
-            return np.zeros(3)
         n = len(forces)
-        weights = np.maximum(np.asarray(forces, dtype=float) - self.threshold, 0.0)
-        w = (weights / weights.sum()) @ (-kin.motions[:n, 3:])
-        return np.asarray((v - prev) / dt + cross(w, v))
+        kin_rates = -kin.motions[:n, 3:]
+        gyro_rates = kin_rates if gyro is None else np.tile(np.asarray(gyro, dtype=float), (n, 1))
+        now = (
+            self._velocities(kin, cops, kin_rates),
+            self._velocities(kin, cops, gyro_rates),
+        )
+        previous, self._previous = self._previous, now
+        weights = self._weights(forces)
+        if previous is None or previous[0].shape != now[0].shape or weights is None:
+            return np.zeros(3)
+        if not dt > 0.0:
+            return np.zeros(3)
+        by_kin = (now[0] - previous[0]) / dt + cross(kin_rates, now[0])
+        by_gyro = (now[1] - previous[1]) / dt + cross(gyro_rates, now[1])
+        use_kin = np.ones(n, dtype=bool) if flat is None else np.asarray(flat, dtype=bool)
+        return np.asarray(weights @ np.where(use_kin[:, None], by_kin, by_gyro))
