@@ -62,7 +62,7 @@ def test_bad_sensor_fields_are_named_with_what_is_allowed(tmp_path, table, field
     assert allowed in msg
 
 
-def test_the_default_is_ideal_and_a_joint_resolution_is_kept(tmp_path):
+def test_the_default_is_realistic_and_a_joint_resolution_is_kept(tmp_path):
     p = tmp_path / "s.toml"
     p.write_text(
         MINIMAL.replace(
@@ -70,8 +70,9 @@ def test_the_default_is_ideal_and_a_joint_resolution_is_kept(tmp_path):
         )
     )
     sensors = load_scenario(p).scenario.robot.sensors
-    assert sensors.kind == "ideal" and sensors.latency == 0
-    realistic = load_scenario(p, {"robot.sensors.kind": "realistic"}).scenario.robot.sensors
-    assert realistic.latency == 1 and realistic.estimated_orientation
+    assert sensors.kind == "realistic" and sensors.latency == 1
+    assert sensors.estimated_orientation
+    ideal = load_scenario(p, {"robot.sensors.kind": "ideal"}).scenario.robot.sensors
+    assert ideal.latency == 0 and not ideal.estimated_orientation
     assert sensors.encoders.step_of("R_KNEE_P") == 1e-4
     assert sensors.encoders.step_of("L_KNEE_P") == sensors.encoders.resolution

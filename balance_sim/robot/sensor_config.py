@@ -48,9 +48,10 @@ class ImuSensing(_Table):
             simulator's exact orientation (an idealisation, asked explicitly).
         tilt_reference: What corrects the gyro's integral: "accelerometer",
             its gravity direction (the IMU's kinematic acceleration taken
-            out); "stance", the two soles' normal while both are loaded (the
-            observer's assumption: the stance soles flat on the level
-            floor), the accelerometer otherwise. "stance" by default: with
+            out); "stance", the floor's up seen from the soles while one
+            stands flat (loaded, not on an edge the body pivots about:
+            :mod:`balance_sim.robot.sensing`), the accelerometer otherwise.
+            "stance" by default: with
             "accelerometer" its bias (0.0084 m/s^2 along x with seed 0) puts
             the estimate 0.05 deg off the feet's level, the IK's feet tasks
             (holding the estimated soles flat) tilt the waist by about ten
@@ -136,10 +137,9 @@ class SensorsConfig(_Table):
     """How the robot's sensors read (``[robot.sensors]``).
 
     Attributes:
-        kind: "realistic" (the tables below) or "ideal" (the simulator's exact
-            readings; the tables are then not used). Default "ideal": under
-            "realistic" the fixed-CoM baseline falls instead of stopping on
-            its heels (README, "Realistic sensing").
+        kind: "realistic" (the tables below; the default, as on the robot)
+            or "ideal" (the simulator's exact readings; the tables are then
+            not used): a scenario that needs the simulator's truth says so.
         seed: Seed of the sensors' draws; the scenario's seed when absent.
         latency_ticks: Control ticks between a measurement and the command
             computed from it reaching the servos (1: the command of tick k
@@ -150,7 +150,7 @@ class SensorsConfig(_Table):
         encoders: See :class:`EncoderSensing`.
     """
 
-    kind: Literal["realistic", "ideal"] = "ideal"
+    kind: Literal["realistic", "ideal"] = "realistic"
     seed: Annotated[int, Field(ge=0)] | None = None
     latency_ticks: Annotated[int, Field(ge=0, le=10)] = 1
     imu: ImuSensing = ImuSensing()

@@ -83,10 +83,12 @@ def test_centroidal_qp_holds_40_N_with_the_com_shift_statics_asks_for(qp_run):
     sc, res = qp_run
     m = res.metrics
     assert res.status == "ok", res.events
-    # measured: mean 40.38 N, rmse 1.07 N, ratio 0.990, lag 0.25 s; the
-    # bounds are those plus a stated margin (0.2 N, 0.4 N, 0.04, 0.05 s)
-    assert abs(m["hold_force_mean_N"] - 40.0) <= 0.6
-    assert m["hold_force_rmse_N"] <= 1.5
+    # measured with the default (realistic) sensing: mean 40.60 N, rmse
+    # 1.98 N, ratio 0.995, lag 0.25 s (ideal sensing: 40.38 N, 1.07 N,
+    # 0.990); the bounds are those plus a stated margin (0.2 N, 0.4 N, 0.04,
+    # 0.05 s)
+    assert abs(m["hold_force_mean_N"] - 40.0) <= 0.8
+    assert m["hold_force_rmse_N"] <= 2.4
     assert m["max_foot_tilt_deg"] < 0.1
     assert m["max_foot_slip_m"] < 0.001
     # ground-truth CoM shift against h F / (m g)
@@ -132,17 +134,20 @@ def test_fixed_com_fails_the_way_statics_predicts(fixed_run):
     limit = m["predicted_baseline_limit_N"]
     assert 20.0 <= limit <= 40.0  # the default geometry (m g d / h)
     # flat-footed (soles level, CoPs 3 mm inside) up to statics' limit less the
-    # margin's share, m g (d - 3 mm) / h = 0.97 limit; measured 36.85 N (0.971)
+    # margin's share, m g (d - 3 mm) / h = 0.97 limit; measured 37.53 N (0.988;
+    # ideal sensing 36.85 N, 0.971)
     assert m["max_flat_footed_force_N"] == pytest.approx(limit, rel=0.05)
     assert m["max_flat_footed_force_N"] < limit
     # the ramp (55 / 3 N/s) passes the limit without a hold: the force held
     # 0.5 s flat-footed is the flat-footed maximum less half a second of ramp
-    # (measured 27.51 N)
+    # (28.36 N), less the force's ripple, which the window's minimum takes
+    # and the maximum does not: measured 26.29 N (ideal sensing, a smoother
+    # force: 27.51 N against 27.52 N)
     ramp = (60.0 - sc.controller.hand.preload) / 3.0
     held = m["max_flat_footed_force_N"] - 0.5 * ramp
-    assert m["max_sustained_force_N"] == pytest.approx(held, abs=0.5)
+    assert held - 2.5 <= m["max_sustained_force_N"] <= held
     # beyond it the soles rest on their heel edges (CoP at -0.12 m) and hold a
-    # plateau a little above statics (measured 40.39 N, 1.064 limit)
+    # plateau a little above statics (measured 39.96 N, 1.052 limit)
     assert limit < m["max_sustained_tilt_only_N"] < 1.1 * limit
     # it never reached the target, and the run still ended with its metrics
     assert m["hold_force_mean_N"] < 0.75 * 60.0
@@ -160,9 +165,10 @@ def test_the_heel_edge_plateau_is_the_moment_balance_about_the_heel_edge(fixed_r
     true wrenches balance: m g d_G - x_p f_z + tau_palm + M_soles = h |f_x|
     (d_G: the CoM ahead of the edge; f: the wall's force on the palm, at
     x_p ahead of the edge and h up). Measured over the hold's last second:
-    the CoM 14 mm further back than at rest (d_G 0.095 m), but the wall's
-    friction pushes the palm down (f_z = -10.6 N) 0.62 m ahead of the edge,
-    6.6 N m that the CoM alone would not give; residual 1.0 N m of 38.7.
+    the CoM 15 mm further back than at rest (d_G 0.094 m), but the wall's
+    friction pushes the palm down (f_z = -12.4 N) 0.62 m ahead of the edge,
+    7.7 N m that the CoM alone would not give; residual 0.1 N m of h |f_x| =
+    44.5 N m.
     """
     _, res, truths = fixed_run
     s = res.series
@@ -189,7 +195,7 @@ def test_the_heel_edge_plateau_is_the_moment_balance_about_the_heel_edge(fixed_r
         )
     d, fx, fz, xp, zp, tau_y, soles = np.mean(np.array(terms), axis=0)
     residual = mg * d + zp * fx - xp * fz + tau_y + soles
-    assert abs(residual) < 2.0  # N m, of h |f_x| = 38.7
+    assert abs(residual) < 2.0  # N m, of h |f_x| = 44.5
     assert fz < -5.0  # the wall pushes the palm down
     assert -xp * fz > 4.0  # and that moment holds the push up
     assert d < d0 - 0.005  # while the CoM drifted back
@@ -416,8 +422,12 @@ def test_the_first_touch_neither_bounces_nor_hits_the_wall():
     # push_wall up to 0.5 s after the touch (2.72 s). With the preload stepped
     # in (hand.preload_time = 0) the body's reaction to the CoM's start carried
     # the palm 0.8 mm off the wall, the force fell to 0 and the palm came back
-    # with a 17 N impact; ramped in, the contact never opens.
-    loaded = load_scenario(PUSH_WALL, {"duration": 3.25})
+    # with a 17 N impact; ramped in, the contact never opens. Measured with
+    # the simulator's readings (robot.sensors.kind = "ideal"): under the
+    # default realistic sensing the palm still neither hits (5.1 N at most)
+    # nor backs off (0.08 mm), but the force falls to the sensor's noise
+    # (-0.39 N to 0.6 N from 2.74 s to 2.90 s) before the ramp takes it up.
+    loaded = load_scenario(PUSH_WALL, {"duration": 3.25, "robot.sensors.kind": "ideal"})
     res = run_scenario(loaded, out_dir=None, log=False, progress=False)
     s = res.series
     t, f = s.t, s["hand_force_measured"]
