@@ -234,3 +234,22 @@ def test_the_heel_pivot_is_not_flat_and_its_acceleration_is_the_rigid_bodys(pivo
     centred = pivot.reading(0.5, cop_x=0.0)
     raw = np.array([[centred.wrenches[s].force, centred.wrenches[s].torque] for s in SOLE_SIZES])
     assert processing.sole_contacts(kin, raw, list(SOLE_SIZES))[1].all()
+
+
+def test_two_soles_pivot_only_about_an_edge_of_both(pivot) -> None:
+    """Both heels: one line, the body can pivot; a side edge of each, or one heel: it cannot.
+
+    The soles stand side by side (the standing keyframe): their heel edges
+    are one line, their +y side edges two parallel lines 0.16 m apart (the
+    CoPs of faults/imu_bias while the faulty gyro rolls the body).
+    """
+    processing = SensorProcessing(EXACT, pivot.model, pivot.loads, SOLE_SIZES)
+    frames, soles, both = pivot.soles, list(SOLE_SIZES), np.array([True, True])
+    heels = np.array([[-0.12, 0.0], [-0.12, 0.01]])
+    assert processing.pivot_edges(frames, heels, both, soles).all()
+    sides = np.array([[0.0, 0.069], [0.01, 0.069]])
+    assert not processing.pivot_edges(frames, sides, both, soles).any()
+    one_heel = np.array([[-0.12, 0.0], [0.0, 0.0]])
+    assert not processing.pivot_edges(frames, one_heel, both, soles).any()
+    alone = np.array([True, False])  # one sole loaded: any of its edges
+    assert processing.pivot_edges(frames, sides, alone, soles).tolist() == [True, False]
