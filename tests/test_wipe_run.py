@@ -77,13 +77,22 @@ def test_force_and_path_meet_the_acceptance(wipe_run):
     assert m["friction_ratio_model"] < 0.5 - 0.1
 
 
-def test_the_force_loop_identified_on_the_ramp_is_what_wipe_toml_says(wipe_run):
+@pytest.fixture(scope="module")
+def wipe_run_ideal():
+    loaded = load_scenario(SCENARIO_DIR / "wipe.toml", {**SHORT, "robot.sensors.kind": "ideal"})
+    return loaded.scenario, run_scenario(loaded, out_dir=None, log=False, progress=False)
+
+
+def test_the_force_loop_identified_on_the_ramp_is_what_wipe_toml_says(wipe_run_ideal):
     """wipe.toml chooses admittance_wipe from K = 3.51 kN/m; its pad is 11 to 14 kN/m.
 
     Identified there on a 3 s ramp, here on a 2 s one (SHORT): the loop is not
-    exactly linear, and the two ramps give K within 5 % of each other.
+    exactly linear, and the two ramps give K within 5 % of each other. Both
+    with the simulator's readings (ideal sensing), as wipe.toml's
+    identification was: with the default realistic sensing this ramp gives
+    K = 7.28 kN/m.
     """
-    m = wipe_run[1].metrics
+    m = wipe_run_ideal[1].metrics
     k = m["force_loop_stiffness_N_per_m"]
     assert k == pytest.approx(3510.0, rel=0.05)
     assert 11_000.0 <= m["palm_pad_stiffness_N_per_m"] <= 14_000.0
