@@ -55,9 +55,9 @@ class ImuSensing(_Table):
             "accelerometer" its bias (0.0084 m/s^2 along x with seed 0) puts
             the estimate 0.05 deg off the feet's level, the IK's feet tasks
             (holding the estimated soles flat) tilt the waist by about ten
-            times that, and push_wall's palm leaves the wall at 4.35 s and
-            holds 55.3 N for 60 (rmse 5.1 N); with "stance" it holds 60.6 N
-            (rmse 1.2 N). ``balance-sim run push_wall --set
+            times that, and push_wall's palm leaves the wall at 4.46 s and
+            holds 54.4 N for 60 (rmse 6.1 N); with "stance" it holds 59.6 N
+            (rmse 1.7 N). ``balance-sim run push_wall --set
             robot.sensors.imu.tilt_reference=accelerometer`` reproduces it.
         gyro_noise: Standard deviation of the gyro's white noise per sample,
             rad/s. 0.005: a MEMS gyro's 0.03 deg/s/sqrt(Hz) over the 100 Hz
