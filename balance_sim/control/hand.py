@@ -290,9 +290,13 @@ class Hand:
                 if self.schedule is not None:
                     # a scheduled move: its plan says when it slides (its friction
                     # ramps from 0 with the plan's speed), the palm's motion which
-                    # way once it moves (the palm sticks a moment at the start)
-                    if float(np.linalg.norm(measured)) <= min_speed:
-                        velocity = np.array([0.0, sample.velocity[0], sample.velocity[1]])
+                    # way once it follows the plan; a move does not reverse, so
+                    # a palm still sticking, or moving slower than half the plan
+                    # or against it (sensor noise at the start), takes the plan's
+                    planned = np.array([0.0, sample.velocity[0], sample.velocity[1]])
+                    along = float(measured @ planned)
+                    if along < 0.5 * float(planned @ planned):
+                        velocity = planned
                     min_speed = 0.0
             if sample.sliding:
                 friction *= self._blend
