@@ -205,6 +205,7 @@ class PushWallController:
         set_sliding = getattr(self.observer, "set_sliding", None)
         if set_sliding is not None:
             set_sliding(sliding)
+        self.sensing.set_sliding(sliding)  # from the next tick's readings on
         for site, sole in self.soles.items():
             offset, velocity = sole.offset(t)
             cmd = self._feet_cmds[site]

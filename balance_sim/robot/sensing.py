@@ -45,7 +45,7 @@ true orientation and the measurements pass unchanged.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
 import mujoco
@@ -193,6 +193,16 @@ class SensorProcessing:
         self.gyro_bias = np.zeros(3)
         self._t = 0.0
         self._last: dict[str, tuple[Array, Array]] = {}  # each sensor's raw and processed
+        self._sliding: frozenset[str] = frozenset()
+
+    def set_sliding(self, sites: Sequence[str]) -> None:
+        """Say which soles slide on purpose (a foot shuffling): never flat, never still.
+
+        A sliding sole's CoP moves and its rate is not the floor's: it neither
+        corrects the tilt, nor teaches the gyro's bias, nor anchors the stance
+        acceleration.
+        """
+        self._sliding = frozenset(sites)
 
     @classmethod
     def of(
@@ -304,7 +314,10 @@ class SensorProcessing:
         kin = self.model.base_frame_kinematics(m.q, m.qdot, sites, soles)  # soles first
         imu = m.imu
         if self.config.estimated_orientation:
-            forces = np.array([m.wrenches[s].force[2] for s in soles])
+            # a sole that slides on purpose carries no stance (set_sliding)
+            forces = np.array(
+                [0.0 if s in self._sliding else m.wrenches[s].force[2] for s in soles]
+            )
             if reset:
                 self._last = {}
                 self.gyro_bias = np.zeros(3)
@@ -315,6 +328,7 @@ class SensorProcessing:
                 gyro = np.asarray(imu.gyro, dtype=float)
                 raw_soles = np.array([[m.wrenches[s].force, m.wrenches[s].torque] for s in soles])
                 cops, flat_soles = self.sole_contacts(kin, raw_soles, soles)
+                flat_soles &= np.array([s not in self._sliding for s in soles], dtype=bool)
                 base_rate = self._imu_in_base @ (gyro - self.gyro_bias)
                 moving = self.stance.update(kin, forces, dt, cops, flat_soles, base_rate)
                 up = np.asarray(imu.accelerometer) - self._imu_in_base.T @ moving
