@@ -288,15 +288,13 @@ class Hand:
                 assert measured is not None
                 velocity = measured.copy()
                 if self.schedule is not None:
-                    # a scheduled move: its plan says when it slides (its friction
-                    # ramps from 0 with the plan's speed), the palm's motion which
-                    # way once it follows the plan; a move does not reverse, so
-                    # a palm still sticking, or moving slower than half the plan
-                    # or against it (sensor noise at the start), takes the plan's
-                    planned = np.array([0.0, sample.velocity[0], sample.velocity[1]])
-                    along = float(measured @ planned)
-                    if along < 0.5 * float(planned @ planned):
-                        velocity = planned
+                    # a scheduled move is straight and never reverses: its plan
+                    # says when the palm slides (its friction ramps from 0 with
+                    # the plan's speed) and which way; the measured velocity is
+                    # noise while the palm sticks at the start, and its sideways
+                    # noise under realistic sensing swung the friction's
+                    # direction (co_wipe: the QP CoM stepped 7 mm in one tick)
+                    velocity = np.array([0.0, sample.velocity[0], sample.velocity[1]])
                     min_speed = 0.0
             if sample.sliding:
                 friction *= self._blend
