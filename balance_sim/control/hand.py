@@ -29,7 +29,8 @@ once the profile is back to 0 (:mod:`balance_sim.control.state_machine`).
   prescribed phase between two moves the palm holds still, pressing.
 - The hand's contact for the centroidal QP: prescribed, or while sliding
   the kinetic friction against the palm's observed velocity (or the path's
-  planned one, ``wipe.sliding_direction``, :class:`~balance_sim.control.spec.WipeSpec`).
+  planned one, ``wipe.sliding_direction``, :class:`~balance_sim.control.spec.WipeSpec`;
+  a scheduled move's planned one, its friction ramped with its speed).
 """
 
 from __future__ import annotations
@@ -275,7 +276,8 @@ class Hand:
         """Return the hand's contact at the observed palm, pressing with ``normal_force`` (N).
 
         Sliding, its friction opposes the palm's observed velocity
-        (``wipe.sliding_direction = "measured"``) or the path's planned one.
+        (``wipe.sliding_direction = "measured"``) or the path's planned one;
+        on a scheduled move always the planned one (a straight move).
         """
         sample = self._qp_sample
         slide = None
