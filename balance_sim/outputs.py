@@ -36,8 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from balance_sim.exceptions import InputError
-from balance_sim.logging.series import RunSeries
-from balance_sim.robot.description import SOLES
+from balance_sim.logging.series import SOLE_PREFIX, RunSeries
 from balance_sim.scenario import Scenario
 
 
@@ -222,7 +221,7 @@ def write_plots(stage: Path, scenario: Scenario, result: RunResult) -> None:
     traces = {}
     for c in sc.contact:  # a scheduled sole: where it was to go, where it went, where it ends
         if c.site in result.soles and c.phase and f"ctl/{c.name}/path_x" in s:
-            pos = np.asarray(s["lf_pos" if c.site == SOLES[1] else "rf_pos"])
+            pos = np.asarray(s[f"{SOLE_PREFIX[c.site]}_pos"])
             traces[f"{c.name} planned"] = np.column_stack(
                 [s[f"ctl/{c.name}/path_x"], s[f"ctl/{c.name}/path_y"]]
             )

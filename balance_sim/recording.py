@@ -46,8 +46,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from balance_sim.control.interface import ControlOutput
-from balance_sim.logging.series import RunSeries
-from balance_sim.robot.description import PALMS, SOLES
+from balance_sim.logging.series import SOLE_PREFIX, RunSeries
+from balance_sim.robot.description import PALMS
 from balance_sim.robot.measurements import Measurements
 from balance_sim.sim.truth import GroundTruth
 
@@ -80,7 +80,7 @@ COLUMNS = (
 COP_MIN_FZ_N = 1.0
 
 #: The two soles: series prefix, site (its force sensor's key too).
-_SOLES = (("rf", SOLES[0]), ("lf", SOLES[1]))
+_SOLES = tuple((prefix, site) for site, prefix in SOLE_PREFIX.items())
 
 
 def tilt_deg(cos_z: float) -> float:

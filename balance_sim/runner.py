@@ -158,7 +158,7 @@ def _run_loop(
     for i, (name, path) in enumerate(paths.items()):
         logger.log_wall_path(path.points_3d(sc.scene.wall_distance), name if i else "")
     for c in sc.contact:  # a scheduled sole's planned path, from where it stands
-        if c.phase and c.site not in {h.site for h in hands}:
+        if c.phase and c.site in SOLES:
             end = max(p.start + p.duration for p in c.phase)  # its whole plan
             ts = np.linspace(0.0, end, 400)
             moves = np.array([c.schedule.sample(float(x)).offset for x in ts])

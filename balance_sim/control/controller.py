@@ -213,7 +213,7 @@ class PushWallController:
             cmd.feedforward[:2] = (cmd.rotation.T @ velocity)[:2]
             name = self.contacts.feet_specs[site].name
             load = loads[site]
-            tel.scalars[f"{name}/mode"] = float(MODE_CODES[self.soles[site].mode_at(t)])
+            tel.scalars[f"{name}/mode"] = float(MODE_CODES[sole.mode_at(t)])
             tel.scalars[f"{name}/qp_mode"] = float(_QP_MODE_CODES[load.mode])
             tel.scalars[f"{name}/path_x"] = float(cmd.position[0])
             tel.scalars[f"{name}/path_y"] = float(cmd.position[1])

@@ -286,18 +286,17 @@ class Hand:
             friction = self.qp_friction if sample.sliding else float(self.contact_spec.friction)
             velocity = np.array([0.0, sample.velocity[0], sample.velocity[1]])
             min_speed = self.wipe.min_speed
-            if self.wipe.sliding_direction == "measured" and sample.sliding:
+            if self.schedule is not None and sample.sliding:
+                # a scheduled move is straight and never reverses: its plan
+                # says when the palm slides (its friction ramps from 0 with
+                # the plan's speed) and which way; the measured velocity is
+                # noise while the palm sticks at the start, and its sideways
+                # noise under realistic sensing swung the friction's
+                # direction (co_wipe: the QP CoM stepped 7 mm in one tick)
+                min_speed = 0.0
+            elif self.wipe.sliding_direction == "measured" and sample.sliding:
                 assert measured is not None
                 velocity = measured.copy()
-                if self.schedule is not None:
-                    # a scheduled move is straight and never reverses: its plan
-                    # says when the palm slides (its friction ramps from 0 with
-                    # the plan's speed) and which way; the measured velocity is
-                    # noise while the palm sticks at the start, and its sideways
-                    # noise under realistic sensing swung the friction's
-                    # direction (co_wipe: the QP CoM stepped 7 mm in one tick)
-                    velocity = np.array([0.0, sample.velocity[0], sample.velocity[1]])
-                    min_speed = 0.0
             if sample.sliding:
                 friction *= self._blend
             slide = Slide(velocity, friction, min_speed)

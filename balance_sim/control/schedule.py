@@ -264,9 +264,18 @@ def check_hand(
                 "start it earlier, move less or faster, or lengthen the hold",
                 field=f"contact.{name}.phase.{i}",
             )
-        if p.displacement is not None and p.displacement[0] != 0.0:
-            raise InputError(
-                f"displacement has x = {p.displacement[0]:g} m: a palm slides in the wall's "
-                "plane; allowed (0, y, z)",
-                field=f"contact.{name}.phase.{i}.displacement",
-            )
+        check_in_plane(name, i, p, 0, "a palm slides in the wall's plane; allowed (0, y, z)")
+
+
+def check_in_plane(name: str, i: int, phase: ContactPhase, axis: int, rule: str) -> None:
+    """Refuse a phase's move with a component along ``axis`` (its surface's normal, world).
+
+    Raises:
+        InputError: naming ``contact.<name>.phase.<i>.displacement``; ``rule``
+            says which plane is allowed.
+    """
+    if phase.displacement is not None and phase.displacement[axis] != 0.0:
+        raise InputError(
+            f"displacement has {'xyz'[axis]} = {phase.displacement[axis]:g} m: {rule}",
+            field=f"contact.{name}.phase.{i}.displacement",
+        )

@@ -39,7 +39,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from balance_sim.balance.contact import ContactMode
-from balance_sim.control.schedule import ContactSchedule
+from balance_sim.control.schedule import ContactSchedule, check_in_plane
 from balance_sim.exceptions import InputError
 
 Vec = NDArray[np.float64]
@@ -154,12 +154,7 @@ def check_sole(name: str, schedule: ContactSchedule) -> None:
                 f"is missing: a sole's {p.mode} phase gives its normal force, N",
                 field=f"{field}.normal_force",
             )
-        if p.displacement is not None and p.displacement[2] != 0.0:
-            raise InputError(
-                f"displacement has z = {p.displacement[2]:g} m: a sole slides on the floor; "
-                "allowed (x, y, 0)",
-                field=f"{field}.displacement",
-            )
+        check_in_plane(name, i, p, 2, "a sole slides on the floor; allowed (x, y, 0)")
         before = phases[i - 1] if i > 0 else None
         if p.mode == "sliding" and (before is None or before.mode == "fixed"):
             raise InputError(

@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from balance_sim.exceptions import InputError
+from balance_sim.robot.description import SOLES
 
 #: Name under which the tick times are stored in the .npz file.
 TIME_KEY = "t"
@@ -226,6 +227,9 @@ class RunSeries:
         series._n = len(t)
         return series
 
+
+#: Each sole site's prefix in the run's columns (``rf_fz``, ``lf_cop``, ``rf_pos``, ...).
+SOLE_PREFIX = {SOLES[0]: "rf", SOLES[1]: "lf"}
 
 #: Ground-truth (and command) columns of the run's series that make up its state
 #: trajectory for :func:`state_sha256`; wall-clock columns (tick_us, qp_us,

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from balance_sim.logging.series import RunSeries, state_sha256
+from balance_sim.logging.series import SOLE_PREFIX, RunSeries, state_sha256
 from balance_sim.metrics.com import com_hysteresis, com_lag, ramp_mask
 from balance_sim.metrics.force_loop import force_loop_figures
 from balance_sim.metrics.hands import hands_table, predicted_com_shift_hands
@@ -39,7 +39,7 @@ from balance_sim.metrics.sliding_direction import (
 from balance_sim.metrics.sole_slide import other_soles_slip, sole_figures
 from balance_sim.metrics.switching import hand_switch_figures
 from balance_sim.metrics.wipe import friction_estimate_error, wipe_figures
-from balance_sim.robot.description import PALMS, SOLES
+from balance_sim.robot.description import PALMS
 from balance_sim.statuses import worst
 
 if TYPE_CHECKING:
@@ -280,8 +280,7 @@ def _soles_flat(
     s: RunSeries, feet: list[Any], soles: dict[str, FloatArray]
 ) -> NDArray[np.bool_] | None:
     """Return whether every sole's CoP is inside its margin at each tick (None: no CoP columns)."""
-    prefix = dict(zip(SOLES, ("rf", "lf"), strict=True))  # the recording's column prefixes
-    cols = [(c, f"{prefix.get(c.site, '')}_cop") for c in feet]
+    cols = [(c, f"{SOLE_PREFIX.get(c.site, '')}_cop") for c in feet]
     if not cols or any(name not in s for _, name in cols):
         return None
     ok = np.ones(len(s), dtype=bool)
@@ -365,8 +364,7 @@ def _soles_metrics(sc: Scenario, s: RunSeries) -> dict[str, Any]:
 
     ``max_foot_slip_m`` is then the other sole's slip (the scheduled one moves on purpose).
     """
-    prefixes = {SOLES[0]: "rf", SOLES[1]: "lf"}  # the recording's sole columns
-    soles = {c.name: prefixes[c.site] for c in sc.contact if c.site in prefixes}
+    soles = {c.name: SOLE_PREFIX[c.site] for c in sc.contact if c.site in SOLE_PREFIX}
     moved = {c.name for c in sc.contact if c.name in soles and c.phase}
     if not moved or f"ctl/{next(iter(moved))}/mode" not in s:
         return {}
