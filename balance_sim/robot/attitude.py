@@ -37,32 +37,12 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from balance_sim.robot.sensing_kernel import attitude_step
+
 Array = NDArray[np.float64]
 
 #: Standard gravity, m/s^2: the accelerometer's norm is trusted within [0.5, 2] g of it.
 GRAVITY = 9.81
-
-
-#: (a x b)_i = a_(i+1) b_(i+2) - a_(i+2) b_(i+1), indices mod 3.
-_NEXT, _AFTER_NEXT = np.array([1, 2, 0]), np.array([2, 0, 1])
-
-
-def cross(a: Array, b: Array) -> Array:
-    """Return a x b of two 3-vectors, or row by row of two (n, 3) arrays (as ``np.cross``)."""
-    return a.take(_NEXT, axis=-1) * b.take(_AFTER_NEXT, axis=-1) - a.take(
-        _AFTER_NEXT, axis=-1
-    ) * b.take(_NEXT, axis=-1)
-
-
-def exp_so3(w: Array) -> Array:
-    """Return the rotation exp([w]) of a rotation vector ``w`` (rad), Rodrigues' formula."""
-    theta = math.sqrt(float(w @ w))
-    k = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-    if theta < 1e-9:
-        return np.eye(3) + k + 0.5 * (k @ k)
-    return (
-        np.eye(3) + (math.sin(theta) / theta) * k + ((1.0 - math.cos(theta)) / theta**2) * (k @ k)
-    )
 
 
 def level_rotation(up: Array) -> Array:
@@ -118,16 +98,20 @@ class AttitudeFilter:
         return self.rotation
 
     def update(self, gyro: Array, accelerometer: Array, dt: float) -> Array:
-        """Advance the estimate by ``dt`` s with one reading; return it (world from IMU)."""
-        w = np.array(gyro, dtype=float)
-        if not np.isfinite(w).all():
-            return self.rotation
-        w -= self.bias
-        a = np.asarray(accelerometer, dtype=float)
-        norm = math.sqrt(float(a @ a))
-        if 0.5 * GRAVITY < norm < 2.0 * GRAVITY:  # False for a NaN
-            e = cross(a / norm, self.rotation[2])  # u x v, v = R^T e_z: the third row
-            w += self.gain * e
-            self.bias -= self.bias_gain * dt * e
-        self.rotation = self.rotation @ exp_so3(w * dt)
+        """Advance the estimate by ``dt`` s with one reading; return it (world from IMU).
+
+        The module doc's equations (:func:`~balance_sim.robot.sensing_kernel.attitude_step`).
+        """
+        rotation = self.rotation.copy()
+        attitude_step(
+            rotation,
+            self.bias,
+            np.asarray(gyro, dtype=float),
+            np.asarray(accelerometer, dtype=float),
+            self.gain,
+            self.bias_gain,
+            GRAVITY,
+            dt,
+        )
+        self.rotation = rotation
         return self.rotation

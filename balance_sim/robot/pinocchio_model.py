@@ -164,6 +164,8 @@ class RobotModel:
 
         #: Total mass, kg.
         self.mass: float = float(pin.computeTotalMass(model))
+        # base_frame_kinematics' last call: (frames, motions, the joints' and rates' bytes), result
+        self._last_kinematics: tuple[tuple[object, ...], BaseFrameKinematics] | None = None
         self._q0 = pin.neutral(model)
         self._v0 = np.zeros(model.nv)
         # The joints are usually in the parser's order: a slice is cheaper than an index array.
@@ -190,7 +192,10 @@ class RobotModel:
         One forward pass with the base at the identity, at rest (the CoM
         with its velocity, which runs the forward kinematics), then only the
         frames asked for are placed and only the motion frames' velocities
-        are read.
+        are read. A call with the previous call's frames, joint angles and
+        rates (the same bits) returns the previous result, the same object
+        (the sensing step and the observer ask for one tick's kinematics):
+        callers never write into it.
 
         Args:
             joints: Joint angles, rad, ``joint_names`` order.
@@ -203,6 +208,15 @@ class RobotModel:
         """
         frame_names = tuple(self.frame_ids) if frames is None else tuple(frames)
         motion_names = frame_names if motions is None else tuple(motions)
+        key = (
+            frame_names,
+            motion_names,
+            np.asarray(joints, dtype=float).tobytes(),
+            np.asarray(joints_dot, dtype=float).tobytes(),
+        )
+        last = self._last_kinematics
+        if last is not None and last[0] == key:
+            return last[1]
         q, v = self._base_at_rest(joints, joints_dot)
         model, data = self.model, self.data
         com = np.array(pin.centerOfMass(model, data, q, v, False))
@@ -214,9 +228,11 @@ class RobotModel:
             velocities[k] = pin.getFrameVelocity(
                 model, data, self._frame_id(name), _LOCAL_WORLD_ALIGNED
             ).vector
-        return BaseFrameKinematics(
+        result = BaseFrameKinematics(
             frame_names, motion_names, com, np.array(data.vcom[0]), placements, velocities
         )
+        self._last_kinematics = (key, result)
+        return result
 
     def _base_at_rest(self, joints: Vec, joints_dot: Vec) -> tuple[Vec, Vec]:
         """Return (q, v) with the base at the identity, at rest, and these joints.

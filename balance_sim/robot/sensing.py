@@ -46,7 +46,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -54,8 +54,8 @@ from numpy.typing import NDArray
 
 from balance_sim.balance.wrench import Wrench
 from balance_sim.exceptions import ModelError
-from balance_sim.robot import mjcf
-from balance_sim.robot.attitude import GRAVITY, AttitudeFilter, cross
+from balance_sim.robot import mjcf, sensing_kernel
+from balance_sim.robot.attitude import GRAVITY, AttitudeFilter
 from balance_sim.robot.description import CONTACT_SITES, SOLES, RobotDescription
 from balance_sim.robot.measurements import ImuReading, Measurements
 from balance_sim.robot.observer_kernel import quat_to_rot9, rot9_to_quat
@@ -79,15 +79,7 @@ FLAT_COP_MARGIN_M = 0.003
 #: side by side from the standing keyframe and the stance IK).
 EDGE_LINE_M = 0.01
 
-
-def _same_line(a: tuple[Array, Array], b: tuple[Array, Array]) -> bool:
-    """Return whether two lines (a point, a unit direction) agree within EDGE_LINE_M."""
-    (pa, da), (pb, db) = a, b
-    for q in (pb, pb + 0.24 * db):
-        gap = q - pa
-        if np.linalg.norm(gap - (gap @ da) * da) > EDGE_LINE_M:
-            return False
-    return True
+_IDENTITY = np.eye(3)
 
 
 @dataclass(frozen=True)
@@ -134,23 +126,41 @@ class LinkLoads:
         return cls(CONTACT_SITES, np.array(mass), np.array(com), np.array(model.opt.gravity))
 
     def compensate(
-        self, wrenches: Array, contact_rotations: Array, rows: list[int] | None = None
+        self,
+        wrenches: Array,
+        frames: Array,
+        rows: list[int] | None = None,
+        world_from: Array | None = None,
     ) -> Array:
         """Return the wrenches (2, n, 3), contact frames, without their links' weight.
 
         Args:
             wrenches: The readings, (2, n, 3): forces, torques about the sites.
-            contact_rotations: Each contact frame's orientation, world from
-                contact, (n, 3, 3).
+            frames: Each contact frame's orientation, (n, 3, 3), or its pose,
+                (n, 4, 4) (the rotation read): world from contact, or
+                ``world_from``'s frame from contact.
             rows: The sensors the n readings are of (indices in ``sites``);
                 all of them, in order, if None.
+            world_from: The rotation from the frames' reference to the
+                world, (3, 3); the identity if None.
         """
-        mass, com = (self.mass, self.com) if rows is None else (self.mass[rows], self.com[rows])
-        weight = mass[:, None] * np.matmul(self.gravity, contact_rotations)  # R_c^T g, rows
-        out = np.array(wrenches, dtype=float)
-        out[0] -= weight
-        out[1] -= cross(com, weight)
+        index = self._index if rows is None else np.asarray(rows, dtype=np.int64)
+        out = np.empty((2, len(index), 3))
+        sensing_kernel.compensate(
+            np.ascontiguousarray(wrenches, dtype=float),
+            _IDENTITY if world_from is None else np.ascontiguousarray(world_from),
+            np.ascontiguousarray(frames, dtype=float),
+            index,
+            self.mass,
+            self.com,
+            self.gravity,
+            out,
+        )
         return out
+
+    @property
+    def _index(self) -> NDArray[np.int64]:
+        return np.arange(len(self.sites))
 
 
 class SensorProcessing:
@@ -184,6 +194,7 @@ class SensorProcessing:
         #: The world's up direction in a flat sole's axes.
         self.up_in_sole = np.array([math.sin(slope), 0.0, math.cos(slope)])
         self.soles = {s: (float(a), float(b)) for s, a, b in ((s, *soles[s]) for s in SOLES)}
+        self._half_sizes = np.array([self.soles[s] for s in SOLES])  # both soles, SOLES order
         self.model = model
         self.loads = loads
         self._imu_in_base = imu_in_base(model)
@@ -192,7 +203,10 @@ class SensorProcessing:
         #: The gyro's bias learnt against the stance soles' rate, IMU axes, rad/s.
         self.gyro_bias = np.zeros(3)
         self._t = 0.0
-        self._last: dict[str, tuple[Array, Array]] = {}  # each sensor's raw and processed
+        # each sensor's previous raw reading (n, 2, 3) and output (2, n, 3), loads.sites order
+        self._last_raw = np.zeros((len(loads.sites), 2, 3))
+        self._last_out = np.zeros((2, len(loads.sites), 3))
+        self._last_valid = np.zeros(len(loads.sites), dtype=bool)
         self._sliding: frozenset[str] = frozenset()
 
     def set_sliding(self, sites: Sequence[str]) -> None:
@@ -233,15 +247,16 @@ class SensorProcessing:
             body can pivot about (:meth:`pivot_edges`).
         """
         n = len(soles)
-        rot = self.attitude.rotation @ self._imu_in_base.T @ kin.placements[:n, :3, :3]
         rows = [self.loads.sites.index(s) for s in soles]
-        w = self.loads.compensate(raw.reshape(n, 2, 3).transpose(1, 0, 2), rot, rows)
-        fz = w[0, :, 2]
-        loaded = fz > DEFAULT_CONTACT_THRESHOLD_N
-        safe = np.where(loaded, fz, 1.0)
-        cops = np.where(
-            loaded[:, None], np.stack([-w[1, :, 1], w[1, :, 0]], axis=1) / safe[:, None], 0.0
+        w = self.loads.compensate(
+            raw.reshape(n, 2, 3).transpose(1, 0, 2),
+            kin.placements[:n],
+            rows,
+            self.attitude.base_rotation,
         )
+        cops = np.empty((n, 2))
+        loaded = np.empty(n, dtype=bool)
+        sensing_kernel.centres_of_pressure(w, DEFAULT_CONTACT_THRESHOLD_N, cops, loaded)
         pivot = self.pivot_edges(kin.placements[:n], cops, loaded, soles)
         return cops, np.asarray(loaded & ~pivot)
 
@@ -264,33 +279,22 @@ class SensorProcessing:
             loaded: Which are loaded, (n,).
             soles: Their names.
         """
-        edges: list[list[tuple[Array, Array]]] = []
-        for i, s in enumerate(soles):
-            half = np.array(self.soles[s])
-            lines = []
-            for axis in (0, 1):
-                if loaded[i] and abs(cops[i, axis]) > half[axis] - FLAT_COP_MARGIN_M:
-                    corner = np.zeros(3)
-                    corner[axis] = math.copysign(half[axis], cops[i, axis])
-                    along = frames[i, :3, 1 - axis]  # the edge runs along the other axis
-                    lines.append((frames[i, :3, 3] + frames[i, :3, :3] @ corner, along))
-            edges.append(lines)
-        pivot = np.zeros(len(soles), dtype=bool)
-        stance = [i for i in range(len(soles)) if loaded[i]]
-        if len(stance) == 1:
-            pivot[stance[0]] = bool(edges[stance[0]])
-        elif len(stance) == 2:
-            a, b = stance
-            pivot[[a, b]] = any(
-                _same_line(line_a, line_b) for line_a in edges[a] for line_b in edges[b]
-            )
+        pivot = np.empty(len(soles), dtype=bool)
+        sensing_kernel.pivot_edges(
+            np.ascontiguousarray(frames),
+            np.ascontiguousarray(cops, dtype=float),
+            np.asarray(loaded, dtype=bool),
+            self._half_sizes if tuple(soles) == SOLES else np.array([self.soles[s] for s in soles]),
+            FLAT_COP_MARGIN_M,
+            EDGE_LINE_M,
+            pivot,
+        )
         return pivot
 
     def _up_in_base(self, kin: BaseFrameKinematics, soles: NDArray[np.bool_]) -> Array:
         """Return the world's up in the base's axes (unit) from the given flat soles."""
-        frames = kin.placements[: len(soles)][soles, :3, :3]
-        up = (frames @ self.up_in_sole).sum(axis=0)
-        return np.asarray(up / np.linalg.norm(up))
+        up = sensing_kernel.flat_rate_and_up(kin.placements, kin.motions, soles, self.up_in_sole)
+        return np.array(up[3:])
 
     def reset(self, measurements: Measurements) -> Measurements:
         """Start the attitude filter with the robot standing; return the processed reading.
@@ -309,59 +313,59 @@ class SensorProcessing:
     def _process(self, m: Measurements, *, reset: bool) -> Measurements:
         if self.config.ideal:
             return m
-        sites = [s for s in self.loads.sites if s in m.wrenches]
-        soles = [s for s in SOLES if s in m.wrenches]
-        kin = self.model.base_frame_kinematics(m.q, m.qdot, sites, soles)  # soles first
+        readings = m.wrenches
+        sites = [s for s in self.loads.sites if s in readings]
+        soles = [s for s in SOLES if s in readings]  # the first of the sites
+        kin = self.model.base_frame_kinematics(m.q, m.qdot, sites, soles)
+        raw = np.array([[readings[s].force, readings[s].torque] for s in sites])  # (n, 2, 3)
         imu = m.imu
         if self.config.estimated_orientation:
+            ns = len(soles)
             # a sole that slides on purpose carries no stance (set_sliding)
-            forces = np.array(
-                [0.0 if s in self._sliding else m.wrenches[s].force[2] for s in soles]
-            )
+            sliding = np.array([s in self._sliding for s in soles], dtype=bool)
+            forces = np.where(sliding, 0.0, raw[:ns, 0, 2])
             if reset:
-                self._last = {}
+                self._last_valid[:] = False
                 self.gyro_bias = np.zeros(3)
                 self.stance.reset(kin, forces)
-                self.attitude.reset(self._up_in_base(kin, np.ones(len(soles), dtype=bool)))
+                self.attitude.reset(self._up_in_base(kin, np.ones(ns, dtype=bool)))
             else:
                 dt = max(float(m.t) - self._t, 0.0)
                 gyro = np.asarray(imu.gyro, dtype=float)
-                raw_soles = np.array([[m.wrenches[s].force, m.wrenches[s].torque] for s in soles])
-                cops, flat_soles = self.sole_contacts(kin, raw_soles, soles)
-                flat_soles &= np.array([s not in self._sliding for s in soles], dtype=bool)
+                cops, flat_soles = self.sole_contacts(kin, raw[:ns], soles)
+                flat_soles &= ~sliding
                 base_rate = self._imu_in_base @ (gyro - self.gyro_bias)
                 moving = self.stance.update(kin, forces, dt, cops, flat_soles, base_rate)
                 up = np.asarray(imu.accelerometer) - self._imu_in_base.T @ moving
                 if flat_soles.any():  # the base turns at minus a flat sole's rate: the gyro's bias
-                    rate = self._imu_in_base.T @ (-kin.motions[flat_soles, 3:].mean(axis=0))
-                    gap = gyro - rate
+                    wx, wy, wz, ux, uy, uz = sensing_kernel.flat_rate_and_up(
+                        kin.placements, kin.motions, flat_soles, self.up_in_sole
+                    )
+                    gap = gyro - self._imu_in_base.T @ np.array([wx, wy, wz])
                     if np.isfinite(gap).all():
                         self.gyro_bias += min(1.0, dt / self.config.imu.bias_time) * (
                             gap - self.gyro_bias
                         )
                     if self.config.imu.tilt_reference == "stance":
                         # a flat sole lies on the floor: the floor's up in its axes
-                        up = GRAVITY * (self._imu_in_base.T @ self._up_in_base(kin, flat_soles))
+                        up = GRAVITY * (self._imu_in_base.T @ np.array([ux, uy, uz]))
                 self.attitude.update(gyro - self.gyro_bias, up, dt)
             rot = self.attitude.rotation
             r = rot.ravel().tolist()
             quat = rot9_to_quat((r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8]))
-            imu = ImuReading(np.array(list(quat)), imu.gyro, imu.accelerometer)
+            imu = ImuReading(np.array(quat), imu.gyro, imu.accelerometer)
         else:
             q = imu.orientation
             rot = np.array(quat_to_rot9(q[0], q[1], q[2], q[3])).reshape(3, 3)
         self._t = float(m.t)
-        every = len(sites) == len(self.loads.sites)
-        rows = None if every else [self.loads.sites.index(s) for s in sites]
-        contact_rot = np.matmul(rot @ self._imu_in_base.T, kin.placements[:, :3, :3])
-        raw = np.array([[m.wrenches[s].force, m.wrenches[s].torque] for s in sites])
-        w = self.loads.compensate(raw.transpose(1, 0, 2), contact_rot, rows)
-        # a reading bit-identical to the sensor's previous one keeps its previous
-        # output: a frozen sensor stays frozen for the monitor's stuck checks
-        for i, s in enumerate(sites):
-            previous = self._last.get(s)
-            if previous is not None and np.array_equal(previous[0], raw[i]):
-                w[:, i] = previous[1]
-            self._last[s] = (raw[i], w[:, i].copy())
+        rows = [self.loads.sites.index(s) for s in sites]
+        w = self.loads.compensate(
+            raw.transpose(1, 0, 2), kin.placements, rows, rot @ self._imu_in_base.T
+        )
+        # a reading equal to the sensor's previous one keeps its previous output:
+        # a frozen sensor stays frozen for the monitor's stuck checks
+        sensing_kernel.hold_frozen(
+            raw, np.array(rows), self._last_raw, self._last_out, self._last_valid, w
+        )
         wrenches = {s: Wrench(w[0, i], w[1, i]) for i, s in enumerate(sites)}
-        return replace(m, imu=imu, wrenches=wrenches)
+        return Measurements(m.t, m.q, m.qdot, imu, wrenches)

@@ -37,11 +37,13 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from balance_sim.robot.attitude import cross
+from balance_sim.robot import sensing_kernel
 from balance_sim.robot.description import IMU_FRAME
 from balance_sim.robot.pinocchio_model import BaseFrameKinematics, RobotModel
 
 Array = NDArray[np.float64]
+
+_NO_GYRO = np.zeros(3)
 
 
 class StanceAcceleration:
@@ -57,29 +59,13 @@ class StanceAcceleration:
         kin = model.base_frame_kinematics(zeros, zeros, (IMU_FRAME,), ())
         self.imu_position = kin.placements[0, :3, 3].copy()  # rigid on the base
         self.threshold = float(threshold)
-        self._previous: tuple[Array, Array] | None = None
-
-    def _weights(self, forces: Array) -> Array | None:
-        weights = np.maximum(np.asarray(forces, dtype=float) - self.threshold, 0.0)
-        total = float(weights.sum())
-        return weights / total if total > 0.0 else None
-
-    def _velocities(self, kin: BaseFrameKinematics, cops: Array | None, rates: Array) -> Array:
-        """Return each sole's ``v`` (base axes, m/s), (n, 3), with the base turning at ``rates``."""
-        n = len(rates)
-        frames = kin.placements[:n]
-        points = frames[:, :3, 3]
-        if cops is not None:
-            local = np.zeros((n, 3))
-            local[:, :2] = cops
-            points = points + np.einsum("nij,nj->ni", frames[:, :3, :3], local)
-        w_s = kin.motions[:n, 3:]
-        u = kin.motions[:n, :3] + cross(w_s, points - frames[:, :3, 3])
-        return np.asarray(cross(rates, self.imu_position - points) - u)
+        # each sole's IMU velocity at the last update, with the kinematic and the gyro's rate
+        self._previous: Array | None = None
+        self._has_previous = False
 
     def reset(self, kin: BaseFrameKinematics, forces: Array) -> None:
         """Start from the robot standing (its velocity now: the next update differentiates)."""
-        self._previous = None
+        self._has_previous = False
         self.update(kin, forces, 0.0)
 
     def update(
@@ -106,19 +92,24 @@ class StanceAcceleration:
                 without it).
         """
         n = len(forces)
-        kin_rates = -kin.motions[:n, 3:]
-        gyro_rates = kin_rates if gyro is None else np.tile(np.asarray(gyro, dtype=float), (n, 1))
-        now = (
-            self._velocities(kin, cops, kin_rates),
-            self._velocities(kin, cops, gyro_rates),
+        if self._previous is None or self._previous.shape[1] != n:
+            self._previous, has_previous = np.zeros((2, n, 3)), False
+        else:
+            has_previous = self._has_previous
+        self._has_previous = True
+        return np.array(
+            sensing_kernel.stance_step(
+                kin.placements[:n],
+                kin.motions[:n],
+                np.zeros((n, 2)) if cops is None else np.ascontiguousarray(cops, dtype=float),
+                np.ones(n, dtype=bool) if flat is None else np.asarray(flat, dtype=bool),
+                _NO_GYRO if gyro is None else np.asarray(gyro, dtype=float),
+                gyro is not None,
+                self.imu_position,
+                np.asarray(forces, dtype=float),
+                self.threshold,
+                float(dt),
+                self._previous,
+                has_previous,
+            )
         )
-        previous, self._previous = self._previous, now
-        weights = self._weights(forces)
-        if previous is None or previous[0].shape != now[0].shape or weights is None:
-            return np.zeros(3)
-        if not dt > 0.0:
-            return np.zeros(3)
-        by_kin = (now[0] - previous[0]) / dt + cross(kin_rates, now[0])
-        by_gyro = (now[1] - previous[1]) / dt + cross(gyro_rates, now[1])
-        use_kin = np.ones(n, dtype=bool) if flat is None else np.asarray(flat, dtype=bool)
-        return np.asarray(weights @ np.where(use_kin[:, None], by_kin, by_gyro))

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from balance_sim.robot.attitude import AttitudeFilter, exp_so3, level_rotation
+from balance_sim.robot.attitude import AttitudeFilter, level_rotation
 
 DT = 0.005
 G = 9.81
@@ -20,12 +20,18 @@ def tilt_deg(est: np.ndarray, true: np.ndarray) -> float:
     return math.degrees(math.atan2(np.linalg.norm(np.cross(a, b)), a @ b))
 
 
-def test_exp_so3_matches_scipy() -> None:
+def test_one_step_without_accelerometer_turns_by_the_gyros_rotation_vector() -> None:
+    """An accelerometer reading of 0 (outside [0.5, 2] g): R <- R exp([g dt]), as scipy's."""
     rng = np.random.default_rng(3)
     for _ in range(20):
-        w = rng.normal(0.0, 1.0, 3)
-        expected = Rotation.from_rotvec(w).as_matrix()
-        assert np.abs(exp_so3(w) - expected).max() < 1e-12
+        start = Rotation.from_rotvec(rng.normal(0.0, 1.0, 3)).as_matrix()
+        w = rng.normal(0.0, 1.0, 3) / DT
+        f = AttitudeFilter(0.2, np.eye(3))
+        f.rotation = start.copy()
+        f.update(w, np.zeros(3), DT)
+        expected = start @ Rotation.from_rotvec(w * DT).as_matrix()
+        assert np.abs(f.rotation - expected).max() < 1e-12
+        assert np.abs(f.bias).max() == 0.0
 
 
 def test_level_rotation_has_the_given_up_and_no_yaw() -> None:
