@@ -2,6 +2,7 @@
 
 import pytest
 
+from balance_sim.cli import main
 from balance_sim.exceptions import InputError
 from balance_sim.scenario import load_scenario
 
@@ -34,6 +35,16 @@ friction = 0.5
             "[robot.sensors.imu]\nfilter_time = 0\n",
             "robot.sensors.imu.filter_time",
             "greater than 0",
+        ),
+        (
+            "[robot.sensors]\nnoise_scale = -0.5\n",
+            "robot.sensors.noise_scale",
+            "greater than or equal to 0",
+        ),
+        (
+            "[robot.sensors]\nnoise_scale = 'loud'\n",
+            "robot.sensors.noise_scale",
+            "valid number",
         ),
         (
             "[robot.sensors]\nlatency_ticks = 11\n",
@@ -76,3 +87,15 @@ def test_the_default_is_realistic_and_a_joint_resolution_is_kept(tmp_path):
     assert ideal.latency == 0 and not ideal.estimated_orientation
     assert sensors.encoders.step_of("R_KNEE_P") == 1e-4
     assert sensors.encoders.step_of("L_KNEE_P") == sensors.encoders.resolution
+
+
+def test_a_bad_noise_scale_override_exits_2_naming_it_and_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "run"
+    code = main(["run", "push_wall", "--set", "robot.sensors.noise_scale=-1", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert (
+        "--set robot.sensors.noise_scale=-1: field 'robot.sensors.noise_scale': "
+        "input should be greater than or equal to 0" in err
+    )
+    assert "Traceback" not in err and not out.exists()

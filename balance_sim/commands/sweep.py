@@ -1,4 +1,4 @@
-"""``balance-sim sweep push-wall``: a robustness map over pushes, friction, mass error, force.
+"""``balance-sim sweep push-wall``: robustness over pushes, friction, mass error, force, noise.
 
 Each ``--param NAME=SPEC`` adds an axis (:mod:`balance_sim.sweep.spec`):
 NAME is one of the sweep's parameters or any scenario field by its dotted
@@ -31,8 +31,8 @@ from balance_sim.scenario import find_scenario
 
 NAME = "sweep"
 HELP = (
-    "Robustness table: push-wall over a grid or seeded sample of push, friction, mass error "
-    "and force, in parallel; writes sweep.json, sweep.md and sweep.png."
+    "Robustness table: push-wall over a grid or seeded sample of push, friction, mass error, "
+    "force and sensor noise, in parallel; writes sweep.json, sweep.md and sweep.png."
 )
 
 EXPERIMENTS = ("push-wall",)

@@ -13,7 +13,12 @@ the true orientation).
 Every noise is Gaussian, independent per axis and per sample, drawn from a
 generator seeded with (``seed``, or the scenario's seed) so that a scenario
 and its seed give one run. A bias is drawn once per run: each axis from a
-normal law of the given standard deviation.
+normal law of the given standard deviation. ``noise_scale`` multiplies every
+white noise's standard deviation (the IMU's gyro and accelerometer, the
+force/torque sensors'); the biases, the encoders' quantisation (their only
+error: they have no white noise) and the latency are left as they are, so
+that one number sweeps the sensors' noise level from exact readings plus
+bias (0) through the defaults (1) to a worse sensor set.
 
 The values are our choices for an HRP-4-class robot (no public datasheet of
 its IMU, force sensors or encoders was found); the reason stands by each.
@@ -141,6 +146,10 @@ class SensorsConfig(_Table):
             or "ideal" (the simulator's exact readings; the tables are then
             not used): a scenario that needs the simulator's truth says so.
         seed: Seed of the sensors' draws; the scenario's seed when absent.
+        noise_scale: Factor, >= 0, on every white noise's standard deviation
+            (:attr:`ImuSensing.gyro_noise`, ``accel_noise`` and the
+            :class:`ForceTorqueSensing` values); biases and quantisation
+            unchanged. 1: the tables' values as written; 0: no white noise.
         latency_ticks: Control ticks between a measurement and the command
             computed from it reaching the servos (1: the command of tick k
             is applied at tick k + 1, as on a robot whose controller reads,
@@ -152,6 +161,7 @@ class SensorsConfig(_Table):
 
     kind: Literal["realistic", "ideal"] = "realistic"
     seed: Annotated[int, Field(ge=0)] | None = None
+    noise_scale: NonNegative = 1.0
     latency_ticks: Annotated[int, Field(ge=0, le=10)] = 1
     imu: ImuSensing = ImuSensing()
     force_torque: ForceTorqueSensing = ForceTorqueSensing()
@@ -179,6 +189,7 @@ class SensorsConfig(_Table):
         return {
             "kind": "realistic",
             "seed": self.seed,
+            "noise_scale": self.noise_scale,
             "latency_ticks": self.latency_ticks,
             "orientation": self.imu.orientation,
             "imu": self.imu.model_dump(),

@@ -8,6 +8,8 @@ gives the laws and the values):
   biases drawn once, the noises each reading;
 - each force/torque sensor's wrench (contact frame, torque about the contact
   site) plus white noise, the feet's and the hands' standard deviations;
+- every white noise's standard deviation is the table's times the
+  configuration's ``noise_scale`` (biases and quantisation are not scaled);
 - each encoder's angle rounded to the nearest multiple of its resolution,
   ``s round(q / s)`` (a resolution 0: the exact angle).
 
@@ -45,8 +47,10 @@ class SensorModel:
     Attributes:
         gyro_bias: The gyro's bias, rad/s, (3,).
         accel_bias: The accelerometer's bias, m/s^2, (3,).
+        imu_std: The gyro's (rad/s) and the accelerometer's (m/s^2) noise
+            standard deviations, (6,), ``noise_scale`` applied.
         wrench_std: Each sensor's noise standard deviation, (2, n, 3): [0]
-            force, N; [1] torque, N m.
+            force, N; [1] torque, N m; ``noise_scale`` applied.
         resolution: Each joint's encoder step, rad, (n_joints,).
     """
 
@@ -61,10 +65,11 @@ class SensorModel:
         imu, ft = config.imu, config.force_torque
         self.gyro_bias = self.rng.normal(0.0, imu.gyro_bias, 3)
         self.accel_bias = self.rng.normal(0.0, imu.accel_bias, 3)
-        self.imu_std = np.r_[np.full(3, imu.gyro_noise), np.full(3, imu.accel_noise)]
+        scale = config.noise_scale
+        self.imu_std = scale * np.r_[np.full(3, imu.gyro_noise), np.full(3, imu.accel_noise)]
         hand = np.array([s in PALMS for s in sensors])
-        force = np.where(hand, ft.hand_force_noise, ft.foot_force_noise)
-        torque = np.where(hand, ft.hand_torque_noise, ft.foot_torque_noise)
+        force = scale * np.where(hand, ft.hand_force_noise, ft.foot_force_noise)
+        torque = scale * np.where(hand, ft.hand_torque_noise, ft.foot_torque_noise)
         self.wrench_std = np.stack(
             [np.repeat(force[:, None], 3, 1), np.repeat(torque[:, None], 3, 1)]
         )

@@ -15,6 +15,9 @@ change in the base scenario (scenarios/push_wall.toml by default):
   (a ``mass-error`` fault with that scale, seeded by the sweep's seed);
 - ``mass_seed``: the seed of that draw instead (whole numbers), to sweep draws;
 - ``force``: the hand's normal-force target, N;
+- ``noise``: the sensors' noise level, ``robot.sensors.noise_scale`` (the
+  factor on every white noise's standard deviation; no effect under ideal
+  sensing);
 - any scenario field by its dotted key (``scene.wall_distance``,
   ``controller.kind``, ``force.hold``): the values set that field, validated
   with the file when the case's scenario is loaded.
@@ -53,6 +56,7 @@ PARAMS: dict[str, Param] = {
     "mass_error": Param("", 0.0, 0.9, "+/- fraction of each link's mass"),
     "mass_seed": Param("", 0.0, 2.0**31, "seed of the mass-error draw (default --seed)"),
     "force": Param("N", 0.0, 1000.0, "hand normal-force target"),
+    "noise": Param("", 0.0, 100.0, "factor on every sensor noise's std"),
 }
 
 #: An axis: a list of values (a grid), or a (lo, hi) range to sample.
@@ -126,6 +130,8 @@ def case_scenario(spec: SweepSpec, case: dict[str, Any]) -> LoadedScenario:
         overrides["duration"] = spec.duration
     if "force" in case:
         overrides["force.target"] = case["force"]
+    if "noise" in case:
+        overrides["robot.sensors.noise_scale"] = case["noise"]
     for name in ("wall_friction", "floor_friction"):
         if name in case:
             overrides[f"scene.{name}"] = case[name]

@@ -25,6 +25,7 @@ def base(tmp_path):
         ("push=0:100", False, "needs --samples N"),
         ("push=100:0", True, "reversed"),
         ("force=nan", False, "out of range"),
+        ("noise=-1", False, "allowed [0, 100]"),
     ],
 )
 def test_bad_param_names_the_flag(text, sampled, message):

@@ -14,7 +14,7 @@ from balance_sim.robot.sensor_config import (
     ImuSensing,
     SensorsConfig,
 )
-from balance_sim.robot.sensor_models import SensorModel
+from balance_sim.robot.sensor_models import STREAM, SensorModel
 
 N = 20000
 
@@ -86,3 +86,54 @@ def test_resolution_zero_keeps_the_exact_angle() -> None:
     m = model(encoders=EncoderSensing(resolution=0.0))
     q = np.linspace(-1.0, 1.0, len(HRP4.joints))
     assert np.array_equal(m.encoders(q), q)
+
+
+@pytest.mark.parametrize("scale", [0.0, 0.5, 4.0])
+def test_noise_scale_multiplies_every_white_noise_and_leaves_the_biases(scale: float) -> None:
+    base, scaled = model(seed=11), model(seed=11, noise_scale=scale)
+    # the biases are drawn first from the same stream: the same numbers
+    assert np.array_equal(scaled.gyro_bias, base.gyro_bias)
+    assert np.array_equal(scaled.accel_bias, base.accel_bias)
+    assert np.array_equal(scaled.resolution, base.resolution)
+    n = 4000
+    exact = np.zeros((2, len(CONTACT_SITES), 3))
+    imu = np.empty((n, 6))
+    wrench = np.empty((n, 2, len(CONTACT_SITES), 3))
+    for k in range(n):
+        imu[k] = np.r_[scaled.imu(np.zeros(3), np.zeros(3))]
+        wrench[k] = scaled.wrenches(exact)
+    imu_std = np.r_[np.full(3, ImuSensing().gyro_noise), np.full(3, ImuSensing().accel_noise)]
+    ft = ForceTorqueSensing()
+    feet, hands = [0, 1], [2, 3]  # CONTACT_SITES: soles first
+    wrench_std = np.empty((2, len(CONTACT_SITES), 3))
+    wrench_std[0, feet], wrench_std[1, feet] = ft.foot_force_noise, ft.foot_torque_noise
+    wrench_std[0, hands], wrench_std[1, hands] = ft.hand_force_noise, ft.hand_torque_noise
+    if scale == 0.0:
+        assert np.array_equal(imu, np.tile(np.r_[base.gyro_bias, base.accel_bias], (n, 1)))
+        assert not np.any(wrench)
+        return
+    # a sample standard deviation's relative standard error is 1 / sqrt(2 (n - 1)):
+    # 1.1 % for n = 4000; within 5 of them
+    tol = 5.0 / np.sqrt(2.0 * (n - 1))
+    assert imu.std(axis=0) == pytest.approx(scale * imu_std, rel=tol)
+    assert wrench.std(axis=0) == pytest.approx(scale * wrench_std, rel=tol)
+
+
+def test_noise_scale_one_draws_the_unscaled_laws_bit_for_bit() -> None:
+    """1.0 is the tables' values as written: the stream of the module doc, unscaled."""
+    m = model(seed=5, noise_scale=1.0)
+    imu, ft = ImuSensing(), ForceTorqueSensing()
+    rng = np.random.default_rng((5, STREAM))
+    gyro_bias, accel_bias = rng.normal(0.0, imu.gyro_bias, 3), rng.normal(0.0, imu.accel_bias, 3)
+    assert np.array_equal(m.gyro_bias, gyro_bias) and np.array_equal(m.accel_bias, accel_bias)
+    g = np.array([0.1, -0.2, 0.3])
+    exact = np.ones((2, len(CONTACT_SITES), 3))
+    std = np.empty_like(exact)
+    std[0, :2], std[1, :2] = ft.foot_force_noise, ft.foot_torque_noise  # soles first
+    std[0, 2:], std[1, 2:] = ft.hand_force_noise, ft.hand_torque_noise
+    for _ in range(10):
+        gyro, accel = m.imu(g, g)
+        n = rng.standard_normal(6)
+        assert np.array_equal(gyro, g + gyro_bias + n[:3] * imu.gyro_noise)
+        assert np.array_equal(accel, g + accel_bias + n[3:] * imu.accel_noise)
+        assert np.array_equal(m.wrenches(exact), exact + rng.standard_normal(exact.shape) * std)

@@ -55,6 +55,8 @@ def test_a_case_becomes_overrides_and_faults(base):
         sweep.SweepSpec(base, {}, seed=7), {"mass_error": 0.1, "mass_seed": 3.0}
     )
     assert other.scenario.fault[0].seed == 3
+    noisy = sweep.case_scenario(sweep.SweepSpec(base, {}), {"noise": 4.0})
+    assert noisy.scenario.robot.sensors.noise_scale == 4.0 and not noisy.scenario.fault
 
 
 def test_sweep_runs_writes_and_summarises(base, tmp_path):
