@@ -7,17 +7,20 @@
 
 from balance_sim.sweep.report import write_outputs
 from balance_sim.sweep.run import (
+    MAX_EVENTS,
     MAX_SLIP,
     SweepResult,
     case_key,
     read_stream,
     run_sweep,
+    status_events,
     summarise,
     throughput,
 )
 from balance_sim.sweep.spec import PARAMS, Param, SweepSpec, case_scenario, cases_of
 
 __all__ = [
+    "MAX_EVENTS",
     "MAX_SLIP",
     "PARAMS",
     "Param",
@@ -28,6 +31,7 @@ __all__ = [
     "cases_of",
     "read_stream",
     "run_sweep",
+    "status_events",
     "summarise",
     "throughput",
     "write_outputs",

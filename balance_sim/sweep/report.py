@@ -51,6 +51,12 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
+def _first_event(row: dict[str, Any]) -> str:
+    """Return a row's first kept event for a table cell ("-": none; "|" escaped)."""
+    events = row.get("events") or []
+    return str(events[0]).replace("|", "\\|") if events else "-"
+
+
 def _label(name: str) -> str:
     unit = unit_of(name)
     return f"{name} ({unit})" if unit else name
@@ -61,6 +67,7 @@ def write_markdown(path: Path, spec: SweepSpec, result: SweepResult) -> None:
     names = list(spec.axes)
     head = [_label(n) for n in names]
     head += ["status", "survived", "holds", "hold force (N)", "max slip (m)", "max tilt (deg)"]
+    head += ["first event"]
     lines = [
         f"# Sweep of {spec.scenario.name}",
         "",
@@ -83,6 +90,7 @@ def write_markdown(path: Path, spec: SweepSpec, result: SweepResult) -> None:
             _fmt(r["hold_force_mean_N"]),
             _fmt(r["max_foot_slip_m"]),
             _fmt(r["max_foot_tilt_deg"]),
+            _first_event(r),
         ]
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", "## Summary", ""]

@@ -7,7 +7,10 @@ feet far away); it is *balanced* when it survives with status "ok"; it
 :data:`HOLD_TOLERANCE` of the target. The summary gives the largest push
 survived (overall and for each combination of the other parameters) and, for
 each friction swept, the lowest value that still holds a target of at least
-:data:`HOLD_FORCE`.
+:data:`HOLD_FORCE`. A row keeps the run's first :data:`MAX_EVENTS` events other
+than the hand's state-machine transitions ("push -> release (...)"): the
+faults, the plant's warnings and what the controller reported (a contact
+lost, an infeasible target, a sensor fault), which say why a status is not ok.
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import re
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -39,8 +43,13 @@ FIGURES = (
     "max_sustained_force_N",
     "max_foot_slip_m",
     "max_foot_tilt_deg",
+    "force_limit_N",
     "duration_s",
 )
+#: Events kept per case.
+MAX_EVENTS = 5
+#: A hand's state-machine transition, "t=2.619 s: approach -> push (...)": not kept.
+_TRANSITION = re.compile(r"^t=[^:]*: [\w-]+ -> [\w-]+ \(")
 
 
 @dataclass
@@ -109,9 +118,14 @@ def _run_case(
         v = m.get(name)
         out[name] = float(v) if isinstance(v, int | float) and math.isfinite(v) else None
     out["state_sha256"] = m.get("state_sha256")
-    out["events"] = [e for e in m.get("events", []) if "fault" in e or "plant" in e][:5]
+    out["events"] = status_events(m.get("events", []))
     out["wall_s"] = wall
     return out
+
+
+def status_events(events: Sequence[str]) -> list[str]:
+    """Return a run's first :data:`MAX_EVENTS` events that are not state-machine transitions."""
+    return [e for e in events if not _TRANSITION.match(e)][:MAX_EVENTS]
 
 
 def run_sweep(

@@ -75,6 +75,7 @@ def test_sweep_runs_writes_and_summarises(base, tmp_path):
     assert [c["params"]["push"] for c in doc["cases"]] == [0.0, 20.0, 600.0]
     md = (out / "sweep.md").read_text()
     assert "| 600 | fell | no | no |" in md and "largest_recovered_push_N: 20" in md
+    assert "| t=0.304 s: fault[0] push 600 N" in md  # the 600 N row's first event
     assert (out / "sweep.png").read_bytes()[:4] == b"\x89PNG"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "sweepme.toml"]
 
@@ -166,3 +167,17 @@ def test_throughput_figures():
     rows = [{"wall_s": 3.0}, {"wall_s": 3.0}, {"wall_s": 3.0}, {"wall_s": 3.0}]
     t = sweep.throughput(rows, wall_s=8.0, jobs=2, backend="local")
     assert t["runs_per_min"] == pytest.approx(30.0) and t["worker_busy"] == pytest.approx(0.75)
+
+
+def test_a_row_keeps_the_events_that_explain_its_status_not_the_transitions():
+    events = [
+        "t=1.504 s: reach -> approach (pre-contact pose reached)",
+        "t=2.619 s: approach -> push (contact detected, 3.3 N)",
+        "t=4.329 s: contact lost (0.3 N)",
+        "t=5.014 s: hand force target 101.4 N infeasible (centroidal QP ...): falling back",
+        "t=9.504 s: fault[0] sensor-bias: imu offset by gyro [0.05, 0.0, 0.0] until the end",
+        "t=15.004 s: push -> release (force profile back to 0)",
+    ]
+    assert sweep.status_events(events) == [events[2], events[3], events[4]]
+    many = [f"t={k}.000 s: contact lost (0.{k} N)" for k in range(9)]
+    assert sweep.status_events(many) == many[: sweep.MAX_EVENTS]
