@@ -40,10 +40,13 @@ HOLD_FORCE = 60.0
 #: Metrics kept per case.
 FIGURES = (
     "hold_force_mean_N",
+    "hold_force_rmse_N",
     "max_sustained_force_N",
     "max_foot_slip_m",
     "max_foot_tilt_deg",
     "force_limit_N",
+    "observer_tilt_error_max_deg",
+    "observer_com_error_max_m",
     "duration_s",
 )
 #: Events kept per case.
