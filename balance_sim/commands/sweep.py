@@ -26,7 +26,7 @@ from balance_sim import sweep
 from balance_sim.batch import BACKENDS
 from balance_sim.commands import EXIT_OK
 from balance_sim.exceptions import InputError
-from balance_sim.outputs import check_out_dir
+from balance_sim.outputs import MARKER, check_out_dir
 from balance_sim.scenario import find_scenario
 
 NAME = "sweep"
@@ -235,6 +235,8 @@ def run(args: argparse.Namespace) -> int:
     for case in sweep.cases_of(spec):  # every case valid before anything is written
         sweep.case_scenario(spec, case)
     out.mkdir(parents=True, exist_ok=True)
+    # marked as balance-sim's: a sweep started again with this --out resumes from its stream
+    (out / MARKER).write_text("written by balance-sim sweep; it may write into this folder again\n")
     stream = out / STREAM
     if args.fresh:
         stream.unlink(missing_ok=True)

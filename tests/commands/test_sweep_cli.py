@@ -75,3 +75,15 @@ def test_cli_refuses_a_bad_set_before_writing(base, tmp_path, capsys):
     assert not out.exists()
     code = main([*args, "--set", "nodots"])
     assert code == 2 and "expected KEY=VALUE" in capsys.readouterr().err
+
+
+def test_a_sweep_started_again_with_its_out_resumes_from_its_stream(tmp_path, capsys):
+    out = tmp_path / "sw"
+    args = ["sweep", "push-wall", "--param", "force=60", "--duration", "0.2", "--jobs", "1"]
+    assert main([*args, "--out", str(out)]) == 0
+    first = (out / "cases.jsonl").read_text()
+    capsys.readouterr()
+    assert main([*args, "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "0 runs on 1 local workers" in printed and "(1 cases done before" in printed
+    assert (out / "cases.jsonl").read_text() == first  # nothing run again, nothing appended
