@@ -54,5 +54,7 @@ def test_sensing_table_echoes_the_settings_and_the_seed_used() -> None:
     assert real["sensing"]["seed"] == 12
     assert real["sensing"]["latency_ticks"] == 1
     assert real["sensing"]["imu"]["gyro_noise"] == SensorsConfig(kind="realistic").imu.gyro_noise
+    assert real["sensing"]["noise_scale"] == 1.0
+    assert sensing_figures(SensorsConfig(noise_scale=2.5), 12, s)["sensing"]["noise_scale"] == 2.5
     ideal = sensing_figures(SensorsConfig(kind="ideal"), 12, s)["sensing"]
     assert ideal == {"kind": "ideal", "latency_ticks": 0, "orientation": "simulator"}
