@@ -1,4 +1,4 @@
-"""``balance-sim sweep push-wall``: a robustness map over pushes, friction, mass error, force.
+"""``balance-sim sweep push-wall``: robustness over pushes, friction, mass error, force, noise.
 
 Each ``--param NAME=SPEC`` adds an axis (:mod:`balance_sim.sweep.spec`):
 NAME is one of the sweep's parameters or any scenario field by its dotted
@@ -26,13 +26,13 @@ from balance_sim import sweep
 from balance_sim.batch import BACKENDS
 from balance_sim.commands import EXIT_OK
 from balance_sim.exceptions import InputError
-from balance_sim.outputs import check_out_dir
+from balance_sim.outputs import MARKER, check_out_dir
 from balance_sim.scenario import find_scenario
 
 NAME = "sweep"
 HELP = (
-    "Robustness table: push-wall over a grid or seeded sample of push, friction, mass error "
-    "and force, in parallel; writes sweep.json, sweep.md and sweep.png."
+    "Robustness table: push-wall over a grid or seeded sample of push, friction, mass error, "
+    "force and sensor noise, in parallel; writes sweep.json, sweep.md and sweep.png."
 )
 
 EXPERIMENTS = ("push-wall",)
@@ -235,6 +235,8 @@ def run(args: argparse.Namespace) -> int:
     for case in sweep.cases_of(spec):  # every case valid before anything is written
         sweep.case_scenario(spec, case)
     out.mkdir(parents=True, exist_ok=True)
+    # marked as balance-sim's: a sweep started again with this --out resumes from its stream
+    (out / MARKER).write_text("written by balance-sim sweep; it may write into this folder again\n")
     stream = out / STREAM
     if args.fresh:
         stream.unlink(missing_ok=True)
