@@ -17,7 +17,12 @@ estimator would:
    the previous estimate) is at least :data:`FLAT_COP_MARGIN_M` inside its
    rectangle. While a sole is flat the base turns at minus its rate (from
    the encoders), so the gyro's bias is learnt against it (a first-order
-   filter of ``g - B^T w_kin``, time constant ``imu.bias_time``) and taken
+   filter of ``g - B^T w_kin``, time constant ``imu.bias_time``; ``w_kin``
+   the sole's mean rate over the tick, ``vee(R_k R_(k-1)^T - R_(k-1) R_k^T)
+   / (2 dt)`` of its orientations in the base at the two ticks, as the gyro
+   reads its tick mean: the encoders' rate sampled at the tick aliases the
+   legs' servo ripple, and on push_wall_g1's ramp it read the base's pitch
+   rate 2.3 mrad/s off the gyro's on average, learnt as bias) and taken
    out of the gyro before the filter, and its normal corrects the tilt
    (``imu.tilt_reference = "stance"``: the flat soles' mean normal is the
    up direction). A sole on an edge has its CoP on that edge and turns
@@ -194,6 +199,7 @@ class SensorProcessing:
         self._t = 0.0
         self._last: dict[str, tuple[Array, Array]] = {}  # each sensor's raw and processed
         self._sliding: frozenset[str] = frozenset()
+        self._sole_rotations: Array | None = None  # the soles in the base at the last tick
 
     def set_sliding(self, sites: Sequence[str]) -> None:
         """Say which soles slide on purpose (a foot shuffling): never flat, never still.
@@ -286,6 +292,20 @@ class SensorProcessing:
             )
         return pivot
 
+    def _tick_rates(self, rotations: Array, dt: float) -> Array | None:
+        """Return each sole's mean angular velocity in the base over the tick, base axes, rad/s.
+
+        ``vee(A - A^T) / (2 dt)`` with ``A = R_k R_(k-1)^T`` (exact to
+        O(theta^3) for the tick's rotation theta); None without a previous
+        tick (or ``dt`` not positive).
+        """
+        previous = self._sole_rotations
+        if previous is None or previous.shape != rotations.shape or not dt > 0.0:
+            return None
+        a = np.matmul(rotations, previous.transpose(0, 2, 1))
+        vee = np.stack([a[:, 2, 1] - a[:, 1, 2], a[:, 0, 2] - a[:, 2, 0], a[:, 1, 0] - a[:, 0, 1]], 1)
+        return np.asarray(vee / (2.0 * dt))
+
     def _up_in_base(self, kin: BaseFrameKinematics, soles: NDArray[np.bool_]) -> Array:
         """Return the world's up in the base's axes (unit) from the given flat soles."""
         frames = kin.placements[: len(soles)][soles, :3, :3]
@@ -320,6 +340,7 @@ class SensorProcessing:
             )
             if reset:
                 self._last = {}
+                self._sole_rotations = None
                 self.gyro_bias = np.zeros(3)
                 self.stance.reset(kin, forces)
                 self.attitude.reset(self._up_in_base(kin, np.ones(len(soles), dtype=bool)))
@@ -330,10 +351,13 @@ class SensorProcessing:
                 cops, flat_soles = self.sole_contacts(kin, raw_soles, soles)
                 flat_soles &= np.array([s not in self._sliding for s in soles], dtype=bool)
                 base_rate = self._imu_in_base @ (gyro - self.gyro_bias)
+                sole_rates = self._tick_rates(kin.placements[: len(soles), :3, :3], dt)
+                if sole_rates is None:
+                    sole_rates = kin.motions[: len(soles), 3:]
                 moving = self.stance.update(kin, forces, dt, cops, flat_soles, base_rate)
                 up = np.asarray(imu.accelerometer) - self._imu_in_base.T @ moving
                 if flat_soles.any():  # the base turns at minus a flat sole's rate: the gyro's bias
-                    rate = self._imu_in_base.T @ (-kin.motions[flat_soles, 3:].mean(axis=0))
+                    rate = self._imu_in_base.T @ (-sole_rates[flat_soles].mean(axis=0))
                     gap = gyro - rate
                     if np.isfinite(gap).all():
                         self.gyro_bias += min(1.0, dt / self.config.imu.bias_time) * (
@@ -343,6 +367,7 @@ class SensorProcessing:
                         # a flat sole lies on the floor: the floor's up in its axes
                         up = GRAVITY * (self._imu_in_base.T @ self._up_in_base(kin, flat_soles))
                 self.attitude.update(gyro - self.gyro_bias, up, dt)
+            self._sole_rotations = kin.placements[: len(soles), :3, :3].copy()
             rot = self.attitude.rotation
             r = rot.ravel().tolist()
             quat = rot9_to_quat((r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8]))
