@@ -253,3 +253,30 @@ def test_two_soles_pivot_only_about_an_edge_of_both(pivot) -> None:
     assert not processing.pivot_edges(frames, one_heel, both, soles).any()
     alone = np.array([True, False])  # one sole loaded: any of its edges
     assert processing.pivot_edges(frames, sides, alone, soles).tolist() == [True, False]
+
+
+def test_the_gyro_bias_is_learnt_against_the_soles_tick_mean_rate(pivot) -> None:
+    """A joint rate sampled at the tick that does not move the joint is not learnt as bias.
+
+    Standing still, the ankles' sampled rates read 0.01 rad/s (a servo ripple
+    sampled at one phase of the tick: its mean over the tick, what the joint
+    angles' difference gives, is 0); the gyro reads its tick mean, the bias
+    0.002 rad/s about y. The learnt bias is the gyro's to 1e-6 rad/s; learnt
+    against the sampled rates it is 0.01 rad/s off.
+    """
+    processing = SensorProcessing(EXACT, pivot.model, pivot.loads, SOLE_SIZES)
+    names = list(pivot.model.joint_names)
+    qdot = np.zeros_like(pivot.q)
+    qdot[[names.index("R_ANKLE_P"), names.index("L_ANKLE_P")]] = 0.01
+    bias = np.array([0.0, 0.002, 0.0])
+    base = pivot.reading(0.0, cop_x=0.0)  # flat: the CoPs at the soles' centres
+
+    def reading(t: float) -> Measurements:
+        imu = ImuReading(base.imu.orientation, pivot.imu_rot_b.T @ bias, base.imu.accelerometer)
+        return Measurements(t, pivot.q.copy(), qdot.copy(), imu, base.wrenches)
+
+    processing.reset(reading(0.0))
+    for k in range(1, 201):
+        processing.process(reading(k * DT))
+    learnt = pivot.imu_rot_b @ processing.gyro_bias
+    assert np.abs(learnt - bias).max() < 1e-6
