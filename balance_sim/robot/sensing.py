@@ -303,7 +303,9 @@ class SensorProcessing:
         if previous is None or previous.shape != rotations.shape or not dt > 0.0:
             return None
         a = np.matmul(rotations, previous.transpose(0, 2, 1))
-        vee = np.stack([a[:, 2, 1] - a[:, 1, 2], a[:, 0, 2] - a[:, 2, 0], a[:, 1, 0] - a[:, 0, 1]], 1)
+        vee = np.stack(
+            [a[:, 2, 1] - a[:, 1, 2], a[:, 0, 2] - a[:, 2, 0], a[:, 1, 0] - a[:, 0, 1]], 1
+        )
         return np.asarray(vee / (2.0 * dt))
 
     def _up_in_base(self, kin: BaseFrameKinematics, soles: NDArray[np.bool_]) -> Array:
