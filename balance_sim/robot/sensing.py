@@ -20,9 +20,9 @@ estimator would:
    filter of ``g - B^T w_kin``, time constant ``imu.bias_time``; ``w_kin``
    the sole's mean rate over the tick, ``vee(R_k R_(k-1)^T - R_(k-1) R_k^T)
    / (2 dt)`` of its orientations in the base at the two ticks, as the gyro
-   reads its tick mean: the encoders' rate sampled at the tick aliases the
-   legs' servo ripple, and on push_wall_g1's ramp it read the base's pitch
-   rate 2.3 mrad/s off the gyro's on average, learnt as bias) and taken
+   reads its tick mean: joint rates sampled once a tick alias the body's
+   vibrations into a mean rate that the joints' angles do not follow, which
+   would be learnt as bias, ``tests/robot/test_sensing.py``) and taken
    out of the gyro before the filter, and its normal corrects the tilt
    (``imu.tilt_reference = "stance"``: the flat soles' mean normal is the
    up direction). A sole on an edge has its CoP on that edge and turns
