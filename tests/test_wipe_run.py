@@ -77,25 +77,36 @@ def test_force_and_path_meet_the_acceptance(wipe_run):
     assert m["friction_ratio_model"] < 0.5 - 0.1
 
 
+#: wipe.toml up to 0.5 s after its ramp up (4 s approach, 3 s ramp): the ramp the file's
+#: identification is made on, tick for tick (the run stops there: "incomplete").
+TO_THE_HOLD = {"duration": 7.5}
+
+
 @pytest.fixture(scope="module")
-def wipe_run_ideal():
-    loaded = load_scenario(SCENARIO_DIR / "wipe.toml", {**SHORT, "robot.sensors.kind": "ideal"})
-    return loaded.scenario, run_scenario(loaded, out_dir=None, log=False, progress=False)
+def wipe_ramp():
+    loaded = load_scenario(SCENARIO_DIR / "wipe.toml", TO_THE_HOLD)
+    return run_scenario(loaded, out_dir=None, log=False, progress=False).metrics
 
 
-def test_the_force_loop_identified_on_the_ramp_is_what_wipe_toml_says(wipe_run_ideal):
-    """wipe.toml chooses admittance_wipe from K = 3.51 kN/m; its pad is 11 to 14 kN/m.
+@pytest.fixture(scope="module")
+def wipe_ramp_simulator_orientation():
+    overrides = {**TO_THE_HOLD, "robot.sensors.imu.orientation": "simulator"}
+    loaded = load_scenario(SCENARIO_DIR / "wipe.toml", overrides)
+    return run_scenario(loaded, out_dir=None, log=False, progress=False).metrics
 
-    Identified there on a 3 s ramp, here on a 2 s one (SHORT): the loop is not
-    exactly linear, and the two ramps give K within 5 % of each other. Both
-    with the simulator's readings (ideal sensing), as wipe.toml's
-    identification was: with the default realistic sensing this ramp gives
-    K = 7.28 kN/m.
-    """
-    m = wipe_run_ideal[1].metrics
-    k = m["force_loop_stiffness_N_per_m"]
-    assert k == pytest.approx(3510.0, rel=0.05)
-    assert 11_000.0 <= m["palm_pad_stiffness_N_per_m"] <= 14_000.0
+
+def test_the_force_loop_identified_on_the_ramp_is_what_wipe_toml_says(wipe_ramp):
+    """wipe.toml chooses admittance_wipe from K = 4.0 kN/m (default sensing); pad 11.7 kN/m."""
+    k = wipe_ramp["force_loop_stiffness_N_per_m"]
+    assert k == pytest.approx(4000.0, rel=0.05)
+    assert wipe_ramp["palm_pad_stiffness_N_per_m"] == pytest.approx(11_700.0, rel=0.05)
     # the loop is the pad in series with a softer chain (arm servos, IK)
-    assert k < 0.5 * m["palm_pad_stiffness_N_per_m"]
-    assert m["force_loop_rate_per_s"] == pytest.approx(k * 0.003, rel=1e-9)
+    assert k < 0.5 * wipe_ramp["palm_pad_stiffness_N_per_m"]
+    assert wipe_ramp["force_loop_rate_per_s"] == pytest.approx(k * 0.003, rel=1e-9)
+
+
+def test_the_force_loop_with_the_simulators_orientation(wipe_ramp_simulator_orientation):
+    """wipe.toml: K = 3.5 kN/m with the simulator's orientation (noise, latency as by default)."""
+    m = wipe_ramp_simulator_orientation
+    assert m["force_loop_stiffness_N_per_m"] == pytest.approx(3500.0, rel=0.05)
+    assert m["palm_pad_stiffness_N_per_m"] == pytest.approx(11_700.0, rel=0.05)
