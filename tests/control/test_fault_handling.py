@@ -52,7 +52,9 @@ def test_300N_is_reported_infeasible_with_the_force_reached(infeasible):
     # the limit: statics with the CoM at its reachable bound and a 3 cm CoP margin
     # (m g (0.189 + 0.09) / 1.06 = 100.7 N, see test_force_limit); the robot holds it
     assert 90.0 <= m["force_limit_N"] <= 105.0
-    assert m["force_reached_N"] == pytest.approx(m["force_limit_N"], abs=5.0)
+    # held within the file's 2 N (101.04 N for a 100.61 N limit; 105.44 N when
+    # the gyro's bias was learnt against the sampled joint rates)
+    assert m["force_reached_N"] == pytest.approx(m["force_limit_N"], abs=2.0)
     events = [e for _, e in result.events]
     assert any("hand force target" in e and "falling back" in e for e in events)
     assert all(status != "ok" for t, status, _, _ in ticks if t > 5.0)
@@ -97,10 +99,10 @@ def test_a_biased_palm_sensor_is_detected_within_a_second():
     assert 0.5 <= first - t_fault <= 1.0
     assert any("r_palm force sensor inconsistent with the feet" in e for _, e in result.events)
     # the palm pushes 10 N short until the detection: this short hold's mean
-    # is 57.80 N with the default sensing (58.18 N ideal), under the 2 N
-    # tolerance, so the run ends force-not-reached (worse than sensor-fault)
-    assert result.status == "force-not-reached"
-    assert 57.5 <= result.metrics["hold_force_mean_N"] < 58.0
+    # is 58.11 N with the default sensing (58.18 N ideal), within the 2 N
+    # tolerance, so the run ends sensor-fault
+    assert result.status == "sensor-fault"
+    assert 58.0 <= result.metrics["hold_force_mean_N"] < 58.5
     assert all(finite for _, _, finite, _ in ticks)
     assert min(w for *_, w in ticks) > STANDING_WAIST_M
     # no false alarm before the fault: the nominal hold agrees with the feet
