@@ -52,8 +52,7 @@ def test_300N_is_reported_infeasible_with_the_force_reached(infeasible):
     # the limit: statics with the CoM at its reachable bound and a 3 cm CoP margin
     # (m g (0.189 + 0.09) / 1.06 = 100.7 N, see test_force_limit); the robot holds it
     assert 90.0 <= m["force_limit_N"] <= 105.0
-    # held within the file's 2 N (101.04 N for a 100.61 N limit; 105.44 N when
-    # the gyro's bias was learnt against the sampled joint rates)
+    # held within the file's 2 N (101.04 N for a 100.61 N limit)
     assert m["force_reached_N"] == pytest.approx(m["force_limit_N"], abs=2.0)
     events = [e for _, e in result.events]
     assert any("hand force target" in e and "falling back" in e for e in events)
