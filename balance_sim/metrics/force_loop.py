@@ -9,6 +9,12 @@ slope r it lags by ``e = r / (K A)`` once its transient has died out, so
 
     K A = r / e,    K = r / (A e).
 
+A palm motion into the wall that the admittance did not command (speed
+``v_d``, m/s: the body turned about the feet by an orientation estimate that
+drifts, say) adds to the loop, ``f_dot = K (A (f_des - f) + v_d)``, and
+takes ``v_d / A`` off the lag: the K identified then counts it as stiffness
+(from ``v_d = r / K`` on the lag is zero or negative, and the rate and K NaN).
+
 The window is the second half of the ramp up: the transient decays as
 exp(-K A t), so after half of a 3 s ramp it is below 1e-3 of its start for
 K A >= 5 /s. The pad's own stiffness is the slope of the measured force

@@ -12,14 +12,24 @@ from balance_sim.metrics.force_loop import force_loop_figures, ramp_window
 DT = 0.005
 
 
-def _loop(k_eff: float, k_pad: float, gain: float, ramp: float = 3.0, peak: float = 30.0):
-    """A palm on a wall: x_cmd integrates A (f_des - f); f = K_eff x_cmd; x_pad = f / K_pad."""
+def _loop(
+    k_eff: float,
+    k_pad: float,
+    gain: float,
+    ramp: float = 3.0,
+    peak: float = 30.0,
+    drift: float = 0.0,
+):
+    """A palm on a wall: x_cmd integrates A (f_des - f) + drift; f = K_eff x_cmd; x_pad = f / K_pad.
+
+    ``drift``: a palm speed into the wall that the admittance did not command, m/s.
+    """
     t = np.arange(0.0, 1.0 + ramp + 2.0, DT)
     target = np.clip((t - 1.0) / ramp, 0.0, 1.0) * peak
     f = np.zeros_like(t)
     x_cmd = 0.0
     for i in range(1, len(t)):
-        x_cmd += DT * gain * (target[i - 1] - f[i - 1])
+        x_cmd += DT * (gain * (target[i - 1] - f[i - 1]) + drift)
         f[i] = k_eff * x_cmd
     return t, target, f, 0.3 + f / k_pad
 
@@ -40,6 +50,17 @@ def test_a_stiffer_loop_lags_less():
     soft = force_loop_figures(*_loop(2000.0, 1e4, 0.003), 0.003)
     stiff = force_loop_figures(*_loop(4000.0, 1e4, 0.003), 0.003)
     assert stiff.force_loop_lag_N == pytest.approx(soft.force_loop_lag_N / 2, rel=0.03)
+
+
+def test_a_palm_drift_into_the_wall_takes_drift_over_gain_off_the_lag():
+    """v_d = 1 mm/s at A = 0.003 m/s per N: the lag 10 / (K A) = 1.17 N loses 0.33 N."""
+    k_eff, gain, drift = 2841.0, 0.003, 0.001
+    still = force_loop_figures(*_loop(k_eff, 12_000.0, gain), gain)
+    drifting = force_loop_figures(*_loop(k_eff, 12_000.0, gain, drift=drift), gain)
+    shift = still.force_loop_lag_N - drifting.force_loop_lag_N
+    assert shift == pytest.approx(drift / gain, rel=0.02)
+    # counted as stiffness: K identified = r / (A (e - v_d / A))
+    assert drifting.force_loop_stiffness_N_per_m > 1.3 * k_eff
 
 
 def test_the_window_is_the_second_half_of_the_longest_ramp():
