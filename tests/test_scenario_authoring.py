@@ -58,7 +58,7 @@ def test_a_criterion_relative_to_the_target_follows_an_override():
 def test_a_criterion_relative_to_a_metric_and_one_turned_off():
     sc = load_scenario(find_scenario("faults/infeasible_300N")).scenario
     bounds = sc.success_bounds({"force_limit_N": 100.1})
-    assert bounds["force_reached_N"] == pytest.approx((98.1, 106.1))  # the file's -2 .. +6 N
+    assert bounds["force_reached_N"] == pytest.approx((98.1, 102.1))  # the file's -2 .. +2 N
     assert bounds["force_limit_N"] == (None, 300.0)
     assert "hold_force_mean_N" not in bounds  # checked = false
     unknown = sc.success_bounds({})["force_reached_N"]  # no force_limit_N: NaN bounds
