@@ -274,16 +274,16 @@ def pivot_edges(
 @kernel
 def flat_rate_and_up(
     placements: Array,
-    motions: Array,
+    rates: Array,
     flat: NDArray[np.bool_],
     up_in_sole: Array,
 ) -> tuple[float, float, float, float, float, float]:
     """Return the flat soles' mean ``-w_s`` and their unit mean up, both base axes.
 
-    ``-w_s`` (rad/s): minus a sole's rate relative to the base, the base's
-    rate while that sole is flat on the floor; the up direction: ``sum_s R_bs
-    u`` normalised (``u`` the floor's up in a flat sole's axes). Call with at
-    least one flat sole.
+    ``w_s = rates[i]`` (rad/s): a sole's angular velocity relative to the
+    base, so ``-w_s`` is the base's rate while that sole is flat on the
+    floor; the up direction: ``sum_s R_bs u`` normalised (``u`` the floor's
+    up in a flat sole's axes). Call with at least one flat sole.
     """
     wx = wy = wz = 0.0
     ux = uy = uz = 0.0
@@ -291,9 +291,9 @@ def flat_rate_and_up(
     for i in range(flat.shape[0]):
         if flat[i]:
             count += 1
-            wx -= motions[i, 3]
-            wy -= motions[i, 4]
-            wz -= motions[i, 5]
+            wx -= rates[i, 0]
+            wy -= rates[i, 1]
+            wz -= rates[i, 2]
             p = placements[i]
             ux += p[0, 0] * up_in_sole[0] + p[0, 1] * up_in_sole[1] + p[0, 2] * up_in_sole[2]
             uy += p[1, 0] * up_in_sole[0] + p[1, 1] * up_in_sole[1] + p[1, 2] * up_in_sole[2]

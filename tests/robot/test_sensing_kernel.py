@@ -123,7 +123,7 @@ def _kernel_outputs() -> list[list[float]]:
     )
     outputs.append(pivot.astype(float).tolist())
     up = sensing_kernel.flat_rate_and_up(
-        poses, motions, np.array([True, True]), np.array([0.0, 0.0, 1.0])
+        poses, motions[:, 3:], np.array([True, True]), np.array([0.0, 0.0, 1.0])
     )
     outputs.append(list(up))
     rotation, bias = Rotation.from_rotvec([0.05, -0.02, 0.3]).as_matrix(), np.zeros(3)
