@@ -2,7 +2,7 @@
 
 ``balance-sim sweep push-wall --param floor_friction=...``: with the default
 realistic sensing the 60 N push is balanced on a floor of friction 0.3 and
-not on one of 0.2, where the soles slide (62 mm) and the hold misses its
+not on one of 0.2, where the soles slide (64 mm) and the hold misses its
 target (force-not-reached).
 """
 
