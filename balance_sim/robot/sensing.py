@@ -134,7 +134,7 @@ class LinkLoads:
         self,
         wrenches: Array,
         frames: Array,
-        rows: list[int] | None = None,
+        rows: Sequence[int] | NDArray[np.int64] | None = None,
         world_from: Array | None = None,
     ) -> Array:
         """Return the wrenches (2, n, 3), contact frames, without their links' weight.
@@ -149,7 +149,7 @@ class LinkLoads:
             world_from: The rotation from the frames' reference to the
                 world, (3, 3); the identity if None.
         """
-        index = self._index if rows is None else np.asarray(rows, dtype=np.int64)
+        index = np.arange(len(self.sites)) if rows is None else np.asarray(rows, dtype=np.int64)
         out = np.empty((2, len(index), 3))
         sensing_kernel.compensate(
             np.ascontiguousarray(wrenches, dtype=float),
@@ -162,10 +162,6 @@ class LinkLoads:
             out,
         )
         return out
-
-    @property
-    def _index(self) -> NDArray[np.int64]:
-        return np.arange(len(self.sites))
 
 
 class SensorProcessing:
@@ -199,7 +195,6 @@ class SensorProcessing:
         #: The world's up direction in a flat sole's axes.
         self.up_in_sole = np.array([math.sin(slope), 0.0, math.cos(slope)])
         self.soles = {s: (float(a), float(b)) for s, a, b in ((s, *soles[s]) for s in SOLES)}
-        self._half_sizes = np.array([self.soles[s] for s in SOLES])  # both soles, SOLES order
         self.model = model
         self.loads = loads
         self._imu_in_base = imu_in_base(model)
@@ -290,7 +285,7 @@ class SensorProcessing:
             np.ascontiguousarray(frames),
             np.ascontiguousarray(cops, dtype=float),
             np.asarray(loaded, dtype=bool),
-            self._half_sizes if tuple(soles) == SOLES else np.array([self.soles[s] for s in soles]),
+            np.array([self.soles[s] for s in soles]),
             FLAT_COP_MARGIN_M,
             EDGE_LINE_M,
             pivot,
@@ -386,14 +381,12 @@ class SensorProcessing:
             q = imu.orientation
             rot = np.array(quat_to_rot9(q[0], q[1], q[2], q[3])).reshape(3, 3)
         self._t = float(m.t)
-        rows = [self.loads.sites.index(s) for s in sites]
+        rows = np.array([self.loads.sites.index(s) for s in sites], dtype=np.int64)
         w = self.loads.compensate(
             raw.transpose(1, 0, 2), kin.placements, rows, rot @ self._imu_in_base.T
         )
         # a reading equal to the sensor's previous one keeps its previous output:
         # a frozen sensor stays frozen for the monitor's stuck checks
-        sensing_kernel.hold_frozen(
-            raw, np.array(rows), self._last_raw, self._last_out, self._last_valid, w
-        )
+        sensing_kernel.hold_frozen(raw, rows, self._last_raw, self._last_out, self._last_valid, w)
         wrenches = {s: Wrench(w[0, i], w[1, i]) for i, s in enumerate(sites)}
         return Measurements(m.t, m.q, m.qdot, imu, wrenches)
