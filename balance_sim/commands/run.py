@@ -46,6 +46,7 @@ SUMMARY = (
     "com_shift_ratio",
     "com_force_correlation",
     "com_lag_s",
+    "com_tracking_lag_s",
     "com_hysteresis_m",
     "sliding_force_mean_N",
     "sliding_force_rmse_N",

@@ -54,8 +54,8 @@ class ComGains(StrictModel):
             fed forward (mc_rtc's ``refVel``), m/s; 0 (the default, as the
             authors' task): none. The reference then lags a ramp of ``u`` by
             D / K = 0.26 s, and the CoM at one force differs between the
-            force's rise and its fall by twice that lag times the CoM's speed
-            (3 cm in push_wall, ``com_hysteresis_m``). Fed forward (0.1 with
+            force's rise and its fall by about twice that lag times the CoM's
+            speed (29 mm in push_wall, ``com_hysteresis_m``). Fed forward (0.1 with
             ``feed_time`` 0.3: ``run push_wall --set
             controller.com.max_speed=0.1``) the lag falls to 0.04 s and the
             hysteresis to 1 cm, but the CoM's acceleration at the ramps'
@@ -66,6 +66,14 @@ class ComGains(StrictModel):
             70 N where it ends (the CoM 10 mm past its target).
         feed_time: Time constant of the low-pass of the fed-forward
             velocity, s (0: none).
+        lead: How far ahead along the reference the IK aims, s: the IK's CoM
+            target is ``x + lead x'``, so that the body, which reaches a
+            joint command with a delay (one control tick of sensing latency,
+            then the position servos), lands on the reference ``x`` itself.
+            0.015: with 0 the ground-truth CoM lags the reference by 0.01 s
+            (push_wall), 0.015 s (wipe) and 0.02 s (push_wall_g1) over their
+            3 s ramps (``com_tracking_lag_s``, e.g. ``run push_wall --set
+            controller.com.lead=0``); with 0.015 by at most a tick.
         ik_rate: Rate of the IK's integral loop that moves the real CoM onto
             the reference, 1/s: its error decays with a 0.4 s time
             constant, below the body's servo bandwidth (tens of rad/s); the
@@ -78,6 +86,7 @@ class ComGains(StrictModel):
     damping_ratio: float = Field(default=1.0, ge=0.5, le=5.0, allow_inf_nan=False)
     max_speed: float = Field(default=0.0, ge=0.0, le=1.0, allow_inf_nan=False)
     feed_time: float = Field(default=0.3, ge=0.0, le=2.0, allow_inf_nan=False)
+    lead: float = Field(default=0.015, ge=0.0, le=0.1, allow_inf_nan=False)
     ik_rate: float = Field(default=2.5, gt=0.0, le=200.0, allow_inf_nan=False)
 
 

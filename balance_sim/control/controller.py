@@ -17,7 +17,8 @@ Every tick (``dt`` = the control period):
    several hands pressing, their total along the ray of their targets:
    :class:`~balance_sim.control.contact_set.HandGroup`);
 5. the QP's CoM drives the CoM task's second-order reference
-   (:class:`~balance_sim.control.filters.ComReference`);
+   (:class:`~balance_sim.control.filters.ComReference`), which the IK
+   aims at ``lead`` seconds ahead (:class:`~balance_sim.control.config.ComGains`);
    foot force difference control turns the split into the soles' vertical
    velocities (:mod:`balance_sim.control.foot_force`); each hand gives its
    palm's command;
@@ -270,6 +271,7 @@ class PushWallController:
         com_x, com_y = self.com_reference.update(plan.com).tolist()
         com_target = np.array([com_x, com_y, self._com_z])
         com_velocity = np.array([*self.com_reference.velocity.tolist(), 0.0])
+        ik_com = com_target + self.config.com.lead * com_velocity  # the body's delay made up
         f_l, f_r = verdict.sole_fz[_LEFT], verdict.sole_fz[_RIGHT]
         held = not verdict.feet_trusted  # a faulty foot sensor: the law holds its offset
         des_l, des_r = plan.sole_forces[_LEFT], plan.sole_forces[_RIGHT]
@@ -290,7 +292,7 @@ class PushWallController:
         self.ik.load(state.qpos())
         res = self.ik.step(
             state.q,
-            com_target,
+            ik_com,
             com_velocity,
             self._feet_cmds,
             self._waist_rot,

@@ -290,19 +290,30 @@ def _soles_flat(
 
 
 def _com_following(s: RunSeries, peak: float) -> dict[str, float]:
-    """Return com_lag_s and com_hysteresis_m (:mod:`balance_sim.metrics.com`), NaN without a QP."""
+    """Return com_lag_s, com_tracking_lag_s and com_hysteresis_m, NaN without a QP.
+
+    com_lag_s: the ground-truth CoM behind the QP's raw CoM; com_tracking_lag_s:
+    behind the CoM task's reference (``com_target``), the body's own delay
+    (:mod:`balance_sim.metrics.com`).
+    """
     if "ctl/com_raw_x" not in s or len(s) < 2:
-        return {"com_lag_s": math.nan, "com_hysteresis_m": math.nan}
+        return {"com_lag_s": math.nan, "com_tracking_lag_s": math.nan, "com_hysteresis_m": math.nan}
     t, target = s.t, np.asarray(s["hand_force_target"])
     com = np.asarray(s["com_gt"])
     raw = np.column_stack([s["ctl/com_raw_x"], s["ctl/com_raw_y"]])
-    lag = com_lag(t, com[:, :2], raw, ramp_mask(target))
+    ramps = ramp_mask(target)
+    lag = com_lag(t, com[:, :2], raw, ramps)
+    tracking = com_lag(t, com[:, :2], np.asarray(s["com_target"])[:, :2], ramps)
     started = np.flatnonzero(target > 0)
     rest_x = float(com[0, 0])
     if len(started):
         rest = (t < t[started[0]]) & (t >= t[started[0]] - 0.5)
         rest_x = float(np.mean(com[rest, 0])) if np.any(rest) else rest_x
-    return {"com_lag_s": lag, "com_hysteresis_m": com_hysteresis(target, com[:, 0] - rest_x, peak)}
+    return {
+        "com_lag_s": lag,
+        "com_tracking_lag_s": tracking,
+        "com_hysteresis_m": com_hysteresis(target, com[:, 0] - rest_x, peak),
+    }
 
 
 #: metrics.json key -> the distribution whose installed version it records.

@@ -43,6 +43,7 @@ DEFAULT_TOLERANCES: dict[str, tuple[float, float]] = {
     "max_sustained_force_N": (1.0, 0.0),
     "max_flat_footed_force_N": (1.0, 0.0),
     "com_lag_s": (0.02, 0.0),
+    "com_tracking_lag_s": (0.01, 0.0),  # two ticks
     "com_hysteresis_m": (0.003, 0.0),
     "com_shift_at_target_m": (0.005, 0.0),
     "com_force_correlation": (0.01, 0.0),

@@ -97,6 +97,10 @@ def test_centroidal_qp_holds_40_N_with_the_com_shift_statics_asks_for(qp_run):
     assert m["com_shift_ratio"] == pytest.approx(1.0, abs=0.05)
     # the CoM task's second-order reference lags a ramp by D / K = 0.258 s
     assert 0.2 <= m["com_lag_s"] <= 0.3
+    # the IK aims 0.015 s ahead on the reference (ComGains.lead): the body's
+    # CoM lags it by 0.03 s over these ramps (0.04 s with lead 0; 0.005 s
+    # when the 0.5 s ramp down is 2 s like the ramp up)
+    assert m["com_tracking_lag_s"] <= 0.035 + 1e-9
     assert m["observer_com_error_max_m"] < 0.01
     # the real CoM tracked the target: the IK is closed on the observed robot
     assert np.max(np.abs(_hold_com_error(res, 40.0))) < 0.005

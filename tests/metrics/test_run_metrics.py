@@ -5,8 +5,8 @@ by hand so that every figure has a known value that a wrong definition misses:
 
 - the force error is 2 N behind the target on both ramps (below it on the
   way up, above it on the way down) and +-0.2 N in the hold;
-- the CoM follows the *measured* force at 0.9 h F / (m g), and lags the QP's
-  raw CoM by 0.25 s;
+- the CoM follows the *measured* force at 0.9 h F / (m g), lags the QP's
+  raw CoM by 0.25 s and the CoM task's reference by 0.01 s;
 - the soles tilt 3 deg above 35 N measured, and their CoPs sit on the heel
   edge above 45 N.
 """
@@ -25,6 +25,7 @@ MASS, G, H = 39.0, 9.81, 1.1
 SOLES = {"r_sole": np.array([0.0, -0.1, 0.0]), "l_sole": np.array([0.0, 0.1, 0.0])}
 COM0 = -0.011  # the half-sitting CoM, 0.011 m behind the soles' centre
 LAG = 0.25
+TRACKING_LAG = 0.01
 RAMP = 55.0 / 3.0  # N/s of push_wall's ramps (5 N preload -> 60 N in 3 s)
 
 
@@ -46,6 +47,7 @@ def _series():
     gain = 0.9 * H / (MASS * G)
     com_x = COM0 + gain * measured
     raw_x = np.interp(t + LAG, t, com_x)  # the CoM lags the raw target by LAG
+    ref_x = np.interp(t + TRACKING_LAG, t, com_x)  # and the reference by TRACKING_LAG
     tilt = np.where(measured > 35.0, 3.0, 0.2)
     heel = measured > 45.0
     s = RunSeries(capacity=len(t))
@@ -62,7 +64,7 @@ def _series():
                 "hand_force_seen": float(measured[k]),
                 "com_gt": (float(com_x[k]), 0.0, 0.8),
                 "com_est": (float(com_x[k]) + 0.001, 0.0, 0.8),
-                "com_target": (float(com_x[k]), 0.0, 0.8),
+                "com_target": (float(ref_x[k]), 0.0, 0.8),
                 "foot_tilt_deg": float(tilt[k]),
                 "foot_slip_m": 1e-4,
                 "tick_us": 1000.0,
@@ -158,6 +160,7 @@ def test_the_baseline_limit_is_statics_from_the_run_s_geometry(metrics):
 
 def test_the_com_lag_and_hysteresis(metrics):
     assert metrics["com_lag_s"] == pytest.approx(LAG, abs=1e-9)
+    assert metrics["com_tracking_lag_s"] == pytest.approx(TRACKING_LAG, abs=1e-9)
     # at one target force the measured force differs by 4 N between the ramps
     assert metrics["com_hysteresis_m"] == pytest.approx(0.9 * H * 4.0 / (MASS * G), rel=1e-6)
 
