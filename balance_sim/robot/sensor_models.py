@@ -88,4 +88,4 @@ class SensorModel:
 
     def encoders(self, q: Array) -> Array:
         """Return the encoders' angles, rad, of the exact joint angles."""
-        return np.where(self._quantised, self._step * np.round(q / self._step), q)
+        return np.where(self._quantised, self._step * np.rint(q / self._step), q)

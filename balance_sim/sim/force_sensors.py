@@ -100,14 +100,21 @@ class ForceSensors:
             Shape (2, n, 3): [0] the forces, N; [1] the torques about the
             contact sites, N m; one row per sensor.
         """
+        compensated, raw = self.world_wrench_pair(data, sensordata)
+        return compensated if compensate else raw
+
+    def world_wrench_pair(
+        self, data: mujoco.MjData, sensordata: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Return :meth:`world_wrenches` with and without the links' weight, in that order."""
         r_s = data.site_xmat.take(self.sensor_site, axis=0).reshape(-1, 3, 3)
         parent = np.matmul(r_s, sensordata.take(self.force_torque)[..., None])[..., 0]
-        wrench = np.empty_like(parent)
+        compensated, raw = np.empty((2, *parent.shape))
         environment_wrenches(
             parent, data.site_xpos, data.subtree_com, self.sensor_site, self.contact_site,
-            self.link, self.link_weight, compensate, wrench,
+            self.link, self.link_weight, raw, compensated,
         )  # fmt: skip
-        return wrench
+        return compensated, raw
 
     def in_contact_frames(
         self, data: mujoco.MjData, world: NDArray[np.float64]
@@ -126,31 +133,29 @@ def environment_wrenches(
     contact_site: NDArray[np.intp],
     link: NDArray[np.intp],
     link_weight: NDArray[np.float64],
-    compensate: bool,
-    out: NDArray[np.float64],
+    raw: NDArray[np.float64],
+    compensated: NDArray[np.float64],
 ) -> None:
-    """Write the environment's wrenches at the contact sites, world axes, into ``out`` (2, n, 3).
+    """Write the environment's wrenches at the contact sites, world axes, (2, n, 3) each.
 
     ``parent`` (2, n, 3) holds each sensor's ``R_s f_s`` and ``R_s t_s``;
-    ``f = -R_s f_s - m_l g`` and ``t = -R_s t_s - (s - c) x (R_s f_s) - (l -
-    c) x (m_l g)`` (the module docstring), the weight's terms only with
-    ``compensate``; ``(a x b)_i = a_(i+1) b_(i+2) - a_(i+2) b_(i+1)``.
+    ``raw`` gets ``f = -R_s f_s`` and ``t = -R_s t_s - (s - c) x (R_s f_s)``,
+    ``compensated`` those minus the link weight's terms, ``f - m_l g`` and
+    ``t - (l - c) x (m_l g)`` (the module docstring);
+    ``(a x b)_i = a_(i+1) b_(i+2) - a_(i+2) b_(i+1)``.
     """
     for i in range(parent.shape[1]):
         s, c, body = sensor_site[i], contact_site[i], link[i]
         for a in range(3):
-            out[0, i, a] = -parent[0, i, a]
+            raw[0, i, a] = -parent[0, i, a]
+            compensated[0, i, a] = raw[0, i, a] - link_weight[i, a]
         for a in range(3):
             j, k = (a + 1) % 3, (a + 2) % 3
             lever_j = site_xpos[s, j] - site_xpos[c, j]
             lever_k = site_xpos[s, k] - site_xpos[c, k]
             cross = lever_j * parent[0, i, k] - lever_k * parent[0, i, j]
-            out[1, i, a] = -parent[1, i, a] - cross
-        if compensate:
-            for a in range(3):
-                out[0, i, a] -= link_weight[i, a]
-            for a in range(3):
-                j, k = (a + 1) % 3, (a + 2) % 3
-                lever_j = subtree_com[body, j] - site_xpos[c, j]
-                lever_k = subtree_com[body, k] - site_xpos[c, k]
-                out[1, i, a] -= lever_j * link_weight[i, k] - lever_k * link_weight[i, j]
+            raw[1, i, a] = -parent[1, i, a] - cross
+            lever_j = subtree_com[body, j] - site_xpos[c, j]
+            lever_k = subtree_com[body, k] - site_xpos[c, k]
+            weight = lever_j * link_weight[i, k] - lever_k * link_weight[i, j]
+            compensated[1, i, a] = raw[1, i, a] - weight

@@ -147,13 +147,9 @@ class Plant:
         self._key = mjcf.element_id(m, "keyframe", robot.standing_key)
         self._sensors = ForceSensors.of(m, robot)
         imu = robot.imu
-        quat, gyro, accel = (mjcf.sensor_slice(m, n) for n in (imu.quat, imu.gyro, imu.accel))
-        self._imu_index = np.r_[quat, gyro, accel]  # where the IMU's readings are in sensordata
-        n_quat, n_gyro = quat.stop - quat.start, gyro.stop - gyro.start
-        self._imu_parts = (
-            slice(0, n_quat),
-            slice(n_quat, n_quat + n_gyro),
-            slice(n_quat + n_gyro, None),
+        # where the IMU's readings are in sensordata
+        self._quat, self._gyro, self._accel = (
+            mjcf.sensor_slice(m, n) for n in (imu.quat, imu.gyro, imu.accel)
         )
         self._sites = np.array(
             [mjcf.site_id(m, robot.site(s)) for s in CONTACT_SITES], dtype=np.intp
@@ -163,6 +159,9 @@ class Plant:
         self.mass = mjcf.robot_mass(m, robot)
         self._warnings = self.data.warning.number  # MuJoCo's counters, a live view
         self.sensing = sensing if sensing is not None and not sensing.ideal else None
+        self._simulator_orientation = (
+            self.sensing is not None and self.sensing.imu.orientation == "simulator"
+        )
         self._seed = int(seed)
         self.reset()
 
@@ -213,7 +212,8 @@ class Plant:
         self._qpos = self.data.qpos.copy()
         self._qvel = self.data.qvel.copy()
         self._t = float(self.data.time)
-        self._wrenches: NDArray[np.float64] | None = None  # computed when first read
+        # with and without the links' weight, computed when first read
+        self._wrenches: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
         self._reading: tuple[NDArray[np.float64], ...] | None = None  # the sensors' draw
 
     def apply(self, targets: NDArray[np.float64]) -> None:
@@ -339,16 +339,17 @@ class Plant:
         self.data.xfrc_applied[:] = 0.0
 
     # -------------------------------------------------------------- reading
-    def _world_wrenches(self) -> NDArray[np.float64]:
+    def _world_wrenches(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The force sensors' wrenches at the snapshot, world axes, (2, n, 3): forces, torques.
 
-        From the tick mean of the force/torque sensors, or their sample at the
+        With the links' weight removed and with it in, in that order; from
+        the tick mean of the force/torque sensors, or their sample at the
         snapshot; computed once per snapshot, for :meth:`read` and
         :meth:`ground_truth` alike.
         """
         if self._wrenches is None:
             values = self._sensor_mean if self._sensor_mean is not None else self.data.sensordata
-            self._wrenches = self._sensors.world_wrenches(self.data, values)
+            self._wrenches = self._sensors.world_wrench_pair(self.data, values)
         return self._wrenches
 
     def read(self) -> Measurements:
@@ -358,33 +359,36 @@ class Plant:
         realistic sensing every call at one snapshot returns the same draw.
         """
         if self.sensor_model is None:
-            imu = self.data.sensordata.take(self._imu_index)
-            quat, gyro, accel = (imu[part] for part in self._imu_parts)
-            force, torque = self._sensors.in_contact_frames(self.data, self._world_wrenches())
+            sensordata = self.data.sensordata
+            quat = sensordata[self._quat].copy()
+            gyro, accel = sensordata[self._gyro].copy(), sensordata[self._accel].copy()
+            force, torque = self._sensors.in_contact_frames(self.data, self._world_wrenches()[0])
             q = self._qpos[self._joints.qpos]
         else:
-            q, quat, gyro, accel, force, torque = (a.copy() for a in self._realistic_reading())
-        wrenches = {name: Wrench(force[i], torque[i]) for i, name in enumerate(self._sensors.names)}
+            q, quat, gyro, accel, force, torque = self._realistic_reading()
+            q, quat, gyro, accel = q.copy(), quat.copy(), gyro.copy(), accel.copy()
+            force, torque = force.copy(), torque.copy()
+        rows = zip(self._sensors.names, force, torque, strict=True)
         return Measurements(
             t=self._t,
             q=q,
             qdot=self._qvel[self._joints.dof],
             imu=ImuReading(quat, gyro, accel),
-            wrenches=wrenches,
+            wrenches={name: Wrench(f, tau) for name, f, tau in rows},
         )
 
     def _realistic_reading(self) -> tuple[NDArray[np.float64], ...]:
         """Return this snapshot's draw: encoders, quaternion, gyro, accelerometer, wrench."""
-        model, sensing = self.sensor_model, self.sensing
-        assert model is not None and sensing is not None
+        model = self.sensor_model
+        assert model is not None
         if self._reading is None:
             values = self._sensor_mean if self._sensor_mean is not None else self.data.sensordata
-            quat = self.data.sensordata.take(self._imu_index[self._imu_parts[0]])
-            if sensing.imu.orientation != "simulator":
+            if self._simulator_orientation:
+                quat = self.data.sensordata[self._quat].copy()
+            else:
                 quat = np.full(4, np.nan)  # the controller estimates it
-            imu: NDArray[np.float64] = np.asarray(values.take(self._imu_index))
-            gyro, accel = model.imu(imu[self._imu_parts[1]], imu[self._imu_parts[2]])
-            raw = self._sensors.world_wrenches(self.data, values, compensate=False)
+            gyro, accel = model.imu(values[self._gyro], values[self._accel])
+            raw = self._world_wrenches()[1]
             force, torque = model.wrenches(self._sensors.in_contact_frames(self.data, raw))
             q = model.encoders(self._qpos[self._joints.qpos])
             self._reading = (q, quat, gyro, accel, force, torque)
@@ -407,6 +411,6 @@ class Plant:
             site_positions=d.site_xpos.take(self._sites, axis=0),
             site_matrices=d.site_xmat.take(self._sites, axis=0).reshape(-1, 3, 3),
             sensor_names=self._sensors.names,
-            sensor_wrenches=self._world_wrenches().copy(),
+            sensor_wrenches=self._world_wrenches()[0].copy(),
             contacts=robot_contacts(self.model, d, self._is_robot_geom) if with_contacts else (),
         )
