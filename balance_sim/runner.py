@@ -174,6 +174,8 @@ def _run_loop(
     # the commands on their way to the servos: the one computed at tick k is
     # applied at tick k + latency (robot.sensors.latency_ticks)
     latency = sc.robot.sensors.latency
+    substeps = sc.substeps
+    checks = [(touch, h.name) for touch, h in zip(touches, hands, strict=True)]
     pending: collections.deque[np.ndarray] = collections.deque()
     wall0 = time.perf_counter()
     with _progress(sc.name, n_ticks, progress) as advance:
@@ -199,8 +201,8 @@ def _run_loop(
                     logger.log_event(text, "WARN")
             recorder.record(measured, seen, out, truth, active, tick_us)
             impact = None
-            for touch, h in zip(touches, hands, strict=True):
-                target = out.telemetry.hands.get(h.name, (out.telemetry.hand_force_target,))[0]
+            for touch, name in checks:
+                target = out.telemetry.hands.get(name, (out.telemetry.hand_force_target,))[0]
                 found = touch.check(target, measured)  # every check sees every tick
                 impact = impact or found
             if logger.enabled:
@@ -208,7 +210,7 @@ def _run_loop(
             pending.append(out.q_target)
             if len(pending) > latency:
                 plant.apply(pending.popleft())
-            plant_status = plant.step(sc.substeps)
+            plant_status = plant.step(substeps)
             if on_tick is not None:
                 on_tick(plant, measured, out)
             advance(k, t)

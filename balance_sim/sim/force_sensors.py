@@ -109,7 +109,7 @@ class ForceSensors:
         """Return :meth:`world_wrenches` with and without the links' weight, in that order."""
         r_s = data.site_xmat.take(self.sensor_site, axis=0).reshape(-1, 3, 3)
         parent = np.matmul(r_s, sensordata.take(self.force_torque)[..., None])[..., 0]
-        compensated, raw = np.empty((2, *parent.shape))
+        compensated, raw = np.empty_like(parent), np.empty_like(parent)
         environment_wrenches(
             parent, data.site_xpos, data.subtree_com, self.sensor_site, self.contact_site,
             self.link, self.link_weight, raw, compensated,

@@ -64,6 +64,9 @@ Vec3 = NDArray[np.float64]
 #: The contact sites whose poses :meth:`Plant.ground_truth` reports.
 #: The free joint's linear velocity in ``qvel`` (world frame).
 _LINEAR = np.arange(3)
+#: The IMU's orientation when the controller estimates it (read copies it).
+_NO_ORIENTATION = np.full(4, np.nan)
+_NO_ORIENTATION.flags.writeable = False
 
 
 class Status(enum.StrEnum):
@@ -386,7 +389,7 @@ class Plant:
             if self._simulator_orientation:
                 quat = self.data.sensordata[self._quat].copy()
             else:
-                quat = np.full(4, np.nan)  # the controller estimates it
+                quat = _NO_ORIENTATION
             gyro, accel = model.imu(values[self._gyro], values[self._accel])
             raw = self._world_wrenches()[1]
             force, torque = model.wrenches(self._sensors.in_contact_frames(self.data, raw))
