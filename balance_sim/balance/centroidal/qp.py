@@ -209,10 +209,11 @@ class CentroidalQP:
         A probe (:class:`~balance_sim.control.force_limit.ForceLimit`) needs
         the verdict only: the previous tick's active set proves the problem
         feasible when its KKT point satisfies every row, whatever the signs
-        of its multipliers. Otherwise an LP decides; a feasible problem is
-        then solved, so that its active set serves the next probe. The
-        verdict differs from ``solve_contacts`` only for problems within the
-        tolerances of infeasible (:data:`RESIDUAL_TOL` against
+        of its multipliers; so does daqp's answer (cold) when its rows are
+        within :data:`RESIDUAL_TOL`. Otherwise an LP decides. A feasible
+        problem is then solved, so that its active set serves the next
+        probe. The verdict differs from ``solve_contacts`` only for problems
+        within the tolerances of infeasible (:data:`RESIDUAL_TOL` against
         :data:`~balance_sim.balance.centroidal.active_set.FEASIBILITY_TOL`).
         """
         problem = self.build(contacts, com_des)
@@ -222,7 +223,7 @@ class CentroidalQP:
         if self._active is not None and self._same_layout(problem):
             if solve_on_active_set(problem, self._active, dual_tol=math.inf) is not None:
                 return True
-        if not lp_feasible(problem):
+        if not _accept(backends.solve(problem, "daqp")) and not lp_feasible(problem):
             self.reset()
             return False
         return self.solve_problem(problem).ok

@@ -483,6 +483,28 @@ def test_feasible_gives_the_verdict_of_solve_contacts_and_runs_proxsuite_only_wh
     assert not CentroidalQP(stance.mass).feasible(stance.contacts, (0.0, 0.0))
 
 
+def test_feasible_runs_the_lp_only_when_daqp_finds_no_point(monkeypatch):
+    from balance_sim.balance.centroidal import qp as qp_module
+
+    bounds = [[-0.2, 0.2], [-0.2, 0.2]]
+    lps = []
+    lp_feasible = qp_module.lp_feasible
+
+    def counted(problem):
+        lps.append(problem.contacts[-1].normal_force)
+        return lp_feasible(problem)
+
+    monkeypatch.setattr(qp_module, "lp_feasible", counted)
+    verdicts = [
+        CentroidalQP(MASS, com_bounds=bounds).feasible([*FEET, hand(force=f, mu=0.0)], (0.0, 0.0))
+        for f in (22.0, 150.0, 400.0)
+    ]
+    # 22 N balances (daqp's point proves it); 150 N and 400 N do not (the LP,
+    # scipy's HiGHS, says so)
+    assert verdicts == [True, False, False]
+    assert lps == [150.0, 400.0]
+
+
 # ------------------------------------------------------------ the object
 def test_default_targets_come_from_the_support_area():
     stance = load_stance(STANCES / "push_wall.toml")
