@@ -264,9 +264,10 @@ class CentroidalQPStrategy:
             if w is not None:
                 sole_forces[site] = float(w.force[2])
         status = ControllerStatus.INFEASIBLE if self._limited else ControllerStatus.OK
-        self._plan = ComPlan(np.array([com_x, com_y]), sole_forces, dict(wrenches), area.vertices)
-        plan = self._plan
-        return ComPlan(plan.com, plan.sole_forces, plan.wrenches, plan.support, applied, status)
+        self._plan = ComPlan(
+            np.array([com_x, com_y]), sole_forces, wrenches, area.vertices, applied, status
+        )
+        return self._plan
 
     @staticmethod
     def _margin(telemetry: Telemetry, exact: SupportArea | None, com: Any) -> None:

@@ -128,11 +128,18 @@ def build_problem(
     n, n_in, nw = lay.P.shape[0], lay.C.shape[0], lay.E.shape[0]
     P, q, A, b = np.empty((n, n)), np.empty(n), np.empty((6, n)), np.empty(6)
     l, u, M, m = np.empty(n_in), np.empty(n_in), np.empty((nw, n)), np.empty(nw)  # noqa: E741
-    poses = [
-        (*c.rotation.ravel().tolist(), *c.position.tolist(), *tick_parameters(c)) for c in contacts
-    ]
+    rows: list[float] = []  # each contact's R (9), p (3), tick parameters (3)
+    reasons = []
+    for c in contacts:
+        rows += c.rotation.ravel().tolist()
+        rows += c.position.tolist()
+        rows += tick_parameters(c)
+        if c.mode is not ContactMode.FIXED:
+            reason = normal_force_violation(c)
+            if reason is not None:
+                reasons.append(reason)
     _assemble(
-        np.array(poses),
+        np.array(rows).reshape(len(contacts), 15),
         lay.E,
         lay.P,
         lay.bounds,
@@ -152,11 +159,6 @@ def build_problem(
         M,
         m,
     )
-    reasons = [
-        r
-        for r in (normal_force_violation(c) for c in contacts if c.mode is not ContactMode.FIXED)
-        if r is not None
-    ]
     return CentroidalProblem(
         P=P,
         q=q,

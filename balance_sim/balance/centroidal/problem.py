@@ -161,8 +161,10 @@ class CentroidalProblem:
 
     def wrenches(self, x: ArrayLike) -> dict[str, Wrench]:
         """Return each contact's world wrench about its contact point at a point x."""
-        w = (self.wrench_map @ np.asarray(x, dtype=float) + self.wrench_offset).reshape(-1, 6)
-        return {c.name: Wrench(wi[:3], wi[3:]) for c, wi in zip(self.contacts, w, strict=True)}
+        w = self.wrench_map @ np.asarray(x, dtype=float)
+        w += self.wrench_offset
+        parts = list(w.reshape(-1, 3))  # force, torque, contact after contact
+        return {c.name: Wrench(parts[2 * i], parts[2 * i + 1]) for i, c in enumerate(self.contacts)}
 
     def objective(self, x: ArrayLike) -> float:
         """Return 1/2 x'Px + q'x."""
@@ -215,7 +217,8 @@ def check_contacts(contacts: Sequence[Contact]) -> None:
 def check_com_des(com_des: ArrayLike) -> tuple[float, float]:
     """Return the desired CoM (x, y), m; raise InputError unless two finite numbers."""
     try:
-        x, y = (float(v) for v in com_des)  # type: ignore[union-attr, arg-type]
+        x, y = com_des  # type: ignore[misc]
+        x, y = float(x), float(y)
     except (TypeError, ValueError):
         x = y = math.nan
     if not (math.isfinite(x) and math.isfinite(y)):
