@@ -217,8 +217,7 @@ def check_contacts(contacts: Sequence[Contact]) -> None:
 def check_com_des(com_des: ArrayLike) -> tuple[float, float]:
     """Return the desired CoM (x, y), m; raise InputError unless two finite numbers."""
     try:
-        x, y = com_des  # type: ignore[misc]
-        x, y = float(x), float(y)
+        x, y = (float(v) for v in com_des)  # type: ignore[union-attr, arg-type]
     except (TypeError, ValueError):
         x = y = math.nan
     if not (math.isfinite(x) and math.isfinite(y)):
