@@ -161,8 +161,10 @@ class CentroidalProblem:
 
     def wrenches(self, x: ArrayLike) -> dict[str, Wrench]:
         """Return each contact's world wrench about its contact point at a point x."""
-        w = (self.wrench_map @ np.asarray(x, dtype=float) + self.wrench_offset).reshape(-1, 6)
-        return {c.name: Wrench(wi[:3], wi[3:]) for c, wi in zip(self.contacts, w, strict=True)}
+        w = self.wrench_map @ np.asarray(x, dtype=float)
+        w += self.wrench_offset
+        parts = list(w.reshape(-1, 3))  # force, torque, contact after contact
+        return {c.name: Wrench(parts[2 * i], parts[2 * i + 1]) for i, c in enumerate(self.contacts)}
 
     def objective(self, x: ArrayLike) -> float:
         """Return 1/2 x'Px + q'x."""
