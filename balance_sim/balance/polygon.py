@@ -147,18 +147,8 @@ def contains(vertices: ArrayLike, xy: ArrayLike, tol: float = 1e-9) -> bool:
         return bool(np.linalg.norm(p - v[0]) <= tol)
     if len(v) == 2:
         return distance_to_segment(p, v[0], v[1]) <= tol
-    # each edge's unit outward normal n (as halfplanes): n . (p - v_i) <= tol
-    rows = v.tolist()
-    px, py = p.tolist()
-    ax, ay = rows[-1]
-    for bx, by in rows:
-        nx, ny = by - ay, ax - bx
-        norm = math.sqrt(nx * nx + ny * ny)
-        nx, ny = nx / norm, ny / norm
-        if not nx * px + ny * py - (nx * ax + ny * ay) <= tol:
-            return False
-        ax, ay = bx, by
-    return True
+    A, b = halfplanes(v)
+    return bool(np.all(A @ p - b <= tol))
 
 
 def distance_to_segment(p: ArrayLike, a: ArrayLike, b: ArrayLike) -> float:
@@ -175,20 +165,15 @@ def distance_to_boundary(vertices: ArrayLike, xy: ArrayLike) -> float:
 
     The least distance to its edges [v_i, v_i+1], each as :func:`distance_to_segment`.
     """
-    rows = np.asarray(vertices, dtype=float).reshape(-1, 2).tolist()
-    px, py = np.asarray(xy, dtype=float).reshape(2).tolist()
-    if len(rows) == 1:
-        return math.hypot(px - rows[0][0], py - rows[0][1])
-    best = math.inf
-    bx, by = rows[0]
-    for ax, ay in reversed(rows):  # the edges [a, b], each once
-        ux, uy = bx - ax, by - ay
-        denom = ux * ux + uy * uy
-        t = ((px - ax) * ux + (py - ay) * uy) / denom if denom > 0.0 else 0.0
-        t = min(max(t, 0.0), 1.0)
-        best = min(best, math.hypot(px - (ax + t * ux), py - (ay + t * uy)))
-        bx, by = ax, ay
-    return best
+    v = np.asarray(vertices, dtype=float).reshape(-1, 2)
+    p = np.asarray(xy, dtype=float)
+    if len(v) == 1:
+        return float(np.linalg.norm(p - v[0]))
+    a, ab = v, np.roll(v, -1, axis=0) - v
+    denom = np.einsum("ij,ij->i", ab, ab)
+    along = np.einsum("ij,ij->i", p - a, ab)
+    t = np.clip(np.divide(along, denom, out=np.zeros_like(along), where=denom > 0.0), 0.0, 1.0)
+    return float(np.min(np.hypot(*(p - (a + t[:, None] * ab)).T)))
 
 
 def signed_margin(vertices: ArrayLike, xy: ArrayLike) -> float:
