@@ -97,7 +97,9 @@ class AttitudeFilter:
         self.bias = np.zeros(3)
         return self.rotation
 
-    def update(self, gyro: Array, accelerometer: Array, dt: float) -> Array:
+    def update(
+        self, gyro: Array, accelerometer: Array | tuple[float, float, float], dt: float
+    ) -> Array:
         """Advance the estimate by ``dt`` s with one reading; return it (world from IMU).
 
         The module doc's equations (:func:`~balance_sim.robot.sensing_kernel.attitude_step`).

@@ -85,6 +85,7 @@ FLAT_COP_MARGIN_M = 0.003
 EDGE_LINE_M = 0.01
 
 _IDENTITY = np.eye(3)
+_VEE_ROWS, _VEE_COLUMNS = np.array([2, 0, 1]), np.array([1, 2, 0])
 
 
 @dataclass(frozen=True)
@@ -197,6 +198,9 @@ class SensorProcessing:
         self.soles = {s: (float(a), float(b)) for s, a, b in ((s, *soles[s]) for s in SOLES)}
         self.model = model
         self.loads = loads
+        self._rows = {s: i for i, s in enumerate(loads.sites)}  # each site's link, loads.sites
+        # each link's sole rectangle (half length, half width), m; zeros for the palms
+        self._half_sizes = np.array([self.soles.get(s, (0.0, 0.0)) for s in loads.sites])
         self._imu_in_base = imu_in_base(model)
         self.attitude = AttitudeFilter(config.imu.filter_time, self._imu_in_base)
         self.stance = StanceAcceleration(model, DEFAULT_CONTACT_THRESHOLD_N)
@@ -247,19 +251,38 @@ class SensorProcessing:
             and whether it stands flat, (n,): loaded, and not on an edge the
             body can pivot about (:meth:`pivot_edges`).
         """
-        n = len(soles)
-        rows = [self.loads.sites.index(s) for s in soles]
-        w = self.loads.compensate(
-            raw.reshape(n, 2, 3).transpose(1, 0, 2),
-            kin.placements[:n],
-            rows,
-            self.attitude.base_rotation,
-        )
+        rows = np.array([self._rows[s] for s in soles], dtype=np.int64)
+        return self._sole_contacts(kin, raw, rows, np.zeros(len(soles), dtype=bool))
+
+    def _sole_contacts(
+        self,
+        kin: BaseFrameKinematics,
+        raw: Array,
+        rows: NDArray[np.int64],
+        excluded: NDArray[np.bool_],
+    ) -> tuple[Array, NDArray[np.bool_]]:
+        """:meth:`sole_contacts` of the links ``rows``, the ``excluded`` soles never flat."""
+        n = len(rows)
         cops = np.empty((n, 2))
-        loaded = np.empty(n, dtype=bool)
-        sensing_kernel.centres_of_pressure(w, DEFAULT_CONTACT_THRESHOLD_N, cops, loaded)
-        pivot = self.pivot_edges(kin.placements[:n], cops, loaded, soles)
-        return cops, np.asarray(loaded & ~pivot)
+        flat = np.empty(n, dtype=bool)
+        loads = self.loads
+        sensing_kernel.sole_contacts(
+            np.ascontiguousarray(raw, dtype=float).reshape(n, 2, 3),
+            self.attitude.base_rotation,
+            kin.placements,
+            rows,
+            loads.mass,
+            loads.com,
+            loads.gravity,
+            DEFAULT_CONTACT_THRESHOLD_N,
+            self._half_sizes,
+            FLAT_COP_MARGIN_M,
+            EDGE_LINE_M,
+            excluded,
+            cops,
+            flat,
+        )
+        return cops, flat
 
     def pivot_edges(
         self, frames: Array, cops: Array, loaded: NDArray[np.bool_], soles: list[str]
@@ -303,10 +326,8 @@ class SensorProcessing:
         if previous is None or previous.shape != rotations.shape or not dt > 0.0:
             return None
         a = np.matmul(rotations, previous.transpose(0, 2, 1))
-        vee = np.stack(
-            [a[:, 2, 1] - a[:, 1, 2], a[:, 0, 2] - a[:, 2, 0], a[:, 1, 0] - a[:, 0, 1]], 1
-        )
-        return np.asarray(vee / (2.0 * dt))
+        # the vee of A - A^T: its (2, 1), (0, 2) and (1, 0) entries
+        return np.asarray((a - a.transpose(0, 2, 1))[:, _VEE_ROWS, _VEE_COLUMNS] / (2.0 * dt))
 
     def _up_in_base(self, kin: BaseFrameKinematics, soles: NDArray[np.bool_]) -> Array:
         """Return the world's up in the base's axes (unit) from the given flat soles."""
@@ -336,6 +357,7 @@ class SensorProcessing:
         soles = [s for s in SOLES if s in readings]  # the first of the sites
         kin = self.model.base_frame_kinematics(m.q, m.qdot, sites, soles)
         raw = np.array([[readings[s].force, readings[s].torque] for s in sites])  # (n, 2, 3)
+        rows = np.array([self._rows[s] for s in sites], dtype=np.int64)
         imu = m.imu
         if self.config.estimated_orientation:
             ns = len(soles)
@@ -351,26 +373,28 @@ class SensorProcessing:
             else:
                 dt = max(float(m.t) - self._t, 0.0)
                 gyro = np.asarray(imu.gyro, dtype=float)
-                cops, flat_soles = self.sole_contacts(kin, raw[:ns], soles)
-                flat_soles &= ~sliding
+                cops, flat_soles = self._sole_contacts(kin, raw[:ns], rows[:ns], sliding)
                 base_rate = self._imu_in_base @ (gyro - self.gyro_bias)
                 sole_rates = self._tick_rates(kin.placements[:ns, :3, :3], dt)
                 if sole_rates is None:
                     sole_rates = kin.motions[:ns, 3:]
                 moving = self.stance.update(kin, forces, dt, cops, flat_soles, base_rate)
-                up = np.asarray(imu.accelerometer) - self._imu_in_base.T @ moving
-                if flat_soles.any():  # the base turns at minus a flat sole's rate: the gyro's bias
-                    wx, wy, wz, ux, uy, uz = sensing_kernel.flat_rate_and_up(
-                        kin.placements, sole_rates, flat_soles, self.up_in_sole
-                    )
-                    gap = gyro - self._imu_in_base.T @ np.array([wx, wy, wz])
-                    if np.isfinite(gap).all():
-                        self.gyro_bias += min(1.0, dt / self.config.imu.bias_time) * (
-                            gap - self.gyro_bias
-                        )
-                    if self.config.imu.tilt_reference == "stance":
-                        # a flat sole lies on the floor: the floor's up in its axes
-                        up = GRAVITY * (self._imu_in_base.T @ np.array([ux, uy, uz]))
+                # the base turns at minus a flat sole's rate: the gyro's bias; a flat
+                # sole lies on the floor: the floor's up in its axes
+                up = sensing_kernel.gyro_bias_and_up(
+                    kin.placements,
+                    sole_rates,
+                    flat_soles,
+                    self.up_in_sole,
+                    gyro,
+                    self._imu_in_base,
+                    np.asarray(imu.accelerometer, dtype=float),
+                    moving,
+                    min(1.0, dt / self.config.imu.bias_time),
+                    self.config.imu.tilt_reference == "stance",
+                    GRAVITY,
+                    self.gyro_bias,
+                )
                 self.attitude.update(gyro - self.gyro_bias, up, dt)
             self._sole_rotations = kin.placements[:ns, :3, :3].copy()
             rot = self.attitude.rotation
@@ -381,7 +405,6 @@ class SensorProcessing:
             q = imu.orientation
             rot = np.array(quat_to_rot9(q[0], q[1], q[2], q[3])).reshape(3, 3)
         self._t = float(m.t)
-        rows = np.array([self.loads.sites.index(s) for s in sites], dtype=np.int64)
         w = self.loads.compensate(
             raw.transpose(1, 0, 2), kin.placements, rows, rot @ self._imu_in_base.T
         )

@@ -66,7 +66,9 @@ def compensate(
 
 
 @kernel
-def centres_of_pressure(wrenches: Array, threshold: float, cops: Array, loaded: Array) -> None:
+def centres_of_pressure(
+    wrenches: Array, threshold: float, cops: Array, loaded: NDArray[np.bool_]
+) -> None:
     """Write each sole's CoP ``(-t_y, t_x) / f_z`` (m, its frame) and whether ``f_z > threshold``.
 
     An unloaded sole's CoP is its origin.
@@ -391,3 +393,95 @@ def attitude_step(
                 rotation[r, 0] * e[0, col] + rotation[r, 1] * e[1, col] + rotation[r, 2] * e[2, col]
             )
     rotation[:] = turned
+
+
+@kernel
+def sole_contacts(
+    raw: Array,
+    world_from_base: Array,
+    placements: Array,
+    rows: NDArray[np.int64],
+    mass: Array,
+    com: Array,
+    gravity: Array,
+    threshold: float,
+    half_sizes: Array,
+    margin: float,
+    line_tolerance: float,
+    excluded: NDArray[np.bool_],
+    cops: Array,
+    flat: NDArray[np.bool_],
+) -> None:
+    """Write the soles' CoPs (``cops``, (n, 2), m, their frames) and which stand flat (``flat``).
+
+    ``raw`` (n, 2, 3): the soles' readings (forces, torques), sole ``i`` of
+    link ``rows[i]``, without its link's weight as :func:`compensate` (the
+    soles' placements the first rows of ``placements``); the CoPs as
+    :func:`centres_of_pressure`; a sole is flat when loaded, not on an edge
+    (:func:`pivot_edges`, ``half_sizes`` (N, 2) by link) and not ``excluded``.
+    """
+    n = cops.shape[0]
+    readings = np.empty((2, n, 3))
+    half = np.empty((n, 2))
+    for i in range(n):
+        for a in range(2):
+            half[i, a] = half_sizes[rows[i], a]
+            for k in range(3):
+                readings[a, i, k] = raw[i, a, k]
+    wrenches = np.empty((2, n, 3))
+    compensate(readings, world_from_base, placements, rows, mass, com, gravity, wrenches)
+    loaded = np.empty(n, dtype=np.bool_)
+    centres_of_pressure(wrenches, threshold, cops, loaded)
+    pivot = np.empty(n, dtype=np.bool_)
+    pivot_edges(placements, cops, loaded, half, margin, line_tolerance, pivot)
+    for i in range(n):
+        flat[i] = loaded[i] and not pivot[i] and not excluded[i]
+
+
+@kernel
+def gyro_bias_and_up(
+    placements: Array,
+    rates: Array,
+    flat: NDArray[np.bool_],
+    up_in_sole: Array,
+    gyro: Array,
+    imu_in_base: Array,
+    accelerometer: Array,
+    moving: Array,
+    rate: float,
+    stance_tilt: bool,
+    gravity: float,
+    bias: Array,
+) -> tuple[float, float, float]:
+    """Return the attitude filter's up reading (IMU axes, m/s^2); learn the gyro's bias in place.
+
+    :mod:`balance_sim.robot.sensing`'s step 1: the up is ``a - B^T m`` (``a``
+    the accelerometer, ``m`` the stance's acceleration in base axes, ``B``
+    base from IMU). With a flat sole (:func:`flat_rate_and_up`: ``w`` their
+    mean ``-w_s``, ``u`` their mean up, base axes): ``gap = g - B^T w``, when
+    finite ``bias += rate (gap - bias)``; with ``stance_tilt`` the up is
+    ``gravity B^T u``.
+    """
+    b = imu_in_base
+    m0, m1, m2 = moving[0], moving[1], moving[2]
+    ax = accelerometer[0] - (b[0, 0] * m0 + b[1, 0] * m1 + b[2, 0] * m2)
+    ay = accelerometer[1] - (b[0, 1] * m0 + b[1, 1] * m1 + b[2, 1] * m2)
+    az = accelerometer[2] - (b[0, 2] * m0 + b[1, 2] * m1 + b[2, 2] * m2)
+    any_flat = False
+    for i in range(flat.shape[0]):
+        any_flat = any_flat or flat[i]
+    if not any_flat:
+        return ax, ay, az
+    wx, wy, wz, ux, uy, uz = flat_rate_and_up(placements, rates, flat, up_in_sole)
+    gx = gyro[0] - (b[0, 0] * wx + b[1, 0] * wy + b[2, 0] * wz)
+    gy = gyro[1] - (b[0, 1] * wx + b[1, 1] * wy + b[2, 1] * wz)
+    gz = gyro[2] - (b[0, 2] * wx + b[1, 2] * wy + b[2, 2] * wz)
+    if np.isfinite(gx) and np.isfinite(gy) and np.isfinite(gz):
+        bias[0] += rate * (gx - bias[0])
+        bias[1] += rate * (gy - bias[1])
+        bias[2] += rate * (gz - bias[2])
+    if stance_tilt:
+        ax = gravity * (b[0, 0] * ux + b[1, 0] * uy + b[2, 0] * uz)
+        ay = gravity * (b[0, 1] * ux + b[1, 1] * uy + b[2, 1] * uz)
+        az = gravity * (b[0, 2] * ux + b[1, 2] * uy + b[2, 2] * uz)
+    return ax, ay, az

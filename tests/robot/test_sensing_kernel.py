@@ -82,6 +82,56 @@ def test_hold_frozen_keeps_the_previous_output_of_an_equal_reading_only() -> Non
     assert (out2 == 10.0).all()  # a NaN reading never equals its previous one
 
 
+def test_sole_contacts_gives_the_cops_of_the_weightless_readings_and_the_flat_soles() -> None:
+    """A sole's CoP is (-t_y, t_x) / f_z of its reading without its link's weight."""
+    poses = np.tile(np.eye(4), (2, 1, 1))
+    mass, com = np.array([0.0, 0.5]), np.array([[0.0, 0.0, 0.0], [0.01, 0.0, 0.02]])
+    gravity = np.array([0.0, 0.0, -9.81])
+    raw = np.zeros((2, 2, 3))
+    raw[0] = [[0.0, 0.0, 100.0], [1.0, -2.0, 0.0]]  # CoP (0.02, 0.01), inside
+    raw[1] = [[0.0, 0.0, 50.0], [0.0, 0.0, 0.0]]
+    half = np.array([[0.12, 0.07], [0.12, 0.07]])
+    cops, flat = np.empty((2, 2)), np.empty(2, dtype=bool)
+    excluded = np.array([False, True])
+    rows = np.array([0, 1])
+    args = (raw, np.eye(3), poses, rows, mass, com, gravity, 20.0, half, 0.003, 0.01)
+    sensing_kernel.sole_contacts(*args, excluded, cops, flat)
+    # link 1 weighs 0.5 * 9.81 N: f_z = 50 + 4.905, t = -com x (m g) = (0, -0.04905, 0)
+    np.testing.assert_allclose(cops[0], [0.02, 0.01], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(cops[1], [0.04905 / 54.905, 0.0], rtol=0, atol=1e-15)
+    assert flat.tolist() == [True, False]  # the second sole excluded
+    raw[0, 1, 1] = -0.12 * 100.0  # the first sole's CoP on its toe: an edge to pivot about
+    sensing_kernel.sole_contacts(*args, np.array([False, True]), cops, flat)
+    assert flat.tolist() == [True, False]  # two loaded soles, one on an edge: both stand
+    sensing_kernel.sole_contacts(*args, np.array([False, False]), cops, flat)
+    assert flat.tolist() == [True, True]
+    raw[1, 0, 2] = -10.0  # the second sole unloaded: the first alone, on its edge
+    sensing_kernel.sole_contacts(*args, np.array([False, False]), cops, flat)
+    assert flat.tolist() == [False, False]
+
+
+def test_gyro_bias_and_up_learns_the_gap_to_the_flat_soles_rate() -> None:
+    """bias += rate (g - B^T w) with w the flat soles' -w_s; the up from their normal."""
+    poses = np.tile(np.eye(4), (2, 1, 1))
+    rates = np.array([[0.1, 0.0, 0.0], [0.3, 0.0, 0.0]])  # w = -(0.1 + 0.3) / 2 about x
+    b = Rotation.from_rotvec([0.0, 0.0, np.pi / 2]).as_matrix()  # IMU x = base y
+    gyro, bias = np.array([0.0, 0.05, 0.0]), np.zeros(3)
+    moving = np.array([0.5, 0.0, 0.0])
+    accel = np.array([0.0, 0.0, 9.81])
+    flat = np.array([True, True])
+    args = (poses, rates, flat, np.array([0.0, 0.0, 1.0]), gyro, b, accel, moving, 0.5)
+    up = sensing_kernel.gyro_bias_and_up(*args, False, 9.81, bias)
+    # B^T (-0.2, 0, 0) = (0, 0.2, 0) in IMU axes: the gap (0, -0.15, 0), half of it learnt
+    np.testing.assert_allclose(bias, [0.0, -0.075, 0.0], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(up, accel - b.T @ moving, rtol=0, atol=1e-15)
+    up = sensing_kernel.gyro_bias_and_up(*args, True, 9.81, bias)
+    np.testing.assert_allclose(up, [0.0, 0.0, 9.81], rtol=0, atol=1e-15)
+    before = bias.copy()
+    up = sensing_kernel.gyro_bias_and_up(*args[:2], ~flat, *args[3:], True, 9.81, bias)
+    assert np.array_equal(bias, before)  # no flat sole: nothing learnt, the accelerometer's up
+    np.testing.assert_allclose(up, accel - b.T @ moving, rtol=0, atol=1e-15)
+
+
 def _kernel_outputs() -> list[list[float]]:
     """Every kernel once on seeded inputs (also run by the interpreted copy)."""
     rng = np.random.default_rng(7)
@@ -138,6 +188,40 @@ def _kernel_outputs() -> list[list[float]]:
         0.005,
     )
     outputs.append([*rotation.ravel().tolist(), *bias.tolist()])
+    flat = np.empty(2, dtype=bool)
+    contacts = np.empty((2, 2))
+    sensing_kernel.sole_contacts(
+        rng.normal(0.0, 5.0, (2, 2, 3)) + np.array([[0.0, 0.0, 200.0], [0.0, 0.0, 0.0]]),
+        Rotation.from_rotvec([0.01, 0.02, 0.0]).as_matrix(),
+        poses,
+        np.array([0, 1]),
+        np.array([0.6, 0.6]),
+        rng.normal(0.0, 0.02, (2, 3)),
+        np.array([0.0, 0.0, -9.81]),
+        20.0,
+        np.array([[0.12, 0.069]] * 2),
+        0.003,
+        0.01,
+        np.array([False, False]),
+        contacts,
+        flat,
+    )
+    outputs.append([*contacts.ravel().tolist(), *flat.astype(float).tolist()])
+    up = sensing_kernel.gyro_bias_and_up(
+        poses,
+        motions[:, 3:],
+        np.array([True, False]),
+        np.array([0.0, 0.0, 1.0]),
+        np.array([0.01, -0.02, 0.03]),
+        Rotation.from_rotvec([0.1, 0.0, 0.2]).as_matrix(),
+        np.array([0.3, -0.2, 9.7]),
+        np.array([0.1, 0.2, -0.3]),
+        0.05,
+        True,
+        9.81,
+        bias,
+    )
+    outputs.append([*up, *bias.tolist()])
     return outputs
 
 
