@@ -85,7 +85,7 @@ FLAT_COP_MARGIN_M = 0.003
 EDGE_LINE_M = 0.01
 
 _IDENTITY = np.eye(3)
-_VEE_ROWS, _VEE_COLUMNS = np.array([2, 0, 1]), np.array([1, 2, 0])
+_NO_TURNS = np.zeros((0, 3, 3))
 
 
 @dataclass(frozen=True)
@@ -315,19 +315,18 @@ class SensorProcessing:
         )
         return pivot
 
-    def _tick_rates(self, rotations: Array, dt: float) -> Array | None:
-        """Return each sole's mean angular velocity in the base over the tick, base axes, rad/s.
+    def _tick_turns(self, rotations: Array, dt: float) -> Array | None:
+        """Return each sole's turn in the base over the tick, ``A = R_k R_(k-1)^T``, (n, 3, 3).
 
-        ``vee(A - A^T) / (2 dt)`` with ``A = R_k R_(k-1)^T`` (exact to
-        O(theta^3) for the tick's rotation theta); None without a previous
-        tick (or ``dt`` not positive).
+        Its mean angular velocity over the tick (base axes, rad/s) is ``vee(A -
+        A^T) / (2 dt)``, exact to O(theta^3) for the tick's rotation theta
+        (:func:`~balance_sim.robot.sensing_kernel.gyro_bias_and_up`); None
+        without a previous tick (or ``dt`` not positive).
         """
         previous = self._sole_rotations
         if previous is None or previous.shape != rotations.shape or not dt > 0.0:
             return None
-        a = np.matmul(rotations, previous.transpose(0, 2, 1))
-        # the vee of A - A^T: its (2, 1), (0, 2) and (1, 0) entries
-        return np.asarray((a - a.transpose(0, 2, 1))[:, _VEE_ROWS, _VEE_COLUMNS] / (2.0 * dt))
+        return np.matmul(rotations, previous.transpose(0, 2, 1))
 
     def _up_in_base(self, kin: BaseFrameKinematics, soles: NDArray[np.bool_]) -> Array:
         """Return the world's up in the base's axes (unit) from the given flat soles."""
@@ -375,15 +374,16 @@ class SensorProcessing:
                 gyro = np.asarray(imu.gyro, dtype=float)
                 cops, flat_soles = self._sole_contacts(kin, raw[:ns], rows[:ns], sliding)
                 base_rate = self._imu_in_base @ (gyro - self.gyro_bias)
-                sole_rates = self._tick_rates(kin.placements[:ns, :3, :3], dt)
-                if sole_rates is None:
-                    sole_rates = kin.motions[:ns, 3:]
+                turns = self._tick_turns(kin.placements[:ns, :3, :3], dt)
                 moving = self.stance.update(kin, forces, dt, cops, flat_soles, base_rate)
                 # the base turns at minus a flat sole's rate: the gyro's bias; a flat
                 # sole lies on the floor: the floor's up in its axes
                 up = sensing_kernel.gyro_bias_and_up(
                     kin.placements,
-                    sole_rates,
+                    kin.motions,
+                    _NO_TURNS if turns is None else turns,
+                    turns is not None,
+                    dt,
                     flat_soles,
                     self.up_in_sole,
                     gyro,

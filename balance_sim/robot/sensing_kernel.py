@@ -441,7 +441,10 @@ def sole_contacts(
 @kernel
 def gyro_bias_and_up(
     placements: Array,
-    rates: Array,
+    motions: Array,
+    turns: Array,
+    has_turns: bool,
+    dt: float,
     flat: NDArray[np.bool_],
     up_in_sole: Array,
     gyro: Array,
@@ -460,8 +463,22 @@ def gyro_bias_and_up(
     base from IMU). With a flat sole (:func:`flat_rate_and_up`: ``w`` their
     mean ``-w_s``, ``u`` their mean up, base axes): ``gap = g - B^T w``, when
     finite ``bias += rate (gap - bias)``; with ``stance_tilt`` the up is
-    ``gravity B^T u``.
+    ``gravity B^T u``. A sole's rate ``w_s`` is its mean over the tick,
+    ``vee(A - A^T) / (2 dt)`` of its turn ``A = turns[i]`` in the base (n, 3,
+    3), or without ``has_turns`` its rate now, ``motions[i, 3:]``.
     """
+    n = flat.shape[0]
+    rates = np.empty((n, 3))
+    two_dt = 2.0 * dt
+    for i in range(n):
+        if has_turns:
+            a = turns[i]
+            rates[i, 0] = (a[2, 1] - a[1, 2]) / two_dt
+            rates[i, 1] = (a[0, 2] - a[2, 0]) / two_dt
+            rates[i, 2] = (a[1, 0] - a[0, 1]) / two_dt
+        else:
+            for k in range(3):
+                rates[i, k] = motions[i, 3 + k]
     b = imu_in_base
     m0, m1, m2 = moving[0], moving[1], moving[2]
     ax = accelerometer[0] - (b[0, 0] * m0 + b[1, 0] * m1 + b[2, 0] * m2)

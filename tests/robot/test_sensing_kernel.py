@@ -113,13 +113,16 @@ def test_sole_contacts_gives_the_cops_of_the_weightless_readings_and_the_flat_so
 def test_gyro_bias_and_up_learns_the_gap_to_the_flat_soles_rate() -> None:
     """bias += rate (g - B^T w) with w the flat soles' -w_s; the up from their normal."""
     poses = np.tile(np.eye(4), (2, 1, 1))
-    rates = np.array([[0.1, 0.0, 0.0], [0.3, 0.0, 0.0]])  # w = -(0.1 + 0.3) / 2 about x
+    motions = np.zeros((2, 6))
+    motions[:, 3] = [0.1, 0.3]  # w = -(0.1 + 0.3) / 2 about x
+    no_turns = np.zeros((0, 3, 3))
     b = Rotation.from_rotvec([0.0, 0.0, np.pi / 2]).as_matrix()  # IMU x = base y
     gyro, bias = np.array([0.0, 0.05, 0.0]), np.zeros(3)
     moving = np.array([0.5, 0.0, 0.0])
     accel = np.array([0.0, 0.0, 9.81])
     flat = np.array([True, True])
-    args = (poses, rates, flat, np.array([0.0, 0.0, 1.0]), gyro, b, accel, moving, 0.5)
+    args = (poses, motions, no_turns, False, 0.005, flat, np.array([0.0, 0.0, 1.0]), gyro, b)
+    args = (*args, accel, moving, 0.5)
     up = sensing_kernel.gyro_bias_and_up(*args, False, 9.81, bias)
     # B^T (-0.2, 0, 0) = (0, 0.2, 0) in IMU axes: the gap (0, -0.15, 0), half of it learnt
     np.testing.assert_allclose(bias, [0.0, -0.075, 0.0], rtol=0, atol=1e-15)
@@ -127,9 +130,15 @@ def test_gyro_bias_and_up_learns_the_gap_to_the_flat_soles_rate() -> None:
     up = sensing_kernel.gyro_bias_and_up(*args, True, 9.81, bias)
     np.testing.assert_allclose(up, [0.0, 0.0, 9.81], rtol=0, atol=1e-15)
     before = bias.copy()
-    up = sensing_kernel.gyro_bias_and_up(*args[:2], ~flat, *args[3:], True, 9.81, bias)
+    up = sensing_kernel.gyro_bias_and_up(*args[:5], ~flat, *args[6:], True, 9.81, bias)
     assert np.array_equal(bias, before)  # no flat sole: nothing learnt, the accelerometer's up
     np.testing.assert_allclose(up, accel - b.T @ moving, rtol=0, atol=1e-15)
+    # the soles' mean rates over a tick from their turns: 0.4 rad/s about x for 5 ms
+    turns = Rotation.from_rotvec([[0.002, 0.0, 0.0]] * 2).as_matrix()
+    bias[:] = 0.0
+    sensing_kernel.gyro_bias_and_up(poses, motions, turns, True, *args[4:], False, 9.81, bias)
+    tick = np.sin(0.002) / 0.005  # vee(A - A^T) / (2 dt) = sin(theta) / dt
+    np.testing.assert_allclose(bias, [0.0, 0.5 * (0.05 - tick), 0.0], rtol=0, atol=1e-15)
 
 
 def _kernel_outputs() -> list[list[float]]:
@@ -209,7 +218,10 @@ def _kernel_outputs() -> list[list[float]]:
     outputs.append([*contacts.ravel().tolist(), *flat.astype(float).tolist()])
     up = sensing_kernel.gyro_bias_and_up(
         poses,
-        motions[:, 3:],
+        motions,
+        Rotation.from_rotvec([[0.001, 0.002, -0.001], [0.0, 0.001, 0.003]]).as_matrix(),
+        True,
+        0.005,
         np.array([True, False]),
         np.array([0.0, 0.0, 1.0]),
         np.array([0.01, -0.02, 0.03]),
