@@ -10,8 +10,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import literal_unroll
 from numpy.typing import NDArray
 
+from balance_sim.jit import kernel
 from balance_sim.robot.description import CONTACT_SITES
 from balance_sim.robot.description import SOLES as _SOLES
 from balance_sim.robot.pose import Pose
@@ -22,6 +24,16 @@ Vec3 = NDArray[np.float64]
 SOLES: tuple[str, ...] = _SOLES
 #: Frames reported in :attr:`RobotState.frames`: the soles first, then the palms.
 STATE_FRAMES: tuple[str, ...] = CONTACT_SITES
+
+
+@kernel
+def _all_finite(arrays: tuple[NDArray[np.float64], ...]) -> bool:
+    """Return whether every value of every array is finite (no NaN, no +-inf)."""
+    for a in literal_unroll(arrays):
+        for x in a.flat:
+            if not np.isfinite(x):
+                return False
+    return True
 
 
 @dataclass(frozen=True)
@@ -82,11 +94,11 @@ class RobotState:
 
         :meth:`is_valid` without the orthonormality checks.
         """
-        arrays = [a.ravel() for a in self._arrays()]
+        arrays = list(self._arrays())
         for p in self.frames.values():
-            arrays.append(p.position.ravel())
-            arrays.append(p.rotation.ravel())
-        return bool(np.isfinite(np.concatenate(arrays)).all())
+            arrays.append(p.position)
+            arrays.append(p.rotation)
+        return bool(_all_finite(tuple(arrays)))
 
     def is_valid(self) -> bool:
         """Return whether every value is finite and every rotation is a rotation."""
