@@ -145,3 +145,18 @@ def test_library_versions_are_the_installed_distributions_versions():
     for name, version in versions.items():
         assert re.fullmatch(r"\d+\.\d+(\.\d+)?\S*", version), (name, version)
     assert versions["mink"].startswith("1.3.")  # pinned mink~=1.3.0
+
+
+def test_a_force_held_after_the_soles_first_tipped_does_not_count_as_sustained():
+    # flat at 40 N for 1 s, on the heel edges for 1 s, flat again at 50 N for
+    # 1 s: a robot that has tipped and landed again sustained only the 40 N
+    t = np.arange(0.0, 3.0, 0.005)
+    force = np.where(t < 2.0, 40.0, 50.0)
+    tipped = (t >= 1.0) & (t < 2.0)
+    fig = _figures(t, force, np.full_like(t, 0.1), cop_ok=~tipped)
+    assert fig.max_sustained_force_N == 40.0
+    assert fig.max_flat_footed_force_N == 50.0  # the instantaneous figure keeps every tick
+    # a loss of flat footing within the settle (the first 0.5 s) does not end the count
+    early = t < 0.2
+    fig = _figures(t, force, np.full_like(t, 0.1), cop_ok=~early)
+    assert fig.max_sustained_force_N == 50.0

@@ -72,6 +72,15 @@ def max_sustained(
     return max(best, 0.0)
 
 
+def until_first_loss(flat: NDArray[np.bool_], after: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """Return ``flat`` with every tick from its first False tick within ``after`` on set False."""
+    lost = np.flatnonzero(after & ~flat)
+    out = flat.copy()
+    if len(lost):
+        out[lost[0] :] = False
+    return out
+
+
 def max_flat(force: FloatArray, flat: NDArray[np.bool_]) -> float:
     """Return the largest measured force at a tick where the soles stand flat, N (0: none)."""
     f = force[flat & np.isfinite(force)]
@@ -172,11 +181,16 @@ def push_figures(
         tick_us: Controller tick time, us.
         qp_us: QP time, us (0 or NaN where no QP runs).
         peak: The force profile's peak, N.
-        settle_s: Initial settling excluded from tilt/slip/observer figures, s.
+        settle_s: Initial settling excluded from tilt/slip/observer figures and
+            from the search for the soles' first loss of flat footing, s.
         cop_ok: Whether both soles' CoPs were inside their margins
             (:func:`cop_inside`) at each tick; None: not known. A force
             counts as sustained only flat-footed: the soles tilted less than
-            :data:`FLAT_TILT_DEG` and, when known, ``cop_ok``; the force held
+            :data:`FLAT_TILT_DEG` and, when known, ``cop_ok``, and only until
+            the soles first stop standing flat after the settle (whether a
+            robot that tipped onto its heels lands flat again, and at which
+            force, is chaotic: OpenBLAS's AVX2 and AVX-512 kernels moved it by
+            2.7 N on push_wall_g1:fixed-com, docs/ci.md); the force held
             with the tilt bound alone (a baseline resting on its heel edges
             included) is ``max_sustained_tilt_only_N``; the largest force
             at a flat-footed tick, held or not, ``max_flat_footed_force_N``
@@ -187,7 +201,8 @@ def push_figures(
     mean, rmse = force_tracking(measured, target, hold)
     level = tilt_deg < FLAT_TILT_DEG
     flat = level if cop_ok is None else level & cop_ok
-    sustained = max_sustained(t, measured, flat)
+    after = t >= t[0] + settle_s
+    sustained = max_sustained(t, measured, until_first_loss(flat, after))
     # CoM shift: hold mean minus the mean over the last 0.5 s before the ramp starts
     started = np.nonzero(target > 0)[0]
     if len(started) and np.any(hold):
@@ -197,7 +212,6 @@ def push_figures(
         shift = float(np.mean(com_gt[hold, 0])) - rest_x
     else:
         shift = float("nan")
-    after = t >= t[0] + settle_s
     err = np.linalg.norm(com_est - com_gt, axis=1)
 
     def _max(x: FloatArray) -> float:
