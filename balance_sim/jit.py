@@ -27,7 +27,3 @@ def kernel(function: F) -> F:
     except RuntimeError:  # no writable cache location at all: compile per process
         return cast(F, numba.njit(cache=False)(function))
 
-
-def njit(*functions: Callable[..., Any]) -> list[Callable[..., Any]] | None:
-    """Return :func:`kernel` of each function (the old loaders' entry; goes with them)."""
-    return [kernel(f) for f in functions]
