@@ -26,4 +26,3 @@ def kernel(function: F) -> F:
         return cast(F, numba.njit(cache=True)(function))
     except RuntimeError:  # no writable cache location at all: compile per process
         return cast(F, numba.njit(cache=False)(function))
-

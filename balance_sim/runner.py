@@ -170,7 +170,11 @@ def _run_loop(
         for h in hands
     ]
     events: list[tuple[float, str]] = []
-    controller.reset(faults.filter(plant.read(), 0.0))
+    first = faults.filter(plant.read(), 0.0)
+    controller.reset(first)
+    warm_up = getattr(controller, "warm_up", None)  # optional: a dry-run tick before the loop
+    if warm_up is not None:
+        warm_up(first)
     # the commands on their way to the servos: the one computed at tick k is
     # applied at tick k + latency (robot.sensors.latency_ticks)
     latency = sc.robot.sensors.latency

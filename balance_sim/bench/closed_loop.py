@@ -233,7 +233,7 @@ def bench_closed_loop(
     tick = np.asarray(s["tick_us"], dtype=float)
     qp = np.asarray(s["qp_us"], dtype=float)
     ik = np.asarray(s["ik_us"], dtype=float)
-    obs = np.asarray(observer_us, dtype=float)
+    obs = np.asarray(observer_us[-len(tick) :], dtype=float)  # the loop's (a warm-up's first)
     rest = tick - np.nan_to_num(qp) - np.nan_to_num(ik) - obs if len(obs) == len(tick) else None
     ticks = len(s)
     closed_us = closed * period * 1e6
@@ -329,6 +329,17 @@ def profile_tick(
                 profiler.disable()
 
         controller.step = profiled  # type: ignore[method-assign]
+        warm_up = getattr(controller, "warm_up", None)
+        if warm_up is not None:  # its dry tick runs the plain step, unprofiled
+
+            def plain_warm_up(measurements: Any) -> None:
+                controller.step = step  # type: ignore[method-assign]
+                try:
+                    warm_up(measurements)
+                finally:
+                    controller.step = profiled  # type: ignore[method-assign]
+
+            controller.warm_up = plain_warm_up  # type: ignore[attr-defined]
 
     result = run_scenario(loaded, log=False, progress=False, controller_factory=_factory(wrap))
     ticks = len(result.series)

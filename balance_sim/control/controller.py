@@ -192,6 +192,18 @@ class PushWallController:
         self.ik.reset(self._last_q)
         self.strategy.reset(state, {s: 0.5 * total for s in self.contacts.feet_specs})
 
+    def warm_up(self, measurements: Measurements) -> None:
+        """Run one tick on the first measurements, then :meth:`reset` again.
+
+        The tick's numba kernels load from their disk cache at their first
+        call (push_wall: its first tick took 116 ms, against a 5 ms period);
+        this dry run takes that before the loop. :meth:`reset` starts every
+        part afresh, so the run that follows is the same bit for bit
+        (tests/control/test_controllers.py).
+        """
+        self.step(measurements, float(measurements.t))
+        self.reset(measurements)
+
     def _load_soles(self, t: float, tel: Telemetry) -> None:
         """Set each scheduled sole's QP load and task target for time ``t`` (s).
 

@@ -95,7 +95,14 @@ class ControlOutput:
 
 
 class Controller(Protocol):
-    """A whole-body controller variant (centroidal QP, fixed-CoM baseline, ...)."""
+    """A whole-body controller variant (centroidal QP, fixed-CoM baseline, ...).
+
+    A controller may also have ``warm_up(measurements)``: the runner calls
+    it once after :meth:`reset`, before the loop, so that what a first tick
+    loads (compiled kernels) is not timed in the loop; it must leave the
+    controller as :meth:`reset` left it
+    (:meth:`~balance_sim.control.controller.PushWallController.warm_up`).
+    """
 
     def reset(self, measurements: Measurements) -> None:
         """Initialise from the first measurements (the robot standing still)."""

@@ -31,9 +31,13 @@ def _run(on_tick=None, **overrides):
     return loaded.scenario, res
 
 
+#: The 40 N push of :func:`qp_run`.
+PUSH_40 = {"force.target": 40.0, "force.ramp_up": 2.0, "force.hold": 2.0}
+
+
 @pytest.fixture(scope="module")
 def qp_run():
-    return _run(**{"force.target": 40.0, "force.ramp_up": 2.0, "force.hold": 2.0})
+    return _run(**PUSH_40)
 
 
 def _hold_com_error(res, force):
@@ -448,3 +452,34 @@ def test_the_first_touch_neither_bounces_nor_hits_the_wall():
     assert s["hand_force_target"][end] == pytest.approx(5.0)
     com_raw = s["ctl/com_raw_x"][end] - s["ctl/com_raw_x"][touch - 1]
     assert com_raw == pytest.approx(0.0144, abs=0.002)
+
+
+class _WithoutWarmUp:
+    """A controller seen without its ``warm_up``: the runner resets it and starts the loop."""
+
+    def __init__(self, controller):
+        self._controller = controller
+
+    def reset(self, measurements):
+        self._controller.reset(measurements)
+
+    def step(self, measurements, t):
+        return self._controller.step(measurements, t)
+
+
+@pytest.mark.slow
+def test_the_warm_up_leaves_the_run_as_it_was_bit_for_bit(qp_run):
+    # the runner warms the controller up (one dry tick, then reset): if reset
+    # left any part of the dry tick behind, the trajectory would differ
+    assert hasattr(build_controller(load_scenario(PUSH_WALL), ground_truth=None), "warm_up")
+    loaded = load_scenario(PUSH_WALL, {**SHORT, **PUSH_40})
+    res = run_scenario(
+        loaded,
+        log=False,
+        progress=False,
+        controller_factory=lambda loaded, ground_truth: _WithoutWarmUp(
+            build_controller(loaded, ground_truth=ground_truth)
+        ),
+    )
+    assert res.metrics["state_sha256"] == qp_run[1].metrics["state_sha256"]
+    assert res.status == qp_run[1].status
