@@ -1,6 +1,8 @@
 """The closed loop of one scenario: plant, controller, recording, log, outputs.
 
-One control tick (DESIGN.md)::
+Before the loop the controller is reset on the first readings, then warmed
+up when it has ``warm_up`` (one dry tick and a reset: what a first tick loads
+is not timed in the loop). One control tick (DESIGN.md)::
 
     measured = plant.read(); truth = plant.ground_truth()    # one instant
     faults: pushes and friction on the plant; seen = the faulty readings
