@@ -1,6 +1,38 @@
 """Test doubles and scenario texts shared by the tests (on pytest's pythonpath)."""
 
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
 from balance_sim.control.interface import ControlOutput, Telemetry
+
+#: The repository's root (the package's parent folder).
+REPO = Path(__file__).resolve().parents[1]
+
+
+def interpreted(test_file: str, function: str) -> Any:
+    """Return ``function()`` of a test module run in a fresh interpreter with NUMBA_DISABLE_JIT=1.
+
+    The kernels then run as plain Python, the same source: a test compares
+    the value (returned through JSON, so lists, floats and bools) with the
+    compiled one. ``test_file``: the module's ``__file__``.
+    """
+    module = Path(test_file).resolve()
+    script = (
+        "import json, sys\n"
+        f"sys.path[:0] = [{str(module.parent)!r}, {str(Path(__file__).parent)!r}]\n"
+        f"from {module.stem} import {function}\n"
+        f"print(json.dumps({function}()))\n"
+    )
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1", "PYTHONPATH": str(REPO)}
+    out = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, env=env, check=True
+    )
+    return json.loads(out.stdout)
+
 
 #: Both soles as fixed contacts, the model's sole size, the authors' foot friction.
 FEET = """

@@ -2,17 +2,10 @@
 
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-import sys
-from pathlib import Path
-
 import numpy as np
+from doubles import interpreted
 
 from balance_sim.balance.kkt_kernel import solve_kkt
-
-REPO = Path(__file__).resolve().parents[2]
 
 
 def _qp(seed, n=12, ne=3, n_in=20):
@@ -102,24 +95,17 @@ def test_the_certificate_rejects_wrong_signs_violated_rows_and_singular_systems(
     assert not _call(*qp, rows[1:], upper[1:], dual_tol=np.inf)[0]
 
 
-def test_the_same_source_interpreted_gives_the_same_point():
-    """NUMBA_DISABLE_JIT=1 runs solve_kkt as plain Python: the same function, the same answer."""
+def _seeded_solve():
+    """solve_kkt on QP 7's optimal active set: [ok, x] (also run by the interpreted copy)."""
     qp = _qp(7)
     rows, upper = _optimal_set(*qp)
-    _, x, _, _ = _call(*qp, rows, upper)
-    script = f"""
-import json, numpy as np, sys
-sys.path.insert(0, {str(Path(__file__).parent)!r})
-from test_kkt_kernel import _qp, _call, _optimal_set
-qp = _qp(7)
-rows, upper = _optimal_set(*qp)
-ok, x, y, z = _call(*qp, rows, upper)
-print(json.dumps([bool(ok), x.tolist()]))
-"""
-    env = {**os.environ, "NUMBA_DISABLE_JIT": "1", "PYTHONPATH": str(REPO)}
-    out = subprocess.run(
-        [sys.executable, "-c", script], capture_output=True, text=True, env=env, check=True
-    )
-    ok, x_py = json.loads(out.stdout)
+    ok, x, _, _ = _call(*qp, rows, upper)
+    return [bool(ok), x.tolist()]
+
+
+def test_the_same_source_interpreted_gives_the_same_point():
+    """NUMBA_DISABLE_JIT=1 runs solve_kkt as plain Python: the same function, the same answer."""
+    _, x = _seeded_solve()
+    ok, x_py = interpreted(__file__, "_seeded_solve")
     assert ok
     np.testing.assert_allclose(x_py, x, rtol=0, atol=1e-12)

@@ -2,15 +2,11 @@
 
 from __future__ import annotations
 
-import json
 import math
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from doubles import interpreted
 from scipy.optimize import linprog
 
 from balance_sim.balance import projection, turn_kernel
@@ -18,7 +14,6 @@ from balance_sim.balance.equilibrium_lp import build_equilibrium_lp
 from balance_sim.balance.stance import load_stance
 from balance_sim.scenario import SCENARIO_DIR
 
-REPO = Path(__file__).resolve().parents[2]
 L_SQUARE = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
 
 
@@ -85,22 +80,15 @@ def test_unbounded_and_runaway_turns_are_reported():
         projection.project_standard_form(A, b, L, max_pivots=2)
 
 
+def _polygons():
+    """The stance problems' projected vertices (also run by the interpreted copy)."""
+    return [projection.project_standard_form(*p).vertices.tolist() for p in _stance_problems()]
+
+
 def test_the_same_source_interpreted_gives_the_same_polygons():
     """NUMBA_DISABLE_JIT=1 runs turn() as plain Python: the same vertices."""
-    here = [projection.project_standard_form(*p).vertices.tolist() for p in _stance_problems()]
-    script = f"""
-import json, sys
-sys.path.insert(0, {str(Path(__file__).parent)!r})
-from test_turn_kernel import _stance_problems
-from balance_sim.balance import projection
-print(json.dumps([projection.project_standard_form(*p).vertices.tolist()
-                  for p in _stance_problems()]))
-"""
-    env = {**os.environ, "NUMBA_DISABLE_JIT": "1", "PYTHONPATH": str(REPO)}
-    out = subprocess.run(
-        [sys.executable, "-c", script], capture_output=True, text=True, env=env, check=True
-    )
-    there = json.loads(out.stdout)
+    here = _polygons()
+    there = interpreted(__file__, "_polygons")
     assert [len(v) for v in there] == [len(v) for v in here]
     for a, b in zip(here, there, strict=True):
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)

@@ -2,18 +2,11 @@
 
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-import sys
-from pathlib import Path
-
 import numpy as np
+from doubles import interpreted
 from scipy.spatial.transform import Rotation
 
 from balance_sim.robot import sensing_kernel
-
-REPO = Path(__file__).resolve().parents[2]
 
 
 def _poses(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -240,16 +233,5 @@ def _kernel_outputs() -> list[list[float]]:
 def test_the_same_source_interpreted_gives_the_same_floats() -> None:
     """NUMBA_DISABLE_JIT=1 runs the kernels as plain Python: the same values to the last bit."""
     here = _kernel_outputs()
-    script = f"""
-import json, sys
-sys.path.insert(0, {str(Path(__file__).parent)!r})
-from test_sensing_kernel import _kernel_outputs
-print(json.dumps(_kernel_outputs()))
-"""
-    env = {**os.environ, "NUMBA_DISABLE_JIT": "1", "PYTHONPATH": str(REPO)}
-    out = subprocess.run(
-        [sys.executable, "-c", script], capture_output=True, text=True, env=env, check=True
-    )
-    there = json.loads(out.stdout)
-    assert there == here
+    assert interpreted(__file__, "_kernel_outputs") == here
     assert here[2] == [1.0, 1.0]  # both heels on one line: the pivot case ran

@@ -2,18 +2,11 @@
 
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-import sys
-from pathlib import Path
-
 import numpy as np
+from doubles import interpreted
 
 from balance_sim.robot.pose import Pose
 from balance_sim.robot.state import RobotState
-
-REPO = Path(__file__).resolve().parents[2]
 
 
 def _state(**changes: object) -> RobotState:
@@ -55,14 +48,4 @@ def test_is_finite_rejects_nan_and_inf_anywhere() -> None:
 
 def test_the_same_source_interpreted_gives_the_same_verdicts() -> None:
     """NUMBA_DISABLE_JIT=1 runs the check as plain Python: the same answers."""
-    script = f"""
-import json, sys
-sys.path.insert(0, {str(Path(__file__).parent)!r})
-from test_state import _verdicts
-print(json.dumps(_verdicts()))
-"""
-    env = {**os.environ, "NUMBA_DISABLE_JIT": "1", "PYTHONPATH": str(REPO)}
-    out = subprocess.run(
-        [sys.executable, "-c", script], capture_output=True, text=True, env=env, check=True
-    )
-    assert json.loads(out.stdout) == _verdicts()
+    assert interpreted(__file__, "_verdicts") == _verdicts()

@@ -2,20 +2,13 @@
 
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
+from doubles import interpreted
 
 from balance_sim.robot.robots.hrp4 import HRP4
 from balance_sim.sim.force_sensors import ForceSensors
 from balance_sim.sim.plant import Plant, Status
-
-REPO = Path(__file__).resolve().parents[2]
 
 
 def _standing_plant() -> Plant:
@@ -50,15 +43,4 @@ def test_the_pair_differs_by_the_links_weight_and_its_moment() -> None:
 
 def test_the_kernel_interpreted_gives_the_same_floats() -> None:
     """NUMBA_DISABLE_JIT=1 runs environment_wrenches as plain Python: the same bits."""
-    here = _pair_floats()
-    script = f"""
-import json, sys
-sys.path.insert(0, {str(Path(__file__).parent)!r})
-from test_force_sensors import _pair_floats
-print(json.dumps(_pair_floats()))
-"""
-    env = {**os.environ, "NUMBA_DISABLE_JIT": "1", "PYTHONPATH": str(REPO)}
-    out = subprocess.run(
-        [sys.executable, "-c", script], capture_output=True, text=True, env=env, check=True
-    )
-    assert json.loads(out.stdout) == here
+    assert interpreted(__file__, "_pair_floats") == _pair_floats()
