@@ -237,7 +237,11 @@ class SensorProcessing:
         return cls(config, model, LinkLoads.of(mj_model, robot), soles, floor_slope_deg)
 
     def sole_contacts(
-        self, kin: BaseFrameKinematics, raw: Array, soles: list[str]
+        self,
+        kin: BaseFrameKinematics,
+        raw: Array,
+        soles: list[str],
+        excluded: NDArray[np.bool_] | None = None,
     ) -> tuple[Array, NDArray[np.bool_]]:
         """Return the soles' CoPs and which stand flat (the module doc's test).
 
@@ -245,24 +249,15 @@ class SensorProcessing:
             kin: This tick's kinematics (the soles' placements the first rows).
             raw: The soles' raw readings, (len(soles), 2, 3): forces, torques.
             soles: Their names.
+            excluded: Soles never flat (sliding on purpose); None: none.
 
         Returns:
             Each sole's CoP in its frame, m, (n, 2) (the origin when unloaded),
-            and whether it stands flat, (n,): loaded, and not on an edge the
-            body can pivot about (:meth:`pivot_edges`).
+            and whether it stands flat, (n,): loaded, not excluded, and not on
+            an edge the body can pivot about
+            (:func:`~balance_sim.robot.sensing_kernel.pivot_edges`).
         """
-        rows = np.array([self._rows[s] for s in soles], dtype=np.int64)
-        return self._sole_contacts(kin, raw, rows, np.zeros(len(soles), dtype=bool))
-
-    def _sole_contacts(
-        self,
-        kin: BaseFrameKinematics,
-        raw: Array,
-        rows: NDArray[np.int64],
-        excluded: NDArray[np.bool_],
-    ) -> tuple[Array, NDArray[np.bool_]]:
-        """:meth:`sole_contacts` of the links ``rows``, the ``excluded`` soles never flat."""
-        n = len(rows)
+        n = len(soles)
         cops = np.empty((n, 2))
         flat = np.empty(n, dtype=bool)
         loads = self.loads
@@ -270,7 +265,7 @@ class SensorProcessing:
             np.ascontiguousarray(raw, dtype=float).reshape(n, 2, 3),
             self.attitude.base_rotation,
             kin.placements,
-            rows,
+            np.array([self._rows[s] for s in soles], dtype=np.int64),
             loads.mass,
             loads.com,
             loads.gravity,
@@ -278,42 +273,11 @@ class SensorProcessing:
             self._half_sizes,
             FLAT_COP_MARGIN_M,
             EDGE_LINE_M,
-            excluded,
+            np.zeros(n, dtype=bool) if excluded is None else excluded,
             cops,
             flat,
         )
         return cops, flat
-
-    def pivot_edges(
-        self, frames: Array, cops: Array, loaded: NDArray[np.bool_], soles: list[str]
-    ) -> NDArray[np.bool_]:
-        """Return which loaded soles sit on an edge the body can pivot about, (n,).
-
-        A sole's CoP within :data:`FLAT_COP_MARGIN_M` of a side of its
-        rectangle puts it on that edge (a line of the sole plane). One loaded
-        sole can pivot about any of its edges. Two loaded soles are one rigid
-        body with the legs (position-controlled joints): it can pivot only
-        about a line that is an edge of both (e.g. both heels, the feet side
-        by side), within :data:`EDGE_LINE_M`; a CoP on an inner or outer side
-        edge, or one sole on an edge and the other not, leaves both flat.
-
-        Args:
-            frames: The soles' placements in the base, (n, 4, 4).
-            cops: Their CoPs, sole frames, m, (n, 2).
-            loaded: Which are loaded, (n,).
-            soles: Their names.
-        """
-        pivot = np.empty(len(soles), dtype=bool)
-        sensing_kernel.pivot_edges(
-            np.ascontiguousarray(frames),
-            np.ascontiguousarray(cops, dtype=float),
-            np.asarray(loaded, dtype=bool),
-            np.array([self.soles[s] for s in soles]),
-            FLAT_COP_MARGIN_M,
-            EDGE_LINE_M,
-            pivot,
-        )
-        return pivot
 
     def _tick_turns(self, rotations: Array, dt: float) -> Array | None:
         """Return each sole's turn in the base over the tick, ``A = R_k R_(k-1)^T``, (n, 3, 3).
@@ -372,7 +336,7 @@ class SensorProcessing:
             else:
                 dt = max(float(m.t) - self._t, 0.0)
                 gyro = np.asarray(imu.gyro, dtype=float)
-                cops, flat_soles = self._sole_contacts(kin, raw[:ns], rows[:ns], sliding)
+                cops, flat_soles = self.sole_contacts(kin, raw[:ns], soles, sliding)
                 base_rate = self._imu_in_base @ (gyro - self.gyro_bias)
                 turns = self._tick_turns(kin.placements[:ns, :3, :3], dt)
                 moving = self.stance.update(kin, forces, dt, cops, flat_soles, base_rate)

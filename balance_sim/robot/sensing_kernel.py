@@ -211,12 +211,16 @@ def pivot_edges(
 ) -> None:
     """Write which loaded soles sit on an edge the body can pivot about (``pivot``, (n,)).
 
-    :meth:`balance_sim.robot.sensing.SensorProcessing.pivot_edges`: a CoP
-    within ``margin`` of a side of its rectangle (``half_sizes[i]``: half
-    length, half width, m) puts its sole on that edge; one loaded sole pivots
-    about any of its edges, two only about a line that is an edge of both
-    (the points of either edge, and that point plus 0.24 m along it, within
-    ``line_tolerance`` of the other's line).
+    A CoP within ``margin`` of a side of its rectangle (``half_sizes[i]``:
+    half length, half width, m) puts its sole on that edge (a line of the
+    sole plane). One loaded sole can pivot about any of its edges. Two loaded
+    soles are one rigid body with the legs (position-controlled joints): it
+    can pivot only about a line that is an edge of both (e.g. both heels, the
+    feet side by side: the points of either edge, and that point plus 0.24 m
+    along it, within ``line_tolerance`` of the other's line); a CoP on an
+    inner or outer side edge, or one sole on an edge and the other not,
+    leaves both flat. ``placements``: the soles in the base, (n, 4, 4);
+    ``cops``: their CoPs, sole frames, m, (n, 2); ``loaded``: (n,).
     """
     n = cops.shape[0]
     # up to two edges per sole: a point and a unit direction, base frame

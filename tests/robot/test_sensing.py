@@ -9,12 +9,17 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from balance_sim.balance.wrench import Wrench
-from balance_sim.robot import mjcf
+from balance_sim.robot import mjcf, sensing_kernel
 from balance_sim.robot.description import CONTACT_SITES
 from balance_sim.robot.measurements import ImuReading, Measurements
 from balance_sim.robot.pinocchio_model import RobotModel
 from balance_sim.robot.robots.hrp4 import HRP4
-from balance_sim.robot.sensing import LinkLoads, SensorProcessing
+from balance_sim.robot.sensing import (
+    EDGE_LINE_M,
+    FLAT_COP_MARGIN_M,
+    LinkLoads,
+    SensorProcessing,
+)
 from balance_sim.robot.sensor_config import (
     EncoderSensing,
     ForceTorqueSensing,
@@ -243,16 +248,25 @@ def test_two_soles_pivot_only_about_an_edge_of_both(pivot) -> None:
     are one line, their +y side edges two parallel lines 0.16 m apart (the
     CoPs of faults/imu_bias while the faulty gyro rolls the body).
     """
-    processing = SensorProcessing(EXACT, pivot.model, pivot.loads, SOLE_SIZES)
-    frames, soles, both = pivot.soles, list(SOLE_SIZES), np.array([True, True])
+    frames, both = pivot.soles, np.array([True, True])
+    half_sizes = np.array([SOLE_SIZES[s] for s in SOLE_SIZES])
+
+    def pivot_edges(cops, loaded):
+        out = np.empty(len(cops), dtype=bool)
+        sensing_kernel.pivot_edges(
+            np.ascontiguousarray(frames), cops, loaded, half_sizes,
+            FLAT_COP_MARGIN_M, EDGE_LINE_M, out,
+        )  # fmt: skip
+        return out
+
     heels = np.array([[-0.12, 0.0], [-0.12, 0.01]])
-    assert processing.pivot_edges(frames, heels, both, soles).all()
+    assert pivot_edges(heels, both).all()
     sides = np.array([[0.0, 0.069], [0.01, 0.069]])
-    assert not processing.pivot_edges(frames, sides, both, soles).any()
+    assert not pivot_edges(sides, both).any()
     one_heel = np.array([[-0.12, 0.0], [0.0, 0.0]])
-    assert not processing.pivot_edges(frames, one_heel, both, soles).any()
+    assert not pivot_edges(one_heel, both).any()
     alone = np.array([True, False])  # one sole loaded: any of its edges
-    assert processing.pivot_edges(frames, sides, alone, soles).tolist() == [True, False]
+    assert pivot_edges(sides, alone).tolist() == [True, False]
 
 
 def test_the_gyro_bias_is_learnt_against_the_soles_tick_mean_rate(pivot) -> None:
