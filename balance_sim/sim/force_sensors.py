@@ -15,9 +15,9 @@ as a real robot's gravity compensation does), in world axes:
 and in the contact site's frame (R_c its rotation) R_c^T f, R_c^T t, which is
 the ground truth's. What :class:`~balance_sim.robot.measurements.Measurements`
 carries from a realistic sensor is the same wrench with the link's weight
-still in it (``compensate=False``: the terms in ``m_l g`` left out); the
-controller removes it with its own orientation estimate
-(:mod:`balance_sim.robot.sensing`).
+still in it (the second of :meth:`ForceSensors.world_wrench_pair`: the terms
+in ``m_l g`` left out); the controller removes it with its own orientation
+estimate (:mod:`balance_sim.robot.sensing`).
 """
 
 from __future__ import annotations
@@ -86,27 +86,20 @@ class ForceSensors:
             link_weight=np.array(weight),
         )
 
-    def world_wrenches(
-        self, data: mujoco.MjData, sensordata: NDArray[np.float64], *, compensate: bool = True
-    ) -> NDArray[np.float64]:
+    def world_wrench_pair(
+        self, data: mujoco.MjData, sensordata: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Return the environment's wrenches at the contact sites, world axes (see the module).
 
         Args:
             data: The state whose site poses and link CoMs are used.
             sensordata: The sensors' values (``data.sensordata`` or a mean of it).
-            compensate: Remove the links' weight (with the true orientation).
 
         Returns:
-            Shape (2, n, 3): [0] the forces, N; [1] the torques about the
-            contact sites, N m; one row per sensor.
+            Without the links' weight (removed with the true orientation), and
+            with it, in that order; each of shape (2, n, 3): [0] the forces,
+            N; [1] the torques about the contact sites, N m; one row per sensor.
         """
-        compensated, raw = self.world_wrench_pair(data, sensordata)
-        return compensated if compensate else raw
-
-    def world_wrench_pair(
-        self, data: mujoco.MjData, sensordata: NDArray[np.float64]
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Return :meth:`world_wrenches` with and without the links' weight, in that order."""
         r_s = data.site_xmat.take(self.sensor_site, axis=0).reshape(-1, 3, 3)
         parent = np.matmul(r_s, sensordata.take(self.force_torque)[..., None])[..., 0]
         compensated, raw = np.empty_like(parent), np.empty_like(parent)

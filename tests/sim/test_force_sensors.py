@@ -36,9 +36,6 @@ def test_the_pair_differs_by_the_links_weight_and_its_moment() -> None:
     # standing still, the soles' compensated vertical forces carry the robot's weight
     feet = [0, 1]  # CONTACT_SITES: soles first
     assert compensated[0, feet, 2].sum() == pytest.approx(plant.mass * 9.81, rel=0.01)
-    # world_wrenches gives one of the two
-    np.testing.assert_array_equal(sensors.world_wrenches(d, d.sensordata), compensated)
-    np.testing.assert_array_equal(sensors.world_wrenches(d, d.sensordata, compensate=False), raw)
 
 
 def test_the_kernel_interpreted_gives_the_same_floats() -> None:
