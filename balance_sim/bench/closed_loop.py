@@ -2,12 +2,15 @@
 
 One run of a scenario (push-wall by default) in the runner's loop, headless
 (no recording), gives the controller's tick times (observer + centroidal QP
-+ IK + admittance: ``controller.step``) and the loop's wall time per simulated
-second. The joint targets the plant received at every tick are recorded,
-then the same scenario's plant is stepped again from the same initial state
-with those targets replayed and no controller: the physics alone. MuJoCo is
++ IK + admittance: ``controller.step``) and the loop's wall time per
+simulated second. Every :data:`REPLAY_BLOCK` ticks the loop pauses and a
+second plant of the scenario, started from the same initial state, steps
+through those ticks with the joint targets the servos got and no
+controller: the physics alone, timed block by block beside the loop it
+follows, so that both figures see the machine at the same speed. MuJoCo is
 deterministic, so the replay passes through the very same states
-(``replay_max_abs_qpos_diff`` is 0 when it does).
+(``replay_max_abs_qpos_diff`` is 0 when it does). The replays' time is
+left out of the loop's.
 
 Figures (wall-clock, this machine; compare ratios across machines):
 
@@ -16,40 +19,43 @@ Figures (wall-clock, this machine; compare ratios across machines):
   ``qp_us_median`` (support area + centroidal QP), ``ik_us_median`` (mink),
   ``rest_us_median`` (the tick minus those three: references, admittance,
   foot force control, contacts, telemetry);
-- ``physics_only_s_per_sim_s``: the replay's wall time per simulated second
-  (median of ``physics_repeats`` replays);
-- ``closed_loop_s_per_sim_s``: the runner's loop per simulated second
-  (plant, controller, ground truth, series, fault injection);
+- ``physics_only_s_per_sim_s``, ``physics_us_per_tick``: the replays' wall
+  time per simulated second and per tick (the ticks after the first);
+- ``closed_loop_s_per_sim_s``, ``closed_loop_us_per_tick``: the runner's
+  loop (plant, controller, ground truth, series, fault injection) from the
+  end of the first tick to the end of the last, per simulated second and per
+  tick;
 - ``closed_loop_vs_physics_ratio``: their ratio (1.0 is the limit: a free
-  controller);
+  controller); ``block_ratio_min``, ``block_ratio_median``,
+  ``block_ratio_max``: the same ratio block by block, over the
+  ``replay_blocks`` blocks (its spread within one run; the whole run's
+  ratio lies between the smallest and the largest);
 - ``runner_us_per_tick``: the closed loop per tick minus the physics
   replay's per tick minus the mean ``controller.step``: what the loop costs
   beyond the physics *as the replay runs it* and the controller's step. It
   counts MuJoCo's step running slower in the loop than in the replay (the
   controller's tick evicts its data from the caches) as the runner's;
-- the in-loop split of a tick, all us per tick, means over the ticks after
-  the first (the loop's steady state, each tick timed whole):
-  ``loop_in_loop_us_per_tick`` (from the end of one tick to the end of the
-  next), ``physics_in_loop_us_per_tick`` (``Plant.step``, timed in the loop),
+- the in-loop split of ``closed_loop_us_per_tick``, all us per tick, means
+  over the ticks after the first (the loop's steady state):
+  ``physics_in_loop_us_per_tick`` (``Plant.step``, timed in the loop),
   ``controller_in_loop_us_per_tick`` (``controller.step``),
-  ``runner_bookkeeping_us_per_tick`` (the rest: reading the sensors, ground
-  truth, faults, the series row, the log's and progress bar's disabled
-  paths) and ``bench_overhead_us_per_tick`` (the benchmark's own per-tick
-  callback, left out of the bookkeeping): the bookkeeping is what remains
-  of the loop once the three others are taken out;
+  ``bench_overhead_us_per_tick`` (the benchmark's own per-tick callback,
+  its replays left out) and ``runner_bookkeeping_us_per_tick``, what remains
+  (reading the sensors, ground truth, faults, the series row, the log's and
+  progress bar's disabled paths);
   ``physics_in_loop_vs_replay_ratio``: the in-loop step over the replay's
   (above 1 when the other parts of the tick evict the physics' data from
   the caches); ``in_loop_ticks``: how many ticks that split averages
   (``ticks - 1``);
-- ``realtime_factor``: simulated time over the loop's wall time;
+- ``realtime_factor``: simulated time over the loop's wall time (the
+  replays left out);
 - ``*_cpu_s_per_sim_s`` and ``closed_loop_vs_physics_ratio_cpu``: the same
   with the process's CPU time (``time.process_time``) instead of the wall
   clock: on a machine shared with other processes these are the figures to
   trust (they agree with the wall-clock ones on an idle machine);
 - ``load_average_1min``: the machine's 1-minute load average (the larger of
   before and after): wall-clock figures taken with a load above the number
-  of cores are inflated by other processes (the physics replay is short, so
-  it suffers more than the loop: the ratio moves either way).
+  of cores are inflated by other processes.
 
 :func:`profile_tick` runs the loop with cProfile around ``controller.step``
 only and returns where the tick's time goes, per function.
@@ -61,9 +67,8 @@ import cProfile
 import math
 import os
 import pstats
-import statistics
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -83,6 +88,13 @@ TARGETS: dict[str, tuple[str, float]] = {
     "csa_speedup_vs_pypoman": (">=", 10.0),
 }
 MOONSHOT: dict[str, tuple[str, float]] = {"closed_loop_vs_physics_ratio": ("<=", 2.0)}
+
+#: Control ticks per block of the interleaved replay: 0.5 s of push-wall, a
+#: fraction of a second of wall time, so that the loop and the physics alone
+#: are timed within a second of each other and a drift of the machine's speed
+#: (a shared VM's moves by tens of percent within minutes, docs/ci.md) falls
+#: on both alike.
+REPLAY_BLOCK = 100
 
 
 def load(scenario: str | Path = SCENARIO, duration: float | None = None) -> LoadedScenario:
@@ -148,26 +160,41 @@ def _factory(wrap: Callable[[Controller], None]) -> Any:
     return factory
 
 
-def replay_physics(loaded: LoadedScenario, targets: np.ndarray) -> tuple[float, np.ndarray, float]:
-    """Step the scenario's plant with recorded joint targets, no controller.
+class PhysicsReplay:
+    """The scenario's plant stepped with recorded joint targets, no controller.
+
+    It starts in the scenario's initial state and each :meth:`play` goes on
+    from where the last one stopped: blocks of the targets the servos got,
+    played in order, pass through the closed loop's states (MuJoCo is
+    deterministic).
 
     Args:
         loaded: The scenario (its scene and timing).
-        targets: (ticks, joints) joint targets, rad, one row per control tick.
-
-    Returns:
-        (wall time per simulated second, final qpos, CPU time per simulated second).
     """
-    from balance_sim.runner import build_plant
 
-    plant = build_plant(loaded.scenario)
-    n = loaded.scenario.substeps
-    t0, c0 = time.perf_counter(), time.process_time()
-    for q in targets:
-        plant.apply(q)
-        plant.step(n)
-    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    return wall / plant.time, np.array(plant.data.qpos), cpu / plant.time
+    def __init__(self, loaded: LoadedScenario):
+        from balance_sim.runner import build_plant
+
+        self.plant = build_plant(loaded.scenario)
+        self.substeps = loaded.scenario.substeps
+
+    def play(self, targets: Sequence[np.ndarray]) -> tuple[float, float]:
+        """Step one control period per row of ``targets`` (joint targets, rad).
+
+        Returns:
+            The wall time and the CPU time it took, s.
+        """
+        plant, n = self.plant, self.substeps
+        t0, c0 = time.perf_counter(), time.process_time()
+        for q in targets:
+            plant.apply(q)
+            plant.step(n)
+        return time.perf_counter() - t0, time.process_time() - c0
+
+    @property
+    def qpos(self) -> np.ndarray:
+        """The replayed plant's configuration (a copy)."""
+        return np.array(self.plant.data.qpos)
 
 
 def _median(x: np.ndarray) -> float:
@@ -175,39 +202,89 @@ def _median(x: np.ndarray) -> float:
     return float(np.median(x)) if len(x) else math.nan
 
 
+class _Blocks:
+    """The loop's time and the interleaved replay's, block by block (s, per block).
+
+    The first tick is replayed at once, untimed (the loop's window starts at
+    its end); then each block's loop time runs from the end of the previous
+    block's replay to the end of its last tick, and its replay steps through
+    the same ticks: both count the same ticks, and the replay's time is left
+    out of the loop's.
+    """
+
+    def __init__(self, replay: PhysicsReplay, size: int):
+        self.replay, self.size = replay, size
+        self.pending: list[np.ndarray] = []  # targets of the block not replayed yet
+        self.ticks: list[int] = []
+        self.loop_wall: list[float] = []
+        self.loop_cpu: list[float] = []
+        self.replay_wall: list[float] = []
+        self.replay_cpu: list[float] = []
+        self._start: tuple[float, float] | None = None  # wall, CPU
+
+    def tick(self, targets: np.ndarray, now: tuple[float, float]) -> None:
+        """Take one tick's targets at its end (``now``: wall, CPU); replay a full block."""
+        if self._start is None:
+            self.replay.play([targets])
+            self._start = (time.perf_counter(), time.process_time())
+            return
+        self.pending.append(targets)
+        if len(self.pending) == self.size:
+            self.close(now)
+
+    def close(self, now: tuple[float, float]) -> None:
+        """End the block at ``now`` and replay its targets (nothing if empty)."""
+        if not self.pending or self._start is None:
+            return
+        self.ticks.append(len(self.pending))
+        self.loop_wall.append(now[0] - self._start[0])
+        self.loop_cpu.append(now[1] - self._start[1])
+        wall, cpu = self.replay.play(self.pending)
+        self.replay_wall.append(wall)
+        self.replay_cpu.append(cpu)
+        self.pending = []
+        self._start = (time.perf_counter(), time.process_time())
+
+    def ratios(self) -> np.ndarray:
+        """Each block's loop time over its replay's (the same ticks)."""
+        return np.array(self.loop_wall) / np.array(self.replay_wall)
+
+
 def bench_closed_loop(
-    scenario: str | Path = SCENARIO, duration: float | None = None, physics_repeats: int = 3
+    scenario: str | Path = SCENARIO, duration: float | None = None, block: int = REPLAY_BLOCK
 ) -> dict[str, Any]:
-    """Run the closed-loop benchmark; return its figures (see the module docstring)."""
+    """Run the closed-loop benchmark; return its figures (see the module docstring).
+
+    Args:
+        scenario: The scenario's name or file (no faults).
+        duration: Its simulated time, s; the scenario's own if None.
+        block: Control ticks per block of the interleaved replay.
+    """
     from balance_sim.runner import run_scenario
 
-    if physics_repeats < 1:
-        raise InputError(f"must be at least 1, got {physics_repeats}", field="physics_repeats")
+    if block < 1:
+        raise InputError(f"must be at least 1, got {block}", field="block")
     loaded = load(scenario, duration)
     load_before = _load_average()
+    blocks = _Blocks(PhysicsReplay(loaded), block)
     observer_us: list[float] = []
-    targets: list[np.ndarray] = []
     plants: list[Any] = []
-    clock: dict[str, float] = {}
     step_us: list[float] = []  # Plant.step in the loop, from the second tick on
-    # s spent in on_tick past its first clock reading: all calls, and the last
-    # one's (outside the window that ends at the last call's first reading)
-    overhead = [0.0, 0.0]
-    wall = time.perf_counter
+    spent_s: list[float] = []  # each on_tick call's time beyond its replays, s
+    wall, cpu = time.perf_counter, time.process_time
+    last = [(0.0, 0.0)]  # the last tick's end (wall, CPU)
 
     def on_tick(plant: Any, measurements: Any, output: Any) -> None:
-        t_in = wall()
+        now = last[0] = (wall(), cpu())
         if not plants:
             plants.append(plant)
             _wrap_step(plant, step_us)
-            clock["cpu0"] = time.process_time()
-            clock["wall0"] = t_in
-        clock["cpu1"] = time.process_time()
-        clock["wall1"] = t_in
-        targets.append(plant.joint_targets)  # what the servos got (held if non-finite)
-        spent = wall() - t_in
-        overhead[0] += spent
-        overhead[1] = spent
+        replayed = len(blocks.ticks)
+        blocks.tick(plant.joint_targets, now)  # what the servos got (held if non-finite)
+        spent = wall() - now[0]
+        if len(blocks.ticks) > replayed:  # the block's replay is not the bench's own
+            spent -= blocks.replay_wall[-1]
+        spent_s.append(spent)
 
     result = run_scenario(
         loaded,
@@ -216,19 +293,17 @@ def bench_closed_loop(
         controller_factory=_factory(lambda c: _wrap_observer(c, observer_us)),
         on_tick=on_tick,
     )
+    blocks.close(last[0])  # the last, short block
     s = result.series
     sim_s = float(result.metrics["duration_s"])
-    realtime = float(result.metrics["realtime_factor"])
-    closed = 1.0 / realtime
-    q_final = np.array(plants[0].data.qpos)
-    replays = [replay_physics(loaded, np.array(targets)) for _ in range(physics_repeats)]
-    physics = statistics.median(r[0] for r in replays)
-    physics_cpu = statistics.median(r[2] for r in replays)
-    # CPU of the loop between the first and the last tick's end: ticks - 1 periods
     period = loaded.scenario.control_period
-    spans = max(1, len(targets) - 1)
-    closed_cpu = (clock["cpu1"] - clock["cpu0"]) / (spans * period)
-    diff = max(float(np.max(np.abs(r[1] - q_final))) for r in replays)
+    timed = max(1, sum(blocks.ticks))  # the ticks after the first
+    closed_us = sum(blocks.loop_wall) / timed * 1e6
+    physics_us = sum(blocks.replay_wall) / timed * 1e6
+    closed_cpu_us = sum(blocks.loop_cpu) / timed * 1e6
+    physics_cpu_us = sum(blocks.replay_cpu) / timed * 1e6
+    ratios = blocks.ratios()
+    diff = float(np.max(np.abs(blocks.replay.qpos - np.array(plants[0].data.qpos))))
 
     tick = np.asarray(s["tick_us"], dtype=float)
     qp = np.asarray(s["qp_us"], dtype=float)
@@ -236,15 +311,11 @@ def bench_closed_loop(
     obs = np.asarray(observer_us[-len(tick) :], dtype=float)  # the loop's (a warm-up's first)
     rest = tick - np.nan_to_num(qp) - np.nan_to_num(ik) - obs if len(obs) == len(tick) else None
     ticks = len(s)
-    closed_us = closed * period * 1e6
-    physics_us = physics * period * 1e6
-    # the in-loop split: the window from the first tick's on_tick to the last
-    # one's holds ticks 2..n whole, each with its step timed
-    steady = max(1, ticks - 1)
-    loop_in_us = (clock["wall1"] - clock["wall0"]) / steady * 1e6 if ticks > 1 else math.nan
     step_in_us = float(np.mean(step_us)) if step_us else math.nan
     tick_in_us = float(np.mean(tick[1:])) if ticks > 1 else math.nan
-    overhead_us = (overhead[0] - overhead[1]) / steady * 1e6
+    # the calls inside the window (the first one's replay and the last one are outside)
+    inside = spent_s[1:-1]
+    overhead_us = float(np.mean(inside)) * 1e6 if inside else 0.0
     return {
         "scenario": loaded.scenario.name,
         "controller": result.controller,
@@ -258,23 +329,26 @@ def bench_closed_loop(
         "qp_us_median": _median(qp),
         "ik_us_median": _median(ik),
         "rest_us_median": _median(rest) if rest is not None else math.nan,
-        "physics_only_s_per_sim_s": physics,
+        "physics_only_s_per_sim_s": physics_us * 1e-6 / period,
         "physics_us_per_tick": physics_us,
-        "closed_loop_s_per_sim_s": closed,
+        "closed_loop_s_per_sim_s": closed_us * 1e-6 / period,
         "closed_loop_us_per_tick": closed_us,
         "runner_us_per_tick": closed_us - physics_us - float(np.mean(tick)),
-        "closed_loop_vs_physics_ratio": closed / physics,
+        "closed_loop_vs_physics_ratio": closed_us / physics_us,
+        "replay_blocks": len(ratios),
+        "block_ratio_min": float(np.min(ratios)) if len(ratios) else math.nan,
+        "block_ratio_median": _median(ratios),
+        "block_ratio_max": float(np.max(ratios)) if len(ratios) else math.nan,
         "in_loop_ticks": len(step_us),
-        "loop_in_loop_us_per_tick": loop_in_us,
         "physics_in_loop_us_per_tick": step_in_us,
         "controller_in_loop_us_per_tick": tick_in_us,
-        "runner_bookkeeping_us_per_tick": loop_in_us - step_in_us - tick_in_us - overhead_us,
+        "runner_bookkeeping_us_per_tick": closed_us - step_in_us - tick_in_us - overhead_us,
         "bench_overhead_us_per_tick": overhead_us,
         "physics_in_loop_vs_replay_ratio": step_in_us / physics_us,
-        "realtime_factor": realtime,
-        "physics_only_cpu_s_per_sim_s": physics_cpu,
-        "closed_loop_cpu_s_per_sim_s": closed_cpu,
-        "closed_loop_vs_physics_ratio_cpu": closed_cpu / physics_cpu,
+        "realtime_factor": period * 1e6 / closed_us,
+        "physics_only_cpu_s_per_sim_s": physics_cpu_us * 1e-6 / period,
+        "closed_loop_cpu_s_per_sim_s": closed_cpu_us * 1e-6 / period,
+        "closed_loop_vs_physics_ratio_cpu": closed_cpu_us / physics_cpu_us,
         "replay_max_abs_qpos_diff": diff,
         "load_average_1min": max(load_before, _load_average()),
         "cores": os.cpu_count(),

@@ -31,12 +31,13 @@ HEADLINE = {
 def timed():
     """The benchmark's figures over 1 s, and the wall time of the call that made them."""
     t0 = time.perf_counter()
-    figures = closed_loop.bench_closed_loop(duration=1.0, physics_repeats=1)
+    figures = closed_loop.bench_closed_loop(duration=1.0, block=60)
     return figures, time.perf_counter() - t0
 
 
 def test_the_replay_reproduces_the_closed_loops_trajectory_exactly():
-    """The physics alone, driven by the targets the servos got, passes through the same states."""
+    """The physics alone, driven block by block by the targets the servos got, passes
+    through the same states."""
     loaded = closed_loop.load(duration=0.5)
     targets, states = [], []
 
@@ -46,8 +47,11 @@ def test_the_replay_reproduces_the_closed_loops_trajectory_exactly():
 
     run_scenario(loaded, log=False, progress=False, on_tick=on_tick)
     assert len(targets) == 100
-    _, q_final, _ = closed_loop.replay_physics(loaded, np.array(targets))
-    assert q_final.tobytes() == states[-1].tobytes()
+    replay = closed_loop.PhysicsReplay(loaded)
+    replay.play(targets[:30])
+    assert replay.qpos.tobytes() == states[29].tobytes()
+    replay.play(targets[30:])
+    assert replay.qpos.tobytes() == states[-1].tobytes()
     assert np.max(np.abs(states[-1] - states[0])) > 1e-3  # the robot did move
 
 
@@ -56,8 +60,14 @@ def test_the_json_reports_one_run_of_the_loop_and_its_replay(timed):
     # 1 s of push_wall: "incomplete", the run ends before its force profile
     assert f["status"] == "incomplete" and f["replay_max_abs_qpos_diff"] == 0.0
     assert f["ticks"] == 200 and f["sim_s"] == pytest.approx(1.0)
-    # seconds per simulated second: the loop and one replay ran inside the call
+    # seconds per simulated second: the loop and its replay ran inside the call
     assert 0 < (f["closed_loop_s_per_sim_s"] + f["physics_only_s_per_sim_s"]) * f["sim_s"] < call_s
+    # 199 ticks after the first, replayed in blocks of 60: three full ones and 19 ticks;
+    # the run's ratio is a mediant of the blocks' ones
+    assert f["replay_blocks"] == 4
+    ratio = f["closed_loop_vs_physics_ratio"]
+    assert f["block_ratio_min"] * (1 - 1e-12) <= ratio <= f["block_ratio_max"] * (1 + 1e-12)
+    assert f["block_ratio_min"] <= f["block_ratio_median"] <= f["block_ratio_max"]
     # us per tick of 5 ms: the same figures in their other unit
     period_us = 5000.0
     assert f["closed_loop_us_per_tick"] == pytest.approx(f["closed_loop_s_per_sim_s"] * period_us)
@@ -80,12 +90,8 @@ def test_the_in_loop_parts_fit_in_the_loop(timed):
     # each part timed on its own, inside the loop's tick timed whole: the
     # bookkeeping is what remains, so it is positive when the timers nest
     assert all(p > 0 for p in measured)
-    assert sum(measured) < f["loop_in_loop_us_per_tick"]
+    assert sum(measured) < f["closed_loop_us_per_tick"]
     assert f["runner_bookkeeping_us_per_tick"] > 0
-    # the timed window (ticks 2..n) lies inside the loop's whole wall time
-    assert f["in_loop_ticks"] * f["loop_in_loop_us_per_tick"] < (
-        f["ticks"] * f["closed_loop_us_per_tick"]
-    )
 
 
 def test_targets_are_checked_against_their_bounds():
