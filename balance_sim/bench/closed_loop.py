@@ -68,7 +68,7 @@ import math
 import os
 import pstats
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -97,8 +97,15 @@ MOONSHOT: dict[str, tuple[str, float]] = {"closed_loop_vs_physics_ratio": ("<=",
 REPLAY_BLOCK = 100
 
 
-def load(scenario: str | Path = SCENARIO, duration: float | None = None) -> LoadedScenario:
-    """Load the benchmark's scenario, optionally shortened.
+def load(
+    scenario: str | Path = SCENARIO,
+    duration: float | None = None,
+    overrides: Mapping[str, Any] | None = None,
+) -> LoadedScenario:
+    """Load the benchmark's scenario, optionally shortened, with optional field overrides.
+
+    ``overrides`` are dotted keys as :func:`~balance_sim.scenario.load_scenario`
+    takes them (``{"robot.sensors.kind": "ideal"}``); ``duration`` is applied last.
 
     Raises:
         InputError: the scenario has faults (a replay would need them too), or
@@ -108,8 +115,10 @@ def load(scenario: str | Path = SCENARIO, duration: float | None = None) -> Load
         raise InputError(
             f"must be a positive number of seconds, got {duration}", field="--duration"
         )
-    overrides = {"duration": duration} if duration is not None else {}
-    loaded = load_scenario(find_scenario(str(scenario)), overrides)
+    fields = dict(overrides or {})
+    if duration is not None:
+        fields["duration"] = duration
+    loaded = load_scenario(find_scenario(str(scenario)), fields)
     if loaded.scenario.fault:
         raise InputError(
             "the closed-loop benchmark replays a scenario without faults; this one has "
@@ -251,7 +260,10 @@ class _Blocks:
 
 
 def bench_closed_loop(
-    scenario: str | Path = SCENARIO, duration: float | None = None, block: int = REPLAY_BLOCK
+    scenario: str | Path = SCENARIO,
+    duration: float | None = None,
+    block: int = REPLAY_BLOCK,
+    overrides: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Run the closed-loop benchmark; return its figures (see the module docstring).
 
@@ -259,12 +271,13 @@ def bench_closed_loop(
         scenario: The scenario's name or file (no faults).
         duration: Its simulated time, s; the scenario's own if None.
         block: Control ticks per block of the interleaved replay.
+        overrides: Scenario fields by dotted key (:func:`load`).
     """
     from balance_sim.runner import run_scenario
 
     if block < 1:
         raise InputError(f"must be at least 1, got {block}", field="block")
-    loaded = load(scenario, duration)
+    loaded = load(scenario, duration, overrides)
     load_before = _load_average()
     blocks = _Blocks(PhysicsReplay(loaded), block)
     observer_us: list[float] = []
@@ -319,6 +332,7 @@ def bench_closed_loop(
     return {
         "scenario": loaded.scenario.name,
         "controller": result.controller,
+        "sensing": loaded.scenario.robot.sensors.kind,
         "status": result.status,
         "sim_s": sim_s,
         "ticks": ticks,
@@ -374,7 +388,10 @@ def _where(filename: str) -> str:
 
 
 def profile_tick(
-    scenario: str | Path = SCENARIO, duration: float | None = None, top: int = 30
+    scenario: str | Path = SCENARIO,
+    duration: float | None = None,
+    top: int = 30,
+    overrides: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Profile ``controller.step`` over one run with cProfile.
 
@@ -389,7 +406,7 @@ def profile_tick(
     """
     from balance_sim.runner import run_scenario
 
-    loaded = load(scenario, duration)
+    loaded = load(scenario, duration, overrides)
     profiler = cProfile.Profile()
 
     def wrap(controller: Controller) -> None:

@@ -1,4 +1,4 @@
-"""``balance-sim bench [--core] [--json] [--profile]``: benchmarks measured in one run.
+"""``balance-sim bench [--core] [--json] [--profile] [--set KEY=VALUE ...]``: benchmarks in one run.
 
 Without ``--core``: everything, in one run: the closed loop
 (:mod:`balance_sim.bench.closed_loop`: the controller's tick times, the loop
@@ -9,7 +9,9 @@ the targets and whether they are met. ``--core``: only the balance core: the cen
 build+solve per tick against daqp, quadprog and osqp on the same matrices
 (:mod:`balance_sim.bench.qp`), and the exact CoM support area against
 pypoman when :mod:`balance_sim.bench.csa` is present. ``--profile`` adds a
-cProfile of the controller's tick (where its time goes, per function). The
+cProfile of the controller's tick (where its time goes, per function).
+``--set`` changes the closed loop's scenario fields (e.g.
+``robot.sensors.kind=ideal``), as ``balance-sim run`` does. The
 figures are wall-clock medians on this machine: compare ratios, not absolute
 numbers, across machines.
 """
@@ -24,8 +26,10 @@ import sys
 from typing import Any
 
 from balance_sim.commands import EXIT_OK
+from balance_sim.commands.run import add_set_argument
 from balance_sim.exceptions import InputError
 from balance_sim.outputs import json_ready
+from balance_sim.overrides import parse_set
 
 NAME = "bench"
 HELP = (
@@ -60,6 +64,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="control ticks per QP stance (default 2000)",
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the perturbations")
+    add_set_argument(parser)
 
 
 def _csa() -> dict[str, Any]:
@@ -153,7 +158,8 @@ HEADLINE = (
 def _everything(args: argparse.Namespace) -> dict[str, Any]:
     from balance_sim.bench import closed_loop
 
-    loop = closed_loop.bench_closed_loop(duration=args.duration)
+    overrides = parse_set(args.set_fields)
+    loop = closed_loop.bench_closed_loop(duration=args.duration, overrides=overrides)
     core = _core(args)
     merged = {**loop, **core}
     figures: dict[str, Any] = {k: merged.get(k) for k in HEADLINE}
@@ -161,7 +167,7 @@ def _everything(args: argparse.Namespace) -> dict[str, Any]:
     figures["closed_loop"] = loop
     figures["core"] = core
     if args.profile:
-        figures["profile"] = closed_loop.profile_tick(duration=args.duration)
+        figures["profile"] = closed_loop.profile_tick(duration=args.duration, overrides=overrides)
     return figures
 
 
@@ -212,6 +218,11 @@ def run(args: argparse.Namespace) -> int:
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
         raise InputError(
             f"must be a positive number of seconds, got {args.duration}", field="--duration"
+        )
+    if args.core and args.set_fields:
+        raise InputError(
+            "sets the closed loop's scenario fields; --core runs the balance core only",
+            field="--set",
         )
     if not args.core:
         everything = _everything(args)

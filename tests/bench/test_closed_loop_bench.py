@@ -145,3 +145,22 @@ def test_bench_json_has_the_issue_figures(capsys):
 def test_bench_duration_must_be_positive(capsys):
     assert main(["bench", "--duration", "-1"]) == 2
     assert "'--duration': must be a positive number of seconds, got -1.0" in capsys.readouterr().err
+
+
+def test_bench_sets_the_closed_loops_scenario_fields(capsys):
+    """--set reaches the benchmarked scenario (its sensing echoed), and is validated."""
+    args = ["bench", "--json", "--duration", "0.2", "--ticks", "10"]
+    assert main([*args, "--set", "robot.sensors.kind=ideal"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["closed_loop"]["sensing"] == "ideal"
+    assert main([*args, "--set", "force.tagret=40"]) == 2
+    err = capsys.readouterr().err
+    assert "--set force.tagret=40" in err and "Traceback" not in err
+
+
+def test_bench_core_refuses_scenario_fields(capsys):
+    assert main(["bench", "--core", "--set", "force.target=40"]) == 2
+    assert (
+        "'--set': sets the closed loop's scenario fields; --core runs the balance core only"
+        in capsys.readouterr().err
+    )
