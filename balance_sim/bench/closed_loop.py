@@ -310,7 +310,8 @@ def bench_closed_loop(
     s = result.series
     sim_s = float(result.metrics["duration_s"])
     period = loaded.scenario.control_period
-    timed = max(1, sum(blocks.ticks))  # the ticks after the first
+    # per tick after the first, us (NaN for a run of one tick: nothing timed)
+    timed = sum(blocks.ticks) or math.nan
     closed_us = sum(blocks.loop_wall) / timed * 1e6
     physics_us = sum(blocks.replay_wall) / timed * 1e6
     closed_cpu_us = sum(blocks.loop_cpu) / timed * 1e6

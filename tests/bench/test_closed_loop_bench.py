@@ -164,3 +164,10 @@ def test_bench_core_refuses_scenario_fields(capsys):
         "'--set': sets the closed loop's scenario fields; --core runs the balance core only"
         in capsys.readouterr().err
     )
+
+
+def test_a_run_of_one_tick_times_nothing():
+    """The window starts at the first tick's end: one tick gives NaN figures, no error."""
+    f = closed_loop.bench_closed_loop(duration=0.005)
+    assert f["ticks"] == 1 and f["replay_blocks"] == 0
+    assert math.isnan(f["closed_loop_vs_physics_ratio"]) and math.isnan(f["physics_us_per_tick"])
