@@ -12,7 +12,9 @@ deterministic, so the replay passes through the very same states
 (``replay_max_abs_qpos_diff`` is 0 when it does). The replays' time is
 left out of the loop's.
 
-Figures (wall-clock, this machine; compare ratios across machines):
+Figures (wall-clock, this machine; compare ratios across machines), after
+the run's ``scenario``, ``controller``, ``sensing`` (its sensors' kind) and
+``status``:
 
 - ``tick_us_median``, ``tick_us_p99``: ``controller.step``, us; with the
   medians of its parts: ``observer_us_median`` (``observer.update``),
