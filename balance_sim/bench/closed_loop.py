@@ -233,20 +233,23 @@ class _Blocks:
         self.replay_cpu: list[float] = []
         self._start: tuple[float, float] | None = None  # wall, CPU
 
-    def tick(self, targets: np.ndarray, now: tuple[float, float]) -> None:
-        """Take one tick's targets at its end (``now``: wall, CPU); replay a full block."""
-        if self._start is None:
-            self.replay.play([targets])
-            self._start = (time.perf_counter(), time.process_time())
-            return
-        self.pending.append(targets)
-        if len(self.pending) == self.size:
-            self.close(now)
+    def tick(self, targets: np.ndarray, now: tuple[float, float]) -> float:
+        """Take one tick's targets at its end (``now``: wall, CPU); replay a full block.
 
-    def close(self, now: tuple[float, float]) -> None:
-        """End the block at ``now`` and replay its targets (nothing if empty)."""
+        Returns:
+            The wall time spent replaying, s (0 when nothing was replayed).
+        """
+        if self._start is None:
+            wall, _ = self.replay.play([targets])
+            self._start = (time.perf_counter(), time.process_time())
+            return wall
+        self.pending.append(targets)
+        return self.close(now) if len(self.pending) == self.size else 0.0
+
+    def close(self, now: tuple[float, float]) -> float:
+        """End the block at ``now`` and replay its targets; return the replay's wall time, s."""
         if not self.pending or self._start is None:
-            return
+            return 0.0
         self.ticks.append(len(self.pending))
         self.loop_wall.append(now[0] - self._start[0])
         self.loop_cpu.append(now[1] - self._start[1])
@@ -255,6 +258,7 @@ class _Blocks:
         self.replay_cpu.append(cpu)
         self.pending = []
         self._start = (time.perf_counter(), time.process_time())
+        return wall
 
     def ratios(self) -> np.ndarray:
         """Each block's loop time over its replay's (the same ticks)."""
@@ -285,7 +289,7 @@ def bench_closed_loop(
     observer_us: list[float] = []
     plants: list[Any] = []
     step_us: list[float] = []  # Plant.step in the loop, from the second tick on
-    spent_s: list[float] = []  # each on_tick call's time beyond its replays, s
+    spent_s: list[float] = []  # each on_tick call's time beyond its replay, s
     wall, cpu = time.perf_counter, time.process_time
     last = [(0.0, 0.0)]  # the last tick's end (wall, CPU)
 
@@ -294,12 +298,9 @@ def bench_closed_loop(
         if not plants:
             plants.append(plant)
             _wrap_step(plant, step_us)
-        replayed = len(blocks.ticks)
-        blocks.tick(plant.joint_targets, now)  # what the servos got (held if non-finite)
-        spent = wall() - now[0]
-        if len(blocks.ticks) > replayed:  # the block's replay is not the bench's own
-            spent -= blocks.replay_wall[-1]
-        spent_s.append(spent)
+        # the targets the servos got (held if non-finite)
+        replaying = blocks.tick(plant.joint_targets, now)
+        spent_s.append(wall() - now[0] - replaying)
 
     result = run_scenario(
         loaded,
@@ -329,7 +330,7 @@ def bench_closed_loop(
     ticks = len(s)
     step_in_us = float(np.mean(step_us)) if step_us else math.nan
     tick_in_us = float(np.mean(tick[1:])) if ticks > 1 else math.nan
-    # the calls inside the window (the first one's replay and the last one are outside)
+    # the calls inside the window (the first one and the last one are outside)
     inside = spent_s[1:-1]
     overhead_us = float(np.mean(inside)) * 1e6 if inside else 0.0
     return {
